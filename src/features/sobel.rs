@@ -1,0 +1,1 @@
+//! 3x3 Sobel gradients at interior pixels (the convention of OpenCV ksize 3).

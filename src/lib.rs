@@ -1,0 +1,23 @@
+//! # mudra
+//!
+//! Dynamic hand-gesture recognition from video, in real time on an ordinary CPU, and imitation by a
+//! simulated HOAP-2 humanoid. The pipeline runs in one direction:
+//!
+//! ```text
+//! source -> frames -> preprocess -> features -> classifier -> decision -> imitation
+//! ```
+//!
+//! Each stage is a module: [`source`] decodes (through the `ffmpeg` program, or a folder of images),
+//! [`preprocess`] resamples in time, resizes and subtracts the background, [`features`] computes one
+//! vector per frame, [`classify`] scores a [`Sequence`] against every class.
+
+pub mod classify;
+pub mod error;
+pub mod features;
+pub mod frame;
+pub mod lexicon;
+pub mod sequence;
+
+pub use error::{Error, Result};
+pub use frame::{GrayFrame, RgbFrame};
+pub use sequence::Sequence;
