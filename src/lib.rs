@@ -12,6 +12,7 @@
 //! vector per frame, [`classify`] scores a [`Sequence`] against every class.
 
 pub mod classify;
+pub mod decision;
 pub mod error;
 pub mod features;
 pub mod frame;
