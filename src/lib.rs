@@ -11,6 +11,7 @@
 //! [`preprocess`] resamples in time, resizes and subtracts the background, [`features`] computes one
 //! vector per frame, [`classify`] scores a [`Sequence`] against every class.
 
+pub mod bench;
 pub mod classify;
 pub mod decision;
 pub mod error;
