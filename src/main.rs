@@ -1,3 +1,52 @@
-fn main() {
-    println!("mudra");
+//! `mudra`: the command-line shell over the mudra library. Every subcommand parses its arguments,
+//! calls the library and prints; the work is done in the library.
+
+mod cli;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Recognise dynamic hand gestures (Indian Sign Language and any other) from video on a CPU, and
+/// make a simulated HOAP-2 humanoid imitate them.
+///
+/// Start with `mudra demo`: it renders its own sign videos, trains every classifier, recognises
+/// held-out videos and writes a report, with no files to prepare.
+#[derive(Parser)]
+#[command(name = "mudra", version, about, long_about = None, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print the per-frame feature matrix of a video, frame folder or series file (CSV or NPY).
+    Features(cli::features::FeaturesArgs),
+    /// Train a model on a class-per-folder dataset and write it as one versioned JSON file.
+    Train(cli::train::TrainArgs),
+    /// Recognise the gesture in a video, frame folder or series file with a trained model.
+    Recognize(cli::recognize::RecognizeArgs),
+    /// Evaluate features x classifiers on a dataset: accuracy, per-class metrics, confusion, timings.
+    Evaluate(cli::evaluate::EvaluateArgs),
+    /// Time every stage on the peer benchmark's workload (compare with ../shared/tools/peer_bench.py).
+    Bench(cli::bench::BenchArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Features(a) => cli::features::run(&a),
+        Command::Train(a) => cli::train::run(&a),
+        Command::Recognize(a) => cli::recognize::run(&a),
+        Command::Evaluate(a) => cli::evaluate::run(&a),
+        Command::Bench(a) => cli::bench::run(&a),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
 }

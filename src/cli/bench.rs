@@ -1,0 +1,58 @@
+//! `mudra bench`: per-call timings under the key names of `../shared/tools/peer_bench.py`.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Args;
+use mudra::bench;
+use mudra::pipeline::PipelineConfig;
+use mudra::presets;
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Print one JSON object (the peer's key names) instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Video files to time end to end against `ffmpeg -i FILE -vf scale=150:140 -f null -`.
+    #[arg(long = "video", value_name = "FILE")]
+    pub videos: Vec<PathBuf>,
+    /// Runs per video (median reported).
+    #[arg(long, default_value_t = 5)]
+    pub runs: usize,
+}
+
+pub fn run(a: &BenchArgs) -> anyhow::Result<ExitCode> {
+    let mut out = serde_json::Map::new();
+    let mut put = |k: &str, v: f64| {
+        if !a.json {
+            eprintln!("{k:<22} {v:>10.2}");
+        }
+        out.insert(k.to_string(), serde_json::json!(v));
+    };
+    put("orientation_hist_us", bench::features::orientation_hist_us());
+    put("fourier_hist_us", bench::features::fourier_hist_us());
+    put("bhattacharyya_us", bench::classify::bhattacharyya_us());
+    put("hmm_score_us", bench::hmm::hmm_score_us());
+    put("hmm_fit_ms", bench::hmm::hmm_fit_ms());
+    put("dtw_us", bench::dtw::dtw_us());
+    let mut videos = Vec::new();
+    for v in &a.videos {
+        for name in ["orientation", "fourier"] {
+            let pipe = PipelineConfig::Video { preprocess: Default::default(), features: presets::video_feature(name)? };
+            let r = bench::video::video_end_to_end(v, &pipe, a.runs)?;
+            if !a.json {
+                eprintln!(
+                    "video {} ({}): mudra {:.1} ms, ffmpeg decode {:.1} ms, ratio {:.2}",
+                    r.file, r.features, r.mudra_ms, r.ffmpeg_ms, r.ratio
+                );
+            }
+            videos.push(r);
+        }
+    }
+    out.insert("video_end_to_end".into(), serde_json::to_value(&videos)?);
+    out.insert("threads".into(), serde_json::json!(1));
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&serde_json::Value::Object(out))?);
+    }
+    Ok(ExitCode::SUCCESS)
+}

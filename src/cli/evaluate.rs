@@ -1,0 +1,172 @@
+//! `mudra evaluate DATASET`: every feature stage x classifier on a dataset's folds.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::bail;
+use clap::Args;
+use mudra::dataset::{Dataset, SplitSpec};
+use mudra::evaluate::{EvalReport, EvaluateConfig, evaluate};
+use mudra::presets;
+
+use super::options::FeatureArgs;
+use super::progress;
+use super::train::series_dim;
+
+#[derive(Args, Debug)]
+pub struct EvaluateArgs {
+    /// A dataset folder (class sub-folders; or `train/` + `test/`; or NAME_TRAIN.ts + NAME_TEST.ts).
+    /// Leave out when giving --train and --test.
+    pub dataset: Option<PathBuf>,
+    /// A separate training dataset (classes matched by folder name with --test).
+    #[arg(long, requires = "test", conflicts_with = "dataset")]
+    pub train: Option<PathBuf>,
+    /// A separate test dataset.
+    #[arg(long, requires = "train")]
+    pub test: Option<PathBuf>,
+    #[command(flatten)]
+    pub pipeline: FeatureArgs,
+    /// Classifiers, comma-separated, or `all`: bhattacharyya, bhattacharyya-a, nn-euclidean,
+    /// nn-cityblock, nn-minkowski, nn-chebyshev, mean-euclidean, mean-cityblock, mean-chebyshev,
+    /// hmm, hmm-viterbi, dtw, dtw-band, dtw-z.
+    #[arg(long, default_value = "all", value_name = "NAMES")]
+    pub classifier: String,
+    /// Training samples per class (with --test-count: System A 7/3, System B 25/10).
+    #[arg(long, conflicts_with = "folds")]
+    pub train_count: Option<usize>,
+    /// Test samples per class (default: all that are not training).
+    #[arg(long, requires = "train_count")]
+    pub test_count: Option<usize>,
+    /// Stratified k-fold cross-validation.
+    #[arg(long, value_name = "K")]
+    pub folds: Option<usize>,
+    /// Seed of the split.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Classes of negatives (never trained, should be rejected), comma-separated. A class named
+    /// `unclassified` always is.
+    #[arg(long, default_value = "unclassified")]
+    pub negative: String,
+    /// Rejection coefficient k for "accuracy with rejection" (mean + k sd of training scores).
+    #[arg(long, default_value_t = mudra::decision::DEFAULT_REJECTION_K, value_name = "K")]
+    pub reject_k: f64,
+    /// Print the whole result as JSON (a top-level list `results`, one object per features x classifier).
+    #[arg(long)]
+    pub json: bool,
+    /// Also write an HTML report with figures into this folder.
+    #[arg(long, value_name = "DIR")]
+    pub report: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+pub fn run(a: &EvaluateArgs) -> anyhow::Result<ExitCode> {
+    let ds = match (&a.dataset, &a.train, &a.test) {
+        (Some(d), None, None) => Dataset::open(d)?,
+        (None, Some(tr), Some(te)) => Dataset::open_pair(tr, te)?,
+        _ => bail!("give a DATASET folder, or --train DIR and --test DIR"),
+    };
+    let split = match (a.train_count, a.folds) {
+        (Some(train), _) => SplitSpec::Count { train, test: a.test_count, seed: a.seed },
+        (None, Some(k)) => SplitSpec::KFold { k, seed: a.seed },
+        (None, None) if ds.given_test.is_some() => SplitSpec::Given,
+        (None, None) => {
+            let smallest = ds.counts().into_iter().min().unwrap_or(0);
+            SplitSpec::KFold { k: smallest.clamp(2, 5), seed: a.seed }
+        }
+    };
+    let mut negatives: Vec<String> = a.negative.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
+    if !negatives.iter().any(|n| n == "unclassified") {
+        negatives.push("unclassified".into());
+    }
+    let cfg = EvaluateConfig {
+        pipelines: a.pipeline.pipelines(ds.is_video(), series_dim(&ds)?)?,
+        classifiers: presets::expand(&a.classifier, presets::CLASSIFIERS),
+        split,
+        negatives,
+        rejection_k: a.reject_k,
+    };
+    let bar = progress::bar(ds.samples.len(), "features", a.quiet);
+    let report = evaluate(&ds, &cfg, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    if let Some(dir) = &a.report {
+        super::report::write(dir, &report, &cfg)?;
+        eprintln!("report: {}", dir.join("index.html").display());
+    }
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print_text(&report);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The accuracy table, then the best result's per-class metrics and confusion matrix.
+pub fn print_text(r: &EvalReport) {
+    println!("dataset: {}", r.dataset);
+    println!("split:   {} ({} fold(s))", r.split, r.folds);
+    if !r.negative_classes.is_empty() {
+        println!("negatives (should be rejected): {}", r.negative_classes.join(", "));
+    }
+    println!();
+    println!(
+        "{:<13} {:<16} {:>8} {:>10} {:>9} {:>9} {:>11} {:>11}",
+        "features", "classifier", "accuracy", "with-rej", "false-rej", "neg-rej", "recog ms", "p95 ms"
+    );
+    for x in &r.results {
+        if let Some(e) = &x.error {
+            println!("{:<13} {:<16} failed: {e}", x.features, x.classifier);
+            continue;
+        }
+        let neg = x.negatives_rejected.map_or("-".to_string(), |v| format!("{:.1}%", 100.0 * v));
+        println!(
+            "{:<13} {:<16} {:>7.1}% {:>9.1}% {:>8.1}% {:>9} {:>11.3} {:>11.3}",
+            x.features,
+            x.classifier,
+            100.0 * x.accuracy,
+            100.0 * x.accuracy_with_rejection,
+            100.0 * x.false_rejection_rate,
+            neg,
+            x.timing.recognition_ms_median,
+            x.timing.recognition_ms_p95
+        );
+    }
+    let Some(best) = r.results.iter().filter(|x| x.error.is_none()).max_by(|a, b| a.accuracy.total_cmp(&b.accuracy))
+    else {
+        return;
+    };
+    println!();
+    println!(
+        "best: {} + {} ({:.1}%); decode {:.1} ms, features {:.2} ms, classify {:.3} ms per gesture (medians)",
+        best.features,
+        best.classifier,
+        100.0 * best.accuracy,
+        best.timing.decode_ms_median,
+        best.timing.feature_ms_median,
+        best.timing.classify_ms_median
+    );
+    println!("{:<16} {:>9} {:>7} {:>7} {:>8}", "class", "precision", "recall", "f1", "support");
+    for m in &best.per_class {
+        println!("{:<16} {:>9.3} {:>7.3} {:>7.3} {:>8}", m.class, m.precision, m.recall, m.f1, m.support);
+    }
+    println!();
+    println!("confusion (rows: truth, columns: prediction):");
+    let w = best.labels.iter().map(|l| l.len()).max().unwrap_or(4).clamp(4, 12);
+    print!("{:<w$}", "");
+    for l in &best.labels {
+        print!(" {:>w$}", truncate(l, w));
+    }
+    println!();
+    for (l, row) in best.labels.iter().zip(&best.confusion) {
+        print!("{:<w$}", truncate(l, w));
+        for c in row {
+            print!(" {c:>w$}");
+        }
+        println!();
+    }
+}
+
+fn truncate(s: &str, w: usize) -> String {
+    s.chars().take(w).collect()
+}

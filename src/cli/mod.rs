@@ -1,0 +1,10 @@
+//! The subcommands: each file parses its arguments, calls the library and prints.
+
+pub mod bench;
+pub mod evaluate;
+pub mod features;
+pub mod options;
+pub mod progress;
+pub mod recognize;
+pub mod train;
+pub mod report;

@@ -1,0 +1,144 @@
+//! Options shared by several subcommands: the feature pipeline and its parameters.
+
+use clap::{Args, ValueEnum};
+use mudra::features::{FeatureConfig, FilterConfig, FilterShape};
+use mudra::pipeline::PipelineConfig;
+use mudra::preprocess::{BackgroundMode, PreprocessConfig};
+use mudra::presets;
+
+/// Background subtraction choices.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum Background {
+    /// Use frames as they are.
+    None,
+    /// Subtract the per-pixel median of the sampled frames (dark, static backgrounds).
+    Median,
+}
+
+/// Fourier filter pass choices.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum Pass {
+    Low,
+    High,
+    Notch,
+}
+
+/// Fourier filter shapes.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum Shape {
+    Gaussian,
+    Ideal,
+    Butterworth,
+}
+
+/// How a gesture becomes a feature sequence.
+#[derive(Args, Debug, Clone)]
+pub struct FeatureArgs {
+    /// Feature stage(s), comma-separated, or `all`. Video: orientation, orientation36, fourier,
+    /// fourier36. Series: raw, znorm, path, path-motion, chain. Default: orientation,fourier for
+    /// video, path for 2-D series, raw otherwise.
+    #[arg(long, value_name = "NAMES")]
+    pub features: Option<String>,
+    /// Frames kept per gesture, equally spaced in time (round(i(F-1)/(N-1))).
+    #[arg(long, default_value_t = 30, value_name = "N")]
+    pub frames: usize,
+    /// Frame width after resizing.
+    #[arg(long, default_value_t = 150)]
+    pub width: usize,
+    /// Frame height after resizing.
+    #[arg(long, default_value_t = 140)]
+    pub height: usize,
+    /// Background subtraction.
+    #[arg(long, value_enum, default_value_t = Background::None)]
+    pub background: Background,
+    /// Override the histogram's number of bins (18 or 36 are usual).
+    #[arg(long)]
+    pub bins: Option<usize>,
+    /// Override the gradient-magnitude threshold a pixel must exceed to vote (default 10).
+    #[arg(long)]
+    pub threshold: Option<f64>,
+    /// Fourier filter: low-pass, high-pass or notch.
+    #[arg(long, value_enum)]
+    pub filter: Option<Pass>,
+    /// Fourier filter shape (low and high pass).
+    #[arg(long, value_enum)]
+    pub shape: Option<Shape>,
+    /// Fourier cutoff D0 in samples of the zero-padded DFT grid (default 35).
+    #[arg(long)]
+    pub cutoff: Option<f64>,
+    /// Butterworth order.
+    #[arg(long, default_value_t = 2)]
+    pub order: u32,
+    /// Notch centre as `u,v` (repeatable); its mirror (-u,-v) is rejected too.
+    #[arg(long = "notch", value_name = "U,V", value_parser = parse_uv)]
+    pub notches: Vec<[i64; 2]>,
+    /// Notch disc radius.
+    #[arg(long, default_value_t = 3.0)]
+    pub notch_radius: f64,
+}
+
+fn parse_uv(s: &str) -> Result<[i64; 2], String> {
+    let (u, v) = s.split_once(',').ok_or("give the notch centre as U,V, e.g. 10,0")?;
+    Ok([u.trim().parse().map_err(|e| format!("{e}"))?, v.trim().parse().map_err(|e| format!("{e}"))?])
+}
+
+impl FeatureArgs {
+    /// The pipelines these options describe; `video` selects the video or the series names, and
+    /// `series_dim` (the width of a series' vectors, when known) picks the series default.
+    pub fn pipelines(&self, video: bool, series_dim: Option<usize>) -> mudra::Result<Vec<PipelineConfig>> {
+        let default = if video {
+            "orientation,fourier"
+        } else if series_dim == Some(2) {
+            "path"
+        } else {
+            "raw"
+        };
+        let names = self.features.as_deref().unwrap_or(default);
+        let table = if video { presets::VIDEO_FEATURES } else { presets::SERIES_FEATURES };
+        let preprocess = PreprocessConfig {
+            frames: self.frames,
+            width: self.width,
+            height: self.height,
+            background: match self.background {
+                Background::None => BackgroundMode::None,
+                Background::Median => BackgroundMode::Median,
+            },
+        };
+        presets::expand(names, table)
+            .iter()
+            .map(|n| {
+                Ok(if video {
+                    PipelineConfig::Video { preprocess: preprocess.clone(), features: self.tune(presets::video_feature(n)?) }
+                } else {
+                    PipelineConfig::Series { features: presets::series_feature(n)? }
+                })
+            })
+            .collect()
+    }
+
+    fn tune(&self, mut f: FeatureConfig) -> FeatureConfig {
+        match &mut f {
+            FeatureConfig::Orientation(c) => {
+                c.bins = self.bins.unwrap_or(c.bins);
+                c.threshold = self.threshold.unwrap_or(c.threshold);
+            }
+            FeatureConfig::Fourier(c) => {
+                c.bins = self.bins.unwrap_or(c.bins);
+                c.threshold = self.threshold.unwrap_or(c.threshold);
+                let shape = match self.shape {
+                    None | Some(Shape::Gaussian) => FilterShape::Gaussian,
+                    Some(Shape::Ideal) => FilterShape::Ideal,
+                    Some(Shape::Butterworth) => FilterShape::Butterworth { order: self.order },
+                };
+                let cutoff = self.cutoff.unwrap_or(35.0);
+                c.filter = match self.filter {
+                    None if self.shape.is_none() && self.cutoff.is_none() => c.filter.clone(),
+                    None | Some(Pass::Low) => FilterConfig::Low { shape, cutoff },
+                    Some(Pass::High) => FilterConfig::High { shape, cutoff },
+                    Some(Pass::Notch) => FilterConfig::Notch { centres: self.notches.clone(), radius: self.notch_radius },
+                };
+            }
+        }
+        f
+    }
+}

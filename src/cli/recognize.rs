@@ -1,0 +1,71 @@
+//! `mudra recognize MODEL INPUT`: the label, every class's score and the time taken.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Args;
+use mudra::model::Model;
+
+#[derive(Args, Debug)]
+pub struct RecognizeArgs {
+    /// A model written by `mudra train`.
+    pub model: PathBuf,
+    /// A video file, frame folder, URL or camera (e.g. `v4l2:/dev/video0`), or a series text file
+    /// for a series model.
+    pub input: String,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(a: &RecognizeArgs) -> anyhow::Result<ExitCode> {
+    let model = Model::load(&a.model)?;
+    let r = model.recognize(&a.input)?;
+    if a.json {
+        let scores: serde_json::Map<String, serde_json::Value> =
+            model.classes.iter().zip(&r.prediction.scores).map(|(c, s)| (c.clone(), json_number(*s))).collect();
+        let out = serde_json::json!({
+            "input": a.input,
+            "label": r.label,
+            "best": model.classes[r.prediction.best],
+            "score_kind": r.prediction.kind,
+            "scores": scores,
+            "threshold": r.prediction.threshold,
+            "features": model.pipeline.name(),
+            "decode_ms": r.decode_ms,
+            "feature_ms": r.feature_ms,
+            "classify_ms": r.classify_ms,
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        match &r.label {
+            Some(l) => println!("{l}"),
+            None => println!(
+                "unknown gesture (nearest: {}, score {:.4} beyond its threshold {:.4})",
+                model.classes[r.prediction.best],
+                r.prediction.scores[r.prediction.best],
+                r.prediction.threshold.unwrap_or(f64::NAN)
+            ),
+        }
+        let better = if r.prediction.kind.lower_is_better() { "lower is better" } else { "higher is better" };
+        println!("scores ({:?}, {better}):", r.prediction.kind);
+        let mut order: Vec<usize> = (0..model.classes.len()).collect();
+        order.sort_by(|&x, &y| {
+            let (a, b) = (r.prediction.scores[x], r.prediction.scores[y]);
+            if r.prediction.kind.lower_is_better() { a.total_cmp(&b) } else { b.total_cmp(&a) }
+        });
+        for c in order {
+            println!("  {:<16} {:.6}", model.classes[c], r.prediction.scores[c]);
+        }
+        println!(
+            "time: decode {:.1} ms, features {:.2} ms, classify {:.3} ms",
+            r.decode_ms, r.feature_ms, r.classify_ms
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// JSON has no infinities: an impossible class scores null.
+fn json_number(v: f64) -> serde_json::Value {
+    serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, serde_json::Value::Number)
+}

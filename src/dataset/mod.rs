@@ -1,0 +1,230 @@
+//! Gesture datasets: a folder with one sub-folder per class, each sample a video file, a folder of
+//! numbered image files, or a text file of vectors (series data); or a UEA/UCR `NAME_TRAIN.ts` /
+//! `NAME_TEST.ts` pair. A root holding `train/` and `test/` class folders carries its own split.
+
+pub mod split;
+
+use std::path::{Path, PathBuf};
+
+use crate::sequence::Sequence;
+use crate::util::natural_cmp;
+use crate::{Error, Result};
+
+pub use split::{Fold, SplitSpec};
+
+/// File extensions read as videos (through ffmpeg).
+pub const VIDEO_EXTENSIONS: &[&str] =
+    &["mp4", "avi", "mov", "mkv", "webm", "mpg", "mpeg", "m4v", "wmv", "flv", "ogv", "3gp", "y4m"];
+/// File extensions read as image frames inside a frame folder.
+pub const IMAGE_EXTENSIONS: &[&str] = &["png", "jpg", "jpeg", "bmp", "pgm", "ppm", "pnm"];
+/// File extensions read as text series (one vector a line).
+pub const SERIES_EXTENSIONS: &[&str] = &["txt", "csv"];
+
+/// Where a sample's data is.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SampleData {
+    /// A video file, decoded by ffmpeg.
+    Video(PathBuf),
+    /// A folder of numbered image files, one frame each.
+    Frames(PathBuf),
+    /// A text file with one vector a line.
+    SeriesFile(PathBuf),
+    /// A series already in memory (from a `.ts` file).
+    Series(Sequence),
+}
+
+impl SampleData {
+    /// True for samples that go through the video pipeline (decoding, preprocessing, frame features).
+    pub fn is_video(&self) -> bool {
+        matches!(self, SampleData::Video(_) | SampleData::Frames(_))
+    }
+
+    /// The path of a file-backed sample.
+    pub fn path(&self) -> Option<&Path> {
+        match self {
+            SampleData::Video(p) | SampleData::Frames(p) | SampleData::SeriesFile(p) => Some(p),
+            SampleData::Series(_) => None,
+        }
+    }
+}
+
+/// One labelled gesture.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sample {
+    /// A readable name, e.g. `ABOVE/3.mp4` or `GunPoint_TEST.ts:17`.
+    pub name: String,
+    /// Index into the dataset's classes.
+    pub class: usize,
+    pub data: SampleData,
+}
+
+/// A set of labelled samples.
+#[derive(Clone, Debug)]
+pub struct Dataset {
+    /// Where it was read from (a description for reports).
+    pub root: PathBuf,
+    /// Class names, sorted naturally.
+    pub classes: Vec<String>,
+    pub samples: Vec<Sample>,
+    /// The dataset's own split, when it has one (`train/` + `test/` folders, or `.ts` TRAIN/TEST):
+    /// `true` marks a test sample.
+    pub given_test: Option<Vec<bool>>,
+}
+
+impl Dataset {
+    /// Reads a dataset folder (see the module documentation for the layouts understood).
+    pub fn open(root: &Path) -> Result<Dataset> {
+        if !root.exists() {
+            return Err(Error::input(root, "dataset folder not found"));
+        }
+        if !root.is_dir() {
+            return Err(Error::input(root, "is not a folder: a dataset is a folder with one sub-folder per class"));
+        }
+        if let Some(ds) = Self::open_ts_pair(root)? {
+            return Ok(ds);
+        }
+        let (train, test) = (root.join("train"), root.join("test"));
+        if train.is_dir() && test.is_dir() {
+            let a = Self::scan_classes(&train)?;
+            let b = Self::scan_classes(&test)?;
+            return Ok(Self::join(root, a, b));
+        }
+        Self::scan_classes(root)
+    }
+
+    /// A dataset made of a training folder and a separate test folder (classes matched by name),
+    /// carrying that split.
+    pub fn open_pair(train: &Path, test: &Path) -> Result<Dataset> {
+        let a = Self::open(train)?;
+        let b = Self::open(test)?;
+        let root = PathBuf::from(format!("{} + {}", train.display(), test.display()));
+        Ok(Self::join(&root, a, b))
+    }
+
+    fn join(root: &Path, a: Dataset, b: Dataset) -> Dataset {
+        let mut classes: Vec<String> = a.classes.iter().chain(&b.classes).cloned().collect();
+        classes.sort_by(|x, y| natural_cmp(x, y));
+        classes.dedup();
+        let index = |name: &str| classes.iter().position(|c| c == name).expect("class present");
+        let mut samples = Vec::new();
+        let mut given = Vec::new();
+        for (ds, is_test) in [(&a, false), (&b, true)] {
+            for s in &ds.samples {
+                let mut s = s.clone();
+                s.class = index(&ds.classes[s.class]);
+                samples.push(s);
+                given.push(is_test);
+            }
+        }
+        Dataset { root: root.to_path_buf(), classes, samples, given_test: Some(given) }
+    }
+
+    fn open_ts_pair(root: &Path) -> Result<Option<Dataset>> {
+        let _ = root;
+        Ok(None)
+    }
+
+    /// Scans `root/<class>/<sample>` folders.
+    fn scan_classes(root: &Path) -> Result<Dataset> {
+        let mut class_dirs: Vec<(String, PathBuf)> = read_dir_sorted(root)?
+            .into_iter()
+            .filter(|p| p.is_dir())
+            .map(|p| (file_name(&p), p))
+            .filter(|(n, _)| !n.starts_with('.'))
+            .collect();
+        class_dirs.sort_by(|a, b| natural_cmp(&a.0, &b.0));
+        if class_dirs.is_empty() {
+            return Err(Error::input(
+                root,
+                "no class folders: a dataset is a folder with one sub-folder per class, each holding videos, frame folders or series files",
+            ));
+        }
+        let mut classes = Vec::new();
+        let mut samples = Vec::new();
+        for (ci, (name, dir)) in class_dirs.iter().enumerate() {
+            let before = samples.len();
+            for p in read_dir_sorted(dir)? {
+                let fname = file_name(&p);
+                if fname.starts_with('.') {
+                    continue;
+                }
+                let data = if p.is_dir() {
+                    SampleData::Frames(p.clone())
+                } else {
+                    match extension(&p).as_str() {
+                        e if VIDEO_EXTENSIONS.contains(&e) => SampleData::Video(p.clone()),
+                        e if SERIES_EXTENSIONS.contains(&e) => SampleData::SeriesFile(p.clone()),
+                        _ => continue,
+                    }
+                };
+                samples.push(Sample { name: format!("{name}/{fname}"), class: ci, data });
+            }
+            if samples.len() == before {
+                return Err(Error::input(
+                    dir,
+                    "class folder holds no samples (video files, frame folders or .txt/.csv series)",
+                ));
+            }
+            classes.push(name.clone());
+        }
+        let kinds = samples.iter().map(|s| s.data.is_video()).collect::<std::collections::BTreeSet<_>>();
+        if kinds.len() > 1 {
+            return Err(Error::input(
+                root,
+                "mixes videos or frame folders with series files: keep one kind of sample per dataset",
+            ));
+        }
+        Ok(Dataset { root: root.to_path_buf(), classes, samples, given_test: None })
+    }
+
+    /// True when the samples go through the video pipeline.
+    pub fn is_video(&self) -> bool {
+        self.samples.first().is_some_and(|s| s.data.is_video())
+    }
+
+    /// Number of samples of each class.
+    pub fn counts(&self) -> Vec<usize> {
+        let mut c = vec![0; self.classes.len()];
+        for s in &self.samples {
+            c[s.class] += 1;
+        }
+        c
+    }
+
+    /// Index of the class called `name`.
+    pub fn class_index(&self, name: &str) -> Option<usize> {
+        self.classes.iter().position(|c| c == name)
+    }
+
+    /// One line describing the dataset, for reports.
+    pub fn describe(&self) -> String {
+        let counts = self.counts();
+        let per: Vec<String> = self.classes.iter().zip(&counts).map(|(c, n)| format!("{c} {n}")).collect();
+        format!(
+            "{}: {} samples in {} classes ({}){}",
+            self.root.display(),
+            self.samples.len(),
+            self.classes.len(),
+            per.join(", "),
+            if self.given_test.is_some() { ", with its own train/test split" } else { "" }
+        )
+    }
+}
+
+fn read_dir_sorted(dir: &Path) -> Result<Vec<PathBuf>> {
+    let rd = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
+    let mut v = Vec::new();
+    for e in rd {
+        v.push(e.map_err(|e| Error::io(dir, e))?.path());
+    }
+    v.sort_by(|a, b| natural_cmp(&file_name(a), &file_name(b)));
+    Ok(v)
+}
+
+fn file_name(p: &Path) -> String {
+    p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
+}
+
+fn extension(p: &Path) -> String {
+    p.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default()
+}

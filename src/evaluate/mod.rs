@@ -1,0 +1,309 @@
+//! Evaluation: every feature stage x every classifier on a dataset's folds, with accuracy (with
+//! and without rejection), per-class precision / recall / F1, the confusion matrix, rejection of
+//! negatives, and recognition time per gesture split into decoding, features and classification.
+//!
+//! Each sample is decoded once and its features computed for every feature stage (in parallel
+//! over samples); then every classifier is trained and tested on every fold (in parallel over
+//! feature x classifier).
+
+pub mod metrics;
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::classify::{Classifier, Labelled, Prediction};
+use crate::dataset::{Dataset, SplitSpec};
+use crate::pipeline::{Extracted, PipelineConfig, extract_all};
+use crate::presets;
+use crate::series::SeriesFeature;
+use crate::{Error, Result};
+
+pub use metrics::{ClassMetrics, Confusion, quantile};
+
+/// What to evaluate.
+#[derive(Clone, Debug)]
+pub struct EvaluateConfig {
+    /// The feature pipelines to compare.
+    pub pipelines: Vec<PipelineConfig>,
+    /// Classifier names (see [`presets::CLASSIFIERS`]).
+    pub classifiers: Vec<String>,
+    pub split: SplitSpec,
+    /// Classes whose samples are negatives: never trained, expected to be rejected.
+    pub negatives: Vec<String>,
+    /// Rejection coefficient k used for "accuracy with rejection".
+    pub rejection_k: f64,
+}
+
+/// Medians and 95th percentiles of the per-gesture costs, in milliseconds.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Timing {
+    pub decode_ms_median: f64,
+    pub decode_ms_p95: f64,
+    pub feature_ms_median: f64,
+    pub feature_ms_p95: f64,
+    pub classify_ms_median: f64,
+    pub classify_ms_p95: f64,
+    /// Features plus classification: the recognition time per gesture beyond decoding.
+    pub recognition_ms_median: f64,
+    pub recognition_ms_p95: f64,
+    /// Training time per fold (all classes), median.
+    pub train_ms_median: f64,
+}
+
+/// One feature stage x classifier.
+#[derive(Clone, Debug, Serialize)]
+pub struct EvalResult {
+    pub features: String,
+    pub classifier: String,
+    /// Share of positive test gestures whose best class is right (no rejection).
+    pub accuracy: f64,
+    /// The same when rejected gestures count as wrong.
+    pub accuracy_with_rejection: f64,
+    /// Class labels of the confusion matrices (rows: truth, columns: prediction).
+    pub labels: Vec<String>,
+    /// Without rejection.
+    pub confusion: Vec<Vec<usize>>,
+    /// With rejection: one extra last column, "unknown".
+    pub confusion_with_rejection: Vec<Vec<usize>>,
+    /// Precision, recall, F1 and support per class, without rejection.
+    pub per_class: Vec<ClassMetrics>,
+    /// Share of true gestures wrongly rejected.
+    pub false_rejection_rate: f64,
+    /// Number of negative test samples, and the share of them rejected.
+    pub negatives: usize,
+    pub negatives_rejected: Option<f64>,
+    pub timing: Timing,
+    /// Recognition time (features + classification) of every test gesture, in test order, ms.
+    pub test_times_ms: Vec<f64>,
+    /// The first test gesture's prediction (every class's score), for the report's distance bars.
+    pub example: Option<(String, Prediction)>,
+    /// Set when this classifier could not be trained or run on these features.
+    pub error: Option<String>,
+}
+
+/// The whole evaluation.
+#[derive(Clone, Debug, Serialize)]
+pub struct EvalReport {
+    pub dataset: String,
+    pub split: String,
+    pub folds: usize,
+    /// Trained classes.
+    pub classes: Vec<String>,
+    /// Negative classes (rejected when recognised as anything).
+    pub negative_classes: Vec<String>,
+    pub results: Vec<EvalResult>,
+    /// Per feature stage, the mean feature vector of every class (frame means averaged over the
+    /// class's samples), for the report's polar plots.
+    pub class_means: Vec<(String, Vec<(String, Vec<f64>)>)>,
+}
+
+/// The alphabet size when a series feature produces symbols (the HMM then skips quantisation).
+fn symbols_of(p: &PipelineConfig) -> Option<usize> {
+    match p {
+        PipelineConfig::Series { features: SeriesFeature::ChainCode { directions, .. } } => Some(*directions),
+        _ => None,
+    }
+}
+
+/// Runs the evaluation. `on_sample` is called once per sample extracted (for progress bars).
+pub fn evaluate(ds: &Dataset, cfg: &EvaluateConfig, on_sample: &(dyn Fn() + Sync)) -> Result<EvalReport> {
+    if cfg.pipelines.is_empty() || cfg.classifiers.is_empty() {
+        return Err(Error::config("nothing to evaluate: give at least one feature stage and one classifier"));
+    }
+    for p in &cfg.pipelines {
+        p.validate()?;
+    }
+    // Decode each sample once, all feature stages at a time; the first failure names its file.
+    let extracted: Vec<Vec<Extracted>> = ds
+        .samples
+        .par_iter()
+        .map(|s| {
+            let r = extract_all(&cfg.pipelines, &s.data).map_err(|e| match e {
+                e @ (Error::Input { .. } | Error::Io { .. } | Error::Ffmpeg(_)) => e,
+                other => Error::data(format!("{}: {other}", s.name)),
+            });
+            on_sample();
+            r
+        })
+        .collect::<Result<_>>()?;
+    evaluate_extracted(ds, &extracted, cfg)
+}
+
+/// Runs the evaluation on sequences already extracted: `extracted[sample][pipeline]`, one entry
+/// per dataset sample and per `cfg.pipelines` (the demo renders its videos in memory and comes
+/// here directly).
+pub fn evaluate_extracted(ds: &Dataset, extracted: &[Vec<Extracted>], cfg: &EvaluateConfig) -> Result<EvalReport> {
+    if extracted.len() != ds.samples.len() || extracted.iter().any(|e| e.len() != cfg.pipelines.len()) {
+        return Err(Error::data("evaluate: one extracted sequence per sample and feature stage is needed"));
+    }
+    let negatives = negative_indices(ds, cfg)?;
+    let folds = cfg.split.folds(ds, &negatives)?;
+    // Positive classes keep their order; `to_pos` maps a dataset class to its trained index.
+    let to_pos: Vec<Option<usize>> = {
+        let mut next = 0;
+        (0..ds.classes.len())
+            .map(|c| {
+                (!negatives.contains(&c)).then(|| {
+                    next += 1;
+                    next - 1
+                })
+            })
+            .collect()
+    };
+    let classes: Vec<String> =
+        ds.classes.iter().enumerate().filter(|(c, _)| to_pos[*c].is_some()).map(|(_, n)| n.clone()).collect();
+
+    let jobs: Vec<(usize, &String)> =
+        (0..cfg.pipelines.len()).flat_map(|p| cfg.classifiers.iter().map(move |c| (p, c))).collect();
+    let results = jobs
+        .par_iter()
+        .map(|&(p, name)| {
+            let spec = presets::classifier(name, symbols_of(&cfg.pipelines[p]))?.with_rejection(Some(cfg.rejection_k));
+            spec.validate()?;
+            Ok(run_one(ds, &folds, extracted, p, &cfg.pipelines[p].name(), name, &spec, &classes, &to_pos))
+        })
+        .collect::<Result<Vec<_>>>()?;
+
+    let class_means = cfg
+        .pipelines
+        .iter()
+        .enumerate()
+        .map(|(p, pipe)| {
+            let means = classes
+                .iter()
+                .enumerate()
+                .map(|(ci, name)| {
+                    let rows: Vec<Vec<f64>> = ds
+                        .samples
+                        .iter()
+                        .zip(&extracted)
+                        .filter(|(s, _)| to_pos[s.class] == Some(ci))
+                        .map(|(_, e)| e[p].sequence.mean())
+                        .collect();
+                    let dim = rows.first().map_or(0, Vec::len);
+                    let mut m = vec![0.0; dim];
+                    for r in &rows {
+                        m.iter_mut().zip(r).for_each(|(a, b)| *a += b / rows.len() as f64);
+                    }
+                    (name.clone(), m)
+                })
+                .collect();
+            (pipe.name(), means)
+        })
+        .collect();
+
+    Ok(EvalReport {
+        dataset: ds.describe(),
+        split: cfg.split.describe(),
+        folds: folds.len(),
+        classes,
+        negative_classes: negatives.iter().map(|&c| ds.classes[c].clone()).collect(),
+        results,
+        class_means,
+    })
+}
+
+
+/// Dataset class indices of the configured negative classes.
+fn negative_indices(ds: &Dataset, cfg: &EvaluateConfig) -> Result<Vec<usize>> {
+    let mut negatives = Vec::new();
+    for n in &cfg.negatives {
+        match ds.class_index(n) {
+            Some(i) => negatives.push(i),
+            None if n == "unclassified" => {}
+            None => return Err(Error::data(format!("--negative '{n}' is not a class of {}", ds.root.display()))),
+        }
+    }
+    Ok(negatives)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_one(
+    ds: &Dataset,
+    folds: &[crate::dataset::Fold],
+    extracted: &[Vec<Extracted>],
+    p: usize,
+    features: &str,
+    classifier: &str,
+    spec: &crate::classify::ClassifierSpec,
+    classes: &[String],
+    to_pos: &[Option<usize>],
+) -> EvalResult {
+    let mut plain = Confusion::new(classes);
+    let mut with_rej = Confusion::new(classes);
+    let (mut negatives, mut negatives_rejected) = (0usize, 0usize);
+    let (mut decode, mut feature, mut classify, mut recog, mut train) = (vec![], vec![], vec![], vec![], vec![]);
+    let mut example = None;
+    let mut error = None;
+    'folds: for fold in folds {
+        let sequences: Vec<_> = fold.train.iter().map(|&i| extracted[i][p].sequence.clone()).collect();
+        let labels: Vec<usize> = fold.train.iter().map(|&i| to_pos[ds.samples[i].class].expect("positive")).collect();
+        let t = std::time::Instant::now();
+        let model = match spec.fit(&Labelled { classes, sequences: &sequences, labels: &labels }) {
+            Ok(m) => m,
+            Err(e) => {
+                error = Some(e.to_string());
+                break 'folds;
+            }
+        };
+        train.push(t.elapsed().as_secs_f64() * 1e3);
+        for &i in &fold.test {
+            let e = &extracted[i][p];
+            let t = std::time::Instant::now();
+            let pred = match model.predict(&e.sequence) {
+                Ok(pr) => pr,
+                Err(err) => {
+                    error = Some(format!("{}: {err}", ds.samples[i].name));
+                    break 'folds;
+                }
+            };
+            let c_ms = t.elapsed().as_secs_f64() * 1e3;
+            decode.push(e.decode_ms);
+            feature.push(e.feature_ms);
+            classify.push(c_ms);
+            recog.push(e.feature_ms + c_ms);
+            if example.is_none() {
+                example = Some((ds.samples[i].name.clone(), pred.clone()));
+            }
+            match to_pos[ds.samples[i].class] {
+                Some(truth) => {
+                    plain.add(truth, Some(pred.best));
+                    with_rej.add(truth, pred.label);
+                }
+                None => {
+                    negatives += 1;
+                    negatives_rejected += usize::from(pred.label.is_none());
+                }
+            }
+        }
+    }
+    let positives = plain.total().max(1) as f64;
+    let n = classes.len();
+    EvalResult {
+        features: features.to_string(),
+        classifier: classifier.to_string(),
+        accuracy: plain.accuracy(),
+        accuracy_with_rejection: with_rej.accuracy(),
+        labels: classes.to_vec(),
+        confusion: plain.counts.iter().map(|r| r[..n].to_vec()).collect(),
+        confusion_with_rejection: with_rej.counts.clone(),
+        per_class: plain.per_class(),
+        false_rejection_rate: with_rej.rejected() as f64 / positives,
+        negatives,
+        negatives_rejected: (negatives > 0).then(|| negatives_rejected as f64 / negatives as f64),
+        timing: Timing {
+            decode_ms_median: quantile(&decode, 0.5),
+            decode_ms_p95: quantile(&decode, 0.95),
+            feature_ms_median: quantile(&feature, 0.5),
+            feature_ms_p95: quantile(&feature, 0.95),
+            classify_ms_median: quantile(&classify, 0.5),
+            classify_ms_p95: quantile(&classify, 0.95),
+            recognition_ms_median: quantile(&recog, 0.5),
+            recognition_ms_p95: quantile(&recog, 0.95),
+            train_ms_median: quantile(&train, 0.5),
+        },
+        test_times_ms: recog,
+        example,
+        error,
+    }
+}

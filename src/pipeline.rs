@@ -1,0 +1,163 @@
+//! From a sample to the [`Sequence`] a classifier reads: source -> preprocess -> features,
+//! configured once and stored in the model file, so that recognising with a model reproduces its
+//! training pipeline exactly.
+
+use std::path::Path;
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use crate::dataset::SampleData;
+use crate::dataset::timeseries::read_text_series;
+use crate::features::FeatureConfig;
+use crate::frame::GrayFrame;
+use crate::preprocess::{PreprocessConfig, load_clip};
+use crate::sequence::Sequence;
+use crate::series::SeriesFeature;
+use crate::source::Input;
+use crate::{Error, Result};
+
+/// How a gesture becomes a sequence of feature vectors.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "input", rename_all = "snake_case")]
+pub enum PipelineConfig {
+    /// Videos and frame folders: decode, resample to N frames, resize, optionally subtract the
+    /// background, then one feature vector per frame.
+    Video { preprocess: PreprocessConfig, features: FeatureConfig },
+    /// Series (gloves, accelerometers, fingertip paths): one vector per time step, transformed.
+    Series { features: SeriesFeature },
+}
+
+/// A sample's sequence and what it cost.
+#[derive(Clone, Debug)]
+pub struct Extracted {
+    pub sequence: Sequence,
+    /// Decoding, resampling, resizing and background subtraction (or reading a series file), ms.
+    pub decode_ms: f64,
+    /// The feature stage alone, ms.
+    pub feature_ms: f64,
+}
+
+impl PipelineConfig {
+    /// Checks every stage's parameters.
+    pub fn validate(&self) -> Result<()> {
+        match self {
+            PipelineConfig::Video { preprocess, features } => {
+                preprocess.validate()?;
+                features.validate()
+            }
+            PipelineConfig::Series { features } => features.validate(),
+        }
+    }
+
+    /// The feature stage's name (`orientation`, `fourier`, `path`, ...).
+    pub fn name(&self) -> String {
+        match self {
+            PipelineConfig::Video { features, .. } => features.name().to_string(),
+            PipelineConfig::Series { features } => features.name().to_string(),
+        }
+    }
+
+    /// True for the video pipeline.
+    pub fn is_video(&self) -> bool {
+        matches!(self, PipelineConfig::Video { .. })
+    }
+
+    /// Runs the pipeline on one dataset sample.
+    pub fn extract(&self, data: &SampleData) -> Result<Extracted> {
+        let mut v = extract_all(std::slice::from_ref(self), data)?;
+        Ok(v.remove(0))
+    }
+
+    /// Runs the pipeline on an input named on the command line: for the video pipeline anything
+    /// [`Input::parse`] understands (a file, a frame folder, a URL, a camera), for the series
+    /// pipeline a text file of vectors.
+    pub fn extract_input(&self, spec: &str) -> Result<Extracted> {
+        match self {
+            PipelineConfig::Video { .. } => self.extract_video(&Input::parse(spec)),
+            PipelineConfig::Series { .. } => self.extract(&SampleData::SeriesFile(spec.into())),
+        }
+    }
+
+    fn extract_video(&self, input: &Input) -> Result<Extracted> {
+        let PipelineConfig::Video { preprocess, features } = self else {
+            return Err(Error::config("this model reads series files, not video"));
+        };
+        let t = Instant::now();
+        let clip = load_clip(input, preprocess)?;
+        let decode_ms = ms(t);
+        let t = Instant::now();
+        let sequence = frame_features(features, &clip.frames)?;
+        Ok(Extracted { sequence, decode_ms, feature_ms: ms(t) })
+    }
+}
+
+/// One feature vector per frame. Frames must all have one size.
+pub fn frame_features(features: &FeatureConfig, frames: &[GrayFrame]) -> Result<Sequence> {
+    let first = frames.first().ok_or_else(|| Error::data("no frames to compute features of"))?;
+    let mut extractor = features.build(first.width, first.height)?;
+    let dim = extractor.dim();
+    let mut data = vec![0.0; dim * frames.len()];
+    for (f, out) in frames.iter().zip(data.chunks_exact_mut(dim)) {
+        extractor.extract(f, out)?;
+    }
+    Sequence::from_vec(dim, data)
+}
+
+/// Runs several pipelines on one sample, decoding it once for all video pipelines that share
+/// their preprocessing (evaluation compares features on the same decoded frames).
+pub fn extract_all(pipes: &[PipelineConfig], data: &SampleData) -> Result<Vec<Extracted>> {
+    let mut out: Vec<Option<Extracted>> = vec![None; pipes.len()];
+    match data {
+        SampleData::Video(p) | SampleData::Frames(p) => {
+            let input = if matches!(data, SampleData::Frames(_)) {
+                Input::Images(p.clone())
+            } else {
+                Input::File(p.clone())
+            };
+            for i in 0..pipes.len() {
+                if out[i].is_some() {
+                    continue;
+                }
+                let PipelineConfig::Video { preprocess, .. } = &pipes[i] else {
+                    return Err(Error::input(p, "is a video, but this pipeline reads series files"));
+                };
+                let t = Instant::now();
+                let clip = load_clip(&input, preprocess)?;
+                let decode_ms = ms(t);
+                for j in i..pipes.len() {
+                    if let PipelineConfig::Video { preprocess: pj, features } = &pipes[j]
+                        && pj == preprocess
+                    {
+                        let t = Instant::now();
+                        let sequence = frame_features(features, &clip.frames)?;
+                        out[j] = Some(Extracted { sequence, decode_ms, feature_ms: ms(t) });
+                    }
+                }
+            }
+        }
+        SampleData::SeriesFile(_) | SampleData::Series(_) => {
+            let t = Instant::now();
+            let raw = match data {
+                SampleData::SeriesFile(p) => read_text_series(p)?,
+                SampleData::Series(s) => s.clone(),
+                _ => unreachable!("matched above"),
+            };
+            let decode_ms = ms(t);
+            for (o, pipe) in out.iter_mut().zip(pipes) {
+                let PipelineConfig::Series { features } = pipe else {
+                    let name = data.path().map_or_else(|| "series".into(), Path::to_path_buf);
+                    return Err(Error::input(name, "is a series, but this pipeline reads video"));
+                };
+                let t = Instant::now();
+                let sequence = features.apply(&raw)?;
+                *o = Some(Extracted { sequence, decode_ms, feature_ms: ms(t) });
+            }
+        }
+    }
+    Ok(out.into_iter().map(|e| e.expect("every pipeline ran")).collect())
+}
+
+fn ms(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}

@@ -1,0 +1,132 @@
+//! Named configurations for the command line and the demo: `orientation`, `fourier`, `path`, ...
+//! for the feature stage, `bhattacharyya`, `nn-euclidean`, `hmm`, `dtw`, ... for the classifier.
+//! Every name maps to a full configuration that is written into the model file, so a preset is
+//! only a shorthand, never hidden state.
+
+use crate::classify::ClassifierSpec;
+use crate::classify::bhattacharyya::{BhattacharyyaConfig, BhattacharyyaVariant};
+use crate::classify::distance::Metric;
+use crate::classify::dtw::{Band, DtwConfig};
+use crate::classify::hmm::{HmmConfig, HmmDecision, Quantiser};
+use crate::classify::nearest::{NearestConfig, NearestTarget};
+use crate::decision::DEFAULT_REJECTION_K;
+use crate::features::{FeatureConfig, FilterConfig, FilterShape, FourierConfig, OrientationConfig};
+use crate::series::SeriesFeature;
+use crate::{Error, Result};
+
+/// Feature names for video data, with a one-line description each.
+pub const VIDEO_FEATURES: &[(&str, &str)] = &[
+    ("orientation", "System A: Sobel orientation histogram, 18 bins over [-90, 90) degrees"),
+    ("orientation36", "the orientation histogram with 36 bins"),
+    ("fourier", "System B: Gaussian low-pass (D0 = 35) FFT filter, then an 18-bin atan2 angle histogram"),
+    ("fourier36", "the Fourier angle histogram with 36 bins"),
+];
+
+/// Feature names for series data.
+pub const SERIES_FEATURES: &[(&str, &str)] = &[
+    ("raw", "the vectors as they are"),
+    ("znorm", "every channel z-normalised over time"),
+    ("path", "2-D path centred, scaled to unit size and resampled to 32 points by arc length"),
+    ("path-motion", "the normalised path plus direction and speed per point"),
+    ("chain", "8-direction chain codes of the resampled path (symbols for the HMM)"),
+];
+
+/// Classifier names, with a one-line description each.
+pub const CLASSIFIERS: &[(&str, &str)] = &[
+    ("bhattacharyya", "Bhattacharyya distance between Gaussian fits of the gestures, nearest gesture wins"),
+    ("bhattacharyya-a", "the same with System A's printed formula (mean term without the 1/8)"),
+    ("nn-euclidean", "nearest training gesture by the Euclidean distance of frame-mean features (System B)"),
+    ("nn-cityblock", "the same with the city-block distance"),
+    ("nn-minkowski", "the same with the Minkowski distance, p = 3"),
+    ("nn-chebyshev", "the same with the Chebyshev distance"),
+    ("mean-euclidean", "nearest class mean of frame-mean features, Euclidean"),
+    ("mean-cityblock", "nearest class mean, city-block"),
+    ("mean-chebyshev", "nearest class mean, Chebyshev"),
+    ("hmm", "LBG codebook of 16 symbols, one 5-state left-right discrete HMM per gesture, highest likelihood"),
+    ("hmm-viterbi", "the HMMs with System A's rule: Viterbi-path agreement with a training sample, at least 60%"),
+    ("dtw", "dynamic time warping 1-NN, multivariate, unconstrained"),
+    ("dtw-band", "DTW 1-NN with a Sakoe-Chiba band of 10% of the length"),
+    ("dtw-z", "DTW 1-NN on z-normalised sequences"),
+];
+
+/// The feature stage called `name` for video data.
+pub fn video_feature(name: &str) -> Result<FeatureConfig> {
+    let fourier = |bins| FourierConfig {
+        bins,
+        threshold: 10.0,
+        filter: FilterConfig::Low { shape: FilterShape::Gaussian, cutoff: 35.0 },
+    };
+    Ok(match name {
+        "orientation" => FeatureConfig::Orientation(OrientationConfig { bins: 18, threshold: 10.0 }),
+        "orientation36" => FeatureConfig::Orientation(OrientationConfig { bins: 36, threshold: 10.0 }),
+        "fourier" => FeatureConfig::Fourier(fourier(18)),
+        "fourier36" => FeatureConfig::Fourier(fourier(36)),
+        _ => return Err(unknown("video feature", name, VIDEO_FEATURES)),
+    })
+}
+
+/// The feature stage called `name` for series data.
+pub fn series_feature(name: &str) -> Result<SeriesFeature> {
+    Ok(match name {
+        "raw" => SeriesFeature::Raw,
+        "znorm" => SeriesFeature::ZNormalised,
+        "path" => SeriesFeature::Path { points: 32 },
+        "path-motion" => SeriesFeature::PathMotion { points: 32 },
+        "chain" => SeriesFeature::ChainCode { directions: 8, points: 32 },
+        _ => return Err(unknown("series feature", name, SERIES_FEATURES)),
+    })
+}
+
+/// The classifier called `name`. `symbols` is the alphabet size when the features are symbols
+/// already (chain codes): the HMMs then skip vector quantisation.
+pub fn classifier(name: &str, symbols: Option<usize>) -> Result<ClassifierSpec> {
+    let k = Some(DEFAULT_REJECTION_K);
+    let nn = |metric, target| ClassifierSpec::Nearest(NearestConfig { metric, target, rejection_k: k });
+    let hmm = |decision| {
+        let quantiser = match symbols {
+            Some(count) => Quantiser::Symbols { count },
+            None => Quantiser::Lbg { size: 16 },
+        };
+        ClassifierSpec::Hmm(HmmConfig { quantiser, decision, ..HmmConfig::default() })
+    };
+    let dtw = |band, znormalise| ClassifierSpec::Dtw(DtwConfig { band, znormalise, rejection_k: k });
+    Ok(match name {
+        "bhattacharyya" => ClassifierSpec::Bhattacharyya(BhattacharyyaConfig::default()),
+        "bhattacharyya-a" => ClassifierSpec::Bhattacharyya(BhattacharyyaConfig {
+            variant: BhattacharyyaVariant::SystemA,
+            ..BhattacharyyaConfig::default()
+        }),
+        "nn-euclidean" => nn(Metric::Euclidean, NearestTarget::Sample),
+        "nn-cityblock" => nn(Metric::CityBlock, NearestTarget::Sample),
+        "nn-minkowski" => nn(Metric::Minkowski { p: 3.0 }, NearestTarget::Sample),
+        "nn-chebyshev" => nn(Metric::Chebyshev, NearestTarget::Sample),
+        "mean-euclidean" => nn(Metric::Euclidean, NearestTarget::ClassMean),
+        "mean-cityblock" => nn(Metric::CityBlock, NearestTarget::ClassMean),
+        "mean-chebyshev" => nn(Metric::Chebyshev, NearestTarget::ClassMean),
+        "hmm" => hmm(HmmDecision::LogLikelihood),
+        "hmm-viterbi" => hmm(HmmDecision::ViterbiAgreement { min_share: 0.6 }),
+        "dtw" => dtw(None, false),
+        "dtw-band" => dtw(Some(Band::Fraction(0.1)), false),
+        "dtw-z" => dtw(None, true),
+        _ => return Err(unknown("classifier", name, CLASSIFIERS)),
+    })
+}
+
+/// Expands a comma-separated list of names, where `all` stands for every name in `table`.
+pub fn expand(list: &str, table: &[(&str, &str)]) -> Vec<String> {
+    let mut out = Vec::new();
+    for n in list.split(',').map(str::trim).filter(|n| !n.is_empty()) {
+        if n == "all" {
+            out.extend(table.iter().map(|(n, _)| n.to_string()));
+        } else {
+            out.push(n.to_string());
+        }
+    }
+    out.dedup();
+    out
+}
+
+fn unknown(what: &str, name: &str, table: &[(&str, &str)]) -> Error {
+    let names: Vec<&str> = table.iter().map(|(n, _)| *n).collect();
+    Error::config(format!("unknown {what} '{name}': choose one of {}", names.join(", ")))
+}
