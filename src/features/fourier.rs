@@ -1,11 +1,31 @@
 //! System B's Fourier-filtered angle histogram (see DESIGN.md, "Fourier path").
+//!
+//! Following the padded DFT filtering of Gonzalez & Woods: an M x N frame (rows x columns) is
+//! zero-padded at the bottom and right to P x Q = 2M x 2N, transformed, multiplied by a real
+//! transfer function H laid on the UNcentred DFT grid (frequency u > P/2 stands for u - P, v
+//! likewise), transformed back; the real part's top-left M x N is the filtered frame
+//! ([`FourierFilter`]). Its Sobel gradients then vote into an atan2 histogram over [-pi, pi)
+//! ([`FourierHistogram`]).
+//!
+//! Speed comes from the structure, not from approximation: the padded frame is real, so each of its
+//! M non-zero rows needs one real FFT of length Q giving N + 1 columns of the half spectrum (the
+//! other half is their conjugate mirror, and H is symmetric, so it stays so after filtering); the
+//! N + 1 columns take one complex FFT each way; only the M rows that survive the crop are inverted
+//! back to real. Plans, H (with the 1/(PQ) scale folded in) and every buffer are made in `new`.
 
+use std::sync::Arc;
+
+use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
+use rustfft::num_complex::Complex32;
+use rustfft::{Fft, FftPlanner};
 use serde::{Deserialize, Serialize};
 
 use crate::frame::GrayFrame;
 use crate::{Error, Result};
 
 use super::FrameFeature;
+use super::orientation::{AngleBins, AngleRange, check_bins, check_frame, check_threshold, normalise};
+use super::sobel::sobel_row_f32;
 
 /// The shape of a low- or high-pass transfer function.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -14,9 +34,30 @@ pub enum FilterShape {
     /// 1 inside D <= D0, 0 outside.
     Ideal,
     /// 1 / (1 + (D/D0)^(2n)).
-    Butterworth { order: u32 },
+    Butterworth {
+        /// The order n (at least 1).
+        order: u32,
+    },
     /// exp(-D^2 / (2 D0^2)).
     Gaussian,
+}
+
+impl FilterShape {
+    /// The low-pass value at distance `d` from the origin, cutoff `d0`.
+    fn low(self, d: f64, d0: f64) -> f64 {
+        match self {
+            FilterShape::Ideal => {
+                if d <= d0 {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+            // powf, not powi: the exponent 2n may exceed i32; inf gives 0, never NaN.
+            FilterShape::Butterworth { order } => 1.0 / (1.0 + (d / d0).powf(2.0 * order as f64)),
+            FilterShape::Gaussian => (-(d * d) / (2.0 * d0 * d0)).exp(),
+        }
+    }
 }
 
 /// The frequency-domain filter applied to the zero-padded frame.
@@ -24,17 +65,100 @@ pub enum FilterShape {
 #[serde(tag = "pass", rename_all = "snake_case")]
 pub enum FilterConfig {
     /// Keep frequencies within `cutoff` (D0, in DFT samples of the padded grid).
-    Low { shape: FilterShape, cutoff: f64 },
+    Low {
+        /// Ideal, Butterworth or Gaussian.
+        shape: FilterShape,
+        /// D0 > 0.
+        cutoff: f64,
+    },
     /// 1 - the low-pass of the same shape and cutoff.
-    High { shape: FilterShape, cutoff: f64 },
+    High {
+        /// Ideal, Butterworth or Gaussian.
+        shape: FilterShape,
+        /// D0 > 0.
+        cutoff: f64,
+    },
     /// Zero discs of `radius` around each (u, v) centre and its mirror (-u, -v).
-    Notch { centres: Vec<[i64; 2]>, radius: f64 },
+    Notch {
+        /// (u, v) = (row frequency, column frequency) on the padded grid; wrapped, so -3 and P-3
+        /// are the same.
+        centres: Vec<[i64; 2]>,
+        /// Disc radius > 0: a frequency at wrapped distance <= radius is removed.
+        radius: f64,
+    },
 }
 
 impl Default for FilterConfig {
     /// Gaussian low-pass, D0 = 35 (a quarter of 140, as the peer benchmark uses).
     fn default() -> Self {
         FilterConfig::Low { shape: FilterShape::Gaussian, cutoff: 35.0 }
+    }
+}
+
+impl FilterConfig {
+    /// Checks the parameters.
+    pub fn validate(&self) -> Result<()> {
+        match self {
+            FilterConfig::Low { shape, cutoff } | FilterConfig::High { shape, cutoff } => {
+                if !(cutoff.is_finite() && *cutoff > 0.0) {
+                    return Err(Error::config(format!(
+                        "fourier filter: cutoff is {cutoff}, it must be a finite distance > 0 in DFT samples (35 suits 150x140 frames)"
+                    )));
+                }
+                if let FilterShape::Butterworth { order: 0 } = shape {
+                    return Err(Error::config(
+                        "fourier filter: Butterworth order must be at least 1 (2 is usual)",
+                    ));
+                }
+            }
+            FilterConfig::Notch { centres, radius } => {
+                if centres.is_empty() {
+                    return Err(Error::config(
+                        "fourier filter: a notch filter needs at least one [u, v] centre",
+                    ));
+                }
+                if !(radius.is_finite() && *radius > 0.0) {
+                    return Err(Error::config(format!(
+                        "fourier filter: notch radius is {radius}, it must be a finite distance > 0 in DFT samples"
+                    )));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The transfer function H on the uncentred `p` x `q` grid, row-major (`h[u * q + v]`).
+    /// Symmetric: H(u, v) = H(-u, -v), so a real image stays real.
+    pub fn transfer(&self, p: usize, q: usize) -> Vec<f64> {
+        // Signed frequency of index i on an n-point grid.
+        let signed = |i: usize, n: usize| if i <= n / 2 { i as f64 } else { i as f64 - n as f64 };
+        // Distance between indices on an n-point ring.
+        let ring = |a: i64, b: i64, n: usize| {
+            let d = (a - b).rem_euclid(n as i64);
+            d.min(n as i64 - d) as f64
+        };
+        let mut h = vec![0.0; p * q];
+        for u in 0..p {
+            for v in 0..q {
+                let (fu, fv) = (signed(u, p), signed(v, q));
+                let d = (fu * fu + fv * fv).sqrt();
+                h[u * q + v] = match self {
+                    FilterConfig::Low { shape, cutoff } => shape.low(d, *cutoff),
+                    FilterConfig::High { shape, cutoff } => 1.0 - shape.low(d, *cutoff),
+                    FilterConfig::Notch { centres, radius } => {
+                        let hit = centres.iter().any(|&[cu, cv]| {
+                            [1, -1].iter().any(|&s| {
+                                let du = ring(u as i64, s * cu, p);
+                                let dv = ring(v as i64, s * cv, q);
+                                (du * du + dv * dv).sqrt() <= *radius
+                            })
+                        });
+                        if hit { 0.0 } else { 1.0 }
+                    }
+                };
+            }
+        }
+        h
     }
 }
 
@@ -58,24 +182,255 @@ impl Default for FourierConfig {
 impl FourierConfig {
     /// Checks the parameters.
     pub fn validate(&self) -> Result<()> {
-        if self.bins == 0 {
-            return Err(Error::config("fourier histogram: bins must be at least 1 (18 or 36 are usual)"));
+        check_bins("fourier histogram", self.bins)?;
+        check_threshold("fourier histogram", self.threshold)?;
+        self.filter.validate()
+    }
+}
+
+fn fft_error(e: impl std::fmt::Display) -> Error {
+    Error::data(format!("fourier filter: FFT failed: {e}"))
+}
+
+/// The padded-DFT filter for one frame size: `apply` gives the filtered M x N image.
+pub struct FourierFilter {
+    width: usize,
+    height: usize,
+    /// Padded height P = 2M: the length of every column transform.
+    p: usize,
+    r2c: Arc<dyn RealToComplex<f32>>,
+    c2r: Arc<dyn ComplexToReal<f32>>,
+    col_fwd: Arc<dyn Fft<f32>>,
+    col_inv: Arc<dyn Fft<f32>>,
+    /// H on the half spectrum, column-major like `cols` (`h[v * p + u]`), scaled by 1/(PQ).
+    h: Vec<f32>,
+    row_real: Vec<f32>,
+    row_spec: Vec<Complex32>,
+    /// The N + 1 half-spectrum columns of length P, each contiguous for the column FFTs.
+    cols: Vec<Complex32>,
+    scratch: Vec<Complex32>,
+    out: Vec<f32>,
+}
+
+impl FourierFilter {
+    /// Validates `filter` and plans for `width` x `height` frames.
+    pub fn new(filter: &FilterConfig, width: usize, height: usize) -> Result<Self> {
+        filter.validate()?;
+        if width < 1 || height < 1 {
+            return Err(Error::config(format!(
+                "fourier filter: frame size {width} x {height} is empty; width and height must be at least 1"
+            )));
         }
-        Ok(())
+        let (p, q) = (2 * height, 2 * width);
+        let half = width + 1; // q / 2 + 1
+        let mut real_planner = RealFftPlanner::<f32>::new();
+        let r2c = real_planner.plan_fft_forward(q);
+        let c2r = real_planner.plan_fft_inverse(q);
+        let mut planner = FftPlanner::<f32>::new();
+        let col_fwd = planner.plan_fft_forward(p);
+        let col_inv = planner.plan_fft_inverse(p);
+        let scratch_len = [
+            r2c.get_scratch_len(),
+            c2r.get_scratch_len(),
+            col_fwd.get_inplace_scratch_len(),
+            col_inv.get_inplace_scratch_len(),
+        ]
+        .into_iter()
+        .max()
+        .unwrap_or(0);
+        let full = filter.transfer(p, q);
+        let scale = 1.0 / (p * q) as f64;
+        let mut h = vec![0.0f32; half * p];
+        for v in 0..half {
+            for u in 0..p {
+                h[v * p + u] = (full[u * q + v] * scale) as f32;
+            }
+        }
+        Ok(FourierFilter {
+            width,
+            height,
+            p,
+            r2c,
+            c2r,
+            col_fwd,
+            col_inv,
+            h,
+            row_real: vec![0.0; q],
+            row_spec: vec![Complex32::new(0.0, 0.0); half],
+            cols: vec![Complex32::new(0.0, 0.0); half * p],
+            scratch: vec![Complex32::new(0.0, 0.0); scratch_len],
+            out: vec![0.0; width * height],
+        })
+    }
+
+    /// Frame width N.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Frame height M.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// Filters `frame`; returns the filtered image, row-major `height x width`, valid until the
+    /// next call. Errors when the frame is not the planned size.
+    pub fn apply(&mut self, frame: &GrayFrame) -> Result<&[f32]> {
+        check_frame("fourier filter", frame, self.width, self.height)?;
+        let (m, n, p) = (self.height, self.width, self.p);
+        let half = n + 1;
+        // Rows: only the M non-zero rows of the padded frame need a transform.
+        for y in 0..m {
+            let src = &frame.data[y * n..(y + 1) * n];
+            for (d, &s) in self.row_real[..n].iter_mut().zip(src) {
+                *d = s as f32;
+            }
+            // realfft uses its input as scratch, so the padding is restored every row.
+            self.row_real[n..].fill(0.0);
+            self.r2c
+                .process_with_scratch(&mut self.row_real, &mut self.row_spec, &mut self.scratch)
+                .map_err(fft_error)?;
+            for (v, &c) in self.row_spec.iter().enumerate() {
+                self.cols[v * p + y] = c;
+            }
+        }
+        for v in 0..half {
+            self.cols[v * p + m..(v + 1) * p].fill(Complex32::new(0.0, 0.0));
+        }
+        // Columns: forward, filter, inverse (rustfft runs all N + 1 of them in one call).
+        self.col_fwd.process_with_scratch(&mut self.cols, &mut self.scratch);
+        for (c, &h) in self.cols.iter_mut().zip(&self.h) {
+            *c *= h;
+        }
+        self.col_inv.process_with_scratch(&mut self.cols, &mut self.scratch);
+        // Rows back to real: only the M rows of the crop, and of each only its first N samples.
+        for y in 0..m {
+            for (v, s) in self.row_spec.iter_mut().enumerate() {
+                *s = self.cols[v * p + y];
+            }
+            // The DC and Nyquist columns are real in exact arithmetic; drop the rounding residue
+            // (taking the real part, as real(IFFT) does).
+            self.row_spec[0].im = 0.0;
+            self.row_spec[half - 1].im = 0.0;
+            self.c2r
+                .process_with_scratch(&mut self.row_spec, &mut self.row_real, &mut self.scratch)
+                .map_err(fft_error)?;
+            self.out[y * n..(y + 1) * n].copy_from_slice(&self.row_real[..n]);
+        }
+        Ok(&self.out)
+    }
+
+    /// The last filtered image (zeros before the first [`apply`](Self::apply)).
+    pub fn filtered(&self) -> &[f32] {
+        &self.out
+    }
+}
+
+/// Counts gradient directions of `f32` images over [-pi, pi) (the second half of System B's
+/// feature), with buffers for one image width.
+pub struct AngleHistogram {
+    angles: AngleBins,
+    /// threshold^2: votes when gx^2 + gy^2 > limit (in f32, so equal to the sqrt test up to
+    /// rounding).
+    limit: f32,
+    gx: Vec<f32>,
+    gy: Vec<f32>,
+    pseudo: Vec<f32>,
+    cell: Vec<u32>,
+    partial: Vec<u32>,
+    counts: Vec<u64>,
+}
+
+/// Interleaved partial histograms, as in the orientation histogram.
+const LANES: usize = 4;
+
+impl AngleHistogram {
+    /// Plans for `bins` bins and images `width` wide; `threshold` as in [`FourierConfig`].
+    pub fn new(bins: usize, threshold: f64, width: usize) -> Result<Self> {
+        check_bins("angle histogram", bins)?;
+        check_threshold("angle histogram", threshold)?;
+        let n = width.saturating_sub(2);
+        Ok(AngleHistogram {
+            angles: AngleBins::new(bins, AngleRange::FullCircle)?,
+            limit: (threshold * threshold) as f32,
+            gx: vec![0.0; n],
+            gy: vec![0.0; n],
+            pseudo: vec![0.0; n],
+            cell: vec![0; n],
+            partial: vec![0; LANES * (bins + 1)],
+            counts: vec![0; bins],
+        })
+    }
+
+    /// Vote counts per bin of the interior Sobel gradients of `img` (row-major, `width` as
+    /// planned, any height); zeros for images smaller than 3x3.
+    pub fn counts(&mut self, img: &[f32], width: usize, height: usize) -> Result<&[u64]> {
+        if width.saturating_sub(2) != self.gx.len() || width * height != img.len() {
+            return Err(Error::data(format!(
+                "angle histogram: image of {} values as {width} x {height} does not fit the planned width {}",
+                img.len(),
+                self.gx.len() + 2
+            )));
+        }
+        let bins = self.angles.bins();
+        let stride = bins + 1;
+        self.partial.fill(0);
+        if width >= 3 && height >= 3 {
+            let no_vote = self.angles.no_vote_cell();
+            for y in 1..height - 1 {
+                let row = |k: usize| &img[k * width..(k + 1) * width];
+                sobel_row_f32(row(y - 1), row(y), row(y + 1), &mut self.gx, &mut self.gy);
+                for (((&gx, &gy), p), c) in
+                    self.gx.iter().zip(&self.gy).zip(&mut self.pseudo).zip(&mut self.cell)
+                {
+                    let q = self.angles.pseudo(gx, gy);
+                    *p = q;
+                    *c = if gx * gx + gy * gy > self.limit { self.angles.cell(q) } else { no_vote };
+                }
+                for (i, (&c, &p)) in self.cell.iter().zip(&self.pseudo).enumerate() {
+                    let b = self.angles.bin_of_cell(c, p, self.gx[i], self.gy[i]);
+                    self.partial[(i % LANES) * stride + b] += 1;
+                }
+            }
+        }
+        for (k, c) in self.counts.iter_mut().enumerate() {
+            *c = (0..LANES).map(|l| self.partial[l * stride + k] as u64).sum();
+        }
+        Ok(&self.counts)
     }
 }
 
 /// A planned Fourier-histogram extractor for one frame size.
 pub struct FourierHistogram {
     cfg: FourierConfig,
+    filter: FourierFilter,
+    hist: AngleHistogram,
 }
 
 impl FourierHistogram {
     /// Validates `cfg` and plans the FFTs for `width` x `height` frames.
     pub fn new(cfg: FourierConfig, width: usize, height: usize) -> Result<Self> {
         cfg.validate()?;
-        let _ = (width, height);
-        Ok(FourierHistogram { cfg })
+        let filter = FourierFilter::new(&cfg.filter, width, height)?;
+        let hist = AngleHistogram::new(cfg.bins, cfg.threshold, width)?;
+        Ok(FourierHistogram { cfg, filter, hist })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &FourierConfig {
+        &self.cfg
+    }
+
+    /// Filters `frame` and returns the vote count of every bin (before normalisation).
+    pub fn counts(&mut self, frame: &GrayFrame) -> Result<&[u64]> {
+        let (w, h) = (self.filter.width(), self.filter.height());
+        let img = self.filter.apply(frame)?;
+        self.hist.counts(img, w, h)
+    }
+
+    /// The filtered image of the last frame (row-major, frame size).
+    pub fn filtered(&self) -> &[f32] {
+        self.filter.filtered()
     }
 }
 
@@ -85,7 +440,7 @@ impl FrameFeature for FourierHistogram {
     }
 
     fn extract(&mut self, frame: &GrayFrame, out: &mut [f64]) -> Result<()> {
-        let _ = (frame, out);
-        Err(Error::config("fourier histogram: not yet implemented"))
+        self.counts(frame)?;
+        normalise("fourier histogram", &self.hist.counts, out)
     }
 }

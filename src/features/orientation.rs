@@ -1,4 +1,13 @@
 //! System A's orientation histogram (see DESIGN.md, "Orientation histogram").
+//!
+//! Per frame: 3x3 Sobel gx, gy at interior pixels; a pixel votes when its gradient magnitude is
+//! above the threshold; its direction theta = atan2(gy, gx) is folded into [-pi/2, pi/2) (opposite
+//! edge directions share a bin, as the authors have it) and lands in bin
+//! `k = floor((theta + pi/2) / (pi/B) + 1e-9)`; the histogram is normalised to sum 1.
+//!
+//! The per-pixel atan2 is replaced by [`AngleBins`], which finds the same bin from a monotone
+//! "pseudo-angle" and a small table. It is exact for the integer gradients of 8-bit frames: a unit
+//! test checks every possible (gx, gy) against the atan2 convention.
 
 use serde::{Deserialize, Serialize};
 
@@ -6,6 +15,11 @@ use crate::frame::GrayFrame;
 use crate::{Error, Result};
 
 use super::FrameFeature;
+use super::sobel::sobel_row_u8;
+
+/// The largest number of bins accepted (one-degree bins over the half-plane, half-degree over the
+/// full circle); beyond that the histogram is noise and the binning table would grow.
+pub const MAX_BINS: usize = 360;
 
 /// Parameters of the orientation histogram.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -25,29 +39,400 @@ impl Default for OrientationConfig {
 impl OrientationConfig {
     /// Checks the parameters.
     pub fn validate(&self) -> Result<()> {
-        if self.bins == 0 {
-            return Err(Error::config("orientation histogram: bins must be at least 1 (18 or 36 are usual)"));
-        }
-        if !(self.threshold.is_finite() && self.threshold >= 0.0) {
-            return Err(Error::config("orientation histogram: threshold must be a finite number >= 0"));
-        }
-        Ok(())
+        check_bins("orientation histogram", self.bins)?;
+        check_threshold("orientation histogram", self.threshold)
     }
 }
+
+pub(crate) fn check_bins(what: &str, bins: usize) -> Result<()> {
+    if bins == 0 || bins > MAX_BINS {
+        return Err(Error::config(format!(
+            "{what}: bins is {bins}, it must be between 1 and {MAX_BINS} (18 or 36 are usual)"
+        )));
+    }
+    Ok(())
+}
+
+pub(crate) fn check_threshold(what: &str, threshold: f64) -> Result<()> {
+    if !(threshold.is_finite() && threshold >= 0.0) {
+        return Err(Error::config(format!(
+            "{what}: threshold is {threshold}, it must be a finite gradient magnitude >= 0 (default 10)"
+        )));
+    }
+    Ok(())
+}
+
+/// Which directions a histogram's bins cover.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AngleRange {
+    /// [-pi/2, pi/2): atan2 folded by pi, bin `floor((theta + pi/2) / (pi/B) + 1e-9)` (System A).
+    HalfPlane,
+    /// [-pi, pi): atan2 with pi taken as -pi, bin `floor((theta + pi) / (2 pi/B) + 1e-9)` (System B).
+    FullCircle,
+}
+
+impl AngleRange {
+    fn start_and_width(self) -> (f64, f64) {
+        match self {
+            AngleRange::HalfPlane => (-std::f64::consts::FRAC_PI_2, std::f64::consts::PI),
+            AngleRange::FullCircle => (-std::f64::consts::PI, std::f64::consts::TAU),
+        }
+    }
+
+    /// Range of the pseudo-angle: [-1, 1) for the half-plane, [-2, 2) for the full circle.
+    fn pseudo_lo_and_width(self) -> (f64, f64) {
+        match self {
+            AngleRange::HalfPlane => (-1.0, 2.0),
+            AngleRange::FullCircle => (-2.0, 4.0),
+        }
+    }
+}
+
+/// The bin of a gradient direction, per the conventions of [`AngleRange`], without atan2.
+///
+/// The direction is mapped to a pseudo-angle `p` that increases with theta (gy / (|gx| + |gy|) on
+/// the right half-plane, continued by +-2 on the left), and the bin is the number of bin boundaries,
+/// mapped to `p` once at construction, that `p` has reached. A table of a few hundred cells over
+/// `p`, each holding at most one boundary, makes that one lookup and one comparison.
+#[derive(Clone, Debug)]
+pub struct AngleBins {
+    bins: usize,
+    range: AngleRange,
+    lo: f32,
+    scale: f32,
+    cells: usize,
+    /// Per cell: the bins wholly below it; the extra last cell is the "does not vote" cell.
+    base: Vec<u16>,
+    /// Per cell: the one boundary inside it (`+inf` if none), rounded to f32 ...
+    thr: Vec<f32>,
+    /// ... and in f64, for the rare pixels too close to it for f32 to decide.
+    thr64: Vec<f64>,
+}
+
+/// Below this distance from a boundary the f32 pseudo-angle (relative error 6e-8) may be on the
+/// wrong side, and the comparison is redone in f64 (some integer gradients come within 1e-7).
+const NEAR: f32 = 1e-6;
+
+/// Slack around each table cell, far above the rounding of the cell index (about 1e-7) and far
+/// below the spacing of bin boundaries (at least pi / (2 MAX_BINS) in `p`).
+const CELL_SLACK: f64 = 1e-5;
+
+impl AngleBins {
+    /// Plans the table for `bins` bins (1..=[`MAX_BINS`]) over `range`.
+    pub fn new(bins: usize, range: AngleRange) -> Result<Self> {
+        check_bins("angle bins", bins)?;
+        let (start, width) = range.start_and_width();
+        let step = width / bins as f64;
+        // The boundary where floor(t + 1e-9) reaches k, mapped to the pseudo-angle.
+        let bounds: Vec<f64> = (1..bins)
+            .map(|k| {
+                let theta = start + (k as f64 - 1e-9) * step;
+                pseudo_f64(range, theta.cos(), theta.sin())
+            })
+            .collect();
+        let (plo, pwidth) = range.pseudo_lo_and_width();
+        let mut cells = (4 * bins).max(64);
+        loop {
+            if let Some((base, thr64)) = build_cells(&bounds, plo, pwidth, cells) {
+                return Ok(AngleBins {
+                    bins,
+                    range,
+                    lo: plo as f32,
+                    scale: (cells as f64 / pwidth) as f32,
+                    cells,
+                    base,
+                    thr: thr64.iter().map(|&t| t as f32).collect(),
+                    thr64,
+                });
+            }
+            cells *= 2;
+        }
+    }
+
+    /// Number of bins.
+    pub fn bins(&self) -> usize {
+        self.bins
+    }
+
+    /// The range the bins cover.
+    pub fn range(&self) -> AngleRange {
+        self.range
+    }
+
+    /// The bin of direction (gx, gy); (0, 0) gives some bin, so test the magnitude first.
+    #[inline]
+    pub fn bin(&self, gx: f32, gy: f32) -> usize {
+        let p = self.pseudo(gx, gy);
+        self.bin_of_cell(self.cell(p), p, gx, gy)
+    }
+
+    /// The pseudo-angle of (gx, gy), monotone in theta over the range; finite for every input
+    /// that is finite (0 for (0, 0)).
+    #[inline]
+    pub fn pseudo(&self, gx: f32, gy: f32) -> f32 {
+        let ay = gy.abs();
+        // max() keeps (0, 0) at 0/tiny = 0 instead of NaN.
+        let d = (gx.abs() + ay).max(f32::MIN_POSITIVE);
+        match self.range {
+            AngleRange::HalfPlane => {
+                // Fold by pi: the left half-plane is its mirror image; theta = +-pi/2 is -pi/2.
+                let n = if gx > 0.0 { gy } else { -gy };
+                let n = if gx == 0.0 { -ay } else { n };
+                n / d
+            }
+            AngleRange::FullCircle => {
+                let q = gy / d;
+                let p = if gx >= 0.0 {
+                    q
+                } else if gy >= 0.0 {
+                    2.0 - q
+                } else {
+                    -2.0 - q
+                };
+                // atan2 = pi belongs to the bin that begins at -pi.
+                if p >= 2.0 { -2.0 } else { p }
+            }
+        }
+    }
+
+    /// The table cell of pseudo-angle `p` (in `0..cells`).
+    #[inline]
+    pub fn cell(&self, p: f32) -> u32 {
+        // `as` saturates (and maps NaN to 0), so the clamp only guards the top.
+        (((p - self.lo) * self.scale) as u32).min(self.cells as u32 - 1)
+    }
+
+    /// The cell that counts nowhere: [`bin_of_cell`](Self::bin_of_cell) gives `bins` for it, one
+    /// past the last bin, so a histogram with one spare slot can take non-voting pixels unbranched.
+    #[inline]
+    pub fn no_vote_cell(&self) -> u32 {
+        self.cells as u32
+    }
+
+    /// The bin of direction (gx, gy) with pseudo-angle `p` in table cell `cell` (from
+    /// [`cell`](Self::cell) or [`no_vote_cell`](Self::no_vote_cell)).
+    #[inline]
+    pub fn bin_of_cell(&self, cell: u32, p: f32, gx: f32, gy: f32) -> usize {
+        let c = (cell as usize).min(self.cells);
+        let t = self.thr[c];
+        let above = if (p - t).abs() > NEAR {
+            p >= t
+        } else {
+            pseudo_f64(self.range, gx as f64, gy as f64) >= self.thr64[c]
+        };
+        self.base[c] as usize + above as usize
+    }
+}
+
+/// The pseudo-angle in f64, for mapping bin boundaries.
+fn pseudo_f64(range: AngleRange, gx: f64, gy: f64) -> f64 {
+    let d = gx.abs() + gy.abs();
+    match range {
+        AngleRange::HalfPlane => {
+            let n = if gx > 0.0 {
+                gy
+            } else if gx < 0.0 {
+                -gy
+            } else {
+                -gy.abs()
+            };
+            n / d
+        }
+        AngleRange::FullCircle => {
+            let q = gy / d;
+            let p = if gx >= 0.0 {
+                q
+            } else if gy >= 0.0 {
+                2.0 - q
+            } else {
+                -2.0 - q
+            };
+            if p >= 2.0 { -2.0 } else { p }
+        }
+    }
+}
+
+/// Per-cell base bins and boundaries, or `None` when some cell (with its slack) holds two
+/// boundaries and the table needs more cells.
+fn build_cells(bounds: &[f64], plo: f64, pwidth: f64, cells: usize) -> Option<(Vec<u16>, Vec<f64>)> {
+    let mut base = Vec::with_capacity(cells + 1);
+    let mut thr = Vec::with_capacity(cells + 1);
+    for c in 0..cells {
+        let lo = plo + pwidth * c as f64 / cells as f64 - CELL_SLACK;
+        let hi = plo + pwidth * (c + 1) as f64 / cells as f64 + CELL_SLACK;
+        let below = bounds.iter().filter(|&&b| b < lo).count();
+        let mut inside = bounds.iter().filter(|&&b| b >= lo && b <= hi);
+        let first = inside.next();
+        if inside.next().is_some() {
+            return None;
+        }
+        base.push(below as u16);
+        thr.push(first.copied().unwrap_or(f64::INFINITY));
+    }
+    base.push(bounds.len() as u16 + 1);
+    thr.push(f64::INFINITY);
+    Some((base, thr))
+}
+
+/// The bin of (gx, gy) by the written convention: atan2, fold or wrap, floor(... + 1e-9), clamp.
+/// The reference the fast [`AngleBins`] is tested against.
+pub fn reference_bin(bins: usize, range: AngleRange, gx: f64, gy: f64) -> usize {
+    use std::f64::consts::{FRAC_PI_2, PI, TAU};
+    let mut theta = gy.atan2(gx);
+    let k = match range {
+        AngleRange::HalfPlane => {
+            if theta >= FRAC_PI_2 {
+                theta -= PI;
+            } else if theta < -FRAC_PI_2 {
+                theta += PI;
+            }
+            ((theta + FRAC_PI_2) / (PI / bins as f64) + 1e-9).floor()
+        }
+        AngleRange::FullCircle => {
+            if theta >= PI {
+                theta -= TAU;
+            }
+            ((theta + PI) / (TAU / bins as f64) + 1e-9).floor()
+        }
+    };
+    (k.max(0.0) as usize).min(bins - 1)
+}
+
+/// The largest squared magnitude `m` (an integer) with `sqrt(m) <= threshold`, so that the exact
+/// integer test `gx^2 + gy^2 > limit` equals `sqrt(gx^2 + gy^2) > threshold` in f64.
+fn squared_limit(threshold: f64) -> i32 {
+    if threshold >= 46_000.0 {
+        return i32::MAX; // beyond any 8-bit Sobel magnitude (at most 1443)
+    }
+    let mut m = (threshold * threshold).floor() as i64;
+    while ((m + 1) as f64).sqrt() <= threshold {
+        m += 1;
+    }
+    while m >= 0 && (m as f64).sqrt() > threshold {
+        m -= 1;
+    }
+    m as i32
+}
+
+/// Number of interleaved partial histograms: consecutive pixels often share a bin, and separate
+/// counters keep their increments from waiting on each other.
+const LANES: usize = 4;
 
 /// A planned orientation-histogram extractor for one frame size.
 pub struct OrientationHistogram {
     cfg: OrientationConfig,
     width: usize,
     height: usize,
+    angles: AngleBins,
+    limit: i32,
+    gx: Vec<i16>,
+    gy: Vec<i16>,
+    pseudo: Vec<f32>,
+    cell: Vec<u32>,
+    /// LANES partial histograms of `bins + 1` slots (the last takes non-voting pixels).
+    partial: Vec<u32>,
+    counts: Vec<u64>,
 }
 
 impl OrientationHistogram {
     /// Validates `cfg` and plans for `width` x `height` frames.
     pub fn new(cfg: OrientationConfig, width: usize, height: usize) -> Result<Self> {
         cfg.validate()?;
-        Ok(OrientationHistogram { cfg, width, height })
+        if width < 1 || height < 1 {
+            return Err(Error::config(format!(
+                "orientation histogram: frame size {width} x {height} is empty; width and height must be at least 1"
+            )));
+        }
+        let angles = AngleBins::new(cfg.bins, AngleRange::HalfPlane)?;
+        let n = width.saturating_sub(2);
+        Ok(OrientationHistogram {
+            limit: squared_limit(cfg.threshold),
+            width,
+            height,
+            angles,
+            gx: vec![0; n],
+            gy: vec![0; n],
+            pseudo: vec![0.0; n],
+            cell: vec![0; n],
+            partial: vec![0; LANES * (cfg.bins + 1)],
+            counts: vec![0; cfg.bins],
+            cfg,
+        })
     }
+
+    /// The configuration.
+    pub fn config(&self) -> &OrientationConfig {
+        &self.cfg
+    }
+
+    /// The vote count of every bin for `frame` (before normalisation); their sum is the number of
+    /// interior pixels whose magnitude is above the threshold.
+    pub fn counts(&mut self, frame: &GrayFrame) -> Result<&[u64]> {
+        check_frame("orientation histogram", frame, self.width, self.height)?;
+        self.partial.fill(0);
+        let (w, h) = (self.width, self.height);
+        if w >= 3 && h >= 3 {
+            let stride = self.cfg.bins + 1;
+            let no_vote = self.angles.no_vote_cell();
+            for y in 1..h - 1 {
+                let row = |k: usize| &frame.data[k * w..(k + 1) * w];
+                sobel_row_u8(row(y - 1), row(y), row(y + 1), &mut self.gx, &mut self.gy);
+                // Vectorisable pass: magnitude test, pseudo-angle, table cell.
+                for (((&gx, &gy), p), c) in
+                    self.gx.iter().zip(&self.gy).zip(&mut self.pseudo).zip(&mut self.cell)
+                {
+                    let (x, y) = (gx as i32, gy as i32);
+                    let q = self.angles.pseudo(x as f32, y as f32);
+                    *p = q;
+                    *c = if x * x + y * y > self.limit { self.angles.cell(q) } else { no_vote };
+                }
+                for (i, (&c, &p)) in self.cell.iter().zip(&self.pseudo).enumerate() {
+                    let b = self.angles.bin_of_cell(c, p, self.gx[i] as f32, self.gy[i] as f32);
+                    self.partial[(i % LANES) * stride + b] += 1;
+                }
+            }
+        }
+        let stride = self.cfg.bins + 1;
+        for (k, c) in self.counts.iter_mut().enumerate() {
+            *c = (0..LANES).map(|l| self.partial[l * stride + k] as u64).sum();
+        }
+        Ok(&self.counts)
+    }
+}
+
+/// Errors (never panics) when `frame` is not the size an extractor was planned for, or its buffer
+/// does not match its own size.
+pub(crate) fn check_frame(what: &str, frame: &GrayFrame, width: usize, height: usize) -> Result<()> {
+    if frame.width != width || frame.height != height {
+        return Err(Error::data(format!(
+            "{what}: frame is {} x {} but the extractor was built for {width} x {height}; resize the frames or build one for this size",
+            frame.width, frame.height
+        )));
+    }
+    if frame.data.len() != width * height {
+        return Err(Error::data(format!(
+            "{what}: frame buffer has {} pixels, expected {width} x {height}",
+            frame.data.len()
+        )));
+    }
+    Ok(())
+}
+
+/// Writes `counts / sum(counts)` into `out`, all zeros when nothing voted.
+pub(crate) fn normalise(what: &str, counts: &[u64], out: &mut [f64]) -> Result<()> {
+    if out.len() != counts.len() {
+        return Err(Error::data(format!(
+            "{what}: output has {} values, the feature has {}",
+            out.len(),
+            counts.len()
+        )));
+    }
+    let total: u64 = counts.iter().sum();
+    let scale = if total == 0 { 0.0 } else { 1.0 / total as f64 };
+    for (o, &c) in out.iter_mut().zip(counts) {
+        *o = c as f64 * scale;
+    }
+    Ok(())
 }
 
 impl FrameFeature for OrientationHistogram {
@@ -56,7 +441,183 @@ impl FrameFeature for OrientationHistogram {
     }
 
     fn extract(&mut self, frame: &GrayFrame, out: &mut [f64]) -> Result<()> {
-        let _ = (frame, out, self.width, self.height);
-        Err(Error::config("orientation histogram: not yet implemented"))
+        self.counts(frame)?;
+        normalise("orientation histogram", &self.counts, out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn hist(frame: &GrayFrame, bins: usize) -> Vec<f64> {
+        let mut h = OrientationHistogram::new(OrientationConfig { bins, threshold: 10.0 }, frame.width, frame.height)
+            .unwrap();
+        let mut out = vec![f64::NAN; bins];
+        h.extract(frame, &mut out).unwrap();
+        out
+    }
+
+    fn draw(w: usize, h: usize, f: impl Fn(usize, usize) -> u8) -> GrayFrame {
+        GrayFrame::from_vec(w, h, (0..w * h).map(|i| f(i % w, i / w)).collect())
+    }
+
+    /// Every integer gradient an 8-bit frame can produce lands where atan2 puts it.
+    #[test]
+    fn table_equals_atan2_for_all_integer_gradients() {
+        for (bins, range) in [
+            (18, AngleRange::HalfPlane),
+            (36, AngleRange::HalfPlane),
+            (18, AngleRange::FullCircle),
+            (36, AngleRange::FullCircle),
+        ] {
+            let ab = AngleBins::new(bins, range).unwrap();
+            let mut bad = 0;
+            for gx in -1020i32..=1020 {
+                for gy in -1020i32..=1020 {
+                    if gx == 0 && gy == 0 {
+                        continue;
+                    }
+                    let fast = ab.bin(gx as f32, gy as f32);
+                    let slow = reference_bin(bins, range, gx as f64, gy as f64);
+                    if fast != slow {
+                        bad += 1;
+                        if bad < 5 {
+                            eprintln!("{bins} {range:?} gx={gx} gy={gy}: table {fast}, atan2 {slow}");
+                        }
+                    }
+                }
+            }
+            assert_eq!(bad, 0, "{bins} bins {range:?}");
+        }
+    }
+
+    #[test]
+    fn table_equals_atan2_on_a_sample_for_other_bin_counts() {
+        for bins in [1, 2, 3, 5, 7, 90, 180, 360] {
+            for range in [AngleRange::HalfPlane, AngleRange::FullCircle] {
+                let ab = AngleBins::new(bins, range).unwrap();
+                for gx in (-1020i32..=1020).step_by(7) {
+                    for gy in -1020i32..=1020 {
+                        if gx == 0 && gy == 0 {
+                            continue;
+                        }
+                        let slow = reference_bin(bins, range, gx as f64, gy as f64);
+                        assert_eq!(ab.bin(gx as f32, gy as f32), slow, "{bins} {range:?} {gx} {gy}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn boundary_directions() {
+        let ab = AngleBins::new(18, AngleRange::HalfPlane).unwrap();
+        assert_eq!(ab.bin(5.0, 0.0), 9); // theta = 0: the bin that begins at 0
+        assert_eq!(ab.bin(-5.0, 0.0), 9); // theta = pi folds to 0
+        assert_eq!(ab.bin(-5.0, -0.0), 9);
+        assert_eq!(ab.bin(0.0, 5.0), 0); // pi/2 folds to -pi/2
+        assert_eq!(ab.bin(0.0, -5.0), 0);
+        assert_eq!(ab.bin(-0.0, 5.0), 0);
+        let full = AngleBins::new(18, AngleRange::FullCircle).unwrap();
+        assert_eq!(full.bin(5.0, 0.0), 9);
+        assert_eq!(full.bin(-5.0, 0.0), 0); // pi is -pi
+        assert_eq!(full.bin(-5.0, -0.0), 0);
+        assert_eq!(full.bin(0.0, 5.0), 13); // pi/2
+        assert_eq!(full.bin(0.0, -5.0), 4); // -pi/2
+        let b36 = AngleBins::new(36, AngleRange::HalfPlane).unwrap();
+        assert_eq!(b36.bin(3.0, 3.0), 27); // pi/4 begins bin 27
+        assert_eq!(b36.bin(3.0, -3.0), 9); // -pi/4 begins bin 9
+    }
+
+    #[test]
+    fn squared_limit_matches_sqrt_test() {
+        for t in [0.0, 0.5, 1.0, 9.99, 10.0, 10.0001, 33.3, 1442.0, 1443.0, 1e6] {
+            let lim = squared_limit(t);
+            for m in 0i64..2_100_000 {
+                if m % 997 != 0 && (m - (t * t) as i64).abs() > 3 {
+                    continue;
+                }
+                assert_eq!(m > lim as i64, (m as f64).sqrt() > t, "t={t} m={m}");
+            }
+        }
+    }
+
+    #[test]
+    fn vertical_edge_lands_in_the_bin_beginning_at_zero() {
+        // Dark left, bright right: gx > 0, gy = 0, theta = 0.
+        let f = draw(10, 8, |x, _| if x < 5 { 20 } else { 200 });
+        let h = hist(&f, 18);
+        assert_eq!(h[9], 1.0);
+        // Bright left: theta = pi, folded to 0, the same bin.
+        let f = draw(10, 8, |x, _| if x < 5 { 200 } else { 20 });
+        assert_eq!(hist(&f, 18)[9], 1.0);
+        assert_eq!(hist(&f, 36)[18], 1.0);
+    }
+
+    #[test]
+    fn horizontal_edge_lands_in_bin_zero() {
+        // Bright below: gy > 0, gx = 0, theta = pi/2, folded to -pi/2.
+        let f = draw(9, 10, |_, y| if y < 5 { 10 } else { 250 });
+        assert_eq!(hist(&f, 18)[0], 1.0);
+        let f = draw(9, 10, |_, y| if y < 5 { 250 } else { 10 });
+        assert_eq!(hist(&f, 36)[0], 1.0);
+    }
+
+    #[test]
+    fn diagonal_edges() {
+        // Brightness grows with x + y: gradient along (1, 1), theta = pi/4.
+        let f = draw(12, 12, |x, y| if x + y < 11 { 0 } else { 200 });
+        let h = hist(&f, 36);
+        assert_eq!(h[27], 1.0, "{h:?}");
+        let h = hist(&f, 18); // pi/4 is inside the bin [40, 50) degrees: bin 13
+        assert_eq!(h[13], 1.0, "{h:?}");
+        // Brightness grows with x - y: theta = -pi/4, the bin beginning at -45 degrees.
+        let f = draw(12, 12, |x, y| if x < y { 0 } else { 200 });
+        let h = hist(&f, 36);
+        assert_eq!(h[9], 1.0, "{h:?}");
+    }
+
+    #[test]
+    fn flat_and_tiny_frames_give_zeros_not_nan() {
+        let f = draw(10, 10, |_, _| 77);
+        assert!(hist(&f, 18).iter().all(|&v| v == 0.0));
+        for (w, h) in [(1, 1), (2, 5), (5, 2), (1, 9)] {
+            let f = draw(w, h, |x, y| (x * 100 + y * 50) as u8);
+            assert!(hist(&f, 18).iter().all(|&v| v == 0.0));
+        }
+    }
+
+    #[test]
+    fn sums_to_one_and_counts_interior_votes() {
+        let f = draw(20, 15, |x, y| ((x * 37 + y * 91 + x * y) % 256) as u8);
+        let mut e = OrientationHistogram::new(OrientationConfig::default(), 20, 15).unwrap();
+        let total: u64 = e.counts(&f).unwrap().iter().sum();
+        assert!(total > 0 && total <= 18 * 13);
+        let mut out = vec![0.0; 18];
+        e.extract(&f, &mut out).unwrap();
+        assert!((out.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn wrong_size_is_an_error() {
+        let mut e = OrientationHistogram::new(OrientationConfig::default(), 10, 10).unwrap();
+        let mut out = vec![0.0; 18];
+        assert!(e.extract(&GrayFrame::new(10, 11), &mut out).is_err());
+        assert!(e.extract(&GrayFrame::new(10, 10), &mut [0.0; 17]).is_err());
+        let bad = GrayFrame { width: 10, height: 10, data: vec![0; 99] };
+        assert!(e.extract(&bad, &mut out).is_err());
+    }
+
+    #[test]
+    fn bad_configs_are_errors() {
+        for (bins, threshold) in [(0, 10.0), (361, 10.0), (18, -1.0), (18, f64::NAN), (18, f64::INFINITY)] {
+            let cfg = OrientationConfig { bins, threshold };
+            assert!(cfg.validate().is_err(), "{cfg:?}");
+            assert!(OrientationHistogram::new(cfg, 10, 10).is_err());
+        }
+        assert!(OrientationHistogram::new(OrientationConfig::default(), 0, 10).is_err());
+        assert!(OrientationHistogram::new(OrientationConfig::default(), 10, 0).is_err());
+        assert!(OrientationHistogram::new(OrientationConfig { bins: 36, threshold: 0.0 }, 1, 1).is_ok());
     }
 }

@@ -1,1 +1,140 @@
-//! 3x3 Sobel gradients at interior pixels (the convention of OpenCV ksize 3).
+//! 3x3 Sobel gradients at interior pixels (the convention of OpenCV `Sobel` with `ksize = 3`).
+//!
+//! Image rows are y (down), columns x (right). At an interior pixel (x, y):
+//!
+//! ```text
+//! gx = [p(x+1,y-1) + 2 p(x+1,y) + p(x+1,y+1)] - [p(x-1,y-1) + 2 p(x-1,y) + p(x-1,y+1)]
+//! gy = [p(x-1,y+1) + 2 p(x,y+1) + p(x+1,y+1)] - [p(x-1,y-1) + 2 p(x,y-1) + p(x+1,y-1)]
+//! ```
+//!
+//! The one-pixel border has no full neighbourhood and never votes, so only interior pixels are
+//! computed: a `w x h` image gives `(w-2) x (h-2)` gradients. The row functions are the hot loops
+//! (written so the compiler vectorises them); the whole-image functions are for tests and reports.
+
+use crate::{Error, Result};
+
+/// Sobel gx, gy of one interior row of an 8-bit image.
+///
+/// `above`, `row` and `below` are three consecutive rows of equal width `w >= 3`; writes the
+/// `w - 2` gradients of x = 1..w-1 into `gx[..w-2]` and `gy[..w-2]`. The values are exact
+/// integers in [-1020, 1020], hence `i16`. Shorter slices shorten the output rather than panic.
+#[inline]
+pub fn sobel_row_u8(above: &[u8], row: &[u8], below: &[u8], gx: &mut [i16], gy: &mut [i16]) {
+    let n = above.len().min(row.len()).min(below.len()).saturating_sub(2).min(gx.len()).min(gy.len());
+    let (a, r, b) = (&above[..n + 2], &row[..n + 2], &below[..n + 2]);
+    let (gx, gy) = (&mut gx[..n], &mut gy[..n]);
+    for i in 0..n {
+        let (a0, a1, a2) = (a[i] as i16, a[i + 1] as i16, a[i + 2] as i16);
+        let (r0, r2) = (r[i] as i16, r[i + 2] as i16);
+        let (b0, b1, b2) = (b[i] as i16, b[i + 1] as i16, b[i + 2] as i16);
+        gx[i] = (a2 - a0) + 2 * (r2 - r0) + (b2 - b0);
+        gy[i] = (b0 + 2 * b1 + b2) - (a0 + 2 * a1 + a2);
+    }
+}
+
+/// Sobel gx, gy of one interior row of an `f32` image (the Fourier-filtered frame).
+///
+/// Same layout as [`sobel_row_u8`]: three rows of width `w >= 3` in, `w - 2` gradients out.
+#[inline]
+pub fn sobel_row_f32(above: &[f32], row: &[f32], below: &[f32], gx: &mut [f32], gy: &mut [f32]) {
+    let n = above.len().min(row.len()).min(below.len()).saturating_sub(2).min(gx.len()).min(gy.len());
+    let (a, r, b) = (&above[..n + 2], &row[..n + 2], &below[..n + 2]);
+    let (gx, gy) = (&mut gx[..n], &mut gy[..n]);
+    for i in 0..n {
+        gx[i] = (a[i + 2] - a[i]) + 2.0 * (r[i + 2] - r[i]) + (b[i + 2] - b[i]);
+        gy[i] = (b[i] + 2.0 * b[i + 1] + b[i + 2]) - (a[i] + 2.0 * a[i + 1] + a[i + 2]);
+    }
+}
+
+/// Interior gradients of a whole 8-bit image, row-major `(width-2) x (height-2)`.
+///
+/// Returns empty vectors for images smaller than 3x3 (no interior pixel), and an error when
+/// `data.len() != width * height`.
+pub fn sobel_u8(data: &[u8], width: usize, height: usize) -> Result<(Vec<i16>, Vec<i16>)> {
+    check_len(data.len(), width, height)?;
+    if width < 3 || height < 3 {
+        return Ok((Vec::new(), Vec::new()));
+    }
+    let n = width - 2;
+    let (mut gx, mut gy) = (vec![0; n * (height - 2)], vec![0; n * (height - 2)]);
+    for y in 1..height - 1 {
+        let row = |k: usize| &data[k * width..(k + 1) * width];
+        let o = (y - 1) * n;
+        sobel_row_u8(row(y - 1), row(y), row(y + 1), &mut gx[o..o + n], &mut gy[o..o + n]);
+    }
+    Ok((gx, gy))
+}
+
+/// Interior gradients of a whole `f32` image, row-major `(width-2) x (height-2)`; see [`sobel_u8`].
+pub fn sobel_f32(data: &[f32], width: usize, height: usize) -> Result<(Vec<f32>, Vec<f32>)> {
+    check_len(data.len(), width, height)?;
+    if width < 3 || height < 3 {
+        return Ok((Vec::new(), Vec::new()));
+    }
+    let n = width - 2;
+    let (mut gx, mut gy) = (vec![0.0; n * (height - 2)], vec![0.0; n * (height - 2)]);
+    for y in 1..height - 1 {
+        let row = |k: usize| &data[k * width..(k + 1) * width];
+        let o = (y - 1) * n;
+        sobel_row_f32(row(y - 1), row(y), row(y + 1), &mut gx[o..o + n], &mut gy[o..o + n]);
+    }
+    Ok((gx, gy))
+}
+
+fn check_len(len: usize, width: usize, height: usize) -> Result<()> {
+    if width.checked_mul(height) != Some(len) {
+        return Err(Error::data(format!(
+            "sobel: image buffer has {len} values but its size is {width} x {height}"
+        )));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Straight from the definition, one pixel at a time.
+    fn naive(p: &[f64], w: usize, x: usize, y: usize) -> (f64, f64) {
+        let at = |dx: isize, dy: isize| p[(y as isize + dy) as usize * w + (x as isize + dx) as usize];
+        let gx = at(1, -1) + 2.0 * at(1, 0) + at(1, 1) - at(-1, -1) - 2.0 * at(-1, 0) - at(-1, 1);
+        let gy = at(-1, 1) + 2.0 * at(0, 1) + at(1, 1) - at(-1, -1) - 2.0 * at(0, -1) - at(1, -1);
+        (gx, gy)
+    }
+
+    #[test]
+    fn matches_definition_u8_and_f32() {
+        let (w, h) = (7, 5);
+        let data: Vec<u8> = (0..w * h).map(|i| ((i * 97 + 13) % 256) as u8).collect();
+        let pf: Vec<f64> = data.iter().map(|&v| v as f64).collect();
+        let df: Vec<f32> = data.iter().map(|&v| v as f32).collect();
+        let (gx, gy) = sobel_u8(&data, w, h).unwrap();
+        let (fx, fy) = sobel_f32(&df, w, h).unwrap();
+        for y in 1..h - 1 {
+            for x in 1..w - 1 {
+                let (ex, ey) = naive(&pf, w, x, y);
+                let i = (y - 1) * (w - 2) + x - 1;
+                assert_eq!((gx[i] as f64, gy[i] as f64), (ex, ey));
+                assert_eq!((fx[i] as f64, fy[i] as f64), (ex, ey));
+            }
+        }
+    }
+
+    #[test]
+    fn signs_follow_opencv() {
+        // Brighter to the right: gx > 0; brighter downwards: gy > 0.
+        let right: Vec<u8> = (0..9).map(|i| if i % 3 == 2 { 100 } else { 0 }).collect();
+        assert_eq!(sobel_u8(&right, 3, 3).unwrap(), (vec![400], vec![0]));
+        let down: Vec<u8> = (0..9).map(|i| if i / 3 == 2 { 100 } else { 0 }).collect();
+        assert_eq!(sobel_u8(&down, 3, 3).unwrap(), (vec![0], vec![400]));
+    }
+
+    #[test]
+    fn extremes_fit_i16_and_small_images_are_empty() {
+        let data: Vec<u8> = (0..9).map(|i| if i % 3 == 2 || i / 3 == 2 { 255 } else { 0 }).collect();
+        let (gx, gy) = sobel_u8(&data, 3, 3).unwrap();
+        assert_eq!((gx[0], gy[0]), (765, 765));
+        assert_eq!(sobel_u8(&[1, 2, 3, 4], 2, 2).unwrap(), (vec![], vec![]));
+        assert!(sobel_u8(&[1, 2, 3], 2, 2).is_err());
+    }
+}
