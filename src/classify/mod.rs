@@ -5,6 +5,11 @@
 //! class's score, the winning class, and "unknown" when the per-class rejection threshold learned at
 //! training (GRT's null rejection) says no.
 
+pub mod bhattacharyya;
+pub mod distance;
+pub mod gaussian;
+pub mod nearest;
+
 use serde::{Deserialize, Serialize};
 
 use crate::sequence::Sequence;
