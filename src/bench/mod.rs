@@ -5,6 +5,7 @@
 //! fixed seed, the way the peer does.
 
 pub mod features;
+pub mod classify;
 
 use std::time::Instant;
 
