@@ -17,8 +17,10 @@ pub mod decision;
 pub mod error;
 pub mod features;
 pub mod frame;
+pub mod hmm;
 pub mod lexicon;
 pub mod sequence;
+pub mod vq;
 
 pub use error::{Error, Result};
 pub use frame::{GrayFrame, RgbFrame};
