@@ -18,9 +18,11 @@ pub mod decision;
 pub mod error;
 pub mod features;
 pub mod frame;
+pub mod hmm;
 pub mod lexicon;
 pub mod sequence;
 pub mod util;
+pub mod vq;
 
 pub use error::{Error, Result};
 pub use frame::{GrayFrame, RgbFrame};

@@ -9,6 +9,7 @@ pub mod bhattacharyya;
 pub mod distance;
 pub mod gaussian;
 pub mod nearest;
+pub mod hmm;
 
 use serde::{Deserialize, Serialize};
 
