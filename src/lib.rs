@@ -13,12 +13,14 @@
 
 pub mod bench;
 pub mod classify;
+pub mod dataset;
 pub mod decision;
 pub mod error;
 pub mod features;
 pub mod frame;
 pub mod lexicon;
 pub mod sequence;
+pub mod series;
 
 pub use error::{Error, Result};
 pub use frame::{GrayFrame, RgbFrame};

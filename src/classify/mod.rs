@@ -5,6 +5,8 @@
 //! class's score, the winning class, and "unknown" when the per-class rejection threshold learned at
 //! training (GRT's null rejection) says no.
 
+pub mod dtw;
+
 use serde::{Deserialize, Serialize};
 
 use crate::sequence::Sequence;

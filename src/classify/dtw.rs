@@ -1,0 +1,845 @@
+//! Dynamic time warping, nearest-neighbour classification of feature sequences.
+//!
+//! Multivariate *dependent* DTW: one warping path for all channels, the local cost of matching row
+//! `i` of one sequence with row `j` of the other is the squared Euclidean distance of the two
+//! vectors, and the distance is the square root of the smallest accumulated cost (as
+//! dtaidistance's `dtw_ndim.distance`). The step pattern is the usual symmetric one: a cell is
+//! reached from its left, upper and upper-left neighbours, each cell's cost counted once.
+//!
+//! Sakoe-Chiba band: cell `(i, j)` is allowed when `|i - j| <= w` (a band of 0 is the Euclidean
+//! distance for equal lengths; dtaidistance's `window` is `w + 1`). The band is widened to
+//! `|n - m|` so that sequences of different lengths always have a path.
+//!
+//! Classification is 1-NN: a class's score is the smallest DTW distance to that class's templates
+//! ([`ScoreKind::Distance`]). Prediction is exact and fast: templates are stored interleaved in
+//! blocks of [`LANES`] so that one pass of the recurrence serves eight templates with SIMD
+//! arithmetic (AVX-512 or AVX2 when the CPU has it, chosen at run time; the results are bitwise
+//! the same on every path because the arithmetic is the same, only wider); a block is skipped when
+//! a lower bound (LB_Kim, and LB_Keogh for equal lengths with a band) shows that none of its
+//! templates can beat its class's best so far, and abandoned as soon as a whole row of the
+//! accumulated cost is past those bests.
+
+use std::cell::RefCell;
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use crate::classify::{Classifier, Labelled, Prediction, ScoreKind};
+use crate::decision::{Rejection, decide};
+use crate::sequence::Sequence;
+use crate::series::znormalise_in_place;
+use crate::{Error, Result};
+
+/// Number of templates one block holds and one recurrence pass serves.
+pub const LANES: usize = 8;
+
+/// Width of the Sakoe-Chiba band.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Band {
+    /// At most this many steps off the diagonal.
+    Steps(usize),
+    /// This fraction (in [0, 1]) of the longer sequence's length, rounded to the nearest step.
+    Fraction(f64),
+}
+
+impl Band {
+    /// The band radius in steps for sequences of `n` and `m` rows, widened to `|n - m|`.
+    pub fn radius(&self, n: usize, m: usize) -> usize {
+        let w = match *self {
+            Band::Steps(w) => w,
+            Band::Fraction(f) => (f * n.max(m) as f64).round() as usize,
+        };
+        w.max(n.abs_diff(m))
+    }
+}
+
+/// Parameters of the DTW nearest-neighbour classifier.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct DtwConfig {
+    /// Sakoe-Chiba band; `None` is unconstrained.
+    #[serde(default)]
+    pub band: Option<Band>,
+    /// Z-normalise every sequence (per channel, over time) before matching.
+    #[serde(default)]
+    pub znormalise: bool,
+    /// Learn per-class rejection thresholds with this many standard deviations
+    /// ([`crate::decision::DEFAULT_REJECTION_K`] is the usual value); `None` never rejects.
+    #[serde(default)]
+    pub rejection_k: Option<f64>,
+}
+
+impl DtwConfig {
+    /// Checks the parameters.
+    pub fn validate(&self) -> Result<()> {
+        if let Some(Band::Fraction(f)) = self.band
+            && !(f.is_finite() && (0.0..=1.0).contains(&f))
+        {
+            return Err(Error::config(format!("dtw: band fraction must be in [0, 1], got {f}")));
+        }
+        if let Some(k) = self.rejection_k
+            && !k.is_finite()
+        {
+            return Err(Error::config("dtw: rejection_k must be a finite number (3 is usual)"));
+        }
+        Ok(())
+    }
+
+    /// Stores the (normalised) training sequences as templates and, if `rejection_k` is set,
+    /// learns rejection thresholds from each template's distance to its nearest other template of
+    /// the same class (leave-one-out).
+    pub fn fit(&self, data: &Labelled) -> Result<DtwModel> {
+        self.validate()?;
+        if data.sequences.is_empty() {
+            return Err(Error::data("dtw: no training sequences"));
+        }
+        if data.sequences.len() != data.labels.len() {
+            return Err(Error::data(format!(
+                "dtw: {} sequences but {} labels",
+                data.sequences.len(),
+                data.labels.len()
+            )));
+        }
+        let dim = data.sequences[0].dim();
+        for (i, (s, &l)) in data.sequences.iter().zip(data.labels).enumerate() {
+            if l >= data.classes.len() {
+                return Err(Error::data(format!(
+                    "dtw: training sequence {i} has label {l}, but there are only {} classes",
+                    data.classes.len()
+                )));
+            }
+            check_query(s, dim).map_err(|e| Error::data(format!("dtw: training sequence {i}: {e}")))?;
+        }
+        let templates = data
+            .sequences
+            .iter()
+            .map(|s| {
+                let mut v = s.as_slice().to_vec();
+                if self.znormalise {
+                    znormalise_in_place(&mut v, dim);
+                }
+                Sequence::from_vec(dim, v)
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let mut model = DtwModel::assemble(Stored {
+            config: self.clone(),
+            classes: data.classes.to_vec(),
+            dim,
+            templates,
+            labels: data.labels.to_vec(),
+            rejection: None,
+        });
+        if let Some(k) = self.rejection_k {
+            let own = model.leave_one_out();
+            model.rejection = Some(Rejection::learn(ScoreKind::Distance, &own, k));
+        }
+        Ok(model)
+    }
+}
+
+/// The serialised form of a [`DtwModel`]: the blocks are rebuilt from it on loading.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct Stored {
+    config: DtwConfig,
+    classes: Vec<String>,
+    dim: usize,
+    /// Templates as matched (already z-normalised when the config says so).
+    templates: Vec<Sequence>,
+    labels: Vec<usize>,
+    rejection: Option<Rejection>,
+}
+
+/// Up to [`LANES`] templates of one length, interleaved: value `c` of row `j` of lane `l` is at
+/// `data[(j * dim + c) * LANES + l]`. Unused lanes repeat lane 0 and are never reported.
+#[derive(Clone, Debug)]
+struct Block {
+    len: usize,
+    data: Vec<f64>,
+    /// LB_Keogh envelopes (same layout) for queries of the block's own length, when banded.
+    upper: Vec<f64>,
+    lower: Vec<f64>,
+    /// Template index per used lane.
+    members: Vec<usize>,
+}
+
+/// A fitted DTW 1-NN classifier. Serialisable (the lead's model files); immutable.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(from = "Stored", into = "Stored")]
+pub struct DtwModel {
+    config: DtwConfig,
+    classes: Vec<String>,
+    dim: usize,
+    templates: Vec<Sequence>,
+    labels: Vec<usize>,
+    rejection: Option<Rejection>,
+    blocks: Vec<Block>,
+}
+
+impl From<Stored> for DtwModel {
+    fn from(s: Stored) -> Self {
+        DtwModel::assemble(s)
+    }
+}
+
+impl From<DtwModel> for Stored {
+    fn from(m: DtwModel) -> Self {
+        Stored {
+            config: m.config,
+            classes: m.classes,
+            dim: m.dim,
+            templates: m.templates,
+            labels: m.labels,
+            rejection: m.rejection,
+        }
+    }
+}
+
+/// Per-thread buffers of the recurrence, so that `predict(&self)` does not allocate per call.
+#[derive(Default)]
+struct Scratch {
+    prev: Vec<f64>,
+    cur: Vec<f64>,
+    cost: Vec<f64>,
+    query: Vec<f64>,
+}
+
+impl Scratch {
+    fn fit(&mut self, m: usize, lanes: usize) {
+        let need = (m + 1) * lanes;
+        if self.prev.len() < need {
+            self.prev.resize(need, 0.0);
+            self.cur.resize(need, 0.0);
+            self.cost.resize(need, 0.0);
+        }
+    }
+}
+
+thread_local! {
+    static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
+}
+
+impl DtwModel {
+    fn assemble(s: Stored) -> Self {
+        let blocks = build_blocks(&s.templates, &s.labels, s.dim, s.config.band);
+        DtwModel {
+            config: s.config,
+            classes: s.classes,
+            dim: s.dim,
+            templates: s.templates,
+            labels: s.labels,
+            rejection: s.rejection,
+            blocks,
+        }
+    }
+
+    /// The configuration the model was fitted with.
+    pub fn config(&self) -> &DtwConfig {
+        &self.config
+    }
+
+    /// The stored templates (after normalisation) and their labels.
+    pub fn templates(&self) -> (&[Sequence], &[usize]) {
+        (&self.templates, &self.labels)
+    }
+
+    /// The learned rejection thresholds, if any.
+    pub fn rejection(&self) -> Option<&Rejection> {
+        self.rejection.as_ref()
+    }
+
+    /// Every class's smallest DTW distance to `seq` (INFINITY for a class without templates).
+    pub fn class_distances(&self, seq: &Sequence) -> Result<Vec<f64>> {
+        check_query(seq, self.dim)?;
+        SCRATCH.with(|s| {
+            let s = &mut *s.borrow_mut();
+            let mut q = std::mem::take(&mut s.query);
+            q.clear();
+            q.extend_from_slice(seq.as_slice());
+            if self.config.znormalise {
+                znormalise_in_place(&mut q, self.dim);
+            }
+            let mut best = vec![f64::INFINITY; self.classes.len()];
+            self.scan(&q, seq.len(), &mut best, s, |t| Some(self.labels[t]));
+            s.query = q;
+            best.iter_mut().for_each(|b| *b = b.sqrt());
+            Ok(best)
+        })
+    }
+
+    /// Index of the nearest template and its distance (plain 1-NN over all templates).
+    pub fn nearest(&self, seq: &Sequence) -> Result<(usize, f64)> {
+        check_query(seq, self.dim)?;
+        SCRATCH.with(|s| {
+            let s = &mut *s.borrow_mut();
+            let mut q = std::mem::take(&mut s.query);
+            q.clear();
+            q.extend_from_slice(seq.as_slice());
+            if self.config.znormalise {
+                znormalise_in_place(&mut q, self.dim);
+            }
+            // One slot shared by every template: the running best of plain 1-NN.
+            let mut best = [f64::INFINITY];
+            let mut arg = 0;
+            for b in 0..self.blocks.len() {
+                let before = best[0];
+                let got = self.scan_block(b, &q, seq.len(), &mut best, s, |_| Some(0));
+                if best[0] < before
+                    && let Some(t) = got
+                {
+                    arg = t;
+                }
+            }
+            s.query = q;
+            Ok((arg, best[0].sqrt()))
+        })
+    }
+
+    /// For every class, the leave-one-out distances of its templates to their nearest other
+    /// template of the same class.
+    fn leave_one_out(&self) -> Vec<Vec<f64>> {
+        let mut own = vec![Vec::new(); self.classes.len()];
+        SCRATCH.with(|s| {
+            let s = &mut *s.borrow_mut();
+            for (t, tpl) in self.templates.iter().enumerate() {
+                let c = self.labels[t];
+                let mut best = [f64::INFINITY];
+                self.scan(tpl.as_slice(), tpl.len(), &mut best, s, |u| (u != t && self.labels[u] == c).then_some(0));
+                if best[0].is_finite() {
+                    own[c].push(best[0].sqrt());
+                }
+            }
+        });
+        own
+    }
+
+    /// Runs every block; `slot(template)` says which entry of `best` (squared distances) a
+    /// template competes for, or `None` to leave it out.
+    fn scan(&self, q: &[f64], n: usize, best: &mut [f64], s: &mut Scratch, slot: impl Fn(usize) -> Option<usize>) {
+        for b in 0..self.blocks.len() {
+            self.scan_block(b, q, n, best, s, &slot);
+        }
+    }
+
+    /// Runs block `b` against the query and lowers `best`; returns the template that set the
+    /// lowest new value, if any lane improved.
+    fn scan_block(
+        &self,
+        b: usize,
+        q: &[f64],
+        n: usize,
+        best: &mut [f64],
+        s: &mut Scratch,
+        slot: impl Fn(usize) -> Option<usize>,
+    ) -> Option<usize> {
+        let blk = &self.blocks[b];
+        let d = self.dim;
+        let m = blk.len;
+        let mut thr = [f64::NEG_INFINITY; LANES];
+        let mut slots = [usize::MAX; LANES];
+        for (l, &t) in blk.members.iter().enumerate() {
+            if let Some(k) = slot(t) {
+                slots[l] = k;
+                thr[l] = best[k];
+            }
+        }
+        if thr.iter().all(|&t| t == f64::NEG_INFINITY) {
+            return None;
+        }
+        // LB_Kim: the first and last cells are on every path.
+        let mut lb = [0.0; LANES];
+        lane_cost(&q[..d], &blk.data[..d * LANES], &mut lb);
+        if n > 1 || m > 1 {
+            let mut last = [0.0; LANES];
+            lane_cost(&q[(n - 1) * d..n * d], &blk.data[(m - 1) * d * LANES..m * d * LANES], &mut last);
+            lb.iter_mut().zip(last).for_each(|(a, b)| *a += b);
+        }
+        if lb.iter().zip(&thr).all(|(l, t)| l >= t) {
+            return None;
+        }
+        let w = match self.config.band {
+            Some(band) => band.radius(n, m),
+            None => n.max(m),
+        };
+        if n == m && !blk.upper.is_empty() && lb_keogh_lanes(q, blk, &thr) {
+            return None;
+        }
+        s.fit(m, LANES);
+        let res = run_block(q, n, &blk.data, m, d, w, &thr, s);
+        let mut winner = None;
+        let mut low = f64::INFINITY;
+        for (l, &t) in blk.members.iter().enumerate() {
+            let k = slots[l];
+            if k != usize::MAX && res[l] < best[k] {
+                best[k] = res[l];
+                if res[l] < low {
+                    low = res[l];
+                    winner = Some(t);
+                }
+            }
+        }
+        winner
+    }
+}
+
+impl Classifier for DtwModel {
+    fn classes(&self) -> &[String] {
+        &self.classes
+    }
+
+    fn predict(&self, seq: &Sequence) -> Result<Prediction> {
+        let scores = self.class_distances(seq)?;
+        Ok(decide(ScoreKind::Distance, scores, self.rejection.as_ref()))
+    }
+}
+
+fn check_query(seq: &Sequence, dim: usize) -> Result<()> {
+    if seq.is_empty() {
+        return Err(Error::data("dtw: the sequence is empty"));
+    }
+    if seq.dim() != dim {
+        return Err(Error::data(format!(
+            "dtw: the sequence has vectors of {} values, the model expects {dim}",
+            seq.dim()
+        )));
+    }
+    if seq.as_slice().iter().any(|v| !v.is_finite()) {
+        return Err(Error::data("dtw: the sequence holds a NaN or infinite value"));
+    }
+    Ok(())
+}
+
+/// Groups templates by length into interleaved blocks. Within a length, templates are dealt out
+/// class by class in turn (the first of every class, then the second, ...) so that the first
+/// blocks give every class a best-so-far that later blocks can be pruned against.
+fn build_blocks(templates: &[Sequence], labels: &[usize], dim: usize, band: Option<Band>) -> Vec<Block> {
+    let mut by_len: BTreeMap<usize, BTreeMap<usize, Vec<usize>>> = BTreeMap::new();
+    for (t, s) in templates.iter().enumerate() {
+        by_len.entry(s.len()).or_default().entry(labels[t]).or_default().push(t);
+    }
+    let mut blocks = Vec::new();
+    for (len, per_class) in by_len {
+        let mut order = Vec::new();
+        let deepest = per_class.values().map(Vec::len).max().unwrap_or(0);
+        for r in 0..deepest {
+            order.extend(per_class.values().filter_map(|v| v.get(r).copied()));
+        }
+        for chunk in order.chunks(LANES) {
+            let mut data = vec![0.0; len * dim * LANES];
+            for l in 0..LANES {
+                let src = templates[chunk[l.min(chunk.len() - 1)]].as_slice();
+                for (k, v) in src.iter().enumerate() {
+                    data[k * LANES + l] = *v;
+                }
+            }
+            let (upper, lower) = match band {
+                Some(b) => envelopes(&data, len, dim, b.radius(len, len)),
+                None => (Vec::new(), Vec::new()),
+            };
+            blocks.push(Block { len, data, upper, lower, members: chunk.to_vec() });
+        }
+    }
+    blocks
+}
+
+/// Running max and min over `|j - i| <= w` of every channel and lane.
+fn envelopes(data: &[f64], m: usize, d: usize, w: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut upper = vec![f64::NEG_INFINITY; data.len()];
+    let mut lower = vec![f64::INFINITY; data.len()];
+    for i in 0..m {
+        for j in i.saturating_sub(w)..=(i + w).min(m - 1) {
+            for k in 0..d * LANES {
+                let v = data[j * d * LANES + k];
+                let o = i * d * LANES + k;
+                upper[o] = upper[o].max(v);
+                lower[o] = lower[o].min(v);
+            }
+        }
+    }
+    (upper, lower)
+}
+
+/// True when LB_Keogh shows that no lane can beat its threshold.
+fn lb_keogh_lanes(q: &[f64], blk: &Block, thr: &[f64; LANES]) -> bool {
+    let mut lb = [0.0; LANES];
+    for (k, &qv) in q.iter().enumerate() {
+        let (u, lo) = (&blk.upper[k * LANES..(k + 1) * LANES], &blk.lower[k * LANES..(k + 1) * LANES]);
+        for l in 0..LANES {
+            let x = if qv > u[l] {
+                qv - u[l]
+            } else if qv < lo[l] {
+                lo[l] - qv
+            } else {
+                0.0
+            };
+            lb[l] += x * x;
+        }
+    }
+    lb.iter().zip(thr).all(|(l, t)| l >= t)
+}
+
+/// Squared distance of one query row to one interleaved template row, per lane.
+#[inline(always)]
+fn lane_cost<const L: usize>(q: &[f64], t: &[f64], out: &mut [f64; L]) {
+    let mut acc = [0.0; L];
+    for (c, &qv) in q.iter().enumerate() {
+        let tc = &t[c * L..(c + 1) * L];
+        for l in 0..L {
+            let x = qv - tc[l];
+            acc[l] += x * x;
+        }
+    }
+    *out = acc;
+}
+
+/// The recurrence for `L` interleaved templates of `m` rows against a query of `n` rows, band
+/// radius `w` (already >= |n - m|). Returns each lane's accumulated squared cost, or all
+/// INFINITY once a whole row is at or past every lane's threshold `thr` (then no lane can lower
+/// its class's best, and the block is abandoned).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn block_kernel<const L: usize>(
+    q: &[f64],
+    n: usize,
+    tpl: &[f64],
+    m: usize,
+    d: usize,
+    w: usize,
+    thr: &[f64; L],
+    s: &mut Scratch,
+) -> [f64; L] {
+    const INF: f64 = f64::INFINITY;
+    let width = (m + 1) * L;
+    let (mut prev, mut cur, cost) = (&mut s.prev[..width], &mut s.cur[..width], &mut s.cost[..width]);
+    // Row -1: only the corner before (0, 0) is reachable, at cost 0. Position p holds column p-1.
+    prev.fill(INF);
+    prev[..L].fill(0.0);
+    cur.fill(INF);
+    for i in 0..n {
+        let lo = i.saturating_sub(w);
+        let hi = (i + w).min(m - 1);
+        let qi = &q[i * d..(i + 1) * d];
+        for j in lo..=hi {
+            let mut c = [0.0; L];
+            lane_cost(qi, &tpl[j * d * L..(j + 1) * d * L], &mut c);
+            cost[j * L..(j + 1) * L].copy_from_slice(&c);
+        }
+        // Guards: the column left of the band, and the one right of it that the next row reads.
+        cur[lo * L..(lo + 1) * L].fill(INF);
+        if hi + 2 <= m {
+            cur[(hi + 2) * L..(hi + 3) * L].fill(INF);
+        }
+        let mut row_min = [INF; L];
+        for j in lo..=hi {
+            let (p, c) = (j * L, (j + 1) * L);
+            for l in 0..L {
+                let v = cost[p + l] + prev[p + l].min(prev[c + l]).min(cur[p + l]);
+                cur[c + l] = v;
+                row_min[l] = row_min[l].min(v);
+            }
+        }
+        // Costs are >= 0, so every path's total is at least its row's minimum.
+        if row_min.iter().zip(thr).all(|(r, t)| r >= t) {
+            return [INF; L];
+        }
+        std::mem::swap(&mut prev, &mut cur);
+    }
+    let mut out = [0.0; L];
+    out.copy_from_slice(&prev[m * L..(m + 1) * L]);
+    out
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[allow(clippy::too_many_arguments)]
+fn block_avx512<const L: usize>(
+    q: &[f64],
+    n: usize,
+    tpl: &[f64],
+    m: usize,
+    d: usize,
+    w: usize,
+    thr: &[f64; L],
+    s: &mut Scratch,
+) -> [f64; L] {
+    block_kernel::<L>(q, n, tpl, m, d, w, thr, s)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+fn block_avx2<const L: usize>(
+    q: &[f64],
+    n: usize,
+    tpl: &[f64],
+    m: usize,
+    d: usize,
+    w: usize,
+    thr: &[f64; L],
+    s: &mut Scratch,
+) -> [f64; L] {
+    block_kernel::<L>(q, n, tpl, m, d, w, thr, s)
+}
+
+/// Runs the kernel with the widest vector unit the CPU has. FMA is deliberately not enabled:
+/// without it every path rounds exactly as the portable one, so distances are bitwise equal on
+/// every machine.
+#[allow(clippy::too_many_arguments)]
+fn run_block<const L: usize>(
+    q: &[f64],
+    n: usize,
+    tpl: &[f64],
+    m: usize,
+    d: usize,
+    w: usize,
+    thr: &[f64; L],
+    s: &mut Scratch,
+) -> [f64; L] {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU has AVX-512F (checked just above), the only requirement of the call.
+            return unsafe { block_avx512::<L>(q, n, tpl, m, d, w, thr, s) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above), the only requirement of the call.
+            return unsafe { block_avx2::<L>(q, n, tpl, m, d, w, thr, s) };
+        }
+    }
+    block_kernel::<L>(q, n, tpl, m, d, w, thr, s)
+}
+
+/// DTW distance between `a` and `b` (dependent multivariate, squared-Euclidean local cost, square
+/// root of the accumulated cost), with a Sakoe-Chiba band of radius `band` steps (widened to
+/// `|n - m|`; `None` is unconstrained). Returns INFINITY when the vector sizes differ or exactly
+/// one sequence is empty (no path exists), 0 for two empty sequences, INFINITY (never NaN) when
+/// a value is NaN or infinite. Bitwise equal to the distances [`DtwModel`] computes.
+pub fn dtw_distance(a: &Sequence, b: &Sequence, band: Option<usize>) -> f64 {
+    if a.is_empty() && b.is_empty() {
+        return 0.0;
+    }
+    if a.dim() != b.dim() || a.is_empty() || b.is_empty() {
+        return f64::INFINITY;
+    }
+    let (n, m) = (a.len(), b.len());
+    let w = band.map_or(n.max(m), |w| w.max(n.abs_diff(m)));
+    let d = SCRATCH.with(|s| {
+        let s = &mut *s.borrow_mut();
+        s.fit(m, 1);
+        block_kernel::<1>(a.as_slice(), n, b.as_slice(), m, a.dim(), w, &[f64::INFINITY], s)[0]
+    });
+    if d.is_nan() { f64::INFINITY } else { d.sqrt() }
+}
+
+/// LB_Kim (first and last rows): a lower bound of [`dtw_distance`] for any lengths and band.
+pub fn lb_kim(a: &Sequence, b: &Sequence) -> f64 {
+    if a.dim() != b.dim() || a.is_empty() || b.is_empty() {
+        return 0.0;
+    }
+    let mut first = [0.0];
+    lane_cost::<1>(a.row(0), b.row(0), &mut first);
+    let mut lb = first[0];
+    if a.len() > 1 || b.len() > 1 {
+        lane_cost::<1>(a.row(a.len() - 1), b.row(b.len() - 1), &mut first);
+        lb += first[0];
+    }
+    lb.sqrt()
+}
+
+/// LB_Keogh of query `a` against the envelope of `b` (band radius `band`, `None` unconstrained):
+/// a lower bound of [`dtw_distance`] for sequences of EQUAL length (0, the trivial bound, when the
+/// lengths or sizes differ).
+pub fn lb_keogh(a: &Sequence, b: &Sequence, band: Option<usize>) -> f64 {
+    if a.dim() != b.dim() || a.len() != b.len() || a.is_empty() {
+        return 0.0;
+    }
+    let (m, d) = (b.len(), b.dim());
+    let w = band.unwrap_or(m);
+    let mut lb = 0.0;
+    for i in 0..m {
+        for c in 0..d {
+            let range = i.saturating_sub(w)..=(i + w).min(m - 1);
+            let (lo, hi) = range.map(|j| b.row(j)[c]).fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(v), h.max(v)));
+            let q = a.row(i)[c];
+            let x = if q > hi {
+                q - hi
+            } else if q < lo {
+                lo - q
+            } else {
+                0.0
+            };
+            lb += x * x;
+        }
+    }
+    lb.sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn naive(a: &Sequence, b: &Sequence, band: Option<usize>) -> f64 {
+        let (n, m) = (a.len(), b.len());
+        let w = band.map_or(n.max(m), |w| w.max(n.abs_diff(m))) as isize;
+        let mut dp = vec![vec![f64::INFINITY; m + 1]; n + 1];
+        dp[0][0] = 0.0;
+        for i in 1..=n {
+            for j in 1..=m {
+                if (i as isize - j as isize).abs() > w {
+                    continue;
+                }
+                let c: f64 = a.row(i - 1).iter().zip(b.row(j - 1)).map(|(x, y)| (x - y) * (x - y)).sum();
+                dp[i][j] = c + dp[i - 1][j - 1].min(dp[i - 1][j]).min(dp[i][j - 1]);
+            }
+        }
+        dp[n][m].sqrt()
+    }
+
+    fn random_seq(rng: &mut ChaCha8Rng, n: usize, d: usize) -> Sequence {
+        Sequence::from_vec(d, (0..n * d).map(|_| rng.random_range(-1.0..1.0)).collect()).unwrap()
+    }
+
+    #[test]
+    fn matches_naive_on_random_cases() {
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        for case in 0..300 {
+            let d = 1 + case % 4;
+            let (n, m) = (rng.random_range(1..25), rng.random_range(1..25));
+            let (a, b) = (random_seq(&mut rng, n, d), random_seq(&mut rng, m, d));
+            for band in [None, Some(0), Some(1), Some(3), Some(40)] {
+                let (got, want) = (dtw_distance(&a, &b, band), naive(&a, &b, band));
+                assert!((got - want).abs() <= 1e-12 * want.max(1.0), "case {case} {n}x{m} band {band:?}: {got} vs {want}");
+                if band.is_none() {
+                    assert!(lb_kim(&a, &b) <= got + 1e-12);
+                    if n == m {
+                        assert!(lb_keogh(&a, &b, None) <= got + 1e-12);
+                    }
+                } else if n == m {
+                    assert!(lb_keogh(&a, &b, band) <= got + 1e-12, "keogh {band:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn hand_cases() {
+        let s = |v: &[f64]| Sequence::from_vec(1, v.to_vec()).unwrap();
+        // [0 1 2] vs [0 0 1 2]: the repeated 0 warps for free.
+        assert_eq!(dtw_distance(&s(&[0.0, 1.0, 2.0]), &s(&[0.0, 0.0, 1.0, 2.0]), None), 0.0);
+        // [0 0] vs [1 1 1]: every path has at least 3 cells of cost 1.
+        assert_eq!(dtw_distance(&s(&[0.0, 0.0]), &s(&[1.0, 1.0, 1.0]), None), 3f64.sqrt());
+        // Band 0 on equal lengths is the Euclidean distance.
+        assert_eq!(dtw_distance(&s(&[0.0, 1.0, 0.0]), &s(&[1.0, 0.0, 0.0]), Some(0)), 2f64.sqrt());
+        assert_eq!(dtw_distance(&s(&[0.0, 1.0, 0.0]), &s(&[1.0, 0.0, 0.0]), None), 1.0);
+        // Two channels: cost is the squared Euclidean distance of the vectors.
+        let a = Sequence::from_vec(2, vec![0.0, 0.0]).unwrap();
+        let b = Sequence::from_vec(2, vec![3.0, 4.0]).unwrap();
+        assert_eq!(dtw_distance(&a, &b, None), 5.0);
+        assert_eq!(dtw_distance(&a, &s(&[1.0]), None), f64::INFINITY);
+    }
+
+    #[test]
+    fn identity_symmetry_and_wide_band() {
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        for _ in 0..50 {
+            let (n, m) = (rng.random_range(1..20), rng.random_range(1..20));
+            let (a, b) = (random_seq(&mut rng, n, 3), random_seq(&mut rng, m, 3));
+            assert_eq!(dtw_distance(&a, &a, None), 0.0);
+            assert_eq!(dtw_distance(&a, &a, Some(0)), 0.0);
+            assert_eq!(dtw_distance(&a, &b, None), dtw_distance(&b, &a, None));
+            assert_eq!(dtw_distance(&a, &b, Some(2)), dtw_distance(&b, &a, Some(2)));
+            assert_eq!(dtw_distance(&a, &b, Some(n.max(m))), dtw_distance(&a, &b, None));
+        }
+    }
+
+    /// Brute force class minima through `dtw_distance`, for checking the pruned model.
+    fn brute(model: &DtwModel, q: &Sequence) -> Vec<f64> {
+        let mut q = q.clone();
+        if model.config.znormalise {
+            q = crate::series::znormalise(&q);
+        }
+        let mut best = vec![f64::INFINITY; model.classes.len()];
+        for (t, l) in model.templates.iter().zip(&model.labels) {
+            let n = q.len().max(t.len());
+            let band = model.config.band.map(|b| b.radius(q.len(), t.len()).min(n));
+            best[*l] = best[*l].min(dtw_distance(&q, t, band));
+        }
+        best
+    }
+
+    #[test]
+    fn pruned_model_equals_brute_force() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let classes: Vec<String> = (0..3).map(|c| format!("c{c}")).collect();
+        let mut seqs = Vec::new();
+        let mut labels = Vec::new();
+        for i in 0..40 {
+            let c = i % 3;
+            let n = if i % 5 == 0 { 12 } else { 15 };
+            let s: Vec<f64> = (0..n * 2).map(|k| (k as f64 * 0.3 + c as f64).sin() + rng.random_range(-0.3..0.3)).collect();
+            seqs.push(Sequence::from_vec(2, s).unwrap());
+            labels.push(c);
+        }
+        let data = Labelled { classes: &classes, sequences: &seqs, labels: &labels };
+        for cfg in [
+            DtwConfig::default(),
+            DtwConfig { band: Some(Band::Steps(2)), ..Default::default() },
+            DtwConfig { band: Some(Band::Fraction(0.1)), znormalise: true, rejection_k: Some(3.0) },
+        ] {
+            let model = cfg.fit(&data).unwrap();
+            for _ in 0..20 {
+                let n = rng.random_range(10..18);
+                let q = random_seq(&mut rng, n, 2);
+                assert_eq!(model.class_distances(&q).unwrap(), brute(&model, &q), "{cfg:?}");
+            }
+            for (s, l) in seqs.iter().zip(&labels).take(6) {
+                let p = model.predict(s).unwrap();
+                assert_eq!(p.best, *l);
+                assert_eq!(p.scores[*l], 0.0);
+                let (t, d) = model.nearest(s).unwrap();
+                assert_eq!(d, 0.0);
+                assert_eq!(labels[t], *l);
+            }
+            let back: DtwModel = serde_json::from_str(&serde_json::to_string(&model).unwrap()).unwrap();
+            assert_eq!(back.class_distances(&seqs[7]).unwrap(), model.class_distances(&seqs[7]).unwrap());
+        }
+    }
+
+    #[test]
+    fn leave_one_out_rejection() {
+        let classes = vec!["flat".to_string(), "ramp".to_string()];
+        let mk = |v: Vec<f64>| Sequence::from_vec(1, v).unwrap();
+        let seqs = vec![
+            mk(vec![0.0, 0.0, 0.0]),
+            mk(vec![0.1, 0.0, 0.0]),
+            mk(vec![0.0, 0.0, 0.3]),
+            mk(vec![0.0, 1.0, 2.0]),
+            mk(vec![0.0, 1.0, 2.2]),
+        ];
+        let labels = vec![0, 0, 0, 1, 1];
+        let data = Labelled { classes: &classes, sequences: &seqs, labels: &labels };
+        let model = DtwConfig { rejection_k: Some(1.0), ..Default::default() }.fit(&data).unwrap();
+        let own = model.leave_one_out();
+        // Nearest same-class neighbours: 0.1, 0.1, 0.3 (to [0 0 0]); 0.2 and 0.2.
+        assert!((own[0][0] - 0.1).abs() < 1e-12 && (own[0][1] - 0.1).abs() < 1e-12 && (own[0][2] - 0.3).abs() < 1e-12);
+        assert!((own[1][0] - 0.2).abs() < 1e-12 && (own[1][1] - 0.2).abs() < 1e-12);
+        let p = model.predict(&mk(vec![5.0, -5.0, 5.0])).unwrap();
+        assert_eq!(p.label, None);
+        assert_eq!(model.predict(&mk(vec![0.0, 0.05, 0.0])).unwrap().label, Some(0));
+    }
+
+    #[test]
+    fn bad_inputs_are_errors() {
+        let classes = vec!["a".to_string()];
+        let seqs = vec![Sequence::from_vec(2, vec![0.0, 1.0]).unwrap()];
+        assert!(DtwConfig::default().fit(&Labelled { classes: &classes, sequences: &seqs, labels: &[1] }).is_err());
+        assert!(DtwConfig::default().fit(&Labelled { classes: &classes, sequences: &[], labels: &[] }).is_err());
+        let cfg = DtwConfig { band: Some(Band::Fraction(1.5)), ..Default::default() };
+        assert!(matches!(cfg.validate(), Err(Error::Config(_))));
+        let model = DtwConfig::default().fit(&Labelled { classes: &classes, sequences: &seqs, labels: &[0] }).unwrap();
+        assert!(model.predict(&Sequence::from_vec(3, vec![0.0; 3]).unwrap()).is_err());
+        assert!(model.predict(&Sequence::new(2)).is_err());
+        assert!(model.predict(&Sequence::from_vec(2, vec![f64::NAN, 0.0]).unwrap()).is_err());
+    }
+}
