@@ -23,6 +23,7 @@ pub mod lexicon;
 pub mod sequence;
 pub mod util;
 pub mod vq;
+pub mod series;
 
 pub use error::{Error, Result};
 pub use frame::{GrayFrame, RgbFrame};

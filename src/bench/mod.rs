@@ -6,6 +6,7 @@
 
 pub mod features;
 pub mod classify;
+pub mod dtw;
 
 use std::time::Instant;
 

@@ -10,6 +10,7 @@ pub mod distance;
 pub mod gaussian;
 pub mod nearest;
 pub mod hmm;
+pub mod dtw;
 
 use serde::{Deserialize, Serialize};
 

@@ -228,3 +228,4 @@ fn file_name(p: &Path) -> String {
 fn extension(p: &Path) -> String {
     p.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default()
 }
+pub mod timeseries;
