@@ -18,7 +18,9 @@ pub mod error;
 pub mod features;
 pub mod frame;
 pub mod lexicon;
+pub mod preprocess;
 pub mod sequence;
+pub mod source;
 
 pub use error::{Error, Result};
 pub use frame::{GrayFrame, RgbFrame};

@@ -1,0 +1,341 @@
+//! The source stage: where frames come from.
+//!
+//! Two kinds of source, both streamed one frame at a time into a buffer the caller reuses, so that
+//! memory stays flat whatever the length of the input:
+//!
+//! - [`ffmpeg::FfmpegSource`]: anything the external `ffmpeg` program reads (a video file, a URL,
+//!   a camera, a filter graph). Decoding, scaling (area filter) and the pixel-format conversion
+//!   all happen inside ffmpeg; raw frames arrive through a pipe.
+//! - [`images::ImageFolder`]: a folder of numbered image files, in natural order, decoded with the
+//!   `image` crate and resized in Rust by [`resize::Resizer`] (the same area filter).
+//!
+//! An [`Input`] says which one; [`open`] opens it and [`probe`] reads its size, rate and frame
+//! count without decoding. Grayscale conversion uses the BT.601 weights everywhere (what ffmpeg's
+//! `gray` format uses), so a video and the same frames saved as images give the same pixels.
+
+pub mod ffmpeg;
+pub mod images;
+pub mod resize;
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use crate::frame::{GrayFrame, RgbFrame};
+use crate::{Error, Result};
+
+pub use ffmpeg::FfmpegSource;
+pub use images::ImageFolder;
+pub use resize::Resizer;
+
+/// ffmpeg input formats (`-f`) that may prefix an input spec as `FORMAT:ARG`: the capture devices
+/// and the filter-graph source. Other formats use the `-f FORMAT ARG` spelling.
+const PREFIX_FORMATS: &[&str] = &[
+    "lavfi",
+    "v4l2",
+    "video4linux2",
+    "x11grab",
+    "kmsgrab",
+    "fbdev",
+    "avfoundation",
+    "dshow",
+    "gdigrab",
+    "decklink",
+];
+
+/// Where frames come from.
+///
+/// Build one with [`Input::parse`] from a command-line spec, or directly.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Input {
+    /// A local video file, decoded by ffmpeg. Finite and seekable: it can be read twice.
+    File(PathBuf),
+    /// A folder of numbered image files (png, jpg, bmp, pgm/ppm/pnm), read in natural order.
+    Images(PathBuf),
+    /// Anything else ffmpeg opens, read once as a stream: a URL, a camera device, a filter graph.
+    /// `format` is ffmpeg's input format (`-f`), e.g. `v4l2` or `lavfi`; `None` lets ffmpeg guess.
+    Stream {
+        /// What follows `-i` on ffmpeg's command line.
+        url: String,
+        /// ffmpeg's `-f` input format, if it must be forced.
+        format: Option<String>,
+    },
+}
+
+impl Input {
+    /// Reads an input spec, as given on the command line. The rules, first match wins:
+    ///
+    /// 1. `-f FORMAT ARG`: ARG read by ffmpeg with input format FORMAT (any format), e.g.
+    ///    `-f v4l2 /dev/video0`.
+    /// 2. `FORMAT:ARG` where FORMAT is a capture device or `lavfi` (`lavfi`, `v4l2`,
+    ///    `video4linux2`, `x11grab`, `kmsgrab`, `fbdev`, `avfoundation`, `dshow`, `gdigrab`,
+    ///    `decklink`), e.g. `lavfi:testsrc=duration=5:size=320x240:rate=30` or `v4l2:/dev/video0`.
+    /// 3. Anything with `://` (`http://...`, `rtsp://...`): a stream, format guessed by ffmpeg.
+    /// 4. `/dev/video*`: a V4L2 camera.
+    /// 5. An existing directory: a folder of images.
+    /// 6. Anything else: a video file path.
+    pub fn parse(spec: &str) -> Input {
+        if let Some(rest) = spec.strip_prefix("-f ") {
+            let rest = rest.trim_start();
+            if let Some((format, url)) = rest.split_once(char::is_whitespace) {
+                return Input::Stream { url: url.trim_start().to_string(), format: Some(format.to_string()) };
+            }
+        }
+        if let Some((format, url)) = spec.split_once(':')
+            && PREFIX_FORMATS.contains(&format)
+        {
+            return Input::Stream { url: url.to_string(), format: Some(format.to_string()) };
+        }
+        if spec.contains("://") {
+            return Input::Stream { url: spec.to_string(), format: None };
+        }
+        if spec.starts_with("/dev/video") {
+            return Input::Stream { url: spec.to_string(), format: Some("v4l2".to_string()) };
+        }
+        let path = PathBuf::from(spec);
+        if path.is_dir() { Input::Images(path) } else { Input::File(path) }
+    }
+
+    /// The input as a path, for error messages (a URL or device is wrapped as it is).
+    pub fn path(&self) -> PathBuf {
+        match self {
+            Input::File(p) | Input::Images(p) => p.clone(),
+            Input::Stream { url, .. } => PathBuf::from(url),
+        }
+    }
+}
+
+impl From<&str> for Input {
+    fn from(spec: &str) -> Self {
+        Input::parse(spec)
+    }
+}
+
+impl From<&Path> for Input {
+    /// A directory is an image folder, anything else a video file.
+    fn from(path: &Path) -> Self {
+        if path.is_dir() { Input::Images(path.to_path_buf()) } else { Input::File(path.to_path_buf()) }
+    }
+}
+
+impl fmt::Display for Input {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Input::File(p) | Input::Images(p) => write!(f, "{}", p.display()),
+            Input::Stream { url, format: Some(format) } => write!(f, "{format}:{url}"),
+            Input::Stream { url, format: None } => write!(f, "{url}"),
+        }
+    }
+}
+
+/// Pixel layout of the frames a source delivers.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PixelFormat {
+    /// 8-bit luma (BT.601 weights from colour sources).
+    #[default]
+    Gray,
+    /// 8-bit RGB, interleaved.
+    Rgb,
+}
+
+impl PixelFormat {
+    /// Bytes per pixel.
+    pub fn channels(self) -> usize {
+        match self {
+            PixelFormat::Gray => 1,
+            PixelFormat::Rgb => 3,
+        }
+    }
+}
+
+/// How to open a source: the output size and pixel format, fixed for the whole stream.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SourceOptions {
+    /// Output `(width, height)`; `None` keeps the source's own size (that of the first image for
+    /// a folder).
+    pub size: Option<(usize, usize)>,
+    /// Pixel format the source is opened in. Reading the other format still works (converted in
+    /// Rust), but opening in the format you read is cheaper.
+    pub format: PixelFormat,
+}
+
+/// What a source delivers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VideoInfo {
+    /// Width of the delivered frames, in pixels.
+    pub width: usize,
+    /// Height of the delivered frames, in pixels.
+    pub height: usize,
+    /// Frames per second, when the source states it (image folders do not).
+    pub fps: Option<f64>,
+    /// Number of frames, when known without decoding (a stream or camera has none). For a file it
+    /// comes from the container header and may be wrong for damaged files; the preprocessing stage
+    /// checks it against what decodes.
+    pub frame_count: Option<usize>,
+}
+
+/// A stream of frames, read one at a time into a buffer the caller reuses.
+///
+/// Every `read_*` returns `Ok(true)` with the next frame, `Ok(false)` at the end, or an error that
+/// names the input. A buffer of the wrong size is resized once, then reused.
+pub trait FrameSource {
+    /// Size, rate and count of what this source delivers.
+    fn info(&self) -> VideoInfo;
+    /// Reads the next frame as grayscale.
+    fn read_gray(&mut self, frame: &mut GrayFrame) -> Result<bool>;
+    /// Reads the next frame as RGB.
+    fn read_rgb(&mut self, frame: &mut RgbFrame) -> Result<bool>;
+    /// Moves past the next frame without converting it (an image folder does not even decode it).
+    fn skip(&mut self) -> Result<bool>;
+}
+
+/// Opens `input` for reading frame by frame. A video or stream needs the `ffmpeg` program (and
+/// `ffprobe`, which this calls once to fill [`VideoInfo`]).
+pub fn open(input: &Input, opts: &SourceOptions) -> Result<Box<dyn FrameSource>> {
+    Ok(match input {
+        Input::Images(dir) => Box::new(ImageFolder::open(dir, opts)?),
+        _ => Box::new(FfmpegSource::open(input, opts)?),
+    })
+}
+
+/// Size, frame rate and frame count of `input`, without decoding: `ffprobe` for videos (the
+/// count is the container's `nb_frames`, else a packet count that demuxes but does not decode;
+/// streams have none), the file list and the first image's header for a folder.
+pub fn probe(input: &Input) -> Result<VideoInfo> {
+    match input {
+        Input::Images(dir) => ImageFolder::probe(dir),
+        _ => ffmpeg::probe(input),
+    }
+}
+
+/// An 8-bit frame type a source can fill: [`GrayFrame`] or [`RgbFrame`]. Lets the preprocessing
+/// stage be written once for both.
+pub trait Frame: Clone + Send {
+    /// Pixel format of this frame type.
+    const FORMAT: PixelFormat;
+    /// A black frame.
+    fn blank(width: usize, height: usize) -> Self;
+    /// `(width, height)` in pixels.
+    fn size(&self) -> (usize, usize);
+    /// The interleaved bytes, row-major.
+    fn bytes(&self) -> &[u8];
+    /// The interleaved bytes, mutable.
+    fn bytes_mut(&mut self) -> &mut [u8];
+    /// Reads the next frame of `source` into `self` (see [`FrameSource`]).
+    fn read_from(source: &mut dyn FrameSource, frame: &mut Self) -> Result<bool>;
+    /// `true` when the byte buffer matches the stated size (the fields are public).
+    fn is_consistent(&self) -> bool {
+        let (w, h) = self.size();
+        self.bytes().len() == w * h * Self::FORMAT.channels()
+    }
+}
+
+impl Frame for GrayFrame {
+    const FORMAT: PixelFormat = PixelFormat::Gray;
+    fn blank(width: usize, height: usize) -> Self {
+        GrayFrame::new(width, height)
+    }
+    fn size(&self) -> (usize, usize) {
+        (self.width, self.height)
+    }
+    fn bytes(&self) -> &[u8] {
+        &self.data
+    }
+    fn bytes_mut(&mut self) -> &mut [u8] {
+        &mut self.data
+    }
+    fn read_from(source: &mut dyn FrameSource, frame: &mut Self) -> Result<bool> {
+        source.read_gray(frame)
+    }
+}
+
+impl Frame for RgbFrame {
+    const FORMAT: PixelFormat = PixelFormat::Rgb;
+    fn blank(width: usize, height: usize) -> Self {
+        RgbFrame::new(width, height)
+    }
+    fn size(&self) -> (usize, usize) {
+        (self.width, self.height)
+    }
+    fn bytes(&self) -> &[u8] {
+        &self.data
+    }
+    fn bytes_mut(&mut self) -> &mut [u8] {
+        &mut self.data
+    }
+    fn read_from(source: &mut dyn FrameSource, frame: &mut Self) -> Result<bool> {
+        source.read_rgb(frame)
+    }
+}
+
+/// Makes `frame` a `width` x `height` buffer, reallocating only when the size differs.
+pub(crate) fn fit<F: Frame>(frame: &mut F, width: usize, height: usize) {
+    if frame.size() != (width, height) || !frame.is_consistent() {
+        *frame = F::blank(width, height);
+    }
+}
+
+/// RGB to BT.601 luma, `gray.len() * 3 == rgb.len()`; the integer weights sum to 2^16 so that
+/// white stays 255.
+pub fn rgb_to_gray(rgb: &[u8], gray: &mut [u8]) {
+    for (g, p) in gray.iter_mut().zip(rgb.chunks_exact(3)) {
+        let y = 19595 * p[0] as u32 + 38470 * p[1] as u32 + 7471 * p[2] as u32;
+        *g = ((y + 32768) >> 16) as u8;
+    }
+}
+
+/// Gray to RGB by repeating the value in the three channels, `rgb.len() == 3 * gray.len()`.
+pub fn gray_to_rgb(gray: &[u8], rgb: &mut [u8]) {
+    for (p, &g) in rgb.chunks_exact_mut(3).zip(gray) {
+        p.fill(g);
+    }
+}
+
+/// Checks a requested output size: both sides at least 1 and a frame no larger than 2^28 pixels.
+pub(crate) fn check_size(input: &Input, size: (usize, usize)) -> Result<()> {
+    let (w, h) = size;
+    if w == 0 || h == 0 || w.saturating_mul(h) > 1 << 28 {
+        return Err(Error::config(format!(
+            "output size {w}x{h} for {input} is not usable: give a width and height of at least 1 pixel"
+        )));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parse_specs() {
+        assert_eq!(
+            Input::parse("lavfi:testsrc=duration=5:size=320x240:rate=30"),
+            Input::Stream { url: "testsrc=duration=5:size=320x240:rate=30".into(), format: Some("lavfi".into()) }
+        );
+        assert_eq!(
+            Input::parse("-f v4l2 /dev/video1"),
+            Input::Stream { url: "/dev/video1".into(), format: Some("v4l2".into()) }
+        );
+        assert_eq!(
+            Input::parse("/dev/video0"),
+            Input::Stream { url: "/dev/video0".into(), format: Some("v4l2".into()) }
+        );
+        assert_eq!(
+            Input::parse("rtsp://cam/x"),
+            Input::Stream { url: "rtsp://cam/x".into(), format: None }
+        );
+        assert_eq!(Input::parse("clips/a:b.mp4"), Input::File("clips/a:b.mp4".into()));
+        assert_eq!(Input::parse("/tmp"), Input::Images("/tmp".into()));
+        assert_eq!(Input::parse("lavfi:x").to_string(), "lavfi:x");
+    }
+
+    #[test]
+    fn gray_conversion_keeps_extremes_and_weights() {
+        let rgb = [255, 255, 255, 0, 0, 0, 255, 0, 0, 0, 255, 0, 0, 0, 255];
+        let mut g = [0u8; 5];
+        rgb_to_gray(&rgb, &mut g);
+        assert_eq!(g, [255, 0, 76, 150, 29]);
+        let mut back = [0u8; 15];
+        gray_to_rgb(&g, &mut back);
+        assert_eq!(&back[6..9], &[76, 76, 76]);
+    }
+}

@@ -1,0 +1,178 @@
+//! Image resizing in Rust, for frames that do not come through ffmpeg (image folders, frames in
+//! memory).
+//!
+//! The filter matches ffmpeg's `flags=area` closely: when shrinking an axis, each output pixel is
+//! the mean of the source pixels its footprint covers, weighted by the covered fraction (a box
+//! filter, which does not alias the way point sampling does); when enlarging an axis it is linear
+//! interpolation between the two nearest source centres. Separable: rows first, then columns.
+
+/// Taps of one axis: for output `o`, source pixels `start[o] .. start[o] + len[o]` with weights
+/// `weights[offset[o] ..]`, which sum to 1.
+#[derive(Clone, Debug)]
+struct Axis {
+    start: Vec<usize>,
+    len: Vec<usize>,
+    offset: Vec<usize>,
+    weights: Vec<f32>,
+}
+
+impl Axis {
+    fn new(src: usize, dst: usize) -> Axis {
+        let mut axis = Axis { start: Vec::with_capacity(dst), len: Vec::with_capacity(dst), offset: Vec::new(), weights: Vec::new() };
+        let scale = src as f64 / dst as f64;
+        for o in 0..dst {
+            axis.offset.push(axis.weights.len());
+            if scale >= 1.0 {
+                let lo = o as f64 * scale;
+                let hi = ((o + 1) as f64 * scale).min(src as f64);
+                let first = lo.floor() as usize;
+                let last = (hi.ceil() as usize).clamp(first + 1, src);
+                axis.start.push(first);
+                axis.len.push(last - first);
+                for j in first..last {
+                    let covered = (hi.min((j + 1) as f64) - lo.max(j as f64)).max(0.0);
+                    axis.weights.push((covered / scale) as f32);
+                }
+            } else {
+                // Pixel centres at +0.5: the output and source grids span the same extent.
+                let c = ((o as f64 + 0.5) * scale - 0.5).clamp(0.0, (src - 1) as f64);
+                let j = (c.floor() as usize).min(src - 1);
+                let f = c - j as f64;
+                if j + 1 < src && f > 0.0 {
+                    axis.start.push(j);
+                    axis.len.push(2);
+                    axis.weights.extend([(1.0 - f) as f32, f as f32]);
+                } else {
+                    axis.start.push(j);
+                    axis.len.push(1);
+                    axis.weights.push(1.0);
+                }
+            }
+        }
+        axis
+    }
+}
+
+/// Resizes frames of one size to another, with its weight tables and scratch buffer made once.
+#[derive(Clone, Debug)]
+pub struct Resizer {
+    src: (usize, usize),
+    dst: (usize, usize),
+    channels: usize,
+    x: Axis,
+    y: Axis,
+    // Rows of the source after the horizontal pass: src height x dst width x channels.
+    rows: Vec<f32>,
+}
+
+impl Resizer {
+    /// A resizer from `src` `(width, height)` to `dst`, for `channels` interleaved bytes per
+    /// pixel. All sizes must be at least 1 (callers validate them first).
+    pub fn new(src: (usize, usize), dst: (usize, usize), channels: usize) -> Resizer {
+        assert!(src.0 > 0 && src.1 > 0 && dst.0 > 0 && dst.1 > 0 && channels > 0, "Resizer sizes must be positive");
+        Resizer {
+            src,
+            dst,
+            channels,
+            x: Axis::new(src.0, dst.0),
+            y: Axis::new(src.1, dst.1),
+            rows: vec![0.0; src.1 * dst.0 * channels],
+        }
+    }
+
+    /// Source `(width, height)` this resizer was made for.
+    pub fn src(&self) -> (usize, usize) {
+        self.src
+    }
+
+    /// Output `(width, height)`.
+    pub fn dst(&self) -> (usize, usize) {
+        self.dst
+    }
+
+    /// Bytes per pixel.
+    pub fn channels(&self) -> usize {
+        self.channels
+    }
+
+    /// Resizes `src` (row-major, `channels` bytes a pixel, the source size) into `dst` (the output
+    /// size). Equal sizes copy.
+    pub fn resize(&mut self, src: &[u8], dst: &mut [u8]) {
+        let c = self.channels;
+        let (sw, sh) = self.src;
+        let (dw, dh) = self.dst;
+        assert_eq!(src.len(), sw * sh * c, "Resizer: source buffer does not match its size");
+        assert_eq!(dst.len(), dw * dh * c, "Resizer: output buffer does not match its size");
+        if self.src == self.dst {
+            dst.copy_from_slice(src);
+            return;
+        }
+        for (row, out) in src.chunks_exact(sw * c).zip(self.rows.chunks_exact_mut(dw * c)) {
+            for o in 0..dw {
+                let (s, n, w) = (self.x.start[o], self.x.len[o], &self.x.weights[self.x.offset[o]..]);
+                for ch in 0..c {
+                    let mut acc = 0.0f32;
+                    for k in 0..n {
+                        acc += row[(s + k) * c + ch] as f32 * w[k];
+                    }
+                    out[o * c + ch] = acc;
+                }
+            }
+        }
+        let stride = dw * c;
+        for (o, out) in dst.chunks_exact_mut(stride).enumerate() {
+            let (s, n, w) = (self.y.start[o], self.y.len[o], &self.y.weights[self.y.offset[o]..]);
+            for (i, px) in out.iter_mut().enumerate() {
+                let mut acc = 0.0f32;
+                for k in 0..n {
+                    acc += self.rows[(s + k) * stride + i] * w[k];
+                }
+                *px = (acc + 0.5).clamp(0.0, 255.0) as u8;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn halving_is_the_mean_of_2x2_blocks() {
+        let src: Vec<u8> = (0..16).map(|v| v * 10).collect();
+        let mut r = Resizer::new((4, 4), (2, 2), 1);
+        let mut out = vec![0; 4];
+        r.resize(&src, &mut out);
+        // Block means of [0,10,40,50], [20,30,60,70], ...
+        assert_eq!(out, vec![25, 45, 105, 125]);
+    }
+
+    #[test]
+    fn fractional_footprint_weights_cover_partial_pixels() {
+        // 3 -> 2: output 0 covers pixel 0 and half of pixel 1.
+        let mut r = Resizer::new((3, 1), (2, 1), 1);
+        let mut out = vec![0; 2];
+        r.resize(&[0, 90, 180], &mut out);
+        assert_eq!(out, vec![30, 150]);
+    }
+
+    #[test]
+    fn flat_images_stay_flat_in_every_direction() {
+        for &(src, dst) in &[((640, 480), (150, 140)), ((7, 5), (20, 13)), ((1, 1), (3, 2)), ((5, 9), (5, 9))] {
+            let mut r = Resizer::new(src, dst, 3);
+            let data = vec![200u8; src.0 * src.1 * 3];
+            let mut out = vec![0; dst.0 * dst.1 * 3];
+            r.resize(&data, &mut out);
+            assert!(out.iter().all(|&v| v == 200), "{src:?} -> {dst:?}");
+        }
+    }
+
+    #[test]
+    fn enlarging_interpolates_linearly() {
+        let mut r = Resizer::new((2, 1), (4, 1), 1);
+        let mut out = vec![0; 4];
+        r.resize(&[0, 100], &mut out);
+        // Centres at 0.25 and 0.75 of the way map to source positions -0.25, 0.25, 0.75, 1.25.
+        assert_eq!(out, vec![0, 25, 75, 100]);
+    }
+}
