@@ -20,10 +20,12 @@ pub mod features;
 pub mod frame;
 pub mod hmm;
 pub mod lexicon;
+pub mod preprocess;
 pub mod sequence;
 pub mod util;
 pub mod vq;
 pub mod series;
+pub mod source;
 
 pub use error::{Error, Result};
 pub use frame::{GrayFrame, RgbFrame};
