@@ -7,6 +7,7 @@
 pub mod features;
 pub mod classify;
 pub mod dtw;
+pub mod video;
 
 use std::time::Instant;
 

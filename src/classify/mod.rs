@@ -11,8 +11,11 @@ pub mod gaussian;
 pub mod nearest;
 pub mod hmm;
 pub mod dtw;
+pub mod spec;
 
 use serde::{Deserialize, Serialize};
+
+pub use spec::{ClassifierSpec, TrainedClassifier};
 
 use crate::sequence::Sequence;
 use crate::Result;

@@ -3,6 +3,7 @@
 //! `NAME_TEST.ts` pair. A root holding `train/` and `test/` class folders carries its own split.
 
 pub mod split;
+pub mod timeseries;
 
 use std::path::{Path, PathBuf};
 
@@ -228,4 +229,3 @@ fn file_name(p: &Path) -> String {
 fn extension(p: &Path) -> String {
     p.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default()
 }
-pub mod timeseries;

@@ -176,7 +176,7 @@ pub fn evaluate_extracted(ds: &Dataset, extracted: &[Vec<Extracted>], cfg: &Eval
                     let rows: Vec<Vec<f64>> = ds
                         .samples
                         .iter()
-                        .zip(&extracted)
+                        .zip(extracted)
                         .filter(|(s, _)| to_pos[s.class] == Some(ci))
                         .map(|(_, e)| e[p].sequence.mean())
                         .collect();
