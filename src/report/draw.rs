@@ -1,19 +1,13 @@
-//! What every figure shares: the bundled font, the colours, number and label formatting, and
-//! rendering a plotters drawing into PNG bytes.
-
-use std::sync::OnceLock;
+//! What every figure shares: colours, number formatting, axes with tick labels, and rendering a
+//! plotters drawing into PNG bytes.
 
 use image::ImageEncoder;
 use plotters::coord::Shift;
+use plotters::coord::ranged1d::Ranged;
 use plotters::prelude::*;
 
+use super::text::{self, HPos, Label, VPos};
 use crate::{Error, Result};
-
-/// DejaVu Sans, bundled so that drawing text needs no system font library.
-static FONT: &[u8] = include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/fonts/DejaVuSans.ttf"));
-
-/// The family name every figure asks for; the bundled font is registered under it.
-pub(super) const FAMILY: &str = "sans-serif";
 
 /// The drawing area every figure draws on.
 pub(super) type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
@@ -24,13 +18,20 @@ pub(super) type DrawResult = std::result::Result<(), Box<dyn std::error::Error>>
 /// Dark text.
 pub(super) const INK: RGBColor = RGBColor(33, 33, 33);
 /// Secondary text and axes.
-pub(super) const GREY: RGBColor = RGBColor(110, 110, 110);
+pub(super) const GREY: RGBColor = RGBColor(100, 100, 100);
 /// Grid lines and faint marks.
-pub(super) const LIGHT: RGBColor = RGBColor(215, 215, 215);
+pub(super) const LIGHT: RGBColor = RGBColor(220, 220, 220);
 /// The main data colour (Okabe-Ito blue).
 pub(super) const BLUE: RGBColor = RGBColor(0, 114, 178);
 /// The highlight colour (Okabe-Ito vermillion).
 pub(super) const ACCENT: RGBColor = RGBColor(213, 94, 0);
+
+/// Text sizes (line height in pixels): figure titles, axis titles, tick and class labels.
+pub(super) const TITLE: f64 = 24.0;
+/// Axis titles.
+pub(super) const AXIS: f64 = 19.0;
+/// Tick values and class names.
+pub(super) const TICK: f64 = 17.0;
 
 /// Okabe-Ito colours, readable by colour-blind readers and on white, for one line per series.
 pub(super) const SERIES: [RGBColor; 7] = [
@@ -43,29 +44,23 @@ pub(super) const SERIES: [RGBColor; 7] = [
     RGBColor(0, 0, 0),
 ];
 
-/// Registers the bundled font with plotters once per process.
-pub(super) fn register_font() -> Result<()> {
-    static DONE: OnceLock<bool> = OnceLock::new();
-    let ok = *DONE.get_or_init(|| plotters::style::register_font(FAMILY, FontStyle::Normal, FONT).is_ok());
-    if ok { Ok(()) } else { Err(Error::data("the bundled font assets/fonts/DejaVuSans.ttf could not be parsed")) }
-}
-
-/// Text style of the bundled font at `size` pixels.
-pub(super) fn text(size: f64, color: RGBColor) -> TextStyle<'static> {
-    TextStyle { color: color.to_backend_color(), ..TextStyle::from((FAMILY, size).into_font()) }
-}
-
 /// Draws a `size` figure with `draw` on a white background and encodes it as PNG. `what` names the
 /// figure in an error.
-pub(super) fn render_png(size: (u32, u32), what: &str, draw: impl FnOnce(&Area) -> DrawResult) -> Result<Vec<u8>> {
-    register_font()?;
+pub(super) fn render_png(
+    size: (u32, u32),
+    what: &str,
+    draw: impl FnOnce(&Area) -> DrawResult,
+) -> Result<Vec<u8>> {
+    text::font()?;
     let (w, h) = size;
     let mut rgb = vec![255u8; w as usize * h as usize * 3];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| Error::data(format!("drawing the {what} figure: {e}")))?;
-        draw(&root).map_err(|e| Error::data(format!("drawing the {what} figure: {e}")))?;
-        root.present().map_err(|e| Error::data(format!("drawing the {what} figure: {e}")))?;
+        let name =
+            |e: &dyn std::fmt::Display| Error::data(format!("drawing the {what} figure: {e}"));
+        root.fill(&WHITE).map_err(|e| name(&e))?;
+        draw(&root).map_err(|e| name(&e))?;
+        root.present().map_err(|e| name(&e))?;
     }
     let mut png = Vec::new();
     image::codecs::png::PngEncoder::new(&mut png)
@@ -74,33 +69,87 @@ pub(super) fn render_png(size: (u32, u32), what: &str, draw: impl FnOnce(&Area) 
     Ok(png)
 }
 
-/// Width in pixels of `s` in `style` (0 when it cannot be measured).
-pub(super) fn text_width(area: &Area, s: &str, style: &TextStyle) -> u32 {
-    area.estimate_text_size(s, style).map(|(w, _)| w).unwrap_or(0)
+/// The figure's title, centred at the top, shrunk (then shortened) to fit the width.
+pub(super) fn title(root: &Area, s: &str, y: i32) -> DrawResult {
+    let (w, _) = root.dim_in_pixel();
+    let room = w as f64 - 24.0;
+    let size = text::size_to_fit(s, room, TITLE, 15.0);
+    let s = text::fit(s, size, room);
+    root.draw(&Label::new(s, (w as i32 / 2, y), size, INK).anchor(HPos::Center, VPos::Top))?;
+    Ok(())
 }
 
-/// `s`, shortened with an ellipsis until it is at most `max_px` wide in `style`.
-pub(super) fn fit(area: &Area, s: &str, style: &TextStyle, max_px: u32) -> String {
-    if text_width(area, s, style) <= max_px {
-        return s.to_string();
-    }
-    let chars: Vec<char> = s.chars().collect();
-    for keep in (1..chars.len()).rev() {
-        let t: String = chars[..keep].iter().collect::<String>() + "\u{2026}";
-        if text_width(area, &t, style) <= max_px {
-            return t;
+/// A message in the middle of an empty figure.
+pub(super) fn empty_message(root: &Area, s: &str) -> DrawResult {
+    let (w, h) = root.dim_in_pixel();
+    root.draw(
+        &Label::new(s, (w as i32 / 2, h as i32 / 2), AXIS, GREY).anchor(HPos::Center, VPos::Center),
+    )?;
+    Ok(())
+}
+
+/// A chart's frame: horizontal grid lines and values at `y_ticks` (a linear or logarithmic y
+/// axis), labels at `x_ticks`, the left and bottom axis lines and both axis titles, drawn in the
+/// margins the chart was built with.
+pub(super) fn axes<X: Ranged, Y: Ranged<ValueType = f64>>(
+    root: &Area,
+    chart: &ChartContext<'_, BitMapBackend<'_>, Cartesian2d<X, Y>>,
+    x_ticks: &[(X::ValueType, String)],
+    y_ticks: &[f64],
+    x_desc: &str,
+    y_desc: &str,
+) -> DrawResult
+where
+    X::ValueType: Clone,
+{
+    let (xr, yr) = chart.plotting_area().get_pixel_range();
+    let (left, right, top, bottom) = (xr.start, xr.end - 1, yr.start, yr.end - 1);
+    let spec = chart.as_coord_spec();
+    let mut widest = 0.0f64;
+    for &y in y_ticks {
+        let py = spec.y_spec().map(&y, (bottom, top));
+        if py < top || py > bottom {
+            continue;
         }
+        root.draw(&PathElement::new(
+            vec![(left, py), (right, py)],
+            LIGHT.stroke_width(1),
+        ))?;
+        let s = fmt_num(y);
+        widest = widest.max(text::width(&s, TICK));
+        root.draw(&Label::new(s, (left - 8, py), TICK, INK).anchor(HPos::Right, VPos::Center))?;
     }
-    "\u{2026}".to_string()
-}
-
-/// The largest font size (from `max` down to `min`) at which `s` is at most `max_px` wide.
-pub(super) fn size_to_fit(area: &Area, s: &str, max_px: u32, max: f64, min: f64) -> f64 {
-    let mut size = max;
-    while size > min && text_width(area, s, &text(size, INK)) > max_px {
-        size -= 1.0;
+    for (x, s) in x_ticks {
+        let px = spec.x_spec().map(x, (left, right));
+        root.draw(&PathElement::new(
+            vec![(px, bottom), (px, bottom + 5)],
+            GREY.stroke_width(1),
+        ))?;
+        root.draw(
+            &Label::new(s.as_str(), (px, bottom + 8), TICK, INK).anchor(HPos::Center, VPos::Top),
+        )?;
     }
-    size.max(min)
+    root.draw(&PathElement::new(
+        vec![(left, top), (left, bottom), (right, bottom)],
+        GREY.stroke_width(1),
+    ))?;
+    if !x_desc.is_empty() {
+        let pos = ((left + right) / 2, bottom + 12 + TICK as i32);
+        root.draw(&Label::new(x_desc, pos, AXIS, GREY).anchor(HPos::Center, VPos::Top))?;
+    }
+    let room = (bottom - top) as f64;
+    let size = text::size_to_fit(y_desc, room, AXIS, 12.0);
+    let y_desc = text::fit(y_desc, size, room);
+    let pos = (
+        left - 16 - widest.ceil() as i32 - size as i32 / 2,
+        (top + bottom) / 2,
+    );
+    root.draw(
+        &Label::new(y_desc, pos, size, GREY)
+            .anchor(HPos::Center, VPos::Center)
+            .upward(),
+    )?;
+    Ok(())
 }
 
 /// A number for a figure: a few significant digits, "n/a" when not finite.
@@ -111,31 +160,87 @@ pub(super) fn fmt_num(x: f64) -> String {
     let a = x.abs();
     if a == 0.0 {
         "0".to_string()
-    } else if a >= 1e5 || a < 1e-3 {
-        format!("{x:.2e}")
+    } else if !(1e-3..1e5).contains(&a) {
+        format!("{x:.1e}")
     } else if a >= 100.0 {
         format!("{x:.0}")
     } else if a >= 10.0 {
-        format!("{x:.1}")
+        trim(format!("{x:.1}"))
     } else if a >= 1.0 {
-        format!("{x:.2}")
+        trim(format!("{x:.2}"))
     } else {
-        format!("{x:.3}")
+        trim(format!("{x:.3}"))
+    }
+}
+
+/// "0.150" -> "0.15", "2.0" -> "2": tick values read better without trailing zeros.
+fn trim(s: String) -> String {
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
     }
 }
 
 /// Round tick values 0, step, 2 step, ... covering [0, max] with about `n` steps; `max` > 0.
 pub(super) fn nice_ticks(max: f64, n: usize) -> Vec<f64> {
-    let raw = max / n.max(1) as f64;
+    let step = nice_step(max / n.max(1) as f64);
+    let count = (max / step - 1e-9).ceil().max(1.0) as usize;
+    (0..=count)
+        .map(|i| (i as f64 * step * 1e9).round() / 1e9)
+        .collect()
+}
+
+/// Round tick values covering [lo, hi] (lo < hi) with about `n` steps, through 0 if it is inside.
+pub(super) fn nice_range_ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    let step = nice_step((hi - lo) / n.max(1) as f64);
+    let first = (lo / step).ceil() as i64;
+    let last = (hi / step).floor() as i64;
+    (first..=last)
+        .map(|i| (i as f64 * step * 1e9).round() / 1e9)
+        .collect()
+}
+
+/// Ticks for a logarithmic axis over [lo, hi] (0 < lo < hi): 1, 2 and 5 times each power of ten
+/// when the range spans at most three decades, the powers of ten alone beyond.
+pub(super) fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    if !(lo > 0.0 && hi > lo && hi.is_finite()) {
+        return Vec::new();
+    }
+    let (d0, d1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    let steps: &[f64] = if d1 - d0 <= 3 {
+        &[1.0, 2.0, 5.0]
+    } else {
+        &[1.0]
+    };
+    (d0..=d1)
+        .flat_map(|d| steps.iter().map(move |m| m * 10f64.powi(d)))
+        .filter(|v| *v >= lo * (1.0 - 1e-9) && *v <= hi * (1.0 + 1e-9))
+        .collect()
+}
+
+/// The smallest of 1, 2, 2.5, 5 times a power of ten that is at least `raw`.
+fn nice_step(raw: f64) -> f64 {
+    let raw = if raw.is_finite() && raw > 0.0 {
+        raw
+    } else {
+        1.0
+    };
     let mag = 10f64.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 2.5, 5.0, 10.0].iter().map(|m| m * mag).find(|s| *s >= raw).unwrap_or(10.0 * mag);
-    let count = (max / step).ceil() as usize;
-    (0..=count).map(|i| i as f64 * step).collect()
+    [1.0, 2.0, 2.5, 5.0, 10.0]
+        .iter()
+        .map(|m| m * mag)
+        .find(|s| *s >= raw * (1.0 - 1e-12))
+        .unwrap_or(10.0 * mag)
 }
 
 /// `a` mixed towards `b` by `t` in [0, 1].
 pub(super) fn mix(a: RGBColor, b: RGBColor, t: f64) -> RGBColor {
-    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let m = |x: u8, y: u8| (x as f64 + (y as f64 - x as f64) * t).round() as u8;
     RGBColor(m(a.0, b.0), m(a.1, b.1), m(a.2, b.2))
 }
@@ -150,15 +255,27 @@ mod tests {
         assert_eq!(fmt_num(f64::NEG_INFINITY), "n/a");
         assert_eq!(fmt_num(0.0), "0");
         assert_eq!(fmt_num(0.1234), "0.123");
+        assert_eq!(fmt_num(0.15), "0.15");
         assert_eq!(fmt_num(12.345), "12.3");
+        assert_eq!(fmt_num(2.0), "2");
         assert_eq!(fmt_num(-1234.0), "-1234");
-        assert_eq!(fmt_num(2.5e-5), "2.50e-5");
+        assert_eq!(fmt_num(2.5e-5), "2.5e-5");
     }
 
     #[test]
-    fn ticks_are_round_and_cover_the_maximum() {
-        assert_eq!(nice_ticks(0.18, 4), vec![0.0, 0.05, 0.1, 0.15000000000000002, 0.2]);
-        let t = nice_ticks(7.0, 4);
-        assert_eq!(t, vec![0.0, 2.0, 4.0, 6.0, 8.0]);
+    fn ticks_are_round_and_cover_the_range() {
+        assert_eq!(nice_ticks(0.18, 4), vec![0.0, 0.05, 0.1, 0.15, 0.2]);
+        assert_eq!(nice_ticks(8.0, 4), vec![0.0, 2.0, 4.0, 6.0, 8.0]);
+        assert_eq!(
+            nice_range_ticks(-130.0, 0.0, 5),
+            vec![-125.0, -100.0, -75.0, -50.0, -25.0, 0.0]
+        );
+        assert_eq!(
+            nice_range_ticks(0.0, 1.0, 4),
+            vec![0.0, 0.25, 0.5, 0.75, 1.0]
+        );
+        assert_eq!(log_ticks(1.5, 60.0), vec![2.0, 5.0, 10.0, 20.0, 50.0]);
+        assert_eq!(log_ticks(0.5, 5000.0), vec![1.0, 10.0, 100.0, 1000.0]);
+        assert!(log_ticks(0.0, 1.0).is_empty());
     }
 }
