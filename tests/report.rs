@@ -93,7 +93,7 @@ fn sample() -> ReportInput {
                 "fourier low-pass",
                 "nearest (city-block)",
                 &["<b>&", "x"],
-                vec![vec![2, 1], vec![0, 3]],
+                vec![vec![2, 1, 0], vec![0, 3, 0], vec![1, 0, 2]],
                 bad_times,
             ),
         ],

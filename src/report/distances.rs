@@ -28,7 +28,7 @@ pub(super) fn caption(d: &DistanceEntry) -> String {
         format!("the winner, {}, is highlighted", d.class_scores[w].0)
     });
     format!(
-        "{} of test gesture {}{truth} to every class with {}; {} ({} is better).",
+        "Scores ({}) of test gesture {}{truth} against every class, with {}; {} ({} is better).",
         d.score_label,
         d.test_gesture,
         d.classifier,

@@ -219,7 +219,7 @@ pub(super) fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
         .collect()
 }
 
-/// The smallest of 1, 2, 2.5, 5 times a power of ten that is at least `raw`.
+/// The one of 1, 2, 2.5, 5 times a power of ten nearest to `raw` (by ratio).
 fn nice_step(raw: f64) -> f64 {
     let raw = if raw.is_finite() && raw > 0.0 {
         raw
@@ -227,11 +227,12 @@ fn nice_step(raw: f64) -> f64 {
         1.0
     };
     let mag = 10f64.powf(raw.log10().floor());
+    let off = |s: &f64| (s / raw).ln().abs();
     [1.0, 2.0, 2.5, 5.0, 10.0]
         .iter()
         .map(|m| m * mag)
-        .find(|s| *s >= raw * (1.0 - 1e-12))
-        .unwrap_or(10.0 * mag)
+        .min_by(|a, b| off(a).total_cmp(&off(b)))
+        .unwrap_or(mag)
 }
 
 /// `a` mixed towards `b` by `t` in [0, 1].

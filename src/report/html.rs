@@ -228,7 +228,7 @@ fn ms(x: Option<f64>) -> String {
             } else if x.abs() >= 1.0 {
                 format!("{x:.2}")
             } else {
-                format!("{x:.4}")
+                format!("{x:.3}")
             }
         }
         Some(_) => "n/a".to_string(),

@@ -12,6 +12,8 @@ use crate::Result;
 /// Above this ratio between the slowest and the fastest median the y axis is logarithmic, so the
 /// fast lines do not lie flat on the floor.
 const LOG_RATIO: f64 = 20.0;
+/// Markers are drawn on lines of at most this many test gestures.
+const MARKERS_UP_TO: i32 = 60;
 /// Legend text size.
 const LEGEND: f64 = 16.0;
 
@@ -156,9 +158,11 @@ where
         let color = SERIES[s.index % SERIES.len()];
         for run in s.runs(log) {
             chart.draw_series(LineSeries::new(run.iter().copied(), color.stroke_width(2)))?;
-            for p in &run {
-                let c = chart.backend_coord(p);
-                marker(root, s.index, c, color)?;
+            // Past a few dozen gestures markers would only blot the line.
+            if n <= MARKERS_UP_TO {
+                for p in &run {
+                    marker(root, s.index, chart.backend_coord(p), color)?;
+                }
             }
         }
     }
