@@ -202,13 +202,13 @@ pub(super) fn nice_range_ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
 }
 
 /// Ticks for a logarithmic axis over [lo, hi] (0 < lo < hi): 1, 2 and 5 times each power of ten
-/// when the range spans at most three decades, the powers of ten alone beyond.
+/// when the range spans at most four decades, the powers of ten alone beyond.
 pub(super) fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
     if !(lo > 0.0 && hi > lo && hi.is_finite()) {
         return Vec::new();
     }
     let (d0, d1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
-    let steps: &[f64] = if d1 - d0 <= 3 {
+    let steps: &[f64] = if d1 - d0 <= 4 {
         &[1.0, 2.0, 5.0]
     } else {
         &[1.0]
