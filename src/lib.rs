@@ -25,6 +25,7 @@ pub mod model;
 pub mod pipeline;
 pub mod preprocess;
 pub mod presets;
+pub mod report;
 pub mod sequence;
 pub mod series;
 pub mod source;
