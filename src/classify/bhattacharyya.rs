@@ -6,10 +6,12 @@
 //! One Cholesky factor of S per pair gives both the solve and ln det S; the log-determinants of
 //! the training Gaussians are computed once at fit, and the test Gaussian once per gesture.
 
+use std::cell::RefCell;
+
 use serde::{Deserialize, Serialize};
 
 use crate::classify::distance::{check_rejection_k, check_test, check_training};
-use crate::classify::gaussian::{self, Gaussian, Regularisation, cholesky, dot, forward_solve, packed_len};
+use crate::classify::gaussian::{self, Gaussian, Regularisation, cholesky_lanes, packed_len};
 use crate::classify::{Classifier, Labelled, Prediction, ScoreKind};
 use crate::decision::{self, DEFAULT_REJECTION_K, Rejection};
 use crate::sequence::Sequence;
@@ -92,7 +94,11 @@ impl BhattacharyyaConfig {
             rejection: None,
         };
         if let Some(k) = self.rejection_k {
-            model.rejection = Some(Rejection::learn(ScoreKind::Distance, &model.leave_one_out(), k));
+            model.rejection = Some(Rejection::learn(
+                ScoreKind::Distance,
+                &model.leave_one_out(),
+                k,
+            ));
         }
         Ok(model)
     }
@@ -137,14 +143,36 @@ impl TryFrom<BhattacharyyaModelData> for BhattacharyyaModel {
     }
 }
 
-/// Gestures up to this dimension are scored with stack scratch; larger ones allocate per call.
-const STACK_DIM: usize = 36;
-const STACK_LEN: usize = scratch_len(STACK_DIM);
+/// Templates scored at once by the interleaved kernel (see [`gaussian`]'s `cholesky_lanes`):
+/// 8 lanes ran 35 templates of 18 x 18 twice as fast as 1 (16 spill out of registers and cache).
+const LANES: usize = 8;
+/// Lanes for the templates left over after the batches of `LANES`.
+const SMALL_LANES: usize = 4;
 
-/// Scratch for one gesture against many templates: test mean (d), test covariance (packed),
-/// pair factor (packed), inverse diagonal (d), solve vector (d), centred row (d).
-const fn scratch_len(d: usize) -> usize {
-    2 * packed_len(d) + 4 * d
+/// Scratch for `n` pairs at once: the interleaved average covariances (packed) and solve vectors.
+const fn pair_scratch(d: usize, n: usize) -> usize {
+    n * (packed_len(d) + d)
+}
+
+thread_local! {
+    /// Per-thread scratch of `each_distance`, grown to the largest model's need and then reused:
+    /// recognising a gesture allocates nothing but its returned scores (`predict` takes `&self`,
+    /// so the buffer cannot live in the model).
+    static SCRATCH: RefCell<Vec<f64>> = const { RefCell::new(Vec::new()) };
+}
+
+/// Runs `f` on `len` values of scratch (contents unspecified).
+fn with_scratch<R>(len: usize, f: impl FnOnce(&mut [f64]) -> R) -> R {
+    SCRATCH.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut v) => {
+            if v.len() < len {
+                v.resize(len, 0.0);
+            }
+            f(&mut v[..len])
+        }
+        // Re-entered from inside `f` (never, today): a buffer of its own.
+        Err(_) => f(&mut vec![0.0; len]),
+    })
 }
 
 impl BhattacharyyaModel {
@@ -210,29 +238,33 @@ impl BhattacharyyaModel {
     fn each_distance(&self, seq: &Sequence, mut f: impl FnMut(usize, f64)) -> Result<()> {
         check_test(seq, self.dim)?;
         let d = self.dim;
-        let mut run = |work: &mut [f64]| -> Result<()> {
+        let p = packed_len(d);
+        // Test mean and covariance, then the pair scratch (which the test fit uses first).
+        let len = d + p + pair_scratch(d, LANES).max(gaussian::fit_scratch(d));
+        with_scratch(len, |work| {
             let (mean, rest) = work.split_at_mut(d);
-            let (cov, rest) = rest.split_at_mut(packed_len(d));
+            let (cov, rest) = rest.split_at_mut(p);
             let log_det = gaussian::fit_into(seq, self.config.regularisation, mean, cov, rest)?;
+            let test = (&*mean, &*cov, log_det);
             let w = self.config.variant.mean_weight();
-            for (i, t) in self.templates.iter().enumerate() {
-                f(i, pair_distance(d, w, mean, cov, log_det, t, rest));
+            let mut full = self.templates.chunks_exact(LANES);
+            for (c, chunk) in full.by_ref().enumerate() {
+                score_chunk::<LANES>(d, w, test, chunk, c * LANES, rest, &mut f);
+            }
+            // The rest in narrower batches, so that 35 templates cost 36 lanes, not 40.
+            let done = self.templates.len() - full.remainder().len();
+            for (c, chunk) in full.remainder().chunks(SMALL_LANES).enumerate() {
+                score_chunk::<SMALL_LANES>(d, w, test, chunk, done + c * SMALL_LANES, rest, &mut f);
             }
             Ok(())
-        };
-        if d <= STACK_DIM {
-            let mut work = [0.0f64; STACK_LEN];
-            run(&mut work[..scratch_len(d)])
-        } else {
-            run(&mut vec![0.0; scratch_len(d)])
-        }
+        })
     }
 
     /// Per class, the training distances of its gestures to their nearest other gesture of the class.
     fn leave_one_out(&self) -> Vec<Vec<f64>> {
         let d = self.dim;
         let w = self.config.variant.mean_weight();
-        let mut work = vec![0.0; scratch_len(d)];
+        let mut work = vec![0.0; pair_scratch(d, 1)];
         let mut own = vec![Vec::new(); self.classes.len()];
         for (i, (a, &la)) in self.templates.iter().zip(&self.labels).enumerate() {
             let nearest = self
@@ -241,7 +273,7 @@ impl BhattacharyyaModel {
                 .zip(&self.labels)
                 .enumerate()
                 .filter(|&(j, (_, &lb))| j != i && lb == la)
-                .map(|(_, (b, _))| pair_distance(d, w, a.mean(), a.packed_covariance(), a.log_det(), b, &mut work))
+                .map(|(_, (b, _))| pair_distance(d, w, a, b, &mut work))
                 .fold(f64::INFINITY, f64::min);
             if nearest.is_finite() {
                 own[la].push(nearest);
@@ -265,7 +297,11 @@ impl Classifier for BhattacharyyaModel {
             let s = &mut scores[labels[i]];
             *s = s.min(d);
         })?;
-        Ok(decision::decide(ScoreKind::Distance, scores, self.rejection.as_ref()))
+        Ok(decision::decide(
+            ScoreKind::Distance,
+            scores,
+            self.rejection.as_ref(),
+        ))
     }
 }
 
@@ -278,45 +314,70 @@ pub fn bhattacharyya(a: &Gaussian, b: &Gaussian, variant: BhattacharyyaVariant) 
             b.dim()
         )));
     }
-    let mut work = vec![0.0; scratch_len(d)];
-    Ok(pair_distance(
-        d,
-        variant.mean_weight(),
-        a.mean(),
-        a.packed_covariance(),
-        a.log_det(),
-        b,
-        &mut work,
-    ))
+    let mut work = vec![0.0; pair_scratch(d, 1)];
+    Ok(pair_distance(d, variant.mean_weight(), a, b, &mut work))
 }
 
-/// The distance kernel: (m1, S1 packed, ln det S1) against template `t`, with `work` holding at
-/// least packed_len(d) + 2d values. `w` weighs the Mahalanobis term (1/8 or 1).
-///
-/// Clamped at 0 (the distance is non-negative; rounding can give -1e-17 for equal Gaussians).
-/// Should the average covariance have no factor (impossible for two positive definite
-/// covariances short of rounding), the pair is infinitely far, never NaN.
-#[inline]
-fn pair_distance(
+/// Scores `chunk` (at most `N` templates, the first being template `first`) through the kernel and
+/// reports each distance to `f`; a short chunk repeats its last template in the unused lanes.
+fn score_chunk<const N: usize>(
     d: usize,
     w: f64,
-    m1: &[f64],
-    s1: &[f64],
-    ld1: f64,
-    t: &Gaussian,
+    test: (&[f64], &[f64], f64),
+    chunk: &[Gaussian],
+    first: usize,
     work: &mut [f64],
-) -> f64 {
-    let (l, rest) = work.split_at_mut(packed_len(d));
-    let (inv, rest) = rest.split_at_mut(d);
-    let y = &mut rest[..d];
-    let (m2, s2) = (t.mean(), t.packed_covariance());
-    let (s1, s2) = (&s1[..packed_len(d)], &s2[..packed_len(d)]);
-    let Some(ld) = cholesky(d, |k| 0.5 * (s1[k] + s2[k]), l, inv) else {
-        return f64::INFINITY;
-    };
-    y.iter_mut().zip(m1.iter().zip(m2)).for_each(|(y, (a, b))| *y = a - b);
-    forward_solve(d, l, inv, y);
-    let maha = dot(y, y);
-    let dist = w * maha + 0.5 * (ld - 0.5 * (ld1 + t.log_det()));
-    if dist.is_nan() { f64::INFINITY } else { dist.max(0.0) }
+    f: &mut impl FnMut(usize, f64),
+) {
+    let ts: [&Gaussian; N] = std::array::from_fn(|k| &chunk[k.min(chunk.len() - 1)]);
+    let ds = distances_lanes(d, w, test, ts, work);
+    for (k, &dist) in ds[..chunk.len()].iter().enumerate() {
+        f(first + k, dist);
+    }
+}
+
+/// One pair through the kernel, `work` holding `pair_scratch(d, 1)` values.
+fn pair_distance(d: usize, w: f64, a: &Gaussian, b: &Gaussian, work: &mut [f64]) -> f64 {
+    let test = (a.mean(), a.packed_covariance(), a.log_det());
+    let [dist] = distances_lanes(d, w, test, [b], work);
+    dist
+}
+
+/// The distance kernel: the test Gaussian (m1, S1 packed, ln det S1) against `N` templates at
+/// once, `work` holding at least `pair_scratch(d, N)` values. `w` weighs the Mahalanobis term
+/// (1/8 or 1).
+///
+/// Clamped at 0 (the distance is non-negative; rounding can give -1e-17 for equal Gaussians).
+/// Should an average covariance have no factor (impossible for two positive definite
+/// covariances short of rounding), that pair is infinitely far, never NaN.
+#[inline(always)]
+fn distances_lanes<const N: usize>(
+    d: usize,
+    w: f64,
+    (m1, s1, ld1): (&[f64], &[f64], f64),
+    ts: [&Gaussian; N],
+    work: &mut [f64],
+) -> [f64; N] {
+    let p = packed_len(d);
+    let (u, rest) = work[..pair_scratch(d, N)].split_at_mut(p * N);
+    let (u, y) = (u.as_chunks_mut::<N>().0, rest.as_chunks_mut::<N>().0);
+    for (k, (uk, a)) in u.iter_mut().zip(s1).enumerate() {
+        *uk = std::array::from_fn(|l| 0.5 * (a + ts[l].packed_covariance()[k]));
+    }
+    for (i, (yi, a)) in y.iter_mut().zip(m1).enumerate() {
+        *yi = std::array::from_fn(|l| a - ts[l].mean()[i]);
+    }
+    let ld = cholesky_lanes(d, u, y);
+    std::array::from_fn(|l| {
+        let Some(ld) = ld[l] else {
+            return f64::INFINITY;
+        };
+        let maha: f64 = y.iter().map(|v| v[l] * v[l]).sum();
+        let dist = w * maha + 0.5 * (ld - 0.5 * (ld1 + ts[l].log_det()));
+        if dist.is_nan() {
+            f64::INFINITY
+        } else {
+            dist.max(0.0)
+        }
+    })
 }

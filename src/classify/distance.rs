@@ -9,10 +9,11 @@ use crate::sequence::Sequence;
 use crate::{Error, Result};
 
 /// A distance between two vectors of equal length.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Metric {
-    /// sqrt(sum (a_i - b_i)^2).
+    /// sqrt(sum (a_i - b_i)^2). The default.
+    #[default]
     Euclidean,
     /// sum |a_i - b_i| (Manhattan, L1).
     CityBlock,
@@ -23,12 +24,6 @@ pub enum Metric {
     },
     /// max |a_i - b_i| (the limit p -> infinity).
     Chebyshev,
-}
-
-impl Default for Metric {
-    fn default() -> Self {
-        Metric::Euclidean
-    }
 }
 
 impl Metric {
@@ -74,8 +69,8 @@ impl Metric {
             Metric::CityBlock => diffs.sum(),
             // p = 1 and p = 2 take the exact code of their special cases, so that they agree bit
             // for bit rather than up to powf rounding.
-            Metric::Minkowski { p } if p == 1.0 => diffs.sum(),
-            Metric::Minkowski { p } if p == 2.0 => euclidean(a, b),
+            Metric::Minkowski { p: 1.0 } => diffs.sum(),
+            Metric::Minkowski { p: 2.0 } => euclidean(a, b),
             Metric::Minkowski { p } => {
                 // Scale by the largest difference so that |d|^p neither overflows nor underflows.
                 let m = diffs.clone().fold(0.0, f64::max);
@@ -90,7 +85,11 @@ impl Metric {
 }
 
 fn euclidean(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f64>()
+        .sqrt()
 }
 
 /// Checks labelled training data for a distance classifier and returns the feature dimension:
@@ -102,7 +101,9 @@ pub(crate) fn check_training(data: &Labelled) -> Result<usize> {
         return Err(Error::data("the training set names no classes"));
     }
     if data.sequences.is_empty() {
-        return Err(Error::data("the training set is empty: give at least one sample per class"));
+        return Err(Error::data(
+            "the training set is empty: give at least one sample per class",
+        ));
     }
     if data.sequences.len() != data.labels.len() {
         return Err(Error::data(format!(
@@ -127,7 +128,10 @@ pub(crate) fn check_training(data: &Labelled) -> Result<usize> {
                 s.dim()
             )));
         }
-        check_sequence(s, &format!("training sample {i} (class {})", data.classes[l]))?;
+        check_sequence(
+            s,
+            &format!("training sample {i} (class {})", data.classes[l]),
+        )?;
     }
     if let Some(k) = count.iter().position(|&n| n == 0) {
         return Err(Error::data(format!(

@@ -2,9 +2,9 @@
 //! regularised so that it has a Cholesky factor, and the small dense linear algebra that the
 //! Bhattacharyya distance needs (packed Cholesky, log-determinant, triangular solve).
 //!
-//! Covariances are stored as the packed lower triangle, row by row: entry (i, j), j <= i, is at
-//! `i * (i + 1) / 2 + j`. Rows of the factor are then contiguous, which keeps the inner products of
-//! the factorisation on plain slices.
+//! Covariances are stored as the packed upper triangle, row by row: row i holds entries (i, j),
+//! j >= i, and starts at `i * (2d + 1 - i) / 2`. The Cholesky factor U (A = U^T U) overwrites it in
+//! the same layout, so that every step of the factorisation works on contiguous slices.
 //!
 //! Orientation histograms make raw covariances singular (the bins of a frame sum to 1, and a bin
 //! that never votes has zero variance), so every fitted Gaussian is regularised ([`Regularisation`]).
@@ -120,15 +120,17 @@ impl TryFrom<GaussianData> for Gaussian {
                 packed_len(d)
             )));
         }
-        let mut l = vec![0.0; packed_len(d)];
-        let mut inv = vec![0.0; d];
-        let ld = cholesky(d, |k| g.cov[k], &mut l, &mut inv);
+        let ld = cholesky(d, &mut g.cov.clone(), &mut []);
         if g.mean.iter().any(|v| !v.is_finite()) || ld.is_none() || !g.log_det.is_finite() {
             return Err(Error::data(
                 "a stored Gaussian is not finite and positive definite: the model file is corrupt",
             ));
         }
-        Ok(Gaussian { mean: g.mean, cov: g.cov, log_det: g.log_det })
+        Ok(Gaussian {
+            mean: g.mean,
+            cov: g.cov,
+            log_det: g.log_det,
+        })
     }
 }
 
@@ -144,7 +146,7 @@ impl Gaussian {
         let p = packed_len(d);
         let mut mean = vec![0.0; d];
         let mut cov = vec![0.0; p];
-        let mut work = vec![0.0; p + 2 * d];
+        let mut work = vec![0.0; fit_scratch(d)];
         let log_det = fit_into(seq, reg, &mut mean, &mut cov, &mut work)?;
         Ok(Gaussian { mean, cov, log_det })
     }
@@ -161,11 +163,13 @@ impl Gaussian {
             )));
         }
         if mean.iter().chain(covariance).any(|v| !v.is_finite()) {
-            return Err(Error::data("a Gaussian's mean and covariance must be finite"));
+            return Err(Error::data(
+                "a Gaussian's mean and covariance must be finite",
+            ));
         }
         let mut cov = Vec::with_capacity(packed_len(d));
         for i in 0..d {
-            for j in 0..=i {
+            for j in i..d {
                 let (a, b) = (covariance[i * d + j], covariance[j * d + i]);
                 if (a - b).abs() > 1e-12 * (a.abs() + b.abs()).max(f64::MIN_POSITIVE) {
                     return Err(Error::data(format!(
@@ -175,9 +179,7 @@ impl Gaussian {
                 cov.push(a);
             }
         }
-        let mut l = vec![0.0; packed_len(d)];
-        let mut inv = vec![0.0; d];
-        let log_det = cholesky(d, |k| cov[k], &mut l, &mut inv)
+        let log_det = cholesky(d, &mut cov.clone(), &mut [])
             .ok_or_else(|| Error::data("the covariance is not positive definite"))?;
         Ok(Gaussian { mean, cov, log_det })
     }
@@ -192,8 +194,8 @@ impl Gaussian {
         &self.mean
     }
 
-    /// The regularised covariance as the packed lower triangle (entry (i, j), j <= i, at
-    /// `i * (i + 1) / 2 + j`).
+    /// The regularised covariance as the packed upper triangle, row by row (row i holds the
+    /// entries (i, j), j >= i, and starts at `i * (2d + 1 - i) / 2`).
     pub fn packed_covariance(&self) -> &[f64] {
         &self.cov
     }
@@ -203,8 +205,8 @@ impl Gaussian {
         let d = self.dim();
         let mut full = vec![0.0; d * d];
         for i in 0..d {
-            for j in 0..=i {
-                let v = self.cov[i * (i + 1) / 2 + j];
+            for j in i..d {
+                let v = self.cov[row_start(d, i) + j - i];
                 full[i * d + j] = v;
                 full[j * d + i] = v;
             }
@@ -218,15 +220,25 @@ impl Gaussian {
     }
 }
 
-/// Number of entries of the packed lower triangle of a d x d matrix.
+/// Number of entries of the packed triangle of a d x d matrix.
 pub(crate) const fn packed_len(d: usize) -> usize {
     d * (d + 1) / 2
+}
+
+/// Frames accumulated at once by [`fit_into`].
+const FRAME_LANES: usize = 8;
+
+/// Scratch values [`fit_into`] needs for dimension `d`.
+pub(crate) const fn fit_scratch(d: usize) -> usize {
+    FRAME_LANES * (packed_len(d) + d)
 }
 
 /// Errors when `seq` has no rows or a non-finite value; `what` names it in the message.
 pub(crate) fn check_sequence(seq: &Sequence, what: &str) -> Result<()> {
     if seq.is_empty() {
-        return Err(Error::data(format!("{what} is an empty sequence (no frames)")));
+        return Err(Error::data(format!(
+            "{what} is an empty sequence (no frames)"
+        )));
     }
     if let Some(k) = seq.as_slice().iter().position(|v| !v.is_finite()) {
         return Err(Error::data(format!(
@@ -239,7 +251,7 @@ pub(crate) fn check_sequence(seq: &Sequence, what: &str) -> Result<()> {
 }
 
 /// Fits the regularised Gaussian of `seq` (non-empty, finite, checked by the caller) into `mean`
-/// (d) and `cov` (packed), using `work` (at least packed_len(d) + 2d values) as scratch; returns the
+/// (d) and `cov` (packed), using `work` (at least `fit_scratch(d)` values) as scratch; returns the
 /// log-determinant. Allocation-free, for the per-gesture hot path.
 pub(crate) fn fit_into(
     seq: &Sequence,
@@ -257,17 +269,29 @@ pub(crate) fn fit_into(
     mean.iter_mut().for_each(|m| *m /= n as f64);
 
     // Two passes (centre, then accumulate) for accuracy: histogram bins are small numbers whose
-    // variance is much smaller than their square.
-    let (l, rest) = work.split_at_mut(packed_len(d));
-    let (inv, rest) = rest.split_at_mut(d);
-    let centred = &mut rest[..d];
-    cov.fill(0.0);
-    for r in seq.rows() {
-        centred.iter_mut().zip(r.iter().zip(mean.iter())).for_each(|(c, (v, m))| *c = v - m);
-        for i in 0..d {
-            let ci = centred[i];
-            let row = &mut cov[i * (i + 1) / 2..][..i + 1];
-            row.iter_mut().zip(&centred[..=i]).for_each(|(a, cj)| *a += ci * cj);
+    // variance is much smaller than their square. Frames go FRAME_LANES at a time into interleaved
+    // accumulators (the lane trick of `cholesky_lanes`: one packed instruction per product
+    // instead of a short scalar loop per frame); a last, short block is padded with zero rows,
+    // which add nothing.
+    {
+        let (acc, rest) = work[..fit_scratch(d)].split_at_mut(FRAME_LANES * packed_len(d));
+        let acc = acc.as_chunks_mut::<FRAME_LANES>().0;
+        let block_t = rest.as_chunks_mut::<FRAME_LANES>().0;
+        acc.fill([0.0; FRAME_LANES]);
+        for block in seq.as_slice().chunks(FRAME_LANES * d) {
+            for (j, (c, m)) in block_t.iter_mut().zip(mean.iter()).enumerate() {
+                *c = std::array::from_fn(|p| block.get(p * d + j).map_or(0.0, |v| v - m));
+            }
+            for i in 0..d {
+                let ci = block_t[i];
+                let row = &mut acc[row_start(d, i)..row_start(d, i + 1)];
+                for (a, cj) in row.iter_mut().zip(&block_t[i..]) {
+                    add_mul(a, &ci, cj);
+                }
+            }
+        }
+        for (c, a) in cov.iter_mut().zip(acc.iter()) {
+            *c = a.iter().sum();
         }
     }
     if n > 1 {
@@ -277,7 +301,9 @@ pub(crate) fn fit_into(
     }
     reg.apply(mean, cov);
 
-    if let Some(ld) = cholesky(d, |k| cov[k], l, inv) {
+    let l = &mut work[..packed_len(d)];
+    l.copy_from_slice(cov);
+    if let Some(ld) = cholesky(d, l, &mut []) {
         return Ok(ld);
     }
     // Rounding left the regularised matrix (barely) indefinite: add a growing ridge.
@@ -285,7 +311,8 @@ pub(crate) fn fit_into(
     let mut extra = 1e-10 * s;
     for _ in 0..12 {
         add_ridge(cov, d, extra);
-        if let Some(ld) = cholesky(d, |k| cov[k], l, inv) {
+        l.copy_from_slice(cov);
+        if let Some(ld) = cholesky(d, l, &mut []) {
             return Ok(ld);
         }
         extra *= 10.0;
@@ -299,7 +326,7 @@ pub(crate) fn fit_into(
 /// The scale `s` of [`Regularisation`]: average variance, else mean square of the mean, else 1.
 fn scale(mean: &[f64], cov: &[f64]) -> f64 {
     let d = mean.len();
-    let trace: f64 = (0..d).map(|i| cov[i * (i + 1) / 2 + i]).sum::<f64>() / d as f64;
+    let trace: f64 = (0..d).map(|i| cov[row_start(d, i)]).sum::<f64>() / d as f64;
     if trace.is_finite() && trace > 0.0 {
         return trace;
     }
@@ -309,82 +336,111 @@ fn scale(mean: &[f64], cov: &[f64]) -> f64 {
 
 fn add_ridge(cov: &mut [f64], d: usize, r: f64) {
     for i in 0..d {
-        cov[i * (i + 1) / 2 + i] += r;
+        cov[row_start(d, i)] += r;
     }
 }
 
-/// Cholesky factor L (packed lower, into `l`) of the packed symmetric matrix whose entry k is
-/// `a(k)`, with `inv[i] = 1 / L[i][i]`; returns `ln det A`, or `None` if A is not positive definite.
+/// Offset of row `i` in the packed upper triangle of a d x d matrix (row i holds columns i..d).
+#[inline(always)]
+pub(crate) const fn row_start(d: usize, i: usize) -> usize {
+    i * (2 * d + 1 - i) / 2
+}
+
+/// Factorises the packed symmetric matrix `u` in place as A = U^T U (U upper triangular, packed
+/// like A) and returns `ln det A`, or `None` if A is not positive definite. When `b` holds at
+/// least d values, it is overwritten with y solving U^T y = b, so that |y|^2 = b^T A^-1 b.
+pub(crate) fn cholesky(d: usize, u: &mut [f64], b: &mut [f64]) -> Option<f64> {
+    let [ld] = cholesky_lanes::<1>(d, u.as_chunks_mut().0, b.as_chunks_mut().0);
+    ld
+}
+
+/// [`cholesky`] of `N` matrices at once, interleaved: entry k of matrix p is `u[k][p]` (and
+/// `b[i][p]`). Every scalar step becomes an `N`-wide step, which the compiler vectorises and which
+/// spreads the loop overhead of an 18 x 18 factorisation (short, variable-length loops) over `N`
+/// pairs. A lane that is not positive definite gets `None` without disturbing the others.
 ///
-/// `a` is a closure so that the Bhattacharyya kernel can factorise (S1 + S2) / 2 without writing
-/// the average out first.
+/// Right-looking (outer-product) order: each step scales one contiguous row and updates the
+/// trailing rows, independent updates rather than a chain of dependent dot products.
 #[inline(always)]
-pub(crate) fn cholesky(
+pub(crate) fn cholesky_lanes<const N: usize>(
     d: usize,
-    a: impl Fn(usize) -> f64,
-    l: &mut [f64],
-    inv: &mut [f64],
-) -> Option<f64> {
-    let l = &mut l[..packed_len(d)];
-    let inv = &mut inv[..d];
-    // ln det = sum of ln(pivot); multiply pivots and take one log (18 logs per pair would cost more
-    // than the factorisation), folding into `log_acc` before the product leaves a safe range.
-    let mut prod = 1.0f64;
-    let mut log_acc = 0.0f64;
-    for i in 0..d {
-        let ri = i * (i + 1) / 2;
-        for j in 0..i {
-            let rj = j * (j + 1) / 2;
-            let s = a(ri + j) - dot(&l[ri..ri + j], &l[rj..rj + j]);
-            l[ri + j] = s * inv[j];
+    u: &mut [[f64; N]],
+    b: &mut [[f64; N]],
+) -> [Option<f64>; N] {
+    let u = &mut u[..packed_len(d)];
+    let solve = b.len() >= d;
+    let mut ok = [true; N];
+    // ln det = sum of ln(pivot); multiply pivots and take one log per lane (a log per pivot would
+    // cost as much as the factorisation), folding into `log_acc` before the product leaves a safe
+    // range.
+    let mut prod = [1.0f64; N];
+    let mut log_acc = [0.0f64; N];
+    for k in 0..d {
+        let (head, tail) = u.split_at_mut(row_start(d, k + 1));
+        let row_k = &mut head[row_start(d, k)..];
+        let mut inv = [0.0f64; N];
+        for p in 0..N {
+            let mut pivot = row_k[0][p];
+            if !(pivot > 0.0 && pivot.is_finite()) {
+                // Keep the lane's arithmetic harmless; its result is discarded.
+                ok[p] = false;
+                pivot = 1.0;
+            }
+            let r = pivot.sqrt();
+            row_k[0][p] = r;
+            inv[p] = 1.0 / r;
+            let next = prod[p] * pivot;
+            if (1e-200..=1e200).contains(&next) {
+                prod[p] = next;
+            } else {
+                log_acc[p] += prod[p].ln() + pivot.ln();
+                prod[p] = 1.0;
+            }
         }
-        let pivot = a(ri + i) - dot(&l[ri..ri + i], &l[ri..ri + i]);
-        if !(pivot > 0.0 && pivot.is_finite()) {
-            return None;
+        row_k[1..].iter_mut().for_each(|v| mul_assign(v, &inv));
+        let row_k = &*row_k;
+        if solve {
+            let yk = &mut b[k];
+            mul_assign(yk, &inv);
+            let yk = *yk;
+            for (bj, ukj) in b[k + 1..d].iter_mut().zip(&row_k[1..]) {
+                sub_mul(bj, &yk, ukj);
+            }
         }
-        let r = pivot.sqrt();
-        l[ri + i] = r;
-        inv[i] = 1.0 / r;
-        let next = prod * pivot;
-        if (1e-200..=1e200).contains(&next) {
-            prod = next;
-        } else {
-            log_acc += prod.ln() + pivot.ln();
-            prod = 1.0;
+        let mut off = 0;
+        for (t, uki) in row_k[1..].iter().enumerate() {
+            // Row i = k + 1 + t of the trailing block: A[i][j] -= U[k][i] U[k][j], j >= i.
+            let tail_k = &row_k[1 + t..];
+            let row_i = &mut tail[off..off + tail_k.len()];
+            for (a, ukj) in row_i.iter_mut().zip(tail_k) {
+                sub_mul(a, uki, ukj);
+            }
+            off += tail_k.len();
         }
     }
-    Some(log_acc + prod.ln())
+    std::array::from_fn(|p| ok[p].then(|| log_acc[p] + prod[p].ln()))
 }
 
-/// Solves L y = b in place (`b` becomes y) for the packed factor of [`cholesky`].
+// Whole-array expressions (rather than element-wise updates through iterators) are what LLVM's
+// SLP vectoriser turns into packed instructions.
 #[inline(always)]
-pub(crate) fn forward_solve(d: usize, l: &[f64], inv: &[f64], b: &mut [f64]) {
-    for i in 0..d {
-        let ri = i * (i + 1) / 2;
-        let s = b[i] - dot(&l[ri..ri + i], &b[..i]);
-        b[i] = s * inv[i];
-    }
+fn mul_assign<const N: usize>(a: &mut [f64; N], x: &[f64; N]) {
+    let v = *a;
+    *a = std::array::from_fn(|p| v[p] * x[p]);
 }
 
-/// Inner product with four independent accumulators, so that the sum pipelines (and vectorises)
-/// without reassociation by the compiler.
+/// a += x * y, lane by lane.
 #[inline(always)]
-pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len());
-    let (a, b) = (&a[..n], &b[..n]);
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    let mut s = [0.0f64; 4];
-    for (x, y) in ca.zip(cb) {
-        for k in 0..4 {
-            s[k] += x[k] * y[k];
-        }
-    }
-    let mut t = (s[0] + s[1]) + (s[2] + s[3]);
-    for (x, y) in ra.iter().zip(rb) {
-        t += x * y;
-    }
-    t
+fn add_mul<const N: usize>(a: &mut [f64; N], x: &[f64; N], y: &[f64; N]) {
+    let v = *a;
+    *a = std::array::from_fn(|p| v[p] + x[p] * y[p]);
+}
+
+/// a -= x * y, lane by lane.
+#[inline(always)]
+fn sub_mul<const N: usize>(a: &mut [f64; N], x: &[f64; N], y: &[f64; N]) {
+    let v = *a;
+    *a = std::array::from_fn(|p| v[p] - x[p] * y[p]);
 }
 
 #[cfg(test)]
@@ -412,19 +468,32 @@ mod tests {
 
     #[test]
     fn cholesky_solves_and_logdet() {
-        // A = [[4,2,0],[2,5,3],[0,3,6]], det = 4*(30-9) - 2*(12) = 60
-        let a = [4.0, 2.0, 5.0, 0.0, 3.0, 6.0];
-        let (mut l, mut inv) = ([0.0; 6], [0.0; 3]);
-        let ld = cholesky(3, |k| a[k], &mut l, &mut inv).unwrap();
-        assert!((ld - 60f64.ln()).abs() < 1e-13);
-        // b = L y; check L (L^T x) = A x by solving with b = A x for x = (1, -1, 2).
+        // A = [[4,2,0],[2,5,3],[0,3,6]], det = 4*(30-9) - 2*(12) = 60; packed upper rows.
+        let a = [4.0, 2.0, 0.0, 5.0, 3.0, 6.0];
+        // b = A x for x = (1, -1, 2); then |y|^2 = b^T A^-1 b = x . b
         let b0 = [4.0 - 2.0, 2.0 - 5.0 + 6.0, -3.0 + 12.0];
         let mut y = b0;
-        forward_solve(3, &l, &inv, &mut y);
-        // |y|^2 = b^T A^-1 b = x^T A x = x . b
-        let xb = 1.0 * b0[0] - b0[1] + 2.0 * b0[2];
+        let mut u = a;
+        let ld = cholesky(3, &mut u, &mut y).unwrap();
+        assert!((ld - 60f64.ln()).abs() < 1e-13);
+        let xb = b0[0] - b0[1] + 2.0 * b0[2];
         assert!((y.iter().map(|v| v * v).sum::<f64>() - xb).abs() < 1e-12);
-        assert!(cholesky(2, |k| [1.0, 2.0, 1.0][k], &mut l, &mut inv).is_none());
+        // U^T U = A
+        let full = |i: usize, j: usize| {
+            if i <= j {
+                u[row_start(3, i) + j - i]
+            } else {
+                0.0
+            }
+        };
+        let a_full = [[4.0, 2.0, 0.0], [2.0, 5.0, 3.0], [0.0, 3.0, 6.0]];
+        for (i, row) in a_full.iter().enumerate() {
+            for (j, &aij) in row.iter().enumerate() {
+                let v: f64 = (0..3).map(|k| full(k, i) * full(k, j)).sum();
+                assert!((v - aij).abs() < 1e-13);
+            }
+        }
+        assert!(cholesky(2, &mut [1.0, 2.0, 1.0], &mut []).is_none());
     }
 
     #[test]
@@ -432,10 +501,9 @@ mod tests {
         let d = 40;
         let mut a = vec![0.0; packed_len(d)];
         for i in 0..d {
-            a[i * (i + 1) / 2 + i] = if i % 2 == 0 { 1e-30 } else { 1e25 };
+            a[row_start(d, i)] = if i % 2 == 0 { 1e-30 } else { 1e25 };
         }
-        let (mut l, mut inv) = (vec![0.0; a.len()], vec![0.0; d]);
-        let ld = cholesky(d, |k| a[k], &mut l, &mut inv).unwrap();
+        let ld = cholesky(d, &mut a, &mut []).unwrap();
         let want = 20.0 * (1e-30f64.ln() + 1e25f64.ln());
         assert!((ld - want).abs() < 1e-9 * want.abs(), "{ld} vs {want}");
     }
@@ -447,15 +515,29 @@ mod tests {
             Regularisation::Shrinkage { lambda: 0.1 },
             Regularisation::AbsoluteRidge { epsilon: 1e-6 },
         ] {
-            for s in [seq(3, &[0.0; 9]), seq(3, &[0.2, 0.3, 0.5]), seq(3, &[1.0, 0.0, 0.0].repeat(5))] {
+            for s in [
+                seq(3, &[0.0; 9]),
+                seq(3, &[0.2, 0.3, 0.5]),
+                seq(3, &[1.0, 0.0, 0.0].repeat(5)),
+            ] {
                 let g = Gaussian::fit(&s, reg).unwrap();
                 assert!(g.log_det().is_finite());
             }
         }
         assert!(Gaussian::fit(&Sequence::new(3), Regularisation::default()).is_err());
         assert!(Gaussian::fit(&seq(1, &[f64::NAN]), Regularisation::default()).is_err());
-        assert!(Regularisation::Shrinkage { lambda: 0.0 }.validate().is_err());
-        assert!(Regularisation::Ridge { epsilon: f64::INFINITY }.validate().is_err());
+        assert!(
+            Regularisation::Shrinkage { lambda: 0.0 }
+                .validate()
+                .is_err()
+        );
+        assert!(
+            Regularisation::Ridge {
+                epsilon: f64::INFINITY
+            }
+            .validate()
+            .is_err()
+        );
     }
 
     #[test]
