@@ -7,6 +7,7 @@
 //! feature x classifier).
 
 pub mod metrics;
+pub mod to_report;
 
 use rayon::prelude::*;
 use serde::Serialize;
@@ -71,6 +72,8 @@ pub struct EvalResult {
     pub false_rejection_rate: f64,
     /// Number of negative test samples, and the share of them rejected.
     pub negatives: usize,
+    /// What the negatives were recognised as (one count per class, then "unknown").
+    pub negatives_as: Vec<usize>,
     pub negatives_rejected: Option<f64>,
     pub timing: Timing,
     /// Recognition time (features + classification) of every test gesture, in test order, ms.
@@ -232,6 +235,7 @@ fn run_one(
     let mut plain = Confusion::new(classes);
     let mut with_rej = Confusion::new(classes);
     let (mut negatives, mut negatives_rejected) = (0usize, 0usize);
+    let mut negatives_as = vec![0usize; classes.len() + 1];
     let (mut decode, mut feature, mut classify, mut recog, mut train) = (vec![], vec![], vec![], vec![], vec![]);
     let mut example = None;
     let mut error = None;
@@ -273,6 +277,7 @@ fn run_one(
                 None => {
                     negatives += 1;
                     negatives_rejected += usize::from(pred.label.is_none());
+                    negatives_as[pred.label.unwrap_or(classes.len())] += 1;
                 }
             }
         }
@@ -290,6 +295,7 @@ fn run_one(
         per_class: plain.per_class(),
         false_rejection_rate: with_rej.rejected() as f64 / positives,
         negatives,
+        negatives_as,
         negatives_rejected: (negatives > 0).then(|| negatives_rejected as f64 / negatives as f64),
         timing: Timing {
             decode_ms_median: quantile(&decode, 0.5),
