@@ -98,6 +98,11 @@ pub struct DiscreteHmm {
     /// Per row `i`, the columns `lo..hi` that hold every non-zero transition (the band of a
     /// left-right model), so the passes skip the structural zeros.
     band: Vec<(usize, usize)>,
+    /// For a bidiagonal transition matrix (left-right, jump 1: the System A models), its diagonal
+    /// and `sup[j] = a[j-1][j]` (`sup[0] = 0`), for a gather kernel without bounds checks; both
+    /// empty otherwise.
+    diag: Vec<f64>,
+    sup: Vec<f64>,
     log_start: Vec<f64>,
     log_trans: Vec<f64>,
     /// Log emissions transposed, m x n.
@@ -138,7 +143,10 @@ struct LogSum {
 
 impl LogSum {
     fn new() -> Self {
-        LogSum { log: 0.0, prod: 1.0 }
+        LogSum {
+            log: 0.0,
+            prod: 1.0,
+        }
     }
     fn push(&mut self, c: f64) {
         self.prod *= c;
@@ -154,7 +162,9 @@ impl LogSum {
 
 fn check_probabilities(what: &str, v: &[f64]) -> Result<()> {
     if v.iter().any(|p| !(0.0..=1.0).contains(p)) {
-        return Err(Error::data(format!("{what} holds a value outside [0, 1] (or NaN)")));
+        return Err(Error::data(format!(
+            "{what} holds a value outside [0, 1] (or NaN)"
+        )));
     }
     let s: f64 = v.iter().sum();
     if (s - 1.0).abs() > ROW_SUM_TOLERANCE {
@@ -231,6 +241,14 @@ impl DiscreteHmm {
         for (i, r) in emit.chunks_exact(m).enumerate() {
             check_probabilities(&format!("row {i} of the HMM emission matrix"), r)?;
         }
+        let mut h = Self::unchecked(n, m, start, trans, emit);
+        h.build_logs();
+        Ok(h)
+    }
+
+    /// The model with its scaled-pass tables but no log tables (Baum-Welch's inner iterations,
+    /// whose rows are normalised by construction, need neither checks nor logs).
+    fn unchecked(n: usize, m: usize, start: Vec<f64>, trans: Vec<f64>, emit: Vec<f64>) -> Self {
         let mut emit_t = vec![0.0; m * n];
         for i in 0..n {
             for k in 0..m {
@@ -245,18 +263,37 @@ impl DiscreteHmm {
                 (lo, hi)
             })
             .collect();
-        Ok(DiscreteHmm {
-            log_start: start.iter().map(|p| p.ln()).collect(),
-            log_trans: trans.iter().map(|p| p.ln()).collect(),
-            log_emit_t: emit_t.iter().map(|p| p.ln()).collect(),
+        let bidiagonal =
+            (0..n).all(|i| (0..n).all(|j| trans[i * n + j] == 0.0 || j == i || j == i + 1));
+        let (diag, sup) = if bidiagonal {
+            let diag = (0..n).map(|j| trans[j * n + j]).collect();
+            let sup = (0..n)
+                .map(|j| if j == 0 { 0.0 } else { trans[(j - 1) * n + j] })
+                .collect();
+            (diag, sup)
+        } else {
+            (Vec::new(), Vec::new())
+        };
+        DiscreteHmm {
             n,
             m,
+            diag,
+            sup,
             start,
             trans,
             emit,
             emit_t,
             band,
-        })
+            log_start: Vec::new(),
+            log_trans: Vec::new(),
+            log_emit_t: Vec::new(),
+        }
+    }
+
+    fn build_logs(&mut self) {
+        self.log_start = self.start.iter().map(|p| p.ln()).collect();
+        self.log_trans = self.trans.iter().map(|p| p.ln()).collect();
+        self.log_emit_t = self.emit_t.iter().map(|p| p.ln()).collect();
     }
 
     /// Number of hidden states.
@@ -299,7 +336,9 @@ impl DiscreteHmm {
     /// seen in training improbable rather than impossible. `floor` must lie in [0, 1].
     pub fn with_emission_floor(&self, floor: f64) -> Result<Self> {
         if !(0.0..=1.0).contains(&floor) {
-            return Err(Error::config(format!("an emission floor must lie in [0, 1], got {floor}")));
+            return Err(Error::config(format!(
+                "an emission floor must lie in [0, 1], got {floor}"
+            )));
         }
         let mut emit = self.emit.clone();
         for r in emit.chunks_exact_mut(self.m) {
@@ -338,42 +377,81 @@ impl DiscreteHmm {
     }
 
     /// The forward recursion keeping only the current row. `obs` is checked.
-    fn forward_loglik<'a>(&self, obs: &[usize], mut cur: &'a mut [f64], mut next: &'a mut [f64]) -> f64 {
+    ///
+    /// Lazy scaling: the row is rescaled to sum 1 only when the next row's sum would fall below
+    /// `TINY` (and that step is then redone from the rescaled row), so the per-step division and
+    /// logarithm leave the loop-carried dependency chain; the log-likelihood is the sum of the few
+    /// logs of the rescaling factors plus the log of the final sum.
+    fn forward_loglik<'a>(
+        &self,
+        obs: &[usize],
+        mut cur: &'a mut [f64],
+        mut next: &'a mut [f64],
+    ) -> f64 {
+        const TINY: f64 = 1e-200;
         let n = self.n;
         let e = &self.emit_t[obs[0] * n..obs[0] * n + n];
-        let mut c = 0.0;
+        let mut s = 0.0;
         for ((x, p), b) in cur.iter_mut().zip(&self.start).zip(e) {
             *x = p * b;
-            c += *x;
+            s += *x;
         }
-        let mut acc = LogSum::new();
-        for &o in &obs[1..] {
-            if !(c > 0.0) {
-                return f64::NEG_INFINITY;
-            }
-            acc.push(c);
-            let inv = 1.0 / c;
-            next.fill(0.0);
-            for (i, &(lo, hi)) in self.band.iter().enumerate() {
-                let a = cur[i] * inv;
-                let row = &self.trans[i * n + lo..i * n + hi];
-                for (x, t) in next[lo..hi].iter_mut().zip(row) {
-                    *x += a * t;
-                }
-            }
-            let e = &self.emit_t[o * n..o * n + n];
-            c = 0.0;
-            for (x, b) in next.iter_mut().zip(e) {
-                *x *= b;
-                c += *x;
-            }
-            std::mem::swap(&mut cur, &mut next);
-        }
-        if !(c > 0.0) {
+        if s <= 0.0 {
             return f64::NEG_INFINITY;
         }
-        acc.push(c);
-        acc.value()
+        let mut log = 0.0;
+        for &o in &obs[1..] {
+            let mut s_next = self.forward_step(cur, next, o);
+            if s_next < TINY {
+                let inv = 1.0 / s;
+                cur.iter_mut().for_each(|x| *x *= inv);
+                log += s.ln();
+                s_next = self.forward_step(cur, next, o);
+                if s_next <= 0.0 {
+                    return f64::NEG_INFINITY;
+                }
+            }
+            s = s_next;
+            std::mem::swap(&mut cur, &mut next);
+        }
+        log + s.ln()
+    }
+
+    /// `next = (cur A) .* b(o)` over the band; returns the sum of `next`.
+    #[inline]
+    fn forward_step(&self, cur: &[f64], next: &mut [f64], o: usize) -> f64 {
+        let n = self.n;
+        let e = &self.emit_t[o * n..o * n + n];
+        if !self.sup.is_empty() {
+            let mut s = 0.0;
+            let mut prev = 0.0;
+            for ((((x, &c), d), u), b) in next
+                .iter_mut()
+                .zip(cur.iter())
+                .zip(&self.diag)
+                .zip(&self.sup)
+                .zip(e)
+            {
+                *x = (c * d + prev * u) * b;
+                prev = c;
+                s += *x;
+            }
+            return s;
+        }
+        next.fill(0.0);
+        for (i, &(lo, hi)) in self.band.iter().enumerate() {
+            let a = cur[i];
+            let row = &self.trans[i * n + lo..i * n + hi];
+            for (x, t) in next[lo..hi].iter_mut().zip(row) {
+                *x += a * t;
+            }
+        }
+        let mut s = 0.0;
+        for (x, b) in next.iter_mut().zip(e) {
+            *x *= b;
+            s += *x;
+        }
+        s
     }
 
     /// Scaled forward pass storing every row: `alpha[t*n..]` is P(state_t | obs_0..=t) and
@@ -391,7 +469,10 @@ impl DiscreteHmm {
                 let prev = &done[(t - 1) * n..];
                 for (i, &(lo, hi)) in self.band.iter().enumerate() {
                     let a = prev[i];
-                    for (x, p) in row[lo..hi].iter_mut().zip(&self.trans[i * n + lo..i * n + hi]) {
+                    for (x, p) in row[lo..hi]
+                        .iter_mut()
+                        .zip(&self.trans[i * n + lo..i * n + hi])
+                    {
                         *x += a * p;
                     }
                 }
@@ -402,10 +483,11 @@ impl DiscreteHmm {
                 *x *= b;
                 c += *x;
             }
-            if !(c > 0.0) {
+            if c <= 0.0 {
                 return false;
             }
-            row.iter_mut().for_each(|x| *x /= c);
+            let inv = 1.0 / c;
+            row.iter_mut().for_each(|x| *x *= inv);
             scale[t] = c;
         }
         true
@@ -423,7 +505,11 @@ impl DiscreteHmm {
             self.backward_weights(obs[t + 1], scale[t + 1], &tail[..n], &mut w);
             for (i, b) in head[t * n..].iter_mut().enumerate() {
                 let (lo, hi) = self.band[i];
-                *b = self.trans[i * n + lo..i * n + hi].iter().zip(&w[lo..hi]).map(|(a, w)| a * w).sum();
+                *b = self.trans[i * n + lo..i * n + hi]
+                    .iter()
+                    .zip(&w[lo..hi])
+                    .map(|(a, w)| a * w)
+                    .sum();
             }
         }
     }
@@ -433,7 +519,11 @@ impl DiscreteHmm {
     fn backward_weights(&self, o: usize, c: f64, beta_next: &[f64], w: &mut [f64]) {
         let n = self.n;
         let inv = 1.0 / c;
-        for ((w, b), e) in w.iter_mut().zip(beta_next).zip(&self.emit_t[o * n..o * n + n]) {
+        for ((w, b), e) in w
+            .iter_mut()
+            .zip(beta_next)
+            .zip(&self.emit_t[o * n..o * n + n])
+        {
             *w = e * b * inv;
         }
     }
@@ -476,7 +566,10 @@ impl DiscreteHmm {
         let mut out = vec![Vec::new(); t_len];
         let mut log_c = 0.0;
         for t in (0..t_len).rev() {
-            out[t] = beta[t * n..(t + 1) * n].iter().map(|b| b.ln() + log_c).collect();
+            out[t] = beta[t * n..(t + 1) * n]
+                .iter()
+                .map(|b| b.ln() + log_c)
+                .collect();
             log_c += scale[t].ln();
         }
         Ok(out)
@@ -508,7 +601,10 @@ impl DiscreteHmm {
         let (n, t_len) = (self.n, obs.len());
         let mut delta = vec![0.0; t_len * n];
         let mut from = vec![0usize; t_len * n];
-        for (d, (s, e)) in delta.iter_mut().zip(self.log_start.iter().zip(&self.log_emit_t[obs[0] * n..])) {
+        for (d, (s, e)) in delta
+            .iter_mut()
+            .zip(self.log_start.iter().zip(&self.log_emit_t[obs[0] * n..]))
+        {
             *d = s + e;
         }
         for t in 1..t_len {
@@ -557,7 +653,9 @@ impl DiscreteHmm {
         tol: f64,
     ) -> Result<(DiscreteHmm, FitReport)> {
         if sequences.is_empty() {
-            return Err(Error::data("Baum-Welch needs at least one training sequence"));
+            return Err(Error::data(
+                "Baum-Welch needs at least one training sequence",
+            ));
         }
         if tol.is_nan() {
             return Err(Error::config("the Baum-Welch tolerance is NaN"));
@@ -567,7 +665,11 @@ impl DiscreteHmm {
                 .map_err(|e| Error::data(format!("training sequence {k}: {e}")))?;
         }
         let (n, m) = (self.n, self.m);
-        let t_max = sequences.iter().map(|s| s.as_ref().len()).max().unwrap_or(0);
+        let t_max = sequences
+            .iter()
+            .map(|s| s.as_ref().len())
+            .max()
+            .unwrap_or(0);
         let mut alpha = vec![0.0; t_max * n];
         let mut scale = vec![0.0; t_max];
         let (mut beta, mut beta_next, mut w) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
@@ -575,7 +677,11 @@ impl DiscreteHmm {
         let mut trans_acc = vec![0.0; n * n];
         let mut emit_acc = vec![0.0; n * m];
         let mut model = self.clone();
-        let mut report = FitReport { iterations: 0, log_likelihoods: Vec::new(), converged: false };
+        let mut report = FitReport {
+            iterations: 0,
+            log_likelihoods: Vec::new(),
+            converged: false,
+        };
         for _ in 0..n_iter {
             start_acc.fill(0.0);
             trans_acc.fill(0.0);
@@ -618,12 +724,15 @@ impl DiscreteHmm {
                         emit_acc[i * m + obs[t]] += a_t[i] * b;
                     }
                     if t == 0 {
-                        start_acc.iter_mut().zip(a_t.iter().zip(&beta)).for_each(|(s, (a, b))| *s += a * b);
+                        start_acc
+                            .iter_mut()
+                            .zip(a_t.iter().zip(&beta))
+                            .for_each(|(s, (a, b))| *s += a * b);
                     }
                     std::mem::swap(&mut beta, &mut beta_next);
                 }
             }
-            model = model.m_step(&start_acc, &trans_acc, &emit_acc)?;
+            model = model.m_step(&start_acc, &trans_acc, &emit_acc);
             report.iterations += 1;
             report.log_likelihoods.push(total);
             if let [.., prev, cur] = report.log_likelihoods[..]
@@ -633,11 +742,13 @@ impl DiscreteHmm {
                 break;
             }
         }
+        // Rows are normalised by construction; the check guards against any rounding surprise.
+        let model = Self::from_flat(n, m, model.start, model.trans, model.emit)?;
         Ok((model, report))
     }
 
     /// Normalises the expected counts into a new model; a row with no counts keeps its old values.
-    fn m_step(&self, start_acc: &[f64], trans_acc: &[f64], emit_acc: &[f64]) -> Result<Self> {
+    fn m_step(&self, start_acc: &[f64], trans_acc: &[f64], emit_acc: &[f64]) -> Self {
         fn normalise(acc: &[f64], old: &[f64]) -> Vec<f64> {
             let s: f64 = acc.iter().sum();
             if s > 0.0 && s.is_finite() {
@@ -658,7 +769,7 @@ impl DiscreteHmm {
             .zip(self.emit.chunks_exact(m))
             .flat_map(|(a, o)| normalise(a, o))
             .collect();
-        Self::from_flat(n, m, start, trans, emit)
+        Self::unchecked(n, m, start, trans, emit)
     }
 
     /// Draws a sequence of `len` steps: (symbols, hidden states). Seed `rng` for reproducibility.
@@ -667,7 +778,14 @@ impl DiscreteHmm {
         let mut states = Vec::with_capacity(len);
         let mut s = 0;
         for t in 0..len {
-            s = draw(if t == 0 { &self.start } else { self.transition_row(s) }, rng);
+            s = draw(
+                if t == 0 {
+                    &self.start
+                } else {
+                    self.transition_row(s)
+                },
+                rng,
+            );
             states.push(s);
             symbols.push(draw(self.emission_row(s), rng));
         }
@@ -698,8 +816,16 @@ mod tests {
     fn toy() -> DiscreteHmm {
         DiscreteHmm::new(
             vec![0.6, 0.3, 0.1],
-            vec![vec![0.7, 0.2, 0.1], vec![0.1, 0.8, 0.1], vec![0.3, 0.3, 0.4]],
-            vec![vec![0.5, 0.4, 0.1], vec![0.1, 0.3, 0.6], vec![0.3, 0.3, 0.4]],
+            vec![
+                vec![0.7, 0.2, 0.1],
+                vec![0.1, 0.8, 0.1],
+                vec![0.3, 0.3, 0.4],
+            ],
+            vec![
+                vec![0.5, 0.4, 0.1],
+                vec![0.1, 0.3, 0.6],
+                vec![0.3, 0.3, 0.4],
+            ],
         )
         .unwrap()
     }
@@ -786,8 +912,10 @@ mod tests {
         let ll = h.score(&obs).unwrap();
         assert!(ll.is_finite() && ll < -5000.0, "{ll}");
         let fl = h.forward_log(&obs).unwrap();
-        let direct = fl[4999].iter().filter(|v| v.is_finite()).fold(f64::NEG_INFINITY, |a, &b| a.max(b));
-        assert!(direct <= ll + 1e-9 && direct > ll - 10.0);
+        // The lazily scaled score agrees with the fully scaled pass's log alpha.
+        let top = fl[4999].iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+        let direct = top + fl[4999].iter().map(|v| (v - top).exp()).sum::<f64>().ln();
+        assert!((direct - ll).abs() < 1e-12 * ll.abs(), "{direct} vs {ll}");
         let (_, lp) = h.decode(&obs).unwrap();
         assert!(lp.is_finite() && lp <= ll);
         let post = h.predict_proba(&obs).unwrap();
@@ -798,6 +926,23 @@ mod tests {
     }
 
     #[test]
+    fn tiny_probabilities_do_not_underflow() {
+        // Each step multiplies the likelihood by about 1e-250: every step needs a rescale.
+        let h = DiscreteHmm::new(
+            vec![0.5, 0.5],
+            vec![vec![0.5, 0.5], vec![0.5, 0.5]],
+            vec![vec![1.0 - 1e-250, 1e-250], vec![1.0 - 2e-250, 2e-250]],
+        )
+        .unwrap();
+        let obs = vec![1; 40];
+        let ll = h.score(&obs).unwrap();
+        let want = 40.0 * (1.5e-250f64).ln();
+        assert!((ll - want).abs() < 1e-12 * want.abs(), "{ll} vs {want}");
+        let post = h.predict_proba(&obs).unwrap();
+        assert!((post[20][1] - 2.0 / 3.0).abs() < 1e-12);
+    }
+
+    #[test]
     fn left_right_zeros_survive_baum_welch() {
         let h = DiscreteHmm::uniform(5, 4, Topology::LeftRight { jump: 2 }).unwrap();
         // Break the symmetry of uniform emissions, or EM has nothing to separate.
@@ -805,8 +950,9 @@ mod tests {
         let h = DiscreteHmm::from_flat(5, 4, h.start.clone(), h.trans.clone(), seed.emit.clone())
             .unwrap();
         let mut rng = ChaCha8Rng::seed_from_u64(4);
-        let seqs: Vec<Vec<usize>> =
-            (0..6).map(|_| (0..20).map(|_| rng.random_range(0..4)).collect()).collect();
+        let seqs: Vec<Vec<usize>> = (0..6)
+            .map(|_| (0..20).map(|_| rng.random_range(0..4)).collect())
+            .collect();
         let (fitted, rep) = h.fit(&seqs, 30, 0.0).unwrap();
         assert!(rep.iterations >= 2);
         let topo = Topology::LeftRight { jump: 2 };
@@ -829,7 +975,11 @@ mod tests {
         // Start forced to state 0 and state 0 absorbing: states 1 and 2 are never visited.
         let h = DiscreteHmm::new(
             vec![1.0, 0.0, 0.0],
-            vec![vec![1.0, 0.0, 0.0], vec![0.2, 0.5, 0.3], vec![0.0, 0.5, 0.5]],
+            vec![
+                vec![1.0, 0.0, 0.0],
+                vec![0.2, 0.5, 0.3],
+                vec![0.0, 0.5, 0.5],
+            ],
             vec![vec![0.5, 0.5], vec![0.9, 0.1], vec![0.1, 0.9]],
         )
         .unwrap();
@@ -883,11 +1033,10 @@ mod tests {
         for (s, o) in st.iter().zip(&sym) {
             count[*s][*o] += 1;
         }
-        for i in 0..3 {
-            let tot: usize = count[i].iter().sum();
-            for k in 0..3 {
-                let f = count[i][k] as f64 / tot as f64;
-                assert!((f - h.emission_row(i)[k]).abs() < 0.03);
+        for (i, row) in count.iter().enumerate() {
+            let tot: usize = row.iter().sum();
+            for (c, p) in row.iter().zip(h.emission_row(i)) {
+                assert!((*c as f64 / tot as f64 - p).abs() < 0.03);
             }
         }
         let mut a = ChaCha8Rng::seed_from_u64(1);
@@ -935,7 +1084,11 @@ mod tests {
         let json = serde_json::to_string(&h).unwrap();
         let back: DiscreteHmm = serde_json::from_str(&json).unwrap();
         // serde_json's default float parser may be one ulp off (its `float_roundtrip` feature is off).
-        let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 1e-15 * x.abs());
+        let close = |a: &[f64], b: &[f64]| {
+            a.iter()
+                .zip(b)
+                .all(|(x, y)| (x - y).abs() <= 1e-15 * x.abs())
+        };
         assert_eq!((back.n_states(), back.n_symbols()), (5, 16));
         assert!(close(back.start(), h.start()));
         assert!(close(back.transitions(), h.transitions()));

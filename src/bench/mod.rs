@@ -4,6 +4,8 @@
 //! Each stage's benchmark lives beside the others in this folder and builds its own inputs from a
 //! fixed seed, the way the peer does.
 
+pub mod hmm;
+
 use std::time::Instant;
 
 /// Median wall time of `f` in microseconds over `repeat` passes of `calls` calls each, after one
