@@ -710,6 +710,36 @@ mod tests {
     }
 
     #[test]
+    fn other_topologies_train_and_score() {
+        let names = classes();
+        let (train, train_l) = dataset(6, 11);
+        let (test, test_l) = dataset(6, 12);
+        let data = Labelled {
+            classes: &names,
+            sequences: &train,
+            labels: &train_l,
+        };
+        for topology in [Topology::Ergodic, Topology::LeftRight { jump: 2 }] {
+            let model = HmmConfig {
+                topology,
+                ..symbols_config()
+            }
+            .fit(&data)
+            .unwrap();
+            assert!(accuracy(&model, &test, &test_l) >= 0.9, "{topology:?}");
+            for h in model.models() {
+                for i in 0..4 {
+                    for j in 0..4 {
+                        if !topology.allows(i, j) {
+                            assert_eq!(h.transition_row(i)[j], 0.0);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
     fn classifies_vectors_through_lbg() {
         // Each symbol is a 2-D cluster; LBG has to recover the symbols from the vectors.
         let centres = [
