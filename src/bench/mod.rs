@@ -8,6 +8,7 @@ pub mod features;
 pub mod classify;
 pub mod dtw;
 pub mod video;
+pub mod hmm;
 
 use std::time::Instant;
 
