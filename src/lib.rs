@@ -18,6 +18,7 @@ pub mod error;
 pub mod features;
 pub mod frame;
 pub mod lexicon;
+pub mod robot;
 pub mod sequence;
 
 pub use error::{Error, Result};

@@ -1,0 +1,23 @@
+//! The robot end of the pipeline: the Fujitsu HOAP-2 humanoid imitating a recognised gesture.
+//!
+//! - [`model`]: the 25-joint table from Webots' `Hoap2.proto` (names, links, axes, limits, motion
+//!   file columns and pulse signs), built into the binary.
+//! - [`kinematics`]: forward kinematics, every link's pose for a joint-angle vector.
+//! - [`motion`]: keyframed clips with minimum-jerk interpolation, 1 ms rows, limit validation.
+//! - [`retarget`]: lexicon gestures (degrees, human conventions) to HOAP-2 joint angles.
+//! - [`webots`]: the 27-field motion files the Webots HOAP-2 sample controller plays.
+//! - [`playback`]: the controller emulated on the kinematic model, rendered as GIF and PNG.
+//! - [`imitate`]: all of it for one gesture, as `mudra mimic` and `recognize --mimic` use it.
+
+pub mod imitate;
+pub mod kinematics;
+pub mod model;
+pub mod motion;
+pub mod playback;
+pub mod retarget;
+pub mod webots;
+
+pub use imitate::{ImitateOptions, Imitation, MimicOutput, imitate, mimic_to_dir};
+pub use model::{Angles, JOINT_COUNT, JOINTS, Joint};
+pub use motion::{Clip, Trajectory, Violation};
+pub use webots::MotionFile;

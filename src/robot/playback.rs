@@ -1,0 +1,816 @@
+//! Playing a motion without Webots: the sample controller's loop emulated on the kinematic model,
+//! rendered as an animated GIF (front and side views side by side) and a PNG contact sheet.
+//!
+//! The emulation follows `hoap2.c`: every control step (50 ms) it takes the last of the step's
+//! rows as the position target of every driven motor; a motor moves toward its target no faster
+//! than 5 rad/s and stays inside its limits (Webots' position control; dynamics are not
+//! simulated: the torso stays upright and the feet rest on the floor). The controller's initial
+//! 50-step wait is skipped, so playback starts with the first row. One GIF frame is drawn per
+//! control step (20 frames/s at 50 ms), so the animation runs at the robot's real rate.
+
+use super::kinematics::{Landmark, LinkPoses, Pose, Vec3, forward_kinematics};
+use super::model::{Angles, JOINTS, MAX_VELOCITY, link_index};
+use super::motion::Trajectory;
+use super::webots::write_atomic;
+use crate::{Error, Result};
+use ab_glyph::{Font, FontRef, PxScale, ScaleFont, point};
+use tiny_skia::{Color, FillRule, LineCap, Paint, PathBuilder, Pixmap, Rect, Stroke, Transform};
+
+/// The bundled font, embedded so that rendering needs no file at run time.
+const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+
+/// The motor state after each control step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimFrame {
+    /// Time at the end of the step (s); the first frame is the initial pose at 0.
+    pub time_s: f64,
+    /// Motor positions (rad).
+    pub angles: Angles,
+}
+
+/// Runs the controller emulation over `traj` with a control step of `control_step_s` seconds and
+/// returns the initial pose plus the state after every step until the last row has been applied.
+pub fn simulate(traj: &Trajectory, control_step_s: f64) -> Result<Vec<SimFrame>> {
+    if traj.rows.is_empty() {
+        return Err(Error::data("cannot play an empty motion (no rows)"));
+    }
+    if !(control_step_s.is_finite() && control_step_s >= traj.dt_s && traj.dt_s > 0.0) {
+        return Err(Error::config(format!(
+            "control step {control_step_s} s must be at least the row period {} s",
+            traj.dt_s
+        )));
+    }
+    let rows_per_step = (control_step_s / traj.dt_s).round().max(1.0) as usize;
+    let max_step = MAX_VELOCITY * control_step_s;
+    let clamp_row = |row: &Angles| -> Angles {
+        std::array::from_fn(|i| {
+            if row[i].is_finite() {
+                JOINTS[i].clamp(row[i])
+            } else {
+                JOINTS[i].clamp(0.0)
+            }
+        })
+    };
+    let mut q = clamp_row(&traj.rows[0]);
+    let mut out = vec![SimFrame {
+        time_s: 0.0,
+        angles: q,
+    }];
+    let n = traj.rows.len();
+    let steps = (n - 1).div_ceil(rows_per_step);
+    for k in 1..=steps {
+        let target = clamp_row(&traj.rows[(k * rows_per_step).min(n - 1)]);
+        for i in 0..q.len() {
+            let d = target[i] - q[i];
+            q[i] += d.clamp(-max_step, max_step);
+        }
+        out.push(SimFrame {
+            time_s: k as f64 * control_step_s,
+            angles: q,
+        });
+    }
+    Ok(out)
+}
+
+/// Rendering settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlaybackOptions {
+    /// Frame width (px), both views together.
+    pub width: u32,
+    /// Frame height (px).
+    pub height: u32,
+    /// The controller's control step (s): 0.05 as `hoap2.c`, 0.064 for its "sumo" mode.
+    pub control_step_s: f64,
+    /// Control steps per GIF frame (1 = one frame per step, 20 fps at 50 ms).
+    pub steps_per_frame: usize,
+    /// Frames on the contact sheet.
+    pub sheet_frames: usize,
+    /// Columns of the contact sheet.
+    pub sheet_columns: usize,
+}
+
+impl Default for PlaybackOptions {
+    fn default() -> Self {
+        PlaybackOptions {
+            width: 480,
+            height: 270,
+            control_step_s: 0.05,
+            steps_per_frame: 1,
+            sheet_frames: 12,
+            sheet_columns: 4,
+        }
+    }
+}
+
+impl PlaybackOptions {
+    fn check(&self) -> Result<()> {
+        if !(160..=4096).contains(&self.width) || !(120..=4096).contains(&self.height) {
+            return Err(Error::config(format!(
+                "frame size {}x{} must be within 160x120 .. 4096x4096 pixels",
+                self.width, self.height
+            )));
+        }
+        if self.steps_per_frame == 0 || self.sheet_frames == 0 || self.sheet_columns == 0 {
+            return Err(Error::config(
+                "steps per frame, sheet frames and sheet columns must be at least 1",
+            ));
+        }
+        if !(self.control_step_s.is_finite()
+            && self.control_step_s > 0.0
+            && self.control_step_s <= 1.0)
+        {
+            return Err(Error::config("control step must be in (0, 1] seconds"));
+        }
+        Ok(())
+    }
+}
+
+type Rgb = [u8; 3];
+const BACKGROUND: Rgb = [236, 240, 244];
+const FLOOR: Rgb = [196, 202, 210];
+const FLOOR_EDGE: Rgb = [150, 158, 170];
+const TORSO: Rgb = [222, 226, 232];
+const TRIM: Rgb = [70, 78, 92];
+const LEFT: Rgb = [52, 116, 214];
+const RIGHT: Rgb = [228, 118, 40];
+const JOINT_DOT: Rgb = [40, 44, 52];
+const TEXT: Rgb = [30, 34, 40];
+const VISOR: Rgb = [40, 48, 64];
+
+fn shade(c: Rgb, f: f32) -> Rgb {
+    c.map(|v| (v as f32 * f).clamp(0.0, 255.0) as u8)
+}
+
+/// Something to draw, in world coordinates, sorted back to front before drawing.
+enum Shape {
+    /// A thick round-capped segment.
+    Bar {
+        a: Vec3,
+        b: Vec3,
+        width: f64,
+        color: Rgb,
+    },
+    /// A disc (a sphere seen from anywhere).
+    Ball { c: Vec3, r: f64, color: Rgb },
+    /// A box given by its 8 corners.
+    Block { corners: [Vec3; 8], color: Rgb },
+}
+
+/// A view: which world axis runs to the right on screen and which way the camera looks.
+#[derive(Clone, Copy)]
+enum View {
+    /// Camera in front of the robot (+x) looking back: the robot's left (+y) is on screen right.
+    Front,
+    /// Camera at the robot's right (-y) looking at it: forward (+x) is on screen right.
+    Side,
+}
+
+impl View {
+    fn horizontal(self, p: Vec3) -> f64 {
+        match self {
+            View::Front => p[1],
+            View::Side => p[0],
+        }
+    }
+    /// Distance from the camera up to a constant: larger is farther.
+    fn depth(self, p: Vec3) -> f64 {
+        match self {
+            View::Front => -p[0],
+            View::Side => p[1],
+        }
+    }
+}
+
+/// Draws HOAP-2 poses into a fixed-size RGBA buffer that is allocated once.
+pub struct Renderer {
+    pixmap: Pixmap,
+    font: FontRef<'static>,
+    shapes: Vec<Shape>,
+    order: Vec<(f64, usize)>,
+    scale: f64,
+}
+
+impl Renderer {
+    /// A renderer for `width` x `height` frames (the front view fills the left half, the side view
+    /// the right half).
+    pub fn new(width: u32, height: u32) -> Result<Renderer> {
+        let pixmap = Pixmap::new(width, height)
+            .ok_or_else(|| Error::config(format!("cannot allocate a {width}x{height} frame")))?;
+        let font =
+            FontRef::try_from_slice(FONT).map_err(|e| Error::data(format!("bundled font: {e}")))?;
+        // Fit 0.66 m across a half-frame and 0.64 m of height above the floor band.
+        let scale = (width as f64 / 2.0 / 0.66).min((height as f64 - 48.0) / 0.64);
+        Ok(Renderer {
+            pixmap,
+            font,
+            shapes: Vec::with_capacity(64),
+            order: Vec::with_capacity(64),
+            scale,
+        })
+    }
+
+    /// Frame width (px).
+    pub fn width(&self) -> u32 {
+        self.pixmap.width()
+    }
+
+    /// Frame height (px).
+    pub fn height(&self) -> u32 {
+        self.pixmap.height()
+    }
+
+    /// Draws pose `q` with `title` at the top left and the time at the top right; returns the
+    /// frame as RGBA bytes (opaque, row-major).
+    pub fn render(&mut self, q: &Angles, title: &str, time_s: f64) -> &[u8] {
+        let (w, h) = (self.pixmap.width() as f32, self.pixmap.height() as f32);
+        self.pixmap.fill(color(BACKGROUND));
+        let floor_y = h - 22.0;
+        fill_rect(&mut self.pixmap, 0.0, floor_y, w, h - floor_y, FLOOR);
+        fill_rect(&mut self.pixmap, 0.0, floor_y - 1.0, w, 2.0, FLOOR_EDGE);
+        fill_rect(
+            &mut self.pixmap,
+            w / 2.0 - 0.5,
+            26.0,
+            1.0,
+            floor_y - 30.0,
+            FLOOR,
+        );
+
+        let fk = standing_fk(q);
+        self.collect_shapes(&fk);
+        for (panel, view) in [(0usize, View::Front), (1, View::Side)] {
+            let cx = w as f64 * (0.25 + 0.5 * panel as f64);
+            let centre = match view {
+                View::Front => 0.0,
+                View::Side => -0.02,
+            };
+            let proj = |p: Vec3| -> (f32, f32) {
+                (
+                    (cx + self.scale * (view.horizontal(p) - centre)) as f32,
+                    (floor_y as f64 - self.scale * p[2]) as f32,
+                )
+            };
+            // Shadow under the feet.
+            let mid = |a: Vec3, b: Vec3| [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0, 0.0];
+            let feet = mid(fk.point(Landmark::LeftSole), fk.point(Landmark::RightSole));
+            let (sx, sy) = proj(feet);
+            let sw = (self.scale * 0.13) as f32;
+            fill_ellipse(&mut self.pixmap, sx, sy + 3.0, sw, 4.0, shade(FLOOR, 0.85));
+
+            self.order.clear();
+            for (k, s) in self.shapes.iter().enumerate() {
+                let d = match s {
+                    Shape::Bar { a, b, .. } => (view.depth(*a) + view.depth(*b)) / 2.0,
+                    Shape::Ball { c, .. } => view.depth(*c),
+                    Shape::Block { corners, .. } => {
+                        corners.iter().map(|c| view.depth(*c)).sum::<f64>() / 8.0
+                    }
+                };
+                self.order.push((d, k));
+            }
+            // Farthest first (painter's algorithm); ties keep the insertion order.
+            self.order
+                .sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+            for &(_, k) in &self.order {
+                match &self.shapes[k] {
+                    Shape::Bar { a, b, width, color } => {
+                        let (p, q) = (proj(*a), proj(*b));
+                        let wpx = (self.scale * width) as f32;
+                        stroke_line(&mut self.pixmap, p, q, wpx + 2.0, shade(*color, 0.55));
+                        stroke_line(&mut self.pixmap, p, q, wpx, *color);
+                    }
+                    Shape::Ball { c, r, color } => {
+                        let (x, y) = proj(*c);
+                        let rpx = (self.scale * r) as f32;
+                        fill_circle(&mut self.pixmap, x, y, rpx + 1.0, shade(*color, 0.55));
+                        fill_circle(&mut self.pixmap, x, y, rpx, *color);
+                    }
+                    Shape::Block { corners, color } => {
+                        let pts: Vec<(f32, f32)> = corners.iter().map(|c| proj(*c)).collect();
+                        fill_hull(&mut self.pixmap, &pts, *color, shade(*color, 0.55));
+                    }
+                }
+            }
+            let label = match view {
+                View::Front => "front",
+                View::Side => "side",
+            };
+            let lx = w * (0.5 * panel as f32) + 6.0;
+            draw_text(&mut self.pixmap, &self.font, label, lx, h - 6.0, 12.0, TEXT);
+        }
+        draw_text(&mut self.pixmap, &self.font, title, 6.0, 19.0, 17.0, TEXT);
+        let t = format!("t = {time_s:.2} s");
+        let tw = text_width(&self.font, &t, 14.0);
+        draw_text(
+            &mut self.pixmap,
+            &self.font,
+            &t,
+            w - tw - 6.0,
+            18.0,
+            14.0,
+            TEXT,
+        );
+        self.pixmap.data()
+    }
+
+    fn collect_shapes(&mut self, fk: &LinkPoses) {
+        use Landmark::*;
+        let s = &mut self.shapes;
+        s.clear();
+        let link = |name: &str| -> &Pose { &fk.links[link_index(name).unwrap_or(0)] };
+        let block = |pose: &Pose, lo: Vec3, hi: Vec3| -> [Vec3; 8] {
+            std::array::from_fn(|k| {
+                let c = [
+                    if k & 1 == 0 { lo[0] } else { hi[0] },
+                    if k & 2 == 0 { lo[1] } else { hi[1] },
+                    if k & 4 == 0 { lo[2] } else { hi[2] },
+                ];
+                pose.transform(c)
+            })
+        };
+        s.push(Shape::Block {
+            corners: block(link("torso"), [-0.085, -0.072, 0.0], [0.015, 0.072, 0.115]),
+            color: TORSO,
+        });
+        s.push(Shape::Block {
+            corners: block(
+                link("pelvis"),
+                [-0.08, -0.062, -0.07],
+                [0.01, 0.062, -0.004],
+            ),
+            color: shade(TORSO, 0.9),
+        });
+        s.push(Shape::Bar {
+            a: fk.point(Neck),
+            b: link("head").position,
+            width: 0.03,
+            color: TRIM,
+        });
+        let head = fk.point(Head);
+        s.push(Shape::Ball {
+            c: head,
+            r: 0.046,
+            color: TORSO,
+        });
+        // The visor marks where the robot faces.
+        let hp = link("head");
+        s.push(Shape::Block {
+            corners: block(hp, [0.028, -0.032, 0.03], [0.05, 0.032, 0.058]),
+            color: VISOR,
+        });
+        for (side, col) in [("l", LEFT), ("r", RIGHT)] {
+            let (sh, el, ha, hip, kn, an) = if side == "l" {
+                (
+                    LeftShoulder,
+                    LeftElbow,
+                    LeftHand,
+                    LeftHip,
+                    LeftKnee,
+                    LeftAnkle,
+                )
+            } else {
+                (
+                    RightShoulder,
+                    RightElbow,
+                    RightHand,
+                    RightHip,
+                    RightKnee,
+                    RightAnkle,
+                )
+            };
+            let (psh, pel, pha) = (fk.point(sh), fk.point(el), fk.point(ha));
+            s.push(Shape::Ball {
+                c: psh,
+                r: 0.024,
+                color: shade(col, 0.8),
+            });
+            s.push(Shape::Bar {
+                a: psh,
+                b: pel,
+                width: 0.028,
+                color: col,
+            });
+            s.push(Shape::Bar {
+                a: pel,
+                b: pha,
+                width: 0.024,
+                color: col,
+            });
+            s.push(Shape::Ball {
+                c: pel,
+                r: 0.009,
+                color: JOINT_DOT,
+            });
+            let hand = link(if side == "l" { "l_hand" } else { "r_hand" });
+            s.push(Shape::Bar {
+                a: pha,
+                b: hand.transform([0.03, 0.0, 0.0]),
+                width: 0.03,
+                color: shade(col, 0.75),
+            });
+            let (phi, pkn, pan) = (fk.point(hip), fk.point(kn), fk.point(an));
+            s.push(Shape::Bar {
+                a: phi,
+                b: pkn,
+                width: 0.036,
+                color: col,
+            });
+            s.push(Shape::Bar {
+                a: pkn,
+                b: pan,
+                width: 0.032,
+                color: col,
+            });
+            s.push(Shape::Ball {
+                c: pkn,
+                r: 0.01,
+                color: JOINT_DOT,
+            });
+            let foot = link(if side == "l" { "l_foot" } else { "r_foot" });
+            s.push(Shape::Block {
+                corners: block(foot, [-0.045, -0.032, -0.04], [0.07, 0.032, -0.014]),
+                color: shade(col, 0.7),
+            });
+        }
+    }
+}
+
+/// Forward kinematics with the torso placed so that the lower sole touches the floor (z = 0).
+pub fn standing_fk(q: &Angles) -> LinkPoses {
+    let fk = forward_kinematics(q, &Pose::IDENTITY);
+    let low = fk.point(Landmark::LeftSole)[2].min(fk.point(Landmark::RightSole)[2]);
+    let base = Pose {
+        position: [0.0, 0.0, -low],
+        ..Pose::IDENTITY
+    };
+    forward_kinematics(q, &base)
+}
+
+fn color(c: Rgb) -> Color {
+    Color::from_rgba8(c[0], c[1], c[2], 255)
+}
+
+fn paint(c: Rgb) -> Paint<'static> {
+    let mut p = Paint::default();
+    p.set_color(color(c));
+    p.anti_alias = true;
+    p
+}
+
+fn fill_rect(pm: &mut Pixmap, x: f32, y: f32, w: f32, h: f32, c: Rgb) {
+    if let Some(r) = Rect::from_xywh(x, y, w, h) {
+        pm.fill_rect(r, &paint(c), Transform::identity(), None);
+    }
+}
+
+fn fill_circle(pm: &mut Pixmap, x: f32, y: f32, r: f32, c: Rgb) {
+    if let Some(path) = PathBuilder::from_circle(x, y, r.max(0.5)) {
+        pm.fill_path(
+            &path,
+            &paint(c),
+            FillRule::Winding,
+            Transform::identity(),
+            None,
+        );
+    }
+}
+
+fn fill_ellipse(pm: &mut Pixmap, x: f32, y: f32, rx: f32, ry: f32, c: Rgb) {
+    if let Some(r) = Rect::from_xywh(x - rx, y - ry, 2.0 * rx, 2.0 * ry)
+        && let Some(path) = PathBuilder::from_oval(r)
+    {
+        pm.fill_path(
+            &path,
+            &paint(c),
+            FillRule::Winding,
+            Transform::identity(),
+            None,
+        );
+    }
+}
+
+fn stroke_line(pm: &mut Pixmap, a: (f32, f32), b: (f32, f32), width: f32, c: Rgb) {
+    let mut pb = PathBuilder::new();
+    pb.move_to(a.0, a.1);
+    // A zero-length segment would draw nothing; nudge it so the round caps show a dot.
+    pb.line_to(b.0 + if a == b { 0.01 } else { 0.0 }, b.1);
+    if let Some(path) = pb.finish() {
+        let stroke = Stroke {
+            width,
+            line_cap: LineCap::Round,
+            ..Stroke::default()
+        };
+        pm.stroke_path(&path, &paint(c), &stroke, Transform::identity(), None);
+    }
+}
+
+/// Fills the convex hull of `pts` (monotone chain) and outlines it.
+fn fill_hull(pm: &mut Pixmap, pts: &[(f32, f32)], fill: Rgb, edge: Rgb) {
+    let mut p: Vec<(f32, f32)> = pts.to_vec();
+    p.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    let cross = |o: (f32, f32), a: (f32, f32), b: (f32, f32)| {
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+    };
+    let mut hull: Vec<(f32, f32)> = Vec::with_capacity(16);
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &(f32, f32)>> = if pass == 0 {
+            Box::new(p.iter())
+        } else {
+            Box::new(p.iter().rev())
+        };
+        for &q in iter {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(q);
+        }
+        hull.pop();
+    }
+    if hull.len() < 3 {
+        return;
+    }
+    let mut pb = PathBuilder::new();
+    pb.move_to(hull[0].0, hull[0].1);
+    for q in &hull[1..] {
+        pb.line_to(q.0, q.1);
+    }
+    pb.close();
+    if let Some(path) = pb.finish() {
+        pm.fill_path(
+            &path,
+            &paint(fill),
+            FillRule::Winding,
+            Transform::identity(),
+            None,
+        );
+        let stroke = Stroke {
+            width: 1.2,
+            ..Stroke::default()
+        };
+        pm.stroke_path(&path, &paint(edge), &stroke, Transform::identity(), None);
+    }
+}
+
+fn text_width(font: &FontRef<'_>, text: &str, px: f32) -> f32 {
+    let sf = font.as_scaled(PxScale::from(px));
+    let mut w = 0.0;
+    let mut prev = None;
+    for ch in text.chars() {
+        let id = sf.glyph_id(ch);
+        if let Some(p) = prev {
+            w += sf.kern(p, id);
+        }
+        w += sf.h_advance(id);
+        prev = Some(id);
+    }
+    w
+}
+
+/// Draws `text` with its baseline at `y`, blending glyph coverage into the opaque frame.
+fn draw_text(pm: &mut Pixmap, font: &FontRef<'_>, text: &str, x: f32, y: f32, px: f32, c: Rgb) {
+    let scale = PxScale::from(px);
+    let sf = font.as_scaled(scale);
+    let (w, h) = (pm.width() as i32, pm.height() as i32);
+    let data = pm.data_mut();
+    let mut pen = x;
+    let mut prev = None;
+    for ch in text.chars() {
+        let id = sf.glyph_id(ch);
+        if let Some(p) = prev {
+            pen += sf.kern(p, id);
+        }
+        prev = Some(id);
+        let glyph = id.with_scale_and_position(scale, point(pen, y));
+        pen += sf.h_advance(id);
+        let Some(og) = font.outline_glyph(glyph) else {
+            continue;
+        };
+        let b = og.px_bounds();
+        og.draw(|gx, gy, cov| {
+            let (px_, py_) = (b.min.x as i32 + gx as i32, b.min.y as i32 + gy as i32);
+            if px_ < 0 || py_ < 0 || px_ >= w || py_ >= h {
+                return;
+            }
+            let k = (py_ * w + px_) as usize * 4;
+            let a = cov.clamp(0.0, 1.0);
+            for ch in 0..3 {
+                let d = data[k + ch] as f32;
+                data[k + ch] = (c[ch] as f32 * a + d * (1.0 - a)).round() as u8;
+            }
+        });
+    }
+}
+
+/// Size and frame count of an encoded animation.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct GifSummary {
+    /// Frames in the animation.
+    pub frames: usize,
+    /// Encoded bytes.
+    pub bytes: usize,
+    /// Frame size (px).
+    pub width: u32,
+    /// Frame size (px).
+    pub height: u32,
+}
+
+/// Index reserved for "unchanged since the previous frame".
+const TRANSPARENT: u8 = 255;
+
+/// A 255-colour palette learned (NeuQuant) from a few frames, with a cache from colour to index.
+struct Palette {
+    nq: color_quant::NeuQuant,
+    rgb: Vec<u8>,
+    cache: std::collections::HashMap<u32, u8>,
+}
+
+impl Palette {
+    fn learn(samples: &[u8]) -> Palette {
+        let nq = color_quant::NeuQuant::new(10, 255, samples);
+        let mut rgb = nq.color_map_rgb();
+        rgb.resize(256 * 3, 0);
+        Palette {
+            nq,
+            rgb,
+            cache: std::collections::HashMap::new(),
+        }
+    }
+
+    fn index(&mut self, px: &[u8]) -> u8 {
+        let key = u32::from_le_bytes([px[0], px[1], px[2], 0]);
+        let nq = &self.nq;
+        *self
+            .cache
+            .entry(key)
+            .or_insert_with(|| nq.index_of(&[px[0], px[1], px[2], 255]).min(254) as u8)
+    }
+}
+
+fn frames_for(sim: &[SimFrame], every: usize) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..sim.len()).step_by(every).collect();
+    if idx.last() != Some(&(sim.len() - 1)) {
+        idx.push(sim.len() - 1);
+    }
+    idx
+}
+
+/// Plays `traj` (emulated controller, see [`simulate`]) and encodes it as a looping GIF titled
+/// `title`. Frames after the first store only the rectangle that changed, the rest transparent,
+/// which keeps files small.
+pub fn render_gif(
+    traj: &Trajectory,
+    title: &str,
+    opts: &PlaybackOptions,
+) -> Result<(Vec<u8>, GifSummary)> {
+    opts.check()?;
+    let sim = simulate(traj, opts.control_step_s)?;
+    let idx = frames_for(&sim, opts.steps_per_frame);
+    let mut r = Renderer::new(opts.width, opts.height)?;
+    let (w, h) = (opts.width as usize, opts.height as usize);
+
+    // Learn the palette from up to 8 frames spread over the motion.
+    let mut samples = Vec::with_capacity(8 * w * h * 4);
+    let m = 8.min(idx.len());
+    for k in 0..m {
+        let f = &sim[idx[k * (idx.len() - 1) / (m - 1).max(1)]];
+        samples.extend_from_slice(r.render(&f.angles, title, f.time_s));
+    }
+    let mut pal = Palette::learn(&samples);
+    drop(samples);
+
+    let gif_err = |e: gif::EncodingError| Error::data(format!("GIF encoding failed: {e}"));
+    let mut out = Vec::new();
+    {
+        let mut enc = gif::Encoder::new(&mut out, opts.width as u16, opts.height as u16, &pal.rgb)
+            .map_err(gif_err)?;
+        enc.set_repeat(gif::Repeat::Infinite).map_err(gif_err)?;
+        let mut prev = vec![TRANSPARENT; w * h];
+        let mut cur = vec![0u8; w * h];
+        let mut patch = Vec::with_capacity(w * h);
+        let delay = (opts.control_step_s * opts.steps_per_frame as f64 * 100.0)
+            .round()
+            .max(1.0) as u16;
+        for (n, &fi) in idx.iter().enumerate() {
+            let f = &sim[fi];
+            let rgba = r.render(&f.angles, title, f.time_s);
+            for (c, px) in cur.iter_mut().zip(rgba.chunks_exact(4)) {
+                *c = pal.index(px);
+            }
+            // Bounding box of the pixels that changed.
+            let (mut x0, mut y0, mut x1, mut y1) = (w, h, 0, 0);
+            for y in 0..h {
+                let row = y * w;
+                for x in 0..w {
+                    if cur[row + x] != prev[row + x] {
+                        x0 = x0.min(x);
+                        x1 = x1.max(x);
+                        y0 = y0.min(y);
+                        y1 = y1.max(y);
+                    }
+                }
+            }
+            if x0 > x1 {
+                (x0, y0, x1, y1) = (0, 0, 0, 0);
+            }
+            patch.clear();
+            for y in y0..=y1 {
+                for x in x0..=x1 {
+                    let k = y * w + x;
+                    patch.push(if n > 0 && cur[k] == prev[k] {
+                        TRANSPARENT
+                    } else {
+                        cur[k]
+                    });
+                }
+            }
+            let frame = gif::Frame {
+                width: (x1 - x0 + 1) as u16,
+                height: (y1 - y0 + 1) as u16,
+                left: x0 as u16,
+                top: y0 as u16,
+                delay,
+                dispose: gif::DisposalMethod::Keep,
+                transparent: Some(TRANSPARENT),
+                buffer: std::borrow::Cow::Borrowed(&patch),
+                ..gif::Frame::default()
+            };
+            enc.write_frame(&frame).map_err(gif_err)?;
+            std::mem::swap(&mut prev, &mut cur);
+        }
+    }
+    let summary = GifSummary {
+        frames: idx.len(),
+        bytes: out.len(),
+        width: opts.width,
+        height: opts.height,
+    };
+    Ok((out, summary))
+}
+
+/// [`render_gif`] written atomically to `path`.
+pub fn write_gif(
+    path: &std::path::Path,
+    traj: &Trajectory,
+    title: &str,
+    opts: &PlaybackOptions,
+) -> Result<GifSummary> {
+    let (bytes, summary) = render_gif(traj, title, opts)?;
+    write_atomic(path, &bytes)?;
+    Ok(summary)
+}
+
+/// A grid of `opts.sheet_frames` frames spread evenly over the played motion, left to right then
+/// top to bottom, each labelled with its time.
+pub fn render_contact_sheet(
+    traj: &Trajectory,
+    title: &str,
+    opts: &PlaybackOptions,
+) -> Result<image::RgbaImage> {
+    opts.check()?;
+    let sim = simulate(traj, opts.control_step_s)?;
+    let n = opts.sheet_frames.min(sim.len());
+    let cols = opts.sheet_columns.min(n);
+    let rows = n.div_ceil(cols);
+    let (w, h) = (opts.width, opts.height);
+    let mut sheet = image::RgbaImage::new(w * cols as u32, h * rows as u32);
+    let mut r = Renderer::new(w, h)?;
+    for k in 0..n {
+        let fi = if n == 1 {
+            0
+        } else {
+            k * (sim.len() - 1) / (n - 1)
+        };
+        let f = &sim[fi];
+        let rgba = r.render(&f.angles, title, f.time_s);
+        let (ox, oy) = ((k % cols) as u32 * w, (k / cols) as u32 * h);
+        for y in 0..h {
+            for x in 0..w {
+                let i = ((y * w + x) * 4) as usize;
+                sheet.put_pixel(
+                    ox + x,
+                    oy + y,
+                    image::Rgba([rgba[i], rgba[i + 1], rgba[i + 2], 255]),
+                );
+            }
+        }
+    }
+    Ok(sheet)
+}
+
+/// [`render_contact_sheet`] written atomically to `path` as PNG.
+pub fn write_contact_sheet(
+    path: &std::path::Path,
+    traj: &Trajectory,
+    title: &str,
+    opts: &PlaybackOptions,
+) -> Result<()> {
+    let sheet = render_contact_sheet(traj, title, opts)?;
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    sheet
+        .write_to(&mut bytes, image::ImageFormat::Png)
+        .map_err(|e| Error::data(format!("PNG encoding failed: {e}")))?;
+    write_atomic(path, bytes.get_ref())
+}
