@@ -457,9 +457,15 @@ fn paint(c: Rgb) -> Paint<'static> {
     p
 }
 
+/// Axis-aligned rectangles snap to whole pixels and skip anti-aliasing (tiny-skia 0.11's AA rect
+/// filler trips a debug assertion on one-pixel-wide rectangles at half-pixel offsets).
 fn fill_rect(pm: &mut Pixmap, x: f32, y: f32, w: f32, h: f32, c: Rgb) {
-    if let Some(r) = Rect::from_xywh(x, y, w, h) {
-        pm.fill_rect(r, &paint(c), Transform::identity(), None);
+    let (x0, y0) = (x.round(), y.round());
+    let (x1, y1) = ((x + w).round().max(x0 + 1.0), (y + h).round().max(y0 + 1.0));
+    if let Some(r) = Rect::from_ltrb(x0, y0, x1, y1) {
+        let mut p = paint(c);
+        p.anti_alias = false;
+        pm.fill_rect(r, &p, Transform::identity(), None);
     }
 }
 
