@@ -7,8 +7,9 @@
 //! [`super::model::Joint::csv`]), fields 24..=27 are unused and hold `60,R,R,R`.
 
 use super::model::{Angles, JOINT_COUNT, JOINTS, PULSES_PER_DEGREE, driven_joints};
-use super::motion::Trajectory;
+use super::motion::{Tolerance, Trajectory, Violation, ViolationRun, summarize};
 use crate::{Error, Result};
+use serde::Serialize;
 use std::io::Write;
 use std::path::Path;
 
@@ -235,6 +236,57 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 /// Encodes `traj` (1 ms rows) and writes it atomically to `path`.
 pub fn write_trajectory(path: &Path, traj: &Trajectory) -> Result<()> {
     MotionFile::from_trajectory(traj)?.write(path)
+}
+
+/// The result of checking a motion file against the HOAP-2 limits.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MotionCheck {
+    /// Field 1 of the first row.
+    pub sampling: u32,
+    /// Rows in the file.
+    pub rows: usize,
+    /// Duration (s) from the first to the last row.
+    pub duration_s: f64,
+    /// Highest joint speed in the file (rad/s) and its joint.
+    pub peak_velocity: (f64, &'static str),
+    /// Every position and velocity violation of the driven joints, with the pulse-rounding slack
+    /// of [`Tolerance::pulses`].
+    pub violations: Vec<Violation>,
+    /// The violations grouped into runs of consecutive rows.
+    pub runs: Vec<ViolationRun>,
+}
+
+impl MotionCheck {
+    /// True when nothing breaks a limit.
+    pub fn ok(&self) -> bool {
+        self.violations.is_empty()
+    }
+}
+
+/// Decodes `path` and checks every row of the driven joints against the position limits and the
+/// 5 rad/s velocity limit.
+pub fn check_file(path: &Path) -> Result<MotionCheck> {
+    let file = MotionFile::read(path)?;
+    let traj = file.to_trajectory();
+    let driven = driven_joints();
+    let violations = traj.violations(&driven, Tolerance::pulses(traj.dt_s));
+    let mut peak = (0.0, JOINTS[driven[0]].name);
+    for w in traj.rows.windows(2) {
+        for &i in &driven {
+            let v = ((w[1][i] - w[0][i]) / traj.dt_s).abs();
+            if v > peak.0 {
+                peak = (v, JOINTS[i].name);
+            }
+        }
+    }
+    Ok(MotionCheck {
+        sampling: file.sampling,
+        rows: file.rows.len(),
+        duration_s: traj.duration_s(),
+        peak_velocity: peak,
+        runs: summarize(&violations),
+        violations,
+    })
 }
 
 #[cfg(test)]
