@@ -14,8 +14,16 @@ use mudra::robot::webots::MotionFile;
 use mudra::robot::{ImitateOptions, imitate, mimic_to_dir};
 use std::path::{Path, PathBuf};
 
+/// `../shared/<rel>` beside the crate (`MUDRA_SHARED_DIR` overrides the folder, for worktrees
+/// that do not sit beside it); `None` (with a message) when absent, a panic when absent and
+/// `MUDRA_REQUIRE_SHARED=1`.
 fn shared(rel: &str) -> Option<PathBuf> {
-    let p = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared")).join(rel);
+    let base = std::env::var_os("MUDRA_SHARED_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared")).to_path_buf()
+        });
+    let p = base.join(rel);
     if p.exists() {
         return Some(p);
     }

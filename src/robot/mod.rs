@@ -7,10 +7,13 @@
 //! - [`retarget`]: lexicon gestures (degrees, human conventions) to HOAP-2 joint angles.
 //! - [`webots`]: the 27-field motion files the Webots HOAP-2 sample controller plays.
 //! - [`playback`]: the controller emulated on the kinematic model, rendered as GIF and PNG.
+//! - `live` (feature `webots`): the same rows sent to a running Webots HOAP-2.
 //! - [`imitate`]: all of it for one gesture, as `mudra mimic` and `recognize --mimic` use it.
 
 pub mod imitate;
 pub mod kinematics;
+#[cfg(feature = "webots")]
+pub mod live;
 pub mod model;
 pub mod motion;
 pub mod playback;

@@ -71,6 +71,7 @@ impl Joint {
     }
 }
 
+#[allow(clippy::too_many_arguments)] // one argument per column of the reference table
 const fn j(
     name: &'static str,
     parent_link: &'static str,
@@ -96,6 +97,8 @@ const fn j(
 use PulseSign::{Minus as M, Plus as P};
 
 /// The 25 joints in the order of `hoap2_joints.tsv` (a parent always precedes its children).
+// The limits are transcribed digit for digit from Webots, not meant as pi/2 or pi/3.
+#[allow(clippy::approx_constant)]
 #[rustfmt::skip]
 pub const JOINTS: [Joint; JOINT_COUNT] = [
     j("body_joint_1", "torso", "pelvis", [0.0, 0.0, 0.0], [0.0, -1.0, 0.0], -0.017453, 1.5708, Some((23, P))),
