@@ -26,6 +26,7 @@ pub mod pipeline;
 pub mod preprocess;
 pub mod presets;
 pub mod report;
+pub mod robot;
 pub mod sequence;
 pub mod series;
 pub mod source;
