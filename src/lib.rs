@@ -19,6 +19,7 @@ pub mod features;
 pub mod frame;
 pub mod lexicon;
 pub mod sequence;
+pub mod synth;
 
 pub use error::{Error, Result};
 pub use frame::{GrayFrame, RgbFrame};
