@@ -231,12 +231,12 @@ impl Clip {
         let t_s = self.time_of(i);
         let v = &self.variation;
         let sway = v.sway * (std::f64::consts::TAU * v.sway_hz * t_s + v.sway_phase).sin();
-        // Framing: the shoulders at 64% of the height and 0.72 frame heights per metre, so that a
+        // Framing: the shoulders at 60% of the height and 0.82 frame heights per metre, so that a
         // hand raised straight up stays in the frame and the waist is just below it.
         let camera = Camera {
             cx: w * (0.5 + p.offset_x + sway),
-            cy: h * (0.64 + p.offset_y),
-            px_per_m: 0.72 * h * p.scale,
+            cy: h * (0.6 + p.offset_y),
+            px_per_m: 0.82 * h * p.scale,
             distance: 3.0,
         };
         let sw = p.shoulder_half_width;

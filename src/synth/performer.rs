@@ -65,8 +65,15 @@ impl Performer {
         let s = u(0.0, 1.0);
         let skin = mix([226, 180, 142], [104, 66, 44], s);
         let hair = mix([18, 14, 12], [60, 42, 30], u(0.0, 1.0));
-        // A shirt of any hue, of middle brightness: lighter than the backdrop, distinct from skin.
-        let clothing = hsv(u(0.0, 360.0), u(0.25, 0.7), u(0.35, 0.65));
+        // A shirt of any hue, lighter than the backdrop and clearly lighter or darker than the
+        // skin, so that arms in front of the chest stay visible in gray frames.
+        let mut clothing = hsv(u(0.0, 360.0), u(0.25, 0.7), u(0.3, 0.8));
+        for _ in 0..32 {
+            if (luma(clothing) - luma(skin)).abs() >= 40.0 && luma(clothing) >= 55.0 {
+                break;
+            }
+            clothing = hsv(u(0.0, 360.0), u(0.25, 0.7), u(0.3, 0.8));
+        }
         let bg = u(0.04, 0.12);
         let background = hsv(u(180.0, 260.0), u(0.0, 0.35), bg);
         Performer {
@@ -85,6 +92,11 @@ impl Performer {
             background,
         }
     }
+}
+
+/// BT.601 luma of a colour.
+pub fn luma(c: Rgb) -> f64 {
+    0.299 * c[0] as f64 + 0.587 * c[1] as f64 + 0.114 * c[2] as f64
 }
 
 fn mix(a: Rgb, b: Rgb, s: f64) -> Rgb {
@@ -119,6 +131,10 @@ mod tests {
         assert_eq!(Performer::new(7, 1), Performer::new(7, 1));
         assert_ne!(Performer::new(7, 1), Performer::new(7, 2));
         assert_ne!(Performer::new(7, 1), Performer::new(8, 1));
+        for i in 0..50 {
+            let p = Performer::new(3, i);
+            assert!((luma(p.clothing) - luma(p.skin)).abs() >= 40.0, "performer {i}");
+        }
     }
 
     #[test]
