@@ -70,7 +70,9 @@ impl DatasetSpec {
     /// `k % performers` as that performer's repetition `k / performers`.
     pub fn plan(&self, lexicon: &Lexicon) -> Result<Vec<SampleSpec>> {
         if self.gestures.is_empty() || self.performers == 0 || self.samples == 0 {
-            return Err(Error::config("a dataset needs at least one gesture, one performer and one sample"));
+            return Err(Error::config(
+                "a dataset needs at least one gesture, one performer and one sample",
+            ));
         }
         self.render.validate()?;
         let gestures = lexicon.select(&self.gestures)?;
@@ -149,7 +151,11 @@ pub fn write_dataset(
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    let tmp = parent.join(format!(".{}.partial-{}", name.to_string_lossy(), std::process::id()));
+    let tmp = parent.join(format!(
+        ".{}.partial-{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
     if tmp.exists() {
         std::fs::remove_dir_all(&tmp).map_err(|e| Error::io(&tmp, e))?;
     }
@@ -163,11 +169,19 @@ pub fn write_dataset(
         }
     };
     if out.exists() {
-        let removed = if force { std::fs::remove_dir_all(out) } else { std::fs::remove_dir(out) };
+        let removed = if force {
+            std::fs::remove_dir_all(out)
+        } else {
+            std::fs::remove_dir(out)
+        };
         removed.map_err(|e| Error::io(out, e))?;
     }
     std::fs::rename(&tmp, out).map_err(|e| Error::io(out, e))?;
-    Ok(DatasetSummary { samples: plan.len(), frames, encoder })
+    Ok(DatasetSummary {
+        samples: plan.len(),
+        frames,
+        encoder,
+    })
 }
 
 fn check_target(out: &Path, force: bool) -> Result<()> {
@@ -175,11 +189,17 @@ fn check_target(out: &Path, force: bool) -> Result<()> {
         return Ok(());
     }
     if !out.is_dir() {
-        return Err(Error::input(out, "exists and is not a folder; choose another --out"));
+        return Err(Error::input(
+            out,
+            "exists and is not a folder; choose another --out",
+        ));
     }
     let mut entries = std::fs::read_dir(out).map_err(|e| Error::io(out, e))?;
     if entries.next().is_some() && !force {
-        return Err(Error::input(out, "is not empty; pass --force to replace it, or choose another --out"));
+        return Err(Error::input(
+            out,
+            "is not empty; pass --force to replace it, or choose another --out",
+        ));
     }
     Ok(())
 }
@@ -227,9 +247,18 @@ fn write_frames(clip: &super::Clip, dir: &Path) -> Result<()> {
         r.render_rgb(clip, i, &mut frame)?;
         let path = dir.join(format!("{:06}.png", i + 1));
         let file = std::fs::File::create(&path).map_err(|e| Error::io(&path, e))?;
-        let enc = PngEncoder::new_with_quality(std::io::BufWriter::new(file), CompressionType::Fast, FilterType::Adaptive);
-        enc.write_image(&frame.data, cfg.width as u32, cfg.height as u32, image::ExtendedColorType::Rgb8)
-            .map_err(|e| Error::input(&path, format!("cannot write PNG: {e}")))?;
+        let enc = PngEncoder::new_with_quality(
+            std::io::BufWriter::new(file),
+            CompressionType::Fast,
+            FilterType::Adaptive,
+        );
+        enc.write_image(
+            &frame.data,
+            cfg.width as u32,
+            cfg.height as u32,
+            image::ExtendedColorType::Rgb8,
+        )
+        .map_err(|e| Error::input(&path, format!("cannot write PNG: {e}")))?;
     }
     Ok(())
 }
@@ -241,22 +270,31 @@ pub fn find_encoder() -> Result<String> {
         .stdin(Stdio::null())
         .stderr(Stdio::null())
         .output()
-        .map_err(|e| Error::Ffmpeg(format!("cannot run ffmpeg ({e}); install ffmpeg or use --format frames")))?;
+        .map_err(|e| {
+            Error::Ffmpeg(format!(
+                "cannot run ffmpeg ({e}); install ffmpeg or use --format frames"
+            ))
+        })?;
     let list = String::from_utf8_lossy(&out.stdout);
-    let has = |name: &str| list.lines().any(|l| l.split_whitespace().nth(1) == Some(name));
+    let has = |name: &str| {
+        list.lines()
+            .any(|l| l.split_whitespace().nth(1) == Some(name))
+    };
     if has("libx264") {
         Ok("libx264".into())
     } else if has("mpeg4") {
         Ok("mpeg4".into())
     } else {
-        Err(Error::Ffmpeg("this ffmpeg has neither the libx264 nor the mpeg4 encoder; use --format frames".into()))
+        Err(Error::Ffmpeg(
+            "this ffmpeg has neither the libx264 nor the mpeg4 encoder; use --format frames".into(),
+        ))
     }
 }
 
 fn write_mp4(clip: &super::Clip, path: &Path, encoder: &str) -> Result<()> {
     let cfg = clip.config();
     // Even sizes: yuv420p halves the chroma planes.
-    if cfg.width % 2 != 0 || cfg.height % 2 != 0 {
+    if !cfg.width.is_multiple_of(2) || !cfg.height.is_multiple_of(2) {
         return Err(Error::config(format!(
             "MP4 needs an even frame size, not {}x{}; use --format frames or an even --width/--height",
             cfg.width, cfg.height
@@ -265,18 +303,45 @@ fn write_mp4(clip: &super::Clip, path: &Path, encoder: &str) -> Result<()> {
     let size = format!("{}x{}", cfg.width, cfg.height);
     let fps = format!("{}", cfg.fps);
     let mut child = Command::new("ffmpeg")
-        .args(["-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24"])
-        .args(["-s", &size, "-r", &fps, "-i", "-", "-c:v", encoder, "-pix_fmt", "yuv420p"])
-        .args(["-threads", "1", "-fflags", "+bitexact", "-flags:v", "+bitexact", "-map_metadata", "-1"])
+        .args([
+            "-hide_banner",
+            "-loglevel",
+            "error",
+            "-y",
+            "-f",
+            "rawvideo",
+            "-pix_fmt",
+            "rgb24",
+        ])
+        .args([
+            "-s", &size, "-r", &fps, "-i", "-", "-c:v", encoder, "-pix_fmt", "yuv420p",
+        ])
+        .args([
+            "-threads",
+            "1",
+            "-fflags",
+            "+bitexact",
+            "-flags:v",
+            "+bitexact",
+            "-map_metadata",
+            "-1",
+        ])
         .arg(path)
         .stdin(Stdio::piped())
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
-        .map_err(|e| Error::Ffmpeg(format!("cannot run ffmpeg ({e}); install ffmpeg or use --format frames")))?;
+        .map_err(|e| {
+            Error::Ffmpeg(format!(
+                "cannot run ffmpeg ({e}); install ffmpeg or use --format frames"
+            ))
+        })?;
     let mut r = FrameRenderer::new(cfg.width, cfg.height)?;
     let mut frame = RgbFrame::new(cfg.width, cfg.height);
-    let mut stdin = child.stdin.take().ok_or_else(|| Error::Ffmpeg("ffmpeg has no standard input".into()))?;
+    let mut stdin = child
+        .stdin
+        .take()
+        .ok_or_else(|| Error::Ffmpeg("ffmpeg has no standard input".into()))?;
     let mut write_err = None;
     for i in 0..clip.frame_count() {
         r.render_rgb(clip, i, &mut frame)?;
@@ -286,7 +351,9 @@ fn write_mp4(clip: &super::Clip, path: &Path, encoder: &str) -> Result<()> {
         }
     }
     drop(stdin);
-    let out = child.wait_with_output().map_err(|e| Error::Ffmpeg(format!("ffmpeg failed: {e}")))?;
+    let out = child
+        .wait_with_output()
+        .map_err(|e| Error::Ffmpeg(format!("ffmpeg failed: {e}")))?;
     if !out.status.success() || write_err.is_some() {
         return Err(Error::Ffmpeg(format!(
             "ffmpeg could not encode {}: {}",
@@ -304,19 +371,32 @@ mod tests {
     #[test]
     fn names_sort_naturally_and_deal_performers() {
         let lex = Lexicon::builtin();
-        let spec = DatasetSpec { samples: 35, ..DatasetSpec::protocol(Protocol::B) };
+        let spec = DatasetSpec {
+            samples: 35,
+            ..DatasetSpec::protocol(Protocol::B)
+        };
         let plan = spec.plan(&lex).unwrap();
         assert_eq!(plan.len(), 16 * 35);
-        let first: Vec<&str> = plan.iter().filter(|s| s.gesture == "ALONE").map(|s| s.name.as_str()).collect();
+        let first: Vec<&str> = plan
+            .iter()
+            .filter(|s| s.gesture == "ALONE")
+            .map(|s| s.name.as_str())
+            .collect();
         assert_eq!(first[0], "p1_01");
         assert_eq!(first[5], "p1_02");
         let mut sorted = first.clone();
         sorted.sort();
         sorted.dedup();
         assert_eq!(sorted.len(), 35);
-        let bad = DatasetSpec { gestures: vec!["NOPE".into()], ..DatasetSpec::protocol(Protocol::A) };
+        let bad = DatasetSpec {
+            gestures: vec!["NOPE".into()],
+            ..DatasetSpec::protocol(Protocol::A)
+        };
         assert!(bad.plan(&lex).is_err());
-        let none = DatasetSpec { samples: 0, ..DatasetSpec::protocol(Protocol::A) };
+        let none = DatasetSpec {
+            samples: 0,
+            ..DatasetSpec::protocol(Protocol::A)
+        };
         assert!(none.plan(&lex).is_err());
     }
 }
