@@ -32,6 +32,7 @@ pub mod series;
 pub mod source;
 pub mod util;
 pub mod vq;
+pub mod synth;
 
 pub use error::{Error, Result};
 pub use frame::{GrayFrame, RgbFrame};
