@@ -14,7 +14,9 @@
 //!   (a truncated file decodes fewer frames than it states). A longer file stops at the limit,
 //!   asks `ffprobe` for the count and decodes again with ffmpeg's `select` filter passing only
 //!   the N frames (plus a sentinel one past the count, to catch a count that is too small); if
-//!   the count turns out wrong it counts the decoded frames and selects again.
+//!   the count turns out wrong it counts the decoded frames and selects again. A file of 16 MiB
+//!   or more goes straight to the probe and the `select` pass, and `select` also saves ffmpeg
+//!   the scaling of every unsampled frame.
 //! - **Stream or camera** (no count, cannot be read twice): the same buffer, which past the limit
 //!   decimates (keeps every 2nd, 4th, ... frame); N frames are then uniform to within one stride
 //!   and [`Clip::exact`] is `false`.
@@ -37,6 +39,10 @@ use temporal::{DecimatingBuffer, pick, sample_indices};
 
 /// Scaled frames a load may hold before it changes strategy (see the module documentation).
 const BUFFER_BYTES: usize = 32 << 20;
+
+/// Files at least this large are probed first and read with `select` at once: at usual bitrates
+/// they hold more frames than the buffer, and the probe costs little beside their decoding.
+const PROBE_FIRST_BYTES: u64 = 16 << 20;
 
 /// How to subtract a background.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -66,7 +72,12 @@ pub struct PreprocessConfig {
 
 impl Default for PreprocessConfig {
     fn default() -> Self {
-        PreprocessConfig { frames: 30, width: 150, height: 140, background: BackgroundMode::None }
+        PreprocessConfig {
+            frames: 30,
+            width: 150,
+            height: 140,
+            background: BackgroundMode::None,
+        }
     }
 }
 
@@ -75,7 +86,10 @@ impl PreprocessConfig {
     /// frame of at most 2^24 pixels.
     pub fn validate(&self) -> Result<()> {
         if self.frames == 0 || self.frames > 10_000 {
-            return Err(Error::config(format!("preprocess frames = {}: keep between 1 and 10000 frames a gesture (30 is usual)", self.frames)));
+            return Err(Error::config(format!(
+                "preprocess frames = {}: keep between 1 and 10000 frames a gesture (30 is usual)",
+                self.frames
+            )));
         }
         if self.width == 0 || self.height == 0 || self.width.saturating_mul(self.height) > 1 << 24 {
             return Err(Error::config(format!(
@@ -122,7 +136,9 @@ pub fn load_clip_rgb(input: &Input, cfg: &PreprocessConfig) -> Result<Clip<RgbFr
 pub fn preprocess_frames<F: Frame>(frames: &[F], cfg: &PreprocessConfig) -> Result<Clip<F>> {
     cfg.validate()?;
     if frames.is_empty() {
-        return Err(Error::data("no frames to preprocess: give at least one frame"));
+        return Err(Error::data(
+            "no frames to preprocess: give at least one frame",
+        ));
     }
     let indices = sample_indices(frames.len(), cfg.frames);
     let mut resizer: Option<Resizer> = None;
@@ -131,7 +147,10 @@ pub fn preprocess_frames<F: Frame>(frames: &[F], cfg: &PreprocessConfig) -> Resu
         let src = &frames[i];
         let (w, h) = src.size();
         if w == 0 || h == 0 || !src.is_consistent() {
-            return Err(Error::data(format!("frame {i} is {w}x{h} with {} bytes: not a usable image", src.bytes().len())));
+            return Err(Error::data(format!(
+                "frame {i} is {w}x{h} with {} bytes: not a usable image",
+                src.bytes().len()
+            )));
         }
         let mut dst = F::blank(cfg.width, cfg.height);
         if resizer.as_ref().is_none_or(|r| r.src() != (w, h)) {
@@ -142,7 +161,12 @@ pub fn preprocess_frames<F: Frame>(frames: &[F], cfg: &PreprocessConfig) -> Resu
         }
         out.push(dst);
     }
-    let mut clip = Clip { frames: out, indices, source_frames: frames.len(), exact: true };
+    let mut clip = Clip {
+        frames: out,
+        indices,
+        source_frames: frames.len(),
+        exact: true,
+    };
     finish(&mut clip, cfg)?;
     Ok(clip)
 }
@@ -161,14 +185,19 @@ fn load<F: Frame>(input: &Input, cfg: &PreprocessConfig) -> Result<Clip<F>> {
         }
     };
     if clip.frames.is_empty() {
-        return Err(Error::input(input.path(), "has no frames (nothing decoded): give a video with at least one frame"));
+        return Err(Error::input(
+            input.path(),
+            "has no frames (nothing decoded): give a video with at least one frame",
+        ));
     }
     finish(&mut clip, cfg)?;
     Ok(clip)
 }
 
 fn unreachable_overflow<T>(input: &Input) -> Result<T> {
-    Err(Error::data(format!("internal: the frame buffer for {input} overflowed although it decimates")))
+    Err(Error::data(format!(
+        "internal: the frame buffer for {input} overflowed although it decimates"
+    )))
 }
 
 fn finish<F: Frame>(clip: &mut Clip<F>, cfg: &PreprocessConfig) -> Result<()> {
@@ -187,7 +216,11 @@ fn capacity<F: Frame>(cfg: &PreprocessConfig) -> usize {
 
 /// Reads all of `src`, keeping scaled frames in a [`DecimatingBuffer`]. Without `decimate`,
 /// returns `None` as soon as the buffer would have to drop frames.
-fn stream<F: Frame>(src: &mut dyn FrameSource, cfg: &PreprocessConfig, decimate: bool) -> Result<Option<Clip<F>>> {
+fn stream<F: Frame>(
+    src: &mut dyn FrameSource,
+    cfg: &PreprocessConfig,
+    decimate: bool,
+) -> Result<Option<Clip<F>>> {
     let cap = capacity::<F>(cfg);
     let mut buf: DecimatingBuffer<F> = DecimatingBuffer::new(cfg.size(), cap);
     loop {
@@ -209,11 +242,20 @@ fn stream<F: Frame>(src: &mut dyn FrameSource, cfg: &PreprocessConfig, decimate:
     let source_frames = buf.seen();
     let exact = !buf.is_decimated();
     let (frames, indices) = buf.finish(cfg.frames);
-    Ok(Some(Clip { frames, indices, source_frames, exact }))
+    Ok(Some(Clip {
+        frames,
+        indices,
+        source_frames,
+        exact,
+    }))
 }
 
 fn load_file<F: Frame>(input: &Input, cfg: &PreprocessConfig) -> Result<Clip<F>> {
-    {
+    let bytes = match input {
+        Input::File(path) => std::fs::metadata(path).map(|m| m.len()).unwrap_or(0),
+        _ => 0,
+    };
+    if bytes < PROBE_FIRST_BYTES {
         let mut src = FfmpegSource::spawn(input, cfg.size(), F::FORMAT, None)?;
         if let Some(clip) = stream(&mut src, cfg, false)? {
             return Ok(clip);
@@ -227,19 +269,29 @@ fn load_file<F: Frame>(input: &Input, cfg: &PreprocessConfig) -> Result<Clip<F>>
             None => count_frames(input)?,
         };
         if n == 0 {
-            return Err(Error::input(input.path(), "has no frames (nothing decoded): give a video with at least one frame"));
+            return Err(Error::input(
+                input.path(),
+                "has no frames (nothing decoded): give a video with at least one frame",
+            ));
         }
         if let Some(clip) = select_pass(input, cfg, n)? {
             return Ok(clip);
         }
         count = None;
     }
-    Err(Error::input(input.path(), "ffmpeg decoded a different number of frames on each pass: re-encode the file (ffmpeg -i IN OUT.mp4)"))
+    Err(Error::input(
+        input.path(),
+        "ffmpeg decoded a different number of frames on each pass: re-encode the file (ffmpeg -i IN OUT.mp4)",
+    ))
 }
 
 /// Decodes `input` once, keeping only the frames at `sample_indices(count, N)`. `None` when the
 /// file does not have exactly `count` frames.
-fn select_pass<F: Frame>(input: &Input, cfg: &PreprocessConfig, count: usize) -> Result<Option<Clip<F>>> {
+fn select_pass<F: Frame>(
+    input: &Input,
+    cfg: &PreprocessConfig,
+    count: usize,
+) -> Result<Option<Clip<F>>> {
     let indices = sample_indices(count, cfg.frames);
     let mut wanted = indices.clone();
     wanted.dedup();
@@ -258,8 +310,16 @@ fn select_pass<F: Frame>(input: &Input, cfg: &PreprocessConfig, count: usize) ->
     if src.skip()? {
         return Ok(None);
     }
-    let picks: Vec<usize> = indices.iter().map(|i| wanted.partition_point(|w| w < i)).collect();
-    Ok(Some(Clip { frames: pick(frames, &picks), indices, source_frames: count, exact: true }))
+    let picks: Vec<usize> = indices
+        .iter()
+        .map(|i| wanted.partition_point(|w| w < i))
+        .collect();
+    Ok(Some(Clip {
+        frames: pick(frames, &picks),
+        indices,
+        source_frames: count,
+        exact: true,
+    }))
 }
 
 /// Frames that decode from `input`, counted through a 1x1 pipe (decoding, no real scaling).
@@ -273,7 +333,10 @@ fn count_frames(input: &Input) -> Result<usize> {
 }
 
 fn load_images<F: Frame>(dir: &std::path::Path, cfg: &PreprocessConfig) -> Result<Clip<F>> {
-    let opts = SourceOptions { size: Some(cfg.size()), format: F::FORMAT };
+    let opts = SourceOptions {
+        size: Some(cfg.size()),
+        format: F::FORMAT,
+    };
     let mut src = ImageFolder::open(dir, &opts)?;
     let count = src.files().len();
     let indices = sample_indices(count, cfg.frames);
@@ -288,13 +351,24 @@ fn load_images<F: Frame>(dir: &std::path::Path, cfg: &PreprocessConfig) -> Resul
         }
         let mut f = F::blank(cfg.width, cfg.height);
         if !F::read_from(&mut src, &mut f)? {
-            return Err(Error::input(dir, "the folder changed while it was read: read it again"));
+            return Err(Error::input(
+                dir,
+                "the folder changed while it was read: read it again",
+            ));
         }
         next += 1;
         frames.push(f);
     }
-    let picks: Vec<usize> = indices.iter().map(|i| wanted.partition_point(|w| w < i)).collect();
-    Ok(Clip { frames: pick(frames, &picks), indices, source_frames: count, exact: true })
+    let picks: Vec<usize> = indices
+        .iter()
+        .map(|i| wanted.partition_point(|w| w < i))
+        .collect();
+    Ok(Clip {
+        frames: pick(frames, &picks),
+        indices,
+        source_frames: count,
+        exact: true,
+    })
 }
 
 #[cfg(test)]
@@ -304,12 +378,24 @@ mod tests {
     #[test]
     fn config_defaults_and_validation() {
         let c = PreprocessConfig::default();
-        assert_eq!((c.frames, c.width, c.height, c.background), (30, 150, 140, BackgroundMode::None));
+        assert_eq!(
+            (c.frames, c.width, c.height, c.background),
+            (30, 150, 140, BackgroundMode::None)
+        );
         c.validate().unwrap();
         for bad in [
-            PreprocessConfig { frames: 0, ..c.clone() },
-            PreprocessConfig { width: 0, ..c.clone() },
-            PreprocessConfig { height: 0, ..c.clone() },
+            PreprocessConfig {
+                frames: 0,
+                ..c.clone()
+            },
+            PreprocessConfig {
+                width: 0,
+                ..c.clone()
+            },
+            PreprocessConfig {
+                height: 0,
+                ..c.clone()
+            },
         ] {
             assert!(matches!(bad.validate(), Err(Error::Config(_))));
         }
@@ -317,22 +403,48 @@ mod tests {
 
     #[test]
     fn config_serde_fills_missing_fields() {
-        let c: PreprocessConfig = serde_json::from_str(r#"{"frames": 20, "background": "median"}"#).unwrap();
-        assert_eq!(c, PreprocessConfig { frames: 20, background: BackgroundMode::Median, ..Default::default() });
-        let back: PreprocessConfig = serde_json::from_str(&serde_json::to_string(&c).unwrap()).unwrap();
+        let c: PreprocessConfig =
+            serde_json::from_str(r#"{"frames": 20, "background": "median"}"#).unwrap();
+        assert_eq!(
+            c,
+            PreprocessConfig {
+                frames: 20,
+                background: BackgroundMode::Median,
+                ..Default::default()
+            }
+        );
+        let back: PreprocessConfig =
+            serde_json::from_str(&serde_json::to_string(&c).unwrap()).unwrap();
         assert_eq!(back, c);
         assert!(serde_json::from_str::<PreprocessConfig>(r#"{"frame": 20}"#).is_err());
     }
 
     #[test]
     fn in_memory_frames_are_resampled_and_resized() {
-        let frames: Vec<GrayFrame> = (0..10).map(|i| GrayFrame::from_vec(4, 2, vec![i * 10; 8])).collect();
-        let cfg = PreprocessConfig { frames: 4, width: 2, height: 1, background: BackgroundMode::None };
+        let frames: Vec<GrayFrame> = (0..10)
+            .map(|i| GrayFrame::from_vec(4, 2, vec![i * 10; 8]))
+            .collect();
+        let cfg = PreprocessConfig {
+            frames: 4,
+            width: 2,
+            height: 1,
+            background: BackgroundMode::None,
+        };
         let clip = preprocess_frames(&frames, &cfg).unwrap();
         assert_eq!(clip.indices, vec![0, 3, 6, 9]);
-        assert_eq!(clip.frames.iter().map(|f| f.data.clone()).collect::<Vec<_>>(), vec![vec![0, 0], vec![30, 30], vec![60, 60], vec![90, 90]]);
+        assert_eq!(
+            clip.frames
+                .iter()
+                .map(|f| f.data.clone())
+                .collect::<Vec<_>>(),
+            vec![vec![0, 0], vec![30, 30], vec![60, 60], vec![90, 90]]
+        );
         assert!(preprocess_frames::<GrayFrame>(&[], &cfg).is_err());
-        let broken = vec![GrayFrame { width: 3, height: 3, data: vec![0; 2] }];
+        let broken = vec![GrayFrame {
+            width: 3,
+            height: 3,
+            data: vec![0; 2],
+        }];
         assert!(preprocess_frames(&broken, &cfg).is_err());
     }
 }

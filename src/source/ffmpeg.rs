@@ -24,7 +24,10 @@ use std::path::PathBuf;
 use std::process::{Child, ChildStdout, Command, ExitStatus, Stdio};
 use std::thread::JoinHandle;
 
-use super::{FrameSource, Input, PixelFormat, SourceOptions, VideoInfo, check_size, fit, gray_to_rgb, rgb_to_gray};
+use super::{
+    FrameSource, Input, PixelFormat, SourceOptions, VideoInfo, check_size, fit, gray_to_rgb,
+    rgb_to_gray,
+};
 use crate::frame::{GrayFrame, RgbFrame};
 use crate::{Error, Result};
 
@@ -81,7 +84,12 @@ impl FfmpegSource {
     /// Starts ffmpeg without probing. `size` is the output size; with `select`, a sorted list of
     /// distinct frame numbers, ffmpeg's `select` filter drops every other decoded frame before
     /// scaling, so only those frames (the ones that exist) come through, in order.
-    pub(crate) fn spawn(input: &Input, size: (usize, usize), format: PixelFormat, select: Option<&[usize]>) -> Result<FfmpegSource> {
+    pub(crate) fn spawn(
+        input: &Input,
+        size: (usize, usize),
+        format: PixelFormat,
+        select: Option<&[usize]>,
+    ) -> Result<FfmpegSource> {
         check_size(input, size)?;
         check_file(input)?;
         let (w, h) = size;
@@ -99,7 +107,10 @@ impl FfmpegSource {
         // w*h pixels a frame whatever rotation metadata or odd sizes the input has.
         filters.push_str(&format!("scale={w}:{h}:flags=area,format={pix_fmt}"));
 
-        let mut args: Vec<OsString> = ["-nostdin", "-hide_banner", "-loglevel", "error"].iter().map(Into::into).collect();
+        let mut args: Vec<OsString> = ["-nostdin", "-hide_banner", "-loglevel", "error"]
+            .iter()
+            .map(Into::into)
+            .collect();
         match input {
             Input::File(path) => {
                 args.push("-i".into());
@@ -114,10 +125,22 @@ impl FfmpegSource {
                 args.push(url.into());
             }
             Input::Images(dir) => {
-                return Err(Error::input(dir, "is an image folder, not a video: open it as an image folder"));
+                return Err(Error::input(
+                    dir,
+                    "is an image folder, not a video: open it as an image folder",
+                ));
             }
         }
-        for a in ["-map", "0:v:0", "-an", "-sn", "-dn", "-fps_mode", "passthrough", "-vf"] {
+        for a in [
+            "-map",
+            "0:v:0",
+            "-an",
+            "-sn",
+            "-dn",
+            "-fps_mode",
+            "passthrough",
+            "-vf",
+        ] {
             args.push(a.into());
         }
         args.push(filters.into());
@@ -154,7 +177,12 @@ impl FfmpegSource {
         });
         Ok(FfmpegSource {
             input: input.clone(),
-            info: VideoInfo { width: w, height: h, fps: None, frame_count: None },
+            info: VideoInfo {
+                width: w,
+                height: h,
+                fps: None,
+                frame_count: None,
+            },
             format,
             child: Some(child),
             stdout,
@@ -170,7 +198,9 @@ impl FfmpegSource {
         if self.done {
             return Ok(false);
         }
-        let Some(stdout) = self.stdout.as_mut() else { return Ok(false) };
+        let Some(stdout) = self.stdout.as_mut() else {
+            return Ok(false);
+        };
         let mut got = 0;
         while got < buf.len() {
             match stdout.read(&mut buf[got..]) {
@@ -189,7 +219,11 @@ impl FfmpegSource {
             Some(s) if s.success() && got == 0 => Ok(false),
             Some(s) if s.success() => Err(Error::input(
                 self.input.path(),
-                format!("ffmpeg stopped in the middle of a frame ({got} of {} bytes); {}", buf.len(), explain(&stderr)),
+                format!(
+                    "ffmpeg stopped in the middle of a frame ({got} of {} bytes): {}",
+                    buf.len(),
+                    explain(&self.input, &stderr)
+                ),
             )),
             _ => Err(decode_failure(&self.input, status, &stderr)),
         }
@@ -199,7 +233,11 @@ impl FfmpegSource {
     fn finish(&mut self) -> (Option<ExitStatus>, String) {
         self.stdout = None;
         let status = self.child.take().and_then(|mut c| c.wait().ok());
-        let stderr = self.stderr.take().and_then(|t| t.join().ok()).unwrap_or_default();
+        let stderr = self
+            .stderr
+            .take()
+            .and_then(|t| t.join().ok())
+            .unwrap_or_default();
         (status, String::from_utf8_lossy(&stderr).into_owned())
     }
 }
@@ -298,7 +336,12 @@ fn run_probe(input: &Input, count_packets: bool) -> Result<VideoInfo> {
             }
             cmd.args(["-i", url]);
         }
-        Input::Images(dir) => return Err(Error::input(dir, "is an image folder, not a video: open it as an image folder")),
+        Input::Images(dir) => {
+            return Err(Error::input(
+                dir,
+                "is an image folder, not a video: open it as an image folder",
+            ));
+        }
     }
     let program = ffprobe_program();
     let out = cmd
@@ -309,24 +352,40 @@ fn run_probe(input: &Input, count_packets: bool) -> Result<VideoInfo> {
     if !out.status.success() {
         return Err(decode_failure(input, Some(out.status), &stderr));
     }
-    let json: serde_json::Value = serde_json::from_slice(&out.stdout)
-        .map_err(|e| Error::Ffmpeg(format!("ffprobe printed something that is not JSON for {input}: {e}")))?;
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).map_err(|e| {
+        Error::Ffmpeg(format!(
+            "ffprobe printed something that is not JSON for {input}: {e}"
+        ))
+    })?;
     let Some(stream) = json.get("streams").and_then(|s| s.get(0)) else {
-        return Err(Error::input(input.path(), "has no video stream: give a video file (ffprobe found none)"));
+        return Err(Error::input(
+            input.path(),
+            "has no video stream: give a video file (ffprobe found none)",
+        ));
     };
     let int = |key: &str| -> Option<usize> {
         let v = stream.get(key)?;
-        v.as_u64().map(|n| n as usize).or_else(|| v.as_str()?.parse().ok())
+        v.as_u64()
+            .map(|n| n as usize)
+            .or_else(|| v.as_str()?.parse().ok())
     };
     let (mut width, mut height) = match (int("width"), int("height")) {
         (Some(w), Some(h)) if w > 0 && h > 0 => (w, h),
-        _ => return Err(Error::input(input.path(), "video stream has no frame size: the file may be damaged; re-encode it")),
+        _ => {
+            return Err(Error::input(
+                input.path(),
+                "video stream has no frame size: the file may be damaged; re-encode it",
+            ));
+        }
     };
     // ffmpeg rotates phone videos upright before scaling; a quarter turn swaps the sides.
     let rotation = stream
         .get("side_data_list")
         .and_then(|l| l.as_array())
-        .and_then(|l| l.iter().find_map(|d| d.get("rotation").and_then(|r| r.as_i64())))
+        .and_then(|l| {
+            l.iter()
+                .find_map(|d| d.get("rotation").and_then(|r| r.as_i64()))
+        })
         .unwrap_or(0);
     if rotation.rem_euclid(180) == 90 {
         std::mem::swap(&mut width, &mut height);
@@ -339,13 +398,25 @@ fn run_probe(input: &Input, count_packets: bool) -> Result<VideoInfo> {
         (r.is_finite() && r > 0.0).then_some(r)
     };
     let fps = rate("avg_frame_rate").or_else(|| rate("r_frame_rate"));
-    let frame_count = if count_packets { int("nb_read_packets") } else { int("nb_frames").filter(|&n| n > 0) };
-    Ok(VideoInfo { width, height, fps, frame_count })
+    // ffprobe leaves nb_read_packets out when it counted none.
+    let frame_count = if count_packets {
+        Some(int("nb_read_packets").unwrap_or(0))
+    } else {
+        int("nb_frames").filter(|&n| n > 0)
+    };
+    Ok(VideoInfo {
+        width,
+        height,
+        fps,
+        frame_count,
+    })
 }
 
 /// Catches the input problems that ffmpeg reports badly before starting it.
 fn check_file(input: &Input) -> Result<()> {
-    let Input::File(path) = input else { return Ok(()) };
+    let Input::File(path) = input else {
+        return Ok(());
+    };
     let meta = match std::fs::metadata(path) {
         Ok(m) => m,
         Err(e) if e.kind() == ErrorKind::NotFound => {
@@ -354,16 +425,27 @@ fn check_file(input: &Input) -> Result<()> {
         Err(e) => return Err(Error::io(path, e)),
     };
     if meta.is_dir() {
-        return Err(Error::input(path, "is a folder, not a video file: pass it as an image folder"));
+        return Err(Error::input(
+            path,
+            "is a folder, not a video file: pass it as an image folder",
+        ));
     }
     if meta.len() == 0 {
-        return Err(Error::input(path, "is an empty file (0 bytes): the video was not written; record or copy it again"));
+        return Err(Error::input(
+            path,
+            "is an empty file (0 bytes): the video was not written; record or copy it again",
+        ));
     }
     std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     Ok(())
 }
 
-fn missing_program(program: &std::path::Path, var: &str, input: &Input, e: &std::io::Error) -> Error {
+fn missing_program(
+    program: &std::path::Path,
+    var: &str,
+    input: &Input,
+    e: &std::io::Error,
+) -> Error {
     if e.kind() == ErrorKind::NotFound {
         Error::Ffmpeg(format!(
             "cannot read {input}: the program `{}` was not found; install ffmpeg (apt-get install ffmpeg) \
@@ -371,23 +453,39 @@ fn missing_program(program: &std::path::Path, var: &str, input: &Input, e: &std:
             program.display()
         ))
     } else {
-        Error::Ffmpeg(format!("cannot read {input}: could not run `{}`: {e}; check {var} and PATH", program.display()))
+        Error::Ffmpeg(format!(
+            "cannot read {input}: could not run `{}`: {e}; check {var} and PATH",
+            program.display()
+        ))
     }
 }
 
 fn decode_failure(input: &Input, status: Option<ExitStatus>, stderr: &str) -> Error {
+    let why = explain(input, stderr);
+    // The commonest failures get a plain statement first; ffmpeg's own words follow.
+    let advice = if stderr.contains("matches no streams") {
+        "has no video stream: give a video file"
+    } else if stderr.contains("after EOF") {
+        "has a video stream but no frame decodes: give a video with at least one frame"
+    } else if stderr.contains("moov atom not found") {
+        "is not a readable MP4/MOV video (not a video at all, or cut short before its index was written): record or copy it again"
+    } else {
+        "ffmpeg could not decode it: check that it is a video ffmpeg can play (`ffmpeg -i` it)"
+    };
     let status = match status.and_then(|s| s.code()) {
         Some(code) => format!("exit code {code}"),
         None => "killed".to_string(),
     };
-    Error::input(
-        input.path(),
-        format!("ffmpeg could not decode it ({status}): {}; check that it is a video ffmpeg can play (`ffmpeg -i` it)", explain(stderr)),
-    )
+    Error::input(input.path(), format!("{advice} (ffmpeg, {status}: {why})"))
 }
 
-/// The last two meaningful lines of ffmpeg's stderr, without the `[demuxer @ 0x...]` prefixes.
-pub(crate) fn explain(stderr: &str) -> String {
+/// The last two meaningful lines of ffmpeg's stderr, without the `[demuxer @ 0x...]` and
+/// `INPUT: ` prefixes (the message names the input already).
+pub(crate) fn explain(input: &Input, stderr: &str) -> String {
+    let prefix = match input {
+        Input::File(p) | Input::Images(p) => format!("{}: ", p.display()),
+        Input::Stream { url, .. } => format!("{url}: "),
+    };
     let mut lines: Vec<String> = Vec::new();
     for line in stderr.lines().rev() {
         let mut l = line.trim();
@@ -396,7 +494,14 @@ pub(crate) fn explain(stderr: &str) -> String {
         {
             l = l[end + 2..].trim();
         }
-        if l.is_empty() || l.starts_with("Conversion failed") || l.starts_with("Exiting normally") || lines.iter().any(|x| x == l) {
+        if let Some(rest) = l.strip_prefix(&prefix) {
+            l = rest;
+        }
+        if l.is_empty()
+            || l.starts_with("Conversion failed")
+            || l.starts_with("Exiting normally")
+            || lines.iter().any(|x| x == l)
+        {
             continue;
         }
         lines.push(l.to_string());
@@ -419,7 +524,11 @@ mod tests {
     fn explain_keeps_the_last_two_meaningful_lines() {
         let err = "[mov,mp4,m4a,3gp,3g2,mj2 @ 0x55ddcaa95900] moov atom not found\n\
                    a.mp4: Invalid data found when processing input\nConversion failed!\n\n";
-        assert_eq!(explain(err), "moov atom not found; a.mp4: Invalid data found when processing input");
-        assert_eq!(explain(""), "ffmpeg printed no reason");
+        let input = Input::File("a.mp4".into());
+        assert_eq!(
+            explain(&input, err),
+            "moov atom not found; Invalid data found when processing input"
+        );
+        assert_eq!(explain(&input, ""), "ffmpeg printed no reason");
     }
 }

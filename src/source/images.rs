@@ -9,7 +9,10 @@
 use std::cmp::Ordering;
 use std::path::{Path, PathBuf};
 
-use super::{FrameSource, Input, PixelFormat, Resizer, SourceOptions, VideoInfo, check_size, fit, rgb_to_gray};
+use super::{
+    FrameSource, Input, PixelFormat, Resizer, SourceOptions, VideoInfo, check_size, fit,
+    rgb_to_gray,
+};
 use crate::frame::{GrayFrame, RgbFrame};
 use crate::{Error, Result};
 
@@ -35,7 +38,12 @@ pub fn list_images(dir: &Path) -> Result<Vec<PathBuf>> {
             "holds no image files (png, jpg, bmp, pgm, ppm): put the numbered frames of one sample in it",
         ));
     }
-    files.sort_by(|a, b| natural_cmp(&a.file_name().unwrap_or_default().to_string_lossy(), &b.file_name().unwrap_or_default().to_string_lossy()));
+    files.sort_by(|a, b| {
+        natural_cmp(
+            &a.file_name().unwrap_or_default().to_string_lossy(),
+            &b.file_name().unwrap_or_default().to_string_lossy(),
+        )
+    });
     Ok(files)
 }
 
@@ -56,7 +64,11 @@ pub fn natural_cmp(a: &str, b: &str) -> Ordering {
             // Compared as digit strings without leading zeros: no overflow on long numbers.
             let da = trim_zeros(&a[si..i]);
             let db = trim_zeros(&b[sj..j]);
-            let ord = da.len().cmp(&db.len()).then_with(|| da.cmp(db)).then_with(|| (i - si).cmp(&(j - sj)));
+            let ord = da
+                .len()
+                .cmp(&db.len())
+                .then_with(|| da.cmp(db))
+                .then_with(|| (i - si).cmp(&(j - sj)));
             if ord != Ordering::Equal {
                 return ord;
             }
@@ -100,7 +112,12 @@ impl ImageFolder {
         Ok(ImageFolder {
             files,
             next: 0,
-            info: VideoInfo { width: size.0, height: size.1, fps: None, frame_count: Some(count) },
+            info: VideoInfo {
+                width: size.0,
+                height: size.1,
+                fps: None,
+                frame_count: Some(count),
+            },
             resizer: None,
             native: Vec::new(),
         })
@@ -110,7 +127,12 @@ impl ImageFolder {
     pub fn probe(dir: &Path) -> Result<VideoInfo> {
         let files = list_images(dir)?;
         let (width, height) = dimensions(&files[0])?;
-        Ok(VideoInfo { width, height, fps: None, frame_count: Some(files.len()) })
+        Ok(VideoInfo {
+            width,
+            height,
+            fps: None,
+            frame_count: Some(files.len()),
+        })
     }
 
     /// The files, in the order they are delivered.
@@ -120,23 +142,35 @@ impl ImageFolder {
 
     /// Decodes the next image into `out` at the output size, in `format`. `Ok(false)` past the end.
     fn decode_next(&mut self, format: PixelFormat, out: &mut [u8]) -> Result<bool> {
-        let Some(path) = self.files.get(self.next) else { return Ok(false) };
+        let Some(path) = self.files.get(self.next) else {
+            return Ok(false);
+        };
         self.next += 1;
         let img = image::ImageReader::open(path)
             .map_err(|e| Error::io(path, e))?
             .with_guessed_format()
             .map_err(|e| Error::io(path, e))?
             .decode()
-            .map_err(|e| Error::input(path, format!("cannot decode this image ({e}): replace or remove the file")))?;
+            .map_err(|e| {
+                Error::input(
+                    path,
+                    format!("cannot decode this image ({e}): replace or remove the file"),
+                )
+            })?;
         let (w, h) = (img.width() as usize, img.height() as usize);
         if w == 0 || h == 0 {
-            return Err(Error::input(path, "image has no pixels: replace or remove the file"));
+            return Err(Error::input(
+                path,
+                "image has no pixels: replace or remove the file",
+            ));
         }
         let channels = format.channels();
         self.native.clear();
         match format {
             PixelFormat::Rgb => self.native.extend_from_slice(img.to_rgb8().as_raw()),
-            PixelFormat::Gray if !img.color().has_color() => self.native.extend_from_slice(img.to_luma8().as_raw()),
+            PixelFormat::Gray if !img.color().has_color() => {
+                self.native.extend_from_slice(img.to_luma8().as_raw())
+            }
             PixelFormat::Gray => {
                 // BT.601 like ffmpeg's `gray`, not the `image` crate's BT.709 luma.
                 let rgb = img.to_rgb8();
@@ -149,7 +183,10 @@ impl ImageFolder {
             out.copy_from_slice(&self.native);
             return Ok(true);
         }
-        let fits = self.resizer.as_ref().is_some_and(|r| r.src() == (w, h) && r.channels() == channels);
+        let fits = self
+            .resizer
+            .as_ref()
+            .is_some_and(|r| r.src() == (w, h) && r.channels() == channels);
         if !fits {
             self.resizer = Some(Resizer::new((w, h), dst, channels));
         }
@@ -167,9 +204,17 @@ fn dimensions(path: &Path) -> Result<(usize, usize)> {
         .with_guessed_format()
         .map_err(|e| Error::io(path, e))?
         .into_dimensions()
-        .map_err(|e| Error::input(path, format!("cannot read this image's header ({e}): replace or remove the file")))?;
+        .map_err(|e| {
+            Error::input(
+                path,
+                format!("cannot read this image's header ({e}): replace or remove the file"),
+            )
+        })?;
     if w == 0 || h == 0 {
-        return Err(Error::input(path, "image has no pixels: replace or remove the file"));
+        return Err(Error::input(
+            path,
+            "image has no pixels: replace or remove the file",
+        ));
     }
     Ok((w as usize, h as usize))
 }
@@ -205,9 +250,19 @@ mod tests {
 
     #[test]
     fn natural_order() {
-        let mut v = vec!["f10.png", "f2.png", "f1.png", "f02.png", "g.png", "f.png", "f1a.png", "f100.png"];
+        let mut v = vec![
+            "f10.png", "f2.png", "f1.png", "f02.png", "g.png", "f.png", "f1a.png", "f100.png",
+        ];
         v.sort_by(|a, b| natural_cmp(a, b));
-        assert_eq!(v, vec!["f.png", "f1.png", "f1a.png", "f2.png", "f02.png", "f10.png", "f100.png", "g.png"]);
-        assert_eq!(natural_cmp("x99999999999999999999999", "x100000000000000000000000"), Ordering::Less);
+        assert_eq!(
+            v,
+            vec![
+                "f.png", "f1.png", "f1a.png", "f2.png", "f02.png", "f10.png", "f100.png", "g.png"
+            ]
+        );
+        assert_eq!(
+            natural_cmp("x99999999999999999999999", "x100000000000000000000000"),
+            Ordering::Less
+        );
     }
 }

@@ -18,7 +18,12 @@ struct Axis {
 
 impl Axis {
     fn new(src: usize, dst: usize) -> Axis {
-        let mut axis = Axis { start: Vec::with_capacity(dst), len: Vec::with_capacity(dst), offset: Vec::new(), weights: Vec::new() };
+        let mut axis = Axis {
+            start: Vec::with_capacity(dst),
+            len: Vec::with_capacity(dst),
+            offset: Vec::new(),
+            weights: Vec::new(),
+        };
         let scale = src as f64 / dst as f64;
         for o in 0..dst {
             axis.offset.push(axis.weights.len());
@@ -63,13 +68,18 @@ pub struct Resizer {
     y: Axis,
     // Rows of the source after the horizontal pass: src height x dst width x channels.
     rows: Vec<f32>,
+    // One output row being accumulated by the vertical pass.
+    acc: Vec<f32>,
 }
 
 impl Resizer {
     /// A resizer from `src` `(width, height)` to `dst`, for `channels` interleaved bytes per
     /// pixel. All sizes must be at least 1 (callers validate them first).
     pub fn new(src: (usize, usize), dst: (usize, usize), channels: usize) -> Resizer {
-        assert!(src.0 > 0 && src.1 > 0 && dst.0 > 0 && dst.1 > 0 && channels > 0, "Resizer sizes must be positive");
+        assert!(
+            src.0 > 0 && src.1 > 0 && dst.0 > 0 && dst.1 > 0 && channels > 0,
+            "Resizer sizes must be positive"
+        );
         Resizer {
             src,
             dst,
@@ -77,6 +87,7 @@ impl Resizer {
             x: Axis::new(src.0, dst.0),
             y: Axis::new(src.1, dst.1),
             rows: vec![0.0; src.1 * dst.0 * channels],
+            acc: vec![0.0; dst.0 * channels],
         }
     }
 
@@ -101,32 +112,47 @@ impl Resizer {
         let c = self.channels;
         let (sw, sh) = self.src;
         let (dw, dh) = self.dst;
-        assert_eq!(src.len(), sw * sh * c, "Resizer: source buffer does not match its size");
-        assert_eq!(dst.len(), dw * dh * c, "Resizer: output buffer does not match its size");
+        assert_eq!(
+            src.len(),
+            sw * sh * c,
+            "Resizer: source buffer does not match its size"
+        );
+        assert_eq!(
+            dst.len(),
+            dw * dh * c,
+            "Resizer: output buffer does not match its size"
+        );
         if self.src == self.dst {
             dst.copy_from_slice(src);
             return;
         }
-        for (row, out) in src.chunks_exact(sw * c).zip(self.rows.chunks_exact_mut(dw * c)) {
-            for o in 0..dw {
-                let (s, n, w) = (self.x.start[o], self.x.len[o], &self.x.weights[self.x.offset[o]..]);
-                for ch in 0..c {
-                    let mut acc = 0.0f32;
-                    for k in 0..n {
-                        acc += row[(s + k) * c + ch] as f32 * w[k];
+        for (row, out) in src
+            .chunks_exact(sw * c)
+            .zip(self.rows.chunks_exact_mut(dw * c))
+        {
+            for (o, px) in out.chunks_exact_mut(c).enumerate() {
+                let (s, n, off) = (self.x.start[o], self.x.len[o], self.x.offset[o]);
+                let taps = row[s * c..(s + n) * c].chunks_exact(c);
+                px.fill(0.0);
+                for (tap, &w) in taps.zip(&self.x.weights[off..off + n]) {
+                    for (acc, &v) in px.iter_mut().zip(tap) {
+                        *acc += v as f32 * w;
                     }
-                    out[o * c + ch] = acc;
                 }
             }
         }
+        // Whole rows at a time: the taps of one output row are contiguous source rows.
         let stride = dw * c;
         for (o, out) in dst.chunks_exact_mut(stride).enumerate() {
-            let (s, n, w) = (self.y.start[o], self.y.len[o], &self.y.weights[self.y.offset[o]..]);
-            for (i, px) in out.iter_mut().enumerate() {
-                let mut acc = 0.0f32;
-                for k in 0..n {
-                    acc += self.rows[(s + k) * stride + i] * w[k];
+            let (s, n, off) = (self.y.start[o], self.y.len[o], self.y.offset[o]);
+            self.acc.fill(0.0);
+            for (k, &w) in self.y.weights[off..off + n].iter().enumerate() {
+                let row = &self.rows[(s + k) * stride..(s + k + 1) * stride];
+                for (acc, &v) in self.acc.iter_mut().zip(row) {
+                    *acc += v * w;
                 }
+            }
+            for (px, &acc) in out.iter_mut().zip(&self.acc) {
                 *px = (acc + 0.5).clamp(0.0, 255.0) as u8;
             }
         }
@@ -158,7 +184,12 @@ mod tests {
 
     #[test]
     fn flat_images_stay_flat_in_every_direction() {
-        for &(src, dst) in &[((640, 480), (150, 140)), ((7, 5), (20, 13)), ((1, 1), (3, 2)), ((5, 9), (5, 9))] {
+        for &(src, dst) in &[
+            ((640, 480), (150, 140)),
+            ((7, 5), (20, 13)),
+            ((1, 1), (3, 2)),
+            ((5, 9), (5, 9)),
+        ] {
             let mut r = Resizer::new(src, dst, 3);
             let data = vec![200u8; src.0 * src.1 * 3];
             let mut out = vec![0; dst.0 * dst.1 * 3];
