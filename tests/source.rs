@@ -197,7 +197,7 @@ fn long_file_path_selects_inside_ffmpeg() {
     if !have_ffmpeg() {
         return;
     }
-    // 1024x1024 frames: the 32 MiB buffer holds 32 of the 60, so the load probes the count and
+    // 1024x1024 frames: the 16 MiB buffer holds 16 of the 60, so the load probes the count and
     // decodes again with ffmpeg's select filter.
     let input = Input::File(shared_videos().0.clone());
     let c = cfg(5, 1024, 1024);
@@ -395,7 +395,7 @@ fn lavfi_streams_exact_when_short_decimated_when_long() {
     assert_eq!((clip.source_frames, clip.exact), (30, true));
     assert_eq!(clip.indices, sample_indices(30, 10));
 
-    // 1024x1024 frames: the buffer holds 32, the stream has 60, so it decimates.
+    // 1024x1024 frames: the buffer holds 16, the stream has 60, so it decimates (final stride 4).
     let input = Input::parse("-f lavfi testsrc=duration=2:size=64x48:rate=30");
     let clip = load_clip(&input, &cfg(5, 1024, 1024)).unwrap();
     assert_eq!(
@@ -404,7 +404,7 @@ fn lavfi_streams_exact_when_short_decimated_when_long() {
     );
     let exact = sample_indices(60, 5);
     for (a, b) in clip.indices.iter().zip(&exact) {
-        assert!(a.abs_diff(*b) <= 2, "{:?} vs {exact:?}", clip.indices);
+        assert!(a.abs_diff(*b) <= 4, "{:?} vs {exact:?}", clip.indices);
     }
 }
 

@@ -8,7 +8,7 @@
 //! [`load_clip`] reads a source once and keeps only what it needs, so memory stays flat:
 //!
 //! - **Video file.** Every frame is decoded and scaled by ffmpeg; the small scaled frames are
-//!   kept until the end of the file (at most 32 MiB of them), and the N are then chosen exactly
+//!   kept until the end of the file (at most 16 MiB of them), and the N are then chosen exactly
 //!   from the true decoded count. Asking the container for a count first would cost a second
 //!   program start (`ffprobe`, as long as decoding a short clip) and the header can be wrong
 //!   (a truncated file decodes fewer frames than it states). A longer file stops at the limit,
@@ -38,7 +38,7 @@ use crate::{Error, Result};
 use temporal::{DecimatingBuffer, pick, sample_indices};
 
 /// Scaled frames a load may hold before it changes strategy (see the module documentation).
-const BUFFER_BYTES: usize = 32 << 20;
+const BUFFER_BYTES: usize = 16 << 20;
 
 /// Files at least this large are probed first and read with `select` at once: at usual bitrates
 /// they hold more frames than the buffer, and the probe costs little beside their decoding.
