@@ -44,6 +44,10 @@ const BUFFER_BYTES: usize = 16 << 20;
 /// they hold more frames than the buffer, and the probe costs little beside their decoding.
 const PROBE_FIRST_BYTES: u64 = 16 << 20;
 
+/// Most frames a clip may keep. It bounds ffmpeg's `select` expression, one term a frame, well
+/// below the 128 KiB a single command-line argument may have on Linux.
+pub const MAX_FRAMES: usize = 1000;
+
 /// How to subtract a background.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -82,12 +86,12 @@ impl Default for PreprocessConfig {
 }
 
 impl PreprocessConfig {
-    /// Checks the values: at least one frame (at most 10 000), sides of at least one pixel, a
+    /// Checks the values: at least one frame (at most [`MAX_FRAMES`]), sides of at least one pixel, a
     /// frame of at most 2^24 pixels.
     pub fn validate(&self) -> Result<()> {
-        if self.frames == 0 || self.frames > 10_000 {
+        if self.frames == 0 || self.frames > MAX_FRAMES {
             return Err(Error::config(format!(
-                "preprocess frames = {}: keep between 1 and 10000 frames a gesture (30 is usual)",
+                "preprocess frames = {}: keep between 1 and {MAX_FRAMES} frames a gesture (30 is usual)",
                 self.frames
             )));
         }
@@ -178,10 +182,11 @@ fn load<F: Frame>(input: &Input, cfg: &PreprocessConfig) -> Result<Clip<F>> {
         Input::File(_) => load_file(input, cfg)?,
         Input::Stream { .. } => {
             let mut src = FfmpegSource::spawn(input, cfg.size(), F::FORMAT, None)?;
-            match stream(&mut src, cfg, true)? {
-                Some(clip) => clip,
-                None => unreachable_overflow(input)?,
-            }
+            stream(&mut src, cfg, true)?.ok_or_else(|| {
+                Error::data(format!(
+                    "internal: the frame buffer for {input} overflowed although it decimates"
+                ))
+            })?
         }
     };
     if clip.frames.is_empty() {
@@ -192,12 +197,6 @@ fn load<F: Frame>(input: &Input, cfg: &PreprocessConfig) -> Result<Clip<F>> {
     }
     finish(&mut clip, cfg)?;
     Ok(clip)
-}
-
-fn unreachable_overflow<T>(input: &Input) -> Result<T> {
-    Err(Error::data(format!(
-        "internal: the frame buffer for {input} overflowed although it decimates"
-    )))
 }
 
 fn finish<F: Frame>(clip: &mut Clip<F>, cfg: &PreprocessConfig) -> Result<()> {
@@ -386,6 +385,10 @@ mod tests {
         for bad in [
             PreprocessConfig {
                 frames: 0,
+                ..c.clone()
+            },
+            PreprocessConfig {
+                frames: MAX_FRAMES + 1,
                 ..c.clone()
             },
             PreprocessConfig {
