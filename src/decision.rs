@@ -45,13 +45,14 @@ impl Rejection {
     }
 }
 
-/// Index of the best score (lowest or highest by `kind`); non-finite scores never win unless all
-/// are non-finite, when class 0 is returned.
+/// Index of the best score (lowest or highest by `kind`); NaN never wins, and when no score is a
+/// number class 0 is returned.
 pub fn best_class(kind: ScoreKind, scores: &[f64]) -> usize {
     let mut best = 0;
     let mut best_val = f64::NAN;
     for (i, &s) in scores.iter().enumerate() {
-        if !s.is_finite() && !(s == f64::NEG_INFINITY && kind.lower_is_better()) {
+        // NaN never wins; infinities lose to any finite score by plain comparison.
+        if s.is_nan() {
             continue;
         }
         let better = best_val.is_nan()

@@ -31,6 +31,12 @@ enum Command {
     Evaluate(cli::evaluate::EvaluateArgs),
     /// Time every stage on the peer benchmark's workload (compare with ../shared/tools/peer_bench.py).
     Bench(cli::bench::BenchArgs),
+    /// Render a synthetic ISL gesture dataset (class-per-folder frame folders or MP4 files).
+    Synth(cli::synth::SynthArgs),
+    /// Make the HOAP-2 robot imitate a lexicon gesture: Webots motion file, animated GIF, PNG sheet.
+    Mimic(cli::mimic::MimicArgs),
+    /// Check or play a Webots HOAP-2 motion file.
+    Motion(cli::motion::MotionArgs),
 }
 
 fn main() -> ExitCode {
@@ -41,6 +47,9 @@ fn main() -> ExitCode {
         Command::Recognize(a) => cli::recognize::run(&a),
         Command::Evaluate(a) => cli::evaluate::run(&a),
         Command::Bench(a) => cli::bench::run(&a),
+        Command::Synth(a) => cli::synth::run(&a).map(|()| ExitCode::SUCCESS),
+        Command::Mimic(a) => cli::mimic::run(&a, &mudra::lexicon::Lexicon::builtin()).map(|()| ExitCode::SUCCESS),
+        Command::Motion(a) => cli::motion::run(&a).map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,

@@ -19,7 +19,7 @@ impl Sequence {
 
     /// Wraps row-major data; `data.len()` must be a multiple of `dim`.
     pub fn from_vec(dim: usize, data: Vec<f64>) -> crate::Result<Self> {
-        if dim == 0 || data.len() % dim != 0 {
+        if dim == 0 || !data.len().is_multiple_of(dim) {
             return Err(crate::Error::data(format!(
                 "a sequence of {} values cannot be split into rows of {dim}",
                 data.len()

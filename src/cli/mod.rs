@@ -3,8 +3,11 @@
 pub mod bench;
 pub mod evaluate;
 pub mod features;
+pub mod mimic;
+pub mod motion;
 pub mod options;
 pub mod progress;
 pub mod recognize;
-pub mod train;
 pub mod report;
+pub mod synth;
+pub mod train;
