@@ -5,7 +5,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::GrayFrame;
-use crate::features::{FourierConfig, FourierHistogram, FrameFeature, OrientationConfig, OrientationHistogram};
+use crate::features::{
+    FourierConfig, FourierHistogram, FrameFeature, OrientationConfig, OrientationHistogram,
+};
 
 use super::median_us;
 

@@ -24,7 +24,9 @@ use crate::frame::GrayFrame;
 use crate::{Error, Result};
 
 use super::FrameFeature;
-use super::orientation::{AngleBins, AngleRange, check_bins, check_frame, check_threshold, normalise};
+use super::orientation::{
+    AngleBins, AngleRange, check_bins, check_frame, check_threshold, full_circle_pseudo, normalise,
+};
 use super::sobel::sobel_row_f32;
 
 /// The shape of a low- or high-pass transfer function.
@@ -91,7 +93,10 @@ pub enum FilterConfig {
 impl Default for FilterConfig {
     /// Gaussian low-pass, D0 = 35 (a quarter of 140, as the peer benchmark uses).
     fn default() -> Self {
-        FilterConfig::Low { shape: FilterShape::Gaussian, cutoff: 35.0 }
+        FilterConfig::Low {
+            shape: FilterShape::Gaussian,
+            cutoff: 35.0,
+        }
     }
 }
 
@@ -131,7 +136,13 @@ impl FilterConfig {
     /// Symmetric: H(u, v) = H(-u, -v), so a real image stays real.
     pub fn transfer(&self, p: usize, q: usize) -> Vec<f64> {
         // Signed frequency of index i on an n-point grid.
-        let signed = |i: usize, n: usize| if i <= n / 2 { i as f64 } else { i as f64 - n as f64 };
+        let signed = |i: usize, n: usize| {
+            if i <= n / 2 {
+                i as f64
+            } else {
+                i as f64 - n as f64
+            }
+        };
         // Distance between indices on an n-point ring.
         let ring = |a: i64, b: i64, n: usize| {
             let d = (a - b).rem_euclid(n as i64);
@@ -175,7 +186,11 @@ pub struct FourierConfig {
 
 impl Default for FourierConfig {
     fn default() -> Self {
-        FourierConfig { bins: 18, threshold: 10.0, filter: FilterConfig::default() }
+        FourierConfig {
+            bins: 18,
+            threshold: 10.0,
+            filter: FilterConfig::default(),
+        }
     }
 }
 
@@ -298,11 +313,13 @@ impl FourierFilter {
             self.cols[v * p + m..(v + 1) * p].fill(Complex32::new(0.0, 0.0));
         }
         // Columns: forward, filter, inverse (rustfft runs all N + 1 of them in one call).
-        self.col_fwd.process_with_scratch(&mut self.cols, &mut self.scratch);
+        self.col_fwd
+            .process_with_scratch(&mut self.cols, &mut self.scratch);
         for (c, &h) in self.cols.iter_mut().zip(&self.h) {
             *c *= h;
         }
-        self.col_inv.process_with_scratch(&mut self.cols, &mut self.scratch);
+        self.col_inv
+            .process_with_scratch(&mut self.cols, &mut self.scratch);
         // Rows back to real: only the M rows of the crop, and of each only its first N samples.
         for y in 0..m {
             for (v, s) in self.row_spec.iter_mut().enumerate() {
@@ -376,17 +393,17 @@ impl AngleHistogram {
         let stride = bins + 1;
         self.partial.fill(0);
         if width >= 3 && height >= 3 {
-            let no_vote = self.angles.no_vote_cell();
             for y in 1..height - 1 {
                 let row = |k: usize| &img[k * width..(k + 1) * width];
                 sobel_row_f32(row(y - 1), row(y), row(y + 1), &mut self.gx, &mut self.gy);
-                for (((&gx, &gy), p), c) in
-                    self.gx.iter().zip(&self.gy).zip(&mut self.pseudo).zip(&mut self.cell)
-                {
-                    let q = self.angles.pseudo(gx, gy);
-                    *p = q;
-                    *c = if gx * gx + gy * gy > self.limit { self.angles.cell(q) } else { no_vote };
-                }
+                full_circle_cells(
+                    &self.angles,
+                    &self.gx,
+                    &self.gy,
+                    self.limit,
+                    &mut self.pseudo,
+                    &mut self.cell,
+                );
                 for (i, (&c, &p)) in self.cell.iter().zip(&self.pseudo).enumerate() {
                     let b = self.angles.bin_of_cell(c, p, self.gx[i], self.gy[i]);
                     self.partial[(i % LANES) * stride + b] += 1;
@@ -394,9 +411,37 @@ impl AngleHistogram {
             }
         }
         for (k, c) in self.counts.iter_mut().enumerate() {
-            *c = (0..LANES).map(|l| self.partial[l * stride + k] as u64).sum();
+            *c = (0..LANES)
+                .map(|l| self.partial[l * stride + k] as u64)
+                .sum();
         }
         Ok(&self.counts)
+    }
+}
+
+/// The vectorised pass over one row (see the orientation histogram's twin): pseudo-angle and cell.
+fn full_circle_cells(
+    angles: &AngleBins,
+    gx: &[f32],
+    gy: &[f32],
+    limit: f32,
+    pseudo: &mut [f32],
+    cell: &mut [u32],
+) {
+    let no_vote = angles.no_vote_cell();
+    for (((&gx, &gy), p), c) in gx
+        .iter()
+        .zip(gy)
+        .zip(pseudo.iter_mut())
+        .zip(cell.iter_mut())
+    {
+        let q = full_circle_pseudo(gx, gy);
+        *p = q;
+        *c = if gx * gx + gy * gy > limit {
+            angles.cell(q)
+        } else {
+            no_vote
+        };
     }
 }
 
@@ -442,5 +487,287 @@ impl FrameFeature for FourierHistogram {
     fn extract(&mut self, frame: &GrayFrame, out: &mut [f64]) -> Result<()> {
         self.counts(frame)?;
         normalise("fourier histogram", &self.hist.counts, out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frame(w: usize, h: usize, f: impl Fn(usize, usize) -> f64) -> GrayFrame {
+        GrayFrame::from_vec(
+            w,
+            h,
+            (0..w * h)
+                .map(|i| f(i % w, i / w).round().clamp(0.0, 255.0) as u8)
+                .collect(),
+        )
+    }
+
+    /// The padded-DFT filter straight from its definition, O((PQ)^2), in f64.
+    fn direct(filter: &FilterConfig, img: &GrayFrame) -> Vec<f64> {
+        let (m, n) = (img.height, img.width);
+        let (p, q) = (2 * m, 2 * n);
+        let h = filter.transfer(p, q);
+        let tau = std::f64::consts::TAU;
+        let mut g = vec![0.0; p * q * 2];
+        for u in 0..p {
+            for v in 0..q {
+                let (mut re, mut im) = (0.0, 0.0);
+                for y in 0..m {
+                    for x in 0..n {
+                        let a = -tau * ((u * y) as f64 / p as f64 + (v * x) as f64 / q as f64);
+                        let f = img.get(x, y) as f64;
+                        re += f * a.cos();
+                        im += f * a.sin();
+                    }
+                }
+                g[2 * (u * q + v)] = re * h[u * q + v];
+                g[2 * (u * q + v) + 1] = im * h[u * q + v];
+            }
+        }
+        let mut out = vec![0.0; m * n];
+        for y in 0..m {
+            for x in 0..n {
+                let mut re = 0.0;
+                for u in 0..p {
+                    for v in 0..q {
+                        let a = tau * ((u * y) as f64 / p as f64 + (v * x) as f64 / q as f64);
+                        re += g[2 * (u * q + v)] * a.cos() - g[2 * (u * q + v) + 1] * a.sin();
+                    }
+                }
+                out[y * n + x] = re / (p * q) as f64;
+            }
+        }
+        out
+    }
+
+    fn all_filters() -> Vec<FilterConfig> {
+        vec![
+            FilterConfig::Low {
+                shape: FilterShape::Gaussian,
+                cutoff: 2.5,
+            },
+            FilterConfig::Low {
+                shape: FilterShape::Ideal,
+                cutoff: 3.0,
+            },
+            FilterConfig::Low {
+                shape: FilterShape::Butterworth { order: 2 },
+                cutoff: 2.0,
+            },
+            FilterConfig::High {
+                shape: FilterShape::Gaussian,
+                cutoff: 2.0,
+            },
+            FilterConfig::High {
+                shape: FilterShape::Ideal,
+                cutoff: 2.0,
+            },
+            FilterConfig::Notch {
+                centres: vec![[2, 3], [-1, 4]],
+                radius: 1.5,
+            },
+        ]
+    }
+
+    #[test]
+    fn agrees_with_direct_dft() {
+        for (w, h) in [(5, 4), (3, 6), (1, 1), (2, 3)] {
+            let img = frame(w, h, |x, y| ((x * 53 + y * 97 + x * y * 31) % 256) as f64);
+            for filter in all_filters() {
+                let want = direct(&filter, &img);
+                let mut f = FourierFilter::new(&filter, w, h).unwrap();
+                let got = f.apply(&img).unwrap();
+                let scale = want.iter().fold(1e-9f64, |a, &b| a.max(b.abs()));
+                for (g, e) in got.iter().zip(&want) {
+                    assert!(
+                        (*g as f64 - e).abs() <= 1e-4 * scale,
+                        "{w}x{h} {filter:?}: {g} vs {e}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn low_pass_removes_period_two_stripes_and_keeps_slow_ramp() {
+        let (w, h) = (32, 32);
+        // A slow ramp plus stripes of period 2 along x.
+        let ramp = |x: usize| 100.0 + 2.0 * x as f64;
+        let img = frame(w, h, |x, _| ramp(x) + if x % 2 == 0 { 40.0 } else { -40.0 });
+        let mut f = FourierFilter::new(
+            &FilterConfig::Low {
+                shape: FilterShape::Gaussian,
+                cutoff: 6.0,
+            },
+            w,
+            h,
+        )
+        .unwrap();
+        let g = f.apply(&img).unwrap();
+        for y in 10..22 {
+            for x in 10..22 {
+                let v = g[y * w + x] as f64;
+                // The stripes' mean over a period is the ramp, which a low-pass keeps.
+                assert!(
+                    (v - ramp(x) + 1.0).abs() < 1.5,
+                    "({x},{y}): {v} vs ramp {}",
+                    ramp(x)
+                );
+                let next = g[y * w + x + 1] as f64;
+                assert!(
+                    (next - v - 2.0).abs() < 1.0,
+                    "stripes left at ({x},{y}): {v} {next}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn high_pass_of_flat_image_is_zero_inside() {
+        let (w, h) = (32, 32);
+        let img = frame(w, h, |_, _| 77.0);
+        let mut f = FourierFilter::new(
+            &FilterConfig::High {
+                shape: FilterShape::Gaussian,
+                cutoff: 4.0,
+            },
+            w,
+            h,
+        )
+        .unwrap();
+        let g = f.apply(&img).unwrap();
+        for y in 12..20 {
+            for x in 12..20 {
+                assert!(g[y * w + x].abs() < 1e-2, "({x},{y}): {}", g[y * w + x]);
+            }
+        }
+    }
+
+    #[test]
+    fn histogram_of_flat_or_tiny_frames_is_zeros() {
+        for (w, h) in [(1, 1), (2, 2), (2, 7), (10, 10)] {
+            let mut e = FourierHistogram::new(FourierConfig::default(), w, h).unwrap();
+            let mut out = vec![f64::NAN; 18];
+            e.extract(&frame(w, h, |_, _| 50.0), &mut out).unwrap();
+            if w < 3 || h < 3 {
+                assert!(out.iter().all(|&v| v == 0.0), "{w}x{h}: {out:?}");
+            } else {
+                assert!(out.iter().all(|v| v.is_finite()));
+            }
+        }
+    }
+
+    #[test]
+    fn histogram_sums_to_one_and_edge_directions_are_full_circle() {
+        // Bright right half: gx > 0 at the edge, theta = 0 (the border of the padding adds others).
+        let (w, h) = (24, 20);
+        let cfg = FourierConfig {
+            filter: FilterConfig::Low {
+                shape: FilterShape::Gaussian,
+                cutoff: 20.0,
+            },
+            ..Default::default()
+        };
+        let mut e = FourierHistogram::new(cfg.clone(), w, h).unwrap();
+        let mut out = vec![0.0; 18];
+        e.extract(
+            &frame(w, h, |x, _| if x < 12 { 30.0 } else { 220.0 }),
+            &mut out,
+        )
+        .unwrap();
+        assert!((out.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        // Float rounding leaves gy at +-1e-5 along the edge, so theta = +-0: bins 8 and 9.
+        assert!(out[8] + out[9] > 0.6, "{out:?}");
+        // Bright left half: theta = pi, around the -pi/pi seam (not folded as in System A).
+        e.extract(
+            &frame(w, h, |x, _| if x < 12 { 220.0 } else { 30.0 }),
+            &mut out,
+        )
+        .unwrap();
+        assert!(out[17] + out[0] > 0.6 && out[8] + out[9] < 0.2, "{out:?}");
+    }
+
+    #[test]
+    fn wrong_size_is_an_error() {
+        let mut e = FourierHistogram::new(FourierConfig::default(), 12, 10).unwrap();
+        let mut out = vec![0.0; 18];
+        assert!(e.extract(&GrayFrame::new(10, 12), &mut out).is_err());
+        assert!(e.extract(&GrayFrame::new(12, 10), &mut [0.0; 3]).is_err());
+        let mut f = FourierFilter::new(&FilterConfig::default(), 12, 10).unwrap();
+        assert!(f.apply(&GrayFrame::new(13, 10)).is_err());
+    }
+
+    #[test]
+    fn bad_configs_are_errors() {
+        let low = |shape, cutoff| FilterConfig::Low { shape, cutoff };
+        let bad_filters = [
+            low(FilterShape::Gaussian, 0.0),
+            low(FilterShape::Gaussian, -3.0),
+            low(FilterShape::Ideal, f64::NAN),
+            FilterConfig::High {
+                shape: FilterShape::Gaussian,
+                cutoff: f64::INFINITY,
+            },
+            low(FilterShape::Butterworth { order: 0 }, 5.0),
+            FilterConfig::Notch {
+                centres: vec![],
+                radius: 2.0,
+            },
+            FilterConfig::Notch {
+                centres: vec![[1, 2]],
+                radius: 0.0,
+            },
+            FilterConfig::Notch {
+                centres: vec![[1, 2]],
+                radius: f64::NAN,
+            },
+        ];
+        for filter in bad_filters {
+            let cfg = FourierConfig {
+                filter,
+                ..Default::default()
+            };
+            assert!(cfg.validate().is_err(), "{cfg:?}");
+            assert!(FourierHistogram::new(cfg.clone(), 8, 8).is_err());
+            assert!(FourierFilter::new(&cfg.filter, 8, 8).is_err());
+        }
+        for (bins, threshold) in [(0, 10.0), (18, -0.5), (18, f64::NAN), (361, 10.0)] {
+            let cfg = FourierConfig {
+                bins,
+                threshold,
+                ..Default::default()
+            };
+            assert!(cfg.validate().is_err(), "{cfg:?}");
+        }
+        assert!(FourierHistogram::new(FourierConfig::default(), 0, 5).is_err());
+        assert!(FourierHistogram::new(FourierConfig::default(), 5, 0).is_err());
+    }
+
+    #[test]
+    fn transfer_is_symmetric_and_notch_hits_centre_and_mirror() {
+        let (p, q) = (12, 10);
+        let filt = FilterConfig::Notch {
+            centres: vec![[2, 3]],
+            radius: 1.0,
+        };
+        let h = filt.transfer(p, q);
+        assert_eq!(h[2 * q + 3], 0.0);
+        assert_eq!(h[(p - 2) * q + (q - 3)], 0.0);
+        assert_eq!(h[3 * q + 3], 0.0); // distance 1 <= radius
+        assert_eq!(h[4 * q + 3], 1.0);
+        for f in all_filters() {
+            let h = f.transfer(p, q);
+            for u in 0..p {
+                for v in 0..q {
+                    assert_eq!(
+                        h[u * q + v],
+                        h[((p - u) % p) * q + (q - v) % q],
+                        "{f:?} {u} {v}"
+                    );
+                }
+            }
+        }
     }
 }

@@ -12,8 +12,8 @@ pub mod sobel;
 
 use serde::{Deserialize, Serialize};
 
-use crate::frame::GrayFrame;
 use crate::Result;
+use crate::frame::GrayFrame;
 
 pub use fourier::{FilterConfig, FilterShape, FourierConfig, FourierHistogram};
 pub use orientation::{OrientationConfig, OrientationHistogram};
@@ -59,7 +59,9 @@ impl FeatureConfig {
     /// Plans an extractor for frames of `width` x `height`.
     pub fn build(&self, width: usize, height: usize) -> Result<Box<dyn FrameFeature>> {
         Ok(match self {
-            FeatureConfig::Orientation(c) => Box::new(OrientationHistogram::new(c.clone(), width, height)?),
+            FeatureConfig::Orientation(c) => {
+                Box::new(OrientationHistogram::new(c.clone(), width, height)?)
+            }
             FeatureConfig::Fourier(c) => Box::new(FourierHistogram::new(c.clone(), width, height)?),
         })
     }

@@ -32,7 +32,10 @@ pub struct OrientationConfig {
 
 impl Default for OrientationConfig {
     fn default() -> Self {
-        OrientationConfig { bins: 18, threshold: 10.0 }
+        OrientationConfig {
+            bins: 18,
+            threshold: 10.0,
+        }
     }
 }
 
@@ -101,7 +104,12 @@ pub struct AngleBins {
     lo: f32,
     scale: f32,
     cells: usize,
-    /// Per cell: the bins wholly below it; the extra last cell is the "does not vote" cell.
+    /// `cells - 1` as f32: the top of the clamp.
+    top: f32,
+    /// Per cell: its bin, or [`AMBIGUOUS`] when a boundary is inside; the extra last cell is the
+    /// "does not vote" cell.
+    lut: Vec<u16>,
+    /// Per cell: the bins wholly below it.
     base: Vec<u16>,
     /// Per cell: the one boundary inside it (`+inf` if none), rounded to f32 ...
     thr: Vec<f32>,
@@ -112,6 +120,9 @@ pub struct AngleBins {
 /// Below this distance from a boundary the f32 pseudo-angle (relative error 6e-8) may be on the
 /// wrong side, and the comparison is redone in f64 (some integer gradients come within 1e-7).
 const NEAR: f32 = 1e-6;
+
+/// Marks a table cell with a bin boundary inside it.
+const AMBIGUOUS: u16 = u16::MAX;
 
 /// Slack around each table cell, far above the rounding of the cell index (about 1e-7) and far
 /// below the spacing of bin boundaries (at least pi / (2 MAX_BINS) in `p`).
@@ -131,7 +142,8 @@ impl AngleBins {
             })
             .collect();
         let (plo, pwidth) = range.pseudo_lo_and_width();
-        let mut cells = (4 * bins).max(64);
+        // Fine cells make boundary cells (resolved by comparison) rare: about B/1000 of pixels.
+        let mut cells = (16 * bins).max(1024);
         loop {
             if let Some((base, thr64)) = build_cells(&bounds, plo, pwidth, cells) {
                 return Ok(AngleBins {
@@ -139,6 +151,12 @@ impl AngleBins {
                     range,
                     lo: plo as f32,
                     scale: (cells as f64 / pwidth) as f32,
+                    top: (cells - 1) as f32,
+                    lut: base
+                        .iter()
+                        .zip(&thr64)
+                        .map(|(&b, &t)| if t.is_finite() { AMBIGUOUS } else { b })
+                        .collect(),
                     cells,
                     base,
                     thr: thr64.iter().map(|&t| t as f32).collect(),
@@ -170,36 +188,22 @@ impl AngleBins {
     /// that is finite (0 for (0, 0)).
     #[inline]
     pub fn pseudo(&self, gx: f32, gy: f32) -> f32 {
-        let ay = gy.abs();
-        // max() keeps (0, 0) at 0/tiny = 0 instead of NaN.
-        let d = (gx.abs() + ay).max(f32::MIN_POSITIVE);
         match self.range {
-            AngleRange::HalfPlane => {
-                // Fold by pi: the left half-plane is its mirror image; theta = +-pi/2 is -pi/2.
-                let n = if gx > 0.0 { gy } else { -gy };
-                let n = if gx == 0.0 { -ay } else { n };
-                n / d
-            }
-            AngleRange::FullCircle => {
-                let q = gy / d;
-                let p = if gx >= 0.0 {
-                    q
-                } else if gy >= 0.0 {
-                    2.0 - q
-                } else {
-                    -2.0 - q
-                };
-                // atan2 = pi belongs to the bin that begins at -pi.
-                if p >= 2.0 { -2.0 } else { p }
-            }
+            AngleRange::HalfPlane => half_plane_pseudo(gx, gy),
+            AngleRange::FullCircle => full_circle_pseudo(gx, gy),
         }
     }
 
     /// The table cell of pseudo-angle `p` (in `0..cells`).
-    #[inline]
+    #[inline(always)]
     pub fn cell(&self, p: f32) -> u32 {
-        // `as` saturates (and maps NaN to 0), so the clamp only guards the top.
-        (((p - self.lo) * self.scale) as u32).min(self.cells as u32 - 1)
+        let f = (p - self.lo) * self.scale;
+        // Clamped by comparisons (NaN fails the first and becomes 0), which vectorise, unlike
+        // f32::max/min and the saturating `as`.
+        let f = if f > 0.0 { f } else { 0.0 };
+        let f = if f < self.top { f } else { self.top };
+        // SAFETY: f is in [0, cells - 1], not NaN, so it is representable as i32.
+        unsafe { f.to_int_unchecked::<i32>() as u32 }
     }
 
     /// The cell that counts nowhere: [`bin_of_cell`](Self::bin_of_cell) gives `bins` for it, one
@@ -211,9 +215,19 @@ impl AngleBins {
 
     /// The bin of direction (gx, gy) with pseudo-angle `p` in table cell `cell` (from
     /// [`cell`](Self::cell) or [`no_vote_cell`](Self::no_vote_cell)).
-    #[inline]
+    #[inline(always)]
     pub fn bin_of_cell(&self, cell: u32, p: f32, gx: f32, gy: f32) -> usize {
         let c = (cell as usize).min(self.cells);
+        let b = self.lut[c];
+        if b != AMBIGUOUS {
+            return b as usize;
+        }
+        self.bin_near_boundary(c, p, gx, gy)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn bin_near_boundary(&self, c: usize, p: f32, gx: f32, gy: f32) -> usize {
         let t = self.thr[c];
         let above = if (p - t).abs() > NEAR {
             p >= t
@@ -222,6 +236,31 @@ impl AngleBins {
         };
         self.base[c] as usize + above as usize
     }
+}
+
+/// The half-plane pseudo-angle in [-1, 1): gy / (|gx| + |gy|) after folding by pi, with
+/// theta = +-pi/2 at -1 (it folds to -pi/2).
+#[inline(always)]
+pub fn half_plane_pseudo(gx: f32, gy: f32) -> f32 {
+    let ay = gy.abs();
+    // (0, 0) gives 0/1 = 0, not NaN (a select, not f32::max, which would stop vectorisation).
+    let d = gx.abs() + ay;
+    let d = if d > 0.0 { d } else { 1.0 };
+    let n = if gx > 0.0 { gy } else { -gy };
+    let n = if gx == 0.0 { -ay } else { n };
+    n / d
+}
+
+/// The full-circle pseudo-angle in [-2, 2): gy / (|gx| + |gy|) on the right half-plane,
+/// continued to +-2 on the left, with theta = pi taken as -pi.
+#[inline(always)]
+pub fn full_circle_pseudo(gx: f32, gy: f32) -> f32 {
+    let d = gx.abs() + gy.abs();
+    let d = if d > 0.0 { d } else { 1.0 };
+    let q = gy / d;
+    let side = if gy >= 0.0 { 2.0 } else { -2.0 };
+    let p = if gx >= 0.0 { q } else { side - q };
+    if p >= 2.0 { -2.0 } else { p }
 }
 
 /// The pseudo-angle in f64, for mapping bin boundaries.
@@ -254,7 +293,12 @@ fn pseudo_f64(range: AngleRange, gx: f64, gy: f64) -> f64 {
 
 /// Per-cell base bins and boundaries, or `None` when some cell (with its slack) holds two
 /// boundaries and the table needs more cells.
-fn build_cells(bounds: &[f64], plo: f64, pwidth: f64, cells: usize) -> Option<(Vec<u16>, Vec<f64>)> {
+fn build_cells(
+    bounds: &[f64],
+    plo: f64,
+    pwidth: f64,
+    cells: usize,
+) -> Option<(Vec<u16>, Vec<f64>)> {
     let mut base = Vec::with_capacity(cells + 1);
     let mut thr = Vec::with_capacity(cells + 1);
     for c in 0..cells {
@@ -373,36 +417,72 @@ impl OrientationHistogram {
         let (w, h) = (self.width, self.height);
         if w >= 3 && h >= 3 {
             let stride = self.cfg.bins + 1;
-            let no_vote = self.angles.no_vote_cell();
             for y in 1..h - 1 {
                 let row = |k: usize| &frame.data[k * w..(k + 1) * w];
                 sobel_row_u8(row(y - 1), row(y), row(y + 1), &mut self.gx, &mut self.gy);
-                // Vectorisable pass: magnitude test, pseudo-angle, table cell.
-                for (((&gx, &gy), p), c) in
-                    self.gx.iter().zip(&self.gy).zip(&mut self.pseudo).zip(&mut self.cell)
-                {
-                    let (x, y) = (gx as i32, gy as i32);
-                    let q = self.angles.pseudo(x as f32, y as f32);
-                    *p = q;
-                    *c = if x * x + y * y > self.limit { self.angles.cell(q) } else { no_vote };
-                }
+                half_plane_cells(
+                    &self.angles,
+                    &self.gx,
+                    &self.gy,
+                    self.limit,
+                    &mut self.pseudo,
+                    &mut self.cell,
+                );
                 for (i, (&c, &p)) in self.cell.iter().zip(&self.pseudo).enumerate() {
-                    let b = self.angles.bin_of_cell(c, p, self.gx[i] as f32, self.gy[i] as f32);
+                    let b = self
+                        .angles
+                        .bin_of_cell(c, p, self.gx[i] as f32, self.gy[i] as f32);
                     self.partial[(i % LANES) * stride + b] += 1;
                 }
             }
         }
         let stride = self.cfg.bins + 1;
         for (k, c) in self.counts.iter_mut().enumerate() {
-            *c = (0..LANES).map(|l| self.partial[l * stride + k] as u64).sum();
+            *c = (0..LANES)
+                .map(|l| self.partial[l * stride + k] as u64)
+                .sum();
         }
         Ok(&self.counts)
     }
 }
 
+/// The vectorised pass over one row: pseudo-angle and table cell of every pixel, the no-vote cell
+/// where the magnitude is not above the limit. A free function so that the slices are known not
+/// to alias the table (a method on the extractor would reload the table every pixel).
+fn half_plane_cells(
+    angles: &AngleBins,
+    gx: &[i16],
+    gy: &[i16],
+    limit: i32,
+    pseudo: &mut [f32],
+    cell: &mut [u32],
+) {
+    let no_vote = angles.no_vote_cell();
+    for (((&gx, &gy), p), c) in gx
+        .iter()
+        .zip(gy)
+        .zip(pseudo.iter_mut())
+        .zip(cell.iter_mut())
+    {
+        let (x, y) = (gx as i32, gy as i32);
+        let q = half_plane_pseudo(x as f32, y as f32);
+        *p = q;
+        *c = if x * x + y * y > limit {
+            angles.cell(q)
+        } else {
+            no_vote
+        };
+    }
+}
+
 /// Errors (never panics) when `frame` is not the size an extractor was planned for, or its buffer
 /// does not match its own size.
-pub(crate) fn check_frame(what: &str, frame: &GrayFrame, width: usize, height: usize) -> Result<()> {
+pub(crate) fn check_frame(
+    what: &str,
+    frame: &GrayFrame,
+    width: usize,
+    height: usize,
+) -> Result<()> {
     if frame.width != width || frame.height != height {
         return Err(Error::data(format!(
             "{what}: frame is {} x {} but the extractor was built for {width} x {height}; resize the frames or build one for this size",
@@ -451,8 +531,15 @@ mod tests {
     use super::*;
 
     fn hist(frame: &GrayFrame, bins: usize) -> Vec<f64> {
-        let mut h = OrientationHistogram::new(OrientationConfig { bins, threshold: 10.0 }, frame.width, frame.height)
-            .unwrap();
+        let mut h = OrientationHistogram::new(
+            OrientationConfig {
+                bins,
+                threshold: 10.0,
+            },
+            frame.width,
+            frame.height,
+        )
+        .unwrap();
         let mut out = vec![f64::NAN; bins];
         h.extract(frame, &mut out).unwrap();
         out
@@ -483,7 +570,9 @@ mod tests {
                     if fast != slow {
                         bad += 1;
                         if bad < 5 {
-                            eprintln!("{bins} {range:?} gx={gx} gy={gy}: table {fast}, atan2 {slow}");
+                            eprintln!(
+                                "{bins} {range:?} gx={gx} gy={gy}: table {fast}, atan2 {slow}"
+                            );
                         }
                     }
                 }
@@ -503,7 +592,11 @@ mod tests {
                             continue;
                         }
                         let slow = reference_bin(bins, range, gx as f64, gy as f64);
-                        assert_eq!(ab.bin(gx as f32, gy as f32), slow, "{bins} {range:?} {gx} {gy}");
+                        assert_eq!(
+                            ab.bin(gx as f32, gy as f32),
+                            slow,
+                            "{bins} {range:?} {gx} {gy}"
+                        );
                     }
                 }
             }
@@ -532,7 +625,9 @@ mod tests {
 
     #[test]
     fn squared_limit_matches_sqrt_test() {
-        for t in [0.0, 0.5, 1.0, 9.99, 10.0, 10.0001, 33.3, 1442.0, 1443.0, 1e6] {
+        for t in [
+            0.0, 0.5, 1.0, 9.99, 10.0, 10.0001, 33.3, 1442.0, 1443.0, 1e6,
+        ] {
             let lim = squared_limit(t);
             for m in 0i64..2_100_000 {
                 if m % 997 != 0 && (m - (t * t) as i64).abs() > 3 {
@@ -605,19 +700,39 @@ mod tests {
         let mut out = vec![0.0; 18];
         assert!(e.extract(&GrayFrame::new(10, 11), &mut out).is_err());
         assert!(e.extract(&GrayFrame::new(10, 10), &mut [0.0; 17]).is_err());
-        let bad = GrayFrame { width: 10, height: 10, data: vec![0; 99] };
+        let bad = GrayFrame {
+            width: 10,
+            height: 10,
+            data: vec![0; 99],
+        };
         assert!(e.extract(&bad, &mut out).is_err());
     }
 
     #[test]
     fn bad_configs_are_errors() {
-        for (bins, threshold) in [(0, 10.0), (361, 10.0), (18, -1.0), (18, f64::NAN), (18, f64::INFINITY)] {
+        for (bins, threshold) in [
+            (0, 10.0),
+            (361, 10.0),
+            (18, -1.0),
+            (18, f64::NAN),
+            (18, f64::INFINITY),
+        ] {
             let cfg = OrientationConfig { bins, threshold };
             assert!(cfg.validate().is_err(), "{cfg:?}");
             assert!(OrientationHistogram::new(cfg, 10, 10).is_err());
         }
         assert!(OrientationHistogram::new(OrientationConfig::default(), 0, 10).is_err());
         assert!(OrientationHistogram::new(OrientationConfig::default(), 10, 0).is_err());
-        assert!(OrientationHistogram::new(OrientationConfig { bins: 36, threshold: 0.0 }, 1, 1).is_ok());
+        assert!(
+            OrientationHistogram::new(
+                OrientationConfig {
+                    bins: 36,
+                    threshold: 0.0
+                },
+                1,
+                1
+            )
+            .is_ok()
+        );
     }
 }
