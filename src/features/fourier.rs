@@ -207,6 +207,9 @@ fn fft_error(e: impl std::fmt::Display) -> Error {
     Error::data(format!("fourier filter: FFT failed: {e}"))
 }
 
+/// Rows per block of the transposes (8 complex f32 = one 64-byte cache line).
+const BLOCK: usize = 8;
+
 /// The padded-DFT filter for one frame size: `apply` gives the filtered M x N image.
 pub struct FourierFilter {
     width: usize,
@@ -220,7 +223,8 @@ pub struct FourierFilter {
     /// H on the half spectrum, column-major like `cols` (`h[v * p + u]`), scaled by 1/(PQ).
     h: Vec<f32>,
     row_real: Vec<f32>,
-    row_spec: Vec<Complex32>,
+    /// Half spectra of BLOCK rows, row-major.
+    block: Vec<Complex32>,
     /// The N + 1 half-spectrum columns of length P, each contiguous for the column FFTs.
     cols: Vec<Complex32>,
     scratch: Vec<Complex32>,
@@ -271,7 +275,7 @@ impl FourierFilter {
             col_inv,
             h,
             row_real: vec![0.0; q],
-            row_spec: vec![Complex32::new(0.0, 0.0); half],
+            block: vec![Complex32::new(0.0, 0.0); BLOCK * half],
             cols: vec![Complex32::new(0.0, 0.0); half * p],
             scratch: vec![Complex32::new(0.0, 0.0); scratch_len],
             out: vec![0.0; width * height],
@@ -294,19 +298,28 @@ impl FourierFilter {
         check_frame("fourier filter", frame, self.width, self.height)?;
         let (m, n, p) = (self.height, self.width, self.p);
         let half = n + 1;
-        // Rows: only the M non-zero rows of the padded frame need a transform.
-        for y in 0..m {
-            let src = &frame.data[y * n..(y + 1) * n];
-            for (d, &s) in self.row_real[..n].iter_mut().zip(src) {
-                *d = s as f32;
+        // Rows: only the M non-zero rows of the padded frame need a transform. They go through in
+        // blocks so that the transpose into columns writes whole cache lines.
+        for y0 in (0..m).step_by(BLOCK) {
+            let rows = BLOCK.min(m - y0);
+            for r in 0..rows {
+                let y = y0 + r;
+                let src = &frame.data[y * n..(y + 1) * n];
+                for (d, &s) in self.row_real[..n].iter_mut().zip(src) {
+                    *d = s as f32;
+                }
+                // realfft uses its input as scratch, so the padding is restored every row.
+                self.row_real[n..].fill(0.0);
+                let spec = &mut self.block[r * half..(r + 1) * half];
+                self.r2c
+                    .process_with_scratch(&mut self.row_real, spec, &mut self.scratch)
+                    .map_err(fft_error)?;
             }
-            // realfft uses its input as scratch, so the padding is restored every row.
-            self.row_real[n..].fill(0.0);
-            self.r2c
-                .process_with_scratch(&mut self.row_real, &mut self.row_spec, &mut self.scratch)
-                .map_err(fft_error)?;
-            for (v, &c) in self.row_spec.iter().enumerate() {
-                self.cols[v * p + y] = c;
+            for v in 0..half {
+                let col = &mut self.cols[v * p + y0..v * p + y0 + rows];
+                for (r, c) in col.iter_mut().enumerate() {
+                    *c = self.block[r * half + v];
+                }
             }
         }
         for v in 0..half {
@@ -321,18 +334,26 @@ impl FourierFilter {
         self.col_inv
             .process_with_scratch(&mut self.cols, &mut self.scratch);
         // Rows back to real: only the M rows of the crop, and of each only its first N samples.
-        for y in 0..m {
-            for (v, s) in self.row_spec.iter_mut().enumerate() {
-                *s = self.cols[v * p + y];
+        for y0 in (0..m).step_by(BLOCK) {
+            let rows = BLOCK.min(m - y0);
+            for v in 0..half {
+                let col = &self.cols[v * p + y0..v * p + y0 + rows];
+                for (r, &c) in col.iter().enumerate() {
+                    self.block[r * half + v] = c;
+                }
             }
-            // The DC and Nyquist columns are real in exact arithmetic; drop the rounding residue
-            // (taking the real part, as real(IFFT) does).
-            self.row_spec[0].im = 0.0;
-            self.row_spec[half - 1].im = 0.0;
-            self.c2r
-                .process_with_scratch(&mut self.row_spec, &mut self.row_real, &mut self.scratch)
-                .map_err(fft_error)?;
-            self.out[y * n..(y + 1) * n].copy_from_slice(&self.row_real[..n]);
+            for r in 0..rows {
+                let y = y0 + r;
+                let spec = &mut self.block[r * half..(r + 1) * half];
+                // The DC and Nyquist columns are real in exact arithmetic; drop the rounding
+                // residue (taking the real part, as real(IFFT) does).
+                spec[0].im = 0.0;
+                spec[half - 1].im = 0.0;
+                self.c2r
+                    .process_with_scratch(spec, &mut self.row_real, &mut self.scratch)
+                    .map_err(fft_error)?;
+                self.out[y * n..(y + 1) * n].copy_from_slice(&self.row_real[..n]);
+            }
         }
         Ok(&self.out)
     }
