@@ -138,7 +138,7 @@ fn dtw_against_naive_and_bounds() {
         assert_eq!(dtw_distance(&a, &b, Some(n.max(m))), dtw_distance(&a, &b, None));
         let b2 = random_seq(&mut rng, n, d);
         for band in [None, Some(1), Some(4)] {
-            assert!(lb_keogh(&a, &b2, band) <= dtw_distance(&a, &b2, band));
+            assert!(lb_keogh(&a, &b2, band) <= dtw_distance(&a, &b2, band) * (1.0 + 1e-12));
         }
     }
 }

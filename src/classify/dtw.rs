@@ -279,18 +279,9 @@ impl DtwModel {
             }
             // One slot shared by every template: the running best of plain 1-NN.
             let mut best = [f64::INFINITY];
-            let mut arg = 0;
-            for b in 0..self.blocks.len() {
-                let before = best[0];
-                let got = self.scan_block(b, &q, seq.len(), &mut best, s, |_| Some(0));
-                if best[0] < before
-                    && let Some(t) = got
-                {
-                    arg = t;
-                }
-            }
+            let arg = self.scan(&q, seq.len(), &mut best, s, |_| Some(0));
             s.query = q;
-            Ok((arg, best[0].sqrt()))
+            Ok((arg.unwrap_or(0), best[0].sqrt()))
         })
     }
 
@@ -312,26 +303,89 @@ impl DtwModel {
         own
     }
 
-    /// Runs every block; `slot(template)` says which entry of `best` (squared distances) a
-    /// template competes for, or `None` to leave it out.
-    fn scan(&self, q: &[f64], n: usize, best: &mut [f64], s: &mut Scratch, slot: impl Fn(usize) -> Option<usize>) {
-        for b in 0..self.blocks.len() {
-            self.scan_block(b, q, n, best, s, &slot);
-        }
-    }
-
-    /// Runs block `b` against the query and lowers `best`; returns the template that set the
-    /// lowest new value, if any lane improved.
-    fn scan_block(
+    /// Runs every block against the query `q` (`n` rows, already normalised); `slot(template)`
+    /// says which entry of `best` (squared distances, lowered in place) a template competes for,
+    /// or `None` to leave it out. Returns the template that set the lowest value, if any did.
+    /// Dispatches once to the widest vector unit the CPU has.
+    fn scan<F: Fn(usize) -> Option<usize>>(
         &self,
-        b: usize,
         q: &[f64],
         n: usize,
         best: &mut [f64],
         s: &mut Scratch,
-        slot: impl Fn(usize) -> Option<usize>,
+        slot: F,
     ) -> Option<usize> {
-        let blk = &self.blocks[b];
+        match isa() {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `isa` reported AVX-512F and FMA on this CPU, all the call requires.
+            Isa::Avx512 => unsafe { self.scan_avx512(q, n, best, s, &slot) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `isa` reported AVX2 and FMA on this CPU, all the call requires.
+            Isa::Avx2 => unsafe { self.scan_avx2(q, n, best, s, &slot) },
+            Isa::Portable => self.scan_inner(q, n, best, s, &slot),
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,fma")]
+    fn scan_avx512<F: Fn(usize) -> Option<usize>>(
+        &self,
+        q: &[f64],
+        n: usize,
+        best: &mut [f64],
+        s: &mut Scratch,
+        slot: &F,
+    ) -> Option<usize> {
+        self.scan_inner(q, n, best, s, slot)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn scan_avx2<F: Fn(usize) -> Option<usize>>(
+        &self,
+        q: &[f64],
+        n: usize,
+        best: &mut [f64],
+        s: &mut Scratch,
+        slot: &F,
+    ) -> Option<usize> {
+        self.scan_inner(q, n, best, s, slot)
+    }
+
+    #[inline(always)]
+    fn scan_inner<F: Fn(usize) -> Option<usize>>(
+        &self,
+        q: &[f64],
+        n: usize,
+        best: &mut [f64],
+        s: &mut Scratch,
+        slot: &F,
+    ) -> Option<usize> {
+        let mut winner = None;
+        let mut low = f64::INFINITY;
+        for blk in &self.blocks {
+            if let Some((t, v)) = self.scan_block(blk, q, n, best, s, slot)
+                && v < low
+            {
+                low = v;
+                winner = Some(t);
+            }
+        }
+        winner
+    }
+
+    /// Runs one block against the query and lowers `best`; returns the lane that set the lowest
+    /// new value (template, squared distance), if any lane improved.
+    #[inline(always)]
+    fn scan_block<F: Fn(usize) -> Option<usize>>(
+        &self,
+        blk: &Block,
+        q: &[f64],
+        n: usize,
+        best: &mut [f64],
+        s: &mut Scratch,
+        slot: &F,
+    ) -> Option<(usize, f64)> {
         let d = self.dim;
         let m = blk.len;
         let mut thr = [f64::NEG_INFINITY; LANES];
@@ -345,7 +399,8 @@ impl DtwModel {
         if thr.iter().all(|&t| t == f64::NEG_INFINITY) {
             return None;
         }
-        // LB_Kim: the first and last cells are on every path.
+        // LB_Kim: the first and last cells are on every path. Computed exactly as the
+        // recurrence computes those cells, so the bound holds to the last bit.
         let mut lb = [0.0; LANES];
         lane_cost(&q[..d], &blk.data[..d * LANES], &mut lb);
         if n > 1 || m > 1 {
@@ -364,21 +419,45 @@ impl DtwModel {
             return None;
         }
         s.fit(m, LANES);
-        let res = run_block(q, n, &blk.data, m, d, w, &thr, s);
+        let res = block_kernel(q, n, &blk.data, m, d, w, &thr, s);
         let mut winner = None;
-        let mut low = f64::INFINITY;
         for (l, &t) in blk.members.iter().enumerate() {
             let k = slots[l];
             if k != usize::MAX && res[l] < best[k] {
                 best[k] = res[l];
-                if res[l] < low {
-                    low = res[l];
-                    winner = Some(t);
+                if winner.is_none_or(|(_, v)| res[l] < v) {
+                    winner = Some((t, res[l]));
                 }
             }
         }
         winner
     }
+}
+
+/// Vector units the kernels are compiled for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Isa {
+    #[cfg(target_arch = "x86_64")]
+    Avx512,
+    #[cfg(target_arch = "x86_64")]
+    Avx2,
+    Portable,
+}
+
+/// The widest vector unit of this CPU (std caches the detection, so this is cheap per call).
+fn isa() -> Isa {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("fma") {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                return Isa::Avx512;
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                return Isa::Avx2;
+            }
+        }
+    }
+    Isa::Portable
 }
 
 impl Classifier for DtwModel {
@@ -458,11 +537,13 @@ fn envelopes(data: &[f64], m: usize, d: usize, w: usize) -> (Vec<f64>, Vec<f64>)
     (upper, lower)
 }
 
-/// True when LB_Keogh shows that no lane can beat its threshold.
+/// True when LB_Keogh shows that no lane can beat its threshold. The bound sums its terms in
+/// another order than the recurrence does, so it is shrunk by a relative 1e-9 (far above any
+/// rounding difference) before it may prune.
+#[inline(always)]
 fn lb_keogh_lanes(q: &[f64], blk: &Block, thr: &[f64; LANES]) -> bool {
     let mut lb = [0.0; LANES];
-    for (k, &qv) in q.iter().enumerate() {
-        let (u, lo) = (&blk.upper[k * LANES..(k + 1) * LANES], &blk.lower[k * LANES..(k + 1) * LANES]);
+    for ((&qv, u), lo) in q.iter().zip(blk.upper.chunks_exact(LANES)).zip(blk.lower.chunks_exact(LANES)) {
         for l in 0..LANES {
             let x = if qv > u[l] {
                 qv - u[l]
@@ -471,24 +552,63 @@ fn lb_keogh_lanes(q: &[f64], blk: &Block, thr: &[f64; LANES]) -> bool {
             } else {
                 0.0
             };
-            lb[l] += x * x;
+            lb[l] = x.mul_add(x, lb[l]);
         }
     }
-    lb.iter().zip(thr).all(|(l, t)| l >= t)
+    lb.iter().zip(thr).all(|(l, t)| l * (1.0 - 1e-9) >= *t)
 }
 
-/// Squared distance of one query row to one interleaved template row, per lane.
+/// The `L` values of `s` from `at`, as an array (so that the lane loops compile to vectors).
+#[inline(always)]
+fn lanes<const L: usize>(s: &[f64], at: usize) -> [f64; L] {
+    let mut out = [0.0; L];
+    out.copy_from_slice(&s[at..at + L]);
+    out
+}
+
+/// The exact minimum of two values that are never NaN (inputs are checked finite at the door,
+/// and the recurrence only adds +inf): one vector instruction, unlike `f64::min`'s NaN rules.
+#[inline(always)]
+fn fmin(a: f64, b: f64) -> f64 {
+    if a < b { a } else { b }
+}
+
+/// Squared distance of one query row to one interleaved template row, per lane: channels summed
+/// in order with fused multiply-adds (one rounding each, the same on every machine).
 #[inline(always)]
 fn lane_cost<const L: usize>(q: &[f64], t: &[f64], out: &mut [f64; L]) {
     let mut acc = [0.0; L];
-    for (c, &qv) in q.iter().enumerate() {
-        let tc = &t[c * L..(c + 1) * L];
+    for (&qv, tc) in q.iter().zip(t.chunks_exact(L)) {
         for l in 0..L {
             let x = qv - tc[l];
-            acc[l] += x * x;
+            acc[l] = x.mul_add(x, acc[l]);
         }
     }
     *out = acc;
+}
+
+/// [`lane_cost`] for four consecutive template rows at once: four independent accumulators hide
+/// the latency of the adds. Same operations in the same order per cell, so bitwise the same.
+#[inline(always)]
+fn lane_cost4<const L: usize>(q: &[f64], t: &[f64], d: usize, out: &mut [f64]) {
+    let (t0, rest) = t.split_at(d * L);
+    let (t1, rest) = rest.split_at(d * L);
+    let (t2, t3) = rest.split_at(d * L);
+    let (mut a0, mut a1, mut a2, mut a3) = ([0.0; L], [0.0; L], [0.0; L], [0.0; L]);
+    let rows = t0.chunks_exact(L).zip(t1.chunks_exact(L)).zip(t2.chunks_exact(L)).zip(t3.chunks_exact(L));
+    for (&qv, (((r0, r1), r2), r3)) in q.iter().zip(rows) {
+        for l in 0..L {
+            let (x0, x1, x2, x3) = (qv - r0[l], qv - r1[l], qv - r2[l], qv - r3[l]);
+            a0[l] = x0.mul_add(x0, a0[l]);
+            a1[l] = x1.mul_add(x1, a1[l]);
+            a2[l] = x2.mul_add(x2, a2[l]);
+            a3[l] = x3.mul_add(x3, a3[l]);
+        }
+    }
+    out[..L].copy_from_slice(&a0);
+    out[L..2 * L].copy_from_slice(&a1);
+    out[2 * L..3 * L].copy_from_slice(&a2);
+    out[3 * L..4 * L].copy_from_slice(&a3);
 }
 
 /// The recurrence for `L` interleaved templates of `m` rows against a query of `n` rows, band
@@ -518,7 +638,12 @@ fn block_kernel<const L: usize>(
         let lo = i.saturating_sub(w);
         let hi = (i + w).min(m - 1);
         let qi = &q[i * d..(i + 1) * d];
-        for j in lo..=hi {
+        let mut j = lo;
+        while j + 4 <= hi + 1 {
+            lane_cost4::<L>(qi, &tpl[j * d * L..(j + 4) * d * L], d, &mut cost[j * L..(j + 4) * L]);
+            j += 4;
+        }
+        for j in j..=hi {
             let mut c = [0.0; L];
             lane_cost(qi, &tpl[j * d * L..(j + 1) * d * L], &mut c);
             cost[j * L..(j + 1) * L].copy_from_slice(&c);
@@ -529,13 +654,16 @@ fn block_kernel<const L: usize>(
             cur[(hi + 2) * L..(hi + 3) * L].fill(INF);
         }
         let mut row_min = [INF; L];
+        let mut left = [INF; L];
         for j in lo..=hi {
-            let (p, c) = (j * L, (j + 1) * L);
+            let (c, p0, p1) = (lanes::<L>(cost, j * L), lanes::<L>(prev, j * L), lanes::<L>(prev, (j + 1) * L));
+            let mut v = [0.0; L];
             for l in 0..L {
-                let v = cost[p + l] + prev[p + l].min(prev[c + l]).min(cur[p + l]);
-                cur[c + l] = v;
-                row_min[l] = row_min[l].min(v);
+                v[l] = c[l] + fmin(fmin(p0[l], p1[l]), left[l]);
+                row_min[l] = fmin(row_min[l], v[l]);
             }
+            left = v;
+            cur[(j + 1) * L..(j + 2) * L].copy_from_slice(&v);
         }
         // Costs are >= 0, so every path's total is at least its row's minimum.
         if row_min.iter().zip(thr).all(|(r, t)| r >= t) {
@@ -549,63 +677,9 @@ fn block_kernel<const L: usize>(
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-#[allow(clippy::too_many_arguments)]
-fn block_avx512<const L: usize>(
-    q: &[f64],
-    n: usize,
-    tpl: &[f64],
-    m: usize,
-    d: usize,
-    w: usize,
-    thr: &[f64; L],
-    s: &mut Scratch,
-) -> [f64; L] {
-    block_kernel::<L>(q, n, tpl, m, d, w, thr, s)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
-fn block_avx2<const L: usize>(
-    q: &[f64],
-    n: usize,
-    tpl: &[f64],
-    m: usize,
-    d: usize,
-    w: usize,
-    thr: &[f64; L],
-    s: &mut Scratch,
-) -> [f64; L] {
-    block_kernel::<L>(q, n, tpl, m, d, w, thr, s)
-}
-
-/// Runs the kernel with the widest vector unit the CPU has. FMA is deliberately not enabled:
-/// without it every path rounds exactly as the portable one, so distances are bitwise equal on
-/// every machine.
-#[allow(clippy::too_many_arguments)]
-fn run_block<const L: usize>(
-    q: &[f64],
-    n: usize,
-    tpl: &[f64],
-    m: usize,
-    d: usize,
-    w: usize,
-    thr: &[f64; L],
-    s: &mut Scratch,
-) -> [f64; L] {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU has AVX-512F (checked just above), the only requirement of the call.
-            return unsafe { block_avx512::<L>(q, n, tpl, m, d, w, thr, s) };
-        }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2 (checked just above), the only requirement of the call.
-            return unsafe { block_avx2::<L>(q, n, tpl, m, d, w, thr, s) };
-        }
-    }
-    block_kernel::<L>(q, n, tpl, m, d, w, thr, s)
+#[target_feature(enable = "avx2,fma")]
+fn pair_fma(a: &[f64], n: usize, b: &[f64], m: usize, d: usize, w: usize, s: &mut Scratch) -> f64 {
+    block_kernel::<1>(a, n, b, m, d, w, &[f64::INFINITY], s)[0]
 }
 
 /// DTW distance between `a` and `b` (dependent multivariate, squared-Euclidean local cost, square
@@ -620,14 +694,23 @@ pub fn dtw_distance(a: &Sequence, b: &Sequence, band: Option<usize>) -> f64 {
     if a.dim() != b.dim() || a.is_empty() || b.is_empty() {
         return f64::INFINITY;
     }
+    if a.as_slice().iter().chain(b.as_slice()).any(|v| !v.is_finite()) {
+        return f64::INFINITY;
+    }
     let (n, m) = (a.len(), b.len());
     let w = band.map_or(n.max(m), |w| w.max(n.abs_diff(m)));
-    let d = SCRATCH.with(|s| {
+    let (a, b, d) = (a.as_slice(), b.as_slice(), a.dim());
+    let sq = SCRATCH.with(|s| {
         let s = &mut *s.borrow_mut();
         s.fit(m, 1);
-        block_kernel::<1>(a.as_slice(), n, b.as_slice(), m, a.dim(), w, &[f64::INFINITY], s)[0]
+        match isa() {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `isa` reported AVX2 (or better) and FMA on this CPU, all the call requires.
+            Isa::Avx512 | Isa::Avx2 => unsafe { pair_fma(a, n, b, m, d, w, s) },
+            Isa::Portable => block_kernel::<1>(a, n, b, m, d, w, &[f64::INFINITY], s)[0],
+        }
     });
-    if d.is_nan() { f64::INFINITY } else { d.sqrt() }
+    sq.sqrt()
 }
 
 /// LB_Kim (first and last rows): a lower bound of [`dtw_distance`] for any lengths and band.
@@ -647,14 +730,15 @@ pub fn lb_kim(a: &Sequence, b: &Sequence) -> f64 {
 
 /// LB_Keogh of query `a` against the envelope of `b` (band radius `band`, `None` unconstrained):
 /// a lower bound of [`dtw_distance`] for sequences of EQUAL length (0, the trivial bound, when the
-/// lengths or sizes differ).
+/// lengths or sizes differ). It sums in another order than the distance does, so it can exceed it
+/// by rounding (a relative 1e-15 or so); the classifier allows for that.
 pub fn lb_keogh(a: &Sequence, b: &Sequence, band: Option<usize>) -> f64 {
     if a.dim() != b.dim() || a.len() != b.len() || a.is_empty() {
         return 0.0;
     }
     let (m, d) = (b.len(), b.dim());
     let w = band.unwrap_or(m);
-    let mut lb = 0.0;
+    let mut lb = 0.0f64;
     for i in 0..m {
         for c in 0..d {
             let range = i.saturating_sub(w)..=(i + w).min(m - 1);
@@ -667,7 +751,7 @@ pub fn lb_keogh(a: &Sequence, b: &Sequence, band: Option<usize>) -> f64 {
             } else {
                 0.0
             };
-            lb += x * x;
+            lb = x.mul_add(x, lb);
         }
     }
     lb.sqrt()
