@@ -32,6 +32,8 @@ use crate::{Error, Result};
 
 /// Number of templates one block holds and one recurrence pass serves.
 pub const LANES: usize = 8;
+/// Width of a short last block (so that 35 templates take 4.5 blocks' work, not 5).
+const SMALL_LANES: usize = 4;
 
 /// Width of the Sakoe-Chiba band.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -149,11 +151,13 @@ struct Stored {
     rejection: Option<Rejection>,
 }
 
-/// Up to [`LANES`] templates of one length, interleaved: value `c` of row `j` of lane `l` is at
-/// `data[(j * dim + c) * LANES + l]`. Unused lanes repeat lane 0 and are never reported.
+/// Up to `lanes` templates of one length, interleaved: value `c` of row `j` of lane `l` is at
+/// `data[(j * dim + c) * lanes + l]`. Unused lanes repeat lane 0 and are never reported.
 #[derive(Clone, Debug)]
 struct Block {
     len: usize,
+    /// [`LANES`] or [`SMALL_LANES`].
+    lanes: usize,
     data: Vec<f64>,
     /// LB_Keogh envelopes (same layout) for queries of the block's own length, when banded.
     upper: Vec<f64>,
@@ -364,7 +368,12 @@ impl DtwModel {
         let mut winner = None;
         let mut low = f64::INFINITY;
         for blk in &self.blocks {
-            if let Some((t, v)) = self.scan_block(blk, q, n, best, s, slot)
+            let got = if blk.lanes == LANES {
+                self.scan_block::<LANES, F>(blk, q, n, best, s, slot)
+            } else {
+                self.scan_block::<SMALL_LANES, F>(blk, q, n, best, s, slot)
+            };
+            if let Some((t, v)) = got
                 && v < low
             {
                 low = v;
@@ -377,7 +386,7 @@ impl DtwModel {
     /// Runs one block against the query and lowers `best`; returns the lane that set the lowest
     /// new value (template, squared distance), if any lane improved.
     #[inline(always)]
-    fn scan_block<F: Fn(usize) -> Option<usize>>(
+    fn scan_block<const L: usize, F: Fn(usize) -> Option<usize>>(
         &self,
         blk: &Block,
         q: &[f64],
@@ -388,8 +397,8 @@ impl DtwModel {
     ) -> Option<(usize, f64)> {
         let d = self.dim;
         let m = blk.len;
-        let mut thr = [f64::NEG_INFINITY; LANES];
-        let mut slots = [usize::MAX; LANES];
+        let mut thr = [f64::NEG_INFINITY; L];
+        let mut slots = [usize::MAX; L];
         for (l, &t) in blk.members.iter().enumerate() {
             if let Some(k) = slot(t) {
                 slots[l] = k;
@@ -401,11 +410,11 @@ impl DtwModel {
         }
         // LB_Kim: the first and last cells are on every path. Computed exactly as the
         // recurrence computes those cells, so the bound holds to the last bit.
-        let mut lb = [0.0; LANES];
-        lane_cost(&q[..d], &blk.data[..d * LANES], &mut lb);
+        let mut lb = [0.0; L];
+        lane_cost(&q[..d], &blk.data[..d * L], &mut lb);
         if n > 1 || m > 1 {
-            let mut last = [0.0; LANES];
-            lane_cost(&q[(n - 1) * d..n * d], &blk.data[(m - 1) * d * LANES..m * d * LANES], &mut last);
+            let mut last = [0.0; L];
+            lane_cost(&q[(n - 1) * d..n * d], &blk.data[(m - 1) * d * L..m * d * L], &mut last);
             lb.iter_mut().zip(last).for_each(|(a, b)| *a += b);
         }
         if lb.iter().zip(&thr).all(|(l, t)| l >= t) {
@@ -418,7 +427,7 @@ impl DtwModel {
         if n == m && !blk.upper.is_empty() && lb_keogh_lanes(q, blk, &thr) {
             return None;
         }
-        s.fit(m, LANES);
+        s.fit(m, L);
         let res = block_kernel(q, n, &blk.data, m, d, w, &thr, s);
         let mut winner = None;
         for (l, &t) in blk.members.iter().enumerate() {
@@ -503,32 +512,34 @@ fn build_blocks(templates: &[Sequence], labels: &[usize], dim: usize, band: Opti
             order.extend(per_class.values().filter_map(|v| v.get(r).copied()));
         }
         for chunk in order.chunks(LANES) {
-            let mut data = vec![0.0; len * dim * LANES];
-            for l in 0..LANES {
+            // A short last block runs at half width rather than wasting lanes.
+            let lanes = if chunk.len() <= SMALL_LANES { SMALL_LANES } else { LANES };
+            let mut data = vec![0.0; len * dim * lanes];
+            for l in 0..lanes {
                 let src = templates[chunk[l.min(chunk.len() - 1)]].as_slice();
                 for (k, v) in src.iter().enumerate() {
-                    data[k * LANES + l] = *v;
+                    data[k * lanes + l] = *v;
                 }
             }
             let (upper, lower) = match band {
-                Some(b) => envelopes(&data, len, dim, b.radius(len, len)),
+                Some(b) => envelopes(&data, len, dim * lanes, b.radius(len, len)),
                 None => (Vec::new(), Vec::new()),
             };
-            blocks.push(Block { len, data, upper, lower, members: chunk.to_vec() });
+            blocks.push(Block { len, lanes, data, upper, lower, members: chunk.to_vec() });
         }
     }
     blocks
 }
 
-/// Running max and min over `|j - i| <= w` of every channel and lane.
-fn envelopes(data: &[f64], m: usize, d: usize, w: usize) -> (Vec<f64>, Vec<f64>) {
+/// Running max and min over `|j - i| <= w` of every one of the `width` values of a row.
+fn envelopes(data: &[f64], m: usize, width: usize, w: usize) -> (Vec<f64>, Vec<f64>) {
     let mut upper = vec![f64::NEG_INFINITY; data.len()];
     let mut lower = vec![f64::INFINITY; data.len()];
     for i in 0..m {
         for j in i.saturating_sub(w)..=(i + w).min(m - 1) {
-            for k in 0..d * LANES {
-                let v = data[j * d * LANES + k];
-                let o = i * d * LANES + k;
+            for k in 0..width {
+                let v = data[j * width + k];
+                let o = i * width + k;
                 upper[o] = upper[o].max(v);
                 lower[o] = lower[o].min(v);
             }
@@ -541,10 +552,10 @@ fn envelopes(data: &[f64], m: usize, d: usize, w: usize) -> (Vec<f64>, Vec<f64>)
 /// another order than the recurrence does, so it is shrunk by a relative 1e-9 (far above any
 /// rounding difference) before it may prune.
 #[inline(always)]
-fn lb_keogh_lanes(q: &[f64], blk: &Block, thr: &[f64; LANES]) -> bool {
-    let mut lb = [0.0; LANES];
-    for ((&qv, u), lo) in q.iter().zip(blk.upper.chunks_exact(LANES)).zip(blk.lower.chunks_exact(LANES)) {
-        for l in 0..LANES {
+fn lb_keogh_lanes<const L: usize>(q: &[f64], blk: &Block, thr: &[f64; L]) -> bool {
+    let mut lb = [0.0; L];
+    for ((&qv, u), lo) in q.iter().zip(blk.upper.chunks_exact(L)).zip(blk.lower.chunks_exact(L)) {
+        for l in 0..L {
             let x = if qv > u[l] {
                 qv - u[l]
             } else if qv < lo[l] {
@@ -858,7 +869,8 @@ mod tests {
         let classes: Vec<String> = (0..3).map(|c| format!("c{c}")).collect();
         let mut seqs = Vec::new();
         let mut labels = Vec::new();
-        for i in 0..40 {
+        // 9 of length 12 and 34 of length 15: full and half-width blocks of both lengths.
+        for i in 0..43 {
             let c = i % 3;
             let n = if i % 5 == 0 { 12 } else { 15 };
             let s: Vec<f64> = (0..n * 2).map(|k| (k as f64 * 0.3 + c as f64).sin() + rng.random_range(-0.3..0.3)).collect();
