@@ -664,6 +664,22 @@ fn lane_cost4<const L: usize>(q: &[f64], t: &[f64], d: usize, out: &mut [f64]) {
     out[3 * L..4 * L].copy_from_slice(&a3);
 }
 
+/// [`lane_cost`] for two consecutive template rows (the remainder after groups of four).
+#[inline(always)]
+fn lane_cost2<const L: usize>(q: &[f64], t: &[f64], d: usize, out: &mut [f64]) {
+    let (t0, t1) = t.split_at(d * L);
+    let (mut a0, mut a1) = ([0.0; L], [0.0; L]);
+    for (&qv, (r0, r1)) in q.iter().zip(t0.chunks_exact(L).zip(t1.chunks_exact(L))) {
+        for l in 0..L {
+            let (x0, x1) = (qv - r0[l], qv - r1[l]);
+            a0[l] = x0.mul_add(x0, a0[l]);
+            a1[l] = x1.mul_add(x1, a1[l]);
+        }
+    }
+    out[..L].copy_from_slice(&a0);
+    out[L..2 * L].copy_from_slice(&a1);
+}
+
 /// The recurrence for `L` interleaved templates of `m` rows against a query of `n` rows, band
 /// radius `w` (already >= |n - m|). Returns each lane's accumulated squared cost, or all
 /// INFINITY once a whole row is at or past every lane's threshold `thr` (then no lane can lower
@@ -704,6 +720,16 @@ fn block_kernel<const L: usize>(
                 &mut cost[j * L..(j + 4) * L],
             );
             j += 4;
+        }
+        // Two cells at once for a remainder of two or three: a lone cell waits on its adds.
+        if j + 2 <= hi + 1 {
+            lane_cost2::<L>(
+                qi,
+                &tpl[j * d * L..(j + 2) * d * L],
+                d,
+                &mut cost[j * L..(j + 2) * L],
+            );
+            j += 2;
         }
         for j in j..=hi {
             let mut c = [0.0; L];
