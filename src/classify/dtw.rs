@@ -32,6 +32,8 @@ use crate::{Error, Result};
 
 /// Number of templates one block holds and one recurrence pass serves.
 pub const LANES: usize = 8;
+/// Width of a short last block (so that 35 templates take 4.5 blocks' work, not 5).
+const SMALL_LANES: usize = 4;
 
 /// Width of the Sakoe-Chiba band.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -75,12 +77,16 @@ impl DtwConfig {
         if let Some(Band::Fraction(f)) = self.band
             && !(f.is_finite() && (0.0..=1.0).contains(&f))
         {
-            return Err(Error::config(format!("dtw: band fraction must be in [0, 1], got {f}")));
+            return Err(Error::config(format!(
+                "dtw: band fraction must be in [0, 1], got {f}"
+            )));
         }
         if let Some(k) = self.rejection_k
             && !k.is_finite()
         {
-            return Err(Error::config("dtw: rejection_k must be a finite number (3 is usual)"));
+            return Err(Error::config(
+                "dtw: rejection_k must be a finite number (3 is usual)",
+            ));
         }
         Ok(())
     }
@@ -108,7 +114,8 @@ impl DtwConfig {
                     data.classes.len()
                 )));
             }
-            check_query(s, dim).map_err(|e| Error::data(format!("dtw: training sequence {i}: {e}")))?;
+            check_query(s, dim)
+                .map_err(|e| Error::data(format!("dtw: training sequence {i}: {e}")))?;
         }
         let templates = data
             .sequences
@@ -149,11 +156,13 @@ struct Stored {
     rejection: Option<Rejection>,
 }
 
-/// Up to [`LANES`] templates of one length, interleaved: value `c` of row `j` of lane `l` is at
-/// `data[(j * dim + c) * LANES + l]`. Unused lanes repeat lane 0 and are never reported.
+/// Up to `lanes` templates of one length, interleaved: value `c` of row `j` of lane `l` is at
+/// `data[(j * dim + c) * lanes + l]`. Unused lanes repeat lane 0 and are never reported.
 #[derive(Clone, Debug)]
 struct Block {
     len: usize,
+    /// [`LANES`] or [`SMALL_LANES`].
+    lanes: usize,
     data: Vec<f64>,
     /// LB_Keogh envelopes (same layout) for queries of the block's own length, when banded.
     upper: Vec<f64>,
@@ -279,18 +288,9 @@ impl DtwModel {
             }
             // One slot shared by every template: the running best of plain 1-NN.
             let mut best = [f64::INFINITY];
-            let mut arg = 0;
-            for b in 0..self.blocks.len() {
-                let before = best[0];
-                let got = self.scan_block(b, &q, seq.len(), &mut best, s, |_| Some(0));
-                if best[0] < before
-                    && let Some(t) = got
-                {
-                    arg = t;
-                }
-            }
+            let arg = self.scan(&q, seq.len(), &mut best, s, |_| Some(0));
             s.query = q;
-            Ok((arg, best[0].sqrt()))
+            Ok((arg.unwrap_or(0), best[0].sqrt()))
         })
     }
 
@@ -303,7 +303,9 @@ impl DtwModel {
             for (t, tpl) in self.templates.iter().enumerate() {
                 let c = self.labels[t];
                 let mut best = [f64::INFINITY];
-                self.scan(tpl.as_slice(), tpl.len(), &mut best, s, |u| (u != t && self.labels[u] == c).then_some(0));
+                self.scan(tpl.as_slice(), tpl.len(), &mut best, s, |u| {
+                    (u != t && self.labels[u] == c).then_some(0)
+                });
                 if best[0].is_finite() {
                     own[c].push(best[0].sqrt());
                 }
@@ -312,30 +314,98 @@ impl DtwModel {
         own
     }
 
-    /// Runs every block; `slot(template)` says which entry of `best` (squared distances) a
-    /// template competes for, or `None` to leave it out.
-    fn scan(&self, q: &[f64], n: usize, best: &mut [f64], s: &mut Scratch, slot: impl Fn(usize) -> Option<usize>) {
-        for b in 0..self.blocks.len() {
-            self.scan_block(b, q, n, best, s, &slot);
-        }
-    }
-
-    /// Runs block `b` against the query and lowers `best`; returns the template that set the
-    /// lowest new value, if any lane improved.
-    fn scan_block(
+    /// Runs every block against the query `q` (`n` rows, already normalised); `slot(template)`
+    /// says which entry of `best` (squared distances, lowered in place) a template competes for,
+    /// or `None` to leave it out. Returns the template that set the lowest value, if any did.
+    /// Dispatches once to the widest vector unit the CPU has.
+    fn scan<F: Fn(usize) -> Option<usize>>(
         &self,
-        b: usize,
         q: &[f64],
         n: usize,
         best: &mut [f64],
         s: &mut Scratch,
-        slot: impl Fn(usize) -> Option<usize>,
+        slot: F,
     ) -> Option<usize> {
-        let blk = &self.blocks[b];
+        match isa() {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `isa` reported AVX-512F and FMA on this CPU, all the call requires.
+            Isa::Avx512 => unsafe { self.scan_avx512(q, n, best, s, &slot) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `isa` reported AVX2 and FMA on this CPU, all the call requires.
+            Isa::Avx2 => unsafe { self.scan_avx2(q, n, best, s, &slot) },
+            Isa::Portable => self.scan_inner(q, n, best, s, &slot),
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,fma")]
+    fn scan_avx512<F: Fn(usize) -> Option<usize>>(
+        &self,
+        q: &[f64],
+        n: usize,
+        best: &mut [f64],
+        s: &mut Scratch,
+        slot: &F,
+    ) -> Option<usize> {
+        self.scan_inner(q, n, best, s, slot)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn scan_avx2<F: Fn(usize) -> Option<usize>>(
+        &self,
+        q: &[f64],
+        n: usize,
+        best: &mut [f64],
+        s: &mut Scratch,
+        slot: &F,
+    ) -> Option<usize> {
+        self.scan_inner(q, n, best, s, slot)
+    }
+
+    #[inline(always)]
+    fn scan_inner<F: Fn(usize) -> Option<usize>>(
+        &self,
+        q: &[f64],
+        n: usize,
+        best: &mut [f64],
+        s: &mut Scratch,
+        slot: &F,
+    ) -> Option<usize> {
+        let mut winner = None;
+        let mut low = f64::INFINITY;
+        for blk in &self.blocks {
+            let got = if blk.lanes == LANES {
+                self.scan_block::<LANES, F>(blk, q, n, best, s, slot)
+            } else {
+                self.scan_block::<SMALL_LANES, F>(blk, q, n, best, s, slot)
+            };
+            if let Some((t, v)) = got
+                && v < low
+            {
+                low = v;
+                winner = Some(t);
+            }
+        }
+        winner
+    }
+
+    /// Runs one block against the query and lowers `best`; returns the lane that set the lowest
+    /// new value (template, squared distance), if any lane improved.
+    #[inline(always)]
+    fn scan_block<const L: usize, F: Fn(usize) -> Option<usize>>(
+        &self,
+        blk: &Block,
+        q: &[f64],
+        n: usize,
+        best: &mut [f64],
+        s: &mut Scratch,
+        slot: &F,
+    ) -> Option<(usize, f64)> {
         let d = self.dim;
         let m = blk.len;
-        let mut thr = [f64::NEG_INFINITY; LANES];
-        let mut slots = [usize::MAX; LANES];
+        let mut thr = [f64::NEG_INFINITY; L];
+        let mut slots = [usize::MAX; L];
         for (l, &t) in blk.members.iter().enumerate() {
             if let Some(k) = slot(t) {
                 slots[l] = k;
@@ -345,12 +415,17 @@ impl DtwModel {
         if thr.iter().all(|&t| t == f64::NEG_INFINITY) {
             return None;
         }
-        // LB_Kim: the first and last cells are on every path.
-        let mut lb = [0.0; LANES];
-        lane_cost(&q[..d], &blk.data[..d * LANES], &mut lb);
+        // LB_Kim: the first and last cells are on every path. Computed exactly as the
+        // recurrence computes those cells, so the bound holds to the last bit.
+        let mut lb = [0.0; L];
+        lane_cost(&q[..d], &blk.data[..d * L], &mut lb);
         if n > 1 || m > 1 {
-            let mut last = [0.0; LANES];
-            lane_cost(&q[(n - 1) * d..n * d], &blk.data[(m - 1) * d * LANES..m * d * LANES], &mut last);
+            let mut last = [0.0; L];
+            lane_cost(
+                &q[(n - 1) * d..n * d],
+                &blk.data[(m - 1) * d * L..m * d * L],
+                &mut last,
+            );
             lb.iter_mut().zip(last).for_each(|(a, b)| *a += b);
         }
         if lb.iter().zip(&thr).all(|(l, t)| l >= t) {
@@ -363,22 +438,46 @@ impl DtwModel {
         if n == m && !blk.upper.is_empty() && lb_keogh_lanes(q, blk, &thr) {
             return None;
         }
-        s.fit(m, LANES);
-        let res = run_block(q, n, &blk.data, m, d, w, &thr, s);
+        s.fit(m, L);
+        let res = block_kernel(q, n, &blk.data, m, d, w, &thr, s);
         let mut winner = None;
-        let mut low = f64::INFINITY;
         for (l, &t) in blk.members.iter().enumerate() {
             let k = slots[l];
             if k != usize::MAX && res[l] < best[k] {
                 best[k] = res[l];
-                if res[l] < low {
-                    low = res[l];
-                    winner = Some(t);
+                if winner.is_none_or(|(_, v)| res[l] < v) {
+                    winner = Some((t, res[l]));
                 }
             }
         }
         winner
     }
+}
+
+/// Vector units the kernels are compiled for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Isa {
+    #[cfg(target_arch = "x86_64")]
+    Avx512,
+    #[cfg(target_arch = "x86_64")]
+    Avx2,
+    Portable,
+}
+
+/// The widest vector unit of this CPU (std caches the detection, so this is cheap per call).
+fn isa() -> Isa {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("fma") {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                return Isa::Avx512;
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                return Isa::Avx2;
+            }
+        }
+    }
+    Isa::Portable
 }
 
 impl Classifier for DtwModel {
@@ -403,7 +502,9 @@ fn check_query(seq: &Sequence, dim: usize) -> Result<()> {
         )));
     }
     if seq.as_slice().iter().any(|v| !v.is_finite()) {
-        return Err(Error::data("dtw: the sequence holds a NaN or infinite value"));
+        return Err(Error::data(
+            "dtw: the sequence holds a NaN or infinite value",
+        ));
     }
     Ok(())
 }
@@ -411,10 +512,20 @@ fn check_query(seq: &Sequence, dim: usize) -> Result<()> {
 /// Groups templates by length into interleaved blocks. Within a length, templates are dealt out
 /// class by class in turn (the first of every class, then the second, ...) so that the first
 /// blocks give every class a best-so-far that later blocks can be pruned against.
-fn build_blocks(templates: &[Sequence], labels: &[usize], dim: usize, band: Option<Band>) -> Vec<Block> {
+fn build_blocks(
+    templates: &[Sequence],
+    labels: &[usize],
+    dim: usize,
+    band: Option<Band>,
+) -> Vec<Block> {
     let mut by_len: BTreeMap<usize, BTreeMap<usize, Vec<usize>>> = BTreeMap::new();
     for (t, s) in templates.iter().enumerate() {
-        by_len.entry(s.len()).or_default().entry(labels[t]).or_default().push(t);
+        by_len
+            .entry(s.len())
+            .or_default()
+            .entry(labels[t])
+            .or_default()
+            .push(t);
     }
     let mut blocks = Vec::new();
     for (len, per_class) in by_len {
@@ -424,32 +535,45 @@ fn build_blocks(templates: &[Sequence], labels: &[usize], dim: usize, band: Opti
             order.extend(per_class.values().filter_map(|v| v.get(r).copied()));
         }
         for chunk in order.chunks(LANES) {
-            let mut data = vec![0.0; len * dim * LANES];
-            for l in 0..LANES {
+            // A short last block runs at half width rather than wasting lanes.
+            let lanes = if chunk.len() <= SMALL_LANES {
+                SMALL_LANES
+            } else {
+                LANES
+            };
+            let mut data = vec![0.0; len * dim * lanes];
+            for l in 0..lanes {
                 let src = templates[chunk[l.min(chunk.len() - 1)]].as_slice();
                 for (k, v) in src.iter().enumerate() {
-                    data[k * LANES + l] = *v;
+                    data[k * lanes + l] = *v;
                 }
             }
             let (upper, lower) = match band {
-                Some(b) => envelopes(&data, len, dim, b.radius(len, len)),
+                Some(b) => envelopes(&data, len, dim * lanes, b.radius(len, len)),
                 None => (Vec::new(), Vec::new()),
             };
-            blocks.push(Block { len, data, upper, lower, members: chunk.to_vec() });
+            blocks.push(Block {
+                len,
+                lanes,
+                data,
+                upper,
+                lower,
+                members: chunk.to_vec(),
+            });
         }
     }
     blocks
 }
 
-/// Running max and min over `|j - i| <= w` of every channel and lane.
-fn envelopes(data: &[f64], m: usize, d: usize, w: usize) -> (Vec<f64>, Vec<f64>) {
+/// Running max and min over `|j - i| <= w` of every one of the `width` values of a row.
+fn envelopes(data: &[f64], m: usize, width: usize, w: usize) -> (Vec<f64>, Vec<f64>) {
     let mut upper = vec![f64::NEG_INFINITY; data.len()];
     let mut lower = vec![f64::INFINITY; data.len()];
     for i in 0..m {
         for j in i.saturating_sub(w)..=(i + w).min(m - 1) {
-            for k in 0..d * LANES {
-                let v = data[j * d * LANES + k];
-                let o = i * d * LANES + k;
+            for k in 0..width {
+                let v = data[j * width + k];
+                let o = i * width + k;
                 upper[o] = upper[o].max(v);
                 lower[o] = lower[o].min(v);
             }
@@ -458,12 +582,18 @@ fn envelopes(data: &[f64], m: usize, d: usize, w: usize) -> (Vec<f64>, Vec<f64>)
     (upper, lower)
 }
 
-/// True when LB_Keogh shows that no lane can beat its threshold.
-fn lb_keogh_lanes(q: &[f64], blk: &Block, thr: &[f64; LANES]) -> bool {
-    let mut lb = [0.0; LANES];
-    for (k, &qv) in q.iter().enumerate() {
-        let (u, lo) = (&blk.upper[k * LANES..(k + 1) * LANES], &blk.lower[k * LANES..(k + 1) * LANES]);
-        for l in 0..LANES {
+/// True when LB_Keogh shows that no lane can beat its threshold. The bound sums its terms in
+/// another order than the recurrence does, so it is shrunk by a relative 1e-9 (far above any
+/// rounding difference) before it may prune.
+#[inline(always)]
+fn lb_keogh_lanes<const L: usize>(q: &[f64], blk: &Block, thr: &[f64; L]) -> bool {
+    let mut lb = [0.0; L];
+    for ((&qv, u), lo) in q
+        .iter()
+        .zip(blk.upper.chunks_exact(L))
+        .zip(blk.lower.chunks_exact(L))
+    {
+        for l in 0..L {
             let x = if qv > u[l] {
                 qv - u[l]
             } else if qv < lo[l] {
@@ -471,24 +601,83 @@ fn lb_keogh_lanes(q: &[f64], blk: &Block, thr: &[f64; LANES]) -> bool {
             } else {
                 0.0
             };
-            lb[l] += x * x;
+            lb[l] = x.mul_add(x, lb[l]);
         }
     }
-    lb.iter().zip(thr).all(|(l, t)| l >= t)
+    lb.iter().zip(thr).all(|(l, t)| l * (1.0 - 1e-9) >= *t)
 }
 
-/// Squared distance of one query row to one interleaved template row, per lane.
+/// The `L` values of `s` from `at`, as an array (so that the lane loops compile to vectors).
+#[inline(always)]
+fn lanes<const L: usize>(s: &[f64], at: usize) -> [f64; L] {
+    let mut out = [0.0; L];
+    out.copy_from_slice(&s[at..at + L]);
+    out
+}
+
+/// The exact minimum of two values that are never NaN (inputs are checked finite at the door,
+/// and the recurrence only adds +inf): one vector instruction, unlike `f64::min`'s NaN rules.
+#[inline(always)]
+fn fmin(a: f64, b: f64) -> f64 {
+    if a < b { a } else { b }
+}
+
+/// Squared distance of one query row to one interleaved template row, per lane: channels summed
+/// in order with fused multiply-adds (one rounding each, the same on every machine).
 #[inline(always)]
 fn lane_cost<const L: usize>(q: &[f64], t: &[f64], out: &mut [f64; L]) {
     let mut acc = [0.0; L];
-    for (c, &qv) in q.iter().enumerate() {
-        let tc = &t[c * L..(c + 1) * L];
+    for (&qv, tc) in q.iter().zip(t.chunks_exact(L)) {
         for l in 0..L {
             let x = qv - tc[l];
-            acc[l] += x * x;
+            acc[l] = x.mul_add(x, acc[l]);
         }
     }
     *out = acc;
+}
+
+/// [`lane_cost`] for four consecutive template rows at once: four independent accumulators hide
+/// the latency of the adds. Same operations in the same order per cell, so bitwise the same.
+#[inline(always)]
+fn lane_cost4<const L: usize>(q: &[f64], t: &[f64], d: usize, out: &mut [f64]) {
+    let (t0, rest) = t.split_at(d * L);
+    let (t1, rest) = rest.split_at(d * L);
+    let (t2, t3) = rest.split_at(d * L);
+    let (mut a0, mut a1, mut a2, mut a3) = ([0.0; L], [0.0; L], [0.0; L], [0.0; L]);
+    let rows = t0
+        .chunks_exact(L)
+        .zip(t1.chunks_exact(L))
+        .zip(t2.chunks_exact(L))
+        .zip(t3.chunks_exact(L));
+    for (&qv, (((r0, r1), r2), r3)) in q.iter().zip(rows) {
+        for l in 0..L {
+            let (x0, x1, x2, x3) = (qv - r0[l], qv - r1[l], qv - r2[l], qv - r3[l]);
+            a0[l] = x0.mul_add(x0, a0[l]);
+            a1[l] = x1.mul_add(x1, a1[l]);
+            a2[l] = x2.mul_add(x2, a2[l]);
+            a3[l] = x3.mul_add(x3, a3[l]);
+        }
+    }
+    out[..L].copy_from_slice(&a0);
+    out[L..2 * L].copy_from_slice(&a1);
+    out[2 * L..3 * L].copy_from_slice(&a2);
+    out[3 * L..4 * L].copy_from_slice(&a3);
+}
+
+/// [`lane_cost`] for two consecutive template rows (the remainder after groups of four).
+#[inline(always)]
+fn lane_cost2<const L: usize>(q: &[f64], t: &[f64], d: usize, out: &mut [f64]) {
+    let (t0, t1) = t.split_at(d * L);
+    let (mut a0, mut a1) = ([0.0; L], [0.0; L]);
+    for (&qv, (r0, r1)) in q.iter().zip(t0.chunks_exact(L).zip(t1.chunks_exact(L))) {
+        for l in 0..L {
+            let (x0, x1) = (qv - r0[l], qv - r1[l]);
+            a0[l] = x0.mul_add(x0, a0[l]);
+            a1[l] = x1.mul_add(x1, a1[l]);
+        }
+    }
+    out[..L].copy_from_slice(&a0);
+    out[L..2 * L].copy_from_slice(&a1);
 }
 
 /// The recurrence for `L` interleaved templates of `m` rows against a query of `n` rows, band
@@ -509,7 +698,11 @@ fn block_kernel<const L: usize>(
 ) -> [f64; L] {
     const INF: f64 = f64::INFINITY;
     let width = (m + 1) * L;
-    let (mut prev, mut cur, cost) = (&mut s.prev[..width], &mut s.cur[..width], &mut s.cost[..width]);
+    let (mut prev, mut cur, cost) = (
+        &mut s.prev[..width],
+        &mut s.cur[..width],
+        &mut s.cost[..width],
+    );
     // Row -1: only the corner before (0, 0) is reachable, at cost 0. Position p holds column p-1.
     prev.fill(INF);
     prev[..L].fill(0.0);
@@ -518,7 +711,27 @@ fn block_kernel<const L: usize>(
         let lo = i.saturating_sub(w);
         let hi = (i + w).min(m - 1);
         let qi = &q[i * d..(i + 1) * d];
-        for j in lo..=hi {
+        let mut j = lo;
+        while j + 4 <= hi + 1 {
+            lane_cost4::<L>(
+                qi,
+                &tpl[j * d * L..(j + 4) * d * L],
+                d,
+                &mut cost[j * L..(j + 4) * L],
+            );
+            j += 4;
+        }
+        // Two cells at once for a remainder of two or three: a lone cell waits on its adds.
+        if j + 2 <= hi + 1 {
+            lane_cost2::<L>(
+                qi,
+                &tpl[j * d * L..(j + 2) * d * L],
+                d,
+                &mut cost[j * L..(j + 2) * L],
+            );
+            j += 2;
+        }
+        for j in j..=hi {
             let mut c = [0.0; L];
             lane_cost(qi, &tpl[j * d * L..(j + 1) * d * L], &mut c);
             cost[j * L..(j + 1) * L].copy_from_slice(&c);
@@ -529,13 +742,20 @@ fn block_kernel<const L: usize>(
             cur[(hi + 2) * L..(hi + 3) * L].fill(INF);
         }
         let mut row_min = [INF; L];
+        let mut left = [INF; L];
         for j in lo..=hi {
-            let (p, c) = (j * L, (j + 1) * L);
+            let (c, p0, p1) = (
+                lanes::<L>(cost, j * L),
+                lanes::<L>(prev, j * L),
+                lanes::<L>(prev, (j + 1) * L),
+            );
+            let mut v = [0.0; L];
             for l in 0..L {
-                let v = cost[p + l] + prev[p + l].min(prev[c + l]).min(cur[p + l]);
-                cur[c + l] = v;
-                row_min[l] = row_min[l].min(v);
+                v[l] = c[l] + fmin(fmin(p0[l], p1[l]), left[l]);
+                row_min[l] = fmin(row_min[l], v[l]);
             }
+            left = v;
+            cur[(j + 1) * L..(j + 2) * L].copy_from_slice(&v);
         }
         // Costs are >= 0, so every path's total is at least its row's minimum.
         if row_min.iter().zip(thr).all(|(r, t)| r >= t) {
@@ -549,63 +769,9 @@ fn block_kernel<const L: usize>(
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-#[allow(clippy::too_many_arguments)]
-fn block_avx512<const L: usize>(
-    q: &[f64],
-    n: usize,
-    tpl: &[f64],
-    m: usize,
-    d: usize,
-    w: usize,
-    thr: &[f64; L],
-    s: &mut Scratch,
-) -> [f64; L] {
-    block_kernel::<L>(q, n, tpl, m, d, w, thr, s)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
-fn block_avx2<const L: usize>(
-    q: &[f64],
-    n: usize,
-    tpl: &[f64],
-    m: usize,
-    d: usize,
-    w: usize,
-    thr: &[f64; L],
-    s: &mut Scratch,
-) -> [f64; L] {
-    block_kernel::<L>(q, n, tpl, m, d, w, thr, s)
-}
-
-/// Runs the kernel with the widest vector unit the CPU has. FMA is deliberately not enabled:
-/// without it every path rounds exactly as the portable one, so distances are bitwise equal on
-/// every machine.
-#[allow(clippy::too_many_arguments)]
-fn run_block<const L: usize>(
-    q: &[f64],
-    n: usize,
-    tpl: &[f64],
-    m: usize,
-    d: usize,
-    w: usize,
-    thr: &[f64; L],
-    s: &mut Scratch,
-) -> [f64; L] {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU has AVX-512F (checked just above), the only requirement of the call.
-            return unsafe { block_avx512::<L>(q, n, tpl, m, d, w, thr, s) };
-        }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2 (checked just above), the only requirement of the call.
-            return unsafe { block_avx2::<L>(q, n, tpl, m, d, w, thr, s) };
-        }
-    }
-    block_kernel::<L>(q, n, tpl, m, d, w, thr, s)
+#[target_feature(enable = "avx2,fma")]
+fn pair_fma(a: &[f64], n: usize, b: &[f64], m: usize, d: usize, w: usize, s: &mut Scratch) -> f64 {
+    block_kernel::<1>(a, n, b, m, d, w, &[f64::INFINITY], s)[0]
 }
 
 /// DTW distance between `a` and `b` (dependent multivariate, squared-Euclidean local cost, square
@@ -620,14 +786,27 @@ pub fn dtw_distance(a: &Sequence, b: &Sequence, band: Option<usize>) -> f64 {
     if a.dim() != b.dim() || a.is_empty() || b.is_empty() {
         return f64::INFINITY;
     }
+    if a.as_slice()
+        .iter()
+        .chain(b.as_slice())
+        .any(|v| !v.is_finite())
+    {
+        return f64::INFINITY;
+    }
     let (n, m) = (a.len(), b.len());
     let w = band.map_or(n.max(m), |w| w.max(n.abs_diff(m)));
-    let d = SCRATCH.with(|s| {
+    let (a, b, d) = (a.as_slice(), b.as_slice(), a.dim());
+    let sq = SCRATCH.with(|s| {
         let s = &mut *s.borrow_mut();
         s.fit(m, 1);
-        block_kernel::<1>(a.as_slice(), n, b.as_slice(), m, a.dim(), w, &[f64::INFINITY], s)[0]
+        match isa() {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `isa` reported AVX2 (or better) and FMA on this CPU, all the call requires.
+            Isa::Avx512 | Isa::Avx2 => unsafe { pair_fma(a, n, b, m, d, w, s) },
+            Isa::Portable => block_kernel::<1>(a, n, b, m, d, w, &[f64::INFINITY], s)[0],
+        }
     });
-    if d.is_nan() { f64::INFINITY } else { d.sqrt() }
+    sq.sqrt()
 }
 
 /// LB_Kim (first and last rows): a lower bound of [`dtw_distance`] for any lengths and band.
@@ -647,18 +826,23 @@ pub fn lb_kim(a: &Sequence, b: &Sequence) -> f64 {
 
 /// LB_Keogh of query `a` against the envelope of `b` (band radius `band`, `None` unconstrained):
 /// a lower bound of [`dtw_distance`] for sequences of EQUAL length (0, the trivial bound, when the
-/// lengths or sizes differ).
+/// lengths or sizes differ). It sums in another order than the distance does, so it can exceed it
+/// by rounding (a relative 1e-15 or so); the classifier allows for that.
 pub fn lb_keogh(a: &Sequence, b: &Sequence, band: Option<usize>) -> f64 {
     if a.dim() != b.dim() || a.len() != b.len() || a.is_empty() {
         return 0.0;
     }
     let (m, d) = (b.len(), b.dim());
     let w = band.unwrap_or(m);
-    let mut lb = 0.0;
+    let mut lb = 0.0f64;
     for i in 0..m {
         for c in 0..d {
             let range = i.saturating_sub(w)..=(i + w).min(m - 1);
-            let (lo, hi) = range.map(|j| b.row(j)[c]).fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(v), h.max(v)));
+            let (lo, hi) = range
+                .map(|j| b.row(j)[c])
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+                    (l.min(v), h.max(v))
+                });
             let q = a.row(i)[c];
             let x = if q > hi {
                 q - hi
@@ -667,7 +851,7 @@ pub fn lb_keogh(a: &Sequence, b: &Sequence, band: Option<usize>) -> f64 {
             } else {
                 0.0
             };
-            lb += x * x;
+            lb = x.mul_add(x, lb);
         }
     }
     lb.sqrt()
@@ -689,7 +873,12 @@ mod tests {
                 if (i as isize - j as isize).abs() > w {
                     continue;
                 }
-                let c: f64 = a.row(i - 1).iter().zip(b.row(j - 1)).map(|(x, y)| (x - y) * (x - y)).sum();
+                let c: f64 = a
+                    .row(i - 1)
+                    .iter()
+                    .zip(b.row(j - 1))
+                    .map(|(x, y)| (x - y) * (x - y))
+                    .sum();
                 dp[i][j] = c + dp[i - 1][j - 1].min(dp[i - 1][j]).min(dp[i][j - 1]);
             }
         }
@@ -709,7 +898,10 @@ mod tests {
             let (a, b) = (random_seq(&mut rng, n, d), random_seq(&mut rng, m, d));
             for band in [None, Some(0), Some(1), Some(3), Some(40)] {
                 let (got, want) = (dtw_distance(&a, &b, band), naive(&a, &b, band));
-                assert!((got - want).abs() <= 1e-12 * want.max(1.0), "case {case} {n}x{m} band {band:?}: {got} vs {want}");
+                assert!(
+                    (got - want).abs() <= 1e-12 * want.max(1.0),
+                    "case {case} {n}x{m} band {band:?}: {got} vs {want}"
+                );
                 if band.is_none() {
                     assert!(lb_kim(&a, &b) <= got + 1e-12);
                     if n == m {
@@ -726,12 +918,24 @@ mod tests {
     fn hand_cases() {
         let s = |v: &[f64]| Sequence::from_vec(1, v.to_vec()).unwrap();
         // [0 1 2] vs [0 0 1 2]: the repeated 0 warps for free.
-        assert_eq!(dtw_distance(&s(&[0.0, 1.0, 2.0]), &s(&[0.0, 0.0, 1.0, 2.0]), None), 0.0);
+        assert_eq!(
+            dtw_distance(&s(&[0.0, 1.0, 2.0]), &s(&[0.0, 0.0, 1.0, 2.0]), None),
+            0.0
+        );
         // [0 0] vs [1 1 1]: every path has at least 3 cells of cost 1.
-        assert_eq!(dtw_distance(&s(&[0.0, 0.0]), &s(&[1.0, 1.0, 1.0]), None), 3f64.sqrt());
+        assert_eq!(
+            dtw_distance(&s(&[0.0, 0.0]), &s(&[1.0, 1.0, 1.0]), None),
+            3f64.sqrt()
+        );
         // Band 0 on equal lengths is the Euclidean distance.
-        assert_eq!(dtw_distance(&s(&[0.0, 1.0, 0.0]), &s(&[1.0, 0.0, 0.0]), Some(0)), 2f64.sqrt());
-        assert_eq!(dtw_distance(&s(&[0.0, 1.0, 0.0]), &s(&[1.0, 0.0, 0.0]), None), 1.0);
+        assert_eq!(
+            dtw_distance(&s(&[0.0, 1.0, 0.0]), &s(&[1.0, 0.0, 0.0]), Some(0)),
+            2f64.sqrt()
+        );
+        assert_eq!(
+            dtw_distance(&s(&[0.0, 1.0, 0.0]), &s(&[1.0, 0.0, 0.0]), None),
+            1.0
+        );
         // Two channels: cost is the squared Euclidean distance of the vectors.
         let a = Sequence::from_vec(2, vec![0.0, 0.0]).unwrap();
         let b = Sequence::from_vec(2, vec![3.0, 4.0]).unwrap();
@@ -749,7 +953,10 @@ mod tests {
             assert_eq!(dtw_distance(&a, &a, Some(0)), 0.0);
             assert_eq!(dtw_distance(&a, &b, None), dtw_distance(&b, &a, None));
             assert_eq!(dtw_distance(&a, &b, Some(2)), dtw_distance(&b, &a, Some(2)));
-            assert_eq!(dtw_distance(&a, &b, Some(n.max(m))), dtw_distance(&a, &b, None));
+            assert_eq!(
+                dtw_distance(&a, &b, Some(n.max(m))),
+                dtw_distance(&a, &b, None)
+            );
         }
     }
 
@@ -774,24 +981,42 @@ mod tests {
         let classes: Vec<String> = (0..3).map(|c| format!("c{c}")).collect();
         let mut seqs = Vec::new();
         let mut labels = Vec::new();
-        for i in 0..40 {
+        // 9 of length 12 and 34 of length 15: full and half-width blocks of both lengths.
+        for i in 0..43 {
             let c = i % 3;
             let n = if i % 5 == 0 { 12 } else { 15 };
-            let s: Vec<f64> = (0..n * 2).map(|k| (k as f64 * 0.3 + c as f64).sin() + rng.random_range(-0.3..0.3)).collect();
+            let s: Vec<f64> = (0..n * 2)
+                .map(|k| (k as f64 * 0.3 + c as f64).sin() + rng.random_range(-0.3..0.3))
+                .collect();
             seqs.push(Sequence::from_vec(2, s).unwrap());
             labels.push(c);
         }
-        let data = Labelled { classes: &classes, sequences: &seqs, labels: &labels };
+        let data = Labelled {
+            classes: &classes,
+            sequences: &seqs,
+            labels: &labels,
+        };
         for cfg in [
             DtwConfig::default(),
-            DtwConfig { band: Some(Band::Steps(2)), ..Default::default() },
-            DtwConfig { band: Some(Band::Fraction(0.1)), znormalise: true, rejection_k: Some(3.0) },
+            DtwConfig {
+                band: Some(Band::Steps(2)),
+                ..Default::default()
+            },
+            DtwConfig {
+                band: Some(Band::Fraction(0.1)),
+                znormalise: true,
+                rejection_k: Some(3.0),
+            },
         ] {
             let model = cfg.fit(&data).unwrap();
             for _ in 0..20 {
                 let n = rng.random_range(10..18);
                 let q = random_seq(&mut rng, n, 2);
-                assert_eq!(model.class_distances(&q).unwrap(), brute(&model, &q), "{cfg:?}");
+                assert_eq!(
+                    model.class_distances(&q).unwrap(),
+                    brute(&model, &q),
+                    "{cfg:?}"
+                );
             }
             for (s, l) in seqs.iter().zip(&labels).take(6) {
                 let p = model.predict(s).unwrap();
@@ -801,8 +1026,12 @@ mod tests {
                 assert_eq!(d, 0.0);
                 assert_eq!(labels[t], *l);
             }
-            let back: DtwModel = serde_json::from_str(&serde_json::to_string(&model).unwrap()).unwrap();
-            assert_eq!(back.class_distances(&seqs[7]).unwrap(), model.class_distances(&seqs[7]).unwrap());
+            let back: DtwModel =
+                serde_json::from_str(&serde_json::to_string(&model).unwrap()).unwrap();
+            assert_eq!(
+                back.class_distances(&seqs[7]).unwrap(),
+                model.class_distances(&seqs[7]).unwrap()
+            );
         }
     }
 
@@ -818,28 +1047,77 @@ mod tests {
             mk(vec![0.0, 1.0, 2.2]),
         ];
         let labels = vec![0, 0, 0, 1, 1];
-        let data = Labelled { classes: &classes, sequences: &seqs, labels: &labels };
-        let model = DtwConfig { rejection_k: Some(1.0), ..Default::default() }.fit(&data).unwrap();
+        let data = Labelled {
+            classes: &classes,
+            sequences: &seqs,
+            labels: &labels,
+        };
+        let model = DtwConfig {
+            rejection_k: Some(1.0),
+            ..Default::default()
+        }
+        .fit(&data)
+        .unwrap();
         let own = model.leave_one_out();
         // Nearest same-class neighbours: 0.1, 0.1, 0.3 (to [0 0 0]); 0.2 and 0.2.
-        assert!((own[0][0] - 0.1).abs() < 1e-12 && (own[0][1] - 0.1).abs() < 1e-12 && (own[0][2] - 0.3).abs() < 1e-12);
+        assert!(
+            (own[0][0] - 0.1).abs() < 1e-12
+                && (own[0][1] - 0.1).abs() < 1e-12
+                && (own[0][2] - 0.3).abs() < 1e-12
+        );
         assert!((own[1][0] - 0.2).abs() < 1e-12 && (own[1][1] - 0.2).abs() < 1e-12);
         let p = model.predict(&mk(vec![5.0, -5.0, 5.0])).unwrap();
         assert_eq!(p.label, None);
-        assert_eq!(model.predict(&mk(vec![0.0, 0.05, 0.0])).unwrap().label, Some(0));
+        assert_eq!(
+            model.predict(&mk(vec![0.0, 0.05, 0.0])).unwrap().label,
+            Some(0)
+        );
     }
 
     #[test]
     fn bad_inputs_are_errors() {
         let classes = vec!["a".to_string()];
         let seqs = vec![Sequence::from_vec(2, vec![0.0, 1.0]).unwrap()];
-        assert!(DtwConfig::default().fit(&Labelled { classes: &classes, sequences: &seqs, labels: &[1] }).is_err());
-        assert!(DtwConfig::default().fit(&Labelled { classes: &classes, sequences: &[], labels: &[] }).is_err());
-        let cfg = DtwConfig { band: Some(Band::Fraction(1.5)), ..Default::default() };
+        assert!(
+            DtwConfig::default()
+                .fit(&Labelled {
+                    classes: &classes,
+                    sequences: &seqs,
+                    labels: &[1]
+                })
+                .is_err()
+        );
+        assert!(
+            DtwConfig::default()
+                .fit(&Labelled {
+                    classes: &classes,
+                    sequences: &[],
+                    labels: &[]
+                })
+                .is_err()
+        );
+        let cfg = DtwConfig {
+            band: Some(Band::Fraction(1.5)),
+            ..Default::default()
+        };
         assert!(matches!(cfg.validate(), Err(Error::Config(_))));
-        let model = DtwConfig::default().fit(&Labelled { classes: &classes, sequences: &seqs, labels: &[0] }).unwrap();
-        assert!(model.predict(&Sequence::from_vec(3, vec![0.0; 3]).unwrap()).is_err());
+        let model = DtwConfig::default()
+            .fit(&Labelled {
+                classes: &classes,
+                sequences: &seqs,
+                labels: &[0],
+            })
+            .unwrap();
+        assert!(
+            model
+                .predict(&Sequence::from_vec(3, vec![0.0; 3]).unwrap())
+                .is_err()
+        );
         assert!(model.predict(&Sequence::new(2)).is_err());
-        assert!(model.predict(&Sequence::from_vec(2, vec![f64::NAN, 0.0]).unwrap()).is_err());
+        assert!(
+            model
+                .predict(&Sequence::from_vec(2, vec![f64::NAN, 0.0]).unwrap())
+                .is_err()
+        );
     }
 }
