@@ -15,6 +15,7 @@ pub mod bench;
 pub mod classify;
 pub mod dataset;
 pub mod decision;
+pub mod demo;
 pub mod error;
 pub mod evaluate;
 pub mod features;

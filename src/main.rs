@@ -21,6 +21,9 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Render synthetic ISL videos of both papers' protocols, train and test every classifier,
+    /// recognise held-out videos, let the HOAP-2 imitate them and write a report. No files needed.
+    Demo(cli::demo::DemoArgs),
     /// Print the per-frame feature matrix of a video, frame folder or series file (CSV or NPY).
     Features(cli::features::FeaturesArgs),
     /// Train a model on a class-per-folder dataset and write it as one versioned JSON file.
@@ -42,6 +45,7 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Demo(a) => cli::demo::run(&a),
         Command::Features(a) => cli::features::run(&a),
         Command::Train(a) => cli::train::run(&a),
         Command::Recognize(a) => cli::recognize::run(&a),

@@ -136,6 +136,9 @@ pub fn extract_all(pipes: &[PipelineConfig], data: &SampleData) -> Result<Vec<Ex
                 }
             }
         }
+        SampleData::Provided => {
+            return Err(Error::data("this sample's features were to be supplied by the caller"));
+        }
         SampleData::SeriesFile(_) | SampleData::Series(_) => {
             let t = Instant::now();
             let raw = match data {

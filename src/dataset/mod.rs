@@ -32,6 +32,9 @@ pub enum SampleData {
     SeriesFile(PathBuf),
     /// A series already in memory (from a `.ts` file).
     Series(Sequence),
+    /// Features supplied by the caller (frames rendered in memory by the demo): only
+    /// [`crate::evaluate::evaluate_extracted`] reads such samples.
+    Provided,
 }
 
 impl SampleData {
@@ -44,7 +47,7 @@ impl SampleData {
     pub fn path(&self) -> Option<&Path> {
         match self {
             SampleData::Video(p) | SampleData::Frames(p) | SampleData::SeriesFile(p) => Some(p),
-            SampleData::Series(_) => None,
+            SampleData::Series(_) | SampleData::Provided => None,
         }
     }
 }
@@ -120,9 +123,36 @@ impl Dataset {
         Dataset { root: root.to_path_buf(), classes, samples, given_test: Some(given) }
     }
 
+    /// A folder holding `NAME_TRAIN.ts` and `NAME_TEST.ts` (the UEA/UCR archive layout) is a
+    /// series dataset with that split.
     fn open_ts_pair(root: &Path) -> Result<Option<Dataset>> {
-        let _ = root;
-        Ok(None)
+        let has = |suffix: &str| {
+            read_dir_sorted(root).map(|v| v.iter().any(|p| file_name(p).ends_with(suffix)))
+        };
+        if !(has("_TRAIN.ts")? && has("_TEST.ts")?) {
+            return Ok(None);
+        }
+        let (train, test) = timeseries::read_ts_dataset(root)?;
+        let mut classes = train.classes.clone();
+        for c in &test.classes {
+            if !classes.contains(c) {
+                classes.push(c.clone());
+            }
+        }
+        let mut samples = Vec::new();
+        let mut given = Vec::new();
+        for (part, is_test, tag) in [(&train, false, "TRAIN"), (&test, true, "TEST")] {
+            for (i, (seq, &label)) in part.sequences.iter().zip(&part.labels).enumerate() {
+                let class = classes.iter().position(|c| *c == part.classes[label]).expect("merged above");
+                samples.push(Sample {
+                    name: format!("{}/{tag}:{}", part.classes[label], i + 1),
+                    class,
+                    data: SampleData::Series(seq.clone()),
+                });
+                given.push(is_test);
+            }
+        }
+        Ok(Some(Dataset { root: root.to_path_buf(), classes, samples, given_test: Some(given) }))
     }
 
     /// Scans `root/<class>/<sample>` folders.

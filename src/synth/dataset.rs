@@ -265,7 +265,7 @@ fn write_frames(clip: &super::Clip, dir: &Path) -> Result<()> {
 
 /// The best MP4 video encoder of the installed `ffmpeg`: libx264, else mpeg4.
 pub fn find_encoder() -> Result<String> {
-    let out = Command::new("ffmpeg")
+    let out = Command::new(crate::source::ffmpeg::ffmpeg_program())
         .args(["-hide_banner", "-encoders"])
         .stdin(Stdio::null())
         .stderr(Stdio::null())
@@ -291,7 +291,8 @@ pub fn find_encoder() -> Result<String> {
     }
 }
 
-fn write_mp4(clip: &super::Clip, path: &Path, encoder: &str) -> Result<()> {
+/// Encodes every frame of `clip` into an MP4 file at `path` with `encoder` (see [`find_encoder`]).
+pub fn write_mp4(clip: &super::Clip, path: &Path, encoder: &str) -> Result<()> {
     let cfg = clip.config();
     // Even sizes: yuv420p halves the chroma planes.
     if !cfg.width.is_multiple_of(2) || !cfg.height.is_multiple_of(2) {
@@ -302,7 +303,7 @@ fn write_mp4(clip: &super::Clip, path: &Path, encoder: &str) -> Result<()> {
     }
     let size = format!("{}x{}", cfg.width, cfg.height);
     let fps = format!("{}", cfg.fps);
-    let mut child = Command::new("ffmpeg")
+    let mut child = Command::new(crate::source::ffmpeg::ffmpeg_program())
         .args([
             "-hide_banner",
             "-loglevel",

@@ -1,0 +1,148 @@
+//! `mudra demo`: the embedded default, with no files to prepare.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use clap::{Args, ValueEnum};
+use mudra::demo::{evaluate_protocol, protocol_name, recognise_held_out, render_protocol};
+use mudra::lexicon::Lexicon;
+use mudra::pipeline::PipelineConfig;
+use mudra::presets;
+use mudra::robot::imitate::{ImitateOptions, mimic_to_dir};
+use mudra::synth::Protocol;
+
+use super::evaluate::print_text;
+use super::progress;
+
+/// Which protocols to run.
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum Which {
+    /// System A: 5 gestures x 3 performers, 10 samples a gesture, 7 train / 3 test.
+    A,
+    /// System B: 16 gestures, 35 samples a gesture, 25 train / 10 test.
+    B,
+    /// Both.
+    Both,
+}
+
+#[derive(Args, Debug)]
+pub struct DemoArgs {
+    /// Folder for the reports, models, held-out videos and robot animations.
+    #[arg(long, default_value = "mudra-demo")]
+    pub out: PathBuf,
+    /// Seed of the performers, the samples and the splits.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Protocols to run.
+    #[arg(long, value_enum, default_value_t = Which::Both)]
+    pub protocol: Which,
+    /// Classifiers, comma-separated, or `all`.
+    #[arg(long, default_value = "all")]
+    pub classifier: String,
+    /// Skip the HOAP-2 imitation.
+    #[arg(long)]
+    pub no_robot: bool,
+    /// No progress bars.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+pub fn run(a: &DemoArgs) -> anyhow::Result<ExitCode> {
+    let t0 = Instant::now();
+    let lexicon = Lexicon::builtin();
+    let pipelines: Vec<PipelineConfig> = ["orientation", "fourier"]
+        .iter()
+        .map(|n| Ok(PipelineConfig::Video { preprocess: Default::default(), features: presets::video_feature(n)? }))
+        .collect::<mudra::Result<_>>()?;
+    let classifiers = presets::expand(&a.classifier, presets::CLASSIFIERS);
+    let protocols = match a.protocol {
+        Which::A => vec![Protocol::A],
+        Which::B => vec![Protocol::B],
+        Which::Both => vec![Protocol::A, Protocol::B],
+    };
+    std::fs::create_dir_all(&a.out)?;
+    let mut index = Vec::new();
+    for p in protocols {
+        let name = protocol_name(p);
+        let dir = a.out.join(name);
+        let n = mudra::synth::DatasetSpec::protocol(p).plan(&lexicon)?.len();
+        let bar = progress::bar(n, "render", a.quiet);
+        let rendered = render_protocol(&lexicon, p, a.seed, &pipelines, &|| bar.inc(1))?;
+        bar.finish_and_clear();
+        let (cfg, report) = evaluate_protocol(&rendered, &pipelines, &classifiers, mudra::decision::DEFAULT_REJECTION_K)?;
+        println!("==== {name}: {} gestures rendered in {:.1} s ====", rendered.dataset.samples.len(), rendered.render_s);
+        print_text(&report);
+
+        // The paper's own pairing for the held-out recognition: System A's Bhattacharyya on
+        // orientation histograms, System B's Euclidean nearest neighbour on Fourier histograms.
+        let (features, classifier) = match p {
+            Protocol::A => (0, "bhattacharyya"),
+            Protocol::B => (1, "nn-euclidean"),
+        };
+        let (model, held) = recognise_held_out(&lexicon, &rendered, &pipelines, features, classifier, &dir)?;
+        println!();
+        println!("held-out videos recognised through decoding ({} + {classifier}, model {}):", pipelines[features].name(), model.display());
+        let mut right = 0;
+        for h in &held {
+            let got = h.recognised.as_deref().unwrap_or("unknown");
+            right += usize::from(got == h.gesture);
+            let via = h.video.as_ref().map_or("in memory (ffmpeg not installed)".to_string(), |v| v.display().to_string());
+            println!("  {:<10} -> {:<10} {:>7.1} ms  {via}", h.gesture, got, h.total_ms);
+        }
+        println!("  {right}/{} right", held.len());
+
+        super::report::write(&dir, &report, &cfg)?;
+        println!("report: {}", dir.join("index.html").display());
+        println!();
+        index.push((name, report));
+
+        if p == Protocol::A && !a.no_robot {
+            let robot = a.out.join("robot");
+            println!("HOAP-2 imitating the recognised System A gestures:");
+            for h in &held {
+                let Some(g) = h.recognised.as_deref().and_then(|r| lexicon.get(r)) else {
+                    println!("  {}: unknown gesture, no motion", h.gesture);
+                    continue;
+                };
+                let out = mimic_to_dir(g, &robot, &ImitateOptions::default())?;
+                println!("  {:<10} {} ({} rows), {}", g.name, out.csv.display(), out.rows, out.gif.display());
+            }
+            println!();
+        }
+    }
+    write_index(&a.out, &index)?;
+    println!("everything is in {} (open {}); {:.1} s in all", a.out.display(), a.out.join("index.html").display(), t0.elapsed().as_secs_f64());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// A small page linking the protocols' reports and the robot animations.
+fn write_index(dir: &std::path::Path, reports: &[(&str, mudra::evaluate::EvalReport)]) -> anyhow::Result<()> {
+    use mudra::report::escape_html;
+    let mut html = String::from(
+        "<!doctype html><html><head><meta charset=\"utf-8\"><title>mudra demo</title></head><body>\n<h1>mudra demo</h1>\n<ul>\n",
+    );
+    for (name, r) in reports {
+        let best = r.results.iter().filter(|x| x.error.is_none()).map(|x| x.accuracy).fold(0.0, f64::max);
+        html.push_str(&format!(
+            "<li><a href=\"{name}/index.html\">{}</a>: {} (best accuracy {:.1}%)</li>\n",
+            escape_html(name),
+            escape_html(&r.dataset),
+            100.0 * best
+        ));
+    }
+    html.push_str("</ul>\n");
+    let robot = dir.join("robot");
+    if robot.is_dir() {
+        html.push_str("<h2>HOAP-2 imitation</h2>\n");
+        let mut gifs: Vec<_> = std::fs::read_dir(&robot)?.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|e| e == "gif")).collect();
+        gifs.sort();
+        for g in gifs {
+            let f = g.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
+            html.push_str(&format!("<figure><img src=\"robot/{0}\"><figcaption>{0}</figcaption></figure>\n", escape_html(&f)));
+        }
+    }
+    html.push_str("</body></html>\n");
+    mudra::util::atomic_write(&dir.join("index.html"), html.as_bytes())?;
+    Ok(())
+}

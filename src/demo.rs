@@ -1,0 +1,205 @@
+//! The embedded default: render both papers' protocols as synthetic sign videos, train and test
+//! every classifier on both features, recognise one held-out video per gesture through the real
+//! video path (MP4 through ffmpeg, where installed), and let the HOAP-2 imitate what was recognised.
+//!
+//! Rendering happens in memory and only the frames the temporal sampler keeps are drawn, so the
+//! demo costs seconds, not minutes; the held-out videos are written as real MP4 files and go back
+//! through decoding, exactly as a user's file would.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use crate::classify::{Classifier, Labelled};
+use crate::dataset::{Dataset, Sample, SampleData, SplitSpec};
+use crate::evaluate::{EvalReport, EvaluateConfig, evaluate_extracted};
+use crate::frame::GrayFrame;
+use crate::lexicon::Lexicon;
+use crate::model::{Model, TrainedOn};
+use crate::pipeline::{Extracted, PipelineConfig, frame_features};
+use crate::preprocess::preprocess_frames;
+use crate::presets;
+use crate::synth::{DatasetSpec, FrameRenderer, Performer, Protocol, SampleVariation, render_clip};
+use crate::{Error, Result};
+
+/// One protocol's synthetic dataset with its features.
+pub struct Rendered {
+    pub protocol: Protocol,
+    pub dataset: Dataset,
+    /// `extracted[sample][pipeline]`.
+    pub extracted: Vec<Vec<Extracted>>,
+    /// The render specifications, in sample order (to render a sample again in full).
+    pub specs: Vec<crate::synth::SampleSpec>,
+    pub seed: u64,
+    pub render_s: f64,
+}
+
+/// The split a protocol's paper used: System A 7 train / 3 test, System B 25 / 10 per gesture.
+pub fn protocol_split(p: Protocol, seed: u64) -> SplitSpec {
+    match p {
+        Protocol::A => SplitSpec::Count { train: 7, test: Some(3), seed },
+        Protocol::B => SplitSpec::Count { train: 25, test: Some(10), seed },
+    }
+}
+
+/// Short name of a protocol for folders and titles.
+pub fn protocol_name(p: Protocol) -> &'static str {
+    match p {
+        Protocol::A => "system-a",
+        Protocol::B => "system-b",
+    }
+}
+
+/// Renders every sample of protocol `p` (only the sampled frames, at the pipelines' size) and
+/// computes every pipeline's features. All `pipelines` must be video pipelines of one preprocessing.
+pub fn render_protocol(
+    lexicon: &Lexicon,
+    p: Protocol,
+    seed: u64,
+    pipelines: &[PipelineConfig],
+    on_sample: &(dyn Fn() + Sync),
+) -> Result<Rendered> {
+    let preprocess = match pipelines.first() {
+        Some(PipelineConfig::Video { preprocess, .. }) => preprocess.clone(),
+        _ => return Err(Error::config("the demo needs video feature pipelines")),
+    };
+    if pipelines.iter().any(|q| !matches!(q, PipelineConfig::Video { preprocess: r, .. } if *r == preprocess)) {
+        return Err(Error::config("the demo's pipelines must share one preprocessing"));
+    }
+    let spec = DatasetSpec { seed, ..DatasetSpec::protocol(p) };
+    let specs = spec.plan(lexicon)?;
+    let t = Instant::now();
+    let (w, h) = (preprocess.width, preprocess.height);
+    let extracted = specs
+        .par_iter()
+        .map_init(
+            || FrameRenderer::new(w, h),
+            |renderer, s| {
+                let renderer = renderer.as_mut().map_err(|e| Error::config(e.to_string()))?;
+                let g = lexicon.get(&s.gesture).ok_or_else(|| Error::data(format!("no gesture {}", s.gesture)))?;
+                let t = Instant::now();
+                let clip = render_clip(
+                    g,
+                    &Performer::new(seed, s.performer),
+                    &SampleVariation::new(seed, &s.gesture, s.performer, s.sample),
+                    &spec.render,
+                )?;
+                let mut frames = Vec::with_capacity(preprocess.frames);
+                for i in clip.sample_indices(preprocess.frames) {
+                    let mut f = GrayFrame::new(w, h);
+                    renderer.render_gray(&clip, i, &mut f)?;
+                    frames.push(f);
+                }
+                let frames = preprocess_frames(&frames, &preprocess)?.frames;
+                let decode_ms = t.elapsed().as_secs_f64() * 1e3;
+                let out = pipelines
+                    .iter()
+                    .map(|q| {
+                        let PipelineConfig::Video { features, .. } = q else { unreachable!("checked above") };
+                        let t = Instant::now();
+                        let sequence = frame_features(features, &frames)?;
+                        Ok(Extracted { sequence, decode_ms, feature_ms: t.elapsed().as_secs_f64() * 1e3 })
+                    })
+                    .collect::<Result<Vec<_>>>();
+                on_sample();
+                out
+            },
+        )
+        .collect::<Result<Vec<_>>>()?;
+    let classes: Vec<String> = spec.gestures.clone();
+    let samples = specs
+        .iter()
+        .map(|s| Sample {
+            name: format!("{}/{}", s.gesture, s.name),
+            class: classes.iter().position(|c| *c == s.gesture).expect("planned gesture"),
+            data: SampleData::Provided,
+        })
+        .collect();
+    let dataset = Dataset {
+        root: PathBuf::from(format!("synthetic {} protocol (seed {seed})", protocol_name(p))),
+        classes,
+        samples,
+        given_test: None,
+    };
+    Ok(Rendered { protocol: p, dataset, extracted, specs, seed, render_s: t.elapsed().as_secs_f64() })
+}
+
+/// Evaluates every classifier on a rendered protocol with the paper's split.
+pub fn evaluate_protocol(r: &Rendered, pipelines: &[PipelineConfig], classifiers: &[String], k: f64) -> Result<(EvaluateConfig, EvalReport)> {
+    let cfg = EvaluateConfig {
+        pipelines: pipelines.to_vec(),
+        classifiers: classifiers.to_vec(),
+        split: protocol_split(r.protocol, r.seed),
+        negatives: Vec::new(),
+        rejection_k: k,
+    };
+    let report = evaluate_extracted(&r.dataset, &r.extracted, &cfg)?;
+    Ok((cfg, report))
+}
+
+/// One held-out gesture recognised from its MP4 file.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct HeldOut {
+    pub gesture: String,
+    pub recognised: Option<String>,
+    /// The file recognised, or `None` when ffmpeg is missing and the in-memory frames were used.
+    pub video: Option<PathBuf>,
+    /// Decoding + features + classification, ms.
+    pub total_ms: f64,
+}
+
+/// Trains `classifier` on `features` with the protocol's training split, saves the model in
+/// `dir/model.json`, writes the first held-out sample of every gesture as `dir/videos/<G>.mp4`
+/// and recognises it through the video pipeline.
+pub fn recognise_held_out(
+    lexicon: &Lexicon,
+    r: &Rendered,
+    pipelines: &[PipelineConfig],
+    features: usize,
+    classifier: &str,
+    dir: &Path,
+) -> Result<(PathBuf, Vec<HeldOut>)> {
+    let fold = protocol_split(r.protocol, r.seed).folds(&r.dataset, &[])?.remove(0);
+    let sequences: Vec<_> = fold.train.iter().map(|&i| r.extracted[i][features].sequence.clone()).collect();
+    let labels: Vec<usize> = fold.train.iter().map(|&i| r.dataset.samples[i].class).collect();
+    let spec = presets::classifier(classifier, None)?;
+    let fitted = spec.fit(&Labelled { classes: &r.dataset.classes, sequences: &sequences, labels: &labels })?;
+    let model = Model::new(
+        pipelines[features].clone(),
+        fitted,
+        TrainedOn { dataset: r.dataset.describe(), samples: sequences.len() },
+    );
+    std::fs::create_dir_all(dir.join("videos")).map_err(|e| Error::io(dir, e))?;
+    let model_path = dir.join("model.json");
+    model.save(&model_path)?;
+    let encoder = crate::synth::dataset::find_encoder().ok();
+    let mut out = Vec::new();
+    for (c, gesture) in r.dataset.classes.iter().enumerate() {
+        let Some(&i) = fold.test.iter().find(|&&i| r.dataset.samples[i].class == c) else { continue };
+        let s = &r.specs[i];
+        let (recognised, video, total_ms) = match &encoder {
+            Some(enc) => {
+                let g = lexicon.get(gesture).ok_or_else(|| Error::data(format!("no gesture {gesture}")))?;
+                let clip = render_clip(
+                    g,
+                    &Performer::new(r.seed, s.performer),
+                    &SampleVariation::new(r.seed, gesture, s.performer, s.sample),
+                    &DatasetSpec::protocol(r.protocol).render,
+                )?;
+                let path = dir.join("videos").join(format!("{gesture}.mp4"));
+                crate::synth::dataset::write_mp4(&clip, &path, enc)?;
+                let t = Instant::now();
+                let rec = model.recognize(&path.to_string_lossy())?;
+                (rec.label, Some(path), t.elapsed().as_secs_f64() * 1e3)
+            }
+            None => {
+                let t = Instant::now();
+                let p = model.classifier.predict(&r.extracted[i][features].sequence)?;
+                (p.label.map(|l| model.classes[l].clone()), None, t.elapsed().as_secs_f64() * 1e3)
+            }
+        };
+        out.push(HeldOut { gesture: gesture.clone(), recognised, video, total_ms });
+    }
+    Ok((model_path, out))
+}
