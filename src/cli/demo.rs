@@ -74,12 +74,20 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<ExitCode> {
         println!("==== {name}: {} gestures rendered in {:.1} s ====", rendered.dataset.samples.len(), rendered.render_s);
         print_text(&report);
 
-        // The paper's own pairing for the held-out recognition: System A's Bhattacharyya on
-        // orientation histograms, System B's Euclidean nearest neighbour on Fourier histograms.
-        let (features, classifier) = match p {
-            Protocol::A => (0, "bhattacharyya"),
-            Protocol::B => (1, "nn-euclidean"),
-        };
+        // The held-out videos go to the evaluation's best feature x classifier.
+        // The first of the best, by accuracy with rejection, then without.
+        let key = |x: &mudra::evaluate::EvalResult| (x.accuracy_with_rejection, x.accuracy);
+        let best = report
+            .results
+            .iter()
+            .filter(|x| x.error.is_none())
+            .fold(None::<&mudra::evaluate::EvalResult>, |b, x| match b {
+                Some(b) if key(b) >= key(x) => Some(b),
+                _ => Some(x),
+            })
+            .ok_or_else(|| anyhow::anyhow!("no classifier could be trained"))?;
+        let features = pipelines.iter().position(|q| q.name() == best.features).unwrap_or(0);
+        let classifier = best.classifier.as_str();
         let (model, held) = recognise_held_out(&lexicon, &rendered, &pipelines, features, classifier, &dir)?;
         println!();
         println!("held-out videos recognised through decoding ({} + {classifier}, model {}):", pipelines[features].name(), model.display());

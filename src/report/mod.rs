@@ -36,6 +36,30 @@ pub const FIGURE_SIZE: (u32, u32) = (800, 600);
 pub const POLAR_SIZE: (u32, u32) = (600, 600);
 /// The label of the extra "unknown" row or column of a confusion matrix.
 pub const UNKNOWN_LABEL: &str = "unknown";
+/// The timing figure stays readable up to this many lines.
+pub const MAX_TIMING_LINES: usize = 8;
+
+/// The results drawn in the timing figure: all of them when few; otherwise the first of each
+/// classifier family that both papers compare (Bhattacharyya, HMM, nearest neighbour, DTW) for
+/// every feature stage, as System A's Fig. 5 compares HMM with Bhattacharyya.
+fn timing_lines(results: &[ResultEntry]) -> Vec<ResultEntry> {
+    if results.len() <= MAX_TIMING_LINES {
+        return results.to_vec();
+    }
+    let mut seen = Vec::new();
+    let mut out = Vec::new();
+    for r in results {
+        let family = r.classifier.split('-').next().unwrap_or("").to_string();
+        if ["bhattacharyya", "hmm", "nn", "dtw"].contains(&family.as_str())
+            && !seen.contains(&(r.features.clone(), family.clone()))
+            && out.len() < MAX_TIMING_LINES
+        {
+            seen.push((r.features.clone(), family));
+            out.push(r.clone());
+        }
+    }
+    if out.is_empty() { results[..MAX_TIMING_LINES].to_vec() } else { out }
+}
 
 /// Everything the report shows. Plain data: the same value is embedded in the page as JSON.
 #[derive(Clone, Debug, Default, Serialize)]
@@ -303,7 +327,7 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<ReportFiles> {
         .iter()
         .any(|r| r.test_times_ms.iter().any(|t| t.is_finite()))
     {
-        let (png, log) = timing::render(&input.results)?;
+        let (png, log) = timing::render(&timing_lines(&input.results))?;
         write_png(
             "timing.png".to_string(),
             png,
