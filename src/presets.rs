@@ -26,6 +26,7 @@ pub const VIDEO_FEATURES: &[(&str, &str)] = &[
 pub const SERIES_FEATURES: &[(&str, &str)] = &[
     ("raw", "the vectors as they are"),
     ("znorm", "every channel z-normalised over time"),
+    ("derivative", "every channel with its derivative (for derivative DTW)"),
     ("path", "2-D path centred, scaled to unit size and resampled to 32 points by arc length"),
     ("path-motion", "the normalised path plus direction and speed per point"),
     ("chain", "8-direction chain codes of the resampled path (symbols for the HMM)"),
@@ -70,6 +71,7 @@ pub fn series_feature(name: &str) -> Result<SeriesFeature> {
     Ok(match name {
         "raw" => SeriesFeature::Raw,
         "znorm" => SeriesFeature::ZNormalised,
+        "derivative" => SeriesFeature::WithDerivative,
         "path" => SeriesFeature::Path { points: 32 },
         "path-motion" => SeriesFeature::PathMotion { points: 32 },
         "chain" => SeriesFeature::ChainCode { directions: 8, points: 32 },

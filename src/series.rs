@@ -35,6 +35,11 @@ pub enum SeriesFeature {
     /// Every channel shifted to mean 0 and scaled to (population) standard deviation 1; a constant
     /// channel becomes all zeros.
     ZNormalised,
+    /// Every channel joined with its derivative, estimated as Keogh and Pazzani do for derivative
+    /// DTW: d_i = ((q_i - q_{i-1}) + (q_{i+1} - q_{i-1}) / 2) / 2, the ends copying their
+    /// neighbour. Shape, not level, then drives the match. Output: `2 * dim` columns (the values,
+    /// then the derivatives).
+    WithDerivative,
     /// A 2-D path resampled by arc length to `points` points (>= 2), then centred on its bounding
     /// box and divided by the box's longest side, so that it lies in [-0.5, 0.5]^2 with the longer
     /// side spanning exactly 1. Output: `points` rows of `x y`.
@@ -73,17 +78,18 @@ impl SeriesFeature {
     pub fn name(&self) -> &'static str {
         match self {
             SeriesFeature::Raw => "raw",
-            SeriesFeature::ZNormalised => "z_normalised",
+            SeriesFeature::ZNormalised => "znorm",
+            SeriesFeature::WithDerivative => "derivative",
             SeriesFeature::Path { .. } => "path",
-            SeriesFeature::PathMotion { .. } => "path_motion",
-            SeriesFeature::ChainCode { .. } => "chain_code",
+            SeriesFeature::PathMotion { .. } => "path-motion",
+            SeriesFeature::ChainCode { .. } => "chain",
         }
     }
 
     /// Checks the parameters.
     pub fn validate(&self) -> Result<()> {
         match *self {
-            SeriesFeature::Raw | SeriesFeature::ZNormalised => Ok(()),
+            SeriesFeature::Raw | SeriesFeature::ZNormalised | SeriesFeature::WithDerivative => Ok(()),
             SeriesFeature::Path { points } | SeriesFeature::PathMotion { points } => {
                 if points < 2 {
                     return Err(Error::config(format!(
@@ -113,6 +119,7 @@ impl SeriesFeature {
     pub fn output_dim(&self, input_dim: usize) -> usize {
         match self {
             SeriesFeature::Raw | SeriesFeature::ZNormalised => input_dim,
+            SeriesFeature::WithDerivative => 2 * input_dim,
             SeriesFeature::Path { .. } => 2,
             SeriesFeature::PathMotion { .. } => 5,
             SeriesFeature::ChainCode { .. } => 1,
@@ -138,6 +145,7 @@ impl SeriesFeature {
         match *self {
             SeriesFeature::Raw => Ok(seq.clone()),
             SeriesFeature::ZNormalised => Ok(znormalise(seq)),
+            SeriesFeature::WithDerivative => Ok(with_derivative(seq)),
             SeriesFeature::Path { points } => {
                 let pts = as_points(seq, self.name())?;
                 let path = normalise(&resample(&pts, points));
@@ -166,6 +174,28 @@ impl SeriesFeature {
             }
         }
     }
+}
+
+/// `seq` with the Keogh-Pazzani derivative estimate of every channel appended (see
+/// [`SeriesFeature::WithDerivative`]).
+pub fn with_derivative(seq: &Sequence) -> Sequence {
+    let (n, d) = (seq.len(), seq.dim());
+    let mut out = Sequence::new(2 * d);
+    let mut row = vec![0.0; 2 * d];
+    for i in 0..n {
+        for c in 0..d {
+            row[c] = seq.row(i)[c];
+            row[d + c] = if n < 3 {
+                0.0
+            } else {
+                let j = i.clamp(1, n - 2);
+                let (a, b, e) = (seq.row(j - 1)[c], seq.row(j)[c], seq.row(j + 1)[c]);
+                ((b - a) + (e - a) / 2.0) / 2.0
+            };
+        }
+        out.push(&row);
+    }
+    out
 }
 
 /// Z-normalises every channel of `seq` over time (population standard deviation); a constant
@@ -473,6 +503,9 @@ mod tests {
     fn znorm_constant_channel_is_zero() {
         let s = Sequence::from_rows(&[vec![3.0, 1.0], vec![3.0, 2.0], vec![3.0, 3.0]]).unwrap();
         let z = SeriesFeature::ZNormalised.apply(&s).unwrap();
+        let d = SeriesFeature::WithDerivative.apply(&s).unwrap();
+        assert_eq!(d.dim(), 2 * s.dim());
+        assert!(d.as_slice().iter().all(|v| v.is_finite()));
         assert!(z.rows().all(|r| r[0] == 0.0));
         let col: Vec<f64> = z.rows().map(|r| r[1]).collect();
         let sd = (2.0f64 / 3.0).sqrt();

@@ -35,8 +35,8 @@ pub enum Shape {
 #[derive(Args, Debug, Clone)]
 pub struct FeatureArgs {
     /// Feature stage(s), comma-separated, or `all`. Video: orientation, orientation36, fourier,
-    /// fourier36. Series: raw, znorm, path, path-motion, chain. Default: orientation,fourier for
-    /// video, path for 2-D series, raw otherwise.
+    /// fourier36. Series: raw, znorm, derivative, path, path-motion, chain. Default:
+    /// orientation,fourier for video, path for 2-D series, raw,derivative otherwise.
     #[arg(long, value_name = "NAMES")]
     pub features: Option<String>,
     /// Frames kept per gesture, equally spaced in time (round(i(F-1)/(N-1))).
@@ -91,7 +91,7 @@ impl FeatureArgs {
         } else if series_dim == Some(2) {
             "path"
         } else {
-            "raw"
+            "raw,derivative"
         };
         let names = self.features.as_deref().unwrap_or(default);
         let table = if video { presets::VIDEO_FEATURES } else { presets::SERIES_FEATURES };

@@ -16,11 +16,32 @@ pub struct RecognizeArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Then make the HOAP-2 imitate the recognised gesture: write DIR/<GESTURE>.csv (Webots motion
+    /// file) and DIR/<GESTURE>.gif. Nothing is written for an unknown gesture.
+    #[arg(long, value_name = "DIR")]
+    pub mimic: Option<PathBuf>,
 }
 
 pub fn run(a: &RecognizeArgs) -> anyhow::Result<ExitCode> {
     let model = Model::load(&a.model)?;
     let r = model.recognize(&a.input)?;
+    let mimicked = match (&a.mimic, &r.label) {
+        (Some(dir), Some(label)) => {
+            let lexicon = mudra::lexicon::Lexicon::builtin();
+            match lexicon.get(label) {
+                Some(g) => Some(mudra::robot::mimic_to_dir(g, dir, &Default::default())?),
+                None => {
+                    eprintln!("'{label}' is not a gesture of the built-in lexicon: the robot has no motion for it");
+                    None
+                }
+            }
+        }
+        (Some(_), None) => {
+            eprintln!("unknown gesture: the robot does not move");
+            None
+        }
+        _ => None,
+    };
     if a.json {
         let scores: serde_json::Map<String, serde_json::Value> =
             model.classes.iter().zip(&r.prediction.scores).map(|(c, s)| (c.clone(), json_number(*s))).collect();
@@ -35,17 +56,19 @@ pub fn run(a: &RecognizeArgs) -> anyhow::Result<ExitCode> {
             "decode_ms": r.decode_ms,
             "feature_ms": r.feature_ms,
             "classify_ms": r.classify_ms,
+            "mimic": mimicked.as_ref().map(|m| serde_json::json!({"csv": m.csv, "gif": m.gif, "rows": m.rows})),
         });
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
         match &r.label {
             Some(l) => println!("{l}"),
-            None => println!(
-                "unknown gesture (nearest: {}, score {:.4} beyond its threshold {:.4})",
-                model.classes[r.prediction.best],
-                r.prediction.scores[r.prediction.best],
-                r.prediction.threshold.unwrap_or(f64::NAN)
-            ),
+            None => match r.prediction.threshold {
+                Some(t) => println!(
+                    "unknown gesture (nearest: {}, score {:.4} beyond its threshold {t:.4})",
+                    model.classes[r.prediction.best], r.prediction.scores[r.prediction.best]
+                ),
+                None => println!("unknown gesture (nearest: {})", model.classes[r.prediction.best]),
+            },
         }
         let better = if r.prediction.kind.lower_is_better() { "lower is better" } else { "higher is better" };
         println!("scores ({:?}, {better}):", r.prediction.kind);
@@ -61,6 +84,9 @@ pub fn run(a: &RecognizeArgs) -> anyhow::Result<ExitCode> {
             "time: decode {:.1} ms, features {:.2} ms, classify {:.3} ms",
             r.decode_ms, r.feature_ms, r.classify_ms
         );
+        if let Some(m) = &mimicked {
+            println!("HOAP-2 imitation: {} ({} rows), {}", m.csv.display(), m.rows, m.gif.display());
+        }
     }
     Ok(ExitCode::SUCCESS)
 }
