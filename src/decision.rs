@@ -55,8 +55,7 @@ pub fn best_class(kind: ScoreKind, scores: &[f64]) -> usize {
         if s.is_nan() {
             continue;
         }
-        let better = best_val.is_nan()
-            || if kind.lower_is_better() { s < best_val } else { s > best_val };
+        let better = best_val.is_nan() || if kind.lower_is_better() { s < best_val } else { s > best_val };
         if better {
             best = i;
             best_val = s;

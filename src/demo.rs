@@ -64,7 +64,8 @@ pub fn render_protocol(
         Some(PipelineConfig::Video { preprocess, .. }) => preprocess.clone(),
         _ => return Err(Error::config("the demo needs video feature pipelines")),
     };
-    if pipelines.iter().any(|q| !matches!(q, PipelineConfig::Video { preprocess: r, .. } if *r == preprocess)) {
+    if pipelines.iter().any(|q| !matches!(q, PipelineConfig::Video { preprocess: r, .. } if *r == preprocess))
+    {
         return Err(Error::config("the demo's pipelines must share one preprocessing"));
     }
     let spec = DatasetSpec { seed, ..DatasetSpec::protocol(p) };
@@ -77,7 +78,9 @@ pub fn render_protocol(
             || FrameRenderer::new(w, h),
             |renderer, s| {
                 let renderer = renderer.as_mut().map_err(|e| Error::config(e.to_string()))?;
-                let g = lexicon.get(&s.gesture).ok_or_else(|| Error::data(format!("no gesture {}", s.gesture)))?;
+                let g = lexicon
+                    .get(&s.gesture)
+                    .ok_or_else(|| Error::data(format!("no gesture {}", s.gesture)))?;
                 let t = Instant::now();
                 let clip = render_clip(
                     g,
@@ -126,7 +129,12 @@ pub fn render_protocol(
 }
 
 /// Evaluates every classifier on a rendered protocol with the paper's split.
-pub fn evaluate_protocol(r: &Rendered, pipelines: &[PipelineConfig], classifiers: &[String], k: f64) -> Result<(EvaluateConfig, EvalReport)> {
+pub fn evaluate_protocol(
+    r: &Rendered,
+    pipelines: &[PipelineConfig],
+    classifiers: &[String],
+    k: f64,
+) -> Result<(EvaluateConfig, EvalReport)> {
     let cfg = EvaluateConfig {
         pipelines: pipelines.to_vec(),
         classifiers: classifiers.to_vec(),
@@ -164,7 +172,8 @@ pub fn recognise_held_out(
     let sequences: Vec<_> = fold.train.iter().map(|&i| r.extracted[i][features].sequence.clone()).collect();
     let labels: Vec<usize> = fold.train.iter().map(|&i| r.dataset.samples[i].class).collect();
     let spec = presets::classifier(classifier, None)?;
-    let fitted = spec.fit(&Labelled { classes: &r.dataset.classes, sequences: &sequences, labels: &labels })?;
+    let fitted =
+        spec.fit(&Labelled { classes: &r.dataset.classes, sequences: &sequences, labels: &labels })?;
     let model = Model::new(
         pipelines[features].clone(),
         fitted,

@@ -50,9 +50,9 @@ impl Topology {
     /// Checks the parameters (a left-right jump of at least 1).
     pub fn validate(&self) -> Result<()> {
         match self {
-            Topology::LeftRight { jump: 0 } => Err(Error::config(
-                "a left-right HMM needs a jump of at least 1 (1 = to the next state only)",
-            )),
+            Topology::LeftRight { jump: 0 } => {
+                Err(Error::config("a left-right HMM needs a jump of at least 1 (1 = to the next state only)"))
+            }
             _ => Ok(()),
         }
     }
@@ -143,10 +143,7 @@ struct LogSum {
 
 impl LogSum {
     fn new() -> Self {
-        LogSum {
-            log: 0.0,
-            prod: 1.0,
-        }
+        LogSum { log: 0.0, prod: 1.0 }
     }
     fn push(&mut self, c: f64) {
         self.prod *= c;
@@ -162,9 +159,7 @@ impl LogSum {
 
 fn check_probabilities(what: &str, v: &[f64]) -> Result<()> {
     if v.iter().any(|p| !(0.0..=1.0).contains(p)) {
-        return Err(Error::data(format!(
-            "{what} holds a value outside [0, 1] (or NaN)"
-        )));
+        return Err(Error::data(format!("{what} holds a value outside [0, 1] (or NaN)")));
     }
     let s: f64 = v.iter().sum();
     if (s - 1.0).abs() > ROW_SUM_TOLERANCE {
@@ -177,19 +172,13 @@ impl DiscreteHmm {
     /// A model from its probabilities: `start` (n), `transitions` (n rows of n), `emissions`
     /// (n rows of m). Every vector and row must be non-negative and sum to 1 (within 1e-9); there
     /// must be at least one state and one symbol.
-    pub fn new(
-        start: Vec<f64>,
-        transitions: Vec<Vec<f64>>,
-        emissions: Vec<Vec<f64>>,
-    ) -> Result<Self> {
+    pub fn new(start: Vec<f64>, transitions: Vec<Vec<f64>>, emissions: Vec<Vec<f64>>) -> Result<Self> {
         let n = start.len();
         if n == 0 {
             return Err(Error::config("an HMM needs at least one state"));
         }
         if transitions.len() != n || transitions.iter().any(|r| r.len() != n) {
-            return Err(Error::data(format!(
-                "an HMM with {n} states needs a {n} x {n} transition matrix"
-            )));
+            return Err(Error::data(format!("an HMM with {n} states needs a {n} x {n} transition matrix")));
         }
         let m = emissions.first().map_or(0, Vec::len);
         if emissions.len() != n || m == 0 || emissions.iter().any(|r| r.len() != m) {
@@ -227,13 +216,7 @@ impl DiscreteHmm {
     }
 
     /// Validates flat arrays and builds the derived tables.
-    fn from_flat(
-        n: usize,
-        m: usize,
-        start: Vec<f64>,
-        trans: Vec<f64>,
-        emit: Vec<f64>,
-    ) -> Result<Self> {
+    fn from_flat(n: usize, m: usize, start: Vec<f64>, trans: Vec<f64>, emit: Vec<f64>) -> Result<Self> {
         check_probabilities("the HMM start distribution", &start)?;
         for (i, r) in trans.chunks_exact(n).enumerate() {
             check_probabilities(&format!("row {i} of the HMM transition matrix"), r)?;
@@ -263,13 +246,10 @@ impl DiscreteHmm {
                 (lo, hi)
             })
             .collect();
-        let bidiagonal =
-            (0..n).all(|i| (0..n).all(|j| trans[i * n + j] == 0.0 || j == i || j == i + 1));
+        let bidiagonal = (0..n).all(|i| (0..n).all(|j| trans[i * n + j] == 0.0 || j == i || j == i + 1));
         let (diag, sup) = if bidiagonal {
             let diag = (0..n).map(|j| trans[j * n + j]).collect();
-            let sup = (0..n)
-                .map(|j| if j == 0 { 0.0 } else { trans[(j - 1) * n + j] })
-                .collect();
+            let sup = (0..n).map(|j| if j == 0 { 0.0 } else { trans[(j - 1) * n + j] }).collect();
             (diag, sup)
         } else {
             (Vec::new(), Vec::new())
@@ -336,9 +316,7 @@ impl DiscreteHmm {
     /// seen in training improbable rather than impossible. `floor` must lie in [0, 1].
     pub fn with_emission_floor(&self, floor: f64) -> Result<Self> {
         if !(0.0..=1.0).contains(&floor) {
-            return Err(Error::config(format!(
-                "an emission floor must lie in [0, 1], got {floor}"
-            )));
+            return Err(Error::config(format!("an emission floor must lie in [0, 1], got {floor}")));
         }
         let mut emit = self.emit.clone();
         for r in emit.chunks_exact_mut(self.m) {
@@ -354,10 +332,7 @@ impl DiscreteHmm {
             return Err(Error::data("an HMM cannot score an empty sequence"));
         }
         if let Some(&bad) = obs.iter().find(|&&o| o >= self.m) {
-            return Err(Error::data(format!(
-                "symbol {bad} is outside this HMM's alphabet 0..{}",
-                self.m
-            )));
+            return Err(Error::data(format!("symbol {bad} is outside this HMM's alphabet 0..{}", self.m)));
         }
         Ok(())
     }
@@ -382,12 +357,7 @@ impl DiscreteHmm {
     /// `TINY` (and that step is then redone from the rescaled row), so the per-step division and
     /// logarithm leave the loop-carried dependency chain; the log-likelihood is the sum of the few
     /// logs of the rescaling factors plus the log of the final sum.
-    fn forward_loglik<'a>(
-        &self,
-        obs: &[usize],
-        mut cur: &'a mut [f64],
-        mut next: &'a mut [f64],
-    ) -> f64 {
+    fn forward_loglik<'a>(&self, obs: &[usize], mut cur: &'a mut [f64], mut next: &'a mut [f64]) -> f64 {
         const TINY: f64 = 1e-200;
         let n = self.n;
         let e = &self.emit_t[obs[0] * n..obs[0] * n + n];
@@ -425,12 +395,8 @@ impl DiscreteHmm {
         if !self.sup.is_empty() {
             let mut s = 0.0;
             let mut prev = 0.0;
-            for ((((x, &c), d), u), b) in next
-                .iter_mut()
-                .zip(cur.iter())
-                .zip(&self.diag)
-                .zip(&self.sup)
-                .zip(e)
+            for ((((x, &c), d), u), b) in
+                next.iter_mut().zip(cur.iter()).zip(&self.diag).zip(&self.sup).zip(e)
             {
                 *x = (c * d + prev * u) * b;
                 prev = c;
@@ -469,10 +435,7 @@ impl DiscreteHmm {
                 let prev = &done[(t - 1) * n..];
                 for (i, &(lo, hi)) in self.band.iter().enumerate() {
                     let a = prev[i];
-                    for (x, p) in row[lo..hi]
-                        .iter_mut()
-                        .zip(&self.trans[i * n + lo..i * n + hi])
-                    {
+                    for (x, p) in row[lo..hi].iter_mut().zip(&self.trans[i * n + lo..i * n + hi]) {
                         *x += a * p;
                     }
                 }
@@ -505,11 +468,7 @@ impl DiscreteHmm {
             self.backward_weights(obs[t + 1], scale[t + 1], &tail[..n], &mut w);
             for (i, b) in head[t * n..].iter_mut().enumerate() {
                 let (lo, hi) = self.band[i];
-                *b = self.trans[i * n + lo..i * n + hi]
-                    .iter()
-                    .zip(&w[lo..hi])
-                    .map(|(a, w)| a * w)
-                    .sum();
+                *b = self.trans[i * n + lo..i * n + hi].iter().zip(&w[lo..hi]).map(|(a, w)| a * w).sum();
             }
         }
     }
@@ -519,11 +478,7 @@ impl DiscreteHmm {
     fn backward_weights(&self, o: usize, c: f64, beta_next: &[f64], w: &mut [f64]) {
         let n = self.n;
         let inv = 1.0 / c;
-        for ((w, b), e) in w
-            .iter_mut()
-            .zip(beta_next)
-            .zip(&self.emit_t[o * n..o * n + n])
-        {
+        for ((w, b), e) in w.iter_mut().zip(beta_next).zip(&self.emit_t[o * n..o * n + n]) {
             *w = e * b * inv;
         }
     }
@@ -566,10 +521,7 @@ impl DiscreteHmm {
         let mut out = vec![Vec::new(); t_len];
         let mut log_c = 0.0;
         for t in (0..t_len).rev() {
-            out[t] = beta[t * n..(t + 1) * n]
-                .iter()
-                .map(|b| b.ln() + log_c)
-                .collect();
+            out[t] = beta[t * n..(t + 1) * n].iter().map(|b| b.ln() + log_c).collect();
             log_c += scale[t].ln();
         }
         Ok(out)
@@ -601,10 +553,7 @@ impl DiscreteHmm {
         let (n, t_len) = (self.n, obs.len());
         let mut delta = vec![0.0; t_len * n];
         let mut from = vec![0usize; t_len * n];
-        for (d, (s, e)) in delta
-            .iter_mut()
-            .zip(self.log_start.iter().zip(&self.log_emit_t[obs[0] * n..]))
-        {
+        for (d, (s, e)) in delta.iter_mut().zip(self.log_start.iter().zip(&self.log_emit_t[obs[0] * n..])) {
             *d = s + e;
         }
         for t in 1..t_len {
@@ -653,23 +602,16 @@ impl DiscreteHmm {
         tol: f64,
     ) -> Result<(DiscreteHmm, FitReport)> {
         if sequences.is_empty() {
-            return Err(Error::data(
-                "Baum-Welch needs at least one training sequence",
-            ));
+            return Err(Error::data("Baum-Welch needs at least one training sequence"));
         }
         if tol.is_nan() {
             return Err(Error::config("the Baum-Welch tolerance is NaN"));
         }
         for (k, s) in sequences.iter().enumerate() {
-            self.check(s.as_ref())
-                .map_err(|e| Error::data(format!("training sequence {k}: {e}")))?;
+            self.check(s.as_ref()).map_err(|e| Error::data(format!("training sequence {k}: {e}")))?;
         }
         let (n, m) = (self.n, self.m);
-        let t_max = sequences
-            .iter()
-            .map(|s| s.as_ref().len())
-            .max()
-            .unwrap_or(0);
+        let t_max = sequences.iter().map(|s| s.as_ref().len()).max().unwrap_or(0);
         let mut alpha = vec![0.0; t_max * n];
         let mut scale = vec![0.0; t_max];
         let (mut beta, mut beta_next, mut w) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
@@ -677,11 +619,7 @@ impl DiscreteHmm {
         let mut trans_acc = vec![0.0; n * n];
         let mut emit_acc = vec![0.0; n * m];
         let mut model = self.clone();
-        let mut report = FitReport {
-            iterations: 0,
-            log_likelihoods: Vec::new(),
-            converged: false,
-        };
+        let mut report = FitReport { iterations: 0, log_likelihoods: Vec::new(), converged: false };
         for _ in 0..n_iter {
             start_acc.fill(0.0);
             trans_acc.fill(0.0);
@@ -724,10 +662,7 @@ impl DiscreteHmm {
                         emit_acc[i * m + obs[t]] += a_t[i] * b;
                     }
                     if t == 0 {
-                        start_acc
-                            .iter_mut()
-                            .zip(a_t.iter().zip(&beta))
-                            .for_each(|(s, (a, b))| *s += a * b);
+                        start_acc.iter_mut().zip(a_t.iter().zip(&beta)).for_each(|(s, (a, b))| *s += a * b);
                     }
                     std::mem::swap(&mut beta, &mut beta_next);
                 }
@@ -751,11 +686,7 @@ impl DiscreteHmm {
     fn m_step(&self, start_acc: &[f64], trans_acc: &[f64], emit_acc: &[f64]) -> Self {
         fn normalise(acc: &[f64], old: &[f64]) -> Vec<f64> {
             let s: f64 = acc.iter().sum();
-            if s > 0.0 && s.is_finite() {
-                acc.iter().map(|x| x / s).collect()
-            } else {
-                old.to_vec()
-            }
+            if s > 0.0 && s.is_finite() { acc.iter().map(|x| x / s).collect() } else { old.to_vec() }
         }
         let (n, m) = (self.n, self.m);
         let start = normalise(start_acc, &self.start);
@@ -778,14 +709,7 @@ impl DiscreteHmm {
         let mut states = Vec::with_capacity(len);
         let mut s = 0;
         for t in 0..len {
-            s = draw(
-                if t == 0 {
-                    &self.start
-                } else {
-                    self.transition_row(s)
-                },
-                rng,
-            );
+            s = draw(if t == 0 { &self.start } else { self.transition_row(s) }, rng);
             states.push(s);
             symbols.push(draw(self.emission_row(s), rng));
         }
@@ -816,16 +740,8 @@ mod tests {
     fn toy() -> DiscreteHmm {
         DiscreteHmm::new(
             vec![0.6, 0.3, 0.1],
-            vec![
-                vec![0.7, 0.2, 0.1],
-                vec![0.1, 0.8, 0.1],
-                vec![0.3, 0.3, 0.4],
-            ],
-            vec![
-                vec![0.5, 0.4, 0.1],
-                vec![0.1, 0.3, 0.6],
-                vec![0.3, 0.3, 0.4],
-            ],
+            vec![vec![0.7, 0.2, 0.1], vec![0.1, 0.8, 0.1], vec![0.3, 0.3, 0.4]],
+            vec![vec![0.5, 0.4, 0.1], vec![0.1, 0.3, 0.6], vec![0.3, 0.3, 0.4]],
         )
         .unwrap()
     }
@@ -947,12 +863,10 @@ mod tests {
         let h = DiscreteHmm::uniform(5, 4, Topology::LeftRight { jump: 2 }).unwrap();
         // Break the symmetry of uniform emissions, or EM has nothing to separate.
         let seed = left_right(5, 4, 9);
-        let h = DiscreteHmm::from_flat(5, 4, h.start.clone(), h.trans.clone(), seed.emit.clone())
-            .unwrap();
+        let h = DiscreteHmm::from_flat(5, 4, h.start.clone(), h.trans.clone(), seed.emit.clone()).unwrap();
         let mut rng = ChaCha8Rng::seed_from_u64(4);
-        let seqs: Vec<Vec<usize>> = (0..6)
-            .map(|_| (0..20).map(|_| rng.random_range(0..4)).collect())
-            .collect();
+        let seqs: Vec<Vec<usize>> =
+            (0..6).map(|_| (0..20).map(|_| rng.random_range(0..4)).collect()).collect();
         let (fitted, rep) = h.fit(&seqs, 30, 0.0).unwrap();
         assert!(rep.iterations >= 2);
         let topo = Topology::LeftRight { jump: 2 };
@@ -975,11 +889,7 @@ mod tests {
         // Start forced to state 0 and state 0 absorbing: states 1 and 2 are never visited.
         let h = DiscreteHmm::new(
             vec![1.0, 0.0, 0.0],
-            vec![
-                vec![1.0, 0.0, 0.0],
-                vec![0.2, 0.5, 0.3],
-                vec![0.0, 0.5, 0.5],
-            ],
+            vec![vec![1.0, 0.0, 0.0], vec![0.2, 0.5, 0.3], vec![0.0, 0.5, 0.5]],
             vec![vec![0.5, 0.5], vec![0.9, 0.1], vec![0.1, 0.9]],
         )
         .unwrap();
@@ -1084,11 +994,7 @@ mod tests {
         let json = serde_json::to_string(&h).unwrap();
         let back: DiscreteHmm = serde_json::from_str(&json).unwrap();
         // serde_json's default float parser may be one ulp off (its `float_roundtrip` feature is off).
-        let close = |a: &[f64], b: &[f64]| {
-            a.iter()
-                .zip(b)
-                .all(|(x, y)| (x - y).abs() <= 1e-15 * x.abs())
-        };
+        let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 1e-15 * x.abs());
         assert_eq!((back.n_states(), back.n_symbols()), (5, 16));
         assert!(close(back.start(), h.start()));
         assert!(close(back.transitions(), h.transitions()));

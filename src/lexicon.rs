@@ -83,9 +83,7 @@ pub struct Lexicon {
 impl Lexicon {
     /// The gesture called `name` (case-insensitive).
     pub fn get(&self, name: &str) -> Option<&Gesture> {
-        self.gestures
-            .iter()
-            .find(|g| g.name.eq_ignore_ascii_case(name))
+        self.gestures.iter().find(|g| g.name.eq_ignore_ascii_case(name))
     }
 }
 
@@ -95,8 +93,8 @@ pub const SYSTEM_A: [&str; 5] = ["ABOVE", "BELOW", "ARISE", "AFRAID", "ACROSS"];
 /// System B's gestures: the eleven its paper names, rounded out with five more ISL signs of the
 /// same kind (two-arm movements in front of the body).
 pub const SYSTEM_B: [&str; 16] = [
-    "ALONE", "ARISE", "PRISONER", "BESIDE", "FLAG", "ASCEND", "MIDDLE", "MARRY", "ADVANCE",
-    "ALL_GONE", "ALL", "AFTER", "AGAINST", "BEFORE", "BRIDGE", "CLOSE",
+    "ALONE", "ARISE", "PRISONER", "BESIDE", "FLAG", "ASCEND", "MIDDLE", "MARRY", "ADVANCE", "ALL_GONE",
+    "ALL", "AFTER", "AGAINST", "BEFORE", "BRIDGE", "CLOSE",
 ];
 
 /// Allowed shoulder pitch (degrees): a range that both a human arm and the HOAP-2 reach.
@@ -120,13 +118,7 @@ const BUILTIN_JSON: &str = include_str!("../assets/lexicon.json");
 impl ArmPose {
     /// The four joint angles and the wrist, in the order pitch, roll, yaw, elbow, wrist.
     pub fn angles(&self) -> [f64; 5] {
-        [
-            self.shoulder_pitch,
-            self.shoulder_roll,
-            self.shoulder_yaw,
-            self.elbow,
-            self.wrist,
-        ]
+        [self.shoulder_pitch, self.shoulder_roll, self.shoulder_yaw, self.elbow, self.wrist]
     }
 
     /// A pose with the given angles (same order as [`ArmPose::angles`]) and hand shape.
@@ -147,11 +139,7 @@ impl ArmPose {
         let mut a = self.angles();
         for (k, v) in a.iter_mut().enumerate() {
             let (lo, hi) = ANGLE_RANGES[k];
-            *v = if v.is_finite() {
-                v.clamp(lo, hi)
-            } else {
-                rest[k]
-            };
+            *v = if v.is_finite() { v.clamp(lo, hi) } else { rest[k] };
         }
         ArmPose::from_angles(a, self.hand)
     }
@@ -168,20 +156,9 @@ impl ArmPose {
     }
 }
 
-const ANGLE_RANGES: [(f64, f64); 5] = [
-    SHOULDER_PITCH_RANGE,
-    SHOULDER_ROLL_RANGE,
-    SHOULDER_YAW_RANGE,
-    ELBOW_RANGE,
-    WRIST_RANGE,
-];
-const ANGLE_NAMES: [&str; 5] = [
-    "shoulder_pitch",
-    "shoulder_roll",
-    "shoulder_yaw",
-    "elbow",
-    "wrist",
-];
+const ANGLE_RANGES: [(f64, f64); 5] =
+    [SHOULDER_PITCH_RANGE, SHOULDER_ROLL_RANGE, SHOULDER_YAW_RANGE, ELBOW_RANGE, WRIST_RANGE];
+const ANGLE_NAMES: [&str; 5] = ["shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow", "wrist"];
 
 impl Gesture {
     /// Checks the gesture: an upper-case name, a positive duration, at least two keyframes with
@@ -189,29 +166,19 @@ impl Gesture {
     pub fn validate(&self) -> crate::Result<()> {
         let bad = |msg: String| crate::Error::data(format!("gesture {:?}: {msg}", self.name));
         if self.name.is_empty()
-            || !self
-                .name
-                .chars()
-                .all(|c| c.is_ascii_uppercase() || c.is_ascii_digit() || c == '_')
+            || !self.name.chars().all(|c| c.is_ascii_uppercase() || c.is_ascii_digit() || c == '_')
         {
-            return Err(bad(
-                "the name must be upper-case letters, digits and '_'".into()
-            ));
+            return Err(bad("the name must be upper-case letters, digits and '_'".into()));
         }
         if !(self.duration_s.is_finite() && self.duration_s > 0.0 && self.duration_s <= 60.0) {
-            return Err(bad(format!(
-                "duration_s = {} must be in (0, 60]",
-                self.duration_s
-            )));
+            return Err(bad(format!("duration_s = {} must be in (0, 60]", self.duration_s)));
         }
         let kf = &self.keyframes;
         if kf.len() < 2 {
             return Err(bad("needs at least two keyframes".into()));
         }
         if kf[0].t != 0.0 || kf[kf.len() - 1].t != 1.0 {
-            return Err(bad(
-                "the first keyframe must have t = 0 and the last t = 1".into()
-            ));
+            return Err(bad("the first keyframe must have t = 0 and the last t = 1".into()));
         }
         for (i, k) in kf.iter().enumerate() {
             if !k.t.is_finite() || (i > 0 && k.t <= kf[i - 1].t) {
@@ -226,11 +193,7 @@ impl Gesture {
         let rest = ArmPose::REST.angles();
         for (i, k) in [(0, &kf[0]), (kf.len() - 1, &kf[kf.len() - 1])] {
             for (side, pose) in [("left", &k.left), ("right", &k.right)] {
-                let far = pose
-                    .angles()
-                    .iter()
-                    .zip(rest)
-                    .any(|(a, r)| (a - r).abs() > REST_TOLERANCE_DEG);
+                let far = pose.angles().iter().zip(rest).any(|(a, r)| (a - r).abs() > REST_TOLERANCE_DEG);
                 if far {
                     return Err(bad(format!(
                         "keyframe {i}, {side} arm must be within {REST_TOLERANCE_DEG} degrees of the rest pose"
@@ -252,20 +215,13 @@ impl Gesture {
         let kf = &self.keyframes;
         match kf.len() {
             0 => {
-                return Keyframe {
-                    t,
-                    left: ArmPose::REST,
-                    right: ArmPose::REST,
-                };
+                return Keyframe { t, left: ArmPose::REST, right: ArmPose::REST };
             }
             1 => return Keyframe { t, ..kf[0] },
             _ => {}
         }
         // The segment [i, i+1] holding t (times are increasing; t before the first key clamps).
-        let i = kf
-            .partition_point(|k| k.t <= t)
-            .saturating_sub(1)
-            .min(kf.len() - 2);
+        let i = kf.partition_point(|k| k.t <= t).saturating_sub(1).min(kf.len() - 2);
         let (t0, t1) = (kf[i].t, kf[i + 1].t);
         let h = t1 - t0;
         if h.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
@@ -283,18 +239,10 @@ impl Gesture {
                 // that a keyframe at a joint limit is never exceeded by 1e-14.
                 *o = hermite(y0, y1, m0 * h, m1 * h, s).clamp(y0.min(y1), y0.max(y1));
             }
-            let hand = if s < 0.5 {
-                get(&kf[i]).hand
-            } else {
-                get(&kf[i + 1]).hand
-            };
+            let hand = if s < 0.5 { get(&kf[i]).hand } else { get(&kf[i + 1]).hand };
             ArmPose::from_angles(out, hand)
         };
-        Keyframe {
-            t,
-            left: arm(|k| &k.left),
-            right: arm(|k| &k.right),
-        }
+        Keyframe { t, left: arm(|k| &k.left), right: arm(|k| &k.right) }
     }
 }
 
@@ -303,10 +251,7 @@ impl Gesture {
 fn hermite(y0: f64, y1: f64, m0: f64, m1: f64, s: f64) -> f64 {
     let s2 = s * s;
     let s3 = s2 * s;
-    (2.0 * s3 - 3.0 * s2 + 1.0) * y0
-        + (s3 - 2.0 * s2 + s) * m0
-        + (-2.0 * s3 + 3.0 * s2) * y1
-        + (s3 - s2) * m1
+    (2.0 * s3 - 3.0 * s2 + 1.0) * y0 + (s3 - 2.0 * s2 + s) * m0 + (-2.0 * s3 + 3.0 * s2) * y1 + (s3 - s2) * m1
 }
 
 /// Fritsch-Butland tangent of angle `j` at keyframe `k` (per unit of t): zero at the ends and at
@@ -336,8 +281,7 @@ impl Lexicon {
     pub fn builtin() -> Lexicon {
         // The embedded file is checked by `builtin_lexicon_is_valid`; a failure here is a build
         // defect, not bad user input.
-        Lexicon::from_json(BUILTIN_JSON)
-            .expect("assets/lexicon.json is valid (checked by the tests)")
+        Lexicon::from_json(BUILTIN_JSON).expect("assets/lexicon.json is valid (checked by the tests)")
     }
 
     /// Parses a lexicon from JSON (the format of `assets/lexicon.json`) and validates it.
@@ -355,14 +299,8 @@ impl Lexicon {
         }
         for (i, g) in self.gestures.iter().enumerate() {
             g.validate()?;
-            if self.gestures[..i]
-                .iter()
-                .any(|o| o.name.eq_ignore_ascii_case(&g.name))
-            {
-                return Err(crate::Error::data(format!(
-                    "gesture {:?} appears twice in the lexicon",
-                    g.name
-                )));
+            if self.gestures[..i].iter().any(|o| o.name.eq_ignore_ascii_case(&g.name)) {
+                return Err(crate::Error::data(format!("gesture {:?} appears twice in the lexicon", g.name)));
             }
         }
         Ok(())
@@ -422,11 +360,7 @@ mod tests {
             }
             for i in 0..=200 {
                 let p = g.pose_at(i as f64 / 200.0);
-                assert!(
-                    p.left.range_error().is_none() && p.right.range_error().is_none(),
-                    "{}",
-                    g.name
-                );
+                assert!(p.left.range_error().is_none() && p.right.range_error().is_none(), "{}", g.name);
             }
         }
     }
@@ -438,24 +372,13 @@ mod tests {
             description: String::new(),
             duration_s: 1.0,
             keyframes: vec![
-                Keyframe {
-                    t: 0.0,
-                    left: ArmPose::REST,
-                    right: ArmPose::REST,
-                },
+                Keyframe { t: 0.0, left: ArmPose::REST, right: ArmPose::REST },
                 Keyframe {
                     t: 0.5,
-                    left: ArmPose {
-                        shoulder_pitch: 0.0,
-                        ..ArmPose::REST
-                    },
+                    left: ArmPose { shoulder_pitch: 0.0, ..ArmPose::REST },
                     right: ArmPose::REST,
                 },
-                Keyframe {
-                    t: 1.0,
-                    left: ArmPose::REST,
-                    right: ArmPose::REST,
-                },
+                Keyframe { t: 1.0, left: ArmPose::REST, right: ArmPose::REST },
             ],
         };
         let mut prev = g.pose_at(0.0).left.shoulder_pitch;
@@ -475,10 +398,7 @@ mod tests {
         let mut lex = Lexicon::builtin();
         lex.gestures[0].keyframes[1].left.elbow = 170.0;
         let e = lex.validate().unwrap_err().to_string();
-        assert!(
-            e.contains("elbow") && e.contains(&lex.gestures[0].name),
-            "{e}"
-        );
+        assert!(e.contains("elbow") && e.contains(&lex.gestures[0].name), "{e}");
         let mut lex = Lexicon::builtin();
         let dup = lex.gestures[0].clone();
         lex.gestures.push(dup);
@@ -487,11 +407,6 @@ mod tests {
         lex.gestures[1].keyframes[2].t = 0.0;
         assert!(lex.validate().is_err());
         assert!(Lexicon::from_json("{").is_err());
-        assert!(
-            lex.select(&["NOPE"])
-                .unwrap_err()
-                .to_string()
-                .contains("ABOVE")
-        );
+        assert!(lex.select(&["NOPE"]).unwrap_err().to_string().contains("ABOVE"));
     }
 }

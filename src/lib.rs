@@ -31,9 +31,9 @@ pub mod robot;
 pub mod sequence;
 pub mod series;
 pub mod source;
+pub mod synth;
 pub mod util;
 pub mod vq;
-pub mod synth;
 
 pub use error::{Error, Result};
 pub use frame::{GrayFrame, RgbFrame};

@@ -52,7 +52,9 @@ fn main() -> ExitCode {
         Command::Evaluate(a) => cli::evaluate::run(&a),
         Command::Bench(a) => cli::bench::run(&a),
         Command::Synth(a) => cli::synth::run(&a).map(|()| ExitCode::SUCCESS),
-        Command::Mimic(a) => cli::mimic::run(&a, &mudra::lexicon::Lexicon::builtin()).map(|()| ExitCode::SUCCESS),
+        Command::Mimic(a) => {
+            cli::mimic::run(&a, &mudra::lexicon::Lexicon::builtin()).map(|()| ExitCode::SUCCESS)
+        }
         Command::Motion(a) => cli::motion::run(&a).map(|()| ExitCode::SUCCESS),
     };
     match result {

@@ -93,7 +93,9 @@ impl Model {
         match value.get("format").and_then(|f| f.as_str()) {
             Some(FORMAT) => {}
             Some(other) => return Err(bad(format!("is a '{other}' file, not a mudra model"))),
-            None => return Err(bad("is not a mudra model file: no \"format\": \"mudra-model\" field".into())),
+            None => {
+                return Err(bad("is not a mudra model file: no \"format\": \"mudra-model\" field".into()));
+            }
         }
         match value.get("version").and_then(|v| v.as_u64()) {
             Some(v) if v == VERSION as u64 => {}
@@ -115,8 +117,10 @@ impl Model {
 
     /// Writes the model atomically as pretty JSON.
     pub fn save(&self, path: &Path) -> Result<()> {
-        let text = serde_json::to_string_pretty(self)
-            .map_err(|e| Error::Model { path: path.to_path_buf(), message: format!("cannot be written: {e}") })?;
+        let text = serde_json::to_string_pretty(self).map_err(|e| Error::Model {
+            path: path.to_path_buf(),
+            message: format!("cannot be written: {e}"),
+        })?;
         atomic_write(path, text.as_bytes())
     }
 

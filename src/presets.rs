@@ -43,8 +43,14 @@ pub const CLASSIFIERS: &[(&str, &str)] = &[
     ("mean-euclidean", "nearest class mean of frame-mean features, Euclidean"),
     ("mean-cityblock", "nearest class mean, city-block"),
     ("mean-chebyshev", "nearest class mean, Chebyshev"),
-    ("hmm", "LBG codebook of 16 symbols, one 5-state left-right discrete HMM per gesture, highest likelihood"),
-    ("hmm-viterbi", "the HMMs with System A's rule: Viterbi-path agreement with a training sample, at least 60%"),
+    (
+        "hmm",
+        "LBG codebook of 16 symbols, one 5-state left-right discrete HMM per gesture, highest likelihood",
+    ),
+    (
+        "hmm-viterbi",
+        "the HMMs with System A's rule: Viterbi-path agreement with a training sample, at least 60%",
+    ),
     ("dtw", "dynamic time warping 1-NN, multivariate, unconstrained"),
     ("dtw-band", "DTW 1-NN with a Sakoe-Chiba band of 10% of the length"),
     ("dtw-z", "DTW 1-NN on z-normalised sequences"),

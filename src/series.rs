@@ -131,10 +131,7 @@ impl SeriesFeature {
     pub fn apply(&self, seq: &Sequence) -> Result<Sequence> {
         self.validate()?;
         if seq.is_empty() {
-            return Err(Error::data(format!(
-                "series feature {}: the sequence is empty",
-                self.name()
-            )));
+            return Err(Error::data(format!("series feature {}: the sequence is empty", self.name())));
         }
         if seq.as_slice().iter().any(|v| !v.is_finite()) {
             return Err(Error::data(format!(
@@ -151,9 +148,7 @@ impl SeriesFeature {
                 let path = normalise(&resample(&pts, points));
                 rows_to_sequence(2, path.iter().flat_map(|p| *p))
             }
-            SeriesFeature::PathMotion { points } => {
-                path_motion(&as_points(seq, self.name())?, points)
-            }
+            SeriesFeature::PathMotion { points } => path_motion(&as_points(seq, self.name())?, points),
             SeriesFeature::ChainCode { directions, points } => {
                 let pts = as_points(seq, self.name())?;
                 let path = resample(&pts, points + 1);
@@ -215,13 +210,7 @@ pub(crate) fn znormalise_in_place(data: &mut [f64], dim: usize) {
     let n = (data.len() / dim) as f64;
     for c in 0..dim {
         let mean = data.iter().skip(c).step_by(dim).sum::<f64>() / n;
-        let var = data
-            .iter()
-            .skip(c)
-            .step_by(dim)
-            .map(|v| (v - mean) * (v - mean))
-            .sum::<f64>()
-            / n;
+        let var = data.iter().skip(c).step_by(dim).map(|v| (v - mean) * (v - mean)).sum::<f64>() / n;
         let sd = var.sqrt();
         // A channel whose spread is rounding noise of its level is constant: zeros, not noise
         // blown up to unit variance.
@@ -271,21 +260,13 @@ fn resample(pts: &[[f64; 2]], count: usize) -> Vec<[f64; 2]> {
     }
     let mut seg = 0;
     for k in 0..count {
-        let target = if count == 1 {
-            0.0
-        } else {
-            total * k as f64 / (count - 1) as f64
-        };
+        let target = if count == 1 { 0.0 } else { total * k as f64 / (count - 1) as f64 };
         // Advance to the segment [s[seg], s[seg+1]] that contains the target.
         while seg + 2 < s.len() && s[seg + 1] < target {
             seg += 1;
         }
         let len = s[seg + 1] - s[seg];
-        let t = if len > 0.0 {
-            ((target - s[seg]) / len).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
+        let t = if len > 0.0 { ((target - s[seg]) / len).clamp(0.0, 1.0) } else { 0.0 };
         let (a, b) = (pts[seg], pts[seg + 1]);
         out.push([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]);
     }
@@ -298,12 +279,8 @@ fn resample(pts: &[[f64; 2]], count: usize) -> Vec<[f64; 2]> {
 
 /// Centre and scale of the bounding box: (cx, cy, longest side).
 fn bbox(pts: &[[f64; 2]]) -> (f64, f64, f64) {
-    let (mut x0, mut y0, mut x1, mut y1) = (
-        f64::INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::NEG_INFINITY,
-    );
+    let (mut x0, mut y0, mut x1, mut y1) =
+        (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
     for p in pts {
         x0 = x0.min(p[0]);
         x1 = x1.max(p[0]);
@@ -317,9 +294,7 @@ fn bbox(pts: &[[f64; 2]]) -> (f64, f64, f64) {
 fn normalise(pts: &[[f64; 2]]) -> Vec<[f64; 2]> {
     let (cx, cy, side) = bbox(pts);
     let scale = if side > 0.0 { 1.0 / side } else { 0.0 };
-    pts.iter()
-        .map(|p| [(p[0] - cx) * scale, (p[1] - cy) * scale])
-        .collect()
+    pts.iter().map(|p| [(p[0] - cx) * scale, (p[1] - cy) * scale]).collect()
 }
 
 fn path_motion(pts: &[[f64; 2]], points: usize) -> Result<Sequence> {
@@ -346,19 +321,13 @@ fn path_motion(pts: &[[f64; 2]], points: usize) -> Result<Sequence> {
         while seg + 2 < s.len() && (s[seg + 1] < target || s[seg + 1] <= s[seg]) {
             seg += 1;
         }
-        let speed = if pts.len() > 1 {
-            (s[seg + 1] - s[seg]) * scale
-        } else {
-            0.0
-        };
+        let speed = if pts.len() > 1 { (s[seg + 1] - s[seg]) * scale } else { 0.0 };
         out.extend_from_slice(&[path[k][0], path[k][1], dir[0], dir[1], speed]);
     }
     // The last point repeats the previous direction: nothing to do, `dir` carries over. The first
     // point of a path whose first steps are all zero gets the first non-zero direction instead of
     // 0 0, so fix the leading zeros.
-    let first = (0..points)
-        .map(|k| [out[k * 5 + 2], out[k * 5 + 3]])
-        .find(|d| d[0] != 0.0 || d[1] != 0.0);
+    let first = (0..points).map(|k| [out[k * 5 + 2], out[k * 5 + 3]]).find(|d| d[0] != 0.0 || d[1] != 0.0);
     if let Some(d) = first {
         for k in 0..points {
             if out[k * 5 + 2] != 0.0 || out[k * 5 + 3] != 0.0 {
@@ -381,18 +350,8 @@ mod tests {
 
     #[test]
     fn path_is_translation_and_scale_invariant() {
-        let base = [
-            [0.0, 0.0],
-            [1.0, 0.5],
-            [1.0, 0.5],
-            [3.0, 2.0],
-            [2.0, 4.0],
-            [0.5, 3.0],
-        ];
-        let moved: Vec<[f64; 2]> = base
-            .iter()
-            .map(|p| [p[0] * 7.5 + 100.0, p[1] * 7.5 - 40.0])
-            .collect();
+        let base = [[0.0, 0.0], [1.0, 0.5], [1.0, 0.5], [3.0, 2.0], [2.0, 4.0], [0.5, 3.0]];
+        let moved: Vec<[f64; 2]> = base.iter().map(|p| [p[0] * 7.5 + 100.0, p[1] * 7.5 - 40.0]).collect();
         let f = SeriesFeature::Path { points: 16 };
         let a = f.apply(&seq(&base)).unwrap();
         let b = f.apply(&seq(&moved)).unwrap();
@@ -402,25 +361,18 @@ mod tests {
         }
         // The longer side spans exactly 1, centred on 0.
         let ys: Vec<f64> = a.rows().map(|r| r[1]).collect();
-        let (lo, hi) = ys
-            .iter()
-            .fold((f64::MAX, f64::MIN), |(l, h), v| (l.min(*v), h.max(*v)));
+        let (lo, hi) = ys.iter().fold((f64::MAX, f64::MIN), |(l, h), v| (l.min(*v), h.max(*v)));
         assert!((hi - lo - 1.0).abs() < 1e-12 && (hi + lo).abs() < 1e-12);
     }
 
     #[test]
     fn resampled_points_are_equally_spaced() {
         let f = SeriesFeature::Path { points: 5 };
-        let p = f
-            .apply(&seq(&[[0.0, 0.0], [3.0, 0.0], [3.0, 1.0]]))
-            .unwrap();
+        let p = f.apply(&seq(&[[0.0, 0.0], [3.0, 0.0], [3.0, 1.0]])).unwrap();
         // Length 4 in steps of 1: (0,0) (1,0) (2,0) (3,0) (3,1), then normalised by side 3.
         let want = [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [3.0, 0.0], [3.0, 1.0]];
         for (r, w) in p.rows().zip(want) {
-            assert!(
-                (r[0] - (w[0] - 1.5) / 3.0).abs() < 1e-12
-                    && (r[1] - (w[1] - 0.5) / 3.0).abs() < 1e-12
-            );
+            assert!((r[0] - (w[0] - 1.5) / 3.0).abs() < 1e-12 && (r[1] - (w[1] - 0.5) / 3.0).abs() < 1e-12);
         }
     }
 
@@ -429,54 +381,22 @@ mod tests {
         let f = SeriesFeature::PathMotion { points: 4 };
         let p = f.apply(&seq(&[[5.0, 5.0], [5.0, 5.0]])).unwrap();
         assert!(p.as_slice().iter().all(|v| *v == 0.0));
-        let c = SeriesFeature::ChainCode {
-            directions: 8,
-            points: 3,
-        }
-        .apply(&seq(&[[1.0, 1.0]]))
-        .unwrap();
+        let c = SeriesFeature::ChainCode { directions: 8, points: 3 }.apply(&seq(&[[1.0, 1.0]])).unwrap();
         assert_eq!(c.as_slice(), &[0.0, 0.0, 0.0]);
     }
 
     #[test]
     fn chain_codes_of_lines() {
-        let f = SeriesFeature::ChainCode {
-            directions: 8,
-            points: 10,
-        };
+        let f = SeriesFeature::ChainCode { directions: 8, points: 10 };
         let right: Vec<[f64; 2]> = (0..20).map(|i| [i as f64, 2.0]).collect();
-        assert!(
-            f.apply(&seq(&right))
-                .unwrap()
-                .as_slice()
-                .iter()
-                .all(|v| *v == 0.0)
-        );
+        assert!(f.apply(&seq(&right)).unwrap().as_slice().iter().all(|v| *v == 0.0));
         // y grows downward: moving down the image is +y, code 2; up is code 6; left is 4.
         let down: Vec<[f64; 2]> = (0..20).map(|i| [0.0, i as f64]).collect();
-        assert!(
-            f.apply(&seq(&down))
-                .unwrap()
-                .as_slice()
-                .iter()
-                .all(|v| *v == 2.0)
-        );
+        assert!(f.apply(&seq(&down)).unwrap().as_slice().iter().all(|v| *v == 2.0));
         let up: Vec<[f64; 2]> = (0..20).map(|i| [0.0, -(i as f64)]).collect();
-        assert!(
-            f.apply(&seq(&up))
-                .unwrap()
-                .as_slice()
-                .iter()
-                .all(|v| *v == 6.0)
-        );
+        assert!(f.apply(&seq(&up)).unwrap().as_slice().iter().all(|v| *v == 6.0));
         let left: Vec<[f64; 2]> = (0..20).map(|i| [-(i as f64), 0.0]).collect();
-        assert!(
-            f.apply(&seq(&left))
-                .unwrap()
-                .as_slice()
-                .iter()
-                .all(|v| *v == 4.0)
-        );
+        assert!(f.apply(&seq(&left)).unwrap().as_slice().iter().all(|v| *v == 4.0));
         // Just below +x (angle -> 2 pi) folds to code 0, never `directions`.
         let c = f.apply(&seq(&[[0.0, 0.0], [1.0, -1e-9]])).unwrap();
         assert!(c.as_slice().iter().all(|v| *v == 0.0));
@@ -485,13 +405,8 @@ mod tests {
     #[test]
     fn path_motion_directions_and_speed() {
         // Rows 0..4 move right one unit per row, then rest.
-        let rows: Vec<[f64; 2]> = (0..5)
-            .map(|i| [i as f64, 0.0])
-            .chain([[4.0, 0.0]; 3])
-            .collect();
-        let p = SeriesFeature::PathMotion { points: 5 }
-            .apply(&seq(&rows))
-            .unwrap();
+        let rows: Vec<[f64; 2]> = (0..5).map(|i| [i as f64, 0.0]).chain([[4.0, 0.0]; 3]).collect();
+        let p = SeriesFeature::PathMotion { points: 5 }.apply(&seq(&rows)).unwrap();
         assert_eq!(p.dim(), 5);
         for r in p.rows() {
             assert_eq!((r[2], r[3]), (1.0, 0.0));
@@ -514,24 +429,13 @@ mod tests {
 
     #[test]
     fn bad_parameters_and_inputs() {
+        assert!(matches!(SeriesFeature::Path { points: 0 }.validate(), Err(Error::Config(_))));
         assert!(matches!(
-            SeriesFeature::Path { points: 0 }.validate(),
+            SeriesFeature::ChainCode { directions: 1, points: 8 }.validate(),
             Err(Error::Config(_))
         ));
         assert!(matches!(
-            SeriesFeature::ChainCode {
-                directions: 1,
-                points: 8
-            }
-            .validate(),
-            Err(Error::Config(_))
-        ));
-        assert!(matches!(
-            SeriesFeature::ChainCode {
-                directions: 8,
-                points: 0
-            }
-            .validate(),
+            SeriesFeature::ChainCode { directions: 8, points: 0 }.validate(),
             Err(Error::Config(_))
         ));
         let three = Sequence::from_rows(&[vec![1.0, 2.0, 3.0]]).unwrap();
@@ -544,15 +448,8 @@ mod tests {
         let f: SeriesFeature = serde_json::from_str(r#"{"kind":"path"}"#).unwrap();
         assert_eq!(f, SeriesFeature::Path { points: 32 });
         let c: SeriesFeature = serde_json::from_str(r#"{"kind":"chain_code"}"#).unwrap();
-        assert_eq!(
-            c,
-            SeriesFeature::ChainCode {
-                directions: 8,
-                points: 32
-            }
-        );
-        let back: SeriesFeature =
-            serde_json::from_str(&serde_json::to_string(&c).unwrap()).unwrap();
+        assert_eq!(c, SeriesFeature::ChainCode { directions: 8, points: 32 });
+        let back: SeriesFeature = serde_json::from_str(&serde_json::to_string(&c).unwrap()).unwrap();
         assert_eq!(back, c);
     }
 }

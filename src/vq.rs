@@ -43,12 +43,7 @@ pub struct LbgConfig {
 
 impl Default for LbgConfig {
     fn default() -> Self {
-        LbgConfig {
-            size: 16,
-            eps: 0.01,
-            threshold: 1e-3,
-            max_iter: 100,
-        }
+        LbgConfig { size: 16, eps: 0.01, threshold: 1e-3, max_iter: 100 }
     }
 }
 
@@ -56,9 +51,7 @@ impl LbgConfig {
     /// Checks every parameter.
     pub fn validate(&self) -> Result<()> {
         if self.size == 0 {
-            return Err(Error::config(
-                "LBG codebook size must be at least 1 (System A uses 16)",
-            ));
+            return Err(Error::config("LBG codebook size must be at least 1 (System A uses 16)"));
         }
         if !(self.eps > 0.0 && self.eps < 1.0) {
             return Err(Error::config(format!(
@@ -103,9 +96,7 @@ impl TryFrom<CodebookParts> for Codebook {
 
 impl From<Codebook> for CodebookParts {
     fn from(c: Codebook) -> Self {
-        CodebookParts {
-            codewords: c.words.chunks_exact(c.dim).map(<[f64]>::to_vec).collect(),
-        }
+        CodebookParts { codewords: c.words.chunks_exact(c.dim).map(<[f64]>::to_vec).collect() }
     }
 }
 
@@ -114,9 +105,7 @@ impl Codebook {
     pub fn from_codewords(codewords: &[Vec<f64>]) -> Result<Self> {
         let dim = codewords.first().map_or(0, Vec::len);
         if dim == 0 {
-            return Err(Error::data(
-                "a codebook needs at least one codeword of at least one value",
-            ));
+            return Err(Error::data("a codebook needs at least one codeword of at least one value"));
         }
         if codewords.iter().any(|w| w.len() != dim) {
             return Err(Error::data("the codewords of a codebook differ in length"));
@@ -124,10 +113,7 @@ impl Codebook {
         if codewords.iter().flatten().any(|v| !v.is_finite()) {
             return Err(Error::data("a codebook holds a non-finite value"));
         }
-        Ok(Codebook {
-            dim,
-            words: codewords.concat(),
-        })
+        Ok(Codebook { dim, words: codewords.concat() })
     }
 
     /// Runs LBG on `vectors`, row-major with rows of `dim` values.
@@ -143,9 +129,7 @@ impl Codebook {
             return Err(Error::data("LBG needs at least one training vector"));
         }
         if vectors.iter().any(|v| !v.is_finite()) {
-            return Err(Error::data(
-                "LBG training data holds a non-finite value (NaN or infinity)",
-            ));
+            return Err(Error::data("LBG training data holds a non-finite value (NaN or infinity)"));
         }
         Ok(Lbg::new(cfg, vectors, dim).run())
     }
@@ -156,10 +140,7 @@ impl Codebook {
         if sequences.iter().any(|s| s.dim() != dim) {
             return Err(Error::data("LBG training sequences differ in vector size"));
         }
-        let all: Vec<f64> = sequences
-            .iter()
-            .flat_map(|s| s.as_slice().iter().copied())
-            .collect();
+        let all: Vec<f64> = sequences.iter().flat_map(|s| s.as_slice().iter().copied()).collect();
         Self::fit(cfg, &all, dim)
     }
 
@@ -212,10 +193,7 @@ impl Codebook {
         if n == 0 {
             return 0.0;
         }
-        let total: f64 = vectors
-            .chunks_exact(self.dim)
-            .map(|v| nearest(&self.words, self.dim, v).1)
-            .sum();
+        let total: f64 = vectors.chunks_exact(self.dim).map(|v| nearest(&self.words, self.dim, v).1).sum();
         total / n as f64
     }
 }
@@ -254,21 +232,10 @@ impl<'a> Lbg<'a> {
         mean.iter_mut().for_each(|m| *m /= n as f64);
         let mut spread = vec![0.0; dim];
         for v in data.chunks_exact(dim) {
-            spread
-                .iter_mut()
-                .zip(v.iter().zip(&mean))
-                .for_each(|(s, (x, m))| *s += (x - m).powi(2));
+            spread.iter_mut().zip(v.iter().zip(&mean)).for_each(|(s, (x, m))| *s += (x - m).powi(2));
         }
         spread.iter_mut().for_each(|s| *s = (*s / n as f64).sqrt());
-        Lbg {
-            cfg,
-            data,
-            dim,
-            spread,
-            words: mean,
-            assign: vec![0; n],
-            dist: vec![0.0; n],
-        }
+        Lbg { cfg, data, dim, spread, words: mean, assign: vec![0; n], dist: vec![0.0; n] }
     }
 
     fn k(&self) -> usize {
@@ -291,10 +258,7 @@ impl<'a> Lbg<'a> {
             }
             self.lloyd();
         }
-        Codebook {
-            dim: self.dim,
-            words: self.words,
-        }
+        Codebook { dim: self.dim, words: self.words }
     }
 
     /// The two halves of codeword `c`.
@@ -303,13 +267,7 @@ impl<'a> Lbg<'a> {
         let step: Vec<f64> = w
             .iter()
             .zip(&self.spread)
-            .map(|(&x, &s)| {
-                if x != 0.0 {
-                    self.cfg.eps * x.abs()
-                } else {
-                    self.cfg.eps * s
-                }
-            })
+            .map(|(&x, &s)| if x != 0.0 { self.cfg.eps * x.abs() } else { self.cfg.eps * s })
             .collect();
         let hi = w.iter().zip(&step).map(|(x, d)| x + d).collect();
         let lo = w.iter().zip(&step).map(|(x, d)| x - d).collect();
@@ -356,18 +314,12 @@ impl<'a> Lbg<'a> {
         let mut count = vec![0usize; k];
         for (v, &a) in self.data.chunks_exact(dim).zip(&self.assign) {
             count[a] += 1;
-            sum[a * dim..(a + 1) * dim]
-                .iter_mut()
-                .zip(v)
-                .for_each(|(s, x)| *s += x);
+            sum[a * dim..(a + 1) * dim].iter_mut().zip(v).for_each(|(s, x)| *s += x);
         }
         for c in 0..k {
             if count[c] > 0 {
                 let inv = 1.0 / count[c] as f64;
-                for (w, s) in self.words[c * dim..(c + 1) * dim]
-                    .iter_mut()
-                    .zip(&sum[c * dim..])
-                {
+                for (w, s) in self.words[c * dim..(c + 1) * dim].iter_mut().zip(&sum[c * dim..]) {
                     *w = s * inv;
                 }
             }
@@ -426,19 +378,13 @@ mod tests {
     fn finds_well_separated_clusters() {
         let centres = [[0.0, 0.0], [10.0, 0.0], [0.0, 10.0], [10.0, 10.0]];
         let data = clusters(&centres, 50, 0.5, 1);
-        let cfg = LbgConfig {
-            size: 4,
-            ..LbgConfig::default()
-        };
+        let cfg = LbgConfig { size: 4, ..LbgConfig::default() };
         let cb = Codebook::fit(&cfg, &data, 2).unwrap();
         assert_eq!(cb.len(), 4);
         for c in &centres {
             let k = cb.quantise(c);
             let w = cb.codeword(k);
-            assert!(
-                (w[0] - c[0]).abs() < 0.3 && (w[1] - c[1]).abs() < 0.3,
-                "{w:?} vs {c:?}"
-            );
+            assert!((w[0] - c[0]).abs() < 0.3 && (w[1] - c[1]).abs() < 0.3, "{w:?} vs {c:?}");
         }
         // Every cluster gets its own symbol, and every point of a cluster the same one.
         let syms: Vec<usize> = data.chunks_exact(2).map(|v| cb.quantise(v)).collect();
@@ -455,27 +401,11 @@ mod tests {
     fn size_not_a_power_of_two() {
         let centres = [[0.0, 0.0], [10.0, 0.0], [0.0, 10.0]];
         let data = clusters(&centres, 40, 0.5, 2);
-        let cb = Codebook::fit(
-            &LbgConfig {
-                size: 3,
-                ..LbgConfig::default()
-            },
-            &data,
-            2,
-        )
-        .unwrap();
+        let cb = Codebook::fit(&LbgConfig { size: 3, ..LbgConfig::default() }, &data, 2).unwrap();
         assert_eq!(cb.len(), 3);
         // Three clusters, three codewords: the distortion is that of the noise only.
         assert!(cb.distortion(&data) < 0.2, "{}", cb.distortion(&data));
-        let cb = Codebook::fit(
-            &LbgConfig {
-                size: 7,
-                ..LbgConfig::default()
-            },
-            &data,
-            2,
-        )
-        .unwrap();
+        let cb = Codebook::fit(&LbgConfig { size: 7, ..LbgConfig::default() }, &data, 2).unwrap();
         assert_eq!(cb.len(), 7);
     }
 
@@ -484,15 +414,7 @@ mod tests {
         let data = clusters(&[[1.0, 2.0], [3.0, -1.0]], 100, 2.0, 3);
         let mut prev = f64::INFINITY;
         for size in [1, 2, 4, 8, 16] {
-            let cb = Codebook::fit(
-                &LbgConfig {
-                    size,
-                    ..LbgConfig::default()
-                },
-                &data,
-                2,
-            )
-            .unwrap();
+            let cb = Codebook::fit(&LbgConfig { size, ..LbgConfig::default() }, &data, 2).unwrap();
             assert!(cb.words.iter().all(|v| v.is_finite()));
             let d = cb.distortion(&data);
             assert!(d <= prev * (1.0 + 1e-9), "size {size}: {d} > {prev}");
@@ -506,25 +428,14 @@ mod tests {
         // halves near the origin, one of which loses every point; the refill must catch the outlier.
         let mut data = vec![0.0; 2 * 99];
         data.extend_from_slice(&[100.0, 100.0]);
-        let cb = Codebook::fit(
-            &LbgConfig {
-                size: 2,
-                ..LbgConfig::default()
-            },
-            &data,
-            2,
-        )
-        .unwrap();
+        let cb = Codebook::fit(&LbgConfig { size: 2, ..LbgConfig::default() }, &data, 2).unwrap();
         assert!(cb.words.iter().all(|v| v.is_finite()));
         assert_ne!(cb.quantise(&[0.0, 0.0]), cb.quantise(&[100.0, 100.0]));
         assert_eq!(cb.distortion(&data), 0.0);
 
         // Direct check of the refill on a crafted state: codeword 1 owns nothing.
         let data = [0.0, 1.0, 2.0, 9.0, 10.0];
-        let cfg = LbgConfig {
-            size: 3,
-            ..LbgConfig::default()
-        };
+        let cfg = LbgConfig { size: 3, ..LbgConfig::default() };
         let mut l = Lbg::new(&cfg, &data, 1);
         l.words = vec![1.0, 50.0, 9.5];
         l.assign();
@@ -538,15 +449,7 @@ mod tests {
     #[test]
     fn fewer_distinct_vectors_than_codewords_gives_valid_codebook() {
         let data = [1.0, 1.0, 1.0, 5.0, 5.0, 9.0];
-        let cb = Codebook::fit(
-            &LbgConfig {
-                size: 16,
-                ..LbgConfig::default()
-            },
-            &data,
-            1,
-        )
-        .unwrap();
+        let cb = Codebook::fit(&LbgConfig { size: 16, ..LbgConfig::default() }, &data, 1).unwrap();
         assert_eq!(cb.len(), 16);
         assert!(cb.words.iter().all(|v| v.is_finite()));
         assert_eq!(cb.distortion(&data), 0.0);
@@ -557,15 +460,7 @@ mod tests {
         let cb = Codebook::fit(&LbgConfig::default(), &[0.0, 0.0, 0.0, 0.0], 2).unwrap();
         assert_eq!(cb.len(), 16);
         assert!(cb.words.iter().all(|v| *v == 0.0));
-        let cb = Codebook::fit(
-            &LbgConfig {
-                size: 2,
-                ..LbgConfig::default()
-            },
-            &[-1.0, 1.0],
-            1,
-        )
-        .unwrap();
+        let cb = Codebook::fit(&LbgConfig { size: 2, ..LbgConfig::default() }, &[-1.0, 1.0], 1).unwrap();
         assert_eq!(cb.distortion(&[-1.0, 1.0]), 0.0);
     }
 
@@ -575,17 +470,7 @@ mod tests {
         assert!(Codebook::fit(&cfg, &[], 2).is_err());
         assert!(Codebook::fit(&cfg, &[1.0, 2.0, 3.0], 2).is_err());
         assert!(Codebook::fit(&cfg, &[1.0, f64::NAN], 2).is_err());
-        assert!(
-            Codebook::fit(
-                &LbgConfig {
-                    size: 0,
-                    ..cfg.clone()
-                },
-                &[1.0],
-                1
-            )
-            .is_err()
-        );
+        assert!(Codebook::fit(&LbgConfig { size: 0, ..cfg.clone() }, &[1.0], 1).is_err());
         assert!(Codebook::fit(&LbgConfig { eps: 0.0, ..cfg }, &[1.0], 1).is_err());
         let cb = Codebook::from_codewords(&[vec![0.0, 0.0], vec![1.0, 1.0]]).unwrap();
         let seq = Sequence::from_vec(3, vec![0.0; 6]).unwrap();
@@ -596,25 +481,12 @@ mod tests {
     #[test]
     fn serde_round_trip() {
         let data = clusters(&[[0.0, 0.0], [5.0, 5.0]], 20, 1.0, 4);
-        let cb = Codebook::fit(
-            &LbgConfig {
-                size: 4,
-                ..LbgConfig::default()
-            },
-            &data,
-            2,
-        )
-        .unwrap();
+        let cb = Codebook::fit(&LbgConfig { size: 4, ..LbgConfig::default() }, &data, 2).unwrap();
         let json = serde_json::to_string(&cb).unwrap();
         let back: Codebook = serde_json::from_str(&json).unwrap();
         assert_eq!((back.len(), back.dim()), (cb.len(), cb.dim()));
         // serde_json's default float parser may be one ulp off (its `float_roundtrip` feature is off).
-        assert!(
-            back.words
-                .iter()
-                .zip(&cb.words)
-                .all(|(a, b)| (a - b).abs() <= 1e-15 * b.abs())
-        );
+        assert!(back.words.iter().zip(&cb.words).all(|(a, b)| (a - b).abs() <= 1e-15 * b.abs()));
         assert!(serde_json::from_str::<Codebook>(r#"{"codewords":[[1.0],[1.0,2.0]]}"#).is_err());
         assert!(serde_json::from_str::<Codebook>(r#"{"codewords":[]}"#).is_err());
     }

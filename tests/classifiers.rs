@@ -21,10 +21,7 @@ fn seq(dim: usize, v: &[f64]) -> Sequence {
 fn sample_var(v: &[f64]) -> (f64, f64) {
     let n = v.len() as f64;
     let m = v.iter().sum::<f64>() / n;
-    (
-        m,
-        v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0),
-    )
+    (m, v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0))
 }
 
 /// Histogram-like rows: non-negative, summing to 1, bin `empty` never votes, class-specific peak.
@@ -51,10 +48,7 @@ fn histogram_gesture(rng: &mut ChaCha8Rng, class: usize, frames: usize, bins: us
 
 fn toy_set(seed: u64, per_class: usize) -> (Vec<String>, Vec<Sequence>, Vec<usize>) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let classes: Vec<String> = ["above", "below", "arise"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    let classes: Vec<String> = ["above", "below", "arise"].iter().map(|s| s.to_string()).collect();
     let mut seqs = Vec::new();
     let mut labels = Vec::new();
     for c in 0..classes.len() {
@@ -69,10 +63,7 @@ fn toy_set(seed: u64, per_class: usize) -> (Vec<String>, Vec<Sequence>, Vec<usiz
 #[test]
 fn identical_gaussians_are_at_distance_zero() {
     let (_, seqs, _) = toy_set(1, 1);
-    for v in [
-        BhattacharyyaVariant::Standard,
-        BhattacharyyaVariant::SystemA,
-    ] {
+    for v in [BhattacharyyaVariant::Standard, BhattacharyyaVariant::SystemA] {
         let g = Gaussian::fit(&seqs[0], Regularisation::default()).unwrap();
         assert_eq!(bhattacharyya(&g, &g, v).unwrap(), 0.0);
     }
@@ -84,8 +75,7 @@ fn one_dimensional_closed_form() {
     let b = [3.1, 2.2, 4.0, 2.9, 3.6];
     let (m1, v1) = sample_var(&a);
     let (m2, v2) = sample_var(&b);
-    let want =
-        (m1 - m2).powi(2) / (4.0 * (v1 + v2)) + 0.5 * ((v1 + v2) / (2.0 * (v1 * v2).sqrt())).ln();
+    let want = (m1 - m2).powi(2) / (4.0 * (v1 + v2)) + 0.5 * ((v1 + v2) / (2.0 * (v1 * v2).sqrt())).ln();
     let ga = Gaussian::fit(&seq(1, &a), TINY).unwrap();
     let gb = Gaussian::fit(&seq(1, &b), TINY).unwrap();
     let got = bhattacharyya(&ga, &gb, BhattacharyyaVariant::Standard).unwrap();
@@ -108,10 +98,8 @@ fn two_dimensional_hand_computed() {
 #[test]
 fn symmetric_and_system_a_relation() {
     let (_, seqs, _) = toy_set(2, 2);
-    let gs: Vec<Gaussian> = seqs
-        .iter()
-        .map(|s| Gaussian::fit(s, Regularisation::default()).unwrap())
-        .collect();
+    let gs: Vec<Gaussian> =
+        seqs.iter().map(|s| Gaussian::fit(s, Regularisation::default()).unwrap()).collect();
     for a in &gs {
         for b in &gs {
             let ab = bhattacharyya(a, b, BhattacharyyaVariant::Standard).unwrap();
@@ -122,10 +110,7 @@ fn symmetric_and_system_a_relation() {
             let b_at_a = Gaussian::new(a.mean().to_vec(), &b.covariance()).unwrap();
             let ld = bhattacharyya(a, &b_at_a, BhattacharyyaVariant::Standard).unwrap();
             let maha8 = ab - ld;
-            assert!(
-                (sa - (8.0 * maha8 + ld)).abs() < 1e-9 * sa.max(1.0),
-                "{sa} {ab} {ld}"
-            );
+            assert!((sa - (8.0 * maha8 + ld)).abs() < 1e-9 * sa.max(1.0), "{sa} {ab} {ld}");
         }
     }
 }
@@ -134,10 +119,7 @@ fn symmetric_and_system_a_relation() {
 fn singular_covariances_stay_finite() {
     let (_, seqs, _) = toy_set(3, 2);
     // A constant column next to varying ones, a one-frame gesture, an all-zero gesture.
-    let constant_col = seq(
-        3,
-        &[0.5, 0.2, 0.3, 0.5, 0.4, 0.1, 0.5, 0.1, 0.4, 0.5, 0.3, 0.2],
-    );
+    let constant_col = seq(3, &[0.5, 0.2, 0.3, 0.5, 0.4, 0.1, 0.5, 0.1, 0.4, 0.5, 0.3, 0.2]);
     let one_frame = seq(3, &[0.2, 0.3, 0.5]);
     let zeros = seq(3, &[0.0; 12]);
     for reg in [
@@ -145,26 +127,18 @@ fn singular_covariances_stay_finite() {
         Regularisation::AbsoluteRidge { epsilon: 1e-6 },
         Regularisation::Shrinkage { lambda: 0.2 },
     ] {
-        let g: Vec<Gaussian> = [&constant_col, &one_frame, &zeros]
-            .iter()
-            .map(|s| Gaussian::fit(s, reg).unwrap())
-            .collect();
+        let g: Vec<Gaussian> =
+            [&constant_col, &one_frame, &zeros].iter().map(|s| Gaussian::fit(s, reg).unwrap()).collect();
         for a in &g {
             for b in &g {
-                for v in [
-                    BhattacharyyaVariant::Standard,
-                    BhattacharyyaVariant::SystemA,
-                ] {
+                for v in [BhattacharyyaVariant::Standard, BhattacharyyaVariant::SystemA] {
                     let d = bhattacharyya(a, b, v).unwrap();
                     assert!(d.is_finite() && d >= 0.0, "{d}");
                 }
             }
         }
         // Histograms summing to one with a never-voting bin (covariance singular twice over).
-        let h: Vec<Gaussian> = seqs
-            .iter()
-            .map(|s| Gaussian::fit(s, reg).unwrap())
-            .collect();
+        let h: Vec<Gaussian> = seqs.iter().map(|s| Gaussian::fit(s, reg).unwrap()).collect();
         let d = bhattacharyya(&h[0], &h[3], BhattacharyyaVariant::Standard).unwrap();
         assert!(d.is_finite() && d > 0.0);
     }
@@ -176,24 +150,13 @@ fn bhattacharyya_classifies_toy_set_and_rejects_far_gesture() {
     let (train, test): (Vec<usize>, Vec<usize>) = (0..seqs.len()).partition(|i| i % 8 < 6);
     let tr_seqs: Vec<Sequence> = train.iter().map(|&i| seqs[i].clone()).collect();
     let tr_labels: Vec<usize> = train.iter().map(|&i| labels[i]).collect();
-    let data = Labelled {
-        classes: &classes,
-        sequences: &tr_seqs,
-        labels: &tr_labels,
-    };
-    for variant in [
-        BhattacharyyaVariant::Standard,
-        BhattacharyyaVariant::SystemA,
-    ] {
+    let data = Labelled { classes: &classes, sequences: &tr_seqs, labels: &tr_labels };
+    for variant in [BhattacharyyaVariant::Standard, BhattacharyyaVariant::SystemA] {
         // k = 10: with 6 training gestures a class's spread is a rough estimate, and an
         // in-class gesture may lie just beyond mean + 3 sd.
-        let model = BhattacharyyaConfig {
-            variant,
-            rejection_k: Some(10.0),
-            ..Default::default()
-        }
-        .fit(&data)
-        .unwrap();
+        let model = BhattacharyyaConfig { variant, rejection_k: Some(10.0), ..Default::default() }
+            .fit(&data)
+            .unwrap();
         assert_eq!(model.classes(), &classes[..]);
         for &i in &test {
             let p = model.predict(&seqs[i]).unwrap();
@@ -207,10 +170,7 @@ fn bhattacharyya_classifies_toy_set_and_rejects_far_gesture() {
             let g = Gaussian::fit(&seqs[i], Regularisation::default()).unwrap();
             for (t, d) in model.templates().iter().zip(&all) {
                 let single = bhattacharyya(&g, t, variant).unwrap();
-                assert!(
-                    (single - d).abs() <= 1e-12 * single.max(1.0),
-                    "{single} vs {d}"
-                );
+                assert!((single - d).abs() <= 1e-12 * single.max(1.0), "{single} vs {d}");
             }
             for (c, s) in p.scores.iter().enumerate() {
                 let min = all
@@ -231,15 +191,11 @@ fn bhattacharyya_classifies_toy_set_and_rejects_far_gesture() {
         let p = model.predict(&seq(18, &far)).unwrap();
         assert_eq!(p.label, None, "{p:?}");
         assert!(p.threshold.is_some());
-        let p = BhattacharyyaConfig {
-            variant,
-            rejection_k: None,
-            ..Default::default()
-        }
-        .fit(&data)
-        .unwrap()
-        .predict(&seq(18, &far))
-        .unwrap();
+        let p = BhattacharyyaConfig { variant, rejection_k: None, ..Default::default() }
+            .fit(&data)
+            .unwrap()
+            .predict(&seq(18, &far))
+            .unwrap();
         assert!(p.label.is_some());
     }
 }
@@ -250,27 +206,12 @@ fn nearest_classifies_toy_set_and_rejects_far_gesture() {
     let (train, test): (Vec<usize>, Vec<usize>) = (0..seqs.len()).partition(|i| i % 8 < 6);
     let tr_seqs: Vec<Sequence> = train.iter().map(|&i| seqs[i].clone()).collect();
     let tr_labels: Vec<usize> = train.iter().map(|&i| labels[i]).collect();
-    let data = Labelled {
-        classes: &classes,
-        sequences: &tr_seqs,
-        labels: &tr_labels,
-    };
+    let data = Labelled { classes: &classes, sequences: &tr_seqs, labels: &tr_labels };
     let mut far = vec![0.0; 30 * 18];
     far.chunks_exact_mut(18).for_each(|r| r[17] = 1.0);
-    for metric in [
-        Metric::Euclidean,
-        Metric::CityBlock,
-        Metric::Minkowski { p: 3.0 },
-        Metric::Chebyshev,
-    ] {
+    for metric in [Metric::Euclidean, Metric::CityBlock, Metric::Minkowski { p: 3.0 }, Metric::Chebyshev] {
         for target in [NearestTarget::Sample, NearestTarget::ClassMean] {
-            let model = NearestConfig {
-                metric,
-                target,
-                rejection_k: Some(10.0),
-            }
-            .fit(&data)
-            .unwrap();
+            let model = NearestConfig { metric, target, rejection_k: Some(10.0) }.fit(&data).unwrap();
             for &i in &test {
                 let p = model.predict(&seqs[i]).unwrap();
                 assert_eq!(p.label, Some(labels[i]), "{metric:?} {target:?} {p:?}");
@@ -278,11 +219,7 @@ fn nearest_classifies_toy_set_and_rejects_far_gesture() {
             let p = model.predict(&seq(18, &far)).unwrap();
             assert_eq!(p.label, None, "{metric:?} {target:?} {p:?}");
             let d = model.distances(&seqs[test[0]]).unwrap();
-            let n = if target == NearestTarget::Sample {
-                tr_seqs.len()
-            } else {
-                classes.len()
-            };
+            let n = if target == NearestTarget::Sample { tr_seqs.len() } else { classes.len() };
             assert_eq!(d.len(), n);
         }
     }
@@ -292,42 +229,23 @@ fn nearest_classifies_toy_set_and_rejects_far_gesture() {
 fn nearest_scores_are_distances_to_means() {
     let classes = vec!["a".to_string(), "b".to_string()];
     // Frame means: (0,0), (2,0) for class a; (10,0) for class b.
-    let seqs = vec![
-        seq(2, &[-1.0, 0.0, 1.0, 0.0]),
-        seq(2, &[2.0, 0.0]),
-        seq(2, &[10.0, 1.0, 10.0, -1.0]),
-    ];
+    let seqs = vec![seq(2, &[-1.0, 0.0, 1.0, 0.0]), seq(2, &[2.0, 0.0]), seq(2, &[10.0, 1.0, 10.0, -1.0])];
     let labels = vec![0, 0, 1];
-    let data = Labelled {
-        classes: &classes,
-        sequences: &seqs,
-        labels: &labels,
-    };
+    let data = Labelled { classes: &classes, sequences: &seqs, labels: &labels };
     let q = seq(2, &[4.0, 0.0]);
-    let sample = NearestConfig {
-        rejection_k: None,
-        ..Default::default()
-    }
-    .fit(&data)
-    .unwrap();
+    let sample = NearestConfig { rejection_k: None, ..Default::default() }.fit(&data).unwrap();
     assert_eq!(sample.predict(&q).unwrap().scores, vec![2.0, 6.0]);
-    let mean = NearestConfig {
-        target: NearestTarget::ClassMean,
-        metric: Metric::CityBlock,
-        rejection_k: None,
-    }
-    .fit(&data)
-    .unwrap();
+    let mean =
+        NearestConfig { target: NearestTarget::ClassMean, metric: Metric::CityBlock, rejection_k: None }
+            .fit(&data)
+            .unwrap();
     assert_eq!(mean.predict(&q).unwrap().scores, vec![3.0, 6.0]);
     // Class b has a single sample: it trains, without a threshold.
     let with_rej = NearestConfig::default().fit(&data).unwrap();
     assert_eq!(with_rej.rejection().unwrap().thresholds[1], None);
     let bh = BhattacharyyaConfig::default().fit(&data).unwrap();
     assert_eq!(bh.rejection().unwrap().thresholds[1], None);
-    assert_eq!(
-        bh.predict(&seq(2, &[10.0, 0.5, 10.0, -0.5])).unwrap().label,
-        Some(1)
-    );
+    assert_eq!(bh.predict(&seq(2, &[10.0, 0.5, 10.0, -0.5])).unwrap().label, Some(1));
 }
 
 #[test]
@@ -357,11 +275,7 @@ fn metrics_on_known_vectors() {
 #[test]
 fn serde_round_trip_predicts_identically() {
     let (classes, seqs, labels) = toy_set(6, 4);
-    let data = Labelled {
-        classes: &classes,
-        sequences: &seqs,
-        labels: &labels,
-    };
+    let data = Labelled { classes: &classes, sequences: &seqs, labels: &labels };
     let bh = BhattacharyyaConfig {
         variant: BhattacharyyaVariant::SystemA,
         regularisation: Regularisation::Shrinkage { lambda: 0.1 },
@@ -370,17 +284,9 @@ fn serde_round_trip_predicts_identically() {
     .fit(&data)
     .unwrap();
     let json = serde_json::to_string(&bh).unwrap();
-    assert!(
-        json.contains("\"system_a\"") && json.contains("\"kind\":\"shrinkage\""),
-        "{json:.300}"
-    );
+    assert!(json.contains("\"system_a\"") && json.contains("\"kind\":\"shrinkage\""), "{json:.300}");
     let back: BhattacharyyaModel = serde_json::from_str(&json).unwrap();
-    let nn = NearestConfig {
-        metric: Metric::Minkowski { p: 3.0 },
-        ..Default::default()
-    }
-    .fit(&data)
-    .unwrap();
+    let nn = NearestConfig { metric: Metric::Minkowski { p: 3.0 }, ..Default::default() }.fit(&data).unwrap();
     let json_nn = serde_json::to_string(&nn).unwrap();
     assert!(json_nn.contains("\"kind\":\"minkowski\""));
     let back_nn: NearestModel = serde_json::from_str(&json_nn).unwrap();
@@ -410,16 +316,9 @@ fn bad_inputs_are_errors() {
     let s2 = seq(2, &[0.0, 1.0, 1.0, 0.0]);
     let s3 = seq(3, &[0.0, 1.0, 1.0]);
     let fit_both = |seqs: &[Sequence], labels: &[usize]| -> Vec<String> {
-        let data = Labelled {
-            classes: &classes,
-            sequences: seqs,
-            labels,
-        };
+        let data = Labelled { classes: &classes, sequences: seqs, labels };
         vec![
-            BhattacharyyaConfig::default()
-                .fit(&data)
-                .unwrap_err()
-                .to_string(),
+            BhattacharyyaConfig::default().fit(&data).unwrap_err().to_string(),
             NearestConfig::default().fit(&data).unwrap_err().to_string(),
         ]
     };
@@ -441,47 +340,23 @@ fn bad_inputs_are_errors() {
     for e in fit_both(&[s2.clone(), seq(2, &[f64::NAN, 0.0])], &[0, 1]) {
         assert!(e.contains("non-finite"), "{e}");
     }
-    let data = Labelled {
-        classes: &classes,
-        sequences: &[s2.clone(), s2.clone()],
-        labels: &[0, 1],
-    };
+    let data = Labelled { classes: &classes, sequences: &[s2.clone(), s2.clone()], labels: &[0, 1] };
     let bh = BhattacharyyaConfig::default().fit(&data).unwrap();
     let nn = NearestConfig::default().fit(&data).unwrap();
     let models: [&dyn Classifier; 2] = [&bh, &nn];
     for m in models {
-        assert!(
-            m.predict(&s3)
-                .unwrap_err()
-                .to_string()
-                .contains("trained on 2")
-        );
+        assert!(m.predict(&s3).unwrap_err().to_string().contains("trained on 2"));
         assert!(m.predict(&Sequence::new(2)).is_err());
     }
     assert!(bh.template_distances(&s3).is_err());
+    assert!(BhattacharyyaConfig { rejection_k: Some(-1.0), ..Default::default() }.validate().is_err());
     assert!(
-        BhattacharyyaConfig {
-            rejection_k: Some(-1.0),
-            ..Default::default()
-        }
-        .validate()
-        .is_err()
+        BhattacharyyaConfig { regularisation: Regularisation::Ridge { epsilon: 0.0 }, ..Default::default() }
+            .validate()
+            .is_err()
     );
     assert!(
-        BhattacharyyaConfig {
-            regularisation: Regularisation::Ridge { epsilon: 0.0 },
-            ..Default::default()
-        }
-        .validate()
-        .is_err()
-    );
-    assert!(
-        NearestConfig {
-            metric: Metric::Minkowski { p: f64::NAN },
-            ..Default::default()
-        }
-        .fit(&data)
-        .is_err()
+        NearestConfig { metric: Metric::Minkowski { p: f64::NAN }, ..Default::default() }.fit(&data).is_err()
     );
     assert!(Gaussian::new(vec![0.0, 0.0], &[1.0, 2.0, 2.0, 1.0]).is_err());
     assert!(Gaussian::new(vec![0.0], &[1.0, 0.0]).is_err());

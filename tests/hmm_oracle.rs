@@ -6,10 +6,7 @@
 use mudra::hmm::DiscreteHmm;
 use serde_json::Value;
 
-const ORACLE: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../shared/oracles/hmm_categorical.json"
-);
+const ORACLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/oracles/hmm_categorical.json");
 const REL: f64 = 1e-9;
 
 fn load() -> Option<Value> {
@@ -26,11 +23,7 @@ fn load() -> Option<Value> {
 }
 
 fn vec_f(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
+    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
 }
 
 fn mat_f(v: &Value) -> Vec<Vec<f64>> {
@@ -38,19 +31,12 @@ fn mat_f(v: &Value) -> Vec<Vec<f64>> {
 }
 
 fn vec_u(v: &Value) -> Vec<usize> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_u64().unwrap() as usize)
-        .collect()
+    v.as_array().unwrap().iter().map(|x| x.as_u64().unwrap() as usize).collect()
 }
 
 fn close(what: &str, got: f64, want: f64) {
     let tol = REL * got.abs().max(want.abs());
-    assert!(
-        (got - want).abs() <= tol,
-        "{what}: mudra {got:e}, hmmlearn {want:e}"
-    );
+    assert!((got - want).abs() <= tol, "{what}: mudra {got:e}, hmmlearn {want:e}");
 }
 
 fn close_all(what: &str, got: &[f64], want: &[f64]) {
@@ -67,12 +53,9 @@ fn matches_hmmlearn_categorical() {
     assert_eq!(cases.len(), 5);
     for case in cases {
         let name = case["name"].as_str().unwrap();
-        let h = DiscreteHmm::new(
-            vec_f(&case["start"]),
-            mat_f(&case["transitions"]),
-            mat_f(&case["emissions"]),
-        )
-        .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let h =
+            DiscreteHmm::new(vec_f(&case["start"]), mat_f(&case["transitions"]), mat_f(&case["emissions"]))
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(h.n_states() as u64, case["n_states"].as_u64().unwrap());
         assert_eq!(h.n_symbols() as u64, case["n_symbols"].as_u64().unwrap());
 
@@ -82,20 +65,12 @@ fn matches_hmmlearn_categorical() {
             let what = format!("{name} sequence {k}");
             let obs = vec_u(&s["obs"]);
             let ll = h.score(&obs).unwrap();
-            close(
-                &format!("{what} log-likelihood"),
-                ll,
-                s["log_likelihood"].as_f64().unwrap(),
-            );
+            close(&format!("{what} log-likelihood"), ll, s["log_likelihood"].as_f64().unwrap());
             total += ll;
 
             let (path, lp) = h.decode(&obs).unwrap();
             assert_eq!(path, vec_u(&s["viterbi_path"]), "{what} Viterbi path");
-            close(
-                &format!("{what} Viterbi log-probability"),
-                lp,
-                s["viterbi_log_prob"].as_f64().unwrap(),
-            );
+            close(&format!("{what} Viterbi log-probability"), lp, s["viterbi_log_prob"].as_f64().unwrap());
 
             let post = h.predict_proba(&obs).unwrap();
             let want = mat_f(&s["posteriors"]);
@@ -105,36 +80,16 @@ fn matches_hmmlearn_categorical() {
             }
             sequences.push(obs);
         }
-        close(
-            &format!("{name} total log-likelihood"),
-            total,
-            case["total_log_likelihood"].as_f64().unwrap(),
-        );
+        close(&format!("{name} total log-likelihood"), total, case["total_log_likelihood"].as_f64().unwrap());
 
         let (fitted, report) = h.fit(&sequences, 1, 0.0).unwrap();
         assert_eq!(report.iterations, 1);
-        close(
-            &format!("{name} log-likelihood before the M-step"),
-            report.log_likelihoods[0],
-            total,
-        );
+        close(&format!("{name} log-likelihood before the M-step"), report.log_likelihoods[0], total);
         let after = &case["after_one_baum_welch"];
-        close_all(
-            &format!("{name} Baum-Welch start"),
-            fitted.start(),
-            &vec_f(&after["start"]),
-        );
+        close_all(&format!("{name} Baum-Welch start"), fitted.start(), &vec_f(&after["start"]));
         let want_t: Vec<f64> = mat_f(&after["transitions"]).concat();
-        close_all(
-            &format!("{name} Baum-Welch transitions"),
-            fitted.transitions(),
-            &want_t,
-        );
+        close_all(&format!("{name} Baum-Welch transitions"), fitted.transitions(), &want_t);
         let want_e: Vec<f64> = mat_f(&after["emissions"]).concat();
-        close_all(
-            &format!("{name} Baum-Welch emissions"),
-            fitted.emissions(),
-            &want_e,
-        );
+        close_all(&format!("{name} Baum-Welch emissions"), fitted.emissions(), &want_e);
     }
 }

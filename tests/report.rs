@@ -5,8 +5,8 @@ use std::path::Path;
 
 use mudra::classify::ScoreKind;
 use mudra::report::{
-    AngleRange, ClassMetrics, DistanceEntry, FIGURE_SIZE, POLAR_SIZE, PolarEntry, ReportFiles,
-    ReportInput, ResultEntry, accuracy_of, confusion_figure_size, write_report,
+    AngleRange, ClassMetrics, DistanceEntry, FIGURE_SIZE, POLAR_SIZE, PolarEntry, ReportFiles, ReportInput,
+    ResultEntry, accuracy_of, confusion_figure_size, write_report,
 };
 
 fn result(
@@ -36,8 +36,7 @@ fn result(
 fn histogram(bins: usize, peak: f64) -> Vec<f64> {
     let v: Vec<f64> = (0..bins)
         .map(|k| {
-            let a =
-                -std::f64::consts::PI + (k as f64 + 0.5) * 2.0 * std::f64::consts::PI / bins as f64;
+            let a = -std::f64::consts::PI + (k as f64 + 0.5) * 2.0 * std::f64::consts::PI / bins as f64;
             0.2 + (a - peak).cos().max(0.0).powi(3) + 0.3 * (2.0 * a).sin().abs()
         })
         .collect();
@@ -48,9 +47,7 @@ fn histogram(bins: usize, peak: f64) -> Vec<f64> {
 /// A made-up evaluation in the shape of the two papers.
 fn sample() -> ReportInput {
     let isl = ["ABOVE", "BELOW", "ARISE", "AFRAID", "ACROSS"];
-    let hmm_times: Vec<f64> = (0..15)
-        .map(|i| 12.0 + (i as f64 * 1.7).sin() * 2.0)
-        .collect();
+    let hmm_times: Vec<f64> = (0..15).map(|i| 12.0 + (i as f64 * 1.7).sin() * 2.0).collect();
     let bh_times: Vec<f64> = (0..15).map(|i| 4.0 + (i as f64 * 0.9).cos()).collect();
     let mut with_rejection = result(
         "orientation (18 bins)",
@@ -170,15 +167,9 @@ fn check_files(files: &ReportFiles, html: &str, input: &ReportInput) {
             FIGURE_SIZE
         };
         check_png(f, size);
-        assert!(
-            html.contains(&format!("src=\"{name}\"")),
-            "page does not show {name}"
-        );
+        assert!(html.contains(&format!("src=\"{name}\"")), "page does not show {name}");
     }
-    assert!(
-        !html.contains("NaN") && !html.contains("inf"),
-        "non-finite number on the page"
-    );
+    assert!(!html.contains("NaN") && !html.contains("inf"), "non-finite number on the page");
 }
 
 #[test]
@@ -194,14 +185,8 @@ fn writes_a_full_report() {
     let html = std::fs::read_to_string(&files.index).unwrap();
     check_files(&files, &html, &input);
     assert!(html.contains("&lt;b&gt;&amp;"));
-    assert!(
-        !html.contains("<b>&"),
-        "an input string reached the page unescaped"
-    );
-    assert!(
-        !html.contains("</script><b>"),
-        "the embedded JSON can close its script element"
-    );
+    assert!(!html.contains("<b>&"), "an input string reached the page unescaped");
+    assert!(!html.contains("</script><b>"), "the embedded JSON can close its script element");
     assert!(html.contains("86.7%"), "accuracy with rejection missing");
     // The embedded data parses back and carries NaN as null.
     let start = html.find("id=\"report-data\">").unwrap() + "id=\"report-data\">".len();
@@ -247,16 +232,11 @@ fn one_and_twenty_classes_draw() {
             0
         }
     };
-    let confusion: Vec<Vec<usize>> = (0..20)
-        .map(|i| (0..21).map(|j| cell(i, j)).collect())
-        .collect();
+    let confusion: Vec<Vec<usize>> = (0..20).map(|i| (0..21).map(|j| cell(i, j)).collect()).collect();
     let mut big = result("trajectory", "DTW 1-NN", &refs, confusion, vec![]);
     big.accuracy_with_rejection = Some(0.9);
-    let scores = twenty
-        .iter()
-        .enumerate()
-        .map(|(i, c)| (c.clone(), 10.0 + ((i * 7) % 20) as f64 * 0.37))
-        .collect();
+    let scores =
+        twenty.iter().enumerate().map(|(i, c)| (c.clone(), 10.0 + ((i * 7) % 20) as f64 * 0.37)).collect();
     let many = DistanceEntry {
         test_gesture: "gesture number 3/7".into(),
         true_class: Some("gesture number 3".into()),
@@ -266,16 +246,7 @@ fn one_and_twenty_classes_draw() {
         kind: ScoreKind::Distance,
     };
     let input = ReportInput {
-        results: vec![
-            result(
-                "orientation",
-                "HMM",
-                &["ABOVE"],
-                vec![vec![3]],
-                vec![1.0, 2.0, 3.0],
-            ),
-            big,
-        ],
+        results: vec![result("orientation", "HMM", &["ABOVE"], vec![vec![3]], vec![1.0, 2.0, 3.0]), big],
         distances: vec![many],
         ..ReportInput::default()
     };
@@ -306,10 +277,7 @@ fn polar_plots_of_18_and_36_bins_and_all_zero_bins_draw() {
             range: AngleRange::Half,
         }])
         .collect();
-    let input = ReportInput {
-        polar,
-        ..ReportInput::default()
-    };
+    let input = ReportInput { polar, ..ReportInput::default() };
     let files = write_report(dir.path(), &input).unwrap();
     assert_eq!(files.figures.len(), 3);
     let html = std::fs::read_to_string(&files.index).unwrap();
@@ -322,14 +290,8 @@ fn a_confusion_that_does_not_fit_its_classes_is_an_error() {
     let mut r = result("f", "c", &["a", "b"], vec![vec![1, 0], vec![0, 1]], vec![]);
     r.confusion.push(vec![1, 0]);
     r.confusion.push(vec![1, 0]);
-    let e = write_report(
-        dir.path(),
-        &ReportInput {
-            results: vec![r],
-            ..ReportInput::default()
-        },
-    )
-    .unwrap_err();
+    let e =
+        write_report(dir.path(), &ReportInput { results: vec![r], ..ReportInput::default() }).unwrap_err();
     assert!(e.to_string().contains("result 1 (f / c)"), "{e}");
 }
 

@@ -7,9 +7,7 @@ use mudra::robot::kinematics::{Landmark, Pose, forward_kinematics};
 use mudra::robot::model::{JOINTS, PulseSign, driven_joints, joint};
 use mudra::robot::motion::{Tolerance, ViolationKind};
 use mudra::robot::playback::{PlaybackOptions, render_gif, simulate};
-use mudra::robot::retarget::{
-    RetargetOptions, Side, Stance, arm_to_joints, neutral_pose, retarget,
-};
+use mudra::robot::retarget::{RetargetOptions, Side, Stance, arm_to_joints, neutral_pose, retarget};
 use mudra::robot::webots::MotionFile;
 use mudra::robot::{ImitateOptions, imitate, mimic_to_dir};
 use std::path::{Path, PathBuf};
@@ -20,9 +18,7 @@ use std::path::{Path, PathBuf};
 fn shared(rel: &str) -> Option<PathBuf> {
     let base = std::env::var_os("MUDRA_SHARED_DIR")
         .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared")).to_path_buf()
-        });
+        .unwrap_or_else(|| Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared")).to_path_buf());
     let p = base.join(rel);
     if p.exists() {
         return Some(p);
@@ -50,10 +46,7 @@ fn gesture(name: &str, duration_s: f64, frames: &[(f64, ArmPose, ArmPose)]) -> G
         name: name.into(),
         description: String::new(),
         duration_s,
-        keyframes: frames
-            .iter()
-            .map(|&(t, left, right)| Keyframe { t, left, right })
-            .collect(),
+        keyframes: frames.iter().map(|&(t, left, right)| Keyframe { t, left, right }).collect(),
     }
 }
 
@@ -69,21 +62,9 @@ pub fn system_a_lexicon() -> Lexicon {
                 2.4,
                 &[
                     (0.0, r, r),
-                    (
-                        0.35,
-                        arm(20.0, 10.0, 20.0, 80.0),
-                        arm(-60.0, 15.0, 0.0, 60.0),
-                    ),
-                    (
-                        0.55,
-                        arm(20.0, 10.0, 20.0, 80.0),
-                        arm(-85.0, 15.0, 0.0, 40.0),
-                    ),
-                    (
-                        0.75,
-                        arm(20.0, 10.0, 20.0, 80.0),
-                        arm(-60.0, 15.0, 0.0, 60.0),
-                    ),
+                    (0.35, arm(20.0, 10.0, 20.0, 80.0), arm(-60.0, 15.0, 0.0, 60.0)),
+                    (0.55, arm(20.0, 10.0, 20.0, 80.0), arm(-85.0, 15.0, 0.0, 40.0)),
+                    (0.75, arm(20.0, 10.0, 20.0, 80.0), arm(-60.0, 15.0, 0.0, 60.0)),
                     (1.0, r, r),
                 ],
             ),
@@ -93,16 +74,8 @@ pub fn system_a_lexicon() -> Lexicon {
                 2.4,
                 &[
                     (0.0, r, r),
-                    (
-                        0.3,
-                        arm(25.0, 10.0, 20.0, 75.0),
-                        arm(25.0, 10.0, 20.0, 60.0),
-                    ),
-                    (
-                        0.7,
-                        arm(25.0, 10.0, 20.0, 75.0),
-                        arm(60.0, 10.0, 10.0, 20.0),
-                    ),
+                    (0.3, arm(25.0, 10.0, 20.0, 75.0), arm(25.0, 10.0, 20.0, 60.0)),
+                    (0.7, arm(25.0, 10.0, 20.0, 75.0), arm(60.0, 10.0, 10.0, 20.0)),
                     (1.0, r, r),
                 ],
             ),
@@ -113,11 +86,7 @@ pub fn system_a_lexicon() -> Lexicon {
                 &[
                     (0.0, r, r),
                     (0.3, arm(60.0, 15.0, 0.0, 90.0), arm(60.0, 15.0, 0.0, 90.0)),
-                    (
-                        0.75,
-                        arm(-40.0, 20.0, 0.0, 45.0),
-                        arm(-40.0, 20.0, 0.0, 45.0),
-                    ),
+                    (0.75, arm(-40.0, 20.0, 0.0, 45.0), arm(-40.0, 20.0, 0.0, 45.0)),
                     (1.0, r, r),
                 ],
             ),
@@ -127,31 +96,11 @@ pub fn system_a_lexicon() -> Lexicon {
                 2.6,
                 &[
                     (0.0, r, r),
-                    (
-                        0.3,
-                        arm(30.0, 25.0, 30.0, 105.0),
-                        arm(30.0, 25.0, 30.0, 105.0),
-                    ),
-                    (
-                        0.4,
-                        arm(24.0, 20.0, 30.0, 100.0),
-                        arm(24.0, 20.0, 30.0, 100.0),
-                    ),
-                    (
-                        0.5,
-                        arm(30.0, 25.0, 30.0, 105.0),
-                        arm(30.0, 25.0, 30.0, 105.0),
-                    ),
-                    (
-                        0.6,
-                        arm(24.0, 20.0, 30.0, 100.0),
-                        arm(24.0, 20.0, 30.0, 100.0),
-                    ),
-                    (
-                        0.7,
-                        arm(30.0, 25.0, 30.0, 105.0),
-                        arm(30.0, 25.0, 30.0, 105.0),
-                    ),
+                    (0.3, arm(30.0, 25.0, 30.0, 105.0), arm(30.0, 25.0, 30.0, 105.0)),
+                    (0.4, arm(24.0, 20.0, 30.0, 100.0), arm(24.0, 20.0, 30.0, 100.0)),
+                    (0.5, arm(30.0, 25.0, 30.0, 105.0), arm(30.0, 25.0, 30.0, 105.0)),
+                    (0.6, arm(24.0, 20.0, 30.0, 100.0), arm(24.0, 20.0, 30.0, 100.0)),
+                    (0.7, arm(30.0, 25.0, 30.0, 105.0), arm(30.0, 25.0, 30.0, 105.0)),
                     (1.0, r, r),
                 ],
             ),
@@ -178,10 +127,7 @@ fn joint_table_equals_reference_tsv() {
         return;
     };
     let text = std::fs::read_to_string(&path).unwrap();
-    let rows: Vec<&str> = text
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
-        .collect();
+    let rows: Vec<&str> = text.lines().filter(|l| !l.starts_with('#') && !l.trim().is_empty()).collect();
     assert_eq!(rows.len(), JOINTS.len());
     for (line, jt) in rows.iter().zip(JOINTS.iter()) {
         let f: Vec<&str> = line.split('\t').collect();
@@ -219,26 +165,13 @@ fn shipped_walk_rows_decode_to_the_stated_pose() {
     let pulse = 1.0 / 209.0 + 1e-9; // one pulse, degrees
     let deg = |i: usize| q[i].to_degrees();
     let near = |i: usize, want: f64, tol: f64| {
-        assert!(
-            (deg(i) - want).abs() <= tol,
-            "{} = {} deg, want {want}",
-            JOINTS[i].name,
-            deg(i)
-        );
+        assert!((deg(i) - want).abs() <= tol, "{} = {} deg, want {want}", JOINTS[i].name, deg(i));
     };
     // The shipped values sit within a few pulses of round degrees.
     let tol = 4.0 * pulse;
     for (p, k, a) in [
-        (
-            joint::LLEG_HIP_PITCH,
-            joint::LLEG_KNEE,
-            joint::LLEG_ANKLE_PITCH,
-        ),
-        (
-            joint::RLEG_HIP_PITCH,
-            joint::RLEG_KNEE,
-            joint::RLEG_ANKLE_PITCH,
-        ),
+        (joint::LLEG_HIP_PITCH, joint::LLEG_KNEE, joint::LLEG_ANKLE_PITCH),
+        (joint::RLEG_HIP_PITCH, joint::RLEG_KNEE, joint::RLEG_ANKLE_PITCH),
     ] {
         near(p, -20.0, tol);
         near(k, 40.0, tol);
@@ -261,12 +194,7 @@ fn shipped_walk_rows_decode_to_the_stated_pose() {
         (joint::LARM_ELBOW, joint::RARM_ELBOW, 1.0),
     ];
     for (l, r, s) in pairs {
-        assert!(
-            (deg(l) - s * deg(r)).abs() <= 2.0 * tol,
-            "{} vs {}",
-            JOINTS[l].name,
-            JOINTS[r].name
-        );
+        assert!((deg(l) - s * deg(r)).abs() <= 2.0 * tol, "{} vs {}", JOINTS[l].name, JOINTS[r].name);
     }
     let v = traj.violations(&driven_joints(), Tolerance::pulses(traj.dt_s));
     assert!(v.is_empty(), "{:?}", v.first());
@@ -286,10 +214,7 @@ fn write_then_read_gives_the_same_pulses() {
     assert_eq!(back, im.file);
     let text = std::fs::read_to_string(&path).unwrap();
     let first = text.lines().next().unwrap();
-    assert!(
-        first.starts_with("1,2,") && first.ends_with(",60,R,R,R"),
-        "{first}"
-    );
+    assert!(first.starts_with("1,2,") && first.ends_with(",60,R,R,R"), "{first}");
     assert_eq!(first.split(',').count(), 27);
     // No temporary file is left beside it.
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
@@ -313,21 +238,16 @@ fn crafted_out_of_limit_elbow_fails_validation_naming_joint_row_and_limit() {
     let v = decoded.violations(&driven_joints(), Tolerance::pulses(decoded.dt_s));
     assert!(!v.is_empty());
     assert!(
-        v.iter()
-            .all(|v| v.joint_name == "larm_joint_4" && v.kind == ViolationKind::BelowMin),
+        v.iter().all(|v| v.joint_name == "larm_joint_4" && v.kind == ViolationKind::BelowMin),
         "{}",
         v[0]
     );
     assert_eq!(v[0].limit, -2.0071);
-    let first_bad = (0..700)
-        .find(|&r| decoded.rows[r][joint::LARM_ELBOW] < -2.0071 - 4.2e-5)
-        .unwrap();
+    let first_bad = (0..700).find(|&r| decoded.rows[r][joint::LARM_ELBOW] < -2.0071 - 4.2e-5).unwrap();
     assert_eq!(v[0].row, first_bad);
     let msg = v[0].to_string();
     assert!(
-        msg.contains("larm_joint_4")
-            && msg.contains(&format!("row {first_bad}"))
-            && msg.contains("-2.0071"),
+        msg.contains("larm_joint_4") && msg.contains(&format!("row {first_bad}")) && msg.contains("-2.0071"),
         "{msg}"
     );
 }
@@ -337,16 +257,9 @@ fn malformed_file_errors_carry_the_line_number() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("m.csv");
     let good = format!("1,2{},60,R,R,R\n", ",0".repeat(21));
-    std::fs::write(
-        &path,
-        format!("{good}{good}1,2{},60,R,R,R\n", ",0".repeat(20)),
-    )
-    .unwrap();
+    std::fs::write(&path, format!("{good}{good}1,2{},60,R,R,R\n", ",0".repeat(20))).unwrap();
     let e = MotionFile::read(&path).unwrap_err().to_string();
-    assert!(
-        e.contains("line 3") && e.contains("26 fields") && e.contains("m.csv"),
-        "{e}"
-    );
+    assert!(e.contains("line 3") && e.contains("26 fields") && e.contains("m.csv"), "{e}");
 }
 
 // ---------------------------------------------------------------- retargeting signs
@@ -364,22 +277,10 @@ fn fk_of(left: ArmPose, right: ArmPose) -> mudra::robot::kinematics::LinkPoses {
 #[test]
 fn roll_90_puts_hands_out_to_the_sides() {
     let fk = fk_of(arm(90.0, 90.0, 0.0, 0.0), arm(90.0, 90.0, 0.0, 0.0));
-    let (ls, lh) = (
-        fk.point(Landmark::LeftShoulder),
-        fk.point(Landmark::LeftHand),
-    );
-    let (rs, rh) = (
-        fk.point(Landmark::RightShoulder),
-        fk.point(Landmark::RightHand),
-    );
-    assert!(
-        (lh[1] - ls[1] - 0.201).abs() < 1e-9 && (lh[2] - ls[2]).abs() < 1e-9,
-        "{lh:?}"
-    );
-    assert!(
-        (rh[1] - rs[1] + 0.201).abs() < 1e-9 && (rh[2] - rs[2]).abs() < 1e-9,
-        "{rh:?}"
-    );
+    let (ls, lh) = (fk.point(Landmark::LeftShoulder), fk.point(Landmark::LeftHand));
+    let (rs, rh) = (fk.point(Landmark::RightShoulder), fk.point(Landmark::RightHand));
+    assert!((lh[1] - ls[1] - 0.201).abs() < 1e-9 && (lh[2] - ls[2]).abs() < 1e-9, "{lh:?}");
+    assert!((rh[1] - rs[1] + 0.201).abs() < 1e-9 && (rh[2] - rs[2]).abs() < 1e-9, "{rh:?}");
     // Roll 90 is inside both arms' limits once signed.
     for side in [Side::Left, Side::Right] {
         let a = arm_to_joints(side, &arm(90.0, 90.0, 0.0, 0.0));
@@ -391,26 +292,14 @@ fn roll_90_puts_hands_out_to_the_sides() {
 #[test]
 fn elbow_flexion_raises_the_forearm_of_a_forward_arm_and_brings_a_hanging_one_forward() {
     let fk = fk_of(arm(0.0, 0.0, 0.0, 90.0), arm(0.0, 0.0, 0.0, 90.0));
-    for (e, h) in [
-        (Landmark::LeftElbow, Landmark::LeftHand),
-        (Landmark::RightElbow, Landmark::RightHand),
-    ] {
+    for (e, h) in [(Landmark::LeftElbow, Landmark::LeftHand), (Landmark::RightElbow, Landmark::RightHand)] {
         let (e, h) = (fk.point(e), fk.point(h));
-        assert!(
-            (h[2] - e[2] - 0.1).abs() < 1e-9 && (h[0] - e[0]).abs() < 1e-9,
-            "{e:?} {h:?}"
-        );
+        assert!((h[2] - e[2] - 0.1).abs() < 1e-9 && (h[0] - e[0]).abs() < 1e-9, "{e:?} {h:?}");
     }
     let fk = fk_of(arm(90.0, 0.0, 0.0, 90.0), arm(90.0, 0.0, 0.0, 90.0));
-    for (e, h) in [
-        (Landmark::LeftElbow, Landmark::LeftHand),
-        (Landmark::RightElbow, Landmark::RightHand),
-    ] {
+    for (e, h) in [(Landmark::LeftElbow, Landmark::LeftHand), (Landmark::RightElbow, Landmark::RightHand)] {
         let (e, h) = (fk.point(e), fk.point(h));
-        assert!(
-            (h[0] - e[0] - 0.1).abs() < 1e-9 && (h[2] - e[2]).abs() < 1e-9,
-            "{e:?} {h:?}"
-        );
+        assert!((h[0] - e[0] - 0.1).abs() < 1e-9 && (h[2] - e[2]).abs() < 1e-9, "{e:?} {h:?}");
     }
     // Flexion up to 114.9 deg fits the robot's elbow (-2.0071 rad = -115.0004 deg).
     let a = arm_to_joints(Side::Left, &arm(0.0, 0.0, 0.0, 114.9));
@@ -421,19 +310,10 @@ fn elbow_flexion_raises_the_forearm_of_a_forward_arm_and_brings_a_hanging_one_fo
 fn inward_yaw_swings_forearms_toward_the_midline_and_pitch_minus_90_is_up() {
     let fk = fk_of(arm(90.0, 0.0, 45.0, 90.0), arm(90.0, 0.0, 45.0, 90.0));
     let (le, lh) = (fk.point(Landmark::LeftElbow), fk.point(Landmark::LeftHand));
-    let (re, rh) = (
-        fk.point(Landmark::RightElbow),
-        fk.point(Landmark::RightHand),
-    );
-    assert!(
-        lh[1] < le[1] - 0.05 && rh[1] > re[1] + 0.05,
-        "{lh:?} {rh:?}"
-    );
+    let (re, rh) = (fk.point(Landmark::RightElbow), fk.point(Landmark::RightHand));
+    assert!(lh[1] < le[1] - 0.05 && rh[1] > re[1] + 0.05, "{lh:?} {rh:?}");
     let fk = fk_of(arm(-90.0, 0.0, 0.0, 0.0), arm(-90.0, 0.0, 0.0, 0.0));
-    let (s, h) = (
-        fk.point(Landmark::LeftShoulder),
-        fk.point(Landmark::LeftHand),
-    );
+    let (s, h) = (fk.point(Landmark::LeftShoulder), fk.point(Landmark::LeftHand));
     assert!((h[2] - s[2] - 0.201).abs() < 1e-9);
 }
 
@@ -470,10 +350,8 @@ fn too_fast_gestures_are_slowed_to_the_velocity_limit() {
     assert_eq!(im.slowed_segments, 2);
     assert!(im.time_scale > 1.5);
     assert!(im.trajectory.validate(Tolerance::pulses(0.001)).is_empty());
-    let err = retarget(
-        &gesture("BAD", -1.0, &[(0.0, ArmPose::REST, ArmPose::REST)]),
-        &RetargetOptions::default(),
-    );
+    let err =
+        retarget(&gesture("BAD", -1.0, &[(0.0, ArmPose::REST, ArmPose::REST)]), &RetargetOptions::default());
     assert!(err.unwrap_err().to_string().contains("BAD"));
 }
 
@@ -485,23 +363,13 @@ fn system_a_gestures_imitate_within_limits_from_and_to_neutral() {
     let neutral = neutral_pose(Stance::Walk);
     for g in &lex.gestures {
         let im = imitate(g, &ImitateOptions::default()).unwrap();
-        assert!(
-            im.clamped_keyframes.is_empty(),
-            "{}: {:?}",
-            g.name,
-            im.clamped_keyframes
-        );
+        assert!(im.clamped_keyframes.is_empty(), "{}: {:?}", g.name, im.clamped_keyframes);
         let t = &im.trajectory;
         let v = t.violations(&driven_joints(), Tolerance::pulses(t.dt_s));
         assert!(v.is_empty(), "{}: {}", g.name, v[0]);
         for row in [t.rows[0], *t.rows.last().unwrap()] {
             for &i in &driven_joints() {
-                assert!(
-                    (row[i] - neutral[i]).abs() < 1e-4,
-                    "{} {}",
-                    g.name,
-                    JOINTS[i].name
-                );
+                assert!((row[i] - neutral[i]).abs() < 1e-4, "{} {}", g.name, JOINTS[i].name);
             }
         }
         // Legs hold the stance all along.
@@ -521,15 +389,9 @@ fn recognised_gesture_hands_move_where_the_sign_says() {
             .map(|f| mudra::robot::playback::standing_fk(&f.angles).point(side)[2])
             .fold(f64::MIN, f64::max)
     };
-    let head =
-        mudra::robot::playback::standing_fk(&neutral_pose(Stance::Walk)).point(Landmark::Head)[2];
-    assert!(
-        hand_z("ABOVE", Landmark::RightHand) > head,
-        "ABOVE: right hand above the head"
-    );
-    assert!(
-        hand_z("ARISE", Landmark::LeftHand) > head && hand_z("ARISE", Landmark::RightHand) > head
-    );
+    let head = mudra::robot::playback::standing_fk(&neutral_pose(Stance::Walk)).point(Landmark::Head)[2];
+    assert!(hand_z("ABOVE", Landmark::RightHand) > head, "ABOVE: right hand above the head");
+    assert!(hand_z("ARISE", Landmark::LeftHand) > head && hand_z("ARISE", Landmark::RightHand) > head);
     assert!(hand_z("BELOW", Landmark::RightHand) < head);
     // ACROSS: the right hand sweeps from far right to the body's midline (the HOAP-2 cannot
     // adduct past 1 deg, so in front of the chest is as far across as it reaches).
@@ -548,22 +410,14 @@ fn recognised_gesture_hands_move_where_the_sign_says() {
         .step_by(50)
         .map(|q| forward_kinematics(q, &Pose::IDENTITY).point(Landmark::RightHand)[1])
         .fold(f64::MAX, f64::min);
-    assert!(
-        max_y > -0.02 && min_y < -0.25,
-        "ACROSS right hand sweeps y {min_y} .. {max_y}"
-    );
+    assert!(max_y > -0.02 && min_y < -0.25, "ACROSS right hand sweeps y {min_y} .. {max_y}");
 }
 
 #[test]
 fn mimic_to_dir_writes_a_playable_csv_and_a_small_animated_gif() {
     let lex = system_a_lexicon();
     let dir = tempfile::tempdir().unwrap();
-    let out = mimic_to_dir(
-        lex.get("ABOVE").unwrap(),
-        dir.path(),
-        &ImitateOptions::default(),
-    )
-    .unwrap();
+    let out = mimic_to_dir(lex.get("ABOVE").unwrap(), dir.path(), &ImitateOptions::default()).unwrap();
     assert_eq!(out.csv, dir.path().join("ABOVE.csv"));
     let file = MotionFile::read(&out.csv).unwrap();
     assert_eq!(file.rows.len(), out.rows);

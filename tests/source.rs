@@ -8,18 +8,11 @@ use std::sync::OnceLock;
 
 use mudra::frame::{GrayFrame, RgbFrame};
 use mudra::preprocess::temporal::sample_indices;
-use mudra::preprocess::{
-    BackgroundMode, PreprocessConfig, load_clip, load_clip_rgb, preprocess_frames,
-};
+use mudra::preprocess::{BackgroundMode, PreprocessConfig, load_clip, load_clip_rgb, preprocess_frames};
 use mudra::source::{self, Input, PixelFormat, Resizer, SourceOptions};
 
 fn have_ffmpeg() -> bool {
-    let ok = |p: &str| {
-        Command::new(p)
-            .arg("-version")
-            .output()
-            .is_ok_and(|o| o.status.success())
-    };
+    let ok = |p: &str| Command::new(p).arg("-version").output().is_ok_and(|o| o.status.success());
     if ok("ffmpeg") && ok("ffprobe") {
         return true;
     }
@@ -73,22 +66,13 @@ fn shared_videos() -> &'static (PathBuf, PathBuf) {
     VIDEOS.get_or_init(|| {
         let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("mudra-source-videos");
         std::fs::create_dir_all(&dir).unwrap();
-        (
-            test_video(&dir, "slow.mp4", false),
-            test_video(&dir, "fast.mp4", true),
-        )
+        (test_video(&dir, "slow.mp4", false), test_video(&dir, "fast.mp4", true))
     })
 }
 
 fn read_all_gray(input: &Input, size: (usize, usize)) -> Vec<GrayFrame> {
-    let mut src = source::open(
-        input,
-        &SourceOptions {
-            size: Some(size),
-            format: PixelFormat::Gray,
-        },
-    )
-    .unwrap();
+    let mut src =
+        source::open(input, &SourceOptions { size: Some(size), format: PixelFormat::Gray }).unwrap();
     let mut frames = Vec::new();
     let mut f = GrayFrame::new(1, 1);
     while src.read_gray(&mut f).unwrap() {
@@ -110,12 +94,7 @@ fn err_text<T>(r: mudra::Result<T>) -> String {
 }
 
 fn cfg(frames: usize, width: usize, height: usize) -> PreprocessConfig {
-    PreprocessConfig {
-        frames,
-        width,
-        height,
-        background: BackgroundMode::None,
-    }
+    PreprocessConfig { frames, width, height, background: BackgroundMode::None }
 }
 
 #[test]
@@ -125,36 +104,21 @@ fn video_probe_open_and_read_in_both_formats() {
     }
     let input = Input::File(shared_videos().0.clone());
     let info = source::probe(&input).unwrap();
-    assert_eq!(
-        (info.width, info.height, info.frame_count),
-        (320, 240, Some(60))
-    );
+    assert_eq!((info.width, info.height, info.frame_count), (320, 240, Some(60)));
     assert!((info.fps.unwrap() - 30.0).abs() < 1e-9);
 
     let gray = read_all_gray(&input, (64, 48));
     assert_eq!(gray.len(), 60);
-    assert!(
-        gray.iter()
-            .all(|f| (f.width, f.height, f.data.len()) == (64, 48, 64 * 48))
-    );
+    assert!(gray.iter().all(|f| (f.width, f.height, f.data.len()) == (64, 48, 64 * 48)));
     // The pattern moves: consecutive frames differ.
     assert_ne!(gray[0].data, gray[1].data);
 
-    let mut src = source::open(
-        &input,
-        &SourceOptions {
-            size: Some((40, 30)),
-            format: PixelFormat::Rgb,
-        },
-    )
-    .unwrap();
+    let mut src =
+        source::open(&input, &SourceOptions { size: Some((40, 30)), format: PixelFormat::Rgb }).unwrap();
     assert_eq!(src.info().frame_count, Some(60));
     let mut rgb = RgbFrame::new(1, 1);
     assert!(src.read_rgb(&mut rgb).unwrap());
-    assert_eq!(
-        (rgb.width, rgb.height, rgb.data.len()),
-        (40, 30, 40 * 30 * 3)
-    );
+    assert_eq!((rgb.width, rgb.height, rgb.data.len()), (40, 30, 40 * 30 * 3));
     let mut g = GrayFrame::new(40, 30);
     assert!(src.read_gray(&mut g).unwrap());
     assert!(src.skip().unwrap());
@@ -204,14 +168,8 @@ fn long_file_path_selects_inside_ffmpeg() {
     let clip = load_clip(&input, &c).unwrap();
     assert_eq!(clip.indices, sample_indices(60, 5));
     assert_eq!((clip.source_frames, clip.exact), (60, true));
-    let mut src = source::open(
-        &input,
-        &SourceOptions {
-            size: Some((1024, 1024)),
-            format: PixelFormat::Gray,
-        },
-    )
-    .unwrap();
+    let mut src =
+        source::open(&input, &SourceOptions { size: Some((1024, 1024)), format: PixelFormat::Gray }).unwrap();
     let mut f = GrayFrame::new(1, 1);
     let mut k = 0;
     for i in 0..60 {
@@ -237,11 +195,7 @@ fn truncated_files_use_what_decodes_or_fail() {
     let input = Input::File(half.clone());
     let decodable = read_all_gray(&input, (32, 24)).len();
     assert!(decodable > 0 && decodable < 60, "{decodable}");
-    assert_eq!(
-        source::probe(&input).unwrap().frame_count,
-        Some(60),
-        "the header still says 60"
-    );
+    assert_eq!(source::probe(&input).unwrap().frame_count, Some(60), "the header still says 60");
     let clip = load_clip(&input, &cfg(10, 32, 24)).unwrap();
     assert_eq!(clip.source_frames, decodable);
     assert_eq!(clip.indices, sample_indices(decodable, 10));
@@ -255,10 +209,7 @@ fn truncated_files_use_what_decodes_or_fail() {
     let half = dir.path().join("slow_half.mp4");
     cut_in_half(whole, &half);
     let msg = err_text(load_clip(&Input::File(half), &PreprocessConfig::default()));
-    assert!(
-        msg.contains("slow_half.mp4") && msg.contains("moov atom not found"),
-        "{msg}"
-    );
+    assert!(msg.contains("slow_half.mp4") && msg.contains("moov atom not found"), "{msg}");
 }
 
 #[test]
@@ -271,71 +222,37 @@ fn bad_video_inputs_are_errors_that_name_the_file() {
 
     let missing = Input::File(dir.path().join("nope.mp4"));
     let msg = err_text(load_clip(&missing, &d));
-    assert!(
-        msg.contains("nope.mp4") && msg.contains("no such file"),
-        "{msg}"
-    );
+    assert!(msg.contains("nope.mp4") && msg.contains("no such file"), "{msg}");
     assert!(err_text(source::probe(&missing)).contains("no such file"));
 
     let empty = dir.path().join("empty.mp4");
     std::fs::write(&empty, b"").unwrap();
     let msg = err_text(load_clip(&Input::File(empty), &d));
-    assert!(
-        msg.contains("empty.mp4") && msg.contains("0 bytes"),
-        "{msg}"
-    );
+    assert!(msg.contains("empty.mp4") && msg.contains("0 bytes"), "{msg}");
 
     let text = dir.path().join("x.mp4");
     std::fs::write(&text, "this is not a video\n").unwrap();
     let msg = err_text(load_clip(&Input::File(text.clone()), &d));
-    assert!(
-        msg.contains("x.mp4") && msg.contains("Invalid data"),
-        "{msg}"
-    );
+    assert!(msg.contains("x.mp4") && msg.contains("Invalid data"), "{msg}");
     assert!(err_text(source::probe(&Input::File(text))).contains("x.mp4"));
 
     // A video stream with no frame in it.
     let zero = make(
         dir.path(),
         "zero.avi",
-        &[
-            "-f",
-            "lavfi",
-            "-i",
-            "testsrc=size=64x48:rate=30",
-            "-frames:v",
-            "0",
-            "-c:v",
-            "mpeg4",
-        ],
+        &["-f", "lavfi", "-i", "testsrc=size=64x48:rate=30", "-frames:v", "0", "-c:v", "mpeg4"],
     );
     let msg = err_text(load_clip(&Input::File(zero), &d));
-    assert!(
-        msg.contains("zero.avi") && msg.contains("no frame"),
-        "{msg}"
-    );
+    assert!(msg.contains("zero.avi") && msg.contains("no frame"), "{msg}");
 
     // Audio only.
-    let audio = make(
-        dir.path(),
-        "audio.m4a",
-        &["-f", "lavfi", "-i", "anullsrc", "-t", "0.5"],
-    );
+    let audio = make(dir.path(), "audio.m4a", &["-f", "lavfi", "-i", "anullsrc", "-t", "0.5"]);
     let msg = err_text(source::probe(&Input::File(audio.clone())));
-    assert!(
-        msg.contains("audio.m4a") && msg.contains("no video stream"),
-        "{msg}"
-    );
+    assert!(msg.contains("audio.m4a") && msg.contains("no video stream"), "{msg}");
     let msg = err_text(load_clip(&Input::File(audio), &d));
-    assert!(
-        msg.contains("audio.m4a") && msg.contains("no video stream"),
-        "{msg}"
-    );
+    assert!(msg.contains("audio.m4a") && msg.contains("no video stream"), "{msg}");
 
-    assert!(matches!(
-        load_clip(&missing, &cfg(0, 150, 140)),
-        Err(mudra::Error::Config(_))
-    ));
+    assert!(matches!(load_clip(&missing, &cfg(0, 150, 140)), Err(mudra::Error::Config(_))));
 }
 
 /// Runs only inside the child process started by `missing_ffmpeg_is_explained`, with the
@@ -350,14 +267,8 @@ fn missing_ffmpeg_child() {
     let file = dir.path().join("clip.mp4");
     std::fs::write(&file, b"not empty").unwrap();
     let input = Input::File(file);
-    for msg in [
-        err_text(load_clip(&input, &PreprocessConfig::default())),
-        err_text(source::probe(&input)),
-    ] {
-        assert!(
-            msg.contains("clip.mp4") && msg.contains("apt-get install ffmpeg"),
-            "{msg}"
-        );
+    for msg in [err_text(load_clip(&input, &PreprocessConfig::default())), err_text(source::probe(&input))] {
+        assert!(msg.contains("clip.mp4") && msg.contains("apt-get install ffmpeg"), "{msg}");
     }
     let lavfi = Input::parse("lavfi:testsrc");
     assert!(err_text(load_clip(&lavfi, &PreprocessConfig::default())).contains("MUDRA_FFMPEG"));
@@ -366,12 +277,7 @@ fn missing_ffmpeg_child() {
 #[test]
 fn missing_ffmpeg_is_explained() {
     let out = Command::new(std::env::current_exe().unwrap())
-        .args([
-            "--exact",
-            "missing_ffmpeg_child",
-            "--include-ignored",
-            "--nocapture",
-        ])
+        .args(["--exact", "missing_ffmpeg_child", "--include-ignored", "--nocapture"])
         .env("MUDRA_TEST_CHILD", "1")
         .env("MUDRA_FFMPEG", "/nonexistent/ffmpeg")
         .env("MUDRA_FFPROBE", "/nonexistent/ffprobe")
@@ -398,10 +304,7 @@ fn lavfi_streams_exact_when_short_decimated_when_long() {
     // 1024x1024 frames: the buffer holds 16, the stream has 60, so it decimates (final stride 4).
     let input = Input::parse("-f lavfi testsrc=duration=2:size=64x48:rate=30");
     let clip = load_clip(&input, &cfg(5, 1024, 1024)).unwrap();
-    assert_eq!(
-        (clip.source_frames, clip.exact, clip.frames.len()),
-        (60, false, 5)
-    );
+    assert_eq!((clip.source_frames, clip.exact, clip.frames.len()), (60, false, 5));
     let exact = sample_indices(60, 5);
     for (a, b) in clip.indices.iter().zip(&exact) {
         assert!(a.abs_diff(*b) <= 4, "{:?} vs {exact:?}", clip.indices);
@@ -419,19 +322,14 @@ fn rust_resize_matches_ffmpeg_area_scaling() {
     let mut r = Resizer::new((320, 240), (150, 140), 1);
     let mut mine = vec![0u8; 150 * 140];
     r.resize(&native[10].data, &mut mine);
-    let mean: f64 = mine
-        .iter()
-        .zip(&scaled[10].data)
-        .map(|(&a, &b)| (a as f64 - b as f64).abs())
-        .sum::<f64>()
-        / mine.len() as f64;
+    let mean: f64 =
+        mine.iter().zip(&scaled[10].data).map(|(&a, &b)| (a as f64 - b as f64).abs()).sum::<f64>()
+            / mine.len() as f64;
     assert!(mean < 1.5, "mean absolute difference {mean}");
 }
 
 fn write_gray_png(path: &Path, w: u32, h: u32, v: u8) {
-    image::GrayImage::from_pixel(w, h, image::Luma([v]))
-        .save(path)
-        .unwrap();
+    image::GrayImage::from_pixel(w, h, image::Luma([v])).save(path).unwrap();
 }
 
 #[test]
@@ -444,19 +342,10 @@ fn image_folders_in_natural_order_gray_and_rgb() {
     let input = Input::parse(dir.path().to_str().unwrap());
     assert!(matches!(input, Input::Images(_)));
     let info = source::probe(&input).unwrap();
-    assert_eq!(
-        (info.width, info.height, info.frame_count, info.fps),
-        (8, 6, Some(5), None)
-    );
+    assert_eq!((info.width, info.height, info.frame_count, info.fps), (8, 6, Some(5), None));
 
-    let mut src = source::open(
-        &input,
-        &SourceOptions {
-            size: Some((4, 3)),
-            format: PixelFormat::Gray,
-        },
-    )
-    .unwrap();
+    let mut src =
+        source::open(&input, &SourceOptions { size: Some((4, 3)), format: PixelFormat::Gray }).unwrap();
     let mut f = GrayFrame::new(1, 1);
     let mut seen = Vec::new();
     while src.read_gray(&mut f).unwrap() {
@@ -465,14 +354,7 @@ fn image_folders_in_natural_order_gray_and_rgb() {
     }
     assert_eq!(seen, vec![10, 20, 30, 100, 200]);
 
-    let mut src = source::open(
-        &input,
-        &SourceOptions {
-            size: None,
-            format: PixelFormat::Rgb,
-        },
-    )
-    .unwrap();
+    let mut src = source::open(&input, &SourceOptions { size: None, format: PixelFormat::Rgb }).unwrap();
     let mut rgb = RgbFrame::new(1, 1);
     assert!(src.skip().unwrap());
     assert!(src.read_rgb(&mut rgb).unwrap());
@@ -481,10 +363,7 @@ fn image_folders_in_natural_order_gray_and_rgb() {
 
     let clip = load_clip(&input, &cfg(3, 5, 5)).unwrap();
     assert_eq!(clip.indices, vec![0, 2, 4]);
-    assert_eq!(
-        clip.frames.iter().map(|f| f.data[0]).collect::<Vec<_>>(),
-        vec![10, 30, 200]
-    );
+    assert_eq!(clip.frames.iter().map(|f| f.data[0]).collect::<Vec<_>>(), vec![10, 30, 200]);
     let clip = load_clip_rgb(&input, &cfg(8, 5, 5)).unwrap();
     assert_eq!(clip.frames.len(), 8);
     assert!(clip.frames.iter().all(|f| f.data.len() == 75));
@@ -493,9 +372,7 @@ fn image_folders_in_natural_order_gray_and_rgb() {
 #[test]
 fn colour_images_use_bt601_gray() {
     let dir = tempfile::tempdir().unwrap();
-    image::RgbImage::from_pixel(2, 2, image::Rgb([255, 0, 0]))
-        .save(dir.path().join("1.png"))
-        .unwrap();
+    image::RgbImage::from_pixel(2, 2, image::Rgb([255, 0, 0])).save(dir.path().join("1.png")).unwrap();
     let clip = load_clip(&Input::Images(dir.path().into()), &cfg(1, 2, 2)).unwrap();
     assert_eq!(clip.frames[0].data, vec![76; 4]);
 }
@@ -513,10 +390,7 @@ fn bad_image_folders_are_errors_that_name_the_file() {
     }
     std::fs::write(dir.path().join("3.png"), b"\x89PNG garbage").unwrap();
     let msg = err_text(load_clip(&Input::Images(dir.path().into()), &cfg(5, 4, 4)));
-    assert!(
-        msg.contains("3.png") && msg.contains("cannot decode"),
-        "{msg}"
-    );
+    assert!(msg.contains("3.png") && msg.contains("cannot decode"), "{msg}");
     // Only the sampled images are decoded: 2 of 5 skips the broken one.
     load_clip(&Input::Images(dir.path().into()), &cfg(2, 4, 4)).unwrap();
 
@@ -542,12 +416,7 @@ fn median_background_leaves_only_the_moving_square() {
             GrayFrame::from_vec(w, h, data)
         })
         .collect();
-    let c = PreprocessConfig {
-        frames: n,
-        width: w,
-        height: h,
-        background: BackgroundMode::Median,
-    };
+    let c = PreprocessConfig { frames: n, width: w, height: h, background: BackgroundMode::Median };
     let clip = preprocess_frames(&frames, &c).unwrap();
     for (k, f) in clip.frames.iter().enumerate() {
         let (x0, y0) = square(k);

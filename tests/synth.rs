@@ -7,21 +7,11 @@ use mudra::synth::*;
 fn clip(g: &str, perf: usize, sample: usize, cfg: &RenderConfig) -> Clip {
     let lex = Lexicon::builtin();
     let gesture = lex.get(g).unwrap();
-    render_clip(
-        gesture,
-        &Performer::new(5, perf),
-        &SampleVariation::new(5, g, perf, sample),
-        cfg,
-    )
-    .unwrap()
+    render_clip(gesture, &Performer::new(5, perf), &SampleVariation::new(5, g, perf, sample), cfg).unwrap()
 }
 
 fn mean_abs_diff(a: &[u8], b: &[u8]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (*x as f64 - *y as f64).abs())
-        .sum::<f64>()
-        / a.len() as f64
+    a.iter().zip(b).map(|(x, y)| (*x as f64 - *y as f64).abs()).sum::<f64>() / a.len() as f64
 }
 
 #[test]
@@ -31,10 +21,7 @@ fn same_seed_renders_identical_frames() {
     assert_eq!(a, b);
     let i = a.frame_count() / 2;
     assert_eq!(a.render_rgb(i).unwrap(), b.render_rgb(i).unwrap());
-    assert_eq!(
-        a.render_gray(i, 150, 140).unwrap(),
-        b.render_gray(i, 150, 140).unwrap()
-    );
+    assert_eq!(a.render_gray(i, 150, 140).unwrap(), b.render_gray(i, 150, 140).unwrap());
     // A frame rendered alone equals the same frame rendered after others (no hidden state).
     let mut r = FrameRenderer::new(150, 140).unwrap();
     let mut f = mudra::GrayFrame::new(150, 140);
@@ -54,11 +41,7 @@ fn performers_samples_and_gestures_differ() {
     assert!(mean_abs_diff(&base, &mid(&clip("ARISE", 0, 1, &cfg))) > 0.5);
     // Different gestures by the same performer under the same conditions: compare clean frames.
     let lex = Lexicon::builtin();
-    let clean = RenderConfig {
-        noise: false,
-        lighting: false,
-        ..cfg
-    };
+    let clean = RenderConfig { noise: false, lighting: false, ..cfg };
     let p = Performer::new(5, 0);
     let frames: Vec<Vec<u8>> = lex
         .gestures
@@ -107,10 +90,7 @@ fn every_gesture_renders_at_both_sizes() {
 
 #[test]
 fn small_frames_look_like_downscaled_native_frames() {
-    let cfg = RenderConfig {
-        noise: false,
-        ..RenderConfig::default()
-    };
+    let cfg = RenderConfig { noise: false, ..RenderConfig::default() };
     let c = clip("FLAG", 2, 0, &cfg);
     let i = c.frame_count() / 2;
     let big = c.render_gray(i, 640, 480).unwrap();
@@ -129,10 +109,7 @@ fn small_frames_look_like_downscaled_native_frames() {
         }
     }
     let d = mean_abs_diff(&down, &small.data);
-    assert!(
-        d < 2.0,
-        "direct small render differs from the downscaled one by {d} levels on average"
-    );
+    assert!(d < 2.0, "direct small render differs from the downscaled one by {d} levels on average");
     // And the gray frame is the luma of the RGB frame.
     let rgb = c.render_rgb(i).unwrap();
     let luma: Vec<u8> = rgb
@@ -157,37 +134,17 @@ fn arm_up_gesture() -> Gesture {
         description: "The right arm is raised straight up.".into(),
         duration_s: 2.0,
         keyframes: vec![
-            Keyframe {
-                t: 0.0,
-                left: ArmPose::REST,
-                right: ArmPose::REST,
-            },
-            Keyframe {
-                t: 0.3,
-                left: ArmPose::REST,
-                right: up,
-            },
-            Keyframe {
-                t: 0.7,
-                left: ArmPose::REST,
-                right: up,
-            },
-            Keyframe {
-                t: 1.0,
-                left: ArmPose::REST,
-                right: ArmPose::REST,
-            },
+            Keyframe { t: 0.0, left: ArmPose::REST, right: ArmPose::REST },
+            Keyframe { t: 0.3, left: ArmPose::REST, right: up },
+            Keyframe { t: 0.7, left: ArmPose::REST, right: up },
+            Keyframe { t: 1.0, left: ArmPose::REST, right: ArmPose::REST },
         ],
     }
 }
 
 #[test]
 fn raised_arm_puts_the_hand_above_the_head_on_the_image_left() {
-    let cfg = RenderConfig {
-        noise: false,
-        lighting: false,
-        ..RenderConfig::default()
-    };
+    let cfg = RenderConfig { noise: false, lighting: false, ..RenderConfig::default() };
     let p = Performer::new(1, 0);
     let c = render_clip(&arm_up_gesture(), &p, &SampleVariation::neutral(), &cfg).unwrap();
     let i = ((0.2 + 0.5 * 2.0) * 15.0) as usize;
@@ -195,10 +152,7 @@ fn raised_arm_puts_the_hand_above_the_head_on_the_image_left() {
     let (wx, wy) = body.camera.project(body.right.wrist);
     let (hx, hy) = body.camera.project(body.head);
     let head_top = hy - 0.5 * p.head_size.1 * body.camera.px_per_m;
-    assert!(
-        wy < head_top,
-        "wrist row {wy} should be above the head top {head_top}"
-    );
+    assert!(wy < head_top, "wrist row {wy} should be above the head top {head_top}");
     // The camera faces the performer: the right arm is on the image's left.
     assert!(wx < hx);
     // And the drawing agrees: skin at the wrist, the backdrop well beside it.
@@ -224,10 +178,7 @@ fn trajectory(g: &Gesture) -> Vec<[f64; 8]> {
             let kf = g.pose_at(k as f64 / 39.0);
             let l = solve_arm(Side::Left, &kf.left, Vec3::new(sw, 0.0, 0.0), &p.arm);
             let r = solve_arm(Side::Right, &kf.right, Vec3::new(-sw, 0.0, 0.0), &p.arm);
-            [
-                l.elbow.x, l.elbow.y, l.wrist.x, l.wrist.y, r.elbow.x, r.elbow.y, r.wrist.x,
-                r.wrist.y,
-            ]
+            [l.elbow.x, l.elbow.y, l.wrist.x, l.wrist.y, r.elbow.x, r.elbow.y, r.wrist.x, r.wrist.y]
         })
         .collect()
 }
@@ -245,11 +196,7 @@ fn no_two_gestures_share_a_trajectory() {
                 .sum::<f64>()
                 / 40.0;
             let (a, b) = (&lex.gestures[i].name, &lex.gestures[j].name);
-            assert!(
-                ms.sqrt() > 0.1,
-                "{a} and {b} follow nearly the same path ({:.3} m RMS)",
-                ms.sqrt()
-            );
+            assert!(ms.sqrt() > 0.1, "{a} and {b} follow nearly the same path ({:.3} m RMS)", ms.sqrt());
         }
     }
 }
@@ -263,10 +210,7 @@ fn read_tree(root: &std::path::Path) -> Vec<(String, Vec<u8>)> {
             if p.is_dir() {
                 stack.push(p);
             } else {
-                out.push((
-                    p.strip_prefix(root).unwrap().display().to_string(),
-                    std::fs::read(&p).unwrap(),
-                ));
+                out.push((p.strip_prefix(root).unwrap().display().to_string(), std::fs::read(&p).unwrap()));
             }
         }
     }
@@ -300,22 +244,13 @@ fn dataset_is_reproducible_and_not_overwritten() {
     assert!(ta.iter().any(|(n, _)| n == "FLAG/p2_01/000001.png"));
     assert!(ta == tb, "two writes of the same dataset differ");
     // A non-empty folder is refused without force, replaced with it.
-    let e = write_dataset(&lex, &spec, &a, false, &|_, _| {})
-        .unwrap_err()
-        .to_string();
+    let e = write_dataset(&lex, &spec, &a, false, &|_, _| {}).unwrap_err().to_string();
     assert!(e.contains("--force"), "{e}");
-    let one = DatasetSpec {
-        gestures: vec!["ALL".into()],
-        samples: 1,
-        ..spec.clone()
-    };
+    let one = DatasetSpec { gestures: vec!["ALL".into()], samples: 1, ..spec.clone() };
     write_dataset(&lex, &one, &a, true, &|_, _| {}).unwrap();
     assert!(read_tree(&a).iter().all(|(n, _)| n.starts_with("ALL/")));
     // No temporary folders are left behind.
-    let left: Vec<_> = std::fs::read_dir(tmp.path())
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
+    let left: Vec<_> = std::fs::read_dir(tmp.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(left.len(), 2, "{left:?}");
     // An empty folder is fine.
     let c = tmp.path().join("c");
@@ -335,15 +270,9 @@ fn dataset_as_mp4() {
     let lex = Lexicon::builtin();
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("v");
-    let spec = DatasetSpec {
-        samples: 1,
-        performers: 1,
-        ..small_spec(OutputFormat::Mp4)
-    };
+    let spec = DatasetSpec { samples: 1, performers: 1, ..small_spec(OutputFormat::Mp4) };
     let s = write_dataset(&lex, &spec, &out, false, &|_, _| {}).unwrap();
     assert!(s.encoder.is_some());
-    let len = std::fs::metadata(out.join("ABOVE/p1_01.mp4"))
-        .unwrap()
-        .len();
+    let len = std::fs::metadata(out.join("ABOVE/p1_01.mp4")).unwrap().len();
     assert!(len > 500, "{len} bytes");
 }

@@ -65,10 +65,7 @@ fn parses_a_small_multivariate_ts_file() {
 fn malformed_ts_line_names_file_and_line() {
     let bad = SMALL_TS.replace("3,2,1,0:30", "3,2,x,0:30");
     let e = parse_ts(&bad, Path::new("toy.ts")).unwrap_err().to_string();
-    assert!(
-        e.contains("toy.ts") && e.contains("line 12") && e.contains("\"x\""),
-        "{e}"
-    );
+    assert!(e.contains("toy.ts") && e.contains("line 12") && e.contains("\"x\""), "{e}");
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("bad.ts");
     std::fs::write(&p, SMALL_TS.replace(":down", "")).unwrap();
@@ -81,16 +78,8 @@ fn ts_dataset_merges_classes() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path().join("Toy");
     std::fs::create_dir(&d).unwrap();
-    std::fs::write(
-        d.join("Toy_TRAIN.ts"),
-        "@classLabel true a b\n@data\n1,2:a\n3,4:b\n",
-    )
-    .unwrap();
-    std::fs::write(
-        d.join("Toy_TEST.ts"),
-        "@classLabel true b c a\n@data\n1,2:a\n3,4:c\n5,6:b\n",
-    )
-    .unwrap();
+    std::fs::write(d.join("Toy_TRAIN.ts"), "@classLabel true a b\n@data\n1,2:a\n3,4:b\n").unwrap();
+    std::fs::write(d.join("Toy_TEST.ts"), "@classLabel true b c a\n@data\n1,2:a\n3,4:c\n5,6:b\n").unwrap();
     let (train, test) = read_ts_dataset(&d).unwrap();
     assert_eq!(train.classes, vec!["a", "b", "c"]);
     assert_eq!(test.classes, train.classes);
@@ -108,17 +97,9 @@ fn text_series_reader() {
     assert_eq!(s.as_slice(), &[301.5, 416.4, 302.5, 417.0]);
     std::fs::write(&p, "1 2\n3 abc\n").unwrap();
     let e = read_text_series(&p).unwrap_err().to_string();
-    assert!(
-        e.contains("3.txt") && e.contains("line 2") && e.contains("\"abc\""),
-        "{e}"
-    );
+    assert!(e.contains("3.txt") && e.contains("line 2") && e.contains("\"abc\""), "{e}");
     std::fs::write(&p, "").unwrap();
-    assert!(
-        read_text_series(&p)
-            .unwrap_err()
-            .to_string()
-            .contains("empty")
-    );
+    assert!(read_text_series(&p).unwrap_err().to_string().contains("empty"));
     std::fs::write(&p, "1 2\n3\n").unwrap();
     assert!(read_text_series(&p).is_err());
     assert!(read_text_series(dir.path().join("missing.txt")).is_err());
@@ -132,12 +113,7 @@ fn naive(a: &Sequence, b: &Sequence, band: Option<usize>) -> f64 {
     for i in 1..=n {
         for j in 1..=m {
             if i.abs_diff(j) <= w {
-                let c: f64 = a
-                    .row(i - 1)
-                    .iter()
-                    .zip(b.row(j - 1))
-                    .map(|(x, y)| (x - y).powi(2))
-                    .sum();
+                let c: f64 = a.row(i - 1).iter().zip(b.row(j - 1)).map(|(x, y)| (x - y).powi(2)).sum();
                 dp[i][j] = c + dp[i - 1][j - 1].min(dp[i - 1][j]).min(dp[i][j - 1]);
             }
         }
@@ -159,16 +135,10 @@ fn dtw_against_naive_and_bounds() {
         for band in [None, Some(0), Some(2), Some(5), Some(n.max(m))] {
             let got = dtw_distance(&a, &b, band);
             let want = naive(&a, &b, band);
-            assert!(
-                (got - want).abs() <= 1e-12 * want.max(1.0),
-                "{n}x{m} {band:?}: {got} vs {want}"
-            );
+            assert!((got - want).abs() <= 1e-12 * want.max(1.0), "{n}x{m} {band:?}: {got} vs {want}");
             assert!(lb_kim(&a, &b) <= got);
         }
-        assert_eq!(
-            dtw_distance(&a, &b, Some(n.max(m))),
-            dtw_distance(&a, &b, None)
-        );
+        assert_eq!(dtw_distance(&a, &b, Some(n.max(m))), dtw_distance(&a, &b, None));
         let b2 = random_seq(&mut rng, n, d);
         for band in [None, Some(1), Some(4)] {
             assert!(lb_keogh(&a, &b2, band) <= dtw_distance(&a, &b2, band) * (1.0 + 1e-12));
@@ -184,11 +154,7 @@ fn one_nn_toy_classification() {
         let v: Vec<f64> = (0..n)
             .map(|i| {
                 let t = i as f64 / n as f64;
-                if c == 0 {
-                    (6.0 * t + shift).sin()
-                } else {
-                    2.0 * t - 1.0 + 0.1 * shift
-                }
+                if c == 0 { (6.0 * t + shift).sin() } else { 2.0 * t - 1.0 + 0.1 * shift }
             })
             .collect();
         Sequence::from_vec(1, v).unwrap()
@@ -201,46 +167,25 @@ fn one_nn_toy_classification() {
             labels.push(c);
         }
     }
-    let data = Labelled {
-        classes: &classes,
-        sequences: &seqs,
-        labels: &labels,
-    };
-    let model = DtwConfig {
-        band: Some(Band::Fraction(0.2)),
-        ..Default::default()
-    }
-    .fit(&data)
-    .unwrap();
+    let data = Labelled { classes: &classes, sequences: &seqs, labels: &labels };
+    let model = DtwConfig { band: Some(Band::Fraction(0.2)), ..Default::default() }.fit(&data).unwrap();
     assert_eq!(model.predict(&mk(0, 27, 0.25)).unwrap().label, Some(0));
     assert_eq!(model.predict(&mk(1, 33, 0.25)).unwrap().label, Some(1));
 }
 
 #[test]
 fn series_features_properties() {
-    let path: Vec<Vec<f64>> = (0..40)
-        .map(|i| vec![(i as f64 * 0.2).cos() * 50.0, (i as f64 * 0.2).sin() * 30.0])
-        .collect();
-    let moved: Vec<Vec<f64>> = path
-        .iter()
-        .map(|p| vec![p[0] * 0.3 + 200.0, p[1] * 0.3 + 7.0])
-        .collect();
+    let path: Vec<Vec<f64>> =
+        (0..40).map(|i| vec![(i as f64 * 0.2).cos() * 50.0, (i as f64 * 0.2).sin() * 30.0]).collect();
+    let moved: Vec<Vec<f64>> = path.iter().map(|p| vec![p[0] * 0.3 + 200.0, p[1] * 0.3 + 7.0]).collect();
     let f = SeriesFeature::Path { points: 32 };
     let a = f.apply(&Sequence::from_rows(&path).unwrap()).unwrap();
     let b = f.apply(&Sequence::from_rows(&moved).unwrap()).unwrap();
-    assert!(
-        a.as_slice()
-            .iter()
-            .zip(b.as_slice())
-            .all(|(x, y)| (x - y).abs() < 1e-12)
-    );
+    assert!(a.as_slice().iter().zip(b.as_slice()).all(|(x, y)| (x - y).abs() < 1e-12));
     let line: Vec<Vec<f64>> = (0..10).map(|i| vec![3.0 * i as f64, 5.0]).collect();
-    let codes = SeriesFeature::ChainCode {
-        directions: 8,
-        points: 16,
-    }
-    .apply(&Sequence::from_rows(&line).unwrap())
-    .unwrap();
+    let codes = SeriesFeature::ChainCode { directions: 8, points: 16 }
+        .apply(&Sequence::from_rows(&line).unwrap())
+        .unwrap();
     assert_eq!((codes.len(), codes.dim()), (16, 1));
     assert!(codes.as_slice().iter().all(|v| *v == 0.0));
     let flat = Sequence::from_rows(&[vec![2.0, 1.0], vec![2.0, 5.0]]).unwrap();
@@ -257,24 +202,13 @@ fn gunpoint_counts() {
     assert_eq!(train.sequences[0].len(), 150);
     assert_eq!(train.sequences[0].dim(), 1);
     let (train, _) = read_ts_dataset(shared.join("data/uea/BasicMotions")).unwrap();
-    assert_eq!(
-        (
-            train.sequences.len(),
-            train.classes.len(),
-            train.sequences[0].dim()
-        ),
-        (40, 4, 6)
-    );
+    assert_eq!((train.sequences.len(), train.classes.len(), train.sequences[0].dim()), (40, 4, 6));
 }
 
 fn accuracy(cfg: &DtwConfig, train: Labelled, test: Labelled) -> f64 {
     let model = cfg.fit(&train).unwrap();
-    let right = test
-        .sequences
-        .iter()
-        .zip(test.labels)
-        .filter(|(s, l)| model.predict(s).unwrap().best == **l)
-        .count();
+    let right =
+        test.sequences.iter().zip(test.labels).filter(|(s, l)| model.predict(s).unwrap().best == **l).count();
     right as f64 / test.sequences.len() as f64
 }
 
@@ -293,11 +227,7 @@ fn report_uea_accuracy() {
                 Some(Band::Fraction(0.1)),
                 Some(Band::Fraction(0.2)),
             ] {
-                let cfg = DtwConfig {
-                    band,
-                    znormalise,
-                    rejection_k: None,
-                };
+                let cfg = DtwConfig { band, znormalise, rejection_k: None };
                 let t = std::time::Instant::now();
                 let acc = accuracy(&cfg, train.labelled(), test.labelled());
                 println!(
@@ -329,46 +259,26 @@ fn stratified_folds(labels: &[usize], k: usize, seed: u64) -> Vec<usize> {
 fn report_egogestar_cv() {
     let Some(shared) = shared() else { return };
     let root = shared.join("data/egogestar/trajectories/train");
-    let mut classes: Vec<String> = std::fs::read_dir(&root)
-        .unwrap()
-        .filter_map(|e| e.ok()?.file_name().into_string().ok())
-        .collect();
+    let mut classes: Vec<String> =
+        std::fs::read_dir(&root).unwrap().filter_map(|e| e.ok()?.file_name().into_string().ok()).collect();
     classes.sort();
     let mut raw = Vec::new();
     let mut labels = Vec::new();
     for (c, name) in classes.iter().enumerate() {
-        let mut files: Vec<PathBuf> = std::fs::read_dir(root.join(name))
-            .unwrap()
-            .map(|e| e.unwrap().path())
-            .collect();
+        let mut files: Vec<PathBuf> =
+            std::fs::read_dir(root.join(name)).unwrap().map(|e| e.unwrap().path()).collect();
         files.sort();
         for f in files {
             raw.push(read_text_series(&f).unwrap());
             labels.push(c);
         }
     }
-    println!(
-        "EgoGestAR: {} trajectories, {} classes",
-        raw.len(),
-        classes.len()
-    );
+    println!("EgoGestAR: {} trajectories, {} classes", raw.len(), classes.len());
     let folds = stratified_folds(&labels, 5, 42);
-    for feature in [
-        SeriesFeature::Path { points: 32 },
-        SeriesFeature::PathMotion { points: 32 },
-    ] {
+    for feature in [SeriesFeature::Path { points: 32 }, SeriesFeature::PathMotion { points: 32 }] {
         let seqs: Vec<Sequence> = raw.iter().map(|s| feature.apply(s).unwrap()).collect();
-        for band in [
-            None,
-            Some(Band::Steps(2)),
-            Some(Band::Steps(4)),
-            Some(Band::Steps(8)),
-        ] {
-            let cfg = DtwConfig {
-                band,
-                znormalise: false,
-                rejection_k: None,
-            };
+        for band in [None, Some(Band::Steps(2)), Some(Band::Steps(4)), Some(Band::Steps(8))] {
+            let cfg = DtwConfig { band, znormalise: false, rejection_k: None };
             let t = std::time::Instant::now();
             let mut right = 0;
             for k in 0..5 {
@@ -380,18 +290,8 @@ fn report_egogestar_cv() {
                 };
                 let (trs, trl) = pick(false);
                 let (tes, tel) = pick(true);
-                let model = cfg
-                    .fit(&Labelled {
-                        classes: &classes,
-                        sequences: &trs,
-                        labels: &trl,
-                    })
-                    .unwrap();
-                right += tes
-                    .iter()
-                    .zip(&tel)
-                    .filter(|(s, l)| model.predict(s).unwrap().best == **l)
-                    .count();
+                let model = cfg.fit(&Labelled { classes: &classes, sequences: &trs, labels: &trl }).unwrap();
+                right += tes.iter().zip(&tel).filter(|(s, l)| model.predict(s).unwrap().best == **l).count();
             }
             println!(
                 "EgoGestAR 5-fold (seed 42) {feature:?} band={band:?}: accuracy {:.4} ({:.2} s)",

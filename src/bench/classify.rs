@@ -25,20 +25,10 @@ pub fn bhattacharyya_us() -> f64 {
     let seqs = histogram_sequences(11);
     let classes: Vec<String> = (0..5).map(|c| format!("g{c}")).collect();
     let labels: Vec<usize> = (0..SEQUENCES - 1).map(|i| i / 7).collect();
-    let data = Labelled {
-        classes: &classes,
-        sequences: &seqs[1..],
-        labels: &labels,
-    };
-    let model = BhattacharyyaConfig::default()
-        .fit(&data)
-        .expect("the benchmark's training set is valid");
+    let data = Labelled { classes: &classes, sequences: &seqs[1..], labels: &labels };
+    let model = BhattacharyyaConfig::default().fit(&data).expect("the benchmark's training set is valid");
     super::median_us(20, 50, |i| {
-        black_box(
-            model
-                .predict(black_box(&seqs[i % 20]))
-                .expect("valid test gesture"),
-        );
+        black_box(model.predict(black_box(&seqs[i % 20])).expect("valid test gesture"));
     })
 }
 
@@ -51,11 +41,7 @@ fn histogram_sequences(seed: u64) -> Vec<Sequence> {
             for v in h.iter_mut() {
                 // About one bin in six never votes, as in orientation histograms of real frames.
                 let u: f64 = rng.random();
-                *v = if rng.random_range(0..6) == 0 {
-                    0.0
-                } else {
-                    u * u
-                };
+                *v = if rng.random_range(0..6) == 0 { 0.0 } else { u * u };
             }
             let s: f64 = h.iter().sum::<f64>().max(f64::MIN_POSITIVE);
             h.iter_mut().for_each(|v| *v /= s);

@@ -38,14 +38,8 @@ pub fn dtw_workload() -> (Vec<Sequence>, DtwModel) {
         .collect();
     let classes: Vec<String> = (0..CLASSES).map(|c| format!("g{c}")).collect();
     let labels: Vec<usize> = (0..TEMPLATES).map(|i| i % CLASSES).collect();
-    let data = Labelled {
-        classes: &classes,
-        sequences: &seqs[1..],
-        labels: &labels,
-    };
-    let model = DtwConfig::default()
-        .fit(&data)
-        .expect("valid benchmark data");
+    let data = Labelled { classes: &classes, sequences: &seqs[1..], labels: &labels };
+    let model = DtwConfig::default().fit(&data).expect("valid benchmark data");
     (seqs[..20].to_vec(), model)
 }
 

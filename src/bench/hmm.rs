@@ -79,11 +79,7 @@ mod tests {
     #[ignore]
     fn print_hmm_timings() {
         for _ in 0..3 {
-            println!(
-                "hmm_score_us {:.3}  hmm_fit_ms {:.4}",
-                super::hmm_score_us(),
-                super::hmm_fit_ms()
-            );
+            println!("hmm_score_us {:.3}  hmm_fit_ms {:.4}", super::hmm_score_us(), super::hmm_fit_ms());
         }
     }
 }

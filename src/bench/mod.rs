@@ -4,11 +4,11 @@
 //! Each stage's benchmark lives beside the others in this folder and builds its own inputs from a
 //! fixed seed, the way the peer does.
 
-pub mod features;
 pub mod classify;
 pub mod dtw;
-pub mod video;
+pub mod features;
 pub mod hmm;
+pub mod video;
 
 use std::time::Instant;
 

@@ -34,8 +34,11 @@ pub fn video_end_to_end(file: &Path, pipeline: &PipelineConfig, runs: usize) -> 
     let classes: Vec<String> = (0..5).map(|c| format!("class{c}")).collect();
     let sequences: Vec<_> = (0..35).map(|_| e.sequence.clone()).collect();
     let labels: Vec<usize> = (0..35).map(|i| i / 7).collect();
-    let model = ClassifierSpec::Bhattacharyya(Default::default())
-        .fit(&Labelled { classes: &classes, sequences: &sequences, labels: &labels })?;
+    let model = ClassifierSpec::Bhattacharyya(Default::default()).fit(&Labelled {
+        classes: &classes,
+        sequences: &sequences,
+        labels: &labels,
+    })?;
     let mut mudra = Vec::new();
     let mut ffmpeg = Vec::new();
     for _ in 0..runs.max(1) {
@@ -52,12 +55,20 @@ pub fn video_end_to_end(file: &Path, pipeline: &PipelineConfig, runs: usize) -> 
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .status()
-            .map_err(|e| Error::Ffmpeg(format!("cannot run ffmpeg ({e}): install it (apt-get install ffmpeg)")))?;
+            .map_err(|e| {
+                Error::Ffmpeg(format!("cannot run ffmpeg ({e}): install it (apt-get install ffmpeg)"))
+            })?;
         ffmpeg.push(t.elapsed().as_secs_f64() * 1e3);
         if !status.success() {
             return Err(Error::input(file, "ffmpeg could not decode it"));
         }
     }
     let (m, f) = (super::median(&mut mudra), super::median(&mut ffmpeg));
-    Ok(VideoBench { file: file.display().to_string(), features: pipeline.name(), mudra_ms: m, ffmpeg_ms: f, ratio: m / f })
+    Ok(VideoBench {
+        file: file.display().to_string(),
+        features: pipeline.name(),
+        mudra_ms: m,
+        ffmpeg_ms: f,
+        ratio: m / f,
+    })
 }

@@ -94,11 +94,7 @@ impl BhattacharyyaConfig {
             rejection: None,
         };
         if let Some(k) = self.rejection_k {
-            model.rejection = Some(Rejection::learn(
-                ScoreKind::Distance,
-                &model.leave_one_out(),
-                k,
-            ));
+            model.rejection = Some(Rejection::learn(ScoreKind::Distance, &model.leave_one_out(), k));
         }
         Ok(model)
     }
@@ -297,11 +293,7 @@ impl Classifier for BhattacharyyaModel {
             let s = &mut scores[labels[i]];
             *s = s.min(d);
         })?;
-        Ok(decision::decide(
-            ScoreKind::Distance,
-            scores,
-            self.rejection.as_ref(),
-        ))
+        Ok(decision::decide(ScoreKind::Distance, scores, self.rejection.as_ref()))
     }
 }
 
@@ -309,10 +301,7 @@ impl Classifier for BhattacharyyaModel {
 pub fn bhattacharyya(a: &Gaussian, b: &Gaussian, variant: BhattacharyyaVariant) -> Result<f64> {
     let d = a.dim();
     if b.dim() != d {
-        return Err(Error::data(format!(
-            "cannot compare Gaussians of dimensions {d} and {}",
-            b.dim()
-        )));
+        return Err(Error::data(format!("cannot compare Gaussians of dimensions {d} and {}", b.dim())));
     }
     let mut work = vec![0.0; pair_scratch(d, 1)];
     Ok(pair_distance(d, variant.mean_weight(), a, b, &mut work))
@@ -374,10 +363,6 @@ fn distances_lanes<const N: usize>(
         };
         let maha: f64 = y.iter().map(|v| v[l] * v[l]).sum();
         let dist = w * maha + 0.5 * (ld - 0.5 * (ld1 + ts[l].log_det()));
-        if dist.is_nan() {
-            f64::INFINITY
-        } else {
-            dist.max(0.0)
-        }
+        if dist.is_nan() { f64::INFINITY } else { dist.max(0.0) }
     })
 }

@@ -85,11 +85,7 @@ impl Metric {
 }
 
 fn euclidean(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y) * (x - y))
-        .sum::<f64>()
-        .sqrt()
+    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
 }
 
 /// Checks labelled training data for a distance classifier and returns the feature dimension:
@@ -101,9 +97,7 @@ pub(crate) fn check_training(data: &Labelled) -> Result<usize> {
         return Err(Error::data("the training set names no classes"));
     }
     if data.sequences.is_empty() {
-        return Err(Error::data(
-            "the training set is empty: give at least one sample per class",
-        ));
+        return Err(Error::data("the training set is empty: give at least one sample per class"));
     }
     if data.sequences.len() != data.labels.len() {
         return Err(Error::data(format!(
@@ -128,10 +122,7 @@ pub(crate) fn check_training(data: &Labelled) -> Result<usize> {
                 s.dim()
             )));
         }
-        check_sequence(
-            s,
-            &format!("training sample {i} (class {})", data.classes[l]),
-        )?;
+        check_sequence(s, &format!("training sample {i} (class {})", data.classes[l]))?;
     }
     if let Some(k) = count.iter().position(|&n| n == 0) {
         return Err(Error::data(format!(

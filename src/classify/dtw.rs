@@ -77,16 +77,12 @@ impl DtwConfig {
         if let Some(Band::Fraction(f)) = self.band
             && !(f.is_finite() && (0.0..=1.0).contains(&f))
         {
-            return Err(Error::config(format!(
-                "dtw: band fraction must be in [0, 1], got {f}"
-            )));
+            return Err(Error::config(format!("dtw: band fraction must be in [0, 1], got {f}")));
         }
         if let Some(k) = self.rejection_k
             && !k.is_finite()
         {
-            return Err(Error::config(
-                "dtw: rejection_k must be a finite number (3 is usual)",
-            ));
+            return Err(Error::config("dtw: rejection_k must be a finite number (3 is usual)"));
         }
         Ok(())
     }
@@ -114,8 +110,7 @@ impl DtwConfig {
                     data.classes.len()
                 )));
             }
-            check_query(s, dim)
-                .map_err(|e| Error::data(format!("dtw: training sequence {i}: {e}")))?;
+            check_query(s, dim).map_err(|e| Error::data(format!("dtw: training sequence {i}: {e}")))?;
         }
         let templates = data
             .sequences
@@ -421,11 +416,7 @@ impl DtwModel {
         lane_cost(&q[..d], &blk.data[..d * L], &mut lb);
         if n > 1 || m > 1 {
             let mut last = [0.0; L];
-            lane_cost(
-                &q[(n - 1) * d..n * d],
-                &blk.data[(m - 1) * d * L..m * d * L],
-                &mut last,
-            );
+            lane_cost(&q[(n - 1) * d..n * d], &blk.data[(m - 1) * d * L..m * d * L], &mut last);
             lb.iter_mut().zip(last).for_each(|(a, b)| *a += b);
         }
         if lb.iter().zip(&thr).all(|(l, t)| l >= t) {
@@ -502,9 +493,7 @@ fn check_query(seq: &Sequence, dim: usize) -> Result<()> {
         )));
     }
     if seq.as_slice().iter().any(|v| !v.is_finite()) {
-        return Err(Error::data(
-            "dtw: the sequence holds a NaN or infinite value",
-        ));
+        return Err(Error::data("dtw: the sequence holds a NaN or infinite value"));
     }
     Ok(())
 }
@@ -512,20 +501,10 @@ fn check_query(seq: &Sequence, dim: usize) -> Result<()> {
 /// Groups templates by length into interleaved blocks. Within a length, templates are dealt out
 /// class by class in turn (the first of every class, then the second, ...) so that the first
 /// blocks give every class a best-so-far that later blocks can be pruned against.
-fn build_blocks(
-    templates: &[Sequence],
-    labels: &[usize],
-    dim: usize,
-    band: Option<Band>,
-) -> Vec<Block> {
+fn build_blocks(templates: &[Sequence], labels: &[usize], dim: usize, band: Option<Band>) -> Vec<Block> {
     let mut by_len: BTreeMap<usize, BTreeMap<usize, Vec<usize>>> = BTreeMap::new();
     for (t, s) in templates.iter().enumerate() {
-        by_len
-            .entry(s.len())
-            .or_default()
-            .entry(labels[t])
-            .or_default()
-            .push(t);
+        by_len.entry(s.len()).or_default().entry(labels[t]).or_default().push(t);
     }
     let mut blocks = Vec::new();
     for (len, per_class) in by_len {
@@ -536,11 +515,7 @@ fn build_blocks(
         }
         for chunk in order.chunks(LANES) {
             // A short last block runs at half width rather than wasting lanes.
-            let lanes = if chunk.len() <= SMALL_LANES {
-                SMALL_LANES
-            } else {
-                LANES
-            };
+            let lanes = if chunk.len() <= SMALL_LANES { SMALL_LANES } else { LANES };
             let mut data = vec![0.0; len * dim * lanes];
             for l in 0..lanes {
                 let src = templates[chunk[l.min(chunk.len() - 1)]].as_slice();
@@ -552,14 +527,7 @@ fn build_blocks(
                 Some(b) => envelopes(&data, len, dim * lanes, b.radius(len, len)),
                 None => (Vec::new(), Vec::new()),
             };
-            blocks.push(Block {
-                len,
-                lanes,
-                data,
-                upper,
-                lower,
-                members: chunk.to_vec(),
-            });
+            blocks.push(Block { len, lanes, data, upper, lower, members: chunk.to_vec() });
         }
     }
     blocks
@@ -588,11 +556,7 @@ fn envelopes(data: &[f64], m: usize, width: usize, w: usize) -> (Vec<f64>, Vec<f
 #[inline(always)]
 fn lb_keogh_lanes<const L: usize>(q: &[f64], blk: &Block, thr: &[f64; L]) -> bool {
     let mut lb = [0.0; L];
-    for ((&qv, u), lo) in q
-        .iter()
-        .zip(blk.upper.chunks_exact(L))
-        .zip(blk.lower.chunks_exact(L))
-    {
+    for ((&qv, u), lo) in q.iter().zip(blk.upper.chunks_exact(L)).zip(blk.lower.chunks_exact(L)) {
         for l in 0..L {
             let x = if qv > u[l] {
                 qv - u[l]
@@ -644,11 +608,7 @@ fn lane_cost4<const L: usize>(q: &[f64], t: &[f64], d: usize, out: &mut [f64]) {
     let (t1, rest) = rest.split_at(d * L);
     let (t2, t3) = rest.split_at(d * L);
     let (mut a0, mut a1, mut a2, mut a3) = ([0.0; L], [0.0; L], [0.0; L], [0.0; L]);
-    let rows = t0
-        .chunks_exact(L)
-        .zip(t1.chunks_exact(L))
-        .zip(t2.chunks_exact(L))
-        .zip(t3.chunks_exact(L));
+    let rows = t0.chunks_exact(L).zip(t1.chunks_exact(L)).zip(t2.chunks_exact(L)).zip(t3.chunks_exact(L));
     for (&qv, (((r0, r1), r2), r3)) in q.iter().zip(rows) {
         for l in 0..L {
             let (x0, x1, x2, x3) = (qv - r0[l], qv - r1[l], qv - r2[l], qv - r3[l]);
@@ -698,11 +658,7 @@ fn block_kernel<const L: usize>(
 ) -> [f64; L] {
     const INF: f64 = f64::INFINITY;
     let width = (m + 1) * L;
-    let (mut prev, mut cur, cost) = (
-        &mut s.prev[..width],
-        &mut s.cur[..width],
-        &mut s.cost[..width],
-    );
+    let (mut prev, mut cur, cost) = (&mut s.prev[..width], &mut s.cur[..width], &mut s.cost[..width]);
     // Row -1: only the corner before (0, 0) is reachable, at cost 0. Position p holds column p-1.
     prev.fill(INF);
     prev[..L].fill(0.0);
@@ -713,22 +669,12 @@ fn block_kernel<const L: usize>(
         let qi = &q[i * d..(i + 1) * d];
         let mut j = lo;
         while j + 4 <= hi + 1 {
-            lane_cost4::<L>(
-                qi,
-                &tpl[j * d * L..(j + 4) * d * L],
-                d,
-                &mut cost[j * L..(j + 4) * L],
-            );
+            lane_cost4::<L>(qi, &tpl[j * d * L..(j + 4) * d * L], d, &mut cost[j * L..(j + 4) * L]);
             j += 4;
         }
         // Two cells at once for a remainder of two or three: a lone cell waits on its adds.
         if j + 2 <= hi + 1 {
-            lane_cost2::<L>(
-                qi,
-                &tpl[j * d * L..(j + 2) * d * L],
-                d,
-                &mut cost[j * L..(j + 2) * L],
-            );
+            lane_cost2::<L>(qi, &tpl[j * d * L..(j + 2) * d * L], d, &mut cost[j * L..(j + 2) * L]);
             j += 2;
         }
         for j in j..=hi {
@@ -744,11 +690,8 @@ fn block_kernel<const L: usize>(
         let mut row_min = [INF; L];
         let mut left = [INF; L];
         for j in lo..=hi {
-            let (c, p0, p1) = (
-                lanes::<L>(cost, j * L),
-                lanes::<L>(prev, j * L),
-                lanes::<L>(prev, (j + 1) * L),
-            );
+            let (c, p0, p1) =
+                (lanes::<L>(cost, j * L), lanes::<L>(prev, j * L), lanes::<L>(prev, (j + 1) * L));
             let mut v = [0.0; L];
             for l in 0..L {
                 v[l] = c[l] + fmin(fmin(p0[l], p1[l]), left[l]);
@@ -786,11 +729,7 @@ pub fn dtw_distance(a: &Sequence, b: &Sequence, band: Option<usize>) -> f64 {
     if a.dim() != b.dim() || a.is_empty() || b.is_empty() {
         return f64::INFINITY;
     }
-    if a.as_slice()
-        .iter()
-        .chain(b.as_slice())
-        .any(|v| !v.is_finite())
-    {
+    if a.as_slice().iter().chain(b.as_slice()).any(|v| !v.is_finite()) {
         return f64::INFINITY;
     }
     let (n, m) = (a.len(), b.len());
@@ -840,9 +779,7 @@ pub fn lb_keogh(a: &Sequence, b: &Sequence, band: Option<usize>) -> f64 {
             let range = i.saturating_sub(w)..=(i + w).min(m - 1);
             let (lo, hi) = range
                 .map(|j| b.row(j)[c])
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
-                    (l.min(v), h.max(v))
-                });
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(v), h.max(v)));
             let q = a.row(i)[c];
             let x = if q > hi {
                 q - hi
@@ -873,12 +810,7 @@ mod tests {
                 if (i as isize - j as isize).abs() > w {
                     continue;
                 }
-                let c: f64 = a
-                    .row(i - 1)
-                    .iter()
-                    .zip(b.row(j - 1))
-                    .map(|(x, y)| (x - y) * (x - y))
-                    .sum();
+                let c: f64 = a.row(i - 1).iter().zip(b.row(j - 1)).map(|(x, y)| (x - y) * (x - y)).sum();
                 dp[i][j] = c + dp[i - 1][j - 1].min(dp[i - 1][j]).min(dp[i][j - 1]);
             }
         }
@@ -918,24 +850,12 @@ mod tests {
     fn hand_cases() {
         let s = |v: &[f64]| Sequence::from_vec(1, v.to_vec()).unwrap();
         // [0 1 2] vs [0 0 1 2]: the repeated 0 warps for free.
-        assert_eq!(
-            dtw_distance(&s(&[0.0, 1.0, 2.0]), &s(&[0.0, 0.0, 1.0, 2.0]), None),
-            0.0
-        );
+        assert_eq!(dtw_distance(&s(&[0.0, 1.0, 2.0]), &s(&[0.0, 0.0, 1.0, 2.0]), None), 0.0);
         // [0 0] vs [1 1 1]: every path has at least 3 cells of cost 1.
-        assert_eq!(
-            dtw_distance(&s(&[0.0, 0.0]), &s(&[1.0, 1.0, 1.0]), None),
-            3f64.sqrt()
-        );
+        assert_eq!(dtw_distance(&s(&[0.0, 0.0]), &s(&[1.0, 1.0, 1.0]), None), 3f64.sqrt());
         // Band 0 on equal lengths is the Euclidean distance.
-        assert_eq!(
-            dtw_distance(&s(&[0.0, 1.0, 0.0]), &s(&[1.0, 0.0, 0.0]), Some(0)),
-            2f64.sqrt()
-        );
-        assert_eq!(
-            dtw_distance(&s(&[0.0, 1.0, 0.0]), &s(&[1.0, 0.0, 0.0]), None),
-            1.0
-        );
+        assert_eq!(dtw_distance(&s(&[0.0, 1.0, 0.0]), &s(&[1.0, 0.0, 0.0]), Some(0)), 2f64.sqrt());
+        assert_eq!(dtw_distance(&s(&[0.0, 1.0, 0.0]), &s(&[1.0, 0.0, 0.0]), None), 1.0);
         // Two channels: cost is the squared Euclidean distance of the vectors.
         let a = Sequence::from_vec(2, vec![0.0, 0.0]).unwrap();
         let b = Sequence::from_vec(2, vec![3.0, 4.0]).unwrap();
@@ -953,10 +873,7 @@ mod tests {
             assert_eq!(dtw_distance(&a, &a, Some(0)), 0.0);
             assert_eq!(dtw_distance(&a, &b, None), dtw_distance(&b, &a, None));
             assert_eq!(dtw_distance(&a, &b, Some(2)), dtw_distance(&b, &a, Some(2)));
-            assert_eq!(
-                dtw_distance(&a, &b, Some(n.max(m))),
-                dtw_distance(&a, &b, None)
-            );
+            assert_eq!(dtw_distance(&a, &b, Some(n.max(m))), dtw_distance(&a, &b, None));
         }
     }
 
@@ -985,38 +902,22 @@ mod tests {
         for i in 0..43 {
             let c = i % 3;
             let n = if i % 5 == 0 { 12 } else { 15 };
-            let s: Vec<f64> = (0..n * 2)
-                .map(|k| (k as f64 * 0.3 + c as f64).sin() + rng.random_range(-0.3..0.3))
-                .collect();
+            let s: Vec<f64> =
+                (0..n * 2).map(|k| (k as f64 * 0.3 + c as f64).sin() + rng.random_range(-0.3..0.3)).collect();
             seqs.push(Sequence::from_vec(2, s).unwrap());
             labels.push(c);
         }
-        let data = Labelled {
-            classes: &classes,
-            sequences: &seqs,
-            labels: &labels,
-        };
+        let data = Labelled { classes: &classes, sequences: &seqs, labels: &labels };
         for cfg in [
             DtwConfig::default(),
-            DtwConfig {
-                band: Some(Band::Steps(2)),
-                ..Default::default()
-            },
-            DtwConfig {
-                band: Some(Band::Fraction(0.1)),
-                znormalise: true,
-                rejection_k: Some(3.0),
-            },
+            DtwConfig { band: Some(Band::Steps(2)), ..Default::default() },
+            DtwConfig { band: Some(Band::Fraction(0.1)), znormalise: true, rejection_k: Some(3.0) },
         ] {
             let model = cfg.fit(&data).unwrap();
             for _ in 0..20 {
                 let n = rng.random_range(10..18);
                 let q = random_seq(&mut rng, n, 2);
-                assert_eq!(
-                    model.class_distances(&q).unwrap(),
-                    brute(&model, &q),
-                    "{cfg:?}"
-                );
+                assert_eq!(model.class_distances(&q).unwrap(), brute(&model, &q), "{cfg:?}");
             }
             for (s, l) in seqs.iter().zip(&labels).take(6) {
                 let p = model.predict(s).unwrap();
@@ -1026,12 +927,8 @@ mod tests {
                 assert_eq!(d, 0.0);
                 assert_eq!(labels[t], *l);
             }
-            let back: DtwModel =
-                serde_json::from_str(&serde_json::to_string(&model).unwrap()).unwrap();
-            assert_eq!(
-                back.class_distances(&seqs[7]).unwrap(),
-                model.class_distances(&seqs[7]).unwrap()
-            );
+            let back: DtwModel = serde_json::from_str(&serde_json::to_string(&model).unwrap()).unwrap();
+            assert_eq!(back.class_distances(&seqs[7]).unwrap(), model.class_distances(&seqs[7]).unwrap());
         }
     }
 
@@ -1047,17 +944,8 @@ mod tests {
             mk(vec![0.0, 1.0, 2.2]),
         ];
         let labels = vec![0, 0, 0, 1, 1];
-        let data = Labelled {
-            classes: &classes,
-            sequences: &seqs,
-            labels: &labels,
-        };
-        let model = DtwConfig {
-            rejection_k: Some(1.0),
-            ..Default::default()
-        }
-        .fit(&data)
-        .unwrap();
+        let data = Labelled { classes: &classes, sequences: &seqs, labels: &labels };
+        let model = DtwConfig { rejection_k: Some(1.0), ..Default::default() }.fit(&data).unwrap();
         let own = model.leave_one_out();
         // Nearest same-class neighbours: 0.1, 0.1, 0.3 (to [0 0 0]); 0.2 and 0.2.
         assert!(
@@ -1068,10 +956,7 @@ mod tests {
         assert!((own[1][0] - 0.2).abs() < 1e-12 && (own[1][1] - 0.2).abs() < 1e-12);
         let p = model.predict(&mk(vec![5.0, -5.0, 5.0])).unwrap();
         assert_eq!(p.label, None);
-        assert_eq!(
-            model.predict(&mk(vec![0.0, 0.05, 0.0])).unwrap().label,
-            Some(0)
-        );
+        assert_eq!(model.predict(&mk(vec![0.0, 0.05, 0.0])).unwrap().label, Some(0));
     }
 
     #[test]
@@ -1080,44 +965,19 @@ mod tests {
         let seqs = vec![Sequence::from_vec(2, vec![0.0, 1.0]).unwrap()];
         assert!(
             DtwConfig::default()
-                .fit(&Labelled {
-                    classes: &classes,
-                    sequences: &seqs,
-                    labels: &[1]
-                })
+                .fit(&Labelled { classes: &classes, sequences: &seqs, labels: &[1] })
                 .is_err()
         );
         assert!(
-            DtwConfig::default()
-                .fit(&Labelled {
-                    classes: &classes,
-                    sequences: &[],
-                    labels: &[]
-                })
-                .is_err()
+            DtwConfig::default().fit(&Labelled { classes: &classes, sequences: &[], labels: &[] }).is_err()
         );
-        let cfg = DtwConfig {
-            band: Some(Band::Fraction(1.5)),
-            ..Default::default()
-        };
+        let cfg = DtwConfig { band: Some(Band::Fraction(1.5)), ..Default::default() };
         assert!(matches!(cfg.validate(), Err(Error::Config(_))));
         let model = DtwConfig::default()
-            .fit(&Labelled {
-                classes: &classes,
-                sequences: &seqs,
-                labels: &[0],
-            })
+            .fit(&Labelled { classes: &classes, sequences: &seqs, labels: &[0] })
             .unwrap();
-        assert!(
-            model
-                .predict(&Sequence::from_vec(3, vec![0.0; 3]).unwrap())
-                .is_err()
-        );
+        assert!(model.predict(&Sequence::from_vec(3, vec![0.0; 3]).unwrap()).is_err());
         assert!(model.predict(&Sequence::new(2)).is_err());
-        assert!(
-            model
-                .predict(&Sequence::from_vec(2, vec![f64::NAN, 0.0]).unwrap())
-                .is_err()
-        );
+        assert!(model.predict(&Sequence::from_vec(2, vec![f64::NAN, 0.0]).unwrap()).is_err());
     }
 }

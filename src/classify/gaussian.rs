@@ -126,11 +126,7 @@ impl TryFrom<GaussianData> for Gaussian {
                 "a stored Gaussian is not finite and positive definite: the model file is corrupt",
             ));
         }
-        Ok(Gaussian {
-            mean: g.mean,
-            cov: g.cov,
-            log_det: g.log_det,
-        })
+        Ok(Gaussian { mean: g.mean, cov: g.cov, log_det: g.log_det })
     }
 }
 
@@ -163,9 +159,7 @@ impl Gaussian {
             )));
         }
         if mean.iter().chain(covariance).any(|v| !v.is_finite()) {
-            return Err(Error::data(
-                "a Gaussian's mean and covariance must be finite",
-            ));
+            return Err(Error::data("a Gaussian's mean and covariance must be finite"));
         }
         let mut cov = Vec::with_capacity(packed_len(d));
         for i in 0..d {
@@ -236,9 +230,7 @@ pub(crate) const fn fit_scratch(d: usize) -> usize {
 /// Errors when `seq` has no rows or a non-finite value; `what` names it in the message.
 pub(crate) fn check_sequence(seq: &Sequence, what: &str) -> Result<()> {
     if seq.is_empty() {
-        return Err(Error::data(format!(
-            "{what} is an empty sequence (no frames)"
-        )));
+        return Err(Error::data(format!("{what} is an empty sequence (no frames)")));
     }
     if let Some(k) = seq.as_slice().iter().position(|v| !v.is_finite()) {
         return Err(Error::data(format!(
@@ -480,11 +472,7 @@ mod tests {
         assert!((y.iter().map(|v| v * v).sum::<f64>() - xb).abs() < 1e-12);
         // U^T U = A
         let full = |i: usize, j: usize| {
-            if i <= j {
-                u[row_start(3, i) + j - i]
-            } else {
-                0.0
-            }
+            if i <= j { u[row_start(3, i) + j - i] } else { 0.0 }
         };
         let a_full = [[4.0, 2.0, 0.0], [2.0, 5.0, 3.0], [0.0, 3.0, 6.0]];
         for (i, row) in a_full.iter().enumerate() {
@@ -515,29 +503,15 @@ mod tests {
             Regularisation::Shrinkage { lambda: 0.1 },
             Regularisation::AbsoluteRidge { epsilon: 1e-6 },
         ] {
-            for s in [
-                seq(3, &[0.0; 9]),
-                seq(3, &[0.2, 0.3, 0.5]),
-                seq(3, &[1.0, 0.0, 0.0].repeat(5)),
-            ] {
+            for s in [seq(3, &[0.0; 9]), seq(3, &[0.2, 0.3, 0.5]), seq(3, &[1.0, 0.0, 0.0].repeat(5))] {
                 let g = Gaussian::fit(&s, reg).unwrap();
                 assert!(g.log_det().is_finite());
             }
         }
         assert!(Gaussian::fit(&Sequence::new(3), Regularisation::default()).is_err());
         assert!(Gaussian::fit(&seq(1, &[f64::NAN]), Regularisation::default()).is_err());
-        assert!(
-            Regularisation::Shrinkage { lambda: 0.0 }
-                .validate()
-                .is_err()
-        );
-        assert!(
-            Regularisation::Ridge {
-                epsilon: f64::INFINITY
-            }
-            .validate()
-            .is_err()
-        );
+        assert!(Regularisation::Shrinkage { lambda: 0.0 }.validate().is_err());
+        assert!(Regularisation::Ridge { epsilon: f64::INFINITY }.validate().is_err());
     }
 
     #[test]

@@ -135,9 +135,7 @@ impl HmmConfig {
         }
         self.topology.validate()?;
         if self.quantiser.alphabet() == 0 {
-            return Err(Error::config(
-                "the HMM alphabet (codebook size or symbol count) must be at least 1",
-            ));
+            return Err(Error::config("the HMM alphabet (codebook size or symbol count) must be at least 1"));
         }
         if !(self.emission_floor > 0.0 && self.emission_floor < 1.0) {
             return Err(Error::config(format!(
@@ -158,9 +156,7 @@ impl HmmConfig {
         if let Some(k) = self.rejection_k
             && !k.is_finite()
         {
-            return Err(Error::config(format!(
-                "the rejection coefficient must be finite, got {k}"
-            )));
+            return Err(Error::config(format!("the rejection coefficient must be finite, got {k}")));
         }
         Ok(())
     }
@@ -170,13 +166,9 @@ impl HmmConfig {
         self.validate()?;
         check_data(data)?;
         let codebook = match self.quantiser {
-            Quantiser::Lbg { size } => Some(Codebook::fit_sequences(
-                &LbgConfig {
-                    size,
-                    ..LbgConfig::default()
-                },
-                data.sequences,
-            )?),
+            Quantiser::Lbg { size } => {
+                Some(Codebook::fit_sequences(&LbgConfig { size, ..LbgConfig::default() }, data.sequences)?)
+            }
             Quantiser::Symbols { .. } => None,
         };
         let symbols: Vec<Vec<usize>> = data
@@ -193,13 +185,9 @@ impl HmmConfig {
             .into_par_iter()
             .map(|c| {
                 let seqs: Vec<&[usize]> = data.of_class(c).map(|i| &symbols[i][..]).collect();
-                let init =
-                    segmental_init(&seqs, self.states, m, self.topology, self.emission_floor)?;
+                let init = segmental_init(&seqs, self.states, m, self.topology, self.emission_floor)?;
                 let (trained, _) = init.fit(&seqs, self.n_iter, self.tol).map_err(|e| {
-                    Error::data(format!(
-                        "training the HMM of class '{}': {e}",
-                        data.classes[c]
-                    ))
+                    Error::data(format!("training the HMM of class '{}': {e}", data.classes[c]))
                 })?;
                 let model = trained.with_emission_floor(self.emission_floor)?;
                 let own = seqs
@@ -207,10 +195,9 @@ impl HmmConfig {
                     .map(|s| Ok(model.score(s)? / s.len() as f64))
                     .collect::<Result<Vec<f64>>>()?;
                 let paths = match self.decision {
-                    HmmDecision::ViterbiAgreement { .. } => seqs
-                        .iter()
-                        .map(|s| Ok(model.decode(s)?.0))
-                        .collect::<Result<_>>()?,
+                    HmmDecision::ViterbiAgreement { .. } => {
+                        seqs.iter().map(|s| Ok(model.decode(s)?.0)).collect::<Result<_>>()?
+                    }
                     HmmDecision::LogLikelihood => Vec::new(),
                 };
                 Ok((model, own, paths))
@@ -253,10 +240,7 @@ fn check_data(data: &Labelled) -> Result<()> {
         )));
     }
     if let Some(&l) = data.labels.iter().find(|&&l| l >= data.classes.len()) {
-        return Err(Error::data(format!(
-            "label {l} is not one of the {} classes",
-            data.classes.len()
-        )));
+        return Err(Error::data(format!("label {l} is not one of the {} classes", data.classes.len())));
     }
     for (c, name) in data.classes.iter().enumerate() {
         if data.of_class(c).next().is_none() {
@@ -275,11 +259,7 @@ fn check_data(data: &Labelled) -> Result<()> {
 }
 
 /// The symbols of `seq` under `quantiser` (with `codebook` for LBG).
-fn to_symbols(
-    quantiser: Quantiser,
-    codebook: Option<&Codebook>,
-    seq: &Sequence,
-) -> Result<Vec<usize>> {
+fn to_symbols(quantiser: Quantiser, codebook: Option<&Codebook>, seq: &Sequence) -> Result<Vec<usize>> {
     if seq.is_empty() {
         return Err(Error::data("an HMM cannot score an empty sequence"));
     }
@@ -351,15 +331,7 @@ fn segmental_init(
         Topology::LeftRight { .. } => (0..n).map(|i| if i == 0 { 1.0 } else { 0.0 }).collect(),
         Topology::Ergodic => {
             let total = (seqs.len() + n) as f64;
-            (0..n)
-                .map(|i| {
-                    if i == 0 {
-                        (seqs.len() + 1) as f64 / total
-                    } else {
-                        1.0 / total
-                    }
-                })
-                .collect()
+            (0..n).map(|i| if i == 0 { (seqs.len() + 1) as f64 / total } else { 1.0 / total }).collect()
         }
     };
     DiscreteHmm::new(start, trans, emit)?.with_emission_floor(floor)
@@ -382,11 +354,7 @@ fn agreement(test: &[usize], train: &[usize]) -> f64 {
     if test.is_empty() || train.is_empty() {
         return 0.0;
     }
-    let same = test
-        .iter()
-        .zip(resample(train, test.len()))
-        .filter(|(a, b)| **a == *b)
-        .count();
+    let same = test.iter().zip(resample(train, test.len())).filter(|(a, b)| **a == *b).count();
     same as f64 / test.len() as f64
 }
 
@@ -419,22 +387,8 @@ struct ModelParts {
 
 impl From<HmmModel> for ModelParts {
     fn from(h: HmmModel) -> Self {
-        let HmmModel {
-            config,
-            classes,
-            codebook,
-            models,
-            rejection,
-            paths,
-        } = h;
-        ModelParts {
-            config,
-            classes,
-            codebook,
-            models,
-            rejection,
-            paths,
-        }
+        let HmmModel { config, classes, codebook, models, rejection, paths } = h;
+        ModelParts { config, classes, codebook, models, rejection, paths }
     }
 }
 
@@ -463,31 +417,14 @@ impl TryFrom<ModelParts> for HmmModel {
         if let HmmDecision::ViterbiAgreement { .. } = p.config.decision {
             let ok = p.paths.len() == p.classes.len()
                 && p.paths.iter().zip(&p.models).all(|(ps, h)| {
-                    !ps.is_empty()
-                        && ps
-                            .iter()
-                            .all(|q| !q.is_empty() && q.iter().all(|&s| s < h.n_states()))
+                    !ps.is_empty() && ps.iter().all(|q| !q.is_empty() && q.iter().all(|&s| s < h.n_states()))
                 });
             if !ok {
                 return bad("the training Viterbi paths are missing or out of range");
             }
         }
-        let ModelParts {
-            config,
-            classes,
-            codebook,
-            models,
-            rejection,
-            paths,
-        } = p;
-        Ok(HmmModel {
-            config,
-            classes,
-            codebook,
-            models,
-            rejection,
-            paths,
-        })
+        let ModelParts { config, classes, codebook, models, rejection, paths } = p;
+        Ok(HmmModel { config, classes, codebook, models, rejection, paths })
     }
 }
 
@@ -531,22 +468,13 @@ impl HmmModel {
                     .iter()
                     .map(|h| Ok(h.score(symbols)? * per_step))
                     .collect::<Result<Vec<f64>>>()?;
-                Ok(decision::decide(
-                    ScoreKind::LogLikelihood,
-                    scores,
-                    self.rejection.as_ref(),
-                ))
+                Ok(decision::decide(ScoreKind::LogLikelihood, scores, self.rejection.as_ref()))
             }
             HmmDecision::ViterbiAgreement { min_share } => {
                 let mut scores = Vec::with_capacity(self.models.len());
                 for (h, train) in self.models.iter().zip(&self.paths) {
                     let (path, _) = h.decode(symbols)?;
-                    scores.push(
-                        train
-                            .iter()
-                            .map(|p| agreement(&path, p))
-                            .fold(0.0, f64::max),
-                    );
+                    scores.push(train.iter().map(|p| agreement(&path, p)).fold(0.0, f64::max));
                 }
                 let best = decision::best_class(ScoreKind::Agreement, &scores);
                 let accepted = scores[best] >= min_share;
@@ -595,22 +523,14 @@ mod tests {
             .collect();
         let emit = favourite
             .iter()
-            .map(|&f| {
-                (0..m)
-                    .map(|k| if k == f { 0.7 } else { 0.3 / (m - 1) as f64 })
-                    .collect()
-            })
+            .map(|&f| (0..m).map(|k| if k == f { 0.7 } else { 0.3 / (m - 1) as f64 }).collect())
             .collect();
         let start = (0..n).map(|i| if i == 0 { 1.0 } else { 0.0 }).collect();
         DiscreteHmm::new(start, trans, emit).unwrap()
     }
 
     fn sources() -> Vec<DiscreteHmm> {
-        vec![
-            source(&[0, 1, 2, 3], 6),
-            source(&[3, 2, 1, 0], 6),
-            source(&[4, 5, 4, 5], 6),
-        ]
+        vec![source(&[0, 1, 2, 3], 6), source(&[3, 2, 1, 0], 6), source(&[4, 5, 4, 5], 6)]
     }
 
     fn as_seq(sym: &[usize]) -> Sequence {
@@ -639,17 +559,12 @@ mod tests {
         let (mut seqs, mut labels) = (Vec::new(), Vec::new());
         for (c, fav) in favourites.iter().enumerate() {
             for _ in 0..per {
-                let bounds: Vec<i64> = (1..4)
-                    .map(|k| (k * 30 / 4) as i64 + rng.random_range(-1..=1))
-                    .collect();
+                let bounds: Vec<i64> =
+                    (1..4).map(|k| (k * 30 / 4) as i64 + rng.random_range(-1..=1)).collect();
                 let sym: Vec<usize> = (0..30)
                     .map(|t| {
                         let state = bounds.iter().filter(|&&b| t >= b).count();
-                        if rng.random::<f64>() < 0.7 {
-                            fav[state]
-                        } else {
-                            rng.random_range(0..6)
-                        }
+                        if rng.random::<f64>() < 0.7 { fav[state] } else { rng.random_range(0..6) }
                     })
                     .collect();
                 seqs.push(as_seq(&sym));
@@ -660,26 +575,15 @@ mod tests {
     }
 
     fn classes() -> Vec<String> {
-        ["rise", "fall", "wave"]
-            .iter()
-            .map(|s| s.to_string())
-            .collect()
+        ["rise", "fall", "wave"].iter().map(|s| s.to_string()).collect()
     }
 
     fn symbols_config() -> HmmConfig {
-        HmmConfig {
-            quantiser: Quantiser::Symbols { count: 6 },
-            states: 4,
-            ..HmmConfig::default()
-        }
+        HmmConfig { quantiser: Quantiser::Symbols { count: 6 }, states: 4, ..HmmConfig::default() }
     }
 
     fn accuracy(model: &HmmModel, seqs: &[Sequence], labels: &[usize]) -> f64 {
-        let right = seqs
-            .iter()
-            .zip(labels)
-            .filter(|(s, l)| model.predict(s).unwrap().best == **l)
-            .count();
+        let right = seqs.iter().zip(labels).filter(|(s, l)| model.predict(s).unwrap().best == **l).count();
         right as f64 / seqs.len() as f64
     }
 
@@ -688,11 +592,7 @@ mod tests {
         let names = classes();
         let (train, train_l) = dataset(8, 1);
         let (test, test_l) = dataset(10, 2);
-        let data = Labelled {
-            classes: &names,
-            sequences: &train,
-            labels: &train_l,
-        };
+        let data = Labelled { classes: &names, sequences: &train, labels: &train_l };
         let model = symbols_config().fit(&data).unwrap();
         assert!(accuracy(&model, &test, &test_l) >= 0.95);
         let p = model.predict(&test[0]).unwrap();
@@ -714,18 +614,9 @@ mod tests {
         let names = classes();
         let (train, train_l) = dataset(6, 11);
         let (test, test_l) = dataset(6, 12);
-        let data = Labelled {
-            classes: &names,
-            sequences: &train,
-            labels: &train_l,
-        };
+        let data = Labelled { classes: &names, sequences: &train, labels: &train_l };
         for topology in [Topology::Ergodic, Topology::LeftRight { jump: 2 }] {
-            let model = HmmConfig {
-                topology,
-                ..symbols_config()
-            }
-            .fit(&data)
-            .unwrap();
+            let model = HmmConfig { topology, ..symbols_config() }.fit(&data).unwrap();
             assert!(accuracy(&model, &test, &test_l) >= 0.9, "{topology:?}");
             for h in model.models() {
                 for i in 0..4 {
@@ -742,14 +633,7 @@ mod tests {
     #[test]
     fn classifies_vectors_through_lbg() {
         // Each symbol is a 2-D cluster; LBG has to recover the symbols from the vectors.
-        let centres = [
-            [0.0, 0.0],
-            [4.0, 0.0],
-            [0.0, 4.0],
-            [4.0, 4.0],
-            [8.0, 0.0],
-            [0.0, 8.0],
-        ];
+        let centres = [[0.0, 0.0], [4.0, 0.0], [0.0, 4.0], [4.0, 4.0], [8.0, 0.0], [0.0, 8.0]];
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let mut to_vectors = |seqs: &[Sequence]| -> Vec<Sequence> {
             seqs.iter()
@@ -757,10 +641,7 @@ mod tests {
                     let mut v = Sequence::new(2);
                     for &x in s.as_slice() {
                         let c = centres[x as usize];
-                        v.push(&[
-                            c[0] + rng.random_range(-0.3..0.3),
-                            c[1] + rng.random_range(-0.3..0.3),
-                        ]);
+                        v.push(&[c[0] + rng.random_range(-0.3..0.3), c[1] + rng.random_range(-0.3..0.3)]);
                     }
                     v
                 })
@@ -770,24 +651,12 @@ mod tests {
         let (train, train_l) = dataset(8, 4);
         let (test, test_l) = dataset(10, 5);
         let (train, test) = (to_vectors(&train), to_vectors(&test));
-        let data = Labelled {
-            classes: &names,
-            sequences: &train,
-            labels: &train_l,
-        };
-        let cfg = HmmConfig {
-            quantiser: Quantiser::Lbg { size: 8 },
-            states: 4,
-            ..HmmConfig::default()
-        };
+        let data = Labelled { classes: &names, sequences: &train, labels: &train_l };
+        let cfg = HmmConfig { quantiser: Quantiser::Lbg { size: 8 }, states: 4, ..HmmConfig::default() };
         let model = cfg.fit(&data).unwrap();
         assert_eq!(model.codebook().unwrap().len(), 8);
         assert!(accuracy(&model, &test, &test_l) >= 0.9);
-        assert!(
-            model
-                .predict(&Sequence::from_vec(3, vec![0.0; 3]).unwrap())
-                .is_err()
-        );
+        assert!(model.predict(&Sequence::from_vec(3, vec![0.0; 3]).unwrap()).is_err());
     }
 
     #[test]
@@ -795,16 +664,8 @@ mod tests {
         // Alphabet of 8; training never uses symbols 6 and 7.
         let names = classes();
         let (train, train_l) = dataset(8, 6);
-        let data = Labelled {
-            classes: &names,
-            sequences: &train,
-            labels: &train_l,
-        };
-        let cfg = HmmConfig {
-            quantiser: Quantiser::Symbols { count: 8 },
-            states: 4,
-            ..HmmConfig::default()
-        };
+        let data = Labelled { classes: &names, sequences: &train, labels: &train_l };
+        let cfg = HmmConfig { quantiser: Quantiser::Symbols { count: 8 }, states: 4, ..HmmConfig::default() };
         let model = cfg.fit(&data).unwrap();
         let odd = as_seq(&[0, 1, 7, 2, 6, 3, 3]);
         let p = model.predict(&odd).unwrap();
@@ -824,11 +685,7 @@ mod tests {
         let names = classes();
         let (train, train_l) = timed_dataset(6, 7);
         let (test, test_l) = timed_dataset(5, 8);
-        let data = Labelled {
-            classes: &names,
-            sequences: &train,
-            labels: &train_l,
-        };
+        let data = Labelled { classes: &names, sequences: &train, labels: &train_l };
         let cfg = |min_share| HmmConfig {
             decision: HmmDecision::ViterbiAgreement { min_share },
             ..symbols_config()
@@ -866,11 +723,7 @@ mod tests {
         assert!(s > 0.0 && s < 1.0, "{s}");
         let at = cfg(s).fit(&data).unwrap().predict_symbols(&sym).unwrap();
         assert_eq!((at.label, at.threshold), (Some(at.best), Some(s)));
-        let above = cfg((s + 1e-9).min(1.0))
-            .fit(&data)
-            .unwrap()
-            .predict_symbols(&sym)
-            .unwrap();
+        let above = cfg((s + 1e-9).min(1.0)).fit(&data).unwrap().predict_symbols(&sym).unwrap();
         assert_eq!(above.label, None);
         assert_eq!(above.scores, p.scores);
         // A training sample agrees with itself completely.
@@ -881,14 +734,8 @@ mod tests {
 
     #[test]
     fn resampling_paths() {
-        assert_eq!(
-            resample(&[0, 1, 2], 5).collect::<Vec<_>>(),
-            vec![0, 1, 1, 2, 2]
-        );
-        assert_eq!(
-            resample(&[0, 0, 1, 1, 2, 2], 3).collect::<Vec<_>>(),
-            vec![0, 1, 2]
-        );
+        assert_eq!(resample(&[0, 1, 2], 5).collect::<Vec<_>>(), vec![0, 1, 1, 2, 2]);
+        assert_eq!(resample(&[0, 0, 1, 1, 2, 2], 3).collect::<Vec<_>>(), vec![0, 1, 2]);
         assert_eq!(resample(&[3], 4).collect::<Vec<_>>(), vec![3; 4]);
         assert_eq!(resample(&[1, 2], 1).collect::<Vec<_>>(), vec![1]);
         assert_eq!(agreement(&[0, 0, 1, 2], &[0, 1, 2]), 0.75);
@@ -898,35 +745,13 @@ mod tests {
     fn short_sequences_and_single_samples() {
         // Sequences shorter than the number of states, one sample for a class.
         let names = classes();
-        let train = vec![
-            as_seq(&[0, 1]),
-            as_seq(&[0]),
-            as_seq(&[5, 5, 4]),
-            as_seq(&[2, 3, 3, 2, 3, 2, 2, 3]),
-        ];
+        let train =
+            vec![as_seq(&[0, 1]), as_seq(&[0]), as_seq(&[5, 5, 4]), as_seq(&[2, 3, 3, 2, 3, 2, 2, 3])];
         let labels = vec![0, 0, 1, 2];
-        let data = Labelled {
-            classes: &names,
-            sequences: &train,
-            labels: &labels,
-        };
-        for decision in [
-            HmmDecision::LogLikelihood,
-            HmmDecision::ViterbiAgreement { min_share: 0.6 },
-        ] {
-            let model = HmmConfig {
-                states: 5,
-                decision,
-                ..symbols_config()
-            }
-            .fit(&data)
-            .unwrap();
-            for s in [
-                as_seq(&[0]),
-                as_seq(&[1, 0]),
-                as_seq(&[5; 40]),
-                as_seq(&[0, 1, 2, 3, 4, 5]),
-            ] {
+        let data = Labelled { classes: &names, sequences: &train, labels: &labels };
+        for decision in [HmmDecision::LogLikelihood, HmmDecision::ViterbiAgreement { min_share: 0.6 }] {
+            let model = HmmConfig { states: 5, decision, ..symbols_config() }.fit(&data).unwrap();
+            for s in [as_seq(&[0]), as_seq(&[1, 0]), as_seq(&[5; 40]), as_seq(&[0, 1, 2, 3, 4, 5])] {
                 let p = model.predict(&s).unwrap();
                 assert!(p.scores.iter().all(|v| v.is_finite()), "{p:?}");
             }
@@ -943,98 +768,30 @@ mod tests {
     fn errors() {
         let names = classes();
         let (train, labels) = dataset(2, 9);
-        let data = Labelled {
-            classes: &names,
-            sequences: &train,
-            labels: &labels,
-        };
-        let err = HmmConfig {
-            states: 0,
-            ..symbols_config()
-        }
-        .fit(&data)
-        .unwrap_err();
+        let data = Labelled { classes: &names, sequences: &train, labels: &labels };
+        let err = HmmConfig { states: 0, ..symbols_config() }.fit(&data).unwrap_err();
         assert!(matches!(err, Error::Config(_)), "{err}");
+        assert!(HmmConfig { emission_floor: 0.0, ..symbols_config() }.fit(&data).is_err());
         assert!(
-            HmmConfig {
-                emission_floor: 0.0,
-                ..symbols_config()
-            }
-            .fit(&data)
-            .is_err()
-        );
-        assert!(
-            HmmConfig {
-                topology: Topology::LeftRight { jump: 0 },
-                ..symbols_config()
-            }
-            .fit(&data)
-            .is_err()
+            HmmConfig { topology: Topology::LeftRight { jump: 0 }, ..symbols_config() }.fit(&data).is_err()
         );
         let bad_share = HmmDecision::ViterbiAgreement { min_share: 1.5 };
-        assert!(
-            HmmConfig {
-                decision: bad_share,
-                ..symbols_config()
-            }
-            .fit(&data)
-            .is_err()
-        );
+        assert!(HmmConfig { decision: bad_share, ..symbols_config() }.fit(&data).is_err());
         // A class with no samples.
         let four: Vec<String> = ["a", "b", "c", "d"].iter().map(|s| s.to_string()).collect();
-        let err = symbols_config()
-            .fit(&Labelled {
-                classes: &four,
-                ..data
-            })
-            .unwrap_err();
+        let err = symbols_config().fit(&Labelled { classes: &four, ..data }).unwrap_err();
         assert!(err.to_string().contains("'d'"), "{err}");
         // Empty sequence, non-symbol values, symbol out of range, wrong dimension.
         let mut t = train.clone();
         t[1] = Sequence::new(1);
-        assert!(
-            symbols_config()
-                .fit(&Labelled {
-                    sequences: &t,
-                    ..data
-                })
-                .is_err()
-        );
+        assert!(symbols_config().fit(&Labelled { sequences: &t, ..data }).is_err());
         t[1] = Sequence::from_vec(1, vec![0.5, 1.0]).unwrap();
-        assert!(
-            symbols_config()
-                .fit(&Labelled {
-                    sequences: &t,
-                    ..data
-                })
-                .is_err()
-        );
+        assert!(symbols_config().fit(&Labelled { sequences: &t, ..data }).is_err());
         t[1] = as_seq(&[6]);
-        assert!(
-            symbols_config()
-                .fit(&Labelled {
-                    sequences: &t,
-                    ..data
-                })
-                .is_err()
-        );
+        assert!(symbols_config().fit(&Labelled { sequences: &t, ..data }).is_err());
         t[1] = Sequence::from_vec(2, vec![0.0, 1.0]).unwrap();
-        assert!(
-            symbols_config()
-                .fit(&Labelled {
-                    sequences: &t,
-                    ..data
-                })
-                .is_err()
-        );
-        assert!(
-            symbols_config()
-                .fit(&Labelled {
-                    labels: &labels[1..],
-                    ..data
-                })
-                .is_err()
-        );
+        assert!(symbols_config().fit(&Labelled { sequences: &t, ..data }).is_err());
+        assert!(symbols_config().fit(&Labelled { labels: &labels[1..], ..data }).is_err());
         let model = symbols_config().fit(&data).unwrap();
         assert!(model.predict(&Sequence::new(1)).is_err());
         assert!(model.predict(&as_seq(&[9])).is_err());
@@ -1045,20 +802,10 @@ mod tests {
     fn serde_round_trip() {
         let names = classes();
         let (train, labels) = dataset(4, 10);
-        let data = Labelled {
-            classes: &names,
-            sequences: &train,
-            labels: &labels,
-        };
+        let data = Labelled { classes: &names, sequences: &train, labels: &labels };
         let cfgs = [
-            HmmConfig {
-                quantiser: Quantiser::Lbg { size: 4 },
-                ..symbols_config()
-            },
-            HmmConfig {
-                decision: HmmDecision::ViterbiAgreement { min_share: 0.6 },
-                ..symbols_config()
-            },
+            HmmConfig { quantiser: Quantiser::Lbg { size: 4 }, ..symbols_config() },
+            HmmConfig { decision: HmmDecision::ViterbiAgreement { min_share: 0.6 }, ..symbols_config() },
         ];
         for cfg in cfgs {
             let model = cfg.fit(&data).unwrap();

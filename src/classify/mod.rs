@@ -7,18 +7,18 @@
 
 pub mod bhattacharyya;
 pub mod distance;
-pub mod gaussian;
-pub mod nearest;
-pub mod hmm;
 pub mod dtw;
+pub mod gaussian;
+pub mod hmm;
+pub mod nearest;
 pub mod spec;
 
 use serde::{Deserialize, Serialize};
 
 pub use spec::{ClassifierSpec, TrainedClassifier};
 
-use crate::sequence::Sequence;
 use crate::Result;
+use crate::sequence::Sequence;
 
 /// Labelled training data: `sequences[i]` belongs to class `labels[i]`, an index into `classes`.
 #[derive(Clone, Copy, Debug)]

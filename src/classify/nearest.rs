@@ -42,11 +42,7 @@ fn default_k() -> Option<f64> {
 
 impl Default for NearestConfig {
     fn default() -> Self {
-        NearestConfig {
-            metric: Metric::Euclidean,
-            target: NearestTarget::Sample,
-            rejection_k: default_k(),
-        }
+        NearestConfig { metric: Metric::Euclidean, target: NearestTarget::Sample, rejection_k: default_k() }
     }
 }
 
@@ -71,10 +67,7 @@ impl NearestConfig {
                 let mut count = vec![0usize; c];
                 for (f, &l) in features.iter().zip(data.labels) {
                     count[l] += 1;
-                    means[l * dim..][..dim]
-                        .iter_mut()
-                        .zip(f)
-                        .for_each(|(m, v)| *m += v);
+                    means[l * dim..][..dim].iter_mut().zip(f).for_each(|(m, v)| *m += v);
                 }
                 for (m, n) in means.chunks_exact_mut(dim).zip(&count) {
                     m.iter_mut().for_each(|v| *v /= *n as f64);
@@ -194,10 +187,7 @@ impl NearestModel {
     pub fn distances(&self, seq: &Sequence) -> Result<Vec<f64>> {
         check_test(seq, self.dim)?;
         let f = seq.mean();
-        Ok(self
-            .points()
-            .map(|p| self.config.metric.eval(&f, p))
-            .collect())
+        Ok(self.points().map(|p| self.config.metric.eval(&f, p)).collect())
     }
 
     /// Per class, the training scores that set its rejection threshold.
@@ -213,9 +203,7 @@ impl NearestModel {
                     .filter(|&(j, (_, &lj))| j != i && lj == l)
                     .map(|(_, (g, _))| metric.eval(f, g))
                     .fold(f64::INFINITY, f64::min),
-                NearestTarget::ClassMean => {
-                    metric.eval(f, &self.points[l * self.dim..][..self.dim])
-                }
+                NearestTarget::ClassMean => metric.eval(f, &self.points[l * self.dim..][..self.dim]),
             };
             if d.is_finite() {
                 own[l].push(d);
@@ -239,10 +227,6 @@ impl Classifier for NearestModel {
         for (p, &l) in self.points().zip(&self.point_labels) {
             scores[l] = scores[l].min(self.config.metric.eval(&f, p));
         }
-        Ok(decision::decide(
-            ScoreKind::Distance,
-            scores,
-            self.rejection.as_ref(),
-        ))
+        Ok(decision::decide(ScoreKind::Distance, scores, self.rejection.as_ref()))
     }
 }

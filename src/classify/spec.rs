@@ -9,8 +9,8 @@ use super::dtw::{DtwConfig, DtwModel};
 use super::hmm::{HmmConfig, HmmModel};
 use super::nearest::{NearestConfig, NearestModel};
 use super::{Classifier, Labelled, Prediction};
-use crate::sequence::Sequence;
 use crate::Result;
+use crate::sequence::Sequence;
 
 /// Which classifier, with its parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

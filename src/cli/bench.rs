@@ -38,7 +38,10 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<ExitCode> {
     let mut videos = Vec::new();
     for v in &a.videos {
         for name in ["orientation", "fourier"] {
-            let pipe = PipelineConfig::Video { preprocess: Default::default(), features: presets::video_feature(name)? };
+            let pipe = PipelineConfig::Video {
+                preprocess: Default::default(),
+                features: presets::video_feature(name)?,
+            };
             let r = bench::video::video_end_to_end(v, &pipe, a.runs)?;
             if !a.json {
                 eprintln!(

@@ -53,7 +53,9 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<ExitCode> {
     let lexicon = Lexicon::builtin();
     let pipelines: Vec<PipelineConfig> = ["orientation", "fourier"]
         .iter()
-        .map(|n| Ok(PipelineConfig::Video { preprocess: Default::default(), features: presets::video_feature(n)? }))
+        .map(|n| {
+            Ok(PipelineConfig::Video { preprocess: Default::default(), features: presets::video_feature(n)? })
+        })
         .collect::<mudra::Result<_>>()?;
     let classifiers = presets::expand(&a.classifier, presets::CLASSIFIERS);
     let protocols = match a.protocol {
@@ -70,8 +72,13 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<ExitCode> {
         let bar = progress::bar(n, "render", a.quiet);
         let rendered = render_protocol(&lexicon, p, a.seed, &pipelines, &|| bar.inc(1))?;
         bar.finish_and_clear();
-        let (cfg, report) = evaluate_protocol(&rendered, &pipelines, &classifiers, mudra::decision::DEFAULT_REJECTION_K)?;
-        println!("==== {name}: {} gestures rendered in {:.1} s ====", rendered.dataset.samples.len(), rendered.render_s);
+        let (cfg, report) =
+            evaluate_protocol(&rendered, &pipelines, &classifiers, mudra::decision::DEFAULT_REJECTION_K)?;
+        println!(
+            "==== {name}: {} gestures rendered in {:.1} s ====",
+            rendered.dataset.samples.len(),
+            rendered.render_s
+        );
         print_text(&report);
 
         // The held-out videos go to the evaluation's best feature x classifier.
@@ -90,12 +97,19 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<ExitCode> {
         let classifier = best.classifier.as_str();
         let (model, held) = recognise_held_out(&lexicon, &rendered, &pipelines, features, classifier, &dir)?;
         println!();
-        println!("held-out videos recognised through decoding ({} + {classifier}, model {}):", pipelines[features].name(), model.display());
+        println!(
+            "held-out videos recognised through decoding ({} + {classifier}, model {}):",
+            pipelines[features].name(),
+            model.display()
+        );
         let mut right = 0;
         for h in &held {
             let got = h.recognised.as_deref().unwrap_or("unknown");
             right += usize::from(got == h.gesture);
-            let via = h.video.as_ref().map_or("in memory (ffmpeg not installed)".to_string(), |v| v.display().to_string());
+            let via = h
+                .video
+                .as_ref()
+                .map_or("in memory (ffmpeg not installed)".to_string(), |v| v.display().to_string());
             println!("  {:<10} -> {:<10} {:>7.1} ms  {via}", h.gesture, got, h.total_ms);
         }
         println!("  {right}/{} right", held.len());
@@ -120,7 +134,12 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<ExitCode> {
         }
     }
     write_index(&a.out, &index)?;
-    println!("everything is in {} (open {}); {:.1} s in all", a.out.display(), a.out.join("index.html").display(), t0.elapsed().as_secs_f64());
+    println!(
+        "everything is in {} (open {}); {:.1} s in all",
+        a.out.display(),
+        a.out.join("index.html").display(),
+        t0.elapsed().as_secs_f64()
+    );
     Ok(ExitCode::SUCCESS)
 }
 
@@ -143,11 +162,17 @@ fn write_index(dir: &std::path::Path, reports: &[(&str, mudra::evaluate::EvalRep
     let robot = dir.join("robot");
     if robot.is_dir() {
         html.push_str("<h2>HOAP-2 imitation</h2>\n");
-        let mut gifs: Vec<_> = std::fs::read_dir(&robot)?.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|e| e == "gif")).collect();
+        let mut gifs: Vec<_> = std::fs::read_dir(&robot)?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|e| e == "gif"))
+            .collect();
         gifs.sort();
         for g in gifs {
             let f = g.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
-            html.push_str(&format!("<figure><img src=\"robot/{0}\"><figcaption>{0}</figcaption></figure>\n", escape_html(&f)));
+            html.push_str(&format!(
+                "<figure><img src=\"robot/{0}\"><figcaption>{0}</figcaption></figure>\n",
+                escape_html(&f)
+            ));
         }
     }
     html.push_str("</body></html>\n");

@@ -76,7 +76,8 @@ pub fn run(a: &EvaluateArgs) -> anyhow::Result<ExitCode> {
             SplitSpec::KFold { k: smallest.clamp(2, 5), seed: a.seed }
         }
     };
-    let mut negatives: Vec<String> = a.negative.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
+    let mut negatives: Vec<String> =
+        a.negative.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
     if !negatives.iter().any(|n| n == "unclassified") {
         negatives.push("unclassified".into());
     }
@@ -132,7 +133,8 @@ pub fn print_text(r: &EvalReport) {
             x.timing.recognition_ms_p95
         );
     }
-    let Some(best) = r.results.iter().filter(|x| x.error.is_none()).max_by(|a, b| a.accuracy.total_cmp(&b.accuracy))
+    let Some(best) =
+        r.results.iter().filter(|x| x.error.is_none()).max_by(|a, b| a.accuracy.total_cmp(&b.accuracy))
     else {
         return;
     };

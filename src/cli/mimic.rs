@@ -60,10 +60,7 @@ pub fn run(args: &MimicArgs, lexicon: &Lexicon) -> anyhow::Result<()> {
             names.join(", ")
         );
     };
-    let mut opts = ImitateOptions {
-        clamp: args.clamp,
-        ..ImitateOptions::default()
-    };
+    let mut opts = ImitateOptions { clamp: args.clamp, ..ImitateOptions::default() };
     opts.retarget.stance = match args.stance {
         StanceArg::Walk => Stance::Walk,
         StanceArg::Straight => Stance::Straight,

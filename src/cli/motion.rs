@@ -98,26 +98,15 @@ pub fn run(args: &MotionArgs) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        MotionCommand::Play {
-            file,
-            gif,
-            png,
-            title,
-        } => {
+        MotionCommand::Play { file, gif, png, title } => {
             let traj = MotionFile::read(file)?.to_trajectory();
             let name = title.clone().unwrap_or_else(|| {
-                file.file_stem()
-                    .map_or_else(|| "motion".into(), |s| s.to_string_lossy().into_owned())
+                file.file_stem().map_or_else(|| "motion".into(), |s| s.to_string_lossy().into_owned())
             });
             let opts = PlaybackOptions::default();
             if let Some(p) = gif {
                 let g = write_gif(p, &traj, &name, &opts)?;
-                println!(
-                    "wrote {} ({} frames, {} bytes)",
-                    p.display(),
-                    g.frames,
-                    g.bytes
-                );
+                println!("wrote {} ({} frames, {} bytes)", p.display(), g.frames, g.bytes);
             }
             if let Some(p) = png {
                 write_contact_sheet(p, &traj, &name, &opts)?;

@@ -108,7 +108,10 @@ impl FeatureArgs {
             .iter()
             .map(|n| {
                 Ok(if video {
-                    PipelineConfig::Video { preprocess: preprocess.clone(), features: self.tune(presets::video_feature(n)?) }
+                    PipelineConfig::Video {
+                        preprocess: preprocess.clone(),
+                        features: self.tune(presets::video_feature(n)?),
+                    }
                 } else {
                     PipelineConfig::Series { features: presets::series_feature(n)? }
                 })
@@ -135,7 +138,9 @@ impl FeatureArgs {
                     None if self.shape.is_none() && self.cutoff.is_none() => c.filter.clone(),
                     None | Some(Pass::Low) => FilterConfig::Low { shape, cutoff },
                     Some(Pass::High) => FilterConfig::High { shape, cutoff },
-                    Some(Pass::Notch) => FilterConfig::Notch { centres: self.notches.clone(), radius: self.notch_radius },
+                    Some(Pass::Notch) => {
+                        FilterConfig::Notch { centres: self.notches.clone(), radius: self.notch_radius }
+                    }
                 };
             }
         }

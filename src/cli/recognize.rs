@@ -31,7 +31,9 @@ pub fn run(a: &RecognizeArgs) -> anyhow::Result<ExitCode> {
             match lexicon.get(label) {
                 Some(g) => Some(mudra::robot::mimic_to_dir(g, dir, &Default::default())?),
                 None => {
-                    eprintln!("'{label}' is not a gesture of the built-in lexicon: the robot has no motion for it");
+                    eprintln!(
+                        "'{label}' is not a gesture of the built-in lexicon: the robot has no motion for it"
+                    );
                     None
                 }
             }
@@ -43,8 +45,12 @@ pub fn run(a: &RecognizeArgs) -> anyhow::Result<ExitCode> {
         _ => None,
     };
     if a.json {
-        let scores: serde_json::Map<String, serde_json::Value> =
-            model.classes.iter().zip(&r.prediction.scores).map(|(c, s)| (c.clone(), json_number(*s))).collect();
+        let scores: serde_json::Map<String, serde_json::Value> = model
+            .classes
+            .iter()
+            .zip(&r.prediction.scores)
+            .map(|(c, s)| (c.clone(), json_number(*s)))
+            .collect();
         let out = serde_json::json!({
             "input": a.input,
             "label": r.label,

@@ -54,11 +54,7 @@ pub struct SynthArgs {
 
 /// Runs `mudra synth`.
 pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
-    let protocol = if args.protocol == "b" {
-        Protocol::B
-    } else {
-        Protocol::A
-    };
+    let protocol = if args.protocol == "b" { Protocol::B } else { Protocol::A };
     let mut spec = DatasetSpec::protocol(protocol);
     spec.seed = args.seed;
     if let Some(k) = args.samples {
@@ -68,41 +64,27 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
         spec.performers = p;
     }
     if let Some(g) = &args.gestures {
-        spec.gestures = g
-            .iter()
-            .map(|s| s.trim().to_string())
-            .filter(|s| !s.is_empty())
-            .collect();
+        spec.gestures = g.iter().map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
     }
     spec.render = RenderConfig {
         noise: !args.no_noise,
         lighting: !args.no_lighting,
         ..RenderConfig::new(args.width, args.height, args.fps)
     };
-    spec.format = if args.format == "mp4" {
-        OutputFormat::Mp4
-    } else {
-        OutputFormat::Frames
-    };
+    spec.format = if args.format == "mp4" { OutputFormat::Mp4 } else { OutputFormat::Frames };
     let lexicon = Lexicon::builtin();
     let total = spec.plan(&lexicon)?.len();
     let bar = ProgressBar::new(total as u64);
     bar.set_style(
-        ProgressStyle::with_template(
-            "{spinner} rendering [{bar:40}] {pos}/{len} samples ({eta} left)",
-        )
-        .context("progress bar template")?
-        .progress_chars("=> "),
+        ProgressStyle::with_template("{spinner} rendering [{bar:40}] {pos}/{len} samples ({eta} left)")
+            .context("progress bar template")?
+            .progress_chars("=> "),
     );
-    let summary = write_dataset(&lexicon, &spec, &args.out, args.force, &|done, _| {
-        bar.set_position(done as u64)
-    });
+    let summary =
+        write_dataset(&lexicon, &spec, &args.out, args.force, &|done, _| bar.set_position(done as u64));
     bar.finish_and_clear();
     let summary = summary?;
-    let how = summary
-        .encoder
-        .map(|e| format!("MP4 ({e})"))
-        .unwrap_or_else(|| "PNG frames".to_string());
+    let how = summary.encoder.map(|e| format!("MP4 ({e})")).unwrap_or_else(|| "PNG frames".to_string());
     eprintln!(
         "wrote {} samples of {} gestures ({} frames, {how}) to {}",
         summary.samples,

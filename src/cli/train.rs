@@ -57,9 +57,9 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<ExitCode> {
     let pipe = &pipes[0];
     pipe.validate()?;
     let symbols = match pipe {
-        mudra::pipeline::PipelineConfig::Series { features: mudra::series::SeriesFeature::ChainCode { directions, .. } } => {
-            Some(*directions)
-        }
+        mudra::pipeline::PipelineConfig::Series {
+            features: mudra::series::SeriesFeature::ChainCode { directions, .. },
+        } => Some(*directions),
         _ => None,
     };
     let spec: ClassifierSpec =
@@ -70,7 +70,8 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<ExitCode> {
     let seqs = keep
         .par_iter()
         .map(|&i| {
-            let r = extract_all(std::slice::from_ref(pipe), &ds.samples[i].data).map(|mut v| v.remove(0).sequence);
+            let r = extract_all(std::slice::from_ref(pipe), &ds.samples[i].data)
+                .map(|mut v| v.remove(0).sequence);
             bar.inc(1);
             r
         })

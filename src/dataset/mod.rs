@@ -82,7 +82,10 @@ impl Dataset {
             return Err(Error::input(root, "dataset folder not found"));
         }
         if !root.is_dir() {
-            return Err(Error::input(root, "is not a folder: a dataset is a folder with one sub-folder per class"));
+            return Err(Error::input(
+                root,
+                "is not a folder: a dataset is a folder with one sub-folder per class",
+            ));
         }
         if let Some(ds) = Self::open_ts_pair(root)? {
             return Ok(ds);
@@ -126,9 +129,8 @@ impl Dataset {
     /// A folder holding `NAME_TRAIN.ts` and `NAME_TEST.ts` (the UEA/UCR archive layout) is a
     /// series dataset with that split.
     fn open_ts_pair(root: &Path) -> Result<Option<Dataset>> {
-        let has = |suffix: &str| {
-            read_dir_sorted(root).map(|v| v.iter().any(|p| file_name(p).ends_with(suffix)))
-        };
+        let has =
+            |suffix: &str| read_dir_sorted(root).map(|v| v.iter().any(|p| file_name(p).ends_with(suffix)));
         if !(has("_TRAIN.ts")? && has("_TEST.ts")?) {
             return Ok(None);
         }

@@ -33,8 +33,12 @@ impl SplitSpec {
     /// A short description for reports.
     pub fn describe(&self) -> String {
         match self {
-            SplitSpec::Count { train, test: Some(t), seed } => format!("{train} train / {t} test per class (seed {seed})"),
-            SplitSpec::Count { train, test: None, seed } => format!("{train} train per class, the rest test (seed {seed})"),
+            SplitSpec::Count { train, test: Some(t), seed } => {
+                format!("{train} train / {t} test per class (seed {seed})")
+            }
+            SplitSpec::Count { train, test: None, seed } => {
+                format!("{train} train per class, the rest test (seed {seed})")
+            }
             SplitSpec::KFold { k, seed } => format!("stratified {k}-fold cross-validation (seed {seed})"),
             SplitSpec::Given => "the dataset's own train/test split".to_string(),
         }
@@ -61,8 +65,12 @@ impl SplitSpec {
                         ds.root.display()
                     ))
                 })?;
-                let train = (0..ds.samples.len()).filter(|&i| !given[i] && !negatives.contains(&ds.samples[i].class)).collect();
-                let test = (0..ds.samples.len()).filter(|&i| given[i] || negatives.contains(&ds.samples[i].class)).collect();
+                let train = (0..ds.samples.len())
+                    .filter(|&i| !given[i] && !negatives.contains(&ds.samples[i].class))
+                    .collect();
+                let test = (0..ds.samples.len())
+                    .filter(|&i| given[i] || negatives.contains(&ds.samples[i].class))
+                    .collect();
                 vec![Fold { train, test }]
             }
             SplitSpec::Count { train, test, seed } => {
@@ -125,7 +133,10 @@ impl SplitSpec {
         };
         for f in &folds {
             if f.train.is_empty() || f.test.is_empty() {
-                return Err(Error::data(format!("{} leaves a fold with no training or no test samples", self.describe())));
+                return Err(Error::data(format!(
+                    "{} leaves a fold with no training or no test samples",
+                    self.describe()
+                )));
             }
         }
         Ok(folds)

@@ -36,11 +36,7 @@ pub struct TsData {
 impl TsData {
     /// The data as the classifiers take it.
     pub fn labelled(&self) -> Labelled<'_> {
-        Labelled {
-            classes: &self.classes,
-            sequences: &self.sequences,
-            labels: &self.labels,
-        }
+        Labelled { classes: &self.classes, sequences: &self.sequences, labels: &self.labels }
     }
 }
 
@@ -70,10 +66,7 @@ pub fn parse_ts(text: &str, path: &Path) -> Result<TsData> {
         }
         if !in_data {
             let Some(header) = line.strip_prefix('@') else {
-                return Err(err(
-                    line_no,
-                    "a data line before @data (is the header complete?)".into(),
-                ));
+                return Err(err(line_no, "a data line before @data (is the header complete?)".into()));
             };
             let mut words = header.split_whitespace();
             let key = words.next().unwrap_or("").to_ascii_lowercase();
@@ -93,10 +86,7 @@ pub fn parse_ts(text: &str, path: &Path) -> Result<TsData> {
             match key.as_str() {
                 "problemname" => problem = rest.first().map(|s| s.to_string()),
                 "timestamps" if flag(&rest)? => {
-                    return Err(err(
-                        line_no,
-                        "time-stamped .ts data is not supported".into(),
-                    ));
+                    return Err(err(line_no, "time-stamped .ts data is not supported".into()));
                 }
                 "timestamps" | "missing" | "univariate" => {
                     flag(&rest)?;
@@ -135,36 +125,24 @@ pub fn parse_ts(text: &str, path: &Path) -> Result<TsData> {
             continue;
         }
         let Some(classes) = classes.as_ref() else {
-            return Err(err(
-                line_no,
-                "@data before @classLabel: the class names are unknown".into(),
-            ));
+            return Err(err(line_no, "@data before @classLabel: the class names are unknown".into()));
         };
         let (seq, label) = parse_case(line, classes).map_err(|m| err(line_no, m))?;
         if let Some(d) = dims
             && seq.dim() != d
         {
-            return Err(err(
-                line_no,
-                format!("{} channels, but @dimensions is {d}", seq.dim()),
-            ));
+            return Err(err(line_no, format!("{} channels, but @dimensions is {d}", seq.dim())));
         }
         if let Some(first) = sequences.first().map(Sequence::dim)
             && seq.dim() != first
         {
-            return Err(err(
-                line_no,
-                format!("{} channels, the first case has {first}", seq.dim()),
-            ));
+            return Err(err(line_no, format!("{} channels, the first case has {first}", seq.dim())));
         }
         if equal_length
             && let Some(n) = series_len
             && seq.len() != n
         {
-            return Err(err(
-                line_no,
-                format!("{} time steps, but @seriesLength is {n}", seq.len()),
-            ));
+            return Err(err(line_no, format!("{} time steps, but @seriesLength is {n}", seq.len())));
         }
         sequences.push(seq);
         labels.push(label);
@@ -175,12 +153,7 @@ pub fn parse_ts(text: &str, path: &Path) -> Result<TsData> {
     if sequences.is_empty() {
         return Err(Error::input(path, "no cases after @data"));
     }
-    Ok(TsData {
-        problem,
-        classes: classes.unwrap_or_default(),
-        sequences,
-        labels,
-    })
+    Ok(TsData { problem, classes: classes.unwrap_or_default(), sequences, labels })
 }
 
 /// One data line: `v,v,...:v,v,...:label`.
@@ -193,9 +166,7 @@ fn parse_case(line: &str, classes: &[String]) -> std::result::Result<(Sequence, 
     let label = classes
         .iter()
         .position(|c| c == label_text)
-        .ok_or_else(|| {
-            format!("class label {label_text:?} is not one of @classLabel's {classes:?}")
-        })?;
+        .ok_or_else(|| format!("class label {label_text:?} is not one of @classLabel's {classes:?}"))?;
     let mut channels = Vec::with_capacity(parts.len());
     for (c, part) in parts.iter().enumerate() {
         let mut values = Vec::new();
@@ -210,17 +181,11 @@ fn parse_case(line: &str, classes: &[String]) -> std::result::Result<(Sequence, 
                 }
             }
         }
-        channels.push(
-            fill_missing(values).ok_or_else(|| format!("channel {} has no known value", c + 1))?,
-        );
+        channels.push(fill_missing(values).ok_or_else(|| format!("channel {} has no known value", c + 1))?);
     }
     let n = channels[0].len();
     if let Some((c, ch)) = channels.iter().enumerate().find(|(_, ch)| ch.len() != n) {
-        return Err(format!(
-            "channel {} has {} values, channel 1 has {n}",
-            c + 1,
-            ch.len()
-        ));
+        return Err(format!("channel {} has {} values, channel 1 has {n}", c + 1, ch.len()));
     }
     let d = channels.len();
     let mut data = vec![0.0; n * d];
@@ -229,9 +194,7 @@ fn parse_case(line: &str, classes: &[String]) -> std::result::Result<(Sequence, 
             data[t * d + c] = *v;
         }
     }
-    Sequence::from_vec(d, data)
-        .map(|s| (s, label))
-        .map_err(|e| e.to_string())
+    Sequence::from_vec(d, data).map(|s| (s, label)).map_err(|e| e.to_string())
 }
 
 /// Linear interpolation over missing values; the nearest known value at the ends. `None` when no
@@ -276,11 +239,8 @@ pub fn read_ts_dataset(dir: impl AsRef<Path>) -> Result<(TsData, TsData)> {
             merged.push(c.clone());
         }
     }
-    let map: Vec<usize> = test
-        .classes
-        .iter()
-        .map(|c| merged.iter().position(|m| m == c).unwrap_or(0))
-        .collect();
+    let map: Vec<usize> =
+        test.classes.iter().map(|c| merged.iter().position(|m| m == c).unwrap_or(0)).collect();
     test.labels.iter_mut().for_each(|l| *l = map[*l]);
     train.classes = merged.clone();
     test.classes = merged;
@@ -288,12 +248,10 @@ pub fn read_ts_dataset(dir: impl AsRef<Path>) -> Result<(TsData, TsData)> {
 }
 
 fn find_pair(dir: &Path) -> Result<(PathBuf, PathBuf)> {
-    let named = dir.file_name().and_then(|n| n.to_str()).map(|name| {
-        (
-            dir.join(format!("{name}_TRAIN.ts")),
-            dir.join(format!("{name}_TEST.ts")),
-        )
-    });
+    let named = dir
+        .file_name()
+        .and_then(|n| n.to_str())
+        .map(|name| (dir.join(format!("{name}_TRAIN.ts")), dir.join(format!("{name}_TEST.ts"))));
     if let Some((a, b)) = named
         && a.is_file()
         && b.is_file()
@@ -304,11 +262,7 @@ fn find_pair(dir: &Path) -> Result<(PathBuf, PathBuf)> {
     let mut trains = Vec::new();
     for e in entries {
         let p = e.map_err(|e| Error::io(dir, e))?.path();
-        if let Some(stem) = p
-            .file_name()
-            .and_then(|n| n.to_str())
-            .and_then(|n| n.strip_suffix("_TRAIN.ts"))
-        {
+        if let Some(stem) = p.file_name().and_then(|n| n.to_str()).and_then(|n| n.strip_suffix("_TRAIN.ts")) {
             let test = dir.join(format!("{stem}_TEST.ts"));
             if test.is_file() {
                 trains.push((p.clone(), test));
@@ -317,10 +271,7 @@ fn find_pair(dir: &Path) -> Result<(PathBuf, PathBuf)> {
     }
     match trains.len() {
         1 => Ok(trains.remove(0)),
-        0 => Err(Error::input(
-            dir,
-            "no NAME_TRAIN.ts and NAME_TEST.ts pair in this folder",
-        )),
+        0 => Err(Error::input(dir, "no NAME_TRAIN.ts and NAME_TEST.ts pair in this folder")),
         k => Err(Error::input(
             dir,
             format!("{k} NAME_TRAIN.ts / NAME_TEST.ts pairs: name the folder after one"),
@@ -348,17 +299,11 @@ pub fn parse_text_series(text: &str, path: &Path) -> Result<Sequence> {
             continue;
         }
         let before = data.len();
-        for tok in line
-            .split(|c: char| c == ',' || c.is_whitespace())
-            .filter(|t| !t.is_empty())
-        {
+        for tok in line.split(|c: char| c == ',' || c.is_whitespace()).filter(|t| !t.is_empty()) {
             match tok.parse::<f64>() {
                 Ok(v) if v.is_finite() => data.push(v),
                 _ => {
-                    return Err(Error::input(
-                        path,
-                        format!("line {}: {tok:?} is not a number", k + 1),
-                    ));
+                    return Err(Error::input(path, format!("line {}: {tok:?} is not a number", k + 1)));
                 }
             }
         }
@@ -372,18 +317,12 @@ pub fn parse_text_series(text: &str, path: &Path) -> Result<Sequence> {
         } else if width != dim {
             return Err(Error::input(
                 path,
-                format!(
-                    "line {}: {width} values, but line {first_line} has {dim}",
-                    k + 1
-                ),
+                format!("line {}: {width} values, but line {first_line} has {dim}", k + 1),
             ));
         }
     }
     if dim == 0 {
-        return Err(Error::input(
-            path,
-            "the series file is empty (no rows of numbers)",
-        ));
+        return Err(Error::input(path, "the series file is empty (no rows of numbers)"));
     }
     Sequence::from_vec(dim, data).map_err(|e| Error::input(path, e.to_string()))
 }
@@ -408,22 +347,14 @@ mod tests {
         let p = Path::new("h.ts");
         assert!(parse_ts("@classLabel true a\n1,2:a\n", p).is_err());
         assert!(parse_ts("@data\n1,2:a\n", p).is_err());
-        let e = parse_ts("@timeStamps true\n@classLabel true a\n@data\n", p)
-            .unwrap_err()
-            .to_string();
+        let e = parse_ts("@timeStamps true\n@classLabel true a\n@data\n", p).unwrap_err().to_string();
         assert!(e.contains("line 1"), "{e}");
         assert!(parse_ts("@classLabel true a\n@data\n", p).is_err());
-        let e = parse_ts("@classLabel true a\n@data\n1,2:c\n", p)
-            .unwrap_err()
-            .to_string();
+        let e = parse_ts("@classLabel true a\n@data\n1,2:c\n", p).unwrap_err().to_string();
         assert!(e.contains("line 3") && e.contains("\"c\""), "{e}");
-        let e = parse_ts("@dimensions 2\n@classLabel true a\n@data\n1,2:a\n", p)
-            .unwrap_err()
-            .to_string();
+        let e = parse_ts("@dimensions 2\n@classLabel true a\n@data\n1,2:a\n", p).unwrap_err().to_string();
         assert!(e.contains("@dimensions"), "{e}");
-        let e = parse_ts("@classLabel true a\n@data\n1,2:1:a\n", p)
-            .unwrap_err()
-            .to_string();
+        let e = parse_ts("@classLabel true a\n@data\n1,2:1:a\n", p).unwrap_err().to_string();
         assert!(e.contains("channel 2 has 1 values"), "{e}");
     }
 
@@ -432,15 +363,8 @@ mod tests {
         let p = Path::new("s.txt");
         let s = parse_text_series("1 2\n3,4\n\n5\t6\n", p).unwrap();
         assert_eq!((s.len(), s.dim()), (3, 2));
-        assert!(
-            parse_text_series("\n# nothing\n", p)
-                .unwrap_err()
-                .to_string()
-                .contains("empty")
-        );
-        let e = parse_text_series("1 2\n1 2 3\n", p)
-            .unwrap_err()
-            .to_string();
+        assert!(parse_text_series("\n# nothing\n", p).unwrap_err().to_string().contains("empty"));
+        let e = parse_text_series("1 2\n1 2 3\n", p).unwrap_err().to_string();
         assert!(e.contains("line 2") && e.contains("line 1 has 2"), "{e}");
     }
 }

@@ -41,7 +41,11 @@ impl Confusion {
                 let predicted: usize = (0..n).map(|r| self.counts[r][c]).sum();
                 let precision = if predicted == 0 { 0.0 } else { tp / predicted as f64 };
                 let recall = if support == 0 { 0.0 } else { tp / support as f64 };
-                let f1 = if precision + recall == 0.0 { 0.0 } else { 2.0 * precision * recall / (precision + recall) };
+                let f1 = if precision + recall == 0.0 {
+                    0.0
+                } else {
+                    2.0 * precision * recall / (precision + recall)
+                };
                 ClassMetrics { class: self.classes[c].clone(), precision, recall, f1, support }
             })
             .collect()

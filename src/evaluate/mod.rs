@@ -84,6 +84,9 @@ pub struct EvalResult {
     pub error: Option<String>,
 }
 
+/// One feature stage's mean feature vector per class: `(features, [(class, mean)])`.
+pub type ClassMeans = (String, Vec<(String, Vec<f64>)>);
+
 /// The whole evaluation.
 #[derive(Clone, Debug, Serialize)]
 pub struct EvalReport {
@@ -97,7 +100,7 @@ pub struct EvalReport {
     pub results: Vec<EvalResult>,
     /// Per feature stage, the mean feature vector of every class (frame means averaged over the
     /// class's samples), for the report's polar plots.
-    pub class_means: Vec<(String, Vec<(String, Vec<f64>)>)>,
+    pub class_means: Vec<ClassMeans>,
 }
 
 /// The alphabet size when a series feature produces symbols (the HMM then skips quantisation).
@@ -135,7 +138,11 @@ pub fn evaluate(ds: &Dataset, cfg: &EvaluateConfig, on_sample: &(dyn Fn() + Sync
 /// Runs the evaluation on sequences already extracted: `extracted[sample][pipeline]`, one entry
 /// per dataset sample and per `cfg.pipelines` (the demo renders its videos in memory and comes
 /// here directly).
-pub fn evaluate_extracted(ds: &Dataset, extracted: &[Vec<Extracted>], cfg: &EvaluateConfig) -> Result<EvalReport> {
+pub fn evaluate_extracted(
+    ds: &Dataset,
+    extracted: &[Vec<Extracted>],
+    cfg: &EvaluateConfig,
+) -> Result<EvalReport> {
     if extracted.len() != ds.samples.len() || extracted.iter().any(|e| e.len() != cfg.pipelines.len()) {
         return Err(Error::data("evaluate: one extracted sequence per sample and feature stage is needed"));
     }
@@ -161,7 +168,8 @@ pub fn evaluate_extracted(ds: &Dataset, extracted: &[Vec<Extracted>], cfg: &Eval
     let results = jobs
         .par_iter()
         .map(|&(p, name)| {
-            let spec = presets::classifier(name, symbols_of(&cfg.pipelines[p]))?.with_rejection(Some(cfg.rejection_k));
+            let spec = presets::classifier(name, symbols_of(&cfg.pipelines[p]))?
+                .with_rejection(Some(cfg.rejection_k));
             spec.validate()?;
             Ok(run_one(ds, &folds, extracted, p, &cfg.pipelines[p].name(), name, &spec, &classes, &to_pos))
         })
@@ -206,7 +214,6 @@ pub fn evaluate_extracted(ds: &Dataset, extracted: &[Vec<Extracted>], cfg: &Eval
     })
 }
 
-
 /// Dataset class indices of the configured negative classes.
 fn negative_indices(ds: &Dataset, cfg: &EvaluateConfig) -> Result<Vec<usize>> {
     let mut negatives = Vec::new();
@@ -214,7 +221,9 @@ fn negative_indices(ds: &Dataset, cfg: &EvaluateConfig) -> Result<Vec<usize>> {
         match ds.class_index(n) {
             Some(i) => negatives.push(i),
             None if n == "unclassified" => {}
-            None => return Err(Error::data(format!("--negative '{n}' is not a class of {}", ds.root.display()))),
+            None => {
+                return Err(Error::data(format!("--negative '{n}' is not a class of {}", ds.root.display())));
+            }
         }
     }
     Ok(negatives)
@@ -236,12 +245,14 @@ fn run_one(
     let mut with_rej = Confusion::new(classes);
     let (mut negatives, mut negatives_rejected) = (0usize, 0usize);
     let mut negatives_as = vec![0usize; classes.len() + 1];
-    let (mut decode, mut feature, mut classify, mut recog, mut train) = (vec![], vec![], vec![], vec![], vec![]);
+    let (mut decode, mut feature, mut classify, mut recog, mut train) =
+        (vec![], vec![], vec![], vec![], vec![]);
     let mut example = None;
     let mut error = None;
     'folds: for fold in folds {
         let sequences: Vec<_> = fold.train.iter().map(|&i| extracted[i][p].sequence.clone()).collect();
-        let labels: Vec<usize> = fold.train.iter().map(|&i| to_pos[ds.samples[i].class].expect("positive")).collect();
+        let labels: Vec<usize> =
+            fold.train.iter().map(|&i| to_pos[ds.samples[i].class].expect("positive")).collect();
         let t = std::time::Instant::now();
         let model = match spec.fit(&Labelled { classes, sequences: &sequences, labels: &labels }) {
             Ok(m) => m,

@@ -93,10 +93,7 @@ pub enum FilterConfig {
 impl Default for FilterConfig {
     /// Gaussian low-pass, D0 = 35 (a quarter of 140, as the peer benchmark uses).
     fn default() -> Self {
-        FilterConfig::Low {
-            shape: FilterShape::Gaussian,
-            cutoff: 35.0,
-        }
+        FilterConfig::Low { shape: FilterShape::Gaussian, cutoff: 35.0 }
     }
 }
 
@@ -137,11 +134,7 @@ impl FilterConfig {
     pub fn transfer(&self, p: usize, q: usize) -> Vec<f64> {
         // Signed frequency of index i on an n-point grid.
         let signed = |i: usize, n: usize| {
-            if i <= n / 2 {
-                i as f64
-            } else {
-                i as f64 - n as f64
-            }
+            if i <= n / 2 { i as f64 } else { i as f64 - n as f64 }
         };
         // Distance between indices on an n-point ring.
         let ring = |a: i64, b: i64, n: usize| {
@@ -186,11 +179,7 @@ pub struct FourierConfig {
 
 impl Default for FourierConfig {
     fn default() -> Self {
-        FourierConfig {
-            bins: 18,
-            threshold: 10.0,
-            filter: FilterConfig::default(),
-        }
+        FourierConfig { bins: 18, threshold: 10.0, filter: FilterConfig::default() }
     }
 }
 
@@ -326,13 +315,11 @@ impl FourierFilter {
             self.cols[v * p + m..(v + 1) * p].fill(Complex32::new(0.0, 0.0));
         }
         // Columns: forward, filter, inverse (rustfft runs all N + 1 of them in one call).
-        self.col_fwd
-            .process_with_scratch(&mut self.cols, &mut self.scratch);
+        self.col_fwd.process_with_scratch(&mut self.cols, &mut self.scratch);
         for (c, &h) in self.cols.iter_mut().zip(&self.h) {
             *c *= h;
         }
-        self.col_inv
-            .process_with_scratch(&mut self.cols, &mut self.scratch);
+        self.col_inv.process_with_scratch(&mut self.cols, &mut self.scratch);
         // Rows back to real: only the M rows of the crop, and of each only its first N samples.
         for y0 in (0..m).step_by(BLOCK) {
             let rows = BLOCK.min(m - y0);
@@ -432,9 +419,7 @@ impl AngleHistogram {
             }
         }
         for (k, c) in self.counts.iter_mut().enumerate() {
-            *c = (0..LANES)
-                .map(|l| self.partial[l * stride + k] as u64)
-                .sum();
+            *c = (0..LANES).map(|l| self.partial[l * stride + k] as u64).sum();
         }
         Ok(&self.counts)
     }
@@ -450,19 +435,10 @@ fn full_circle_cells(
     cell: &mut [u32],
 ) {
     let no_vote = angles.no_vote_cell();
-    for (((&gx, &gy), p), c) in gx
-        .iter()
-        .zip(gy)
-        .zip(pseudo.iter_mut())
-        .zip(cell.iter_mut())
-    {
+    for (((&gx, &gy), p), c) in gx.iter().zip(gy).zip(pseudo.iter_mut()).zip(cell.iter_mut()) {
         let q = full_circle_pseudo(gx, gy);
         *p = q;
-        *c = if gx * gx + gy * gy > limit {
-            angles.cell(q)
-        } else {
-            no_vote
-        };
+        *c = if gx * gx + gy * gy > limit { angles.cell(q) } else { no_vote };
     }
 }
 
@@ -519,9 +495,7 @@ mod tests {
         GrayFrame::from_vec(
             w,
             h,
-            (0..w * h)
-                .map(|i| f(i % w, i / w).round().clamp(0.0, 255.0) as u8)
-                .collect(),
+            (0..w * h).map(|i| f(i % w, i / w).round().clamp(0.0, 255.0) as u8).collect(),
         )
     }
 
@@ -565,30 +539,12 @@ mod tests {
 
     fn all_filters() -> Vec<FilterConfig> {
         vec![
-            FilterConfig::Low {
-                shape: FilterShape::Gaussian,
-                cutoff: 2.5,
-            },
-            FilterConfig::Low {
-                shape: FilterShape::Ideal,
-                cutoff: 3.0,
-            },
-            FilterConfig::Low {
-                shape: FilterShape::Butterworth { order: 2 },
-                cutoff: 2.0,
-            },
-            FilterConfig::High {
-                shape: FilterShape::Gaussian,
-                cutoff: 2.0,
-            },
-            FilterConfig::High {
-                shape: FilterShape::Ideal,
-                cutoff: 2.0,
-            },
-            FilterConfig::Notch {
-                centres: vec![[2, 3], [-1, 4]],
-                radius: 1.5,
-            },
+            FilterConfig::Low { shape: FilterShape::Gaussian, cutoff: 2.5 },
+            FilterConfig::Low { shape: FilterShape::Ideal, cutoff: 3.0 },
+            FilterConfig::Low { shape: FilterShape::Butterworth { order: 2 }, cutoff: 2.0 },
+            FilterConfig::High { shape: FilterShape::Gaussian, cutoff: 2.0 },
+            FilterConfig::High { shape: FilterShape::Ideal, cutoff: 2.0 },
+            FilterConfig::Notch { centres: vec![[2, 3], [-1, 4]], radius: 1.5 },
         ]
     }
 
@@ -602,10 +558,7 @@ mod tests {
                 let got = f.apply(&img).unwrap();
                 let scale = want.iter().fold(1e-9f64, |a, &b| a.max(b.abs()));
                 for (g, e) in got.iter().zip(&want) {
-                    assert!(
-                        (*g as f64 - e).abs() <= 1e-4 * scale,
-                        "{w}x{h} {filter:?}: {g} vs {e}"
-                    );
+                    assert!((*g as f64 - e).abs() <= 1e-4 * scale, "{w}x{h} {filter:?}: {g} vs {e}");
                 }
             }
         }
@@ -617,30 +570,17 @@ mod tests {
         // A slow ramp plus stripes of period 2 along x.
         let ramp = |x: usize| 100.0 + 2.0 * x as f64;
         let img = frame(w, h, |x, _| ramp(x) + if x % 2 == 0 { 40.0 } else { -40.0 });
-        let mut f = FourierFilter::new(
-            &FilterConfig::Low {
-                shape: FilterShape::Gaussian,
-                cutoff: 6.0,
-            },
-            w,
-            h,
-        )
-        .unwrap();
+        let mut f =
+            FourierFilter::new(&FilterConfig::Low { shape: FilterShape::Gaussian, cutoff: 6.0 }, w, h)
+                .unwrap();
         let g = f.apply(&img).unwrap();
         for y in 10..22 {
             for x in 10..22 {
                 let v = g[y * w + x] as f64;
                 // The stripes' mean over a period is the ramp, which a low-pass keeps.
-                assert!(
-                    (v - ramp(x) + 1.0).abs() < 1.5,
-                    "({x},{y}): {v} vs ramp {}",
-                    ramp(x)
-                );
+                assert!((v - ramp(x) + 1.0).abs() < 1.5, "({x},{y}): {v} vs ramp {}", ramp(x));
                 let next = g[y * w + x + 1] as f64;
-                assert!(
-                    (next - v - 2.0).abs() < 1.0,
-                    "stripes left at ({x},{y}): {v} {next}"
-                );
+                assert!((next - v - 2.0).abs() < 1.0, "stripes left at ({x},{y}): {v} {next}");
             }
         }
     }
@@ -649,15 +589,9 @@ mod tests {
     fn high_pass_of_flat_image_is_zero_inside() {
         let (w, h) = (32, 32);
         let img = frame(w, h, |_, _| 77.0);
-        let mut f = FourierFilter::new(
-            &FilterConfig::High {
-                shape: FilterShape::Gaussian,
-                cutoff: 4.0,
-            },
-            w,
-            h,
-        )
-        .unwrap();
+        let mut f =
+            FourierFilter::new(&FilterConfig::High { shape: FilterShape::Gaussian, cutoff: 4.0 }, w, h)
+                .unwrap();
         let g = f.apply(&img).unwrap();
         for y in 12..20 {
             for x in 12..20 {
@@ -685,28 +619,17 @@ mod tests {
         // Bright right half: gx > 0 at the edge, theta = 0 (the border of the padding adds others).
         let (w, h) = (24, 20);
         let cfg = FourierConfig {
-            filter: FilterConfig::Low {
-                shape: FilterShape::Gaussian,
-                cutoff: 20.0,
-            },
+            filter: FilterConfig::Low { shape: FilterShape::Gaussian, cutoff: 20.0 },
             ..Default::default()
         };
         let mut e = FourierHistogram::new(cfg.clone(), w, h).unwrap();
         let mut out = vec![0.0; 18];
-        e.extract(
-            &frame(w, h, |x, _| if x < 12 { 30.0 } else { 220.0 }),
-            &mut out,
-        )
-        .unwrap();
+        e.extract(&frame(w, h, |x, _| if x < 12 { 30.0 } else { 220.0 }), &mut out).unwrap();
         assert!((out.iter().sum::<f64>() - 1.0).abs() < 1e-12);
         // Float rounding leaves gy at +-1e-5 along the edge, so theta = +-0: bins 8 and 9.
         assert!(out[8] + out[9] > 0.6, "{out:?}");
         // Bright left half: theta = pi, around the -pi/pi seam (not folded as in System A).
-        e.extract(
-            &frame(w, h, |x, _| if x < 12 { 220.0 } else { 30.0 }),
-            &mut out,
-        )
-        .unwrap();
+        e.extract(&frame(w, h, |x, _| if x < 12 { 220.0 } else { 30.0 }), &mut out).unwrap();
         assert!(out[17] + out[0] > 0.6 && out[8] + out[9] < 0.2, "{out:?}");
     }
 
@@ -727,39 +650,20 @@ mod tests {
             low(FilterShape::Gaussian, 0.0),
             low(FilterShape::Gaussian, -3.0),
             low(FilterShape::Ideal, f64::NAN),
-            FilterConfig::High {
-                shape: FilterShape::Gaussian,
-                cutoff: f64::INFINITY,
-            },
+            FilterConfig::High { shape: FilterShape::Gaussian, cutoff: f64::INFINITY },
             low(FilterShape::Butterworth { order: 0 }, 5.0),
-            FilterConfig::Notch {
-                centres: vec![],
-                radius: 2.0,
-            },
-            FilterConfig::Notch {
-                centres: vec![[1, 2]],
-                radius: 0.0,
-            },
-            FilterConfig::Notch {
-                centres: vec![[1, 2]],
-                radius: f64::NAN,
-            },
+            FilterConfig::Notch { centres: vec![], radius: 2.0 },
+            FilterConfig::Notch { centres: vec![[1, 2]], radius: 0.0 },
+            FilterConfig::Notch { centres: vec![[1, 2]], radius: f64::NAN },
         ];
         for filter in bad_filters {
-            let cfg = FourierConfig {
-                filter,
-                ..Default::default()
-            };
+            let cfg = FourierConfig { filter, ..Default::default() };
             assert!(cfg.validate().is_err(), "{cfg:?}");
             assert!(FourierHistogram::new(cfg.clone(), 8, 8).is_err());
             assert!(FourierFilter::new(&cfg.filter, 8, 8).is_err());
         }
         for (bins, threshold) in [(0, 10.0), (18, -0.5), (18, f64::NAN), (361, 10.0)] {
-            let cfg = FourierConfig {
-                bins,
-                threshold,
-                ..Default::default()
-            };
+            let cfg = FourierConfig { bins, threshold, ..Default::default() };
             assert!(cfg.validate().is_err(), "{cfg:?}");
         }
         assert!(FourierHistogram::new(FourierConfig::default(), 0, 5).is_err());
@@ -769,10 +673,7 @@ mod tests {
     #[test]
     fn transfer_is_symmetric_and_notch_hits_centre_and_mirror() {
         let (p, q) = (12, 10);
-        let filt = FilterConfig::Notch {
-            centres: vec![[2, 3]],
-            radius: 1.0,
-        };
+        let filt = FilterConfig::Notch { centres: vec![[2, 3]], radius: 1.0 };
         let h = filt.transfer(p, q);
         assert_eq!(h[2 * q + 3], 0.0);
         assert_eq!(h[(p - 2) * q + (q - 3)], 0.0);
@@ -782,11 +683,7 @@ mod tests {
             let h = f.transfer(p, q);
             for u in 0..p {
                 for v in 0..q {
-                    assert_eq!(
-                        h[u * q + v],
-                        h[((p - u) % p) * q + (q - v) % q],
-                        "{f:?} {u} {v}"
-                    );
+                    assert_eq!(h[u * q + v], h[((p - u) % p) * q + (q - v) % q], "{f:?} {u} {v}");
                 }
             }
         }

@@ -59,9 +59,7 @@ impl FeatureConfig {
     /// Plans an extractor for frames of `width` x `height`.
     pub fn build(&self, width: usize, height: usize) -> Result<Box<dyn FrameFeature>> {
         Ok(match self {
-            FeatureConfig::Orientation(c) => {
-                Box::new(OrientationHistogram::new(c.clone(), width, height)?)
-            }
+            FeatureConfig::Orientation(c) => Box::new(OrientationHistogram::new(c.clone(), width, height)?),
             FeatureConfig::Fourier(c) => Box::new(FourierHistogram::new(c.clone(), width, height)?),
         })
     }

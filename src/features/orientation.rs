@@ -32,10 +32,7 @@ pub struct OrientationConfig {
 
 impl Default for OrientationConfig {
     fn default() -> Self {
-        OrientationConfig {
-            bins: 18,
-            threshold: 10.0,
-        }
+        OrientationConfig { bins: 18, threshold: 10.0 }
     }
 }
 
@@ -293,12 +290,7 @@ fn pseudo_f64(range: AngleRange, gx: f64, gy: f64) -> f64 {
 
 /// Per-cell base bins and boundaries, or `None` when some cell (with its slack) holds two
 /// boundaries and the table needs more cells.
-fn build_cells(
-    bounds: &[f64],
-    plo: f64,
-    pwidth: f64,
-    cells: usize,
-) -> Option<(Vec<u16>, Vec<f64>)> {
+fn build_cells(bounds: &[f64], plo: f64, pwidth: f64, cells: usize) -> Option<(Vec<u16>, Vec<f64>)> {
     let mut base = Vec::with_capacity(cells + 1);
     let mut thr = Vec::with_capacity(cells + 1);
     for c in 0..cells {
@@ -429,18 +421,14 @@ impl OrientationHistogram {
                     &mut self.cell,
                 );
                 for (i, (&c, &p)) in self.cell.iter().zip(&self.pseudo).enumerate() {
-                    let b = self
-                        .angles
-                        .bin_of_cell(c, p, self.gx[i] as f32, self.gy[i] as f32);
+                    let b = self.angles.bin_of_cell(c, p, self.gx[i] as f32, self.gy[i] as f32);
                     self.partial[(i % LANES) * stride + b] += 1;
                 }
             }
         }
         let stride = self.cfg.bins + 1;
         for (k, c) in self.counts.iter_mut().enumerate() {
-            *c = (0..LANES)
-                .map(|l| self.partial[l * stride + k] as u64)
-                .sum();
+            *c = (0..LANES).map(|l| self.partial[l * stride + k] as u64).sum();
         }
         Ok(&self.counts)
     }
@@ -458,31 +446,17 @@ fn half_plane_cells(
     cell: &mut [u32],
 ) {
     let no_vote = angles.no_vote_cell();
-    for (((&gx, &gy), p), c) in gx
-        .iter()
-        .zip(gy)
-        .zip(pseudo.iter_mut())
-        .zip(cell.iter_mut())
-    {
+    for (((&gx, &gy), p), c) in gx.iter().zip(gy).zip(pseudo.iter_mut()).zip(cell.iter_mut()) {
         let (x, y) = (gx as i32, gy as i32);
         let q = half_plane_pseudo(x as f32, y as f32);
         *p = q;
-        *c = if x * x + y * y > limit {
-            angles.cell(q)
-        } else {
-            no_vote
-        };
+        *c = if x * x + y * y > limit { angles.cell(q) } else { no_vote };
     }
 }
 
 /// Errors (never panics) when `frame` is not the size an extractor was planned for, or its buffer
 /// does not match its own size.
-pub(crate) fn check_frame(
-    what: &str,
-    frame: &GrayFrame,
-    width: usize,
-    height: usize,
-) -> Result<()> {
+pub(crate) fn check_frame(what: &str, frame: &GrayFrame, width: usize, height: usize) -> Result<()> {
     if frame.width != width || frame.height != height {
         return Err(Error::data(format!(
             "{what}: frame is {} x {} but the extractor was built for {width} x {height}; resize the frames or build one for this size",
@@ -531,15 +505,9 @@ mod tests {
     use super::*;
 
     fn hist(frame: &GrayFrame, bins: usize) -> Vec<f64> {
-        let mut h = OrientationHistogram::new(
-            OrientationConfig {
-                bins,
-                threshold: 10.0,
-            },
-            frame.width,
-            frame.height,
-        )
-        .unwrap();
+        let mut h =
+            OrientationHistogram::new(OrientationConfig { bins, threshold: 10.0 }, frame.width, frame.height)
+                .unwrap();
         let mut out = vec![f64::NAN; bins];
         h.extract(frame, &mut out).unwrap();
         out
@@ -570,9 +538,7 @@ mod tests {
                     if fast != slow {
                         bad += 1;
                         if bad < 5 {
-                            eprintln!(
-                                "{bins} {range:?} gx={gx} gy={gy}: table {fast}, atan2 {slow}"
-                            );
+                            eprintln!("{bins} {range:?} gx={gx} gy={gy}: table {fast}, atan2 {slow}");
                         }
                     }
                 }
@@ -592,11 +558,7 @@ mod tests {
                             continue;
                         }
                         let slow = reference_bin(bins, range, gx as f64, gy as f64);
-                        assert_eq!(
-                            ab.bin(gx as f32, gy as f32),
-                            slow,
-                            "{bins} {range:?} {gx} {gy}"
-                        );
+                        assert_eq!(ab.bin(gx as f32, gy as f32), slow, "{bins} {range:?} {gx} {gy}");
                     }
                 }
             }
@@ -625,9 +587,7 @@ mod tests {
 
     #[test]
     fn squared_limit_matches_sqrt_test() {
-        for t in [
-            0.0, 0.5, 1.0, 9.99, 10.0, 10.0001, 33.3, 1442.0, 1443.0, 1e6,
-        ] {
+        for t in [0.0, 0.5, 1.0, 9.99, 10.0, 10.0001, 33.3, 1442.0, 1443.0, 1e6] {
             let lim = squared_limit(t);
             for m in 0i64..2_100_000 {
                 if m % 997 != 0 && (m - (t * t) as i64).abs() > 3 {
@@ -700,39 +660,19 @@ mod tests {
         let mut out = vec![0.0; 18];
         assert!(e.extract(&GrayFrame::new(10, 11), &mut out).is_err());
         assert!(e.extract(&GrayFrame::new(10, 10), &mut [0.0; 17]).is_err());
-        let bad = GrayFrame {
-            width: 10,
-            height: 10,
-            data: vec![0; 99],
-        };
+        let bad = GrayFrame { width: 10, height: 10, data: vec![0; 99] };
         assert!(e.extract(&bad, &mut out).is_err());
     }
 
     #[test]
     fn bad_configs_are_errors() {
-        for (bins, threshold) in [
-            (0, 10.0),
-            (361, 10.0),
-            (18, -1.0),
-            (18, f64::NAN),
-            (18, f64::INFINITY),
-        ] {
+        for (bins, threshold) in [(0, 10.0), (361, 10.0), (18, -1.0), (18, f64::NAN), (18, f64::INFINITY)] {
             let cfg = OrientationConfig { bins, threshold };
             assert!(cfg.validate().is_err(), "{cfg:?}");
             assert!(OrientationHistogram::new(cfg, 10, 10).is_err());
         }
         assert!(OrientationHistogram::new(OrientationConfig::default(), 0, 10).is_err());
         assert!(OrientationHistogram::new(OrientationConfig::default(), 10, 0).is_err());
-        assert!(
-            OrientationHistogram::new(
-                OrientationConfig {
-                    bins: 36,
-                    threshold: 0.0
-                },
-                1,
-                1
-            )
-            .is_ok()
-        );
+        assert!(OrientationHistogram::new(OrientationConfig { bins: 36, threshold: 0.0 }, 1, 1).is_ok());
     }
 }

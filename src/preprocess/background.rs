@@ -16,18 +16,11 @@ use crate::{Error, Result};
 /// frames of different sizes.
 pub fn median_background<F: Frame>(frames: &[F]) -> Result<F> {
     let Some(first) = frames.first() else {
-        return Err(Error::data(
-            "background subtraction needs at least one frame",
-        ));
+        return Err(Error::data("background subtraction needs at least one frame"));
     };
     let (w, h) = first.size();
-    if frames
-        .iter()
-        .any(|f| f.size() != (w, h) || !f.is_consistent())
-    {
-        return Err(Error::data(
-            "background subtraction needs frames of one size",
-        ));
+    if frames.iter().any(|f| f.size() != (w, h) || !f.is_consistent()) {
+        return Err(Error::data("background subtraction needs frames of one size"));
     }
     let mut bg = F::blank(w, h);
     let n = frames.len();
@@ -67,14 +60,8 @@ mod tests {
     #[test]
     fn median_of_odd_and_even_counts() {
         let f = |v: u8| GrayFrame::from_vec(1, 1, vec![v]);
-        assert_eq!(
-            median_background(&[f(9), f(1), f(5)]).unwrap().data,
-            vec![5]
-        );
-        assert_eq!(
-            median_background(&[f(9), f(1), f(4), f(200)]).unwrap().data,
-            vec![7]
-        );
+        assert_eq!(median_background(&[f(9), f(1), f(5)]).unwrap().data, vec![5]);
+        assert_eq!(median_background(&[f(9), f(1), f(4), f(200)]).unwrap().data, vec![7]);
         assert!(median_background::<GrayFrame>(&[]).is_err());
         assert!(median_background(&[f(1), GrayFrame::new(2, 1)]).is_err());
     }

@@ -76,12 +76,7 @@ pub struct PreprocessConfig {
 
 impl Default for PreprocessConfig {
     fn default() -> Self {
-        PreprocessConfig {
-            frames: 30,
-            width: 150,
-            height: 140,
-            background: BackgroundMode::None,
-        }
+        PreprocessConfig { frames: 30, width: 150, height: 140, background: BackgroundMode::None }
     }
 }
 
@@ -140,9 +135,7 @@ pub fn load_clip_rgb(input: &Input, cfg: &PreprocessConfig) -> Result<Clip<RgbFr
 pub fn preprocess_frames<F: Frame>(frames: &[F], cfg: &PreprocessConfig) -> Result<Clip<F>> {
     cfg.validate()?;
     if frames.is_empty() {
-        return Err(Error::data(
-            "no frames to preprocess: give at least one frame",
-        ));
+        return Err(Error::data("no frames to preprocess: give at least one frame"));
     }
     let indices = sample_indices(frames.len(), cfg.frames);
     let mut resizer: Option<Resizer> = None;
@@ -165,12 +158,7 @@ pub fn preprocess_frames<F: Frame>(frames: &[F], cfg: &PreprocessConfig) -> Resu
         }
         out.push(dst);
     }
-    let mut clip = Clip {
-        frames: out,
-        indices,
-        source_frames: frames.len(),
-        exact: true,
-    };
+    let mut clip = Clip { frames: out, indices, source_frames: frames.len(), exact: true };
     finish(&mut clip, cfg)?;
     Ok(clip)
 }
@@ -241,12 +229,7 @@ fn stream<F: Frame>(
     let source_frames = buf.seen();
     let exact = !buf.is_decimated();
     let (frames, indices) = buf.finish(cfg.frames);
-    Ok(Some(Clip {
-        frames,
-        indices,
-        source_frames,
-        exact,
-    }))
+    Ok(Some(Clip { frames, indices, source_frames, exact }))
 }
 
 fn load_file<F: Frame>(input: &Input, cfg: &PreprocessConfig) -> Result<Clip<F>> {
@@ -286,11 +269,7 @@ fn load_file<F: Frame>(input: &Input, cfg: &PreprocessConfig) -> Result<Clip<F>>
 
 /// Decodes `input` once, keeping only the frames at `sample_indices(count, N)`. `None` when the
 /// file does not have exactly `count` frames.
-fn select_pass<F: Frame>(
-    input: &Input,
-    cfg: &PreprocessConfig,
-    count: usize,
-) -> Result<Option<Clip<F>>> {
+fn select_pass<F: Frame>(input: &Input, cfg: &PreprocessConfig, count: usize) -> Result<Option<Clip<F>>> {
     let indices = sample_indices(count, cfg.frames);
     let mut wanted = indices.clone();
     wanted.dedup();
@@ -309,16 +288,8 @@ fn select_pass<F: Frame>(
     if src.skip()? {
         return Ok(None);
     }
-    let picks: Vec<usize> = indices
-        .iter()
-        .map(|i| wanted.partition_point(|w| w < i))
-        .collect();
-    Ok(Some(Clip {
-        frames: pick(frames, &picks),
-        indices,
-        source_frames: count,
-        exact: true,
-    }))
+    let picks: Vec<usize> = indices.iter().map(|i| wanted.partition_point(|w| w < i)).collect();
+    Ok(Some(Clip { frames: pick(frames, &picks), indices, source_frames: count, exact: true }))
 }
 
 /// Frames that decode from `input`, counted through a 1x1 pipe (decoding, no real scaling).
@@ -332,10 +303,7 @@ fn count_frames(input: &Input) -> Result<usize> {
 }
 
 fn load_images<F: Frame>(dir: &std::path::Path, cfg: &PreprocessConfig) -> Result<Clip<F>> {
-    let opts = SourceOptions {
-        size: Some(cfg.size()),
-        format: F::FORMAT,
-    };
+    let opts = SourceOptions { size: Some(cfg.size()), format: F::FORMAT };
     let mut src = ImageFolder::open(dir, &opts)?;
     let count = src.files().len();
     let indices = sample_indices(count, cfg.frames);
@@ -350,24 +318,13 @@ fn load_images<F: Frame>(dir: &std::path::Path, cfg: &PreprocessConfig) -> Resul
         }
         let mut f = F::blank(cfg.width, cfg.height);
         if !F::read_from(&mut src, &mut f)? {
-            return Err(Error::input(
-                dir,
-                "the folder changed while it was read: read it again",
-            ));
+            return Err(Error::input(dir, "the folder changed while it was read: read it again"));
         }
         next += 1;
         frames.push(f);
     }
-    let picks: Vec<usize> = indices
-        .iter()
-        .map(|i| wanted.partition_point(|w| w < i))
-        .collect();
-    Ok(Clip {
-        frames: pick(frames, &picks),
-        indices,
-        source_frames: count,
-        exact: true,
-    })
+    let picks: Vec<usize> = indices.iter().map(|i| wanted.partition_point(|w| w < i)).collect();
+    Ok(Clip { frames: pick(frames, &picks), indices, source_frames: count, exact: true })
 }
 
 #[cfg(test)]
@@ -377,28 +334,13 @@ mod tests {
     #[test]
     fn config_defaults_and_validation() {
         let c = PreprocessConfig::default();
-        assert_eq!(
-            (c.frames, c.width, c.height, c.background),
-            (30, 150, 140, BackgroundMode::None)
-        );
+        assert_eq!((c.frames, c.width, c.height, c.background), (30, 150, 140, BackgroundMode::None));
         c.validate().unwrap();
         for bad in [
-            PreprocessConfig {
-                frames: 0,
-                ..c.clone()
-            },
-            PreprocessConfig {
-                frames: MAX_FRAMES + 1,
-                ..c.clone()
-            },
-            PreprocessConfig {
-                width: 0,
-                ..c.clone()
-            },
-            PreprocessConfig {
-                height: 0,
-                ..c.clone()
-            },
+            PreprocessConfig { frames: 0, ..c.clone() },
+            PreprocessConfig { frames: MAX_FRAMES + 1, ..c.clone() },
+            PreprocessConfig { width: 0, ..c.clone() },
+            PreprocessConfig { height: 0, ..c.clone() },
         ] {
             assert!(matches!(bad.validate(), Err(Error::Config(_))));
         }
@@ -406,48 +348,28 @@ mod tests {
 
     #[test]
     fn config_serde_fills_missing_fields() {
-        let c: PreprocessConfig =
-            serde_json::from_str(r#"{"frames": 20, "background": "median"}"#).unwrap();
+        let c: PreprocessConfig = serde_json::from_str(r#"{"frames": 20, "background": "median"}"#).unwrap();
         assert_eq!(
             c,
-            PreprocessConfig {
-                frames: 20,
-                background: BackgroundMode::Median,
-                ..Default::default()
-            }
+            PreprocessConfig { frames: 20, background: BackgroundMode::Median, ..Default::default() }
         );
-        let back: PreprocessConfig =
-            serde_json::from_str(&serde_json::to_string(&c).unwrap()).unwrap();
+        let back: PreprocessConfig = serde_json::from_str(&serde_json::to_string(&c).unwrap()).unwrap();
         assert_eq!(back, c);
         assert!(serde_json::from_str::<PreprocessConfig>(r#"{"frame": 20}"#).is_err());
     }
 
     #[test]
     fn in_memory_frames_are_resampled_and_resized() {
-        let frames: Vec<GrayFrame> = (0..10)
-            .map(|i| GrayFrame::from_vec(4, 2, vec![i * 10; 8]))
-            .collect();
-        let cfg = PreprocessConfig {
-            frames: 4,
-            width: 2,
-            height: 1,
-            background: BackgroundMode::None,
-        };
+        let frames: Vec<GrayFrame> = (0..10).map(|i| GrayFrame::from_vec(4, 2, vec![i * 10; 8])).collect();
+        let cfg = PreprocessConfig { frames: 4, width: 2, height: 1, background: BackgroundMode::None };
         let clip = preprocess_frames(&frames, &cfg).unwrap();
         assert_eq!(clip.indices, vec![0, 3, 6, 9]);
         assert_eq!(
-            clip.frames
-                .iter()
-                .map(|f| f.data.clone())
-                .collect::<Vec<_>>(),
+            clip.frames.iter().map(|f| f.data.clone()).collect::<Vec<_>>(),
             vec![vec![0, 0], vec![30, 30], vec![60, 60], vec![90, 90]]
         );
         assert!(preprocess_frames::<GrayFrame>(&[], &cfg).is_err());
-        let broken = vec![GrayFrame {
-            width: 3,
-            height: 3,
-            data: vec![0; 2],
-        }];
+        let broken = vec![GrayFrame { width: 3, height: 3, data: vec![0; 2] }];
         assert!(preprocess_frames(&broken, &cfg).is_err());
     }
 }

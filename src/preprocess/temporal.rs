@@ -26,9 +26,7 @@ pub fn sample_indices(f: usize, n: usize) -> Vec<usize> {
     }
     let (span, steps) = ((f - 1) as u128, (n - 1) as u128);
     // round(a / b) = floor((2a + b) / 2b) for nonnegative a, b > 0.
-    (0..n as u128)
-        .map(|i| ((2 * i * span + steps) / (2 * steps)) as usize)
-        .collect()
+    (0..n as u128).map(|i| ((2 * i * span + steps) / (2 * steps)) as usize).collect()
 }
 
 /// A bounded buffer that keeps an evenly strided subset of a stream of unknown length.
@@ -70,8 +68,7 @@ impl<F: Frame> DecimatingBuffer<F> {
     pub fn slot(&mut self) -> &mut F {
         let size = self.size;
         let spare = &mut self.spare;
-        self.pending
-            .get_or_insert_with(|| spare.pop().unwrap_or_else(|| F::blank(size.0, size.1)))
+        self.pending.get_or_insert_with(|| spare.pop().unwrap_or_else(|| F::blank(size.0, size.1)))
     }
 
     /// Keeps the frame just read into [`slot`](Self::slot).
@@ -83,11 +80,7 @@ impl<F: Frame> DecimatingBuffer<F> {
         if self.kept.len() >= self.capacity {
             let old = std::mem::take(&mut self.kept);
             for (i, frame) in old.into_iter().enumerate() {
-                if i % 2 == 0 {
-                    self.kept.push(frame)
-                } else {
-                    self.spare.push(frame)
-                }
+                if i % 2 == 0 { self.kept.push(frame) } else { self.spare.push(frame) }
             }
             self.stride *= 2;
         }
@@ -130,11 +123,7 @@ pub(crate) fn pick<F: Clone>(frames: Vec<F>, picks: &[usize]) -> Vec<F> {
     let mut out = Vec::with_capacity(picks.len());
     for (k, &p) in picks.iter().enumerate() {
         let last_use = picks.get(k + 1) != Some(&p);
-        let frame = if last_use {
-            slots[p].take()
-        } else {
-            slots[p].clone()
-        };
+        let frame = if last_use { slots[p].take() } else { slots[p].clone() };
         if let Some(frame) = frame {
             out.push(frame);
         }
@@ -150,9 +139,7 @@ mod tests {
     #[test]
     fn hundred_to_thirty_matches_the_closed_form() {
         let got = sample_indices(100, 30);
-        let want: Vec<usize> = (0..30)
-            .map(|i| (i as f64 * 99.0 / 29.0).round() as usize)
-            .collect();
+        let want: Vec<usize> = (0..30).map(|i| (i as f64 * 99.0 / 29.0).round() as usize).collect();
         assert_eq!(got, want);
         assert_eq!(&got[..5], &[0, 3, 7, 10, 14]);
         assert_eq!(*got.last().unwrap(), 99);

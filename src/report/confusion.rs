@@ -55,12 +55,7 @@ pub(super) fn caption(r: &ResultEntry) -> String {
 
 /// The figure's title: features, classifier and accuracy.
 fn title(r: &ResultEntry) -> String {
-    let mut t = format!(
-        "{} + {}: accuracy {}",
-        r.features,
-        r.classifier,
-        percent(r.accuracy)
-    );
+    let mut t = format!("{} + {}: accuracy {}", r.features, r.classifier, percent(r.accuracy));
     if let Some(a) = r.accuracy_with_rejection {
         t += &format!(", {} with rejection", percent(a));
     }
@@ -68,11 +63,7 @@ fn title(r: &ResultEntry) -> String {
 }
 
 fn percent(x: f64) -> String {
-    if x.is_finite() {
-        format!("{:.1}%", 100.0 * x)
-    } else {
-        "n/a".to_string()
-    }
+    if x.is_finite() { format!("{:.1}%", 100.0 * x) } else { "n/a".to_string() }
 }
 
 fn draw_matrix(root: &Area, r: &ResultEntry) -> DrawResult {
@@ -87,11 +78,7 @@ fn draw_matrix(root: &Area, r: &ResultEntry) -> DrawResult {
         return draw::empty_message(root, "no test gestures: the confusion matrix is empty");
     }
     let label = |i: usize| {
-        if i < n {
-            r.classes[i].as_str()
-        } else {
-            UNKNOWN_LABEL
-        }
+        if i < n { r.classes[i].as_str() } else { UNKNOWN_LABEL }
     };
     let row_labels: Vec<&str> = (0..rows).map(label).collect();
     let col_labels: Vec<&str> = (0..cols).map(label).collect();
@@ -101,43 +88,22 @@ fn draw_matrix(root: &Area, r: &ResultEntry) -> DrawResult {
     let mut label_size = draw::TICK;
     let mut layout = Layout::default();
     for _ in 0..2 {
-        layout = Layout::new(
-            &row_labels,
-            &col_labels,
-            label_size,
-            (w, h),
-            top,
-            axis_title,
-        );
+        layout = Layout::new(&row_labels, &col_labels, label_size, (w, h), top, axis_title);
         label_size = (layout.cell as f64 * 0.62).clamp(12.0, draw::TICK);
     }
-    let Layout {
-        cell,
-        x0,
-        y0,
-        row_w,
-        col_h,
-        rotated,
-    } = layout;
+    let Layout { cell, x0, y0, row_w, col_h, rotated } = layout;
 
     // Cells, with a count in each.
     for (i, row) in r.confusion.iter().enumerate() {
         let total: usize = row.iter().sum();
         for (j, &count) in row.iter().enumerate() {
-            let share = if total > 0 {
-                count as f64 / total as f64
-            } else {
-                0.0
-            };
+            let share = if total > 0 { count as f64 / total as f64 } else { 0.0 };
             let (cx, cy) = (x0 + j as i32 * cell, y0 + i as i32 * cell);
             root.draw(&Rectangle::new(
                 [(cx, cy), (cx + cell, cy + cell)],
                 draw::mix(PALE, DARK, share).filled(),
             ))?;
-            root.draw(&Rectangle::new(
-                [(cx, cy), (cx + cell, cy + cell)],
-                LIGHT.stroke_width(1),
-            ))?;
+            root.draw(&Rectangle::new([(cx, cy), (cx + cell, cy + cell)], LIGHT.stroke_width(1)))?;
             let s = count.to_string();
             let color = if share > 0.45 {
                 WHITE
@@ -146,12 +112,7 @@ fn draw_matrix(root: &Area, r: &ResultEntry) -> DrawResult {
             } else {
                 INK
             };
-            let size = text::size_to_fit(
-                &s,
-                (cell - 4) as f64,
-                (cell as f64 * 0.5).clamp(10.0, 28.0),
-                8.0,
-            );
+            let size = text::size_to_fit(&s, (cell - 4) as f64, (cell as f64 * 0.5).clamp(10.0, 28.0), 8.0);
             let centre = (cx + cell / 2, cy + cell / 2);
             root.draw(&Label::new(s, centre, size, color).anchor(HPos::Center, VPos::Center))?;
         }
@@ -160,17 +121,11 @@ fn draw_matrix(root: &Area, r: &ResultEntry) -> DrawResult {
     let (gx1, gy1) = (x0 + cols as i32 * cell, y0 + rows as i32 * cell);
     if cols > n {
         let x = x0 + n as i32 * cell;
-        root.draw(&PathElement::new(
-            vec![(x, y0 - 4), (x, gy1 + 4)],
-            INK.stroke_width(2),
-        ))?;
+        root.draw(&PathElement::new(vec![(x, y0 - 4), (x, gy1 + 4)], INK.stroke_width(2)))?;
     }
     if rows > n {
         let y = y0 + n as i32 * cell;
-        root.draw(&PathElement::new(
-            vec![(x0 - 4, y), (gx1 + 4, y)],
-            INK.stroke_width(2),
-        ))?;
+        root.draw(&PathElement::new(vec![(x0 - 4, y), (gx1 + 4, y)], INK.stroke_width(2)))?;
     }
 
     for (i, l) in row_labels.iter().enumerate() {
@@ -181,14 +136,9 @@ fn draw_matrix(root: &Area, r: &ResultEntry) -> DrawResult {
     for (j, l) in col_labels.iter().enumerate() {
         let x = x0 + j as i32 * cell + cell / 2;
         let label = if rotated {
-            Label::new(
-                text::fit(l, label_size, col_h),
-                (x, gy1 + 8),
-                label_size,
-                INK,
-            )
-            .anchor(HPos::Right, VPos::Center)
-            .upward()
+            Label::new(text::fit(l, label_size, col_h), (x, gy1 + 8), label_size, INK)
+                .anchor(HPos::Right, VPos::Center)
+                .upward()
         } else {
             let s = text::fit(l, label_size, (cell - 4) as f64);
             Label::new(s, (x, gy1 + 6), label_size, INK).anchor(HPos::Center, VPos::Top)
@@ -196,14 +146,10 @@ fn draw_matrix(root: &Area, r: &ResultEntry) -> DrawResult {
         root.draw(&label)?;
     }
     let x_title = (x0 + (gx1 - x0) / 2, gy1 + 8 + col_h as i32 + 10);
-    root.draw(
-        &Label::new("recognised class", x_title, draw::AXIS, GREY).anchor(HPos::Center, VPos::Top),
-    )?;
+    root.draw(&Label::new("recognised class", x_title, draw::AXIS, GREY).anchor(HPos::Center, VPos::Top))?;
     let y_title = (x0 - row_w as i32 - 22 - axis_title / 2, y0 + (gy1 - y0) / 2);
     root.draw(
-        &Label::new("true class", y_title, draw::AXIS, GREY)
-            .anchor(HPos::Center, VPos::Center)
-            .upward(),
+        &Label::new("true class", y_title, draw::AXIS, GREY).anchor(HPos::Center, VPos::Center).upward(),
     )?;
     Ok(())
 }
@@ -229,12 +175,7 @@ impl Layout {
         top: i32,
         axis_title: i32,
     ) -> Layout {
-        let widest = |labels: &[&str]| {
-            labels
-                .iter()
-                .map(|l| text::width(l, size))
-                .fold(0.0, f64::max)
-        };
+        let widest = |labels: &[&str]| labels.iter().map(|l| text::width(l, size)).fold(0.0, f64::max);
         let row_w = widest(row_labels).min(180.0);
         let col_w = widest(col_labels);
         let (rows, cols) = (row_labels.len() as i32, col_labels.len() as i32);
@@ -253,13 +194,6 @@ impl Layout {
         };
         let x0 = left + (avail_w - cell * cols) / 2;
         let y0 = top + (avail_h(col_h.ceil() as i32) - cell * rows).max(0) / 2;
-        Layout {
-            cell,
-            x0,
-            y0,
-            row_w,
-            col_h,
-            rotated,
-        }
+        Layout { cell, x0, y0, row_w, col_h, rotated }
     }
 }

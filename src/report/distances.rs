@@ -20,10 +20,7 @@ pub(super) fn render(d: &DistanceEntry) -> Result<Vec<u8>> {
 
 /// The page caption of the figure.
 pub(super) fn caption(d: &DistanceEntry) -> String {
-    let truth = d
-        .true_class
-        .as_ref()
-        .map_or(String::new(), |t| format!(" (true class {t}, outlined)"));
+    let truth = d.true_class.as_ref().map_or(String::new(), |t| format!(" (true class {t}, outlined)"));
     let win = winner(d).map_or("no class has a finite score".to_string(), |w| {
         format!("the winner, {}, is highlighted", d.class_scores[w].0)
     });
@@ -33,29 +30,17 @@ pub(super) fn caption(d: &DistanceEntry) -> String {
         d.test_gesture,
         d.classifier,
         win,
-        if d.kind.lower_is_better() {
-            "lower"
-        } else {
-            "higher"
-        }
+        if d.kind.lower_is_better() { "lower" } else { "higher" }
     )
 }
 
 /// Index of the best finite score, lowest or highest as the score kind says.
 fn winner(d: &DistanceEntry) -> Option<usize> {
-    let finite = d
-        .class_scores
-        .iter()
-        .enumerate()
-        .filter(|(_, (_, s))| s.is_finite());
+    let finite = d.class_scores.iter().enumerate().filter(|(_, (_, s))| s.is_finite());
     if d.kind.lower_is_better() {
-        finite
-            .min_by(|a, b| a.1.1.total_cmp(&b.1.1))
-            .map(|(i, _)| i)
+        finite.min_by(|a, b| a.1.1.total_cmp(&b.1.1)).map(|(i, _)| i)
     } else {
-        finite
-            .max_by(|a, b| a.1.1.total_cmp(&b.1.1))
-            .map(|(i, _)| i)
+        finite.max_by(|a, b| a.1.1.total_cmp(&b.1.1)).map(|(i, _)| i)
     }
 }
 
@@ -71,11 +56,7 @@ fn draw_bars(root: &Area, d: &DistanceEntry) -> DrawResult {
         Some(b) => format!(
             "winner: {} ({} {})",
             d.class_scores[b].0,
-            if d.kind.lower_is_better() {
-                "lowest"
-            } else {
-                "highest"
-            },
+            if d.kind.lower_is_better() { "lowest" } else { "highest" },
             d.score_label
         ),
         None => "no class has a finite score".to_string(),
@@ -87,37 +68,20 @@ fn draw_bars(root: &Area, d: &DistanceEntry) -> DrawResult {
     if n == 0 {
         return draw::empty_message(root, "no classes were scored");
     }
-    let finite = || {
-        d.class_scores
-            .iter()
-            .map(|(_, s)| *s)
-            .filter(|s| s.is_finite())
-    };
+    let finite = || d.class_scores.iter().map(|(_, s)| *s).filter(|s| s.is_finite());
     let lo = finite().fold(0.0, f64::min);
     let hi = finite().fold(0.0, f64::max);
     let span = if hi > lo { hi - lo } else { 1.0 };
     // Headroom beyond the longest bars for their value labels.
     let y_lo = if lo < 0.0 { lo - 0.1 * span } else { 0.0 };
-    let y_hi = if hi > 0.0 || lo >= 0.0 {
-        hi + 0.1 * span
-    } else {
-        0.0
-    };
+    let y_hi = if hi > 0.0 || lo >= 0.0 { hi + 0.1 * span } else { 0.0 };
 
     // Class names under the bars: across when they fit, turned upwards otherwise.
     let (left, right) = (100, 24);
     let slot = (w - left - right) as f64 / n as f64;
-    let widest = d
-        .class_scores
-        .iter()
-        .map(|(c, _)| text::width(c, draw::TICK))
-        .fold(0.0, f64::max);
+    let widest = d.class_scores.iter().map(|(c, _)| text::width(c, draw::TICK)).fold(0.0, f64::max);
     let rotated = widest + 8.0 > slot;
-    let label_h = if rotated {
-        widest.min(170.0)
-    } else {
-        draw::TICK
-    };
+    let label_h = if rotated { widest.min(170.0) } else { draw::TICK };
 
     let mut chart = ChartBuilder::on(root)
         .margin_top(80)
@@ -139,15 +103,8 @@ fn draw_bars(root: &Area, d: &DistanceEntry) -> DrawResult {
         let (x0, x1) = (i as f64 + 0.15, i as f64 + 0.85);
         let is_best = best == Some(i);
         if score.is_finite() {
-            let color = if is_best {
-                ACCENT
-            } else {
-                draw::mix(BLUE, WHITE, 0.35)
-            };
-            chart.draw_series(std::iter::once(Rectangle::new(
-                [(x0, 0.0), (x1, *score)],
-                color.filled(),
-            )))?;
+            let color = if is_best { ACCENT } else { draw::mix(BLUE, WHITE, 0.35) };
+            chart.draw_series(std::iter::once(Rectangle::new([(x0, 0.0), (x1, *score)], color.filled())))?;
             if d.true_class.as_deref() == Some(class.as_str()) {
                 chart.draw_series(std::iter::once(Rectangle::new(
                     [(x0, 0.0), (x1, *score)],
@@ -160,27 +117,17 @@ fn draw_bars(root: &Area, d: &DistanceEntry) -> DrawResult {
         let base = if score.is_finite() { *score } else { 0.0 };
         let (bx, by) = chart.backend_coord(&(i as f64 + 0.5, base));
         if text::width(&s, VALUE) <= slot - 2.0 {
-            let (v, dy) = if base >= 0.0 {
-                (VPos::Bottom, -4)
-            } else {
-                (VPos::Top, 4)
-            };
+            let (v, dy) = if base >= 0.0 { (VPos::Bottom, -4) } else { (VPos::Top, 4) };
             root.draw(&Label::new(s, (bx, by + dy), VALUE, INK).anchor(HPos::Center, v))?;
         }
         let (lx, ly) = chart.backend_coord(&(i as f64 + 0.5, y_lo));
         let color = if is_best { ACCENT } else { INK };
         let name = if rotated {
-            Label::new(
-                text::fit(class, draw::TICK, label_h),
-                (lx, ly + 8),
-                draw::TICK,
-                color,
-            )
-            .anchor(HPos::Right, VPos::Center)
-            .upward()
+            Label::new(text::fit(class, draw::TICK, label_h), (lx, ly + 8), draw::TICK, color)
+                .anchor(HPos::Right, VPos::Center)
+                .upward()
         } else {
-            Label::new(class.as_str(), (lx, ly + 8), draw::TICK, color)
-                .anchor(HPos::Center, VPos::Top)
+            Label::new(class.as_str(), (lx, ly + 8), draw::TICK, color).anchor(HPos::Center, VPos::Top)
         };
         root.draw(&name)?;
     }

@@ -54,11 +54,7 @@ pre{background:#f7f7f7;border:1px solid #e3e3e3;padding:.8em;overflow:auto;font-
 /// The whole page.
 pub(super) fn page(input: &ReportInput, figures: &Figures) -> Result<String> {
     let mut h = String::new();
-    let title = if input.title.trim().is_empty() {
-        "mudra evaluation report"
-    } else {
-        input.title.as_str()
-    };
+    let title = if input.title.trim().is_empty() { "mudra evaluation report" } else { input.title.as_str() };
     let t = escape_html(title);
     // Writing into a String cannot fail; the unwraps below are on `fmt::Write for String`.
     let _ = write!(
@@ -81,12 +77,7 @@ pub(super) fn page(input: &ReportInput, figures: &Figures) -> Result<String> {
     } else {
         accuracy_table(&mut h, &input.results);
     }
-    section(
-        &mut h,
-        "Recognition time per test gesture",
-        &figures.timing,
-        false,
-    );
+    section(&mut h, "Recognition time per test gesture", &figures.timing, false);
 
     if !input.results.is_empty() {
         h.push_str("<h2>Per-class precision, recall and F1</h2>\n");
@@ -95,18 +86,8 @@ pub(super) fn page(input: &ReportInput, figures: &Figures) -> Result<String> {
         }
     }
     section(&mut h, "Confusion matrices", &figures.confusion, false);
-    section(
-        &mut h,
-        "Angle histograms on polar axes",
-        &figures.polar,
-        true,
-    );
-    section(
-        &mut h,
-        "Scores of test gestures against every class",
-        &figures.distances,
-        false,
-    );
+    section(&mut h, "Angle histograms on polar axes", &figures.polar, true);
+    section(&mut h, "Scores of test gestures against every class", &figures.distances, false);
 
     h.push_str("<h2>Configuration</h2>\n");
     let config = serde_json::to_string_pretty(&input.configuration)
@@ -124,14 +105,9 @@ pub(super) fn page(input: &ReportInput, figures: &Figures) -> Result<String> {
     // `&` are escaped so that no string can close the script element.
     let data = serde_json::to_string(input)
         .map_err(|e| Error::data(format!("writing the report data as JSON: {e}")))?;
-    let data = data
-        .replace('<', "\\u003c")
-        .replace('>', "\\u003e")
-        .replace('&', "\\u0026");
-    let _ = write!(
-        h,
-        "<script type=\"application/json\" id=\"report-data\">{data}</script>\n</body>\n</html>\n"
-    );
+    let data = data.replace('<', "\\u003c").replace('>', "\\u003e").replace('&', "\\u0026");
+    let _ =
+        write!(h, "<script type=\"application/json\" id=\"report-data\">{data}</script>\n</body>\n</html>\n");
     Ok(h)
 }
 
@@ -164,8 +140,7 @@ fn accuracy_table(h: &mut String, results: &[ResultEntry]) {
     );
     for r in results {
         let tests: usize = r.confusion.iter().flatten().sum();
-        let (median, p95) =
-            median_p95(&r.test_times_ms).map_or((None, None), |(m, p)| (Some(m), Some(p)));
+        let (median, p95) = median_p95(&r.test_times_ms).map_or((None, None), |(m, p)| (Some(m), Some(p)));
         let _ = writeln!(
             h,
             "<tr><td>{}</td><td>{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{tests}</td>\
@@ -184,12 +159,7 @@ fn accuracy_table(h: &mut String, results: &[ResultEntry]) {
 }
 
 fn per_class_table(h: &mut String, r: &ResultEntry) {
-    let _ = writeln!(
-        h,
-        "<h3>{} + {}</h3>",
-        escape_html(&r.features),
-        escape_html(&r.classifier)
-    );
+    let _ = writeln!(h, "<h3>{} + {}</h3>", escape_html(&r.features), escape_html(&r.classifier));
     if r.per_class.is_empty() {
         h.push_str("<p class=\"empty\">No per-class figures given.</p>\n");
         return;
@@ -237,11 +207,7 @@ fn ms(x: Option<f64>) -> String {
 }
 
 fn fixed(x: f64) -> String {
-    if x.is_finite() {
-        format!("{x:.3}")
-    } else {
-        "n/a".to_string()
-    }
+    if x.is_finite() { format!("{x:.3}") } else { "n/a".to_string() }
 }
 
 #[cfg(test)]
@@ -250,10 +216,7 @@ mod tests {
 
     #[test]
     fn escapes_every_special_character() {
-        assert_eq!(
-            escape_html(r#"<b>&"x"'"#),
-            "&lt;b&gt;&amp;&quot;x&quot;&#39;"
-        );
+        assert_eq!(escape_html(r#"<b>&"x"'"#), "&lt;b&gt;&amp;&quot;x&quot;&#39;");
         assert_eq!(escape_html("plain"), "plain");
     }
 

@@ -193,10 +193,7 @@ impl ClassMetrics {
     /// counts as a miss for the true class and as nobody's prediction; an "unknown" row's
     /// gestures count against the precision of the class they were taken for. 0/0 gives 0, as
     /// scikit-learn's `zero_division=0`.
-    pub fn from_confusion(
-        classes: &[String],
-        confusion: &[Vec<usize>],
-    ) -> Result<Vec<ClassMetrics>> {
+    pub fn from_confusion(classes: &[String], confusion: &[Vec<usize>]) -> Result<Vec<ClassMetrics>> {
         check_confusion("confusion matrix", classes, confusion)?;
         let n = classes.len();
         let metrics = (0..n)
@@ -207,13 +204,7 @@ impl ClassMetrics {
                 let precision = ratio(hit, predicted as f64);
                 let recall = ratio(hit, support as f64);
                 let f1 = ratio(2.0 * precision * recall, precision + recall);
-                ClassMetrics {
-                    class: classes[c].clone(),
-                    precision,
-                    recall,
-                    f1,
-                    support,
-                }
+                ClassMetrics { class: classes[c].clone(), precision, recall, f1, support }
             })
             .collect();
         Ok(metrics)
@@ -225,10 +216,7 @@ impl ClassMetrics {
 pub fn accuracy_of(classes: &[String], confusion: &[Vec<usize>]) -> Result<f64> {
     check_confusion("confusion matrix", classes, confusion)?;
     let total: usize = confusion.iter().flatten().sum();
-    let unknown_hit = match (
-        confusion.len() > classes.len(),
-        confusion.first().map(Vec::len),
-    ) {
+    let unknown_hit = match (confusion.len() > classes.len(), confusion.first().map(Vec::len)) {
         (true, Some(cols)) if cols > classes.len() => confusion[classes.len()][classes.len()],
         _ => 0,
     };
@@ -293,70 +281,34 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<ReportFiles> {
 
     let mut figures = Vec::new();
     let mut page_figures = html::Figures::default();
-    let mut write_png = |name: String,
-                         png: Vec<u8>,
-                         caption: String,
-                         section: &mut Vec<html::Figure>|
-     -> Result<()> {
-        let path = dir.join(&name);
-        write_atomically(&path, &png)?;
-        figures.push(path);
-        section.push(html::Figure {
-            file: name,
-            caption,
-        });
-        Ok(())
-    };
+    let mut write_png =
+        |name: String, png: Vec<u8>, caption: String, section: &mut Vec<html::Figure>| -> Result<()> {
+            let path = dir.join(&name);
+            write_atomically(&path, &png)?;
+            figures.push(path);
+            section.push(html::Figure { file: name, caption });
+            Ok(())
+        };
 
     for (i, r) in input.results.iter().enumerate() {
         let png = confusion::render(r)?;
-        let name = format!(
-            "confusion-{}-{}.png",
-            i + 1,
-            slug(&format!("{} {}", r.features, r.classifier))
-        );
-        write_png(
-            name,
-            png,
-            confusion::caption(r),
-            &mut page_figures.confusion,
-        )?;
+        let name = format!("confusion-{}-{}.png", i + 1, slug(&format!("{} {}", r.features, r.classifier)));
+        write_png(name, png, confusion::caption(r), &mut page_figures.confusion)?;
     }
-    if input
-        .results
-        .iter()
-        .any(|r| r.test_times_ms.iter().any(|t| t.is_finite()))
-    {
+    if input.results.iter().any(|r| r.test_times_ms.iter().any(|t| t.is_finite())) {
         let (png, log) = timing::render(&timing_lines(&input.results))?;
-        write_png(
-            "timing.png".to_string(),
-            png,
-            timing::caption(log),
-            &mut page_figures.timing,
-        )?;
+        write_png("timing.png".to_string(), png, timing::caption(log), &mut page_figures.timing)?;
     }
     for (i, p) in input.polar.iter().enumerate() {
         let png = polar::render(p)?;
-        let name = format!(
-            "polar-{}-{}.png",
-            i + 1,
-            slug(&format!("{} {}", p.gesture, p.features))
-        );
+        let name = format!("polar-{}-{}.png", i + 1, slug(&format!("{} {}", p.gesture, p.features)));
         write_png(name, png, polar::caption(p), &mut page_figures.polar)?;
     }
     for (i, d) in input.distances.iter().enumerate() {
         let png = distances::render(d)?;
-        let name = format!(
-            "distance-{}-{}.png",
-            i + 1,
-            slug(&format!("{} {}", d.test_gesture, d.classifier))
-        );
-        write_png(
-            name,
-            png,
-            distances::caption(d),
-            &mut page_figures.distances,
-        )?;
+        let name =
+            format!("distance-{}-{}.png", i + 1, slug(&format!("{} {}", d.test_gesture, d.classifier)));
+        write_png(name, png, distances::caption(d), &mut page_figures.distances)?;
     }
 
     let page = html::page(input, &page_figures)?;
@@ -384,10 +336,7 @@ fn slug(s: &str) -> String {
 
 /// Writes `bytes` to a temporary file beside `path`, then renames it onto `path`.
 fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    let file_name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let file_name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let tmp = path.with_file_name(format!(".{file_name}.tmp-{}", std::process::id()));
     if let Err(e) = std::fs::write(&tmp, bytes) {
         let _ = std::fs::remove_file(&tmp);
@@ -407,11 +356,7 @@ pub fn median_p95(v: &[f64]) -> Option<(f64, f64)> {
     }
     s.sort_by(|a, b| a.total_cmp(b));
     let n = s.len();
-    let median = if n % 2 == 1 {
-        s[n / 2]
-    } else {
-        0.5 * (s[n / 2 - 1] + s[n / 2])
-    };
+    let median = if n % 2 == 1 { s[n / 2] } else { 0.5 * (s[n / 2 - 1] + s[n / 2]) };
     let rank = ((0.95 * n as f64).ceil() as usize).clamp(1, n);
     Some((median, s[rank - 1]))
 }
@@ -456,17 +401,11 @@ mod tests {
 
     #[test]
     fn bad_shapes_are_errors_that_say_what_to_do() {
-        let e = ClassMetrics::from_confusion(&names(2), &[vec![1, 0]])
-            .unwrap_err()
-            .to_string();
+        let e = ClassMetrics::from_confusion(&names(2), &[vec![1, 0]]).unwrap_err().to_string();
         assert!(e.contains("1 rows for 2 classes"), "{e}");
-        let e = accuracy_of(&names(2), &[vec![1, 0, 0, 0], vec![0, 1, 0, 0]])
-            .unwrap_err()
-            .to_string();
+        let e = accuracy_of(&names(2), &[vec![1, 0, 0, 0], vec![0, 1, 0, 0]]).unwrap_err().to_string();
         assert!(e.contains("4 columns"), "{e}");
-        let e = accuracy_of(&names(2), &[vec![1, 0], vec![0]])
-            .unwrap_err()
-            .to_string();
+        let e = accuracy_of(&names(2), &[vec![1, 0], vec![0]]).unwrap_err().to_string();
         assert!(e.contains("row 1"), "{e}");
     }
 
@@ -480,10 +419,7 @@ mod tests {
 
     #[test]
     fn slugs_are_safe_file_names() {
-        assert_eq!(
-            slug("Orientation (18 bins) HMM/VQ"),
-            "orientation-18-bins-hmm-vq"
-        );
+        assert_eq!(slug("Orientation (18 bins) HMM/VQ"), "orientation-18-bins-hmm-vq");
         assert_eq!(slug("<b>&"), "b");
         assert_eq!(slug("..."), "x");
     }

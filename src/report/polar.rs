@@ -25,11 +25,9 @@ pub(super) fn render(p: &PolarEntry) -> Result<Vec<u8>> {
 pub(super) fn caption(p: &PolarEntry) -> String {
     let axial = match p.range {
         AngleRange::Full => "over [-180, 180) degrees".to_string(),
-        AngleRange::Half => {
-            "over [-90, 90) degrees; orientation is axial, so each wedge is repeated \
+        AngleRange::Half => "over [-90, 90) degrees; orientation is axial, so each wedge is repeated \
                              pale at the opposite angle"
-                .to_string()
-        }
+            .to_string(),
     };
     format!(
         "Angle histogram of {} ({}, {} bins) {axial}. 0 degrees points right, angles grow anticlockwise.",
@@ -55,36 +53,21 @@ fn draw_polar(root: &Area, p: &PolarEntry) -> DrawResult {
     };
 
     // Negative bins are not counts: they are drawn as empty.
-    let values: Vec<f64> = p
-        .bins
-        .iter()
-        .map(|v| if v.is_finite() { v.max(0.0) } else { 0.0 })
-        .collect();
+    let values: Vec<f64> = p.bins.iter().map(|v| if v.is_finite() { v.max(0.0) } else { 0.0 }).collect();
     let max = values.iter().copied().fold(0.0, f64::max);
-    let ticks = if max > 0.0 {
-        draw::nice_ticks(max, 4)
-    } else {
-        vec![0.0, 1.0]
-    };
+    let ticks = if max > 0.0 { draw::nice_ticks(max, 4) } else { vec![0.0, 1.0] };
     let scale_max = *ticks.last().unwrap_or(&1.0);
 
     // Rings and their values, along the 75-degree ray where few wedges of interest hide them.
     for &tick in ticks.iter().skip(1) {
         let r = radius * tick / scale_max;
-        root.draw(&Circle::new(
-            centre,
-            r.round() as i32,
-            LIGHT.stroke_width(1),
-        ))?;
+        root.draw(&Circle::new(centre, r.round() as i32, LIGHT.stroke_width(1)))?;
     }
     // Spokes every 30 degrees, labelled in degrees in [-180, 180).
     for k in 0..12 {
         let deg = k * 30 - 180;
         let a = (deg as f64).to_radians();
-        root.draw(&PathElement::new(
-            vec![centre, at(a, radius)],
-            LIGHT.stroke_width(1),
-        ))?;
+        root.draw(&PathElement::new(vec![centre, at(a, radius)], LIGHT.stroke_width(1)))?;
         let (x, y) = at(a, radius + 28.0);
         let label = format!("{deg}\u{b0}");
         root.draw(&Label::new(label, (x, y), draw::TICK, GREY).anchor(HPos::Center, VPos::Center))?;
@@ -96,10 +79,7 @@ fn draw_polar(root: &Area, p: &PolarEntry) -> DrawResult {
     let wedge = |k: usize, v: f64, shift: f64| -> Vec<(i32, i32)> {
         // A hair of gap between neighbours keeps 36 wedges apart.
         let gap = width * 0.04;
-        let (a0, a1) = (
-            start + k as f64 * width + gap + shift,
-            start + (k + 1) as f64 * width - gap + shift,
-        );
+        let (a0, a1) = (start + k as f64 * width + gap + shift, start + (k + 1) as f64 * width - gap + shift);
         let r = radius * v / scale_max;
         let steps = ((a1 - a0) / (2f64).to_radians()).ceil().max(1.0) as usize;
         let mut pts = vec![centre];
@@ -126,11 +106,7 @@ fn draw_polar(root: &Area, p: &PolarEntry) -> DrawResult {
     let label_angle = quiet_angle(&values, p.range, start, width);
     for &tick in ticks.iter().skip(1) {
         let (x, y) = at(label_angle, radius * tick / scale_max);
-        let s = if max > 0.0 {
-            draw::fmt_num(tick)
-        } else {
-            String::new()
-        };
+        let s = if max > 0.0 { draw::fmt_num(tick) } else { String::new() };
         let tw = text::width(&s, RING) as i32;
         if tw > 0 {
             let half = RING as i32 / 2 + 1;
@@ -169,9 +145,7 @@ fn quiet_angle(values: &[f64], range: AngleRange, start: f64, width: f64) -> f64
         .map(|i| (i as f64 * 5.0 + 2.5).to_radians())
         .min_by(|a, b| {
             let key = |x: f64| (height(x), (x - preferred).abs());
-            key(*a)
-                .partial_cmp(&key(*b))
-                .unwrap_or(std::cmp::Ordering::Equal)
+            key(*a).partial_cmp(&key(*b)).unwrap_or(std::cmp::Ordering::Equal)
         })
         .unwrap_or(preferred)
 }

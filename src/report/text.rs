@@ -17,19 +17,15 @@ use plotters_backend::{BackendColor, DrawingErrorKind};
 use crate::{Error, Result};
 
 /// DejaVu Sans, bundled so that drawing text needs no system font library.
-static FONT_BYTES: &[u8] = include_bytes!(concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/assets/fonts/DejaVuSans.ttf"
-));
+static FONT_BYTES: &[u8] =
+    include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/fonts/DejaVuSans.ttf"));
 
 /// The parsed bundled font.
 pub(super) fn font() -> Result<&'static FontRef<'static>> {
     static FONT: OnceLock<Option<FontRef<'static>>> = OnceLock::new();
     FONT.get_or_init(|| FontRef::try_from_slice(FONT_BYTES).ok())
         .as_ref()
-        .ok_or_else(|| {
-            Error::data("the bundled font assets/fonts/DejaVuSans.ttf could not be parsed")
-        })
+        .ok_or_else(|| Error::data("the bundled font assets/fonts/DejaVuSans.ttf could not be parsed"))
 }
 
 /// One line of text at a pixel position. `size` is the line height in pixels (ascent to descent).
@@ -46,21 +42,8 @@ pub(super) struct Label {
 
 impl Label {
     /// `text` whose top-left corner is at `pos`.
-    pub(super) fn new(
-        text: impl Into<String>,
-        pos: (i32, i32),
-        size: f64,
-        color: RGBColor,
-    ) -> Label {
-        Label {
-            text: text.into(),
-            pos,
-            size: size as f32,
-            color,
-            h: HPos::Left,
-            v: VPos::Top,
-            upward: false,
-        }
+    pub(super) fn new(text: impl Into<String>, pos: (i32, i32), size: f64, color: RGBColor) -> Label {
+        Label { text: text.into(), pos, size: size as f32, color, h: HPos::Left, v: VPos::Top, upward: false }
     }
 
     /// Which point of the line's box sits at `pos`.
@@ -181,15 +164,8 @@ impl<DB: DrawingBackend> Drawable<DB> for Label {
                     return;
                 }
                 let (lx, ly) = (b.min.x as i32 + gx as i32, b.min.y as i32 + gy as i32);
-                let (x, y) = if self.upward {
-                    (at.0 + ly, at.1 - lx)
-                } else {
-                    (at.0 + lx, at.1 + ly)
-                };
-                let color = BackendColor {
-                    alpha: coverage.min(1.0) as f64,
-                    rgb,
-                };
+                let (x, y) = if self.upward { (at.0 + ly, at.1 - lx) } else { (at.0 + lx, at.1 + ly) };
+                let color = BackendColor { alpha: coverage.min(1.0) as f64, rgb };
                 if let Err(e) = backend.draw_pixel((x, y), color) {
                     first_error = Some(e);
                 }
@@ -212,15 +188,8 @@ mod tests {
 
     #[test]
     fn fitting_keeps_both_ends() {
-        let s = fit(
-            "gesture number 17",
-            14.0,
-            width("gesture number 17", 14.0) * 0.6,
-        );
-        assert!(
-            s.starts_with("ges") && s.ends_with("17") && s.contains('\u{2026}'),
-            "{s}"
-        );
+        let s = fit("gesture number 17", 14.0, width("gesture number 17", 14.0) * 0.6);
+        assert!(s.starts_with("ges") && s.ends_with("17") && s.contains('\u{2026}'), "{s}");
         assert_eq!(fit("short", 14.0, 500.0), "short");
         assert!(size_to_fit("a long title indeed", 60.0, 20.0, 8.0) >= 8.0);
     }

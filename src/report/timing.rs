@@ -19,28 +19,19 @@ const LEGEND: f64 = 16.0;
 
 /// The figure, as PNG bytes, and whether its y axis is logarithmic.
 pub(super) fn render(results: &[ResultEntry]) -> Result<(Vec<u8>, bool)> {
-    let series: Vec<Series> = results
-        .iter()
-        .enumerate()
-        .filter_map(|(i, r)| Series::new(i, r))
-        .collect();
+    let series: Vec<Series> = results.iter().enumerate().filter_map(|(i, r)| Series::new(i, r)).collect();
     let medians: Vec<f64> = series.iter().map(|s| s.median).collect();
     let lo = medians.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = medians.iter().copied().fold(0.0, f64::max);
     let log = lo > 0.0 && hi / lo > LOG_RATIO;
-    let png = draw::render_png(FIGURE_SIZE, "recognition time", |root| {
-        draw_chart(root, &series, log)
-    })?;
+    let png = draw::render_png(FIGURE_SIZE, "recognition time", |root| draw_chart(root, &series, log))?;
     Ok((png, log))
 }
 
 /// The page caption of the figure.
 pub(super) fn caption(log: bool) -> String {
-    let scale = if log {
-        " The time axis is logarithmic: the medians differ by more than 20 times."
-    } else {
-        ""
-    };
+    let scale =
+        if log { " The time axis is logarithmic: the medians differ by more than 20 times." } else { "" };
     format!(
         "Recognition time of every test gesture (features and classification), in test order, one \
          line per features and classifier.{scale}"
@@ -64,18 +55,8 @@ impl Series {
             .enumerate()
             .map(|(i, &t)| (t.is_finite() && t >= 0.0).then_some((i as i32 + 1, t)))
             .collect();
-        let label = format!(
-            "{} + {} (median {} ms)",
-            r.features,
-            r.classifier,
-            draw::fmt_num(median)
-        );
-        Some(Series {
-            index,
-            label,
-            points,
-            median,
-        })
+        let label = format!("{} + {} (median {} ms)", r.features, r.classifier, draw::fmt_num(median));
+        Some(Series { index, label, points, median })
     }
 
     /// Runs of consecutive drawable points: a missing time breaks the line. On a log axis a zero
@@ -84,9 +65,7 @@ impl Series {
         let mut runs = vec![Vec::new()];
         for p in &self.points {
             match p {
-                Some(p) if !log || p.1 > 0.0 => {
-                    runs.last_mut().expect("runs is never empty").push(*p)
-                }
+                Some(p) if !log || p.1 > 0.0 => runs.last_mut().expect("runs is never empty").push(*p),
                 _ if runs.last().is_some_and(|r| !r.is_empty()) => runs.push(Vec::new()),
                 _ => {}
             }
@@ -98,13 +77,7 @@ impl Series {
 
 fn draw_chart(root: &Area, series: &[Series], log: bool) -> DrawResult {
     let n = series.iter().map(|s| s.points.len()).max().unwrap_or(0) as i32;
-    let values = || {
-        series
-            .iter()
-            .flat_map(|s| s.runs(log))
-            .flatten()
-            .map(|p| p.1)
-    };
+    let values = || series.iter().flat_map(|s| s.runs(log)).flatten().map(|p| p.1);
     let max = values().fold(0.0, f64::max);
     let min_pos = values().filter(|v| *v > 0.0).fold(f64::INFINITY, f64::min);
     // Leave the top of the plot to the legend, so that it does not cover the lines.
@@ -133,25 +106,14 @@ where
         .margin_bottom(64)
         .build_cartesian_2d(0..n + 1, y)?;
     // Gesture numbers: every one up to 20, then a round step.
-    let step = [1, 2, 5, 10, 20, 50, 100, 200, 500, 1000]
-        .into_iter()
-        .find(|s| n / s <= 20)
-        .unwrap_or(n.max(1));
-    let x_ticks: Vec<(i32, String)> = (1..=n)
-        .filter(|i| *i == 1 || i % step == 0)
-        .map(|i| (i, i.to_string()))
-        .collect();
+    let step =
+        [1, 2, 5, 10, 20, 50, 100, 200, 500, 1000].into_iter().find(|s| n / s <= 20).unwrap_or(n.max(1));
+    let x_ticks: Vec<(i32, String)> =
+        (1..=n).filter(|i| *i == 1 || i % step == 0).map(|i| (i, i.to_string())).collect();
     let range = chart.y_range();
-    let y_ticks = if log {
-        draw::log_ticks(range.start, range.end)
-    } else {
-        draw::nice_range_ticks(0.0, range.end, 6)
-    };
-    let y_desc = if log {
-        "time per gesture (ms, log scale)"
-    } else {
-        "time per gesture (ms)"
-    };
+    let y_ticks =
+        if log { draw::log_ticks(range.start, range.end) } else { draw::nice_range_ticks(0.0, range.end, 6) };
+    let y_desc = if log { "time per gesture (ms, log scale)" } else { "time per gesture (ms)" };
     draw::axes(root, &chart, &x_ticks, &y_ticks, "test gesture", y_desc)?;
 
     for s in series {
@@ -192,32 +154,16 @@ fn legend<X: Ranged, Y: Ranged>(
     let (x, y) = (xr.start + 12, yr.start + 10);
     let line_h = 24;
     let room = (xr.end - x - 12 - 48) as f64;
-    let labels: Vec<String> = series
-        .iter()
-        .map(|s| text::fit(&s.label, LEGEND, room))
-        .collect();
-    let widest = labels
-        .iter()
-        .map(|l| text::width(l, LEGEND))
-        .fold(0.0, f64::max)
-        .ceil() as i32;
+    let labels: Vec<String> = series.iter().map(|s| text::fit(&s.label, LEGEND, room)).collect();
+    let widest = labels.iter().map(|l| text::width(l, LEGEND)).fold(0.0, f64::max).ceil() as i32;
     let box_w = 48 + widest + 12;
     let box_h = series.len() as i32 * line_h + 8;
-    root.draw(&Rectangle::new(
-        [(x, y), (x + box_w, y + box_h)],
-        WHITE.mix(0.92).filled(),
-    ))?;
-    root.draw(&Rectangle::new(
-        [(x, y), (x + box_w, y + box_h)],
-        LIGHT.stroke_width(1),
-    ))?;
+    root.draw(&Rectangle::new([(x, y), (x + box_w, y + box_h)], WHITE.mix(0.92).filled()))?;
+    root.draw(&Rectangle::new([(x, y), (x + box_w, y + box_h)], LIGHT.stroke_width(1)))?;
     for (k, (s, label)) in series.iter().zip(labels).enumerate() {
         let color = SERIES[s.index % SERIES.len()];
         let cy = y + 4 + k as i32 * line_h + line_h / 2;
-        root.draw(&PathElement::new(
-            vec![(x + 8, cy), (x + 38, cy)],
-            color.stroke_width(2),
-        ))?;
+        root.draw(&PathElement::new(vec![(x + 8, cy), (x + 38, cy)], color.stroke_width(2)))?;
         marker(root, s.index, (x + 23, cy), color)?;
         root.draw(&Label::new(label, (x + 48, cy), LEGEND, INK).anchor(HPos::Left, VPos::Center))?;
     }

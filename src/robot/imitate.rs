@@ -46,11 +46,7 @@ pub struct Imitation {
 pub fn imitate(gesture: &Gesture, opts: &ImitateOptions) -> Result<Imitation> {
     let rt = retarget(gesture, &opts.retarget)?;
     let mut rows = rt.clip.sample_rows(ROW_PERIOD_S)?;
-    let clamped_rows = if opts.clamp {
-        rows.clamp()
-    } else {
-        ClampReport::default()
-    };
+    let clamped_rows = if opts.clamp { rows.clamp() } else { ClampReport::default() };
     let violations = rows.validate(Tolerance::EXACT);
     if !violations.is_empty() {
         return Err(violation_error(&gesture.name, &violations));
@@ -101,9 +97,7 @@ pub struct MimicOutput {
 pub fn mimic_to_dir(gesture: &Gesture, dir: &Path, opts: &ImitateOptions) -> Result<MimicOutput> {
     let name = &gesture.name;
     if name.is_empty() || name.contains(['/', '\\']) || name == "." || name == ".." {
-        return Err(Error::data(format!(
-            "gesture name {name:?} cannot be used as a file name"
-        )));
+        return Err(Error::data(format!("gesture name {name:?} cannot be used as a file name")));
     }
     let im = imitate(gesture, opts)?;
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
@@ -111,12 +105,7 @@ pub fn mimic_to_dir(gesture: &Gesture, dir: &Path, opts: &ImitateOptions) -> Res
     let gif = dir.join(format!("{name}.gif"));
     im.file.write(&csv)?;
     let gif_summary = write_gif(&gif, &im.trajectory, name, &opts.playback)?;
-    Ok(MimicOutput {
-        csv,
-        gif,
-        gif_summary,
-        rows: im.file.rows.len(),
-    })
+    Ok(MimicOutput { csv, gif, gif_summary, rows: im.file.rows.len() })
 }
 
 /// Writes the contact sheet of an imitation to `path` (PNG).

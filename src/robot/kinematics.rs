@@ -25,10 +25,7 @@ pub struct Pose {
 
 impl Pose {
     /// The world frame itself.
-    pub const IDENTITY: Pose = Pose {
-        position: [0.0; 3],
-        rotation: IDENTITY,
-    };
+    pub const IDENTITY: Pose = Pose { position: [0.0; 3], rotation: IDENTITY };
 
     /// The world coordinates of `p`, given in this link's frame.
     pub fn transform(&self, p: Vec3) -> Vec3 {
@@ -205,25 +202,16 @@ mod tests {
     #[test]
     fn zero_pose_hands_are_0_201_in_front_of_shoulders() {
         let fk = forward_kinematics(&[0.0; JOINT_COUNT], &Pose::IDENTITY);
-        for (s, h) in [
-            (Landmark::LeftShoulder, Landmark::LeftHand),
-            (Landmark::RightShoulder, Landmark::RightHand),
-        ] {
+        for (s, h) in
+            [(Landmark::LeftShoulder, Landmark::LeftHand), (Landmark::RightShoulder, Landmark::RightHand)]
+        {
             let (s, h) = (fk.point(s), fk.point(h));
             assert!(close(h, [s[0] + 0.201, s[1], s[2]], 1e-12), "{s:?} {h:?}");
         }
-        assert!(close(
-            fk.point(Landmark::LeftShoulder),
-            [-0.034, 0.0995, 0.09],
-            1e-12
-        ));
+        assert!(close(fk.point(Landmark::LeftShoulder), [-0.034, 0.0995, 0.09], 1e-12));
         // Straight legs: sole = hip - 0.2 - 0.04.
         let hip = fk.point(Landmark::LeftHip);
-        assert!(close(
-            fk.point(Landmark::LeftSole),
-            [hip[0], hip[1], hip[2] - 0.24],
-            1e-12
-        ));
+        assert!(close(fk.point(Landmark::LeftSole), [hip[0], hip[1], hip[2] - 0.24], 1e-12));
     }
 
     #[test]
@@ -232,10 +220,9 @@ mod tests {
         q[joint::LARM_SHOULDER_PITCH] = FRAC_PI_2;
         q[joint::RARM_SHOULDER_PITCH] = FRAC_PI_2;
         let fk = forward_kinematics(&q, &Pose::IDENTITY);
-        for (s, h) in [
-            (Landmark::LeftShoulder, Landmark::LeftHand),
-            (Landmark::RightShoulder, Landmark::RightHand),
-        ] {
+        for (s, h) in
+            [(Landmark::LeftShoulder, Landmark::LeftHand), (Landmark::RightShoulder, Landmark::RightHand)]
+        {
             let (s, h) = (fk.point(s), fk.point(h));
             assert!(close(h, [s[0], s[1], s[2] - 0.201], 1e-12), "{s:?} {h:?}");
         }
@@ -260,9 +247,6 @@ mod tests {
         let fk = forward_kinematics(&super::super::model::walk_standing_pose(), &Pose::IDENTITY);
         let (h, a) = (fk.point(Landmark::LeftHip), fk.point(Landmark::LeftAnkle));
         // Thigh forward by 20 deg, shin back by 20 deg: the ankle is straight below the hip.
-        assert!(
-            (h[0] - a[0]).abs() < 1e-12
-                && (h[2] - a[2] - 0.2 * 20f64.to_radians().cos()).abs() < 1e-12
-        );
+        assert!((h[0] - a[0]).abs() < 1e-12 && (h[2] - a[2] - 0.2 * 20f64.to_radians().cos()).abs() < 1e-12);
     }
 }

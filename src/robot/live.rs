@@ -21,17 +21,13 @@ pub fn play(traj: &Trajectory, step_ms: i32) -> Result<usize> {
         ));
     }
     if traj.rows.is_empty() || step_ms <= 0 {
-        return Err(Error::config(
-            "nothing to play: the motion has no rows or the step is not positive",
-        ));
+        return Err(Error::config("nothing to play: the motion has no rows or the step is not positive"));
     }
     // `default()` runs wb_robot_init (connects to Webots); the unit literal would not.
     #[allow(clippy::default_constructed_unit_structs)]
     let _robot = webots::Robot::default();
-    let motors: Vec<(usize, webots::Motor)> = driven_joints()
-        .iter()
-        .map(|&i| (i, webots::Robot::get_motor(JOINTS[i].name)))
-        .collect();
+    let motors: Vec<(usize, webots::Motor)> =
+        driven_joints().iter().map(|&i| (i, webots::Robot::get_motor(JOINTS[i].name))).collect();
     let rows_per_step = ((step_ms as f64 / 1000.0) / traj.dt_s).round().max(1.0) as usize;
     let n = traj.rows.len();
     let mut steps = 0;

@@ -82,16 +82,7 @@ const fn j(
     max: f64,
     csv: Option<(usize, PulseSign)>,
 ) -> Joint {
-    Joint {
-        name,
-        parent_link,
-        child_link,
-        origin,
-        axis,
-        min,
-        max,
-        csv,
-    }
+    Joint { name, parent_link, child_link, origin, axis, min, max, csv }
 }
 
 use PulseSign::{Minus as M, Plus as P};
@@ -219,10 +210,7 @@ pub const PARENT_LINK: [usize; JOINT_COUNT] = {
                 }
                 k += 1;
             }
-            assert!(
-                found,
-                "a joint's parent link must be the child of an earlier joint"
-            );
+            assert!(found, "a joint's parent link must be the child of an earlier joint");
         }
         i += 1;
     }
@@ -239,10 +227,7 @@ pub fn link_index(name: &str) -> Option<usize> {
     if name == ROOT_LINK {
         return Some(0);
     }
-    JOINTS
-        .iter()
-        .position(|j| j.child_link == name)
-        .map(|i| i + 1)
+    JOINTS.iter().position(|j| j.child_link == name).map(|i| i + 1)
 }
 
 /// Name of link `index` (see [`link_index`]); `None` past the last link.
@@ -272,10 +257,9 @@ pub fn walk_standing_pose() -> Angles {
     use joint::*;
     let mut q = [0.0; JOINT_COUNT];
     let d = f64::to_radians;
-    for (pitch, knee, ankle) in [
-        (LLEG_HIP_PITCH, LLEG_KNEE, LLEG_ANKLE_PITCH),
-        (RLEG_HIP_PITCH, RLEG_KNEE, RLEG_ANKLE_PITCH),
-    ] {
+    for (pitch, knee, ankle) in
+        [(LLEG_HIP_PITCH, LLEG_KNEE, LLEG_ANKLE_PITCH), (RLEG_HIP_PITCH, RLEG_KNEE, RLEG_ANKLE_PITCH)]
+    {
         q[pitch] = d(-20.0);
         q[knee] = d(40.0);
         q[ankle] = d(-22.0);

@@ -45,9 +45,7 @@ impl Clip {
     pub fn new(name: impl Into<String>, keyframes: Vec<JointKeyframe>) -> Result<Clip> {
         let name = name.into();
         let Some(first) = keyframes.first() else {
-            return Err(Error::data(format!(
-                "motion clip {name}: no keyframes; give at least one"
-            )));
+            return Err(Error::data(format!("motion clip {name}: no keyframes; give at least one")));
         };
         if first.time_s != 0.0 {
             return Err(Error::data(format!(
@@ -122,9 +120,7 @@ impl Clip {
     /// Rows every `dt_s` seconds from 0 to the end (the last row is the final keyframe).
     pub fn sample_rows(&self, dt_s: f64) -> Result<Trajectory> {
         if !(dt_s.is_finite() && dt_s > 0.0) {
-            return Err(Error::config(format!(
-                "row period {dt_s} s must be a positive number"
-            )));
+            return Err(Error::config(format!("row period {dt_s} s must be a positive number")));
         }
         let dur = self.duration_s();
         let steps = (dur / dt_s - 1e-9).ceil().max(0.0) as usize;
@@ -134,9 +130,7 @@ impl Clip {
                 self.name
             )));
         }
-        let rows = (0..=steps)
-            .map(|k| self.sample((k as f64 * dt_s).min(dur)))
-            .collect();
+        let rows = (0..=steps).map(|k| self.sample((k as f64 * dt_s).min(dur))).collect();
         Ok(Trajectory { dt_s, rows })
     }
 }
@@ -161,19 +155,13 @@ pub struct Tolerance {
 
 impl Tolerance {
     /// No slack beyond float rounding.
-    pub const EXACT: Tolerance = Tolerance {
-        position: 1e-9,
-        velocity: 1e-9,
-    };
+    pub const EXACT: Tolerance = Tolerance { position: 1e-9, velocity: 1e-9 };
 
     /// The slack that integer encoder pulses need: half a pulse of position, and the speed of one
     /// pulse per row (two half-pulse roundings in a finite difference).
     pub fn pulses(dt_s: f64) -> Tolerance {
         let pulse = (1.0 / PULSES_PER_DEGREE).to_radians();
-        Tolerance {
-            position: 0.5 * pulse + 1e-9,
-            velocity: pulse / dt_s + 1e-9,
-        }
+        Tolerance { position: 0.5 * pulse + 1e-9, velocity: pulse / dt_s + 1e-9 }
     }
 }
 
@@ -306,11 +294,7 @@ impl Trajectory {
         let mut prev: Option<Angles> = None;
         for row in &mut self.rows {
             for (i, a) in row.iter_mut().enumerate() {
-                let c = if a.is_finite() {
-                    JOINTS[i].clamp(*a)
-                } else {
-                    JOINTS[i].clamp(0.0)
-                };
+                let c = if a.is_finite() { JOINTS[i].clamp(*a) } else { JOINTS[i].clamp(0.0) };
                 if c != *a {
                     rep.positions += 1;
                     *a = c;
@@ -349,9 +333,7 @@ pub fn summarize(violations: &[Violation]) -> Vec<ViolationRun> {
     let mut runs: Vec<ViolationRun> = Vec::new();
     let mut open: Vec<(usize, ViolationKind, usize)> = Vec::new(); // (joint, kind, run index)
     for v in violations {
-        let slot = open
-            .iter_mut()
-            .find(|(j, k, _)| *j == v.joint && *k == v.kind);
+        let slot = open.iter_mut().find(|(j, k, _)| *j == v.joint && *k == v.kind);
         if let Some((_, _, ri)) = slot {
             let run = &mut runs[*ri];
             if run.rows.1 + 1 == v.row {
@@ -417,10 +399,7 @@ mod tests {
         assert_eq!(traj.rows[500][joint::LARM_ELBOW], -2.0);
         let v = traj.validate(Tolerance::EXACT);
         assert!(!v.is_empty() && v.iter().all(|v| v.kind == ViolationKind::Velocity));
-        assert!(
-            v.iter()
-                .all(|v| v.joint_name == "larm_joint_4" && v.limit == -5.0)
-        );
+        assert!(v.iter().all(|v| v.joint_name == "larm_joint_4" && v.limit == -5.0));
         let runs = summarize(&v);
         assert_eq!(runs.len(), 1);
         assert!((runs[0].worst + 7.5).abs() < 1e-3);
@@ -435,10 +414,7 @@ mod tests {
         let clip = Clip::new("x", vec![kf(0.0, 0.0), kf(2.0, 0.5)]).unwrap();
         let mut traj = clip.sample_rows(0.01).unwrap();
         let v = traj.validate(Tolerance::EXACT);
-        assert!(
-            v.iter()
-                .all(|v| v.kind == ViolationKind::AboveMax && v.limit == 0.01745)
-        );
+        assert!(v.iter().all(|v| v.kind == ViolationKind::AboveMax && v.limit == 0.01745));
         assert!(!v.is_empty());
         let rep = traj.clamp();
         assert_eq!(rep.positions, v.len());

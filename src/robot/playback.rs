@@ -42,20 +42,14 @@ pub fn simulate(traj: &Trajectory, control_step_s: f64) -> Result<Vec<SimFrame>>
     }
     let rows_per_step = (control_step_s / traj.dt_s).round().max(1.0) as usize;
     let max_step = MAX_VELOCITY * control_step_s;
-    let clamp_row = |row: &Angles| -> Angles {
-        std::array::from_fn(|i| {
-            if row[i].is_finite() {
-                JOINTS[i].clamp(row[i])
-            } else {
-                JOINTS[i].clamp(0.0)
-            }
-        })
-    };
+    let clamp_row =
+        |row: &Angles| -> Angles {
+            std::array::from_fn(|i| {
+                if row[i].is_finite() { JOINTS[i].clamp(row[i]) } else { JOINTS[i].clamp(0.0) }
+            })
+        };
     let mut q = clamp_row(&traj.rows[0]);
-    let mut out = vec![SimFrame {
-        time_s: 0.0,
-        angles: q,
-    }];
+    let mut out = vec![SimFrame { time_s: 0.0, angles: q }];
     let n = traj.rows.len();
     let steps = (n - 1).div_ceil(rows_per_step);
     for k in 1..=steps {
@@ -64,10 +58,7 @@ pub fn simulate(traj: &Trajectory, control_step_s: f64) -> Result<Vec<SimFrame>>
             let d = target[i] - q[i];
             q[i] += d.clamp(-max_step, max_step);
         }
-        out.push(SimFrame {
-            time_s: k as f64 * control_step_s,
-            angles: q,
-        });
+        out.push(SimFrame { time_s: k as f64 * control_step_s, angles: q });
     }
     Ok(out)
 }
@@ -111,14 +102,9 @@ impl PlaybackOptions {
             )));
         }
         if self.steps_per_frame == 0 || self.sheet_frames == 0 || self.sheet_columns == 0 {
-            return Err(Error::config(
-                "steps per frame, sheet frames and sheet columns must be at least 1",
-            ));
+            return Err(Error::config("steps per frame, sheet frames and sheet columns must be at least 1"));
         }
-        if !(self.control_step_s.is_finite()
-            && self.control_step_s > 0.0
-            && self.control_step_s <= 1.0)
-        {
+        if !(self.control_step_s.is_finite() && self.control_step_s > 0.0 && self.control_step_s <= 1.0) {
             return Err(Error::config("control step must be in (0, 1] seconds"));
         }
         Ok(())
@@ -144,12 +130,7 @@ fn shade(c: Rgb, f: f32) -> Rgb {
 /// Something to draw, in world coordinates, sorted back to front before drawing.
 enum Shape {
     /// A thick round-capped segment.
-    Bar {
-        a: Vec3,
-        b: Vec3,
-        width: f64,
-        color: Rgb,
-    },
+    Bar { a: Vec3, b: Vec3, width: f64, color: Rgb },
     /// A disc (a sphere seen from anywhere).
     Ball { c: Vec3, r: f64, color: Rgb },
     /// A box given by its 8 corners.
@@ -196,17 +177,10 @@ impl Renderer {
     pub fn new(width: u32, height: u32) -> Result<Renderer> {
         let pixmap = Pixmap::new(width, height)
             .ok_or_else(|| Error::config(format!("cannot allocate a {width}x{height} frame")))?;
-        let font =
-            FontRef::try_from_slice(FONT).map_err(|e| Error::data(format!("bundled font: {e}")))?;
+        let font = FontRef::try_from_slice(FONT).map_err(|e| Error::data(format!("bundled font: {e}")))?;
         // Fit 0.66 m across a half-frame and 0.64 m of height above the floor band.
         let scale = (width as f64 / 2.0 / 0.66).min((height as f64 - 48.0) / 0.64);
-        Ok(Renderer {
-            pixmap,
-            font,
-            shapes: Vec::with_capacity(64),
-            order: Vec::with_capacity(64),
-            scale,
-        })
+        Ok(Renderer { pixmap, font, shapes: Vec::with_capacity(64), order: Vec::with_capacity(64), scale })
     }
 
     /// Frame width (px).
@@ -227,14 +201,7 @@ impl Renderer {
         let floor_y = h - 22.0;
         fill_rect(&mut self.pixmap, 0.0, floor_y, w, h - floor_y, FLOOR);
         fill_rect(&mut self.pixmap, 0.0, floor_y - 1.0, w, 2.0, FLOOR_EDGE);
-        fill_rect(
-            &mut self.pixmap,
-            w / 2.0 - 0.5,
-            26.0,
-            1.0,
-            floor_y - 30.0,
-            FLOOR,
-        );
+        fill_rect(&mut self.pixmap, w / 2.0 - 0.5, 26.0, 1.0, floor_y - 30.0, FLOOR);
 
         // A non-finite angle would poison every pose below it; draw it as 0 instead.
         let q: Angles = std::array::from_fn(|i| if q[i].is_finite() { q[i] } else { 0.0 });
@@ -264,15 +231,12 @@ impl Renderer {
                 let d = match s {
                     Shape::Bar { a, b, .. } => (view.depth(*a) + view.depth(*b)) / 2.0,
                     Shape::Ball { c, .. } => view.depth(*c),
-                    Shape::Block { corners, .. } => {
-                        corners.iter().map(|c| view.depth(*c)).sum::<f64>() / 8.0
-                    }
+                    Shape::Block { corners, .. } => corners.iter().map(|c| view.depth(*c)).sum::<f64>() / 8.0,
                 };
                 self.order.push((d, k));
             }
             // Farthest first (painter's algorithm); ties keep the insertion order.
-            self.order
-                .sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+            self.order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
             for &(_, k) in &self.order {
                 match &self.shapes[k] {
                     Shape::Bar { a, b, width, color } => {
@@ -303,15 +267,7 @@ impl Renderer {
         draw_text(&mut self.pixmap, &self.font, title, 6.0, 19.0, 17.0, TEXT);
         let t = format!("t = {time_s:.2} s");
         let tw = text_width(&self.font, &t, 14.0);
-        draw_text(
-            &mut self.pixmap,
-            &self.font,
-            &t,
-            w - tw - 6.0,
-            18.0,
-            14.0,
-            TEXT,
-        );
+        draw_text(&mut self.pixmap, &self.font, &t, w - tw - 6.0, 18.0, 14.0, TEXT);
         self.pixmap.data()
     }
 
@@ -335,25 +291,12 @@ impl Renderer {
             color: TORSO,
         });
         s.push(Shape::Block {
-            corners: block(
-                link("pelvis"),
-                [-0.08, -0.062, -0.07],
-                [0.01, 0.062, -0.004],
-            ),
+            corners: block(link("pelvis"), [-0.08, -0.062, -0.07], [0.01, 0.062, -0.004]),
             color: shade(TORSO, 0.9),
         });
-        s.push(Shape::Bar {
-            a: fk.point(Neck),
-            b: link("head").position,
-            width: 0.03,
-            color: TRIM,
-        });
+        s.push(Shape::Bar { a: fk.point(Neck), b: link("head").position, width: 0.03, color: TRIM });
         let head = fk.point(Head);
-        s.push(Shape::Ball {
-            c: head,
-            r: 0.046,
-            color: TORSO,
-        });
+        s.push(Shape::Ball { c: head, r: 0.046, color: TORSO });
         // The visor marks where the robot faces.
         let hp = link("head");
         s.push(Shape::Block {
@@ -362,47 +305,15 @@ impl Renderer {
         });
         for (side, col) in [("l", LEFT), ("r", RIGHT)] {
             let (sh, el, ha, hip, kn, an) = if side == "l" {
-                (
-                    LeftShoulder,
-                    LeftElbow,
-                    LeftHand,
-                    LeftHip,
-                    LeftKnee,
-                    LeftAnkle,
-                )
+                (LeftShoulder, LeftElbow, LeftHand, LeftHip, LeftKnee, LeftAnkle)
             } else {
-                (
-                    RightShoulder,
-                    RightElbow,
-                    RightHand,
-                    RightHip,
-                    RightKnee,
-                    RightAnkle,
-                )
+                (RightShoulder, RightElbow, RightHand, RightHip, RightKnee, RightAnkle)
             };
             let (psh, pel, pha) = (fk.point(sh), fk.point(el), fk.point(ha));
-            s.push(Shape::Ball {
-                c: psh,
-                r: 0.024,
-                color: shade(col, 0.8),
-            });
-            s.push(Shape::Bar {
-                a: psh,
-                b: pel,
-                width: 0.028,
-                color: col,
-            });
-            s.push(Shape::Bar {
-                a: pel,
-                b: pha,
-                width: 0.024,
-                color: col,
-            });
-            s.push(Shape::Ball {
-                c: pel,
-                r: 0.009,
-                color: JOINT_DOT,
-            });
+            s.push(Shape::Ball { c: psh, r: 0.024, color: shade(col, 0.8) });
+            s.push(Shape::Bar { a: psh, b: pel, width: 0.028, color: col });
+            s.push(Shape::Bar { a: pel, b: pha, width: 0.024, color: col });
+            s.push(Shape::Ball { c: pel, r: 0.009, color: JOINT_DOT });
             let hand = link(if side == "l" { "l_hand" } else { "r_hand" });
             s.push(Shape::Bar {
                 a: pha,
@@ -411,23 +322,9 @@ impl Renderer {
                 color: shade(col, 0.75),
             });
             let (phi, pkn, pan) = (fk.point(hip), fk.point(kn), fk.point(an));
-            s.push(Shape::Bar {
-                a: phi,
-                b: pkn,
-                width: 0.036,
-                color: col,
-            });
-            s.push(Shape::Bar {
-                a: pkn,
-                b: pan,
-                width: 0.032,
-                color: col,
-            });
-            s.push(Shape::Ball {
-                c: pkn,
-                r: 0.01,
-                color: JOINT_DOT,
-            });
+            s.push(Shape::Bar { a: phi, b: pkn, width: 0.036, color: col });
+            s.push(Shape::Bar { a: pkn, b: pan, width: 0.032, color: col });
+            s.push(Shape::Ball { c: pkn, r: 0.01, color: JOINT_DOT });
             let foot = link(if side == "l" { "l_foot" } else { "r_foot" });
             s.push(Shape::Block {
                 corners: block(foot, [-0.045, -0.032, -0.04], [0.07, 0.032, -0.014]),
@@ -441,10 +338,7 @@ impl Renderer {
 pub fn standing_fk(q: &Angles) -> LinkPoses {
     let fk = forward_kinematics(q, &Pose::IDENTITY);
     let low = fk.point(Landmark::LeftSole)[2].min(fk.point(Landmark::RightSole)[2]);
-    let base = Pose {
-        position: [0.0, 0.0, -low],
-        ..Pose::IDENTITY
-    };
+    let base = Pose { position: [0.0, 0.0, -low], ..Pose::IDENTITY };
     forward_kinematics(q, &base)
 }
 
@@ -473,13 +367,7 @@ fn fill_rect(pm: &mut Pixmap, x: f32, y: f32, w: f32, h: f32, c: Rgb) {
 
 fn fill_circle(pm: &mut Pixmap, x: f32, y: f32, r: f32, c: Rgb) {
     if let Some(path) = PathBuilder::from_circle(x, y, r.max(0.5)) {
-        pm.fill_path(
-            &path,
-            &paint(c),
-            FillRule::Winding,
-            Transform::identity(),
-            None,
-        );
+        pm.fill_path(&path, &paint(c), FillRule::Winding, Transform::identity(), None);
     }
 }
 
@@ -487,13 +375,7 @@ fn fill_ellipse(pm: &mut Pixmap, x: f32, y: f32, rx: f32, ry: f32, c: Rgb) {
     if let Some(r) = Rect::from_xywh(x - rx, y - ry, 2.0 * rx, 2.0 * ry)
         && let Some(path) = PathBuilder::from_oval(r)
     {
-        pm.fill_path(
-            &path,
-            &paint(c),
-            FillRule::Winding,
-            Transform::identity(),
-            None,
-        );
+        pm.fill_path(&path, &paint(c), FillRule::Winding, Transform::identity(), None);
     }
 }
 
@@ -503,11 +385,7 @@ fn stroke_line(pm: &mut Pixmap, a: (f32, f32), b: (f32, f32), width: f32, c: Rgb
     // A zero-length segment would draw nothing; nudge it so the round caps show a dot.
     pb.line_to(b.0 + if a == b { 0.01 } else { 0.0 }, b.1);
     if let Some(path) = pb.finish() {
-        let stroke = Stroke {
-            width,
-            line_cap: LineCap::Round,
-            ..Stroke::default()
-        };
+        let stroke = Stroke { width, line_cap: LineCap::Round, ..Stroke::default() };
         pm.stroke_path(&path, &paint(c), &stroke, Transform::identity(), None);
     }
 }
@@ -516,21 +394,15 @@ fn stroke_line(pm: &mut Pixmap, a: (f32, f32), b: (f32, f32), width: f32, c: Rgb
 fn fill_hull(pm: &mut Pixmap, pts: &[(f32, f32)], fill: Rgb, edge: Rgb) {
     let mut p: Vec<(f32, f32)> = pts.to_vec();
     p.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
-    let cross = |o: (f32, f32), a: (f32, f32), b: (f32, f32)| {
-        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
-    };
+    let cross =
+        |o: (f32, f32), a: (f32, f32), b: (f32, f32)| (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0);
     let mut hull: Vec<(f32, f32)> = Vec::with_capacity(16);
     for pass in 0..2 {
         let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &(f32, f32)>> = if pass == 0 {
-            Box::new(p.iter())
-        } else {
-            Box::new(p.iter().rev())
-        };
+        let iter: Box<dyn Iterator<Item = &(f32, f32)>> =
+            if pass == 0 { Box::new(p.iter()) } else { Box::new(p.iter().rev()) };
         for &q in iter {
-            while hull.len() >= start + 2
-                && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0
-            {
+            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0 {
                 hull.pop();
             }
             hull.push(q);
@@ -547,17 +419,8 @@ fn fill_hull(pm: &mut Pixmap, pts: &[(f32, f32)], fill: Rgb, edge: Rgb) {
     }
     pb.close();
     if let Some(path) = pb.finish() {
-        pm.fill_path(
-            &path,
-            &paint(fill),
-            FillRule::Winding,
-            Transform::identity(),
-            None,
-        );
-        let stroke = Stroke {
-            width: 1.2,
-            ..Stroke::default()
-        };
+        pm.fill_path(&path, &paint(fill), FillRule::Winding, Transform::identity(), None);
+        let stroke = Stroke { width: 1.2, ..Stroke::default() };
         pm.stroke_path(&path, &paint(edge), &stroke, Transform::identity(), None);
     }
 }
@@ -640,20 +503,13 @@ impl Palette {
         let nq = color_quant::NeuQuant::new(10, 255, samples);
         let mut rgb = nq.color_map_rgb();
         rgb.resize(256 * 3, 0);
-        Palette {
-            nq,
-            rgb,
-            cache: std::collections::HashMap::new(),
-        }
+        Palette { nq, rgb, cache: std::collections::HashMap::new() }
     }
 
     fn index(&mut self, px: &[u8]) -> u8 {
         let key = u32::from_le_bytes([px[0], px[1], px[2], 0]);
         let nq = &self.nq;
-        *self
-            .cache
-            .entry(key)
-            .or_insert_with(|| nq.index_of(&[px[0], px[1], px[2], 255]).min(254) as u8)
+        *self.cache.entry(key).or_insert_with(|| nq.index_of(&[px[0], px[1], px[2], 255]).min(254) as u8)
     }
 }
 
@@ -668,11 +524,7 @@ fn frames_for(sim: &[SimFrame], every: usize) -> Vec<usize> {
 /// Plays `traj` (emulated controller, see [`simulate`]) and encodes it as a looping GIF titled
 /// `title`. Frames after the first store only the rectangle that changed, the rest transparent,
 /// which keeps files small.
-pub fn render_gif(
-    traj: &Trajectory,
-    title: &str,
-    opts: &PlaybackOptions,
-) -> Result<(Vec<u8>, GifSummary)> {
+pub fn render_gif(traj: &Trajectory, title: &str, opts: &PlaybackOptions) -> Result<(Vec<u8>, GifSummary)> {
     opts.check()?;
     let sim = simulate(traj, opts.control_step_s)?;
     let idx = frames_for(&sim, opts.steps_per_frame);
@@ -692,15 +544,13 @@ pub fn render_gif(
     let gif_err = |e: gif::EncodingError| Error::data(format!("GIF encoding failed: {e}"));
     let mut out = Vec::new();
     {
-        let mut enc = gif::Encoder::new(&mut out, opts.width as u16, opts.height as u16, &pal.rgb)
-            .map_err(gif_err)?;
+        let mut enc =
+            gif::Encoder::new(&mut out, opts.width as u16, opts.height as u16, &pal.rgb).map_err(gif_err)?;
         enc.set_repeat(gif::Repeat::Infinite).map_err(gif_err)?;
         let mut prev = vec![TRANSPARENT; w * h];
         let mut cur = vec![0u8; w * h];
         let mut patch = Vec::with_capacity(w * h);
-        let delay = (opts.control_step_s * opts.steps_per_frame as f64 * 100.0)
-            .round()
-            .max(1.0) as u16;
+        let delay = (opts.control_step_s * opts.steps_per_frame as f64 * 100.0).round().max(1.0) as u16;
         for (n, &fi) in idx.iter().enumerate() {
             let f = &sim[fi];
             let rgba = r.render(&f.angles, title, f.time_s);
@@ -727,11 +577,7 @@ pub fn render_gif(
             for y in y0..=y1 {
                 for x in x0..=x1 {
                     let k = y * w + x;
-                    patch.push(if n > 0 && cur[k] == prev[k] {
-                        TRANSPARENT
-                    } else {
-                        cur[k]
-                    });
+                    patch.push(if n > 0 && cur[k] == prev[k] { TRANSPARENT } else { cur[k] });
                 }
             }
             let frame = gif::Frame {
@@ -749,12 +595,7 @@ pub fn render_gif(
             std::mem::swap(&mut prev, &mut cur);
         }
     }
-    let summary = GifSummary {
-        frames: idx.len(),
-        bytes: out.len(),
-        width: opts.width,
-        height: opts.height,
-    };
+    let summary = GifSummary { frames: idx.len(), bytes: out.len(), width: opts.width, height: opts.height };
     Ok((out, summary))
 }
 
@@ -786,22 +627,14 @@ pub fn render_contact_sheet(
     let mut sheet = image::RgbaImage::new(w * cols as u32, h * rows as u32);
     let mut r = Renderer::new(w, h)?;
     for k in 0..n {
-        let fi = if n == 1 {
-            0
-        } else {
-            k * (sim.len() - 1) / (n - 1)
-        };
+        let fi = if n == 1 { 0 } else { k * (sim.len() - 1) / (n - 1) };
         let f = &sim[fi];
         let rgba = r.render(&f.angles, title, f.time_s);
         let (ox, oy) = ((k % cols) as u32 * w, (k / cols) as u32 * h);
         for y in 0..h {
             for x in 0..w {
                 let i = ((y * w + x) * 4) as usize;
-                sheet.put_pixel(
-                    ox + x,
-                    oy + y,
-                    image::Rgba([rgba[i], rgba[i + 1], rgba[i + 2], 255]),
-                );
+                sheet.put_pixel(ox + x, oy + y, image::Rgba([rgba[i], rgba[i + 1], rgba[i + 2], 255]));
             }
         }
     }
@@ -836,25 +669,13 @@ mod tests {
         }
         let sim = simulate(&Trajectory { dt_s: 0.001, rows }, 0.05).unwrap();
         assert_eq!(sim.len(), 5);
-        let p: Vec<f64> = sim
-            .iter()
-            .map(|f| f.angles[joint::LARM_SHOULDER_PITCH])
-            .collect();
+        let p: Vec<f64> = sim.iter().map(|f| f.angles[joint::LARM_SHOULDER_PITCH]).collect();
         // 5 rad/s x 50 ms = 0.25 rad a step.
         for (k, want) in [0.0, 0.25, 0.5, 0.75, 1.0].iter().enumerate() {
             assert!((p[k] - want).abs() < 1e-12, "{p:?}");
         }
         assert!((sim[4].time_s - 0.2).abs() < 1e-12);
-        assert!(
-            simulate(
-                &Trajectory {
-                    dt_s: 0.001,
-                    rows: vec![]
-                },
-                0.05
-            )
-            .is_err()
-        );
+        assert!(simulate(&Trajectory { dt_s: 0.001, rows: vec![] }, 0.05).is_err());
     }
 
     #[test]

@@ -42,18 +42,8 @@ impl Side {
     pub fn arm_joints(self) -> [usize; 4] {
         use joint::*;
         match self {
-            Side::Left => [
-                LARM_SHOULDER_PITCH,
-                LARM_SHOULDER_ROLL,
-                LARM_SHOULDER_YAW,
-                LARM_ELBOW,
-            ],
-            Side::Right => [
-                RARM_SHOULDER_PITCH,
-                RARM_SHOULDER_ROLL,
-                RARM_SHOULDER_YAW,
-                RARM_ELBOW,
-            ],
+            Side::Left => [LARM_SHOULDER_PITCH, LARM_SHOULDER_ROLL, LARM_SHOULDER_YAW, LARM_ELBOW],
+            Side::Right => [RARM_SHOULDER_PITCH, RARM_SHOULDER_ROLL, RARM_SHOULDER_YAW, RARM_ELBOW],
         }
     }
 }
@@ -87,12 +77,7 @@ pub struct RetargetOptions {
 
 impl Default for RetargetOptions {
     fn default() -> Self {
-        RetargetOptions {
-            stance: Stance::Walk,
-            hold_s: 0.3,
-            lead_s: 0.5,
-            velocity_fraction: 0.9,
-        }
+        RetargetOptions { stance: Stance::Walk, hold_s: 0.3, lead_s: 0.5, velocity_fraction: 0.9 }
     }
 }
 
@@ -142,10 +127,9 @@ pub fn stance_pose(stance: Stance) -> Angles {
     let mut q = [0.0; JOINT_COUNT];
     if stance == Stance::Walk {
         use joint::*;
-        for (p, k, a) in [
-            (LLEG_HIP_PITCH, LLEG_KNEE, LLEG_ANKLE_PITCH),
-            (RLEG_HIP_PITCH, RLEG_KNEE, RLEG_ANKLE_PITCH),
-        ] {
+        for (p, k, a) in
+            [(LLEG_HIP_PITCH, LLEG_KNEE, LLEG_ANKLE_PITCH), (RLEG_HIP_PITCH, RLEG_KNEE, RLEG_ANKLE_PITCH)]
+        {
             q[p] = (-20f64).to_radians();
             q[k] = 40f64.to_radians();
             q[a] = (-22f64).to_radians();
@@ -158,23 +142,11 @@ pub fn stance_pose(stance: Stance) -> Angles {
 /// [`ArmPose::REST`] (hanging).
 pub fn neutral_pose(stance: Stance) -> Angles {
     let mut q = stance_pose(stance);
-    set_arms(
-        &mut q,
-        &ArmPose::REST,
-        &ArmPose::REST,
-        usize::MAX,
-        &mut Vec::new(),
-    );
+    set_arms(&mut q, &ArmPose::REST, &ArmPose::REST, usize::MAX, &mut Vec::new());
     q
 }
 
-fn set_arms(
-    q: &mut Angles,
-    left: &ArmPose,
-    right: &ArmPose,
-    kf: usize,
-    notes: &mut Vec<ClampNote>,
-) {
+fn set_arms(q: &mut Angles, left: &ArmPose, right: &ArmPose, kf: usize, notes: &mut Vec<ClampNote>) {
     for (side, pose) in [(Side::Left, left), (Side::Right, right)] {
         for (&i, a) in side.arm_joints().iter().zip(arm_to_joints(side, pose)) {
             let c = JOINTS[i].clamp(a);
@@ -194,38 +166,26 @@ fn set_arms(
 fn check_gesture(g: &Gesture) -> Result<()> {
     let bad = |m: String| Err(Error::data(format!("gesture {}: {m}", g.name)));
     if !(g.duration_s.is_finite() && g.duration_s > 0.0) {
-        return bad(format!(
-            "duration {} s must be a positive number",
-            g.duration_s
-        ));
+        return bad(format!("duration {} s must be a positive number", g.duration_s));
     }
     if g.keyframes.is_empty() {
         return bad("has no keyframes".into());
     }
     for (k, kf) in g.keyframes.iter().enumerate() {
         let arms = [kf.left, kf.right];
-        let angles = arms
-            .iter()
-            .flat_map(|a| [a.shoulder_pitch, a.shoulder_roll, a.shoulder_yaw, a.elbow]);
+        let angles = arms.iter().flat_map(|a| [a.shoulder_pitch, a.shoulder_roll, a.shoulder_yaw, a.elbow]);
         if !(0.0..=1.0).contains(&kf.t) || angles.into_iter().any(|a| !a.is_finite()) {
             return bad(format!("keyframe {k} needs t in [0, 1] and finite angles"));
         }
         if k > 0 && kf.t < g.keyframes[k - 1].t {
-            return bad(format!(
-                "keyframe {k} (t = {}) comes before keyframe {}",
-                kf.t,
-                k - 1
-            ));
+            return bad(format!("keyframe {k} (t = {}) comes before keyframe {}", kf.t, k - 1));
         }
     }
     Ok(())
 }
 
 fn max_delta(a: &Angles, b: &Angles) -> f64 {
-    a.iter()
-        .zip(b.iter())
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max)
+    a.iter().zip(b.iter()).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
 }
 
 fn ceil_ms(t: f64) -> f64 {
@@ -241,14 +201,10 @@ pub fn retarget(gesture: &Gesture, opts: &RetargetOptions) -> Result<Retargeted>
     check_gesture(gesture)?;
     let o = opts;
     if !(o.hold_s.is_finite() && o.hold_s >= 0.0 && o.lead_s.is_finite() && o.lead_s > 0.0) {
-        return Err(Error::config(
-            "retarget hold_s must be >= 0 and lead_s > 0 seconds",
-        ));
+        return Err(Error::config("retarget hold_s must be >= 0 and lead_s > 0 seconds"));
     }
     if !(o.velocity_fraction > 0.0 && o.velocity_fraction <= 1.0) {
-        return Err(Error::config(
-            "retarget velocity_fraction must be in (0, 1]",
-        ));
+        return Err(Error::config("retarget velocity_fraction must be in (0, 1]"));
     }
     let neutral = neutral_pose(o.stance);
     let mut clamped = Vec::new();
@@ -260,26 +216,17 @@ pub fn retarget(gesture: &Gesture, opts: &RetargetOptions) -> Result<Retargeted>
     for (k, kf) in gesture.keyframes.iter().enumerate() {
         let mut q = stance_pose(o.stance);
         set_arms(&mut q, &kf.left, &kf.right, k, &mut clamped);
-        let nominal = if k == 0 {
-            first_t * gesture.duration_s
-        } else {
-            (kf.t - prev_t) * gesture.duration_s
-        };
+        let nominal =
+            if k == 0 { first_t * gesture.duration_s } else { (kf.t - prev_t) * gesture.duration_s };
         prev_t = kf.t;
         poses.push((nominal, q));
     }
     poses.push(((1.0 - last_t) * gesture.duration_s, neutral));
 
     let v_plan = o.velocity_fraction * MAX_VELOCITY;
-    let mut keyframes = vec![JointKeyframe {
-        time_s: 0.0,
-        angles: neutral,
-    }];
+    let mut keyframes = vec![JointKeyframe { time_s: 0.0, angles: neutral }];
     if o.hold_s > 0.0 {
-        keyframes.push(JointKeyframe {
-            time_s: ceil_ms(o.hold_s),
-            angles: neutral,
-        });
+        keyframes.push(JointKeyframe { time_s: ceil_ms(o.hold_s), angles: neutral });
     }
     let (mut planned, mut actual, mut slowed) = (0.0, 0.0, 0usize);
     for (nominal, q) in poses {
@@ -289,10 +236,7 @@ pub fn retarget(gesture: &Gesture, opts: &RetargetOptions) -> Result<Retargeted>
             // Same pose again: keep the gesture's pause, if any.
             if nominal > 0.0 {
                 let t = last.time_s + ceil_ms(nominal);
-                keyframes.push(JointKeyframe {
-                    time_s: t,
-                    angles: q,
-                });
+                keyframes.push(JointKeyframe { time_s: t, angles: q });
                 planned += nominal;
                 actual += t - last.time_s;
             }
@@ -306,26 +250,15 @@ pub fn retarget(gesture: &Gesture, opts: &RetargetOptions) -> Result<Retargeted>
         let seg = ceil_ms(want.max(t_min)).max(0.001);
         planned += want;
         actual += seg;
-        keyframes.push(JointKeyframe {
-            time_s: last.time_s + seg,
-            angles: q,
-        });
+        keyframes.push(JointKeyframe { time_s: last.time_s + seg, angles: q });
     }
     if o.hold_s > 0.0 {
         let last = keyframes[keyframes.len() - 1].time_s;
-        keyframes.push(JointKeyframe {
-            time_s: last + ceil_ms(o.hold_s),
-            angles: neutral,
-        });
+        keyframes.push(JointKeyframe { time_s: last + ceil_ms(o.hold_s), angles: neutral });
     }
     let time_scale = if planned > 0.0 { actual / planned } else { 1.0 };
     let clip = Clip::new(gesture.name.clone(), keyframes)?;
-    Ok(Retargeted {
-        clip,
-        clamped,
-        slowed_segments: slowed,
-        time_scale,
-    })
+    Ok(Retargeted { clip, clamped, slowed_segments: slowed, time_scale })
 }
 
 /// [`retarget`] for the gesture called `name` in `lexicon` (case-insensitive).

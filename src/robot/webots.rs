@@ -66,18 +66,12 @@ impl MotionFile {
             let mut row = [0i32; JOINT_FIELDS];
             for (f, &i) in driven.iter().enumerate() {
                 row[f] = angle_to_pulses(i, q[i]).ok_or_else(|| {
-                    Error::data(format!(
-                        "row {r}: {} = {} rad cannot be encoded",
-                        JOINTS[i].name, q[i]
-                    ))
+                    Error::data(format!("row {r}: {} = {} rad cannot be encoded", JOINTS[i].name, q[i]))
                 })?;
             }
             rows.push(row);
         }
-        Ok(MotionFile {
-            sampling: SAMPLING,
-            rows,
-        })
+        Ok(MotionFile { sampling: SAMPLING, rows })
     }
 
     /// Decodes to angles; joints the file does not drive (head, hands) are 0.
@@ -94,10 +88,7 @@ impl MotionFile {
                 q
             })
             .collect();
-        Trajectory {
-            dt_s: ROW_PERIOD_S / self.sampling as f64,
-            rows,
-        }
+        Trajectory { dt_s: ROW_PERIOD_S / self.sampling as f64, rows }
     }
 
     /// The file's text.
@@ -133,30 +124,20 @@ impl MotionFile {
                 continue;
             }
             if let Some(b) = blank_at {
-                return Err(Error::input(
-                    path,
-                    format!("line {b}: blank line inside the motion data"),
-                ));
+                return Err(Error::input(path, format!("line {b}: blank line inside the motion data")));
             }
             let fields: Vec<&str> = line.split(',').collect();
             if fields.len() != FIELDS {
                 return Err(Error::input(
                     path,
-                    format!(
-                        "line {lineno}: {} fields; a HOAP-2 motion row has {FIELDS}",
-                        fields.len()
-                    ),
+                    format!("line {lineno}: {} fields; a HOAP-2 motion row has {FIELDS}", fields.len()),
                 ));
             }
             let int = |f: usize| -> Result<i64> {
                 fields[f].trim().parse::<i64>().map_err(|_| {
                     Error::input(
                         path,
-                        format!(
-                            "line {lineno}, field {}: {:?} is not an integer",
-                            f + 1,
-                            fields[f]
-                        ),
+                        format!("line {lineno}, field {}: {:?} is not an integer", f + 1, fields[f]),
                     )
                 })
             };
@@ -165,9 +146,7 @@ impl MotionFile {
                 if !(1..=1000).contains(&s) {
                     return Err(Error::input(
                         path,
-                        format!(
-                            "line {lineno}, field 1: sampling {s} must be 1..1000 rows per millisecond"
-                        ),
+                        format!("line {lineno}, field 1: sampling {s} must be 1..1000 rows per millisecond"),
                     ));
                 }
                 sampling = s as u32;
@@ -179,10 +158,7 @@ impl MotionFile {
             for (k, r) in row.iter_mut().enumerate() {
                 let v = int(k + 2)?;
                 *r = i32::try_from(v).map_err(|_| {
-                    Error::input(
-                        path,
-                        format!("line {lineno}, field {}: {v} pulses is out of range", k + 3),
-                    )
+                    Error::input(path, format!("line {lineno}, field {}: {v} pulses is out of range", k + 3))
                 })?;
             }
             rows.push(row);
@@ -215,11 +191,8 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => std::path::PathBuf::from("."),
     };
-    let name = path
-        .file_name()
-        .ok_or_else(|| Error::input(path, "not a file name"))?
-        .to_string_lossy()
-        .into_owned();
+    let name =
+        path.file_name().ok_or_else(|| Error::input(path, "not a file name"))?.to_string_lossy().into_owned();
     let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
@@ -297,14 +270,8 @@ mod tests {
     #[test]
     fn pulses_round_trip_and_signs() {
         // larm_joint_1 has sign -1: +90 deg is -18810 pulses.
-        assert_eq!(
-            angle_to_pulses(joint::LARM_SHOULDER_PITCH, 90f64.to_radians()),
-            Some(-18810)
-        );
-        assert_eq!(
-            angle_to_pulses(joint::RARM_SHOULDER_PITCH, 90f64.to_radians()),
-            Some(18810)
-        );
+        assert_eq!(angle_to_pulses(joint::LARM_SHOULDER_PITCH, 90f64.to_radians()), Some(-18810));
+        assert_eq!(angle_to_pulses(joint::RARM_SHOULDER_PITCH, 90f64.to_radians()), Some(18810));
         assert_eq!(angle_to_pulses(joint::HEAD_YAW, 0.1), None);
         assert_eq!(angle_to_pulses(joint::LARM_ELBOW, f64::NAN), None);
         for p in [-5228, 0, 1, 18807] {
@@ -318,25 +285,15 @@ mod tests {
         let good = format!("1,2{},60,R,R,R\n", ",0".repeat(21));
         let short = format!("1,2{},60,R,R\n", ",0".repeat(21));
         let text = format!("{good}{short}");
-        let e = MotionFile::parse(&text, Path::new("m.csv"))
-            .unwrap_err()
-            .to_string();
+        let e = MotionFile::parse(&text, Path::new("m.csv")).unwrap_err().to_string();
         assert!(e.contains("line 2") && e.contains("26 fields"), "{e}");
         let nan = good.replacen(",0,", ",x,", 1);
-        let e = MotionFile::parse(&format!("{good}{nan}"), Path::new("m.csv"))
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("line 2, field 3") && e.contains("not an integer"),
-            "{e}"
-        );
+        let e = MotionFile::parse(&format!("{good}{nan}"), Path::new("m.csv")).unwrap_err().to_string();
+        assert!(e.contains("line 2, field 3") && e.contains("not an integer"), "{e}");
         assert!(MotionFile::parse("", Path::new("m.csv")).is_err());
         assert!(MotionFile::parse(&format!("{good}\n{good}"), Path::new("m.csv")).is_err());
         assert_eq!(
-            MotionFile::parse(&format!("{good}{good}\n\n"), Path::new("m.csv"))
-                .unwrap()
-                .rows
-                .len(),
+            MotionFile::parse(&format!("{good}{good}\n\n"), Path::new("m.csv")).unwrap().rows.len(),
             2
         );
     }

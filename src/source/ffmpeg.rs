@@ -25,8 +25,7 @@ use std::process::{Child, ChildStdout, Command, ExitStatus, Stdio};
 use std::thread::JoinHandle;
 
 use super::{
-    FrameSource, Input, PixelFormat, SourceOptions, VideoInfo, check_size, fit, gray_to_rgb,
-    rgb_to_gray,
+    FrameSource, Input, PixelFormat, SourceOptions, VideoInfo, check_size, fit, gray_to_rgb, rgb_to_gray,
 };
 use crate::frame::{GrayFrame, RgbFrame};
 use crate::{Error, Result};
@@ -107,10 +106,8 @@ impl FfmpegSource {
         // w*h pixels a frame whatever rotation metadata or odd sizes the input has.
         filters.push_str(&format!("scale={w}:{h}:flags=area,format={pix_fmt}"));
 
-        let mut args: Vec<OsString> = ["-nostdin", "-hide_banner", "-loglevel", "error"]
-            .iter()
-            .map(Into::into)
-            .collect();
+        let mut args: Vec<OsString> =
+            ["-nostdin", "-hide_banner", "-loglevel", "error"].iter().map(Into::into).collect();
         match input {
             Input::File(path) => {
                 args.push("-i".into());
@@ -125,22 +122,10 @@ impl FfmpegSource {
                 args.push(url.into());
             }
             Input::Images(dir) => {
-                return Err(Error::input(
-                    dir,
-                    "is an image folder, not a video: open it as an image folder",
-                ));
+                return Err(Error::input(dir, "is an image folder, not a video: open it as an image folder"));
             }
         }
-        for a in [
-            "-map",
-            "0:v:0",
-            "-an",
-            "-sn",
-            "-dn",
-            "-fps_mode",
-            "passthrough",
-            "-vf",
-        ] {
+        for a in ["-map", "0:v:0", "-an", "-sn", "-dn", "-fps_mode", "passthrough", "-vf"] {
             args.push(a.into());
         }
         args.push(filters.into());
@@ -177,12 +162,7 @@ impl FfmpegSource {
         });
         Ok(FfmpegSource {
             input: input.clone(),
-            info: VideoInfo {
-                width: w,
-                height: h,
-                fps: None,
-                frame_count: None,
-            },
+            info: VideoInfo { width: w, height: h, fps: None, frame_count: None },
             format,
             child: Some(child),
             stdout,
@@ -233,11 +213,7 @@ impl FfmpegSource {
     fn finish(&mut self) -> (Option<ExitStatus>, String) {
         self.stdout = None;
         let status = self.child.take().and_then(|mut c| c.wait().ok());
-        let stderr = self
-            .stderr
-            .take()
-            .and_then(|t| t.join().ok())
-            .unwrap_or_default();
+        let stderr = self.stderr.take().and_then(|t| t.join().ok()).unwrap_or_default();
         (status, String::from_utf8_lossy(&stderr).into_owned())
     }
 }
@@ -337,26 +313,18 @@ fn run_probe(input: &Input, count_packets: bool) -> Result<VideoInfo> {
             cmd.args(["-i", url]);
         }
         Input::Images(dir) => {
-            return Err(Error::input(
-                dir,
-                "is an image folder, not a video: open it as an image folder",
-            ));
+            return Err(Error::input(dir, "is an image folder, not a video: open it as an image folder"));
         }
     }
     let program = ffprobe_program();
-    let out = cmd
-        .stdin(Stdio::null())
-        .output()
-        .map_err(|e| missing_program(&program, FFPROBE_ENV, input, &e))?;
+    let out =
+        cmd.stdin(Stdio::null()).output().map_err(|e| missing_program(&program, FFPROBE_ENV, input, &e))?;
     let stderr = String::from_utf8_lossy(&out.stderr);
     if !out.status.success() {
         return Err(decode_failure(input, Some(out.status), &stderr));
     }
-    let json: serde_json::Value = serde_json::from_slice(&out.stdout).map_err(|e| {
-        Error::Ffmpeg(format!(
-            "ffprobe printed something that is not JSON for {input}: {e}"
-        ))
-    })?;
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout)
+        .map_err(|e| Error::Ffmpeg(format!("ffprobe printed something that is not JSON for {input}: {e}")))?;
     let Some(stream) = json.get("streams").and_then(|s| s.get(0)) else {
         return Err(Error::input(
             input.path(),
@@ -365,9 +333,7 @@ fn run_probe(input: &Input, count_packets: bool) -> Result<VideoInfo> {
     };
     let int = |key: &str| -> Option<usize> {
         let v = stream.get(key)?;
-        v.as_u64()
-            .map(|n| n as usize)
-            .or_else(|| v.as_str()?.parse().ok())
+        v.as_u64().map(|n| n as usize).or_else(|| v.as_str()?.parse().ok())
     };
     let (mut width, mut height) = match (int("width"), int("height")) {
         (Some(w), Some(h)) if w > 0 && h > 0 => (w, h),
@@ -382,10 +348,7 @@ fn run_probe(input: &Input, count_packets: bool) -> Result<VideoInfo> {
     let rotation = stream
         .get("side_data_list")
         .and_then(|l| l.as_array())
-        .and_then(|l| {
-            l.iter()
-                .find_map(|d| d.get("rotation").and_then(|r| r.as_i64()))
-        })
+        .and_then(|l| l.iter().find_map(|d| d.get("rotation").and_then(|r| r.as_i64())))
         .unwrap_or(0);
     if rotation.rem_euclid(180) == 90 {
         std::mem::swap(&mut width, &mut height);
@@ -404,12 +367,7 @@ fn run_probe(input: &Input, count_packets: bool) -> Result<VideoInfo> {
     } else {
         int("nb_frames").filter(|&n| n > 0)
     };
-    Ok(VideoInfo {
-        width,
-        height,
-        fps,
-        frame_count,
-    })
+    Ok(VideoInfo { width, height, fps, frame_count })
 }
 
 /// Catches the input problems that ffmpeg reports badly before starting it.
@@ -425,10 +383,7 @@ fn check_file(input: &Input) -> Result<()> {
         Err(e) => return Err(Error::io(path, e)),
     };
     if meta.is_dir() {
-        return Err(Error::input(
-            path,
-            "is a folder, not a video file: pass it as an image folder",
-        ));
+        return Err(Error::input(path, "is a folder, not a video file: pass it as an image folder"));
     }
     if meta.len() == 0 {
         return Err(Error::input(
@@ -440,12 +395,7 @@ fn check_file(input: &Input) -> Result<()> {
     Ok(())
 }
 
-fn missing_program(
-    program: &std::path::Path,
-    var: &str,
-    input: &Input,
-    e: &std::io::Error,
-) -> Error {
+fn missing_program(program: &std::path::Path, var: &str, input: &Input, e: &std::io::Error) -> Error {
     if e.kind() == ErrorKind::NotFound {
         Error::Ffmpeg(format!(
             "cannot read {input}: the program `{}` was not found; install ffmpeg (apt-get install ffmpeg) \
@@ -525,10 +475,7 @@ mod tests {
         let err = "[mov,mp4,m4a,3gp,3g2,mj2 @ 0x55ddcaa95900] moov atom not found\n\
                    a.mp4: Invalid data found when processing input\nConversion failed!\n\n";
         let input = Input::File("a.mp4".into());
-        assert_eq!(
-            explain(&input, err),
-            "moov atom not found; Invalid data found when processing input"
-        );
+        assert_eq!(explain(&input, err), "moov atom not found; Invalid data found when processing input");
         assert_eq!(explain(&input, ""), "ffmpeg printed no reason");
     }
 }

@@ -10,8 +10,7 @@ use std::cmp::Ordering;
 use std::path::{Path, PathBuf};
 
 use super::{
-    FrameSource, Input, PixelFormat, Resizer, SourceOptions, VideoInfo, check_size, fit,
-    rgb_to_gray,
+    FrameSource, Input, PixelFormat, Resizer, SourceOptions, VideoInfo, check_size, fit, rgb_to_gray,
 };
 use crate::frame::{GrayFrame, RgbFrame};
 use crate::{Error, Result};
@@ -64,11 +63,7 @@ pub fn natural_cmp(a: &str, b: &str) -> Ordering {
             // Compared as digit strings without leading zeros: no overflow on long numbers.
             let da = trim_zeros(&a[si..i]);
             let db = trim_zeros(&b[sj..j]);
-            let ord = da
-                .len()
-                .cmp(&db.len())
-                .then_with(|| da.cmp(db))
-                .then_with(|| (i - si).cmp(&(j - sj)));
+            let ord = da.len().cmp(&db.len()).then_with(|| da.cmp(db)).then_with(|| (i - si).cmp(&(j - sj)));
             if ord != Ordering::Equal {
                 return ord;
             }
@@ -112,12 +107,7 @@ impl ImageFolder {
         Ok(ImageFolder {
             files,
             next: 0,
-            info: VideoInfo {
-                width: size.0,
-                height: size.1,
-                fps: None,
-                frame_count: Some(count),
-            },
+            info: VideoInfo { width: size.0, height: size.1, fps: None, frame_count: Some(count) },
             resizer: None,
             native: Vec::new(),
         })
@@ -127,12 +117,7 @@ impl ImageFolder {
     pub fn probe(dir: &Path) -> Result<VideoInfo> {
         let files = list_images(dir)?;
         let (width, height) = dimensions(&files[0])?;
-        Ok(VideoInfo {
-            width,
-            height,
-            fps: None,
-            frame_count: Some(files.len()),
-        })
+        Ok(VideoInfo { width, height, fps: None, frame_count: Some(files.len()) })
     }
 
     /// The files, in the order they are delivered.
@@ -152,17 +137,11 @@ impl ImageFolder {
             .map_err(|e| Error::io(path, e))?
             .decode()
             .map_err(|e| {
-                Error::input(
-                    path,
-                    format!("cannot decode this image ({e}): replace or remove the file"),
-                )
+                Error::input(path, format!("cannot decode this image ({e}): replace or remove the file"))
             })?;
         let (w, h) = (img.width() as usize, img.height() as usize);
         if w == 0 || h == 0 {
-            return Err(Error::input(
-                path,
-                "image has no pixels: replace or remove the file",
-            ));
+            return Err(Error::input(path, "image has no pixels: replace or remove the file"));
         }
         let channels = format.channels();
         self.native.clear();
@@ -183,10 +162,7 @@ impl ImageFolder {
             out.copy_from_slice(&self.native);
             return Ok(true);
         }
-        let fits = self
-            .resizer
-            .as_ref()
-            .is_some_and(|r| r.src() == (w, h) && r.channels() == channels);
+        let fits = self.resizer.as_ref().is_some_and(|r| r.src() == (w, h) && r.channels() == channels);
         if !fits {
             self.resizer = Some(Resizer::new((w, h), dst, channels));
         }
@@ -205,16 +181,10 @@ fn dimensions(path: &Path) -> Result<(usize, usize)> {
         .map_err(|e| Error::io(path, e))?
         .into_dimensions()
         .map_err(|e| {
-            Error::input(
-                path,
-                format!("cannot read this image's header ({e}): replace or remove the file"),
-            )
+            Error::input(path, format!("cannot read this image's header ({e}): replace or remove the file"))
         })?;
     if w == 0 || h == 0 {
-        return Err(Error::input(
-            path,
-            "image has no pixels: replace or remove the file",
-        ));
+        return Err(Error::input(path, "image has no pixels: replace or remove the file"));
     }
     Ok((w as usize, h as usize))
 }
@@ -250,19 +220,12 @@ mod tests {
 
     #[test]
     fn natural_order() {
-        let mut v = vec![
-            "f10.png", "f2.png", "f1.png", "f02.png", "g.png", "f.png", "f1a.png", "f100.png",
-        ];
+        let mut v = vec!["f10.png", "f2.png", "f1.png", "f02.png", "g.png", "f.png", "f1a.png", "f100.png"];
         v.sort_by(|a, b| natural_cmp(a, b));
         assert_eq!(
             v,
-            vec![
-                "f.png", "f1.png", "f1a.png", "f2.png", "f02.png", "f10.png", "f100.png", "g.png"
-            ]
+            vec!["f.png", "f1.png", "f1a.png", "f2.png", "f02.png", "f10.png", "f100.png", "g.png"]
         );
-        assert_eq!(
-            natural_cmp("x99999999999999999999999", "x100000000000000000000000"),
-            Ordering::Less
-        );
+        assert_eq!(natural_cmp("x99999999999999999999999", "x100000000000000000000000"), Ordering::Less);
     }
 }

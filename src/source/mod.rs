@@ -77,38 +77,22 @@ impl Input {
         if let Some(rest) = spec.strip_prefix("-f ") {
             let rest = rest.trim_start();
             if let Some((format, url)) = rest.split_once(char::is_whitespace) {
-                return Input::Stream {
-                    url: url.trim_start().to_string(),
-                    format: Some(format.to_string()),
-                };
+                return Input::Stream { url: url.trim_start().to_string(), format: Some(format.to_string()) };
             }
         }
         if let Some((format, url)) = spec.split_once(':')
             && PREFIX_FORMATS.contains(&format)
         {
-            return Input::Stream {
-                url: url.to_string(),
-                format: Some(format.to_string()),
-            };
+            return Input::Stream { url: url.to_string(), format: Some(format.to_string()) };
         }
         if spec.contains("://") {
-            return Input::Stream {
-                url: spec.to_string(),
-                format: None,
-            };
+            return Input::Stream { url: spec.to_string(), format: None };
         }
         if spec.starts_with("/dev/video") {
-            return Input::Stream {
-                url: spec.to_string(),
-                format: Some("v4l2".to_string()),
-            };
+            return Input::Stream { url: spec.to_string(), format: Some("v4l2".to_string()) };
         }
         let path = PathBuf::from(spec);
-        if path.is_dir() {
-            Input::Images(path)
-        } else {
-            Input::File(path)
-        }
+        if path.is_dir() { Input::Images(path) } else { Input::File(path) }
     }
 
     /// The input as a path, for error messages (a stream is its spec, `FORMAT:URL`).
@@ -129,11 +113,7 @@ impl From<&str> for Input {
 impl From<&Path> for Input {
     /// A directory is an image folder, anything else a video file.
     fn from(path: &Path) -> Self {
-        if path.is_dir() {
-            Input::Images(path.to_path_buf())
-        } else {
-            Input::File(path.to_path_buf())
-        }
+        if path.is_dir() { Input::Images(path.to_path_buf()) } else { Input::File(path.to_path_buf()) }
     }
 }
 
@@ -141,10 +121,7 @@ impl fmt::Display for Input {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Input::File(p) | Input::Images(p) => write!(f, "{}", p.display()),
-            Input::Stream {
-                url,
-                format: Some(format),
-            } => write!(f, "{format}:{url}"),
+            Input::Stream { url, format: Some(format) } => write!(f, "{format}:{url}"),
             Input::Stream { url, format: None } => write!(f, "{url}"),
         }
     }
@@ -339,29 +316,14 @@ mod tests {
         );
         assert_eq!(
             Input::parse("-f v4l2 /dev/video1"),
-            Input::Stream {
-                url: "/dev/video1".into(),
-                format: Some("v4l2".into())
-            }
+            Input::Stream { url: "/dev/video1".into(), format: Some("v4l2".into()) }
         );
         assert_eq!(
             Input::parse("/dev/video0"),
-            Input::Stream {
-                url: "/dev/video0".into(),
-                format: Some("v4l2".into())
-            }
+            Input::Stream { url: "/dev/video0".into(), format: Some("v4l2".into()) }
         );
-        assert_eq!(
-            Input::parse("rtsp://cam/x"),
-            Input::Stream {
-                url: "rtsp://cam/x".into(),
-                format: None
-            }
-        );
-        assert_eq!(
-            Input::parse("clips/a:b.mp4"),
-            Input::File("clips/a:b.mp4".into())
-        );
+        assert_eq!(Input::parse("rtsp://cam/x"), Input::Stream { url: "rtsp://cam/x".into(), format: None });
+        assert_eq!(Input::parse("clips/a:b.mp4"), Input::File("clips/a:b.mp4".into()));
         assert_eq!(Input::parse("/tmp"), Input::Images("/tmp".into()));
         assert_eq!(Input::parse("lavfi:x").to_string(), "lavfi:x");
     }

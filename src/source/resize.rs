@@ -112,24 +112,13 @@ impl Resizer {
         let c = self.channels;
         let (sw, sh) = self.src;
         let (dw, dh) = self.dst;
-        assert_eq!(
-            src.len(),
-            sw * sh * c,
-            "Resizer: source buffer does not match its size"
-        );
-        assert_eq!(
-            dst.len(),
-            dw * dh * c,
-            "Resizer: output buffer does not match its size"
-        );
+        assert_eq!(src.len(), sw * sh * c, "Resizer: source buffer does not match its size");
+        assert_eq!(dst.len(), dw * dh * c, "Resizer: output buffer does not match its size");
         if self.src == self.dst {
             dst.copy_from_slice(src);
             return;
         }
-        for (row, out) in src
-            .chunks_exact(sw * c)
-            .zip(self.rows.chunks_exact_mut(dw * c))
-        {
+        for (row, out) in src.chunks_exact(sw * c).zip(self.rows.chunks_exact_mut(dw * c)) {
             for (o, px) in out.chunks_exact_mut(c).enumerate() {
                 let (s, n, off) = (self.x.start[o], self.x.len[o], self.x.offset[o]);
                 let taps = row[s * c..(s + n) * c].chunks_exact(c);
@@ -184,12 +173,8 @@ mod tests {
 
     #[test]
     fn flat_images_stay_flat_in_every_direction() {
-        for &(src, dst) in &[
-            ((640, 480), (150, 140)),
-            ((7, 5), (20, 13)),
-            ((1, 1), (3, 2)),
-            ((5, 9), (5, 9)),
-        ] {
+        for &(src, dst) in &[((640, 480), (150, 140)), ((7, 5), (20, 13)), ((1, 1), (3, 2)), ((5, 9), (5, 9))]
+        {
             let mut r = Resizer::new(src, dst, 3);
             let data = vec![200u8; src.0 * src.1 * 3];
             let mut out = vec![0; dst.0 * dst.1 * 3];

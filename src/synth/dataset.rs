@@ -70,9 +70,7 @@ impl DatasetSpec {
     /// `k % performers` as that performer's repetition `k / performers`.
     pub fn plan(&self, lexicon: &Lexicon) -> Result<Vec<SampleSpec>> {
         if self.gestures.is_empty() || self.performers == 0 || self.samples == 0 {
-            return Err(Error::config(
-                "a dataset needs at least one gesture, one performer and one sample",
-            ));
+            return Err(Error::config("a dataset needs at least one gesture, one performer and one sample"));
         }
         self.render.validate()?;
         let gestures = lexicon.select(&self.gestures)?;
@@ -151,11 +149,7 @@ pub fn write_dataset(
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    let tmp = parent.join(format!(
-        ".{}.partial-{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
+    let tmp = parent.join(format!(".{}.partial-{}", name.to_string_lossy(), std::process::id()));
     if tmp.exists() {
         std::fs::remove_dir_all(&tmp).map_err(|e| Error::io(&tmp, e))?;
     }
@@ -169,19 +163,11 @@ pub fn write_dataset(
         }
     };
     if out.exists() {
-        let removed = if force {
-            std::fs::remove_dir_all(out)
-        } else {
-            std::fs::remove_dir(out)
-        };
+        let removed = if force { std::fs::remove_dir_all(out) } else { std::fs::remove_dir(out) };
         removed.map_err(|e| Error::io(out, e))?;
     }
     std::fs::rename(&tmp, out).map_err(|e| Error::io(out, e))?;
-    Ok(DatasetSummary {
-        samples: plan.len(),
-        frames,
-        encoder,
-    })
+    Ok(DatasetSummary { samples: plan.len(), frames, encoder })
 }
 
 fn check_target(out: &Path, force: bool) -> Result<()> {
@@ -189,17 +175,11 @@ fn check_target(out: &Path, force: bool) -> Result<()> {
         return Ok(());
     }
     if !out.is_dir() {
-        return Err(Error::input(
-            out,
-            "exists and is not a folder; choose another --out",
-        ));
+        return Err(Error::input(out, "exists and is not a folder; choose another --out"));
     }
     let mut entries = std::fs::read_dir(out).map_err(|e| Error::io(out, e))?;
     if entries.next().is_some() && !force {
-        return Err(Error::input(
-            out,
-            "is not empty; pass --force to replace it, or choose another --out",
-        ));
+        return Err(Error::input(out, "is not empty; pass --force to replace it, or choose another --out"));
     }
     Ok(())
 }
@@ -252,13 +232,8 @@ fn write_frames(clip: &super::Clip, dir: &Path) -> Result<()> {
             CompressionType::Fast,
             FilterType::Adaptive,
         );
-        enc.write_image(
-            &frame.data,
-            cfg.width as u32,
-            cfg.height as u32,
-            image::ExtendedColorType::Rgb8,
-        )
-        .map_err(|e| Error::input(&path, format!("cannot write PNG: {e}")))?;
+        enc.write_image(&frame.data, cfg.width as u32, cfg.height as u32, image::ExtendedColorType::Rgb8)
+            .map_err(|e| Error::input(&path, format!("cannot write PNG: {e}")))?;
     }
     Ok(())
 }
@@ -271,15 +246,10 @@ pub fn find_encoder() -> Result<String> {
         .stderr(Stdio::null())
         .output()
         .map_err(|e| {
-            Error::Ffmpeg(format!(
-                "cannot run ffmpeg ({e}); install ffmpeg or use --format frames"
-            ))
+            Error::Ffmpeg(format!("cannot run ffmpeg ({e}); install ffmpeg or use --format frames"))
         })?;
     let list = String::from_utf8_lossy(&out.stdout);
-    let has = |name: &str| {
-        list.lines()
-            .any(|l| l.split_whitespace().nth(1) == Some(name))
-    };
+    let has = |name: &str| list.lines().any(|l| l.split_whitespace().nth(1) == Some(name));
     if has("libx264") {
         Ok("libx264".into())
     } else if has("mpeg4") {
@@ -304,45 +274,20 @@ pub fn write_mp4(clip: &super::Clip, path: &Path, encoder: &str) -> Result<()> {
     let size = format!("{}x{}", cfg.width, cfg.height);
     let fps = format!("{}", cfg.fps);
     let mut child = Command::new(crate::source::ffmpeg::ffmpeg_program())
-        .args([
-            "-hide_banner",
-            "-loglevel",
-            "error",
-            "-y",
-            "-f",
-            "rawvideo",
-            "-pix_fmt",
-            "rgb24",
-        ])
-        .args([
-            "-s", &size, "-r", &fps, "-i", "-", "-c:v", encoder, "-pix_fmt", "yuv420p",
-        ])
-        .args([
-            "-threads",
-            "1",
-            "-fflags",
-            "+bitexact",
-            "-flags:v",
-            "+bitexact",
-            "-map_metadata",
-            "-1",
-        ])
+        .args(["-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24"])
+        .args(["-s", &size, "-r", &fps, "-i", "-", "-c:v", encoder, "-pix_fmt", "yuv420p"])
+        .args(["-threads", "1", "-fflags", "+bitexact", "-flags:v", "+bitexact", "-map_metadata", "-1"])
         .arg(path)
         .stdin(Stdio::piped())
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
         .map_err(|e| {
-            Error::Ffmpeg(format!(
-                "cannot run ffmpeg ({e}); install ffmpeg or use --format frames"
-            ))
+            Error::Ffmpeg(format!("cannot run ffmpeg ({e}); install ffmpeg or use --format frames"))
         })?;
     let mut r = FrameRenderer::new(cfg.width, cfg.height)?;
     let mut frame = RgbFrame::new(cfg.width, cfg.height);
-    let mut stdin = child
-        .stdin
-        .take()
-        .ok_or_else(|| Error::Ffmpeg("ffmpeg has no standard input".into()))?;
+    let mut stdin = child.stdin.take().ok_or_else(|| Error::Ffmpeg("ffmpeg has no standard input".into()))?;
     let mut write_err = None;
     for i in 0..clip.frame_count() {
         r.render_rgb(clip, i, &mut frame)?;
@@ -352,9 +297,7 @@ pub fn write_mp4(clip: &super::Clip, path: &Path, encoder: &str) -> Result<()> {
         }
     }
     drop(stdin);
-    let out = child
-        .wait_with_output()
-        .map_err(|e| Error::Ffmpeg(format!("ffmpeg failed: {e}")))?;
+    let out = child.wait_with_output().map_err(|e| Error::Ffmpeg(format!("ffmpeg failed: {e}")))?;
     if !out.status.success() || write_err.is_some() {
         return Err(Error::Ffmpeg(format!(
             "ffmpeg could not encode {}: {}",
@@ -372,32 +315,20 @@ mod tests {
     #[test]
     fn names_sort_naturally_and_deal_performers() {
         let lex = Lexicon::builtin();
-        let spec = DatasetSpec {
-            samples: 35,
-            ..DatasetSpec::protocol(Protocol::B)
-        };
+        let spec = DatasetSpec { samples: 35, ..DatasetSpec::protocol(Protocol::B) };
         let plan = spec.plan(&lex).unwrap();
         assert_eq!(plan.len(), 16 * 35);
-        let first: Vec<&str> = plan
-            .iter()
-            .filter(|s| s.gesture == "ALONE")
-            .map(|s| s.name.as_str())
-            .collect();
+        let first: Vec<&str> =
+            plan.iter().filter(|s| s.gesture == "ALONE").map(|s| s.name.as_str()).collect();
         assert_eq!(first[0], "p1_01");
         assert_eq!(first[5], "p1_02");
         let mut sorted = first.clone();
         sorted.sort();
         sorted.dedup();
         assert_eq!(sorted.len(), 35);
-        let bad = DatasetSpec {
-            gestures: vec!["NOPE".into()],
-            ..DatasetSpec::protocol(Protocol::A)
-        };
+        let bad = DatasetSpec { gestures: vec!["NOPE".into()], ..DatasetSpec::protocol(Protocol::A) };
         assert!(bad.plan(&lex).is_err());
-        let none = DatasetSpec {
-            samples: 0,
-            ..DatasetSpec::protocol(Protocol::A)
-        };
+        let none = DatasetSpec { samples: 0, ..DatasetSpec::protocol(Protocol::A) };
         assert!(none.plan(&lex).is_err());
     }
 }

@@ -63,35 +63,21 @@ pub struct RenderConfig {
 impl Default for RenderConfig {
     /// 640x480 at 15 fps, as System A recorded, with lighting and noise.
     fn default() -> Self {
-        RenderConfig {
-            width: 640,
-            height: 480,
-            fps: 15.0,
-            lighting: true,
-            noise: true,
-        }
+        RenderConfig { width: 640, height: 480, fps: 15.0, lighting: true, noise: true }
     }
 }
 
 impl RenderConfig {
     /// A configuration of the given native size and frame rate, with lighting and noise.
     pub fn new(width: usize, height: usize, fps: f64) -> RenderConfig {
-        RenderConfig {
-            width,
-            height,
-            fps,
-            ..RenderConfig::default()
-        }
+        RenderConfig { width, height, fps, ..RenderConfig::default() }
     }
 
     /// Checks the size (16..=8192 pixels a side) and the frame rate (0 < fps <= 240).
     pub fn validate(&self) -> Result<()> {
         check_size(self.width, self.height)?;
         if !(self.fps.is_finite() && self.fps > 0.0 && self.fps <= 240.0) {
-            return Err(Error::config(format!(
-                "fps = {} must be in (0, 240]",
-                self.fps
-            )));
+            return Err(Error::config(format!("fps = {} must be in (0, 240]", self.fps)));
         }
         Ok(())
     }
@@ -203,9 +189,7 @@ impl Clip {
         match n {
             0 => Vec::new(),
             1 => vec![0],
-            _ => (0..n)
-                .map(|i| ((i * (f - 1)) as f64 / (n - 1) as f64).round() as usize)
-                .collect(),
+            _ => (0..n).map(|i| ((i * (f - 1)) as f64 / (n - 1) as f64).round() as usize).collect(),
         }
     }
 
@@ -259,13 +243,7 @@ impl Clip {
         let left = skeleton::solve_arm(Side::Left, &k.left, Vec3::new(sw, 0.0, 0.0), &p.arm);
         let right = skeleton::solve_arm(Side::Right, &k.right, Vec3::new(-sw, 0.0, 0.0), &p.arm);
         let head = Vec3::new(0.0, p.neck + 0.5 * p.head_size.1 - 0.02, 0.0);
-        Body {
-            left,
-            right,
-            head,
-            hands: [k.left.hand, k.right.hand],
-            camera,
-        }
+        Body { left, right, head, hands: [k.left.hand, k.right.hand], camera }
     }
 
     /// Frame `i` as RGB at the native size. Allocates a renderer: for many frames, keep a
@@ -316,9 +294,7 @@ pub(crate) fn seeded_rng(seed: u64, tags: &[&str], nums: &[u64]) -> ChaCha8Rng {
 /// frame. For `mudra bench`; `calls` frames a pass, `repeat` passes.
 pub fn bench_render_us(width: usize, height: usize, calls: usize, repeat: usize) -> Result<f64> {
     let lex = crate::lexicon::Lexicon::builtin();
-    let g = lex
-        .get("ARISE")
-        .ok_or_else(|| Error::data("the built-in lexicon has no ARISE"))?;
+    let g = lex.get("ARISE").ok_or_else(|| Error::data("the built-in lexicon has no ARISE"))?;
     let clip = render_clip(
         g,
         &Performer::new(0, 0),
@@ -371,18 +347,10 @@ mod tests {
         assert_eq!(idx[29], f - 1);
         assert!(idx.windows(2).all(|w| w[0] <= w[1]));
         assert!(clip.render_gray(f, 32, 32).is_err());
-        let bad = RenderConfig {
-            fps: 0.0,
-            ..RenderConfig::default()
-        };
+        let bad = RenderConfig { fps: 0.0, ..RenderConfig::default() };
         assert!(
-            render_clip(
-                lex.get("ARISE").unwrap(),
-                &Performer::new(0, 0),
-                &SampleVariation::neutral(),
-                &bad
-            )
-            .is_err()
+            render_clip(lex.get("ARISE").unwrap(), &Performer::new(0, 0), &SampleVariation::neutral(), &bad)
+                .is_err()
         );
     }
 }

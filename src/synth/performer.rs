@@ -100,11 +100,7 @@ pub fn luma(c: Rgb) -> f64 {
 }
 
 fn mix(a: Rgb, b: Rgb, s: f64) -> Rgb {
-    let m = |i: usize| {
-        (a[i] as f64 + (b[i] as f64 - a[i] as f64) * s)
-            .round()
-            .clamp(0.0, 255.0) as u8
-    };
+    let m = |i: usize| (a[i] as f64 + (b[i] as f64 - a[i] as f64) * s).round().clamp(0.0, 255.0) as u8;
     [m(0), m(1), m(2)]
 }
 
@@ -137,10 +133,7 @@ mod tests {
         assert_ne!(Performer::new(7, 1), Performer::new(8, 1));
         for i in 0..50 {
             let p = Performer::new(3, i);
-            assert!(
-                (luma(p.clothing) - luma(p.skin)).abs() >= 40.0,
-                "performer {i}"
-            );
+            assert!((luma(p.clothing) - luma(p.skin)).abs() >= 40.0, "performer {i}");
         }
     }
 

@@ -6,9 +6,7 @@
 //! is the 640x480 scene squeezed, as a resize of a recorded video would be.
 
 use rand::Rng;
-use tiny_skia::{
-    FillRule, LineCap, LineJoin, Paint, Path, PathBuilder, Pixmap, Rect, Stroke, Transform,
-};
+use tiny_skia::{FillRule, LineCap, LineJoin, Paint, Path, PathBuilder, Pixmap, Rect, Stroke, Transform};
 
 use super::performer::Rgb;
 use super::skeleton::{ArmPoints, Camera, Vec3};
@@ -30,11 +28,7 @@ impl FrameRenderer {
         check_size(width, height)?;
         let pixmap = Pixmap::new(width as u32, height as u32)
             .ok_or_else(|| Error::config(format!("cannot allocate a {width}x{height} canvas")))?;
-        Ok(FrameRenderer {
-            width,
-            height,
-            pixmap,
-        })
+        Ok(FrameRenderer { width, height, pixmap })
     }
 
     /// Output width.
@@ -82,15 +76,11 @@ impl FrameRenderer {
         let perf = clip.performer();
         let sx = self.width as f32 / cfg.width as f32;
         let sy = self.height as f32 / cfg.height as f32;
-        let mut pen = Pen {
-            pm: &mut self.pixmap,
-            ts: Transform::from_scale(sx, sy),
-            paint: Paint::default(),
-        };
+        let mut pen =
+            Pen { pm: &mut self.pixmap, ts: Transform::from_scale(sx, sy), paint: Paint::default() };
         pen.paint.anti_alias = true;
         let bg = perf.background;
-        pen.pm
-            .fill(tiny_skia::Color::from_rgba8(bg[0], bg[1], bg[2], 255));
+        pen.pm.fill(tiny_skia::Color::from_rgba8(bg[0], bg[1], bg[2], 255));
         let style = Style::new(perf, body.camera.px_per_m);
 
         // Painter's algorithm over the torso group and the six arm parts, far to near. The
@@ -118,34 +108,14 @@ impl FrameRenderer {
             match part {
                 Part::Torso => draw_torso(&mut pen, &body, perf, &style),
                 Part::Upper(k) => {
-                    let (a, b) = (
-                        cam(&body.camera, arms[k].shoulder),
-                        cam(&body.camera, arms[k].elbow),
-                    );
-                    pen.limb(
-                        &[a, b],
-                        style.upper_w,
-                        style.outline_w,
-                        perf.clothing,
-                        style.clothing_dark,
-                    );
+                    let (a, b) = (cam(&body.camera, arms[k].shoulder), cam(&body.camera, arms[k].elbow));
+                    pen.limb(&[a, b], style.upper_w, style.outline_w, perf.clothing, style.clothing_dark);
                 }
                 Part::Fore(k) => {
-                    let (a, b) = (
-                        cam(&body.camera, arms[k].elbow),
-                        cam(&body.camera, arms[k].wrist),
-                    );
-                    pen.limb(
-                        &[a, b],
-                        style.fore_w,
-                        style.outline_w,
-                        perf.skin,
-                        style.skin_dark,
-                    );
+                    let (a, b) = (cam(&body.camera, arms[k].elbow), cam(&body.camera, arms[k].wrist));
+                    pen.limb(&[a, b], style.fore_w, style.outline_w, perf.skin, style.skin_dark);
                 }
-                Part::Hand(k) => {
-                    draw_hand(&mut pen, &body.camera, arms[k], body.hands[k], perf, &style)
-                }
+                Part::Hand(k) => draw_hand(&mut pen, &body.camera, arms[k], body.hands[k], perf, &style),
             }
         }
         Ok(Lighting::new(clip, i, self.width, self.height))
@@ -184,11 +154,7 @@ impl Style {
 }
 
 fn shade(c: Rgb, k: f32) -> Rgb {
-    [
-        (c[0] as f32 * k) as u8,
-        (c[1] as f32 * k) as u8,
-        (c[2] as f32 * k) as u8,
-    ]
+    [(c[0] as f32 * k) as u8, (c[1] as f32 * k) as u8, (c[2] as f32 * k) as u8]
 }
 
 /// The canvas, the output transform and a reusable paint.
@@ -206,19 +172,13 @@ impl Pen<'_> {
     fn fill(&mut self, path: Option<Path>, c: Rgb) {
         if let Some(p) = path {
             self.color(c);
-            self.pm
-                .fill_path(&p, &self.paint, FillRule::Winding, self.ts, None);
+            self.pm.fill_path(&p, &self.paint, FillRule::Winding, self.ts, None);
         }
     }
 
     fn stroke(&mut self, path: &Path, width: f32, c: Rgb) {
         self.color(c);
-        let s = Stroke {
-            width,
-            line_cap: LineCap::Round,
-            line_join: LineJoin::Round,
-            ..Stroke::default()
-        };
+        let s = Stroke { width, line_cap: LineCap::Round, line_join: LineJoin::Round, ..Stroke::default() };
         self.pm.stroke_path(path, &self.paint, &s, self.ts, None);
     }
 
@@ -231,8 +191,7 @@ impl Pen<'_> {
     }
 
     fn oval(&mut self, cx: f32, cy: f32, rx: f32, ry: f32, c: Rgb) {
-        let path =
-            Rect::from_ltrb(cx - rx, cy - ry, cx + rx, cy + ry).and_then(PathBuilder::from_oval);
+        let path = Rect::from_ltrb(cx - rx, cy - ry, cx + rx, cy + ry).and_then(PathBuilder::from_oval);
         self.fill(path, c);
     }
 }
@@ -260,12 +219,7 @@ fn draw_torso(pen: &mut Pen, body: &Body, p: &super::Performer, st: &Style) {
     let pt = |x: f64, y: f64| cam(c, Vec3::new(x, y, 0.0));
     // Neck first, so that the shirt's round collar leaves a patch of it showing.
     let neck_w = 0.055;
-    let neck = [
-        pt(-neck_w, -0.03),
-        pt(neck_w, -0.03),
-        pt(neck_w, p.neck + 0.03),
-        pt(-neck_w, p.neck + 0.03),
-    ];
+    let neck = [pt(-neck_w, -0.03), pt(neck_w, -0.03), pt(neck_w, p.neck + 0.03), pt(-neck_w, p.neck + 0.03)];
     if let Some(path) = polyline(&neck, true) {
         pen.fill(Some(path.clone()), p.skin);
         pen.stroke(&path, st.outline_w, st.skin_dark);
@@ -309,40 +263,20 @@ fn draw_head(pen: &mut Pen, body: &Body, p: &super::Performer, st: &Style) {
     pen.oval(hx, hy - 0.08 * hh, 0.55 * hw, 0.5 * hh, p.hair);
     pen.oval(hx - 0.5 * hw, hy, 0.09 * hw, 0.14 * hh, st.skin_dark);
     pen.oval(hx + 0.5 * hw, hy, 0.09 * hw, 0.14 * hh, st.skin_dark);
-    pen.oval(
-        hx,
-        hy,
-        0.5 * hw + 0.5 * st.outline_w,
-        0.5 * hh + 0.5 * st.outline_w,
-        st.skin_dark,
-    );
+    pen.oval(hx, hy, 0.5 * hw + 0.5 * st.outline_w, 0.5 * hh + 0.5 * st.outline_w, st.skin_dark);
     pen.oval(hx, hy, 0.5 * hw, 0.5 * hh, p.skin);
     pen.oval(hx, hy - 0.36 * hh, 0.46 * hw, 0.17 * hh, p.hair);
     let feature = shade(p.skin, 0.35);
     for s in [-1.0f32, 1.0] {
-        pen.oval(
-            hx + s * 0.2 * hw,
-            hy - 0.04 * hh,
-            0.065 * hw,
-            0.04 * hh,
-            feature,
-        );
-        if let Some(brow) = polyline(
-            &[
-                (hx + s * 0.1 * hw, hy - 0.12 * hh),
-                (hx + s * 0.3 * hw, hy - 0.13 * hh),
-            ],
-            false,
-        ) {
+        pen.oval(hx + s * 0.2 * hw, hy - 0.04 * hh, 0.065 * hw, 0.04 * hh, feature);
+        if let Some(brow) =
+            polyline(&[(hx + s * 0.1 * hw, hy - 0.12 * hh), (hx + s * 0.3 * hw, hy - 0.13 * hh)], false)
+        {
             pen.stroke(&brow, 0.03 * hh, p.hair);
         }
     }
     if let Some(nose) = polyline(
-        &[
-            (hx, hy - 0.02 * hh),
-            (hx - 0.03 * hw, hy + 0.1 * hh),
-            (hx + 0.03 * hw, hy + 0.12 * hh),
-        ],
+        &[(hx, hy - 0.02 * hh), (hx - 0.03 * hw, hy + 0.1 * hh), (hx + 0.03 * hw, hy + 0.12 * hh)],
         false,
     ) {
         pen.stroke(&nose, 0.02 * hh, st.skin_dark);
@@ -352,25 +286,14 @@ fn draw_head(pen: &mut Pen, body: &Body, p: &super::Performer, st: &Style) {
         (p.skin[1] as f32 * 0.5) as u8,
         (p.skin[2] as f32 * 0.5) as u8,
     ];
-    if let Some(mouth) = polyline(
-        &[
-            (hx - 0.14 * hw, hy + 0.25 * hh),
-            (hx + 0.14 * hw, hy + 0.25 * hh),
-        ],
-        false,
-    ) {
+    if let Some(mouth) =
+        polyline(&[(hx - 0.14 * hw, hy + 0.25 * hh), (hx + 0.14 * hw, hy + 0.25 * hh)], false)
+    {
         pen.stroke(&mouth, 0.035 * hh, lips);
     }
 }
 
-fn draw_hand(
-    pen: &mut Pen,
-    c: &Camera,
-    arm: &ArmPoints,
-    shape: HandShape,
-    p: &super::Performer,
-    st: &Style,
-) {
+fn draw_hand(pen: &mut Pen, c: &Camera, arm: &ArmPoints, shape: HandShape, p: &super::Performer, st: &Style) {
     let len = p.arm.hand;
     let across = 0.24 * len; // half the palm's width
     let w = arm.wrist;
@@ -390,12 +313,7 @@ fn draw_hand(
         HandShape::Open => (0.52, 0.11 * len as f32 * st.px_per_m as f32),
         _ => (0.45, 0.2 * len as f32 * st.px_per_m as f32),
     };
-    let palm = [
-        at(0.0, -0.85),
-        at(0.0, 0.85),
-        at(palm_len, 0.95),
-        at(palm_len, -0.95),
-    ];
+    let palm = [at(0.0, -0.85), at(0.0, 0.85), at(palm_len, 0.95), at(palm_len, -0.95)];
     let Some(palm_path) = polyline(&palm, true) else {
         return;
     };
@@ -404,9 +322,8 @@ fn draw_hand(
     let mut n = 0;
     match shape {
         HandShape::Open => {
-            for (k, (side, l)) in [(-0.7, 0.92), (-0.23, 1.0), (0.23, 0.96), (0.7, 0.8)]
-                .into_iter()
-                .enumerate()
+            for (k, (side, l)) in
+                [(-0.7, 0.92), (-0.23, 1.0), (0.23, 0.96), (0.7, 0.8)].into_iter().enumerate()
             {
                 fingers[k] = [at(palm_len, side), at(palm_len + 0.46 * l, side * 1.15)];
             }
@@ -460,8 +377,7 @@ impl Lighting {
         let t = clip.time_of(i);
         let (gain, gx, gy) = if cfg.lighting {
             let (a, f, ph) = v.flicker;
-            let flick =
-                1.0 + a * (std::f64::consts::TAU * f * t + ph).sin() + v.flicker_jitter * jitter;
+            let flick = 1.0 + a * (std::f64::consts::TAU * f * t + ph).sin() + v.flicker_jitter * jitter;
             (v.gain * flick, v.gradient.0, v.gradient.1)
         } else {
             (1.0, 0.0, 0.0)
@@ -469,18 +385,8 @@ impl Lighting {
         // A downscaled frame averages about native/output pixels into each pixel, which divides
         // the noise's standard deviation by the square root of that ratio.
         let ratio = ((width * height) as f64 / (cfg.width * cfg.height) as f64).min(1.0);
-        let sigma = if cfg.noise {
-            v.noise_sigma * ratio.sqrt()
-        } else {
-            0.0
-        };
-        Lighting {
-            gain: gain as f32,
-            grad_x: gx as f32,
-            grad_y: gy as f32,
-            sigma: sigma as f32,
-            noise_state,
-        }
+        let sigma = if cfg.noise { v.noise_sigma * ratio.sqrt() } else { 0.0 };
+        Lighting { gain: gain as f32, grad_x: gx as f32, grad_y: gy as f32, sigma: sigma as f32, noise_state }
     }
 
     /// Lights `rgba` (the opaque canvas) into `out` with `channels` = 3 (RGB) or 1 (luma).
@@ -493,8 +399,7 @@ impl Lighting {
         let mut left = 0u32;
         let gx_step = 2.0 * self.grad_x / width as f32;
         for y in 0..height {
-            let row_gain =
-                self.gain * (1.0 + self.grad_y * (2.0 * (y as f32 + 0.5) / height as f32 - 1.0));
+            let row_gain = self.gain * (1.0 + self.grad_y * (2.0 * (y as f32 + 0.5) / height as f32 - 1.0));
             let mut g = row_gain * (1.0 - self.grad_x + 0.5 * gx_step);
             let row_in = &rgba[y * width * 4..(y + 1) * width * 4];
             let row_out = &mut out[y * width * channels..(y + 1) * width * channels];
@@ -521,8 +426,7 @@ impl Lighting {
                 let px = &row_in[x * 4..x * 4 + 3];
                 if channels == 3 {
                     for c in 0..3 {
-                        row_out[x * 3 + c] =
-                            (px[c] as f32 * gain + noise + 0.5).clamp(0.0, 255.0) as u8;
+                        row_out[x * 3 + c] = (px[c] as f32 * gain + noise + 0.5).clamp(0.0, 255.0) as u8;
                     }
                 } else {
                     let luma = 0.299 * px[0] as f32 + 0.587 * px[1] as f32 + 0.114 * px[2] as f32;

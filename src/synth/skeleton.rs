@@ -100,21 +100,13 @@ fn rot_pitch(v: Local, (s, c): (f64, f64)) -> Local {
 }
 
 fn cross(a: Local, b: Local) -> Local {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
 /// Solves one arm: the shoulder joint at `shoulder`, angles from `pose` (lexicon convention).
 pub fn solve_arm(side: Side, pose: &ArmPose, shoulder: Vec3, len: &ArmLengths) -> ArmPoints {
     let sc = |deg: f64| deg.to_radians().sin_cos();
-    let (p, r, w) = (
-        sc(pose.shoulder_pitch),
-        sc(pose.shoulder_roll),
-        sc(pose.shoulder_yaw),
-    );
+    let (p, r, w) = (sc(pose.shoulder_pitch), sc(pose.shoulder_roll), sc(pose.shoulder_yaw));
     let chain = |v: Local| rot_pitch(rot_roll(rot_yaw(v, w), r), p);
     let (se, ce) = sc(pose.elbow);
     let (sh, ch) = sc(pose.elbow + pose.wrist);
@@ -128,13 +120,7 @@ pub fn solve_arm(side: Side, pose: &ArmPose, shoulder: Vec3, len: &ArmLengths) -
     let world = |v: Local| Vec3::new(s * v[0], v[1], v[2]);
     let elbow = shoulder.add(world(upper).scale(len.upper));
     let wrist = elbow.add(world(fore).scale(len.forearm));
-    ArmPoints {
-        shoulder,
-        elbow,
-        wrist,
-        hand_axis: world(hand),
-        thumb_side: world(thumb),
-    }
+    ArmPoints { shoulder, elbow, wrist, hand_axis: world(hand), thumb_side: world(thumb) }
 }
 
 /// A pinhole camera looking along -z at the performer, with the image's `y` pointing down.
@@ -166,11 +152,7 @@ mod tests {
     use super::*;
     use crate::lexicon::HandShape;
 
-    const LEN: ArmLengths = ArmLengths {
-        upper: 0.3,
-        forearm: 0.25,
-        hand: 0.18,
-    };
+    const LEN: ArmLengths = ArmLengths { upper: 0.3, forearm: 0.25, hand: 0.18 };
 
     fn pose(p: f64, r: f64, y: f64, e: f64) -> ArmPose {
         ArmPose {
@@ -219,12 +201,7 @@ mod tests {
 
     #[test]
     fn projection_foreshortens_toward_camera() {
-        let cam = Camera {
-            cx: 100.0,
-            cy: 50.0,
-            px_per_m: 200.0,
-            distance: 3.0,
-        };
+        let cam = Camera { cx: 100.0, cy: 50.0, px_per_m: 200.0, distance: 3.0 };
         assert_eq!(cam.project(Vec3::new(0.0, 0.0, 0.0)), (100.0, 50.0));
         assert_eq!(cam.project(Vec3::new(0.5, 0.5, 0.0)), (200.0, -50.0));
         let (x, _) = cam.project(Vec3::new(0.5, 0.0, 1.0));

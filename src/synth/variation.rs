@@ -55,11 +55,7 @@ impl SampleVariation {
     /// The variation of sample `sample` of `gesture` by performer `performer` in the dataset made
     /// from `seed`.
     pub fn new(seed: u64, gesture: &str, performer: usize, sample: usize) -> SampleVariation {
-        let mut rng = seeded_rng(
-            seed,
-            &["sample", gesture],
-            &[performer as u64, sample as u64],
-        );
+        let mut rng = seeded_rng(seed, &["sample", gesture], &[performer as u64, sample as u64]);
         let mut u = |lo: f64, hi: f64| rng.random_range(lo..=hi);
         let duration_factor = u(0.8, 1.2);
         let lead_in_s = u(0.1, 0.45);
@@ -160,11 +156,7 @@ impl SampleVariation {
             self.flicker.2,
             self.flicker_jitter,
         ];
-        if rest
-            .iter()
-            .chain(self.tremor_phase.iter())
-            .any(|v| !v.is_finite())
-        {
+        if rest.iter().chain(self.tremor_phase.iter()).any(|v| !v.is_finite()) {
             return Err(crate::Error::config(
                 "sample variation: a tremor, sway or light value is not finite",
             ));
@@ -199,10 +191,7 @@ impl SampleVariation {
                 }
             })
             .collect();
-        Gesture {
-            keyframes,
-            ..gesture.clone()
-        }
+        Gesture { keyframes, ..gesture.clone() }
     }
 
     /// Tremor offsets (degrees) for `[left 5 angles, right 5 angles]` at time `t_s` seconds.
