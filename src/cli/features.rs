@@ -42,10 +42,15 @@ pub fn run(a: &FeaturesArgs) -> anyhow::Result<ExitCode> {
     let video = !SERIES_EXTENSIONS.contains(&ext.as_str());
     let dim = if video { None } else { Some(mudra::dataset::timeseries::read_text_series(&a.input)?.dim()) };
     let pipes = a.pipeline.pipelines(video, dim)?;
-    if pipes.len() != 1 {
+    // Without --features, the first default stage (orientation for video).
+    if pipes.len() != 1 && a.pipeline.features.is_some() {
         bail!("`mudra features` prints one feature stage at a time: give one name to --features");
     }
-    let e = pipes[0].extract_input(&a.input)?;
+    for p in &pipes {
+        p.validate()?;
+    }
+    let e =
+        pipes.first().ok_or_else(|| anyhow::anyhow!("no feature stage given"))?.extract_input(&a.input)?;
     let seq = e.sequence;
     let bytes = match a.format {
         Format::Csv => {

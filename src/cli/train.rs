@@ -51,10 +51,11 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<ExitCode> {
         .collect();
     let series_dim = series_dim(&ds)?;
     let pipes = a.pipeline.pipelines(ds.is_video(), series_dim)?;
-    if pipes.len() != 1 {
+    if pipes.len() != 1 && a.pipeline.features.is_some() {
         bail!("a model has one feature stage: give one name to --features");
     }
-    let pipe = &pipes[0];
+    // Without --features, the first default stage (orientation for video, path for 2-D series).
+    let pipe = pipes.first().ok_or_else(|| anyhow::anyhow!("no feature stage given"))?;
     pipe.validate()?;
     let symbols = match pipe {
         mudra::pipeline::PipelineConfig::Series {

@@ -1,0 +1,185 @@
+//! The command line end to end: synth -> train -> recognize on frame folders and MP4 files, and
+//! every bad input giving a clear error and a non-zero exit, never a panic.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn mudra(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mudra")).args(args).output().expect("mudra runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// A failure must exit non-zero with `needle` in its message and no panic.
+fn fails_with(o: &Output, needle: &str) {
+    let e = stderr(o);
+    assert!(!o.status.success(), "expected failure, got success: {}", stdout(o));
+    assert!(e.contains(needle), "expected {needle:?} in: {e}");
+    assert!(!e.contains("panicked"), "panicked: {e}");
+}
+
+fn have_ffmpeg() -> bool {
+    let ok = Command::new("ffmpeg").arg("-version").output().is_ok_and(|o| o.status.success());
+    if !ok {
+        if std::env::var("MUDRA_REQUIRE_FFMPEG").is_ok_and(|v| v == "1") {
+            panic!("ffmpeg is required (MUDRA_REQUIRE_FFMPEG=1) but not installed");
+        }
+        eprintln!("skipping: ffmpeg is not installed");
+    }
+    ok
+}
+
+fn synth(dir: &Path, format: &str) {
+    let o = mudra(&[
+        "synth",
+        "--out",
+        dir.to_str().unwrap(),
+        "--gestures",
+        "ABOVE,ACROSS,ARISE",
+        "--samples",
+        "4",
+        "--performers",
+        "2",
+        "--width",
+        "160",
+        "--height",
+        "120",
+        "--no-noise",
+        "--format",
+        format,
+        "--seed",
+        "3",
+    ]);
+    assert!(o.status.success(), "synth failed: {}", stderr(&o));
+}
+
+#[test]
+fn train_then_recognize_frame_folders() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    synth(&data, "frames");
+    let model = tmp.path().join("m.json");
+    let o = mudra(&[
+        "train",
+        data.to_str().unwrap(),
+        "-o",
+        model.to_str().unwrap(),
+        "--features",
+        "orientation",
+        "--classifier",
+        "nn-euclidean",
+        "-q",
+    ]);
+    assert!(o.status.success(), "train failed: {}", stderr(&o));
+    let sample = data.join("ACROSS").join("p2_02");
+    let o = mudra(&["recognize", model.to_str().unwrap(), sample.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "recognize failed: {}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["best"], "ACROSS", "{v}");
+    assert_eq!(v["scores"].as_object().unwrap().len(), 3);
+
+    // Features as CSV: a header and one row per sampled frame.
+    let o = mudra(&["features", sample.to_str().unwrap(), "--features", "orientation"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stdout(&o).lines().count(), 31);
+
+    // Evaluate runs every classifier and writes JSON with a `results` list.
+    let o = mudra(&[
+        "evaluate",
+        data.to_str().unwrap(),
+        "--folds",
+        "2",
+        "--features",
+        "orientation",
+        "--json",
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let results = v["results"].as_array().unwrap();
+    assert!(results.len() >= 10);
+    for r in results {
+        assert!(r["features"].is_string() && r["classifier"].is_string() && r["accuracy"].is_number(), "{r}");
+    }
+}
+
+#[test]
+fn recognize_mp4_and_mimic() {
+    if !have_ffmpeg() {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    synth(&data, "mp4");
+    let model = tmp.path().join("m.json");
+    let o = mudra(&[
+        "train",
+        data.to_str().unwrap(),
+        "-o",
+        model.to_str().unwrap(),
+        "--features",
+        "orientation",
+        "-q",
+    ]);
+    assert!(o.status.success(), "train failed: {}", stderr(&o));
+    let video = data.join("ARISE").join("p1_01.mp4");
+    let robot = tmp.path().join("robot");
+    let o = mudra(&[
+        "recognize",
+        model.to_str().unwrap(),
+        video.to_str().unwrap(),
+        "--mimic",
+        robot.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "recognize failed: {}", stderr(&o));
+    assert!(stdout(&o).starts_with("ARISE"), "{}", stdout(&o));
+    assert!(robot.join("ARISE.csv").is_file() && robot.join("ARISE.gif").is_file());
+    let o = mudra(&["motion", "check", robot.join("ARISE.csv").to_str().unwrap()]);
+    assert!(o.status.success(), "motion check failed: {}", stderr(&o));
+}
+
+#[test]
+fn bad_models_are_refused_with_the_reason() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = |n: &str| tmp.path().join(n).to_string_lossy().into_owned();
+    std::fs::write(p("video.mp4"), b"").unwrap();
+    fails_with(&mudra(&["recognize", &p("missing.json"), &p("video.mp4")]), "missing.json");
+    std::fs::write(p("text.json"), "hello").unwrap();
+    fails_with(&mudra(&["recognize", &p("text.json"), &p("video.mp4")]), "not a mudra model file");
+    std::fs::write(p("other.json"), r#"{"format":"mudra-model","version":99}"#).unwrap();
+    fails_with(&mudra(&["recognize", &p("other.json"), &p("video.mp4")]), "version 99");
+    std::fs::write(p("cut.json"), r#"{"format":"mudra-model","version":1,"classes":[]}"#).unwrap();
+    fails_with(&mudra(&["recognize", &p("cut.json"), &p("video.mp4")]), "corrupt");
+}
+
+#[test]
+fn bad_inputs_are_errors_not_panics() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = |n: &str| tmp.path().join(n).to_string_lossy().into_owned();
+    fails_with(&mudra(&["evaluate", &p("nowhere")]), "not found");
+    std::fs::create_dir_all(tmp.path().join("empty")).unwrap();
+    fails_with(&mudra(&["evaluate", &p("empty")]), "no class folders");
+    std::fs::create_dir_all(tmp.path().join("oneclass/A")).unwrap();
+    fails_with(&mudra(&["train", &p("oneclass"), "-o", &p("m.json")]), "holds no samples");
+    fails_with(&mudra(&["features", &p("nothing.mp4")]), "nothing.mp4");
+    fails_with(&mudra(&["features", "x.mp4", "--bins", "0"]), "bins");
+    fails_with(&mudra(&["features", "x.mp4", "--features", "fourier", "--cutoff", "0"]), "cutoff");
+    fails_with(&mudra(&["train", &p("nowhere"), "-o", &p("m.json"), "--classifier", "nope"]), "not found");
+    // A series class with a single sample cannot be cross-validated.
+    for (c, n) in [("A", 2), ("B", 1)] {
+        std::fs::create_dir_all(tmp.path().join("series").join(c)).unwrap();
+        for i in 0..n {
+            std::fs::write(tmp.path().join(format!("series/{c}/{i}.txt")), "1 2\n3 4\n5 6\n").unwrap();
+        }
+    }
+    fails_with(&mudra(&["evaluate", &p("series"), "--folds", "2"]), "class 'B' has 1 sample");
+    // A text series with a non-number names the line.
+    std::fs::write(p("bad.txt"), "1 2\n3 x\n").unwrap();
+    fails_with(&mudra(&["features", &p("bad.txt")]), "line 2");
+}
