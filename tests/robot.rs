@@ -450,3 +450,22 @@ fn frames_differ_when_the_robot_moves() {
     let (gif, _) = render_gif(&im.trajectory, "ARISE", &PlaybackOptions::default()).unwrap();
     assert!(gif.starts_with(b"GIF89a"));
 }
+
+/// Every gesture of the built-in lexicon becomes a motion file that passes `motion check`
+/// without clamping, starting and ending with the arms hanging.
+#[test]
+fn every_lexicon_gesture_passes_motion_check() {
+    use mudra::lexicon::Lexicon;
+    use mudra::robot::webots::check_file;
+    let dir = tempfile::tempdir().unwrap();
+    let lexicon = Lexicon::builtin();
+    assert!(lexicon.gestures.len() >= 20);
+    for g in &lexicon.gestures {
+        let im = mudra::robot::imitate(g, &Default::default()).unwrap_or_else(|e| panic!("{}: {e}", g.name));
+        let path = dir.path().join(format!("{}.csv", g.name));
+        im.file.write(&path).unwrap();
+        let check = check_file(&path).unwrap();
+        assert!(check.violations.is_empty(), "{}: {:?}", g.name, check.violations.first());
+        assert_eq!(check.rows, im.file.rows.len());
+    }
+}
