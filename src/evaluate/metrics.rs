@@ -63,8 +63,10 @@ impl Confusion {
     }
 }
 
-/// One class's scores.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// One class's scores: precision (of the gestures recognised as this class, the share that truly
+/// are; 0 when none was), recall (of this class's gestures, the share recognised; 0 when there are
+/// none), their harmonic mean F1 (0 when both are 0) and the number of test gestures.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ClassMetrics {
     pub class: String,
     pub precision: f64,

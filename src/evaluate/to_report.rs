@@ -1,7 +1,7 @@
 //! An evaluation as the report's input: the figures of both papers from one [`EvalReport`].
 
 use crate::classify::ScoreKind;
-use crate::report::{AngleRange, ClassMetrics, DistanceEntry, PolarEntry, ReportInput, ResultEntry};
+use crate::report::{AngleRange, DistanceEntry, PolarEntry, ReportInput, ResultEntry};
 
 use super::EvalReport;
 
@@ -23,17 +23,7 @@ pub fn report_input(title: &str, r: &EvalReport, configuration: serde_json::Valu
                 accuracy_with_rejection: Some(x.accuracy_with_rejection),
                 classes: x.labels.clone(),
                 confusion,
-                per_class: x
-                    .per_class
-                    .iter()
-                    .map(|m| ClassMetrics {
-                        class: m.class.clone(),
-                        precision: m.precision,
-                        recall: m.recall,
-                        f1: m.f1,
-                        support: m.support,
-                    })
-                    .collect(),
+                per_class: x.per_class.clone(),
                 test_times_ms: x.test_times_ms.clone(),
                 feature_ms_median: Some(x.timing.feature_ms_median),
                 classify_ms_median: Some(x.timing.classify_ms_median),

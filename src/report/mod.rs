@@ -113,20 +113,8 @@ pub struct ResultEntry {
     pub classify_ms_median: Option<f64>,
 }
 
-/// Precision, recall and F1 of one class.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
-pub struct ClassMetrics {
-    /// The class name.
-    pub class: String,
-    /// Of the gestures recognised as this class, the share that truly are (0 when none was).
-    pub precision: f64,
-    /// Of the gestures of this class, the share recognised as it (0 when there are none).
-    pub recall: f64,
-    /// Harmonic mean of precision and recall (0 when both are 0).
-    pub f1: f64,
-    /// Number of test gestures of this class.
-    pub support: usize,
-}
+/// Precision, recall and F1 of one class: the evaluation's own type.
+pub use crate::evaluate::metrics::ClassMetrics;
 
 /// The angular range an angle histogram covers, from its first bin's start to its last bin's end.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]

@@ -6,7 +6,6 @@
 //! resized in Rust with the area filter of [`super::resize`] to the requested size, or to the
 //! first image's size. An image that does not decode is an error naming that file.
 
-use std::cmp::Ordering;
 use std::path::{Path, PathBuf};
 
 use super::{
@@ -46,42 +45,8 @@ pub fn list_images(dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
-/// Natural order: runs of digits compare as numbers (`2` < `10`, `007` == `7` numerically, then
-/// the shorter spelling first), everything else character by character.
-pub fn natural_cmp(a: &str, b: &str) -> Ordering {
-    let (a, b) = (a.as_bytes(), b.as_bytes());
-    let (mut i, mut j) = (0, 0);
-    while i < a.len() && j < b.len() {
-        if a[i].is_ascii_digit() && b[j].is_ascii_digit() {
-            let (si, sj) = (i, j);
-            while i < a.len() && a[i].is_ascii_digit() {
-                i += 1;
-            }
-            while j < b.len() && b[j].is_ascii_digit() {
-                j += 1;
-            }
-            // Compared as digit strings without leading zeros: no overflow on long numbers.
-            let da = trim_zeros(&a[si..i]);
-            let db = trim_zeros(&b[sj..j]);
-            let ord = da.len().cmp(&db.len()).then_with(|| da.cmp(db)).then_with(|| (i - si).cmp(&(j - sj)));
-            if ord != Ordering::Equal {
-                return ord;
-            }
-        } else {
-            if a[i] != b[j] {
-                return a[i].cmp(&b[j]);
-            }
-            i += 1;
-            j += 1;
-        }
-    }
-    (a.len() - i).cmp(&(b.len() - j))
-}
-
-fn trim_zeros(d: &[u8]) -> &[u8] {
-    let k = d.iter().position(|&c| c != b'0').unwrap_or(d.len());
-    &d[k..]
-}
+/// Natural order of file names (`2` before `10`): the crate's one implementation.
+pub use crate::util::natural_cmp;
 
 /// Frames from a folder of numbered images.
 pub struct ImageFolder {
@@ -217,6 +182,7 @@ impl FrameSource for ImageFolder {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::cmp::Ordering;
 
     #[test]
     fn natural_order() {
