@@ -33,6 +33,7 @@ pub mod source;
 pub mod util;
 pub mod vq;
 pub mod synth;
+pub mod track;
 
 pub use error::{Error, Result};
 pub use frame::{GrayFrame, RgbFrame};

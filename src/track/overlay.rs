@@ -1,0 +1,172 @@
+//! What the tracker saw, drawn over the frames and encoded as an animated GIF: the hand region's
+//! outline (green), the raw fingertip (yellow cross when it is part of the path, magenta when it
+//! was rejected) and the kept path so far (red).
+//!
+//! Frames are quantised to a fixed 6x6x6 colour cube (fast, no palette learning; the overlay
+//! colours are exact palette entries so they stay crisp).
+
+use std::path::Path;
+
+use super::Track;
+use crate::frame::RgbFrame;
+use crate::source::{self, Input, PixelFormat, SourceOptions};
+use crate::{Error, Result};
+
+/// Palette indices of the drawing colours, after the 216 of the cube.
+const GREEN: u8 = 216;
+const RED: u8 = 217;
+const YELLOW: u8 = 218;
+const MAGENTA: u8 = 219;
+
+/// How to draw an overlay.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OverlayOptions {
+    /// Width of the animation in pixels (the height keeps the aspect ratio); 8..=1280.
+    pub width: usize,
+    /// Draw every `every`-th frame (>= 1).
+    pub every: usize,
+}
+
+impl Default for OverlayOptions {
+    fn default() -> Self {
+        OverlayOptions { width: 320, every: 1 }
+    }
+}
+
+impl OverlayOptions {
+    fn check(&self) -> Result<()> {
+        if !(8..=1280).contains(&self.width) || self.every == 0 {
+            return Err(Error::config(format!(
+                "overlay: width {} and every {}: give a width in 8..=1280 and every >= 1",
+                self.width, self.every
+            )));
+        }
+        Ok(())
+    }
+}
+
+fn palette() -> Vec<u8> {
+    let mut p = Vec::with_capacity(256 * 3);
+    for r in 0..6u32 {
+        for g in 0..6u32 {
+            for b in 0..6u32 {
+                p.extend([r, g, b].map(|v| (v * 51) as u8));
+            }
+        }
+    }
+    p.extend([0, 255, 0, 255, 0, 0, 255, 255, 0, 255, 0, 255]);
+    p.resize(256 * 3, 0);
+    p
+}
+
+/// Encodes `frames` (any one size; the track's coordinates are scaled to it) with `track` drawn
+/// over them. `frames[i]` must be frame `i` of the tracked clip; extra frames of either are
+/// ignored. `fps` sets the frame delay.
+pub fn render_overlay(frames: &[RgbFrame], track: &Track, fps: f64, opts: &OverlayOptions) -> Result<Vec<u8>> {
+    opts.check()?;
+    let Some(first) = frames.first() else {
+        return Err(Error::data("overlay: no frames to draw on"));
+    };
+    let (w, h) = (first.width, first.height);
+    if w == 0 || h == 0 || w > u16::MAX as usize || h > u16::MAX as usize {
+        return Err(Error::data(format!("overlay: frames of {w}x{h} cannot be a GIF")));
+    }
+    let (kx, ky) = (w as f64 / track.width.max(1) as f64, h as f64 / track.height.max(1) as f64);
+    let map = |p: [f64; 2]| [(p[0] + 0.5) * kx - 0.5, (p[1] + 0.5) * ky - 0.5];
+    let fps = if fps.is_finite() && fps > 0.0 { fps } else { 30.0 };
+    let delay = ((100.0 * opts.every as f64 / fps).round() as u16).max(2);
+    let gif_err = |e: gif::EncodingError| Error::data(format!("overlay: GIF encoding failed: {e}"));
+    let mut out = Vec::new();
+    {
+        let mut enc = gif::Encoder::new(&mut out, w as u16, h as u16, &palette()).map_err(gif_err)?;
+        enc.set_repeat(gif::Repeat::Infinite).map_err(gif_err)?;
+        let mut idx = vec![0u8; w * h];
+        for (i, f) in frames.iter().enumerate().step_by(opts.every) {
+            if f.width != w || f.height != h || f.data.len() != 3 * w * h {
+                return Err(Error::data(format!("overlay: frame {i} differs in size from frame 0")));
+            }
+            for (d, p) in idx.iter_mut().zip(f.data.chunks_exact(3)) {
+                let q = |v: u8| (v as u32 * 5 + 127) / 255;
+                *d = (q(p[0]) * 36 + q(p[1]) * 6 + q(p[2])) as u8;
+            }
+            if let Some(ft) = track.frames.get(i) {
+                let o = &ft.outline;
+                for k in 0..o.len() {
+                    let (a, b) = (o[k], o[(k + 1) % o.len()]);
+                    line(&mut idx, w, h, map([a[0] as f64, a[1] as f64]), map([b[0] as f64, b[1] as f64]), GREEN);
+                }
+                // The path up to this frame.
+                let upto = track.path_frames.iter().take_while(|&&f| f <= i).count();
+                for p in track.path_points[..upto].windows(2) {
+                    line(&mut idx, w, h, map(p[0]), map(p[1]), RED);
+                }
+                if let Some(t) = ft.fingertip {
+                    let c = map(t);
+                    let colour = if ft.in_path { YELLOW } else { MAGENTA };
+                    line(&mut idx, w, h, [c[0] - 4.0, c[1]], [c[0] + 4.0, c[1]], colour);
+                    line(&mut idx, w, h, [c[0], c[1] - 4.0], [c[0], c[1] + 4.0], colour);
+                }
+            }
+            let frame = gif::Frame {
+                width: w as u16,
+                height: h as u16,
+                delay,
+                buffer: std::borrow::Cow::Borrowed(&idx),
+                ..gif::Frame::default()
+            };
+            enc.write_frame(&frame).map_err(gif_err)?;
+        }
+    }
+    Ok(out)
+}
+
+/// A 2-pixel-wide line from `a` to `b` in the index image, clipped to it.
+fn line(img: &mut [u8], w: usize, h: usize, a: [f64; 2], b: [f64; 2], colour: u8) {
+    if !(a.iter().chain(&b).all(|v| v.is_finite())) {
+        return;
+    }
+    let steps = ((b[0] - a[0]).abs().max((b[1] - a[1]).abs()).ceil() as usize).clamp(1, 4 * (w + h));
+    for s in 0..=steps {
+        let t = s as f64 / steps as f64;
+        let (x, y) = (a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]));
+        for (ox, oy) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)] {
+            let (px, py) = ((x + ox - 0.5).round(), (y + oy - 0.5).round());
+            if px >= 0.0 && py >= 0.0 && (px as usize) < w && (py as usize) < h {
+                img[py as usize * w + px as usize] = colour;
+            }
+        }
+    }
+}
+
+/// Decodes `input` again at `opts.width` and writes the overlay of `track` to `path` (atomically).
+/// Returns the number of frames drawn.
+pub fn write_overlay_video(input: &Input, track: &Track, path: &Path, opts: &OverlayOptions) -> Result<usize> {
+    opts.check()?;
+    let w = opts.width;
+    let h = ((track.height as f64 * w as f64 / track.width.max(1) as f64).round() as usize).max(1);
+    let mut src = source::open(input, &SourceOptions { size: Some((w, h)), format: PixelFormat::Rgb })?;
+    let mut frames = Vec::new();
+    let mut i = 0;
+    loop {
+        let mut f = RgbFrame::new(w, h);
+        if !src.read_rgb(&mut f)? {
+            break;
+        }
+        // Keep only the frames drawn; the others are blank placeholders to keep indices.
+        if i % opts.every != 0 {
+            f = RgbFrame::new(w, h);
+        }
+        frames.push(f);
+        i += 1;
+    }
+    let bytes = render_overlay(&frames, track, track.fps, opts)?;
+    crate::robot::webots::write_atomic(path, &bytes)?;
+    Ok(frames.len().div_ceil(opts.every))
+}
+
+/// [`render_overlay`] written atomically to `path`; returns the number of frames drawn.
+pub fn write_overlay(path: &Path, frames: &[RgbFrame], track: &Track, fps: f64, opts: &OverlayOptions) -> Result<usize> {
+    let bytes = render_overlay(frames, track, fps, opts)?;
+    crate::robot::webots::write_atomic(path, &bytes)?;
+    Ok(frames.len().div_ceil(opts.every))
+}
