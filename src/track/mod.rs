@@ -298,13 +298,51 @@ pub fn track_video(input: &Input, cfg: &TrackerConfig) -> Result<Track> {
         if !src.read_rgb(&mut f)? {
             break;
         }
-        frames.push(f.data);
+        frames.push(f);
     }
     if frames.is_empty() {
         return Err(Error::input(input.path(), "no frames decoded: is it a video?"));
     }
-    let fps = info.fps.filter(|f| f.is_finite() && *f > 0.0).unwrap_or(30.0);
-    Tracker::new(cfg, work, (info.width, info.height), fps)?.run(&frames)
+    track_work_frames(&frames, (info.width, info.height), info.fps.unwrap_or(30.0), cfg)
+}
+
+/// Tracks frames already at the working size ([`TrackerConfig::work_size`] of `original`), e.g.
+/// decoded small by ffmpeg; coordinates come back in `original` pixels. This is the tracking cost
+/// alone, without decoding or resizing.
+pub fn track_work_frames(
+    frames: &[RgbFrame],
+    original: (usize, usize),
+    fps: f64,
+    cfg: &TrackerConfig,
+) -> Result<Track> {
+    cfg.validate()?;
+    if original.0 == 0 || original.1 == 0 {
+        return Err(Error::data(format!(
+            "tracker: original size {}x{} is empty",
+            original.0, original.1
+        )));
+    }
+    let work = cfg.work_size(original.0, original.1);
+    let data: Vec<&[u8]> = frames.iter().map(|f| f.data.as_slice()).collect();
+    for (i, f) in frames.iter().enumerate() {
+        if (f.width, f.height) != work || f.data.len() != 3 * work.0 * work.1 {
+            return Err(Error::data(format!(
+                "tracker: frame {i} is {}x{} ({} bytes), the working size for {}x{} is {}x{}",
+                f.width,
+                f.height,
+                f.data.len(),
+                original.0,
+                original.1,
+                work.0,
+                work.1
+            )));
+        }
+    }
+    if data.is_empty() {
+        return Err(Error::data("tracker: no frames to track; give at least one"));
+    }
+    let fps = if fps.is_finite() && fps > 0.0 { fps } else { 30.0 };
+    Tracker::new(cfg, work, original, fps)?.run(&data)
 }
 
 /// Tracks frames already in memory (all of one size), shrinking them to the working size first.
@@ -328,16 +366,15 @@ pub fn track_frames(frames: &[RgbFrame], fps: f64, cfg: &TrackerConfig) -> Resul
     }
     let work = cfg.work_size(w, h);
     let mut resizer = Resizer::new((w, h), work, 3);
-    let small: Vec<Vec<u8>> = frames
+    let small: Vec<RgbFrame> = frames
         .iter()
         .map(|f| {
-            let mut out = vec![0u8; work.0 * work.1 * 3];
-            resizer.resize(&f.data, &mut out);
+            let mut out = RgbFrame::new(work.0, work.1);
+            resizer.resize(&f.data, &mut out.data);
             out
         })
         .collect();
-    let fps = if fps.is_finite() && fps > 0.0 { fps } else { 30.0 };
-    Tracker::new(cfg, work, (w, h), fps)?.run(&small)
+    track_work_frames(&small, (w, h), fps, cfg)
 }
 
 /// Buffers of one clip's tracking at the working size, allocated once.
@@ -377,7 +414,7 @@ impl<'a> Tracker<'a> {
         })
     }
 
-    fn run(mut self, frames: &[Vec<u8>]) -> Result<Track> {
+    fn run(mut self, frames: &[&[u8]]) -> Result<Track> {
         let (w, h) = (self.w, self.h);
         let n = frames.len();
         let cfg = self.cfg;
@@ -412,7 +449,7 @@ impl<'a> Tracker<'a> {
         // 1. Background and camera shifts: median of unregistered frames, register, median again.
         let step = n.div_ceil(cfg.background_frames);
         let sample: Vec<usize> = (0..n).step_by(step.max(1)).collect();
-        let refs: Vec<&[u8]> = sample.iter().map(|&i| frames[i].as_slice()).collect();
+        let refs: Vec<&[u8]> = sample.iter().map(|&i| frames[i]).collect();
         let mut shifts = vec![(0i32, 0i32); n];
         let mut bg = median_background(&refs, &vec![(0, 0); refs.len()], w, h, 3);
         if cfg.align {
