@@ -40,7 +40,9 @@ fn clutter(w: usize, h: usize, ox: i64, oy: i64) -> RgbFrame {
         for x in 0..w {
             let (u, v) = (x as i64 - ox, y as i64 - oy);
             let cell = (u.div_euclid(23) * 7 + v.div_euclid(17) * 13).rem_euclid(6) as usize;
-            let base: [u8; 3] = [[40, 60, 150], [200, 200, 210], [30, 120, 40], [90, 60, 30], [230, 150, 200], [20, 20, 20]][cell];
+            let base: [u8; 3] =
+                [[40, 60, 150], [200, 200, 210], [30, 120, 40], [90, 60, 30], [230, 150, 200], [20, 20, 20]]
+                    [cell];
             let stripe = if (u + 2 * v).rem_euclid(11) < 2 { 40 } else { 0 };
             let k = 3 * (y * w + x);
             for c in 0..3 {
@@ -67,14 +69,23 @@ fn draw_hand(f: &mut RgbFrame, tip: [f64; 2], fingers: usize) {
             for k in 0..fingers {
                 let fx = tip[0] + k as f64 * 3.0 * finger_w;
                 let ty = tip[1] + k as f64 * 0.01 * h as f64;
-                let dy = if py < ty + finger_w { ty + finger_w - py } else if py > ty + finger_len { py - ty - finger_len } else { 0.0 };
+                let dy = if py < ty + finger_w {
+                    ty + finger_w - py
+                } else if py > ty + finger_len {
+                    py - ty - finger_len
+                } else {
+                    0.0
+                };
                 if (px - fx).hypot(dy) <= finger_w {
                     inside = true;
                 }
             }
             // Palm: an ellipse; arm: a band from the palm to the bottom edge.
-            let (ex, ey) = ((px - palm[0] - 0.02 * w as f64) / (0.07 * w as f64), (py - palm[1]) / (0.08 * h as f64));
-            if ex * ex + ey * ey <= 1.0 || (py >= palm[1] && (px - palm[0] - 0.03 * w as f64).abs() < 0.05 * w as f64) {
+            let (ex, ey) =
+                ((px - palm[0] - 0.02 * w as f64) / (0.07 * w as f64), (py - palm[1]) / (0.08 * h as f64));
+            if ex * ex + ey * ey <= 1.0
+                || (py >= palm[1] && (px - palm[0] - 0.03 * w as f64).abs() < 0.05 * w as f64)
+            {
                 inside = true;
             }
             if inside {
@@ -232,7 +243,8 @@ fn a_real_video_gives_a_plausible_path() {
     }
 }
 
-const CLASSES: [&str; 10] = ["carret", "circlecc", "del", "down", "left", "right", "square", "star", "tick", "up"];
+const CLASSES: [&str; 10] =
+    ["carret", "circlecc", "del", "down", "left", "right", "square", "star", "tick", "up"];
 
 fn class_dirs(root: &Path) -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(root)
@@ -246,8 +258,12 @@ fn class_dirs(root: &Path) -> Vec<String> {
 }
 
 fn numbered(dir: &Path, ext: &str) -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> =
-        std::fs::read_dir(dir).unwrap().filter_map(|e| e.ok()).map(|e| e.path()).filter(|p| p.extension().is_some_and(|e| e == ext)).collect();
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|e| e == ext))
+        .collect();
     v.sort_by_key(|p| p.file_stem().and_then(|s| s.to_str()).and_then(|s| s.parse::<u32>().ok()));
     v
 }
@@ -259,7 +275,8 @@ fn numbered(dir: &Path, ext: &str) -> Vec<PathBuf> {
 #[ignore]
 fn egogestar_video_evaluation() {
     let Some(dir) = shared() else { return };
-    let cfg: TrackerConfig = std::env::var("TRACK_CFG").map(|s| serde_json::from_str(&s).unwrap()).unwrap_or_default();
+    let cfg: TrackerConfig =
+        std::env::var("TRACK_CFG").map(|s| serde_json::from_str(&s).unwrap()).unwrap_or_default();
     let band: usize = std::env::var("TRACK_BAND").ok().and_then(|s| s.parse().ok()).unwrap_or(4);
     let feature = SeriesFeature::Path { points: 32 };
     let troot = dir.join("data/egogestar/trajectories/train");
@@ -274,11 +291,16 @@ fn egogestar_video_evaluation() {
     }
     let data = Labelled { classes: &classes, sequences: &seqs, labels: &labels };
     let t0 = Instant::now();
-    let fit = |k: f64| DtwConfig { band: Some(Band::Steps(band)), znormalise: false, rejection_k: Some(k) }.fit(&data).unwrap();
+    let fit = |k: f64| {
+        DtwConfig { band: Some(Band::Steps(band)), znormalise: false, rejection_k: Some(k) }
+            .fit(&data)
+            .unwrap()
+    };
     let (m0, m1) = (fit(0.0), fit(1.0));
     eprintln!("trained on {} trajectories in {:.1} s (two fits)", seqs.len(), t0.elapsed().as_secs_f64());
     let mean: Vec<f64> = m0.rejection().unwrap().thresholds.iter().map(|t| t.unwrap()).collect();
-    let sd: Vec<f64> = m1.rejection().unwrap().thresholds.iter().zip(&mean).map(|(t, m)| t.unwrap() - m).collect();
+    let sd: Vec<f64> =
+        m1.rejection().unwrap().thresholds.iter().zip(&mean).map(|(t, m)| t.unwrap() - m).collect();
 
     let vroot = dir.join("data/egogestar/videos");
     struct Row {
@@ -291,7 +313,10 @@ fn egogestar_video_evaluation() {
     }
     let mut rows = Vec::new();
     let (mut dec_ms, mut trk_ms, mut rec_ms, mut nframes) = (Vec::new(), Vec::new(), Vec::new(), 0usize);
-    println!("{:<16} {:>4} {:>5} {:<9} {:>7} {:>6} {:>5} {:>5} {:>6}", "video", "n", "path", "best", "dist", "z", "share", "cand", "width");
+    println!(
+        "{:<16} {:>4} {:>5} {:<9} {:>7} {:>6} {:>5} {:>5} {:>6}",
+        "video", "n", "path", "best", "dist", "z", "share", "cand", "width"
+    );
     for vclass in class_dirs(&vroot) {
         let truth = classes.iter().position(|c| *c == vclass);
         for video in numbered(&vroot.join(&vclass), "mp4") {
@@ -299,7 +324,8 @@ fn egogestar_video_evaluation() {
             let t = Instant::now();
             let info = source::probe(&input).unwrap();
             let work = cfg.work_size(info.width, info.height);
-            let mut src = source::open(&input, &SourceOptions { size: Some(work), format: PixelFormat::Rgb }).unwrap();
+            let mut src =
+                source::open(&input, &SourceOptions { size: Some(work), format: PixelFormat::Rgb }).unwrap();
             let mut frames = Vec::new();
             loop {
                 let mut f = RgbFrame::new(work.0, work.1);
@@ -311,7 +337,9 @@ fn egogestar_video_evaluation() {
             dec_ms.push(t.elapsed().as_secs_f64() * 1e3);
             nframes += frames.len();
             let t = Instant::now();
-            let tr = track::track_work_frames(&frames, (info.width, info.height), info.fps.unwrap_or(30.0), &cfg).unwrap();
+            let tr =
+                track::track_work_frames(&frames, (info.width, info.height), info.fps.unwrap_or(30.0), &cfg)
+                    .unwrap();
             trk_ms.push(t.elapsed().as_secs_f64() * 1e3);
             let t = Instant::now();
             let path = tr.path();
@@ -326,6 +354,12 @@ fn egogestar_video_evaluation() {
             };
             rec_ms.push(t.elapsed().as_secs_f64() * 1e3);
             let name = format!("{vclass}/{}", video.file_stem().unwrap().to_string_lossy());
+            if let Ok(odir) = std::env::var("TRACK_OVERLAYS")
+                && std::env::var("TRACK_OVERLAY_ONLY").is_ok_and(|o| o.split(',').any(|x| x == name))
+            {
+                let out = Path::new(&odir).join(format!("{}.gif", name.replace('/', "_")));
+                track::overlay::write_overlay_video(&input, &tr, &out, &Default::default()).unwrap();
+            }
             println!(
                 "{:<16} {:>4} {:>5} {:<9} {:>7.3} {:>6.2} {:>5.2} {:>5.2} {:>6.3} {}",
                 name,
@@ -337,17 +371,34 @@ fn egogestar_video_evaluation() {
                 tr.shape.pointing_share,
                 tr.shape.mean_candidates,
                 tr.shape.median_tip_width,
-                if best.is_some() && best == truth { "" } else if truth.is_none() { "(unclassified)" } else { "WRONG" }
+                if best.is_some() && best == truth {
+                    ""
+                } else if truth.is_none() {
+                    "(unclassified)"
+                } else {
+                    "WRONG"
+                }
             );
-            rows.push(Row { truth, best, z, share: tr.shape.pointing_share, cands: tr.shape.mean_candidates, width: tr.shape.median_tip_width });
+            rows.push(Row {
+                truth,
+                best,
+                z,
+                share: tr.shape.pointing_share,
+                cands: tr.shape.mean_candidates,
+                width: tr.shape.median_tip_width,
+            });
         }
     }
     let gestures = rows.iter().filter(|r| r.truth.is_some()).count();
     let correct = rows.iter().filter(|r| r.truth.is_some() && r.best == r.truth).count();
-    println!("\naccuracy (no rejection): {correct}/{gestures} = {:.1}%", 100.0 * correct as f64 / gestures as f64);
+    println!(
+        "\naccuracy (no rejection): {correct}/{gestures} = {:.1}%",
+        100.0 * correct as f64 / gestures as f64
+    );
     let _ = (rows.iter().map(|r| r.cands).sum::<f64>(), rows.iter().map(|r| r.width).sum::<f64>());
     println!("{:<34} {:>9} {:>13} {:>14}", "rejection rule", "correct", "gest. rejected", "uncl. rejected");
-    let mut rules: Vec<(String, Box<dyn Fn(&Row) -> bool>)> = Vec::new();
+    type Rule = Box<dyn Fn(&Row) -> bool>;
+    let mut rules: Vec<(String, Rule)> = Vec::new();
     for k in [1.0, 2.0, 3.0, 4.0, 6.0] {
         rules.push((format!("DTW z > {k}"), Box::new(move |r: &Row| r.z > k)));
     }
@@ -356,7 +407,10 @@ fn egogestar_video_evaluation() {
     }
     for k in [3.0, 4.0, 6.0] {
         for s in [0.4, 0.5] {
-            rules.push((format!("DTW z > {k} or share < {s}"), Box::new(move |r: &Row| r.z > k || r.share < s)));
+            rules.push((
+                format!("DTW z > {k} or share < {s}"),
+                Box::new(move |r: &Row| r.z > k || r.share < s),
+            ));
         }
     }
     for (name, reject) in &rules {
@@ -375,4 +429,5 @@ fn egogestar_video_evaluation() {
         trk_ms.iter().sum::<f64>() / nframes as f64,
         nframes
     );
+    println!("bench track_frame_us: {:.0} us", mudra::bench::track::track_frame_us());
 }

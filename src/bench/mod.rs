@@ -9,6 +9,7 @@ pub mod classify;
 pub mod dtw;
 pub mod video;
 pub mod hmm;
+pub mod track;
 
 use std::time::Instant;
 

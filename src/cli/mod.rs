@@ -10,4 +10,5 @@ pub mod progress;
 pub mod recognize;
 pub mod report;
 pub mod synth;
+pub mod track;
 pub mod train;

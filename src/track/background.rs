@@ -176,7 +176,9 @@ mod tests {
         // A smooth pseudo-random texture defined everywhere, sampled at (x - ox, y - oy).
         let f = |x: i32, y: i32| {
             let (x, y) = (x as f32, y as f32);
-            (128.0 + 50.0 * (0.31 * x + 0.17 * y).sin() + 40.0 * (0.23 * y - 0.11 * x).cos()
+            (128.0
+                + 50.0 * (0.31 * x + 0.17 * y).sin()
+                + 40.0 * (0.23 * y - 0.11 * x).cos()
                 + 30.0 * (0.07 * x * 1.3 + 0.5 * (0.05 * y).sin()).sin()) as u8
         };
         let mut v = Vec::with_capacity(w * h);

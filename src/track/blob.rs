@@ -92,7 +92,11 @@ pub fn outline(labels: &[u32], w: usize, h: usize, label: u32, max_points: usize
         return Vec::new();
     };
     let inside = |x: i64, y: i64| {
-        x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h && labels[y as usize * w + x as usize] == label
+        x >= 0
+            && y >= 0
+            && (x as usize) < w
+            && (y as usize) < h
+            && labels[y as usize * w + x as usize] == label
     };
     // The 8 neighbours clockwise (y down), starting west.
     const DIRS: [(i64, i64); 8] = [(-1, 0), (-1, -1), (0, -1), (1, -1), (1, 0), (1, 1), (0, 1), (-1, 1)];

@@ -59,9 +59,9 @@ impl ColourModel {
     #[inline]
     pub fn bin(&self, rgb: &[u8]) -> usize {
         let [y, cr, cb] = ycrcb(rgb[0], rgb[1], rgb[2]);
-        let yb = y as usize * self.luma_bins >> 8;
-        let rb = cr as usize * self.chroma_bins >> 8;
-        let bb = cb as usize * self.chroma_bins >> 8;
+        let yb = (y as usize * self.luma_bins) >> 8;
+        let rb = (cr as usize * self.chroma_bins) >> 8;
+        let bb = (cb as usize * self.chroma_bins) >> 8;
         (yb * self.chroma_bins + rb) * self.chroma_bins + bb
     }
 

@@ -82,9 +82,7 @@ pub fn count_peaks(profile: &[usize], prominence: usize) -> usize {
 pub fn tip_width(labels: &[u32], w: usize, blob: &Blob, depth: usize) -> usize {
     let [x0, y0, x1, y1] = blob.bbox;
     let y_end = (y0 + depth.max(1) - 1).min(y1);
-    (x0..=x1)
-        .filter(|&x| (y0..=y_end).any(|y| labels[y * w + x] == blob.label))
-        .count()
+    (x0..=x1).filter(|&x| (y0..=y_end).any(|y| labels[y * w + x] == blob.label)).count()
 }
 
 #[cfg(test)]

@@ -105,7 +105,7 @@ impl Default for TrackerConfig {
     fn default() -> Self {
         TrackerConfig {
             work_width: 160,
-            background_frames: 64,
+            background_frames: 32,
             align: true,
             max_shift: 0.15,
             diff_noise_k: 4.0,
@@ -317,10 +317,7 @@ pub fn track_work_frames(
 ) -> Result<Track> {
     cfg.validate()?;
     if original.0 == 0 || original.1 == 0 {
-        return Err(Error::data(format!(
-            "tracker: original size {}x{} is empty",
-            original.0, original.1
-        )));
+        return Err(Error::data(format!("tracker: original size {}x{} is empty", original.0, original.1)));
     }
     let work = cfg.work_size(original.0, original.1);
     let data: Vec<&[u8]> = frames.iter().map(|f| f.data.as_slice()).collect();
@@ -386,7 +383,7 @@ struct Tracker<'a> {
     fps: f64,
     gray: Vec<u8>,
     diff: Vec<f32>,
-    bins: Vec<u32>,
+    coloured: Vec<u8>,
     mask: Vec<u8>,
     filtered: Vec<u8>,
     labeller: Labeller,
@@ -405,7 +402,7 @@ impl<'a> Tracker<'a> {
             fps,
             gray: vec![0; w * h],
             diff: vec![0.0; w * h],
-            bins: vec![0; w * h],
+            coloured: vec![0; w * h],
             mask: vec![0; w * h],
             filtered: vec![0; w * h],
             labeller: Labeller::default(),
@@ -453,10 +450,8 @@ impl<'a> Tracker<'a> {
         let mut shifts = vec![(0i32, 0i32); n];
         let mut bg = median_background(&refs, &vec![(0, 0); refs.len()], w, h, 3);
         if cfg.align {
-            let max = (
-                (cfg.max_shift * w as f64).round() as usize,
-                (cfg.max_shift * h as f64).round() as usize,
-            );
+            let max =
+                ((cfg.max_shift * w as f64).round() as usize, (cfg.max_shift * h as f64).round() as usize);
             let mut pc = PhaseCorrelator::new(w, h);
             for _ in 0..2 {
                 source::rgb_to_gray(&bg, &mut self.gray);
@@ -474,10 +469,12 @@ impl<'a> Tracker<'a> {
         // 2. Colour model from the largest clearly-moving region of every frame.
         let mut model = ColourModel::new(cfg.luma_bins, cfg.chroma_bins)?;
         let min_area = (cfg.min_area * (w * h) as f64).ceil() as usize;
-        for (f, &s) in frames.iter().zip(&shifts) {
+        // Every pixel's colour bin, computed once for both passes.
+        let mut bins = vec![0u32; n * w * h];
+        for ((f, &s), fb) in frames.iter().zip(&shifts).zip(bins.chunks_exact_mut(w * h)) {
             self.difference(f, &bg, s);
             for k in 0..w * h {
-                self.bins[k] = model.bin(&f[3 * k..3 * k + 3]) as u32;
+                fb[k] = model.bin(&f[3 * k..3 * k + 3]) as u32;
                 self.mask[k] = u8::from(self.diff[k] > 1.0);
             }
             majority(&self.mask, &mut self.filtered, w, h);
@@ -486,9 +483,9 @@ impl<'a> Tracker<'a> {
             let labels = self.labeller.labels();
             for k in 0..w * h {
                 if Some(labels[k]) == hand {
-                    model.add_hand(self.bins[k] as usize);
+                    model.add_hand(fb[k] as usize);
                 } else if k % 3 == 0 && self.filtered[k] == 0 {
-                    model.add_background(self.bins[k] as usize, 3.0);
+                    model.add_background(fb[k] as usize, 3.0);
                 }
             }
         }
@@ -503,13 +500,12 @@ impl<'a> Tracker<'a> {
         let width_rows = (cfg.tip_width_depth * h as f64).round() as usize;
         let floor = cfg.diff_floor as f32;
         let weight = cfg.colour_weight as f32;
-        for (f, &s) in frames.iter().zip(&shifts) {
+        for ((f, &s), fb) in frames.iter().zip(&shifts).zip(bins.chunks_exact(w * h)) {
             self.difference(f, &bg, s);
-            for k in 0..w * h {
-                let d = self.diff[k];
-                let lr = if use_colour { model.log_ratio(model.bin(&f[3 * k..3 * k + 3])) } else { 0.0 };
-                self.bins[k] = u32::from(lr > 0.0);
-                self.mask[k] = u8::from(d > floor && d.max(1e-6).ln() + weight * lr > 0.0);
+            for (((m, c), &d), &b) in self.mask.iter_mut().zip(&mut self.coloured).zip(&self.diff).zip(fb) {
+                let lr = if use_colour { model.log_ratio(b as usize) } else { 0.0 };
+                *c = u8::from(lr > 0.0);
+                *m = u8::from(d > floor && d.max(1e-6).ln() + weight * lr > 0.0);
             }
             majority(&self.mask, &mut self.filtered, w, h);
             let blobs = self.labeller.label(&self.filtered, w, h);
@@ -518,11 +514,8 @@ impl<'a> Tracker<'a> {
                 let labels = self.labeller.labels();
                 let tip = fingertip::topmost(labels, w, &b, tip_rows);
                 fingertip::upper_profile(labels, w, &b, &mut self.profile);
-                let coloured = labels
-                    .iter()
-                    .zip(&self.bins)
-                    .filter(|(l, c)| **l == b.label && **c == 1)
-                    .count();
+                let coloured =
+                    labels.iter().zip(&self.coloured).filter(|(l, c)| **l == b.label && **c == 1).count();
                 let [x0, y0, x1, y1] = b.bbox;
                 ft.fingertip = Some(to_orig(tip[0], tip[1]));
                 ft.confidence = coloured as f64 / b.area as f64;
@@ -548,9 +541,8 @@ impl<'a> Tracker<'a> {
             .frames
             .iter()
             .map(|f| {
-                f.fingertip.map(|p| {
-                    if cfg.stabilise_path { [p[0] - f.shift[0], p[1] - f.shift[1]] } else { p }
-                })
+                f.fingertip
+                    .map(|p| if cfg.stabilise_path { [p[0] - f.shift[0], p[1] - f.shift[1]] } else { p })
             })
             .collect();
         if tips.iter().all(Option::is_none) {

@@ -62,7 +62,12 @@ fn palette() -> Vec<u8> {
 /// Encodes `frames` (any one size; the track's coordinates are scaled to it) with `track` drawn
 /// over them. `frames[i]` must be frame `i` of the tracked clip; extra frames of either are
 /// ignored. `fps` sets the frame delay.
-pub fn render_overlay(frames: &[RgbFrame], track: &Track, fps: f64, opts: &OverlayOptions) -> Result<Vec<u8>> {
+pub fn render_overlay(
+    frames: &[RgbFrame],
+    track: &Track,
+    fps: f64,
+    opts: &OverlayOptions,
+) -> Result<Vec<u8>> {
     opts.check()?;
     let Some(first) = frames.first() else {
         return Err(Error::data("overlay: no frames to draw on"));
@@ -93,7 +98,14 @@ pub fn render_overlay(frames: &[RgbFrame], track: &Track, fps: f64, opts: &Overl
                 let o = &ft.outline;
                 for k in 0..o.len() {
                     let (a, b) = (o[k], o[(k + 1) % o.len()]);
-                    line(&mut idx, w, h, map([a[0] as f64, a[1] as f64]), map([b[0] as f64, b[1] as f64]), GREEN);
+                    line(
+                        &mut idx,
+                        w,
+                        h,
+                        map([a[0] as f64, a[1] as f64]),
+                        map([b[0] as f64, b[1] as f64]),
+                        GREEN,
+                    );
                 }
                 // The path up to this frame.
                 let upto = track.path_frames.iter().take_while(|&&f| f <= i).count();
@@ -140,7 +152,12 @@ fn line(img: &mut [u8], w: usize, h: usize, a: [f64; 2], b: [f64; 2], colour: u8
 
 /// Decodes `input` again at `opts.width` and writes the overlay of `track` to `path` (atomically).
 /// Returns the number of frames drawn.
-pub fn write_overlay_video(input: &Input, track: &Track, path: &Path, opts: &OverlayOptions) -> Result<usize> {
+pub fn write_overlay_video(
+    input: &Input,
+    track: &Track,
+    path: &Path,
+    opts: &OverlayOptions,
+) -> Result<usize> {
     opts.check()?;
     let w = opts.width;
     let h = ((track.height as f64 * w as f64 / track.width.max(1) as f64).round() as usize).max(1);
@@ -165,7 +182,13 @@ pub fn write_overlay_video(input: &Input, track: &Track, path: &Path, opts: &Ove
 }
 
 /// [`render_overlay`] written atomically to `path`; returns the number of frames drawn.
-pub fn write_overlay(path: &Path, frames: &[RgbFrame], track: &Track, fps: f64, opts: &OverlayOptions) -> Result<usize> {
+pub fn write_overlay(
+    path: &Path,
+    frames: &[RgbFrame],
+    track: &Track,
+    fps: f64,
+    opts: &OverlayOptions,
+) -> Result<usize> {
     let bytes = render_overlay(frames, track, fps, opts)?;
     crate::robot::webots::write_atomic(path, &bytes)?;
     Ok(frames.len().div_ceil(opts.every))

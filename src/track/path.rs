@@ -120,11 +120,10 @@ mod tests {
     #[test]
     fn a_long_gap_splits_runs() {
         let mut pts = vec![None; 20];
-        for i in 0..3 {
-            pts[i] = Some([i as f64, 0.0]);
-        }
-        for i in 10..15 {
-            pts[i] = Some([i as f64, 0.0]);
+        for (i, p) in pts.iter_mut().enumerate() {
+            if i < 3 || (10..15).contains(&i) {
+                *p = Some([i as f64, 0.0]);
+            }
         }
         let keep = longest_run(&pts, 5.0, 4);
         assert_eq!(keep.iter().filter(|k| **k).count(), 5);

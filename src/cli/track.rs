@@ -1,0 +1,82 @@
+//! `mudra track VIDEO`: the fingertip path of an egocentric pointing gesture, as text or JSON,
+//! optionally with an animated GIF of what the tracker saw.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Context;
+use clap::Args;
+use mudra::source::Input;
+use mudra::track::overlay::{OverlayOptions, write_overlay_video};
+use mudra::track::{TrackerConfig, track_video};
+
+#[derive(Args, Debug)]
+pub struct TrackArgs {
+    /// A video file, frame folder, URL or camera spec (as `mudra recognize` reads them).
+    pub video: String,
+    /// Write an animated GIF of the hand outline, fingertip and path over the frames.
+    #[arg(long, value_name = "FILE.gif")]
+    pub overlay: Option<PathBuf>,
+    /// Width of the overlay GIF in pixels.
+    #[arg(long, default_value_t = 320)]
+    pub overlay_width: usize,
+    /// Tracker settings as a JSON file (missing fields take their defaults).
+    #[arg(long, value_name = "FILE.json")]
+    pub config: Option<PathBuf>,
+    /// Working width of the tracker in pixels (overrides the config file).
+    #[arg(long)]
+    pub width: Option<usize>,
+    /// Print the whole track (every frame, the path, the shape cue) as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
+    let mut cfg = match &a.config {
+        Some(p) => {
+            let text = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            serde_json::from_str::<TrackerConfig>(&text)
+                .with_context(|| format!("{}: not a tracker config", p.display()))?
+        }
+        None => TrackerConfig::default(),
+    };
+    if let Some(w) = a.width {
+        cfg.work_width = w;
+    }
+    cfg.validate()?;
+    let input = Input::parse(&a.video);
+    let t = Instant::now();
+    let track = track_video(&input, &cfg)?;
+    let ms = t.elapsed().as_secs_f64() * 1e3;
+    if let Some(path) = &a.overlay {
+        let opts = OverlayOptions { width: a.overlay_width, every: 1 };
+        write_overlay_video(&input, &track, path, &opts)?;
+    }
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&track)?);
+        return Ok(());
+    }
+    let found = track.frames.iter().filter(|f| f.fingertip.is_some()).count();
+    println!(
+        "{}: {:?}, {} frames ({}x{}, tracked at {}x{}), hand in {found}, path of {} points, {ms:.0} ms",
+        a.video,
+        track.status,
+        track.frames.len(),
+        track.width,
+        track.height,
+        track.work_size.0,
+        track.work_size.1,
+        track.path_points.len()
+    );
+    println!(
+        "shape: one fingertip in {:.0}% of path frames, {:.2} candidates on average, tip width {:.3} -> {}",
+        100.0 * track.shape.pointing_share,
+        track.shape.mean_candidates,
+        track.shape.median_tip_width,
+        if track.shape.is_pointing(0.5) { "pointing" } else { "not pointing" }
+    );
+    for (f, p) in track.path_frames.iter().zip(&track.path_points) {
+        println!("{f} {:.1} {:.1}", p[0], p[1]);
+    }
+    Ok(())
+}
