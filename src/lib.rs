@@ -34,6 +34,8 @@ pub mod source;
 pub mod synth;
 pub mod util;
 pub mod vq;
+pub mod synth;
+pub mod track;
 
 pub use error::{Error, Result};
 pub use frame::{GrayFrame, RgbFrame};

@@ -9,6 +9,7 @@ pub mod dtw;
 pub mod features;
 pub mod hmm;
 pub mod video;
+pub mod track;
 
 use std::time::Instant;
 
