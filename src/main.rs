@@ -40,6 +40,8 @@ enum Command {
     Mimic(cli::mimic::MimicArgs),
     /// Check or play a Webots HOAP-2 motion file.
     Motion(cli::motion::MotionArgs),
+    /// Track the hand and fingertip through an egocentric video; draw what the tracker saw.
+    Track(cli::track::TrackArgs),
 }
 
 fn main() -> ExitCode {
@@ -56,6 +58,7 @@ fn main() -> ExitCode {
             cli::mimic::run(&a, &mudra::lexicon::Lexicon::builtin()).map(|()| ExitCode::SUCCESS)
         }
         Command::Motion(a) => cli::motion::run(&a).map(|()| ExitCode::SUCCESS),
+        Command::Track(a) => cli::track::run(&a).map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,

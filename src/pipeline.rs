@@ -15,6 +15,7 @@ use crate::preprocess::{PreprocessConfig, load_clip};
 use crate::sequence::Sequence;
 use crate::series::SeriesFeature;
 use crate::source::Input;
+use crate::track::{TrackerConfig, track_video};
 use crate::{Error, Result};
 
 /// How a gesture becomes a sequence of feature vectors.
@@ -26,6 +27,10 @@ pub enum PipelineConfig {
     Video { preprocess: PreprocessConfig, features: FeatureConfig },
     /// Series (gloves, accelerometers, fingertip paths): one vector per time step, transformed.
     Series { features: SeriesFeature },
+    /// Fingertip paths, from either kind of sample: a video is tracked ([`crate::track`]) into the
+    /// fingertip's path in frame pixels, a series file is taken as such a path already; then the
+    /// series feature (a normalised path). Trains on trajectory files, recognises videos.
+    Fingertip { tracker: TrackerConfig, features: SeriesFeature },
 }
 
 /// A sample's sequence and what it cost.
@@ -47,6 +52,10 @@ impl PipelineConfig {
                 features.validate()
             }
             PipelineConfig::Series { features } => features.validate(),
+            PipelineConfig::Fingertip { tracker, features } => {
+                tracker.validate()?;
+                features.validate()
+            }
         }
     }
 
@@ -55,6 +64,7 @@ impl PipelineConfig {
         match self {
             PipelineConfig::Video { features, .. } => features.name().to_string(),
             PipelineConfig::Series { features } => features.name().to_string(),
+            PipelineConfig::Fingertip { features, .. } => format!("fingertip-{}", features.name()),
         }
     }
 
@@ -76,6 +86,16 @@ impl PipelineConfig {
         match self {
             PipelineConfig::Video { .. } => self.extract_video(&Input::parse(spec)),
             PipelineConfig::Series { .. } => self.extract(&SampleData::SeriesFile(spec.into())),
+            PipelineConfig::Fingertip { .. } => {
+                let is_series = Path::new(spec).extension().is_some_and(|e| {
+                    crate::dataset::SERIES_EXTENSIONS.contains(&e.to_string_lossy().to_ascii_lowercase().as_str())
+                });
+                if is_series {
+                    self.extract(&SampleData::SeriesFile(spec.into()))
+                } else {
+                    fingertip_of_video(self, &Input::parse(spec))
+                }
+            }
         }
     }
 
@@ -119,6 +139,10 @@ pub fn extract_all(pipes: &[PipelineConfig], data: &SampleData) -> Result<Vec<Ex
                 if out[i].is_some() {
                     continue;
                 }
+                if matches!(pipes[i], PipelineConfig::Fingertip { .. }) {
+                    out[i] = Some(fingertip_of_video(&pipes[i], &input)?);
+                    continue;
+                }
                 let PipelineConfig::Video { preprocess, .. } = &pipes[i] else {
                     return Err(Error::input(p, "is a video, but this pipeline reads series files"));
                 };
@@ -148,7 +172,8 @@ pub fn extract_all(pipes: &[PipelineConfig], data: &SampleData) -> Result<Vec<Ex
             };
             let decode_ms = ms(t);
             for (o, pipe) in out.iter_mut().zip(pipes) {
-                let PipelineConfig::Series { features } = pipe else {
+                let (PipelineConfig::Series { features } | PipelineConfig::Fingertip { features, .. }) = pipe
+                else {
                     let name = data.path().map_or_else(|| "series".into(), Path::to_path_buf);
                     return Err(Error::input(name, "is a series, but this pipeline reads video"));
                 };
@@ -159,6 +184,26 @@ pub fn extract_all(pipes: &[PipelineConfig], data: &SampleData) -> Result<Vec<Ex
         }
     }
     Ok(out.into_iter().map(|e| e.expect("every pipeline ran")).collect())
+}
+
+/// Tracks the fingertip through a video and applies the pipeline's series feature to its path.
+/// A video in which no hand is followed long enough is an error that says so.
+fn fingertip_of_video(pipe: &PipelineConfig, input: &Input) -> Result<Extracted> {
+    let PipelineConfig::Fingertip { tracker, features } = pipe else {
+        return Err(Error::config("not a fingertip pipeline"));
+    };
+    let t = Instant::now();
+    let track = track_video(input, tracker)?;
+    let decode_ms = ms(t);
+    if !track.is_tracked() {
+        return Err(Error::input(
+            input.path(),
+            format!("no fingertip path could be followed ({:?}): is a hand in view?", track.status),
+        ));
+    }
+    let t = Instant::now();
+    let sequence = features.apply(&track.path())?;
+    Ok(Extracted { sequence, decode_ms, feature_ms: ms(t) })
 }
 
 fn ms(t: Instant) -> f64 {

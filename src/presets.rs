@@ -32,6 +32,22 @@ pub const SERIES_FEATURES: &[(&str, &str)] = &[
     ("chain", "8-direction chain codes of the resampled path (symbols for the HMM)"),
 ];
 
+/// Feature names that read both videos (the fingertip is tracked) and fingertip trajectory files.
+pub const FINGERTIP_FEATURES: &[(&str, &str)] = &[
+    ("fingertip", "the tracked fingertip's path (videos) or the trajectory file's, normalised, 32 points"),
+    ("fingertip-motion", "the same path plus direction and speed per point"),
+];
+
+/// The fingertip pipeline called `name`, if it is one.
+pub fn fingertip_pipeline(name: &str) -> Option<crate::pipeline::PipelineConfig> {
+    let features = match name {
+        "fingertip" => SeriesFeature::Path { points: 32 },
+        "fingertip-motion" => SeriesFeature::PathMotion { points: 32 },
+        _ => return None,
+    };
+    Some(crate::pipeline::PipelineConfig::Fingertip { tracker: Default::default(), features })
+}
+
 /// Classifier names, with a one-line description each.
 pub const CLASSIFIERS: &[(&str, &str)] = &[
     ("bhattacharyya", "Bhattacharyya distance between Gaussian fits of the gestures, nearest gesture wins"),

@@ -35,7 +35,8 @@ pub enum Shape {
 #[derive(Args, Debug, Clone)]
 pub struct FeatureArgs {
     /// Feature stage(s), comma-separated, or `all`. Video: orientation, orientation36, fourier,
-    /// fourier36. Series: raw, znorm, derivative, path, path-motion, chain. Default:
+    /// fourier36. Series: raw, znorm, derivative, path, path-motion, chain. Both (videos tracked,
+    /// trajectory files as they are): fingertip, fingertip-motion. Default:
     /// orientation,fourier for video, path for 2-D series, raw,derivative otherwise.
     #[arg(long, value_name = "NAMES")]
     pub features: Option<String>,
@@ -86,7 +87,19 @@ impl FeatureArgs {
     /// The pipelines these options describe; `video` selects the video or the series names, and
     /// `series_dim` (the width of a series' vectors, when known) picks the series default.
     pub fn pipelines(&self, video: bool, series_dim: Option<usize>) -> mudra::Result<Vec<PipelineConfig>> {
-        let default = if video {
+        self.pipelines_or(video, series_dim, None)
+    }
+
+    /// As [`FeatureArgs::pipelines`], with `default` replacing the usual default names.
+    pub fn pipelines_or(
+        &self,
+        video: bool,
+        series_dim: Option<usize>,
+        default: Option<&str>,
+    ) -> mudra::Result<Vec<PipelineConfig>> {
+        let default = if let Some(d) = default {
+            d
+        } else if video {
             "orientation,fourier"
         } else if series_dim == Some(2) {
             "path"
@@ -104,9 +117,14 @@ impl FeatureArgs {
                 Background::Median => BackgroundMode::Median,
             },
         };
-        presets::expand(names, table)
+        let mut table = table.to_vec();
+        table.extend_from_slice(presets::FINGERTIP_FEATURES);
+        presets::expand(names, &table)
             .iter()
             .map(|n| {
+                if let Some(p) = presets::fingertip_pipeline(n) {
+                    return Ok(p);
+                }
                 Ok(if video {
                     PipelineConfig::Video {
                         preprocess: preprocess.clone(),

@@ -12,7 +12,7 @@ pub mod to_report;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::classify::{Classifier, Labelled, Prediction};
+use crate::classify::{Classifier, Labelled, Prediction, ScoreKind};
 use crate::dataset::{Dataset, SplitSpec};
 use crate::pipeline::{Extracted, PipelineConfig, extract_all};
 use crate::presets;
@@ -101,6 +101,8 @@ pub struct EvalReport {
     /// Per feature stage, the mean feature vector of every class (frame means averaged over the
     /// class's samples), for the report's polar plots.
     pub class_means: Vec<ClassMeans>,
+    /// Test samples that could not be read or tracked, with the reason; they count as "unknown".
+    pub failed_samples: Vec<(String, String)>,
 }
 
 /// The alphabet size when a series feature produces symbols (the HMM then skips quantisation).
@@ -119,8 +121,8 @@ pub fn evaluate(ds: &Dataset, cfg: &EvaluateConfig, on_sample: &(dyn Fn() + Sync
     for p in &cfg.pipelines {
         p.validate()?;
     }
-    // Decode each sample once, all feature stages at a time; the first failure names its file.
-    let extracted: Vec<Vec<Extracted>> = ds
+    // Decode each sample once, all feature stages at a time.
+    let results: Vec<Result<Vec<Extracted>>> = ds
         .samples
         .par_iter()
         .map(|s| {
@@ -131,8 +133,27 @@ pub fn evaluate(ds: &Dataset, cfg: &EvaluateConfig, on_sample: &(dyn Fn() + Sync
             on_sample();
             r
         })
-        .collect::<Result<_>>()?;
-    evaluate_extracted(ds, &extracted, cfg)
+        .collect();
+    // A test sample that cannot be read or tracked is answered "unknown" (and listed); a training
+    // sample that cannot be read stops the evaluation, since every classifier depends on it.
+    let negatives = negative_indices(ds, cfg)?;
+    let folds = cfg.split.folds(ds, &negatives)?;
+    let mut failed = Vec::new();
+    let mut extracted = Vec::with_capacity(results.len());
+    for (i, r) in results.into_iter().enumerate() {
+        match r {
+            Ok(e) => extracted.push(e),
+            Err(e) if folds.iter().any(|f| f.train.contains(&i)) => return Err(e),
+            Err(e) => {
+                failed.push((ds.samples[i].name.clone(), e.to_string()));
+                let empty = Extracted { sequence: crate::Sequence::new(1), decode_ms: 0.0, feature_ms: 0.0 };
+                extracted.push(vec![empty; cfg.pipelines.len()]);
+            }
+        }
+    }
+    let mut report = evaluate_extracted(ds, &extracted, cfg)?;
+    report.failed_samples = failed;
+    Ok(report)
 }
 
 /// Runs the evaluation on sequences already extracted: `extracted[sample][pipeline]`, one entry
@@ -211,6 +232,7 @@ pub fn evaluate_extracted(
         negative_classes: negatives.iter().map(|&c| ds.classes[c].clone()).collect(),
         results,
         class_means,
+        failed_samples: Vec::new(),
     })
 }
 
@@ -265,11 +287,16 @@ fn run_one(
         for &i in &fold.test {
             let e = &extracted[i][p];
             let t = std::time::Instant::now();
-            let pred = match model.predict(&e.sequence) {
-                Ok(pr) => pr,
-                Err(err) => {
-                    error = Some(format!("{}: {err}", ds.samples[i].name));
-                    break 'folds;
+            // A sample that could not be extracted (an empty sequence) is answered "unknown".
+            let pred = if e.sequence.is_empty() {
+                Prediction { label: None, best: 0, scores: vec![f64::NAN; classes.len()], kind: ScoreKind::Distance, threshold: None }
+            } else {
+                match model.predict(&e.sequence) {
+                    Ok(pr) => pr,
+                    Err(err) => {
+                        error = Some(format!("{}: {err}", ds.samples[i].name));
+                        break 'folds;
+                    }
                 }
             };
             let c_ms = t.elapsed().as_secs_f64() * 1e3;
@@ -282,7 +309,7 @@ fn run_one(
             }
             match to_pos[ds.samples[i].class] {
                 Some(truth) => {
-                    plain.add(truth, Some(pred.best));
+                    plain.add(truth, (!e.sequence.is_empty()).then_some(pred.best));
                     with_rej.add(truth, pred.label);
                 }
                 None => {
