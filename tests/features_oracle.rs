@@ -5,15 +5,11 @@
 
 use mudra::GrayFrame;
 use mudra::features::{
-    FilterConfig, FilterShape, FourierConfig, FourierHistogram, OrientationConfig,
-    OrientationHistogram,
+    FilterConfig, FilterShape, FourierConfig, FourierHistogram, OrientationConfig, OrientationHistogram,
 };
 use serde_json::Value;
 
-const ORACLE: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../shared/oracles/features.json"
-);
+const ORACLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/oracles/features.json");
 
 fn load() -> Option<Value> {
     match std::fs::read_to_string(ORACLE) {
@@ -31,44 +27,25 @@ fn load() -> Option<Value> {
 fn frame(case: &Value) -> GrayFrame {
     let rows = case["pixels"].as_array().expect("pixels is a list of rows");
     let (h, w) = (rows.len(), rows[0].as_array().unwrap().len());
-    let data = rows
-        .iter()
-        .flat_map(|r| {
-            r.as_array()
-                .unwrap()
-                .iter()
-                .map(|v| v.as_f64().unwrap() as u8)
-        })
-        .collect();
+    let data =
+        rows.iter().flat_map(|r| r.as_array().unwrap().iter().map(|v| v.as_f64().unwrap() as u8)).collect();
     GrayFrame::from_vec(w, h, data)
 }
 
 fn floats(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
+    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
 }
 
 fn filter(f: &Value) -> FilterConfig {
     let shape = || match f["kind"].as_str().unwrap() {
         "gaussian" => FilterShape::Gaussian,
         "ideal" => FilterShape::Ideal,
-        "butterworth" => FilterShape::Butterworth {
-            order: f["order"].as_u64().unwrap() as u32,
-        },
+        "butterworth" => FilterShape::Butterworth { order: f["order"].as_u64().unwrap() as u32 },
         other => panic!("unknown filter kind {other}"),
     };
     match f["pass"].as_str().unwrap() {
-        "low" => FilterConfig::Low {
-            shape: shape(),
-            cutoff: f["cutoff"].as_f64().unwrap(),
-        },
-        "high" => FilterConfig::High {
-            shape: shape(),
-            cutoff: f["cutoff"].as_f64().unwrap(),
-        },
+        "low" => FilterConfig::Low { shape: shape(), cutoff: f["cutoff"].as_f64().unwrap() },
+        "high" => FilterConfig::High { shape: shape(), cutoff: f["cutoff"].as_f64().unwrap() },
         "notch" => FilterConfig::Notch {
             centres: f["centres"]
                 .as_array()
@@ -91,15 +68,9 @@ fn orientation_histograms_match_exactly() {
         let img = frame(case);
         for bins in [18usize, 36] {
             let want = floats(&case["orientation_hist"][bins.to_string()]);
-            let mut e = OrientationHistogram::new(
-                OrientationConfig {
-                    bins,
-                    threshold: 10.0,
-                },
-                img.width,
-                img.height,
-            )
-            .unwrap();
+            let mut e =
+                OrientationHistogram::new(OrientationConfig { bins, threshold: 10.0 }, img.width, img.height)
+                    .unwrap();
             let counts = e.counts(&img).unwrap().to_vec();
             let votes: u64 = counts.iter().sum();
             for (k, (&c, &w)) in counts.iter().zip(&want).enumerate() {
@@ -126,20 +97,11 @@ fn fourier_filtered_images_and_angle_histograms_match() {
         let (w, h) = (img.width, img.height);
         for fc in case["fourier"].as_array().unwrap() {
             let filt = filter(&fc["filter"]);
-            let want: Vec<f64> = fc["filtered"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .flat_map(floats)
-                .collect();
+            let want: Vec<f64> = fc["filtered"].as_array().unwrap().iter().flat_map(floats).collect();
             assert_eq!(want.len(), w * h);
             let scale = want.iter().fold(0.0f64, |a, &b| a.max(b.abs())).max(1e-12);
             for bins in [18usize, 36] {
-                let cfg = FourierConfig {
-                    bins,
-                    threshold: 10.0,
-                    filter: filt.clone(),
-                };
+                let cfg = FourierConfig { bins, threshold: 10.0, filter: filt.clone() };
                 let mut e = FourierHistogram::new(cfg, w, h).unwrap();
                 let counts = e.counts(&img).unwrap().to_vec();
                 for (i, (&g, &o)) in e.filtered().iter().zip(&want).enumerate() {

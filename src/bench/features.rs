@@ -19,9 +19,7 @@ const FRAMES: usize = 300;
 /// 300 random 150x140 frames from a fixed seed.
 fn frames() -> Vec<GrayFrame> {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
-    (0..FRAMES)
-        .map(|_| GrayFrame::from_vec(W, H, (0..W * H).map(|_| rng.random::<u8>()).collect()))
-        .collect()
+    (0..FRAMES).map(|_| GrayFrame::from_vec(W, H, (0..W * H).map(|_| rng.random::<u8>()).collect())).collect()
 }
 
 fn time(feature: &mut dyn FrameFeature) -> f64 {

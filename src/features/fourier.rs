@@ -25,9 +25,10 @@ use crate::{Error, Result};
 
 use super::FrameFeature;
 use super::orientation::{
-    AngleBins, AngleRange, check_bins, check_frame, check_threshold, full_circle_pseudo, normalise,
+    AngleBins, AngleRange, CellMap, STRIP, Votes, check_bins, check_frame, check_threshold,
+    full_circle_pseudo, has_avx2, mask_seams, normalise, strips,
 };
-use super::sobel::sobel_row_f32;
+use super::sobel::sobel_at_f32;
 
 /// The shape of a low- or high-pass transfer function.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -93,10 +94,7 @@ pub enum FilterConfig {
 impl Default for FilterConfig {
     /// Gaussian low-pass, D0 = 35 (a quarter of 140, as the peer benchmark uses).
     fn default() -> Self {
-        FilterConfig::Low {
-            shape: FilterShape::Gaussian,
-            cutoff: 35.0,
-        }
+        FilterConfig::Low { shape: FilterShape::Gaussian, cutoff: 35.0 }
     }
 }
 
@@ -137,11 +135,7 @@ impl FilterConfig {
     pub fn transfer(&self, p: usize, q: usize) -> Vec<f64> {
         // Signed frequency of index i on an n-point grid.
         let signed = |i: usize, n: usize| {
-            if i <= n / 2 {
-                i as f64
-            } else {
-                i as f64 - n as f64
-            }
+            if i <= n / 2 { i as f64 } else { i as f64 - n as f64 }
         };
         // Distance between indices on an n-point ring.
         let ring = |a: i64, b: i64, n: usize| {
@@ -186,11 +180,7 @@ pub struct FourierConfig {
 
 impl Default for FourierConfig {
     fn default() -> Self {
-        FourierConfig {
-            bins: 18,
-            threshold: 10.0,
-            filter: FilterConfig::default(),
-        }
+        FourierConfig { bins: 18, threshold: 10.0, filter: FilterConfig::default() }
     }
 }
 
@@ -326,13 +316,11 @@ impl FourierFilter {
             self.cols[v * p + m..(v + 1) * p].fill(Complex32::new(0.0, 0.0));
         }
         // Columns: forward, filter, inverse (rustfft runs all N + 1 of them in one call).
-        self.col_fwd
-            .process_with_scratch(&mut self.cols, &mut self.scratch);
+        self.col_fwd.process_with_scratch(&mut self.cols, &mut self.scratch);
         for (c, &h) in self.cols.iter_mut().zip(&self.h) {
             *c *= h;
         }
-        self.col_inv
-            .process_with_scratch(&mut self.cols, &mut self.scratch);
+        self.col_inv.process_with_scratch(&mut self.cols, &mut self.scratch);
         // Rows back to real: only the M rows of the crop, and of each only its first N samples.
         for y0 in (0..m).step_by(BLOCK) {
             let rows = BLOCK.min(m - y0);
@@ -366,103 +354,110 @@ impl FourierFilter {
 
 /// Counts gradient directions of `f32` images over [-pi, pi) (the second half of System B's
 /// feature), with buffers for one image width.
+///
+/// As in the orientation histogram, one pass over the rows: Sobel, magnitude test, pseudo-angle
+/// and table cell in a vectorised loop (AVX2 when available; the same IEEE operations in the same
+/// order, so the same bits), then the table lookup and count.
 pub struct AngleHistogram {
     angles: AngleBins,
     /// threshold^2: votes when gx^2 + gy^2 > limit (in f32, so equal to the sqrt test up to
     /// rounding).
     limit: f32,
-    gx: Vec<f32>,
-    gy: Vec<f32>,
+    width: usize,
     pseudo: Vec<f32>,
     cell: Vec<u32>,
-    partial: Vec<u32>,
+    votes: Votes,
     counts: Vec<u64>,
+    avx2: bool,
 }
-
-/// Interleaved partial histograms, as in the orientation histogram.
-const LANES: usize = 4;
 
 impl AngleHistogram {
     /// Plans for `bins` bins and images `width` wide; `threshold` as in [`FourierConfig`].
     pub fn new(bins: usize, threshold: f64, width: usize) -> Result<Self> {
         check_bins("angle histogram", bins)?;
         check_threshold("angle histogram", threshold)?;
-        let n = width.saturating_sub(2);
+        let n = STRIP * width;
         Ok(AngleHistogram {
             angles: AngleBins::new(bins, AngleRange::FullCircle)?,
             limit: (threshold * threshold) as f32,
-            gx: vec![0.0; n],
-            gy: vec![0.0; n],
+            width,
             pseudo: vec![0.0; n],
             cell: vec![0; n],
-            partial: vec![0; LANES * (bins + 1)],
+            votes: Votes::new(),
             counts: vec![0; bins],
+            avx2: has_avx2(),
         })
     }
 
     /// Vote counts per bin of the interior Sobel gradients of `img` (row-major, `width` as
     /// planned, any height); zeros for images smaller than 3x3.
     pub fn counts(&mut self, img: &[f32], width: usize, height: usize) -> Result<&[u64]> {
-        if width.saturating_sub(2) != self.gx.len() || width * height != img.len() {
+        if width != self.width || width.checked_mul(height) != Some(img.len()) {
             return Err(Error::data(format!(
                 "angle histogram: image of {} values as {width} x {height} does not fit the planned width {}",
                 img.len(),
-                self.gx.len() + 2
+                self.width
             )));
         }
-        let bins = self.angles.bins();
-        let stride = bins + 1;
-        self.partial.fill(0);
+        self.votes.clear();
         if width >= 3 && height >= 3 {
-            for y in 1..height - 1 {
-                let row = |k: usize| &img[k * width..(k + 1) * width];
-                sobel_row_f32(row(y - 1), row(y), row(y + 1), &mut self.gx, &mut self.gy);
-                full_circle_cells(
-                    &self.angles,
-                    &self.gx,
-                    &self.gy,
-                    self.limit,
-                    &mut self.pseudo,
-                    &mut self.cell,
-                );
-                for (i, (&c, &p)) in self.cell.iter().zip(&self.pseudo).enumerate() {
-                    let b = self.angles.bin_of_cell(c, p, self.gx[i], self.gy[i]);
-                    self.partial[(i % LANES) * stride + b] += 1;
-                }
-            }
+            self.count_image(img, height);
         }
-        for (k, c) in self.counts.iter_mut().enumerate() {
-            *c = (0..LANES)
-                .map(|l| self.partial[l * stride + k] as u64)
-                .sum();
-        }
+        self.votes.total(&mut self.counts);
         Ok(&self.counts)
+    }
+
+    fn count_image(&mut self, img: &[f32], height: usize) {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: `avx2` is true only when the CPU was detected to have AVX2.
+            unsafe { self.count_image_avx2(img, height) };
+            return;
+        }
+        self.count_image_generic(img, height);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn count_image_avx2(&mut self, img: &[f32], height: usize) {
+        self.count_image_generic(img, height);
+    }
+
+    #[inline(always)]
+    fn count_image_generic(&mut self, img: &[f32], height: usize) {
+        let (w, limit, map) = (self.width, self.limit, self.angles.cell_map());
+        let (angles, votes) = (&self.angles, &mut self.votes);
+        let (pseudo, cell) = (&mut self.pseudo, &mut self.cell);
+        for (a, r, b, rows) in strips(img, w, height) {
+            let n = rows * w - 2;
+            let (pseudo, cell) = (&mut pseudo[..n], &mut cell[..n]);
+            full_circle_cells(map, a, r, b, limit, pseudo, cell);
+            mask_seams(cell, w, rows, map.no_vote);
+            votes.add_row(angles, cell, pseudo, |i| sobel_at_f32(a, r, b, i));
+        }
     }
 }
 
-/// The vectorised pass over one row (see the orientation histogram's twin): pseudo-angle and cell.
+/// The vectorised pass over one row (see the orientation histogram's twin): Sobel, magnitude
+/// test, pseudo-angle and cell.
+#[inline(always)]
 fn full_circle_cells(
-    angles: &AngleBins,
-    gx: &[f32],
-    gy: &[f32],
+    map: CellMap,
+    above: &[f32],
+    row: &[f32],
+    below: &[f32],
     limit: f32,
     pseudo: &mut [f32],
     cell: &mut [u32],
 ) {
-    let no_vote = angles.no_vote_cell();
-    for (((&gx, &gy), p), c) in gx
-        .iter()
-        .zip(gy)
-        .zip(pseudo.iter_mut())
-        .zip(cell.iter_mut())
-    {
+    let n = pseudo.len().min(cell.len()).min(above.len().min(row.len()).min(below.len()).saturating_sub(2));
+    let (a, r, b) = (&above[..n + 2], &row[..n + 2], &below[..n + 2]);
+    let (pseudo, cell) = (&mut pseudo[..n], &mut cell[..n]);
+    for i in 0..n {
+        let (gx, gy) = sobel_at_f32(a, r, b, i);
         let q = full_circle_pseudo(gx, gy);
-        *p = q;
-        *c = if gx * gx + gy * gy > limit {
-            angles.cell(q)
-        } else {
-            no_vote
-        };
+        pseudo[i] = q;
+        cell[i] = if gx * gx + gy * gy > limit { map.cell(q) } else { map.no_vote };
     }
 }
 
@@ -519,9 +514,7 @@ mod tests {
         GrayFrame::from_vec(
             w,
             h,
-            (0..w * h)
-                .map(|i| f(i % w, i / w).round().clamp(0.0, 255.0) as u8)
-                .collect(),
+            (0..w * h).map(|i| f(i % w, i / w).round().clamp(0.0, 255.0) as u8).collect(),
         )
     }
 
@@ -565,30 +558,12 @@ mod tests {
 
     fn all_filters() -> Vec<FilterConfig> {
         vec![
-            FilterConfig::Low {
-                shape: FilterShape::Gaussian,
-                cutoff: 2.5,
-            },
-            FilterConfig::Low {
-                shape: FilterShape::Ideal,
-                cutoff: 3.0,
-            },
-            FilterConfig::Low {
-                shape: FilterShape::Butterworth { order: 2 },
-                cutoff: 2.0,
-            },
-            FilterConfig::High {
-                shape: FilterShape::Gaussian,
-                cutoff: 2.0,
-            },
-            FilterConfig::High {
-                shape: FilterShape::Ideal,
-                cutoff: 2.0,
-            },
-            FilterConfig::Notch {
-                centres: vec![[2, 3], [-1, 4]],
-                radius: 1.5,
-            },
+            FilterConfig::Low { shape: FilterShape::Gaussian, cutoff: 2.5 },
+            FilterConfig::Low { shape: FilterShape::Ideal, cutoff: 3.0 },
+            FilterConfig::Low { shape: FilterShape::Butterworth { order: 2 }, cutoff: 2.0 },
+            FilterConfig::High { shape: FilterShape::Gaussian, cutoff: 2.0 },
+            FilterConfig::High { shape: FilterShape::Ideal, cutoff: 2.0 },
+            FilterConfig::Notch { centres: vec![[2, 3], [-1, 4]], radius: 1.5 },
         ]
     }
 
@@ -602,10 +577,7 @@ mod tests {
                 let got = f.apply(&img).unwrap();
                 let scale = want.iter().fold(1e-9f64, |a, &b| a.max(b.abs()));
                 for (g, e) in got.iter().zip(&want) {
-                    assert!(
-                        (*g as f64 - e).abs() <= 1e-4 * scale,
-                        "{w}x{h} {filter:?}: {g} vs {e}"
-                    );
+                    assert!((*g as f64 - e).abs() <= 1e-4 * scale, "{w}x{h} {filter:?}: {g} vs {e}");
                 }
             }
         }
@@ -617,30 +589,17 @@ mod tests {
         // A slow ramp plus stripes of period 2 along x.
         let ramp = |x: usize| 100.0 + 2.0 * x as f64;
         let img = frame(w, h, |x, _| ramp(x) + if x % 2 == 0 { 40.0 } else { -40.0 });
-        let mut f = FourierFilter::new(
-            &FilterConfig::Low {
-                shape: FilterShape::Gaussian,
-                cutoff: 6.0,
-            },
-            w,
-            h,
-        )
-        .unwrap();
+        let mut f =
+            FourierFilter::new(&FilterConfig::Low { shape: FilterShape::Gaussian, cutoff: 6.0 }, w, h)
+                .unwrap();
         let g = f.apply(&img).unwrap();
         for y in 10..22 {
             for x in 10..22 {
                 let v = g[y * w + x] as f64;
                 // The stripes' mean over a period is the ramp, which a low-pass keeps.
-                assert!(
-                    (v - ramp(x) + 1.0).abs() < 1.5,
-                    "({x},{y}): {v} vs ramp {}",
-                    ramp(x)
-                );
+                assert!((v - ramp(x) + 1.0).abs() < 1.5, "({x},{y}): {v} vs ramp {}", ramp(x));
                 let next = g[y * w + x + 1] as f64;
-                assert!(
-                    (next - v - 2.0).abs() < 1.0,
-                    "stripes left at ({x},{y}): {v} {next}"
-                );
+                assert!((next - v - 2.0).abs() < 1.0, "stripes left at ({x},{y}): {v} {next}");
             }
         }
     }
@@ -649,15 +608,9 @@ mod tests {
     fn high_pass_of_flat_image_is_zero_inside() {
         let (w, h) = (32, 32);
         let img = frame(w, h, |_, _| 77.0);
-        let mut f = FourierFilter::new(
-            &FilterConfig::High {
-                shape: FilterShape::Gaussian,
-                cutoff: 4.0,
-            },
-            w,
-            h,
-        )
-        .unwrap();
+        let mut f =
+            FourierFilter::new(&FilterConfig::High { shape: FilterShape::Gaussian, cutoff: 4.0 }, w, h)
+                .unwrap();
         let g = f.apply(&img).unwrap();
         for y in 12..20 {
             for x in 12..20 {
@@ -685,28 +638,17 @@ mod tests {
         // Bright right half: gx > 0 at the edge, theta = 0 (the border of the padding adds others).
         let (w, h) = (24, 20);
         let cfg = FourierConfig {
-            filter: FilterConfig::Low {
-                shape: FilterShape::Gaussian,
-                cutoff: 20.0,
-            },
+            filter: FilterConfig::Low { shape: FilterShape::Gaussian, cutoff: 20.0 },
             ..Default::default()
         };
         let mut e = FourierHistogram::new(cfg.clone(), w, h).unwrap();
         let mut out = vec![0.0; 18];
-        e.extract(
-            &frame(w, h, |x, _| if x < 12 { 30.0 } else { 220.0 }),
-            &mut out,
-        )
-        .unwrap();
+        e.extract(&frame(w, h, |x, _| if x < 12 { 30.0 } else { 220.0 }), &mut out).unwrap();
         assert!((out.iter().sum::<f64>() - 1.0).abs() < 1e-12);
         // Float rounding leaves gy at +-1e-5 along the edge, so theta = +-0: bins 8 and 9.
         assert!(out[8] + out[9] > 0.6, "{out:?}");
         // Bright left half: theta = pi, around the -pi/pi seam (not folded as in System A).
-        e.extract(
-            &frame(w, h, |x, _| if x < 12 { 220.0 } else { 30.0 }),
-            &mut out,
-        )
-        .unwrap();
+        e.extract(&frame(w, h, |x, _| if x < 12 { 220.0 } else { 30.0 }), &mut out).unwrap();
         assert!(out[17] + out[0] > 0.6 && out[8] + out[9] < 0.2, "{out:?}");
     }
 
@@ -727,39 +669,20 @@ mod tests {
             low(FilterShape::Gaussian, 0.0),
             low(FilterShape::Gaussian, -3.0),
             low(FilterShape::Ideal, f64::NAN),
-            FilterConfig::High {
-                shape: FilterShape::Gaussian,
-                cutoff: f64::INFINITY,
-            },
+            FilterConfig::High { shape: FilterShape::Gaussian, cutoff: f64::INFINITY },
             low(FilterShape::Butterworth { order: 0 }, 5.0),
-            FilterConfig::Notch {
-                centres: vec![],
-                radius: 2.0,
-            },
-            FilterConfig::Notch {
-                centres: vec![[1, 2]],
-                radius: 0.0,
-            },
-            FilterConfig::Notch {
-                centres: vec![[1, 2]],
-                radius: f64::NAN,
-            },
+            FilterConfig::Notch { centres: vec![], radius: 2.0 },
+            FilterConfig::Notch { centres: vec![[1, 2]], radius: 0.0 },
+            FilterConfig::Notch { centres: vec![[1, 2]], radius: f64::NAN },
         ];
         for filter in bad_filters {
-            let cfg = FourierConfig {
-                filter,
-                ..Default::default()
-            };
+            let cfg = FourierConfig { filter, ..Default::default() };
             assert!(cfg.validate().is_err(), "{cfg:?}");
             assert!(FourierHistogram::new(cfg.clone(), 8, 8).is_err());
             assert!(FourierFilter::new(&cfg.filter, 8, 8).is_err());
         }
         for (bins, threshold) in [(0, 10.0), (18, -0.5), (18, f64::NAN), (361, 10.0)] {
-            let cfg = FourierConfig {
-                bins,
-                threshold,
-                ..Default::default()
-            };
+            let cfg = FourierConfig { bins, threshold, ..Default::default() };
             assert!(cfg.validate().is_err(), "{cfg:?}");
         }
         assert!(FourierHistogram::new(FourierConfig::default(), 0, 5).is_err());
@@ -769,10 +692,7 @@ mod tests {
     #[test]
     fn transfer_is_symmetric_and_notch_hits_centre_and_mirror() {
         let (p, q) = (12, 10);
-        let filt = FilterConfig::Notch {
-            centres: vec![[2, 3]],
-            radius: 1.0,
-        };
+        let filt = FilterConfig::Notch { centres: vec![[2, 3]], radius: 1.0 };
         let h = filt.transfer(p, q);
         assert_eq!(h[2 * q + 3], 0.0);
         assert_eq!(h[(p - 2) * q + (q - 3)], 0.0);
@@ -782,11 +702,7 @@ mod tests {
             let h = f.transfer(p, q);
             for u in 0..p {
                 for v in 0..q {
-                    assert_eq!(
-                        h[u * q + v],
-                        h[((p - u) % p) * q + (q - v) % q],
-                        "{f:?} {u} {v}"
-                    );
+                    assert_eq!(h[u * q + v], h[((p - u) % p) * q + (q - v) % q], "{f:?} {u} {v}");
                 }
             }
         }

@@ -15,7 +15,7 @@ use crate::frame::GrayFrame;
 use crate::{Error, Result};
 
 use super::FrameFeature;
-use super::sobel::sobel_row_u8;
+use super::sobel::sobel_at_u8;
 
 /// The largest number of bins accepted (one-degree bins over the half-plane, half-degree over the
 /// full circle); beyond that the histogram is noise and the binning table would grow.
@@ -32,10 +32,7 @@ pub struct OrientationConfig {
 
 impl Default for OrientationConfig {
     fn default() -> Self {
-        OrientationConfig {
-            bins: 18,
-            threshold: 10.0,
-        }
+        OrientationConfig { bins: 18, threshold: 10.0 }
     }
 }
 
@@ -143,7 +140,7 @@ impl AngleBins {
             .collect();
         let (plo, pwidth) = range.pseudo_lo_and_width();
         // Fine cells make boundary cells (resolved by comparison) rare: about B/1000 of pixels.
-        let mut cells = (16 * bins).max(1024);
+        let mut cells = (16 * bins).max(4096);
         loop {
             if let Some((base, thr64)) = build_cells(&bounds, plo, pwidth, cells) {
                 return Ok(AngleBins {
@@ -197,13 +194,20 @@ impl AngleBins {
     /// The table cell of pseudo-angle `p` (in `0..cells`).
     #[inline(always)]
     pub fn cell(&self, p: f32) -> u32 {
-        let f = (p - self.lo) * self.scale;
-        // Clamped by comparisons (NaN fails the first and becomes 0), which vectorise, unlike
-        // f32::max/min and the saturating `as`.
-        let f = if f > 0.0 { f } else { 0.0 };
-        let f = if f < self.top { f } else { self.top };
-        // SAFETY: f is in [0, cells - 1], not NaN, so it is representable as i32.
-        unsafe { f.to_int_unchecked::<i32>() as u32 }
+        self.cell_map().cell(p)
+    }
+
+    /// The constants of [`cell`](Self::cell) by value, for hot loops (kept in registers).
+    #[inline(always)]
+    pub(crate) fn cell_map(&self) -> CellMap {
+        CellMap { lo: self.lo, scale: self.scale, top: self.top, no_vote: self.cells as u32 }
+    }
+
+    /// Per cell (the last one is the no-vote cell): its bin, or [`AMBIGUOUS`] when a boundary is
+    /// inside and [`resolve`](Self::resolve) must decide.
+    #[inline(always)]
+    pub(crate) fn lut(&self) -> &[u16] {
+        &self.lut
     }
 
     /// The cell that counts nowhere: [`bin_of_cell`](Self::bin_of_cell) gives `bins` for it, one
@@ -222,12 +226,14 @@ impl AngleBins {
         if b != AMBIGUOUS {
             return b as usize;
         }
-        self.bin_near_boundary(c, p, gx, gy)
+        self.resolve(c, p, gx, gy)
     }
 
+    /// The bin of a pixel whose table cell `c` is [`AMBIGUOUS`] (a boundary inside): one
+    /// comparison with that boundary, in f64 when f32 is too close to call.
     #[cold]
     #[inline(never)]
-    fn bin_near_boundary(&self, c: usize, p: f32, gx: f32, gy: f32) -> usize {
+    pub(crate) fn resolve(&self, c: usize, p: f32, gx: f32, gy: f32) -> usize {
         let t = self.thr[c];
         let above = if (p - t).abs() > NEAR {
             p >= t
@@ -293,12 +299,7 @@ fn pseudo_f64(range: AngleRange, gx: f64, gy: f64) -> f64 {
 
 /// Per-cell base bins and boundaries, or `None` when some cell (with its slack) holds two
 /// boundaries and the table needs more cells.
-fn build_cells(
-    bounds: &[f64],
-    plo: f64,
-    pwidth: f64,
-    cells: usize,
-) -> Option<(Vec<u16>, Vec<f64>)> {
+fn build_cells(bounds: &[f64], plo: f64, pwidth: f64, cells: usize) -> Option<(Vec<u16>, Vec<f64>)> {
     let mut base = Vec::with_capacity(cells + 1);
     let mut thr = Vec::with_capacity(cells + 1);
     for c in 0..cells {
@@ -358,24 +359,132 @@ fn squared_limit(threshold: f64) -> i32 {
     m as i32
 }
 
+/// The constants that map a pseudo-angle to its table cell, by value.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct CellMap {
+    lo: f32,
+    scale: f32,
+    top: f32,
+    /// The cell of pixels that do not vote (one past the last table cell).
+    pub(crate) no_vote: u32,
+}
+
+impl CellMap {
+    /// The table cell of pseudo-angle `p` (in `0..cells`).
+    #[inline(always)]
+    pub(crate) fn cell(self, p: f32) -> u32 {
+        let f = (p - self.lo) * self.scale;
+        // Clamped by comparisons (NaN fails the first and becomes 0), which vectorise, unlike
+        // f32::max/min and the saturating `as`.
+        let f = if f > 0.0 { f } else { 0.0 };
+        let f = if f < self.top { f } else { self.top };
+        // SAFETY: f is in [0, cells - 1], not NaN, so it is representable as i32.
+        unsafe { f.to_int_unchecked::<i32>() as u32 }
+    }
+}
+
 /// Number of interleaved partial histograms: consecutive pixels often share a bin, and separate
-/// counters keep their increments from waiting on each other.
+/// counters keep their increments from waiting on each other (store-to-load forwarding).
 const LANES: usize = 4;
 
+/// Slots per partial histogram: a power of two above `MAX_BINS + 1`, so that masking a bin keeps
+/// the index in bounds without a check. Slot `bins` takes the pixels that do not vote.
+const SLOTS: usize = 512;
+
+/// Vote counters shared by both histograms: [`LANES`] partial histograms of [`SLOTS`] slots.
+pub(crate) struct Votes {
+    partial: Box<[[u32; SLOTS]; LANES]>,
+}
+
+impl Votes {
+    pub(crate) fn new() -> Self {
+        Votes { partial: Box::new([[0; SLOTS]; LANES]) }
+    }
+
+    pub(crate) fn clear(&mut self) {
+        for p in self.partial.iter_mut() {
+            p.fill(0);
+        }
+    }
+
+    /// Adds the votes of one row from the cells and pseudo-angles of its pixels; `grad(i)` gives
+    /// pixel i's gradient, needed only for the rare pixels in a cell with a bin boundary inside.
+    #[inline(always)]
+    pub(crate) fn add_row(
+        &mut self,
+        angles: &AngleBins,
+        cell: &[u32],
+        pseudo: &[f32],
+        grad: impl Fn(usize) -> (f32, f32),
+    ) {
+        let lut = angles.lut();
+        let n = cell.len().min(pseudo.len());
+        let (cell, pseudo) = (&cell[..n], &pseudo[..n]);
+        let [h0, h1, h2, h3] = &mut *self.partial;
+        let mut i = 0;
+        while i + LANES <= n {
+            h0[bin_at(angles, lut, cell, pseudo, &grad, i)] += 1;
+            h1[bin_at(angles, lut, cell, pseudo, &grad, i + 1)] += 1;
+            h2[bin_at(angles, lut, cell, pseudo, &grad, i + 2)] += 1;
+            h3[bin_at(angles, lut, cell, pseudo, &grad, i + 3)] += 1;
+            i += LANES;
+        }
+        while i < n {
+            h0[bin_at(angles, lut, cell, pseudo, &grad, i)] += 1;
+            i += 1;
+        }
+    }
+
+    /// Sums the partial histograms into `counts` (one per bin; the no-vote slot is dropped).
+    pub(crate) fn total(&self, counts: &mut [u64]) {
+        for (k, c) in counts.iter_mut().enumerate() {
+            *c = self.partial.iter().map(|p| p[k] as u64).sum();
+        }
+    }
+}
+
+/// The slot of pixel `i` (masked into `0..SLOTS`, so the count needs no bounds check): the table's
+/// bin, or for a cell with a boundary inside, the comparison with it.
+#[inline(always)]
+fn bin_at(
+    angles: &AngleBins,
+    lut: &[u16],
+    cell: &[u32],
+    pseudo: &[f32],
+    grad: &impl Fn(usize) -> (f32, f32),
+    i: usize,
+) -> usize {
+    let c = cell[i] as usize;
+    let b = match lut.get(c) {
+        Some(&b) if b != AMBIGUOUS => b as usize,
+        _ => resolve_at(angles, c.min(lut.len() - 1), pseudo[i], grad(i)),
+    };
+    b & (SLOTS - 1)
+}
+
+#[cold]
+#[inline(never)]
+fn resolve_at(angles: &AngleBins, c: usize, p: f32, (gx, gy): (f32, f32)) -> usize {
+    angles.resolve(c, p, gx, gy)
+}
+
 /// A planned orientation-histogram extractor for one frame size.
+///
+/// One pass over the rows with per-row scratch: the integer Sobel gradients, the magnitude test,
+/// the pseudo-angle and the table cell are computed together in a loop the compiler vectorises
+/// (with AVX2 when the CPU has it: integer Sobel, exact compares and IEEE division give the same
+/// bits either way), then a scalar pass looks the bins up and counts.
 pub struct OrientationHistogram {
     cfg: OrientationConfig,
     width: usize,
     height: usize,
     angles: AngleBins,
     limit: i32,
-    gx: Vec<i16>,
-    gy: Vec<i16>,
     pseudo: Vec<f32>,
     cell: Vec<u32>,
-    /// LANES partial histograms of `bins + 1` slots (the last takes non-voting pixels).
-    partial: Vec<u32>,
+    votes: Votes,
     counts: Vec<u64>,
+    avx2: bool,
 }
 
 impl OrientationHistogram {
@@ -388,19 +497,18 @@ impl OrientationHistogram {
             )));
         }
         let angles = AngleBins::new(cfg.bins, AngleRange::HalfPlane)?;
-        let n = width.saturating_sub(2);
+        let n = STRIP * width;
         Ok(OrientationHistogram {
             limit: squared_limit(cfg.threshold),
             width,
             height,
             angles,
-            gx: vec![0; n],
-            gy: vec![0; n],
             pseudo: vec![0.0; n],
             cell: vec![0; n],
-            partial: vec![0; LANES * (cfg.bins + 1)],
+            votes: Votes::new(),
             counts: vec![0; cfg.bins],
             cfg,
+            avx2: has_avx2(),
         })
     }
 
@@ -413,76 +521,126 @@ impl OrientationHistogram {
     /// interior pixels whose magnitude is above the threshold.
     pub fn counts(&mut self, frame: &GrayFrame) -> Result<&[u64]> {
         check_frame("orientation histogram", frame, self.width, self.height)?;
-        self.partial.fill(0);
-        let (w, h) = (self.width, self.height);
-        if w >= 3 && h >= 3 {
-            let stride = self.cfg.bins + 1;
-            for y in 1..h - 1 {
-                let row = |k: usize| &frame.data[k * w..(k + 1) * w];
-                sobel_row_u8(row(y - 1), row(y), row(y + 1), &mut self.gx, &mut self.gy);
-                half_plane_cells(
-                    &self.angles,
-                    &self.gx,
-                    &self.gy,
-                    self.limit,
-                    &mut self.pseudo,
-                    &mut self.cell,
-                );
-                for (i, (&c, &p)) in self.cell.iter().zip(&self.pseudo).enumerate() {
-                    let b = self
-                        .angles
-                        .bin_of_cell(c, p, self.gx[i] as f32, self.gy[i] as f32);
-                    self.partial[(i % LANES) * stride + b] += 1;
-                }
-            }
+        self.votes.clear();
+        if self.width >= 3 && self.height >= 3 {
+            self.count_frame(&frame.data);
         }
-        let stride = self.cfg.bins + 1;
-        for (k, c) in self.counts.iter_mut().enumerate() {
-            *c = (0..LANES)
-                .map(|l| self.partial[l * stride + k] as u64)
-                .sum();
-        }
+        self.votes.total(&mut self.counts);
         Ok(&self.counts)
+    }
+
+    fn count_frame(&mut self, data: &[u8]) {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: `avx2` is true only when the CPU was detected to have AVX2.
+            unsafe { self.count_frame_avx2(data) };
+            return;
+        }
+        self.count_frame_generic(data);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn count_frame_avx2(&mut self, data: &[u8]) {
+        self.count_frame_generic(data);
+    }
+
+    /// The whole frame; inlined into each target-feature variant so that each is compiled for it.
+    #[inline(always)]
+    fn count_frame_generic(&mut self, data: &[u8]) {
+        let (w, limit, map) = (self.width, self.limit, self.angles.cell_map());
+        let (angles, votes) = (&self.angles, &mut self.votes);
+        let (pseudo, cell) = (&mut self.pseudo, &mut self.cell);
+        for (a, r, b, rows) in strips(data, w, self.height) {
+            let n = rows * w - 2;
+            let (pseudo, cell) = (&mut pseudo[..n], &mut cell[..n]);
+            half_plane_cells(map, a, r, b, limit, pseudo, cell);
+            mask_seams(cell, w, rows, map.no_vote);
+            votes.add_row(angles, cell, pseudo, |i| {
+                let (gx, gy) = sobel_at_u8(a, r, b, i);
+                (gx as f32, gy as f32)
+            });
+        }
     }
 }
 
-/// The vectorised pass over one row: pseudo-angle and table cell of every pixel, the no-vote cell
-/// where the magnitude is not above the limit. A free function so that the slices are known not
-/// to alias the table (a method on the extractor would reload the table every pixel).
+/// Rows per strip of the hot loops.
+pub(crate) const STRIP: usize = 8;
+
+/// Strips of up to [`STRIP`] interior rows of a `w x h` image (`w, h >= 3`), as
+/// `(above, row, below, rows)`. A strip is one contiguous run of the centre pixels from column 1
+/// of its first row to column w-2 of its last (`rows * w - 2` pixels), so the vectorised loop runs
+/// long and has one remainder per strip, not per row; the `2 (rows - 1)` border pixels it crosses
+/// between rows get gradients that wrap around and must be masked ([`mask_seams`]).
+/// `above`, `row`, `below` are the runs shifted by one row up, none, down, each starting one
+/// pixel left, as [`sobel_at_u8`] and [`sobel_at_f32`] take them. An iterator, not a closure
+/// taker, so that the loop body stays inside the caller's target-feature function.
+pub(crate) fn strips<T>(data: &[T], w: usize, h: usize) -> impl Iterator<Item = (&[T], &[T], &[T], usize)> {
+    (1..h.saturating_sub(1)).step_by(STRIP).map(move |y0| {
+        let rows = STRIP.min(h - 1 - y0);
+        // Centres y0*w + 1 .. (y0 + rows)*w - 1; each slice starts one pixel left of them.
+        let (start, len) = (y0 * w, rows * w);
+        (
+            &data[start - w..start - w + len],
+            &data[start..start + len],
+            &data[start + w..start + w + len],
+            rows,
+        )
+    })
+}
+
+/// Marks the border pixels inside a strip of `rows` rows (last column of one row, first of the
+/// next) as not voting.
+#[inline(always)]
+pub(crate) fn mask_seams(cell: &mut [u32], w: usize, rows: usize, no_vote: u32) {
+    for k in 1..rows {
+        // Centre k*w - 1 (x = w-1) is index k*w - 2; centre k*w (x = 0) is index k*w - 1.
+        if let Some(c) = cell.get_mut(k * w - 2..k * w) {
+            c.fill(no_vote);
+        }
+    }
+}
+
+/// Whether the CPU has AVX2 (detected once per extractor).
+pub(crate) fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// The vectorised pass over one row: Sobel, magnitude test, pseudo-angle and table cell of every
+/// interior pixel (the no-vote cell where the magnitude is not above the limit). Takes the map by
+/// value and plain slices so nothing in the loop can alias.
+#[inline(always)]
 fn half_plane_cells(
-    angles: &AngleBins,
-    gx: &[i16],
-    gy: &[i16],
+    map: CellMap,
+    above: &[u8],
+    row: &[u8],
+    below: &[u8],
     limit: i32,
     pseudo: &mut [f32],
     cell: &mut [u32],
 ) {
-    let no_vote = angles.no_vote_cell();
-    for (((&gx, &gy), p), c) in gx
-        .iter()
-        .zip(gy)
-        .zip(pseudo.iter_mut())
-        .zip(cell.iter_mut())
-    {
-        let (x, y) = (gx as i32, gy as i32);
+    let n = pseudo.len().min(cell.len()).min(above.len().min(row.len()).min(below.len()).saturating_sub(2));
+    let (a, r, b) = (&above[..n + 2], &row[..n + 2], &below[..n + 2]);
+    let (pseudo, cell) = (&mut pseudo[..n], &mut cell[..n]);
+    for i in 0..n {
+        let (x, y) = sobel_at_u8(a, r, b, i);
+        let (x, y) = (x as i32, y as i32);
         let q = half_plane_pseudo(x as f32, y as f32);
-        *p = q;
-        *c = if x * x + y * y > limit {
-            angles.cell(q)
-        } else {
-            no_vote
-        };
+        pseudo[i] = q;
+        cell[i] = if x * x + y * y > limit { map.cell(q) } else { map.no_vote };
     }
 }
 
 /// Errors (never panics) when `frame` is not the size an extractor was planned for, or its buffer
 /// does not match its own size.
-pub(crate) fn check_frame(
-    what: &str,
-    frame: &GrayFrame,
-    width: usize,
-    height: usize,
-) -> Result<()> {
+pub(crate) fn check_frame(what: &str, frame: &GrayFrame, width: usize, height: usize) -> Result<()> {
     if frame.width != width || frame.height != height {
         return Err(Error::data(format!(
             "{what}: frame is {} x {} but the extractor was built for {width} x {height}; resize the frames or build one for this size",
@@ -531,15 +689,9 @@ mod tests {
     use super::*;
 
     fn hist(frame: &GrayFrame, bins: usize) -> Vec<f64> {
-        let mut h = OrientationHistogram::new(
-            OrientationConfig {
-                bins,
-                threshold: 10.0,
-            },
-            frame.width,
-            frame.height,
-        )
-        .unwrap();
+        let mut h =
+            OrientationHistogram::new(OrientationConfig { bins, threshold: 10.0 }, frame.width, frame.height)
+                .unwrap();
         let mut out = vec![f64::NAN; bins];
         h.extract(frame, &mut out).unwrap();
         out
@@ -570,9 +722,7 @@ mod tests {
                     if fast != slow {
                         bad += 1;
                         if bad < 5 {
-                            eprintln!(
-                                "{bins} {range:?} gx={gx} gy={gy}: table {fast}, atan2 {slow}"
-                            );
+                            eprintln!("{bins} {range:?} gx={gx} gy={gy}: table {fast}, atan2 {slow}");
                         }
                     }
                 }
@@ -592,11 +742,7 @@ mod tests {
                             continue;
                         }
                         let slow = reference_bin(bins, range, gx as f64, gy as f64);
-                        assert_eq!(
-                            ab.bin(gx as f32, gy as f32),
-                            slow,
-                            "{bins} {range:?} {gx} {gy}"
-                        );
+                        assert_eq!(ab.bin(gx as f32, gy as f32), slow, "{bins} {range:?} {gx} {gy}");
                     }
                 }
             }
@@ -625,9 +771,7 @@ mod tests {
 
     #[test]
     fn squared_limit_matches_sqrt_test() {
-        for t in [
-            0.0, 0.5, 1.0, 9.99, 10.0, 10.0001, 33.3, 1442.0, 1443.0, 1e6,
-        ] {
+        for t in [0.0, 0.5, 1.0, 9.99, 10.0, 10.0001, 33.3, 1442.0, 1443.0, 1e6] {
             let lim = squared_limit(t);
             for m in 0i64..2_100_000 {
                 if m % 997 != 0 && (m - (t * t) as i64).abs() > 3 {
@@ -700,39 +844,19 @@ mod tests {
         let mut out = vec![0.0; 18];
         assert!(e.extract(&GrayFrame::new(10, 11), &mut out).is_err());
         assert!(e.extract(&GrayFrame::new(10, 10), &mut [0.0; 17]).is_err());
-        let bad = GrayFrame {
-            width: 10,
-            height: 10,
-            data: vec![0; 99],
-        };
+        let bad = GrayFrame { width: 10, height: 10, data: vec![0; 99] };
         assert!(e.extract(&bad, &mut out).is_err());
     }
 
     #[test]
     fn bad_configs_are_errors() {
-        for (bins, threshold) in [
-            (0, 10.0),
-            (361, 10.0),
-            (18, -1.0),
-            (18, f64::NAN),
-            (18, f64::INFINITY),
-        ] {
+        for (bins, threshold) in [(0, 10.0), (361, 10.0), (18, -1.0), (18, f64::NAN), (18, f64::INFINITY)] {
             let cfg = OrientationConfig { bins, threshold };
             assert!(cfg.validate().is_err(), "{cfg:?}");
             assert!(OrientationHistogram::new(cfg, 10, 10).is_err());
         }
         assert!(OrientationHistogram::new(OrientationConfig::default(), 0, 10).is_err());
         assert!(OrientationHistogram::new(OrientationConfig::default(), 10, 0).is_err());
-        assert!(
-            OrientationHistogram::new(
-                OrientationConfig {
-                    bins: 36,
-                    threshold: 0.0
-                },
-                1,
-                1
-            )
-            .is_ok()
-        );
+        assert!(OrientationHistogram::new(OrientationConfig { bins: 36, threshold: 0.0 }, 1, 1).is_ok());
     }
 }

@@ -13,6 +13,28 @@
 
 use crate::{Error, Result};
 
+/// Sobel gx, gy of the interior pixel at column `i + 1` of the row between `above` and `below`
+/// (all three at least `i + 3` long). The hot loops inline this; the row functions below use it
+/// too, so every path computes the same values.
+/// In i16 (|gx|, |gy| <= 1020, so nothing overflows), which packs twice the lanes of i32.
+#[inline(always)]
+pub fn sobel_at_u8(a: &[u8], r: &[u8], b: &[u8], i: usize) -> (i16, i16) {
+    let (a0, a1, a2) = (a[i] as i16, a[i + 1] as i16, a[i + 2] as i16);
+    let (r0, r2) = (r[i] as i16, r[i + 2] as i16);
+    let (b0, b1, b2) = (b[i] as i16, b[i + 1] as i16, b[i + 2] as i16);
+    ((a2 - a0) + 2 * (r2 - r0) + (b2 - b0), (b0 + 2 * b1 + b2) - (a0 + 2 * a1 + a2))
+}
+
+/// Sobel gx, gy of the interior pixel at column `i + 1` of an `f32` image, in the same order of
+/// operations as [`sobel_row_f32`] (so that the same bits come out).
+#[inline(always)]
+pub fn sobel_at_f32(a: &[f32], r: &[f32], b: &[f32], i: usize) -> (f32, f32) {
+    (
+        (a[i + 2] - a[i]) + 2.0 * (r[i + 2] - r[i]) + (b[i + 2] - b[i]),
+        (b[i] + 2.0 * b[i + 1] + b[i + 2]) - (a[i] + 2.0 * a[i + 1] + a[i + 2]),
+    )
+}
+
 /// Sobel gx, gy of one interior row of an 8-bit image.
 ///
 /// `above`, `row` and `below` are three consecutive rows of equal width `w >= 3`; writes the
@@ -20,21 +42,11 @@ use crate::{Error, Result};
 /// integers in [-1020, 1020], hence `i16`. Shorter slices shorten the output rather than panic.
 #[inline]
 pub fn sobel_row_u8(above: &[u8], row: &[u8], below: &[u8], gx: &mut [i16], gy: &mut [i16]) {
-    let n = above
-        .len()
-        .min(row.len())
-        .min(below.len())
-        .saturating_sub(2)
-        .min(gx.len())
-        .min(gy.len());
+    let n = above.len().min(row.len()).min(below.len()).saturating_sub(2).min(gx.len()).min(gy.len());
     let (a, r, b) = (&above[..n + 2], &row[..n + 2], &below[..n + 2]);
     let (gx, gy) = (&mut gx[..n], &mut gy[..n]);
     for i in 0..n {
-        let (a0, a1, a2) = (a[i] as i16, a[i + 1] as i16, a[i + 2] as i16);
-        let (r0, r2) = (r[i] as i16, r[i + 2] as i16);
-        let (b0, b1, b2) = (b[i] as i16, b[i + 1] as i16, b[i + 2] as i16);
-        gx[i] = (a2 - a0) + 2 * (r2 - r0) + (b2 - b0);
-        gy[i] = (b0 + 2 * b1 + b2) - (a0 + 2 * a1 + a2);
+        (gx[i], gy[i]) = sobel_at_u8(a, r, b, i);
     }
 }
 
@@ -43,18 +55,11 @@ pub fn sobel_row_u8(above: &[u8], row: &[u8], below: &[u8], gx: &mut [i16], gy: 
 /// Same layout as [`sobel_row_u8`]: three rows of width `w >= 3` in, `w - 2` gradients out.
 #[inline]
 pub fn sobel_row_f32(above: &[f32], row: &[f32], below: &[f32], gx: &mut [f32], gy: &mut [f32]) {
-    let n = above
-        .len()
-        .min(row.len())
-        .min(below.len())
-        .saturating_sub(2)
-        .min(gx.len())
-        .min(gy.len());
+    let n = above.len().min(row.len()).min(below.len()).saturating_sub(2).min(gx.len()).min(gy.len());
     let (a, r, b) = (&above[..n + 2], &row[..n + 2], &below[..n + 2]);
     let (gx, gy) = (&mut gx[..n], &mut gy[..n]);
     for i in 0..n {
-        gx[i] = (a[i + 2] - a[i]) + 2.0 * (r[i + 2] - r[i]) + (b[i + 2] - b[i]);
-        gy[i] = (b[i] + 2.0 * b[i + 1] + b[i + 2]) - (a[i] + 2.0 * a[i + 1] + a[i + 2]);
+        (gx[i], gy[i]) = sobel_at_f32(a, r, b, i);
     }
 }
 
@@ -72,13 +77,7 @@ pub fn sobel_u8(data: &[u8], width: usize, height: usize) -> Result<(Vec<i16>, V
     for y in 1..height - 1 {
         let row = |k: usize| &data[k * width..(k + 1) * width];
         let o = (y - 1) * n;
-        sobel_row_u8(
-            row(y - 1),
-            row(y),
-            row(y + 1),
-            &mut gx[o..o + n],
-            &mut gy[o..o + n],
-        );
+        sobel_row_u8(row(y - 1), row(y), row(y + 1), &mut gx[o..o + n], &mut gy[o..o + n]);
     }
     Ok((gx, gy))
 }
@@ -94,13 +93,7 @@ pub fn sobel_f32(data: &[f32], width: usize, height: usize) -> Result<(Vec<f32>,
     for y in 1..height - 1 {
         let row = |k: usize| &data[k * width..(k + 1) * width];
         let o = (y - 1) * n;
-        sobel_row_f32(
-            row(y - 1),
-            row(y),
-            row(y + 1),
-            &mut gx[o..o + n],
-            &mut gy[o..o + n],
-        );
+        sobel_row_f32(row(y - 1), row(y), row(y + 1), &mut gx[o..o + n], &mut gy[o..o + n]);
     }
     Ok((gx, gy))
 }
@@ -120,8 +113,7 @@ mod tests {
 
     /// Straight from the definition, one pixel at a time.
     fn naive(p: &[f64], w: usize, x: usize, y: usize) -> (f64, f64) {
-        let at =
-            |dx: isize, dy: isize| p[(y as isize + dy) as usize * w + (x as isize + dx) as usize];
+        let at = |dx: isize, dy: isize| p[(y as isize + dy) as usize * w + (x as isize + dx) as usize];
         let gx = at(1, -1) + 2.0 * at(1, 0) + at(1, 1) - at(-1, -1) - 2.0 * at(-1, 0) - at(-1, 1);
         let gy = at(-1, 1) + 2.0 * at(0, 1) + at(1, 1) - at(-1, -1) - 2.0 * at(0, -1) - at(1, -1);
         (gx, gy)
@@ -156,9 +148,7 @@ mod tests {
 
     #[test]
     fn extremes_fit_i16_and_small_images_are_empty() {
-        let data: Vec<u8> = (0..9)
-            .map(|i| if i % 3 == 2 || i / 3 == 2 { 255 } else { 0 })
-            .collect();
+        let data: Vec<u8> = (0..9).map(|i| if i % 3 == 2 || i / 3 == 2 { 255 } else { 0 }).collect();
         let (gx, gy) = sobel_u8(&data, 3, 3).unwrap();
         assert_eq!((gx[0], gy[0]), (765, 765));
         assert_eq!(sobel_u8(&[1, 2, 3, 4], 2, 2).unwrap(), (vec![], vec![]));
