@@ -7,11 +7,11 @@
 //! ([`FourierFilter`]). Its Sobel gradients then vote into an atan2 histogram over [-pi, pi)
 //! ([`FourierHistogram`]).
 //!
-//! Speed comes from the structure, not from approximation: the padded frame is real, so each of its
-//! M non-zero rows needs one real FFT of length Q giving N + 1 columns of the half spectrum (the
-//! other half is their conjugate mirror, and H is symmetric, so it stays so after filtering); the
-//! N + 1 columns take one complex FFT each way; only the M rows that survive the crop are inverted
-//! back to real. Plans, H (with the 1/(PQ) scale folded in) and every buffer are made in `new`.
+//! Speed comes from the structure, not from approximation: the general route uses real row FFTs
+//! and skips the all-zero padded rows; the Gaussian low-pass, whose transfer function is separable, filters
+//! columns then rows, two real signals per complex FFT (see `Separable` for why that is exact).
+//! The angle histogram replaces atan2 with the exact table of the orientation histogram. Plans, H
+//! (with the FFT scale folded in) and every buffer are made in `new`.
 
 use std::sync::Arc;
 
@@ -201,9 +201,77 @@ fn fft_error(e: impl std::fmt::Display) -> Error {
 const BLOCK: usize = 8;
 
 /// The padded-DFT filter for one frame size: `apply` gives the filtered M x N image.
+///
+/// A Gaussian low-pass takes a faster route to the same result (`Separable`); every other filter
+/// the general 2-D route (`Dft2`).
 pub struct FourierFilter {
     width: usize,
     height: usize,
+    route: Route,
+    out: Vec<f32>,
+}
+
+enum Route {
+    Dft2(Box<Dft2>),
+    Separable(Box<Separable>),
+}
+
+impl FourierFilter {
+    /// Validates `filter` and plans for `width` x `height` frames.
+    pub fn new(filter: &FilterConfig, width: usize, height: usize) -> Result<Self> {
+        filter.validate()?;
+        if width < 1 || height < 1 {
+            return Err(Error::config(format!(
+                "fourier filter: frame size {width} x {height} is empty; width and height must be at least 1"
+            )));
+        }
+        let route = match *filter {
+            // Not the high-pass: f - low(f) is exact in exact arithmetic, but in f32 it cancels
+            // when the low-pass keeps almost everything (a large D0), losing the 1e-4 accuracy
+            // that H_high = 1 - H computed in f64 keeps.
+            FilterConfig::Low { shape: FilterShape::Gaussian, cutoff } => {
+                Route::Separable(Box::new(Separable::new(cutoff, width, height)))
+            }
+            _ => Route::Dft2(Box::new(Dft2::new(filter, width, height))),
+        };
+        Ok(FourierFilter { width, height, route, out: vec![0.0; width * height] })
+    }
+
+    /// Frame width N.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Frame height M.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// Filters `frame`; returns the filtered image, row-major `height x width`, valid until the
+    /// next call. Errors when the frame is not the planned size.
+    pub fn apply(&mut self, frame: &GrayFrame) -> Result<&[f32]> {
+        check_frame("fourier filter", frame, self.width, self.height)?;
+        let (m, n) = (self.height, self.width);
+        match &mut self.route {
+            Route::Dft2(d) => d.apply(&frame.data, m, n, &mut self.out)?,
+            Route::Separable(s) => s.apply(&frame.data, m, n, &mut self.out),
+        }
+        Ok(&self.out)
+    }
+
+    /// The last filtered image (zeros before the first [`apply`](Self::apply)).
+    pub fn filtered(&self) -> &[f32] {
+        &self.out
+    }
+}
+
+/// The general route: 2-D DFT of the padded frame, product with H, inverse, crop.
+///
+/// The padded frame is real, so each of its M non-zero rows needs one real FFT of length Q giving
+/// N + 1 columns of the half spectrum (the other half is their conjugate mirror, and H is
+/// symmetric, so it stays so after filtering); the N + 1 columns take one complex FFT each way;
+/// only the M rows that survive the crop are inverted back to real.
+struct Dft2 {
     /// Padded height P = 2M: the length of every column transform.
     p: usize,
     r2c: Arc<dyn RealToComplex<f32>>,
@@ -218,18 +286,10 @@ pub struct FourierFilter {
     /// The N + 1 half-spectrum columns of length P, each contiguous for the column FFTs.
     cols: Vec<Complex32>,
     scratch: Vec<Complex32>,
-    out: Vec<f32>,
 }
 
-impl FourierFilter {
-    /// Validates `filter` and plans for `width` x `height` frames.
-    pub fn new(filter: &FilterConfig, width: usize, height: usize) -> Result<Self> {
-        filter.validate()?;
-        if width < 1 || height < 1 {
-            return Err(Error::config(format!(
-                "fourier filter: frame size {width} x {height} is empty; width and height must be at least 1"
-            )));
-        }
+impl Dft2 {
+    fn new(filter: &FilterConfig, width: usize, height: usize) -> Self {
         let (p, q) = (2 * height, 2 * width);
         let half = width + 1; // q / 2 + 1
         let mut real_planner = RealFftPlanner::<f32>::new();
@@ -255,9 +315,7 @@ impl FourierFilter {
                 h[v * p + u] = (full[u * q + v] * scale) as f32;
             }
         }
-        Ok(FourierFilter {
-            width,
-            height,
+        Dft2 {
             p,
             r2c,
             c2r,
@@ -268,25 +326,11 @@ impl FourierFilter {
             block: vec![Complex32::new(0.0, 0.0); BLOCK * half],
             cols: vec![Complex32::new(0.0, 0.0); half * p],
             scratch: vec![Complex32::new(0.0, 0.0); scratch_len],
-            out: vec![0.0; width * height],
-        })
+        }
     }
 
-    /// Frame width N.
-    pub fn width(&self) -> usize {
-        self.width
-    }
-
-    /// Frame height M.
-    pub fn height(&self) -> usize {
-        self.height
-    }
-
-    /// Filters `frame`; returns the filtered image, row-major `height x width`, valid until the
-    /// next call. Errors when the frame is not the planned size.
-    pub fn apply(&mut self, frame: &GrayFrame) -> Result<&[f32]> {
-        check_frame("fourier filter", frame, self.width, self.height)?;
-        let (m, n, p) = (self.height, self.width, self.p);
+    fn apply(&mut self, data: &[u8], m: usize, n: usize, out: &mut [f32]) -> Result<()> {
+        let p = self.p;
         let half = n + 1;
         // Rows: only the M non-zero rows of the padded frame need a transform. They go through in
         // blocks so that the transpose into columns writes whole cache lines.
@@ -294,7 +338,7 @@ impl FourierFilter {
             let rows = BLOCK.min(m - y0);
             for r in 0..rows {
                 let y = y0 + r;
-                let src = &frame.data[y * n..(y + 1) * n];
+                let src = &data[y * n..(y + 1) * n];
                 for (d, &s) in self.row_real[..n].iter_mut().zip(src) {
                     *d = s as f32;
                 }
@@ -340,15 +384,130 @@ impl FourierFilter {
                 self.c2r
                     .process_with_scratch(spec, &mut self.row_real, &mut self.scratch)
                     .map_err(fft_error)?;
-                self.out[y * n..(y + 1) * n].copy_from_slice(&self.row_real[..n]);
+                out[y * n..(y + 1) * n].copy_from_slice(&self.row_real[..n]);
             }
         }
-        Ok(&self.out)
+        Ok(())
+    }
+}
+
+/// The Gaussian route: the same padded-DFT filter as [`Dft2`] in exact arithmetic, in about 2/3
+/// of the FFT work.
+///
+/// Why it is the same: on the uncentred grid the Gaussian transfer function is separable,
+/// H(u, v) = exp(-(u'^2 + v'^2) / (2 D0^2)) = h_P(u) h_Q(v), and the 2-D DFT is the column DFT
+/// followed by the row DFT, so IDFT2(H . DFT2(x)) is the 1-D filter h_P along every column of the
+/// padded frame followed by h_Q along every row. The padded columns x >= N are zero and stay zero
+/// under the column filter, so each row's input is its first N filtered values padded with zeros;
+/// the rows y >= M are cropped away and never computed.
+///
+/// Why two at a time: h_P is real and symmetric (h_P(u) = h_P(-u)), so the 1-D filter maps real
+/// signals to real signals and is linear over the reals: filtering a + i b gives
+/// filt(a) + i filt(b). Two columns (then two rows) go through one complex FFT pair, with no
+/// real-FFT pre- and post-processing.
+struct Separable {
+    p: usize,
+    q: usize,
+    col_fwd: Arc<dyn Fft<f32>>,
+    col_inv: Arc<dyn Fft<f32>>,
+    row_fwd: Arc<dyn Fft<f32>>,
+    row_inv: Arc<dyn Fft<f32>>,
+    /// h_P(u) / P and h_Q(v) / Q (rustfft does not normalise).
+    hp: Vec<f32>,
+    hq: Vec<f32>,
+    /// ceil(N/2) column pairs of length P (column 2j in re, 2j+1 in im).
+    cols: Vec<Complex32>,
+    /// ceil(M/2) row pairs of length Q (row 2i in re, 2i+1 in im).
+    rows: Vec<Complex32>,
+    scratch: Vec<Complex32>,
+}
+
+impl Separable {
+    fn new(cutoff: f64, width: usize, height: usize) -> Self {
+        let (p, q) = (2 * height, 2 * width);
+        let mut planner = FftPlanner::<f32>::new();
+        let col_fwd = planner.plan_fft_forward(p);
+        let col_inv = planner.plan_fft_inverse(p);
+        let row_fwd = planner.plan_fft_forward(q);
+        let row_inv = planner.plan_fft_inverse(q);
+        let scratch_len = [&col_fwd, &col_inv, &row_fwd, &row_inv]
+            .iter()
+            .map(|f| f.get_inplace_scratch_len())
+            .max()
+            .unwrap_or(0);
+        // The same h as FilterConfig::transfer on one axis (its u' wrap, its exp of d^2).
+        let axis = |len: usize| -> Vec<f32> {
+            (0..len)
+                .map(|i| {
+                    let f = if i <= len / 2 { i as f64 } else { i as f64 - len as f64 };
+                    ((-(f * f) / (2.0 * cutoff * cutoff)).exp() / len as f64) as f32
+                })
+                .collect()
+        };
+        let zero = Complex32::new(0.0, 0.0);
+        Separable {
+            p,
+            q,
+            col_fwd,
+            col_inv,
+            row_fwd,
+            row_inv,
+            hp: axis(p),
+            hq: axis(q),
+            cols: vec![zero; width.div_ceil(2) * p],
+            rows: vec![zero; height.div_ceil(2) * q],
+            scratch: vec![zero; scratch_len],
+        }
     }
 
-    /// The last filtered image (zeros before the first [`apply`](Self::apply)).
-    pub fn filtered(&self) -> &[f32] {
-        &self.out
+    fn apply(&mut self, data: &[u8], m: usize, n: usize, out: &mut [f32]) {
+        let (p, q) = (self.p, self.q);
+        let zero = Complex32::new(0.0, 0.0);
+        // Column pairs of the padded frame: rows y < M from the frame, the rest zeros.
+        for (j, col) in self.cols.chunks_exact_mut(p).enumerate() {
+            let (x, two) = (2 * j, 2 * j + 1 < n);
+            for (y, c) in col[..m].iter_mut().enumerate() {
+                let row = &data[y * n..(y + 1) * n];
+                *c = Complex32::new(row[x] as f32, if two { row[x + 1] as f32 } else { 0.0 });
+            }
+            col[m..].fill(zero);
+        }
+        self.col_fwd.process_with_scratch(&mut self.cols, &mut self.scratch);
+        for col in self.cols.chunks_exact_mut(p) {
+            for (c, &h) in col.iter_mut().zip(&self.hp) {
+                *c *= h;
+            }
+        }
+        self.col_inv.process_with_scratch(&mut self.cols, &mut self.scratch);
+        // Row pairs of the column-filtered frame (rows y < M only, columns x >= N are zero).
+        for (i, row) in self.rows.chunks_exact_mut(q).enumerate() {
+            let (y, two) = (2 * i, 2 * i + 1 < m);
+            for (x, r) in row[..n].iter_mut().enumerate() {
+                let c = &self.cols[(x / 2) * p + y..];
+                let part = |z: Complex32| if x % 2 == 0 { z.re } else { z.im };
+                *r = Complex32::new(part(c[0]), if two { part(c[1]) } else { 0.0 });
+            }
+            row[n..].fill(zero);
+        }
+        self.row_fwd.process_with_scratch(&mut self.rows, &mut self.scratch);
+        for row in self.rows.chunks_exact_mut(q) {
+            for (r, &h) in row.iter_mut().zip(&self.hq) {
+                *r *= h;
+            }
+        }
+        self.row_inv.process_with_scratch(&mut self.rows, &mut self.scratch);
+        for (y, o) in out.chunks_exact_mut(n).enumerate() {
+            let r = &self.rows[(y / 2) * q..(y / 2) * q + n];
+            if y % 2 == 0 {
+                for (o, z) in o.iter_mut().zip(r) {
+                    *o = z.re;
+                }
+            } else {
+                for (o, z) in o.iter_mut().zip(r) {
+                    *o = z.im;
+                }
+            }
+        }
     }
 }
 
@@ -583,6 +742,40 @@ mod tests {
         }
     }
 
+    /// The Gaussian's separable route against the general 2-D route on random frames: odd and
+    /// even sizes (a lone last column or row in a pair), narrow and wide cutoffs.
+    #[test]
+    fn separable_gaussian_equals_general_route() {
+        let mut seed = 12345u64;
+        let mut rnd = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 56) as u8
+        };
+        for (w, h) in [(1, 1), (2, 3), (3, 2), (7, 5), (16, 9), (33, 40), (150, 140)] {
+            let img = GrayFrame::from_vec(w, h, (0..w * h).map(|_| rnd()).collect());
+            for cutoff in [0.3, 2.0, 7.5, 35.0, 400.0] {
+                {
+                    let cfg = FilterConfig::Low { shape: FilterShape::Gaussian, cutoff };
+                    let mut f = FourierFilter::new(&cfg, w, h).unwrap();
+                    assert!(matches!(f.route, Route::Separable(_)));
+                    let got = f.apply(&img).unwrap().to_vec();
+                    let mut want = vec![0.0; w * h];
+                    Dft2::new(&cfg, w, h).apply(&img.data, h, w, &mut want).unwrap();
+                    let scale = want.iter().fold(1.0f32, |a, &b| a.max(b.abs()));
+                    for (i, (g, e)) in got.iter().zip(&want).enumerate() {
+                        assert!((g - e).abs() <= 2e-5 * scale, "{w}x{h} {cfg:?} pixel {i}: {g} vs {e}");
+                    }
+                }
+            }
+        }
+        // Every other filter keeps the general route.
+        for cfg in all_filters() {
+            let f = FourierFilter::new(&cfg, 8, 6).unwrap();
+            let gaussian = matches!(cfg, FilterConfig::Low { shape: FilterShape::Gaussian, .. });
+            assert_eq!(matches!(f.route, Route::Separable(_)), gaussian, "{cfg:?}");
+        }
+    }
+
     #[test]
     fn low_pass_removes_period_two_stripes_and_keeps_slow_ramp() {
         let (w, h) = (32, 32);
@@ -704,6 +897,38 @@ mod tests {
                 for v in 0..q {
                     assert_eq!(h[u * q + v], h[((p - u) % p) * q + (q - v) % q], "{f:?} {u} {v}");
                 }
+            }
+        }
+    }
+
+    /// At the benchmark's size and filter, the separable route's histograms equal the general
+    /// route's to within one vote a bin (f32 rounding may move a pixel across the threshold or a
+    /// bin boundary, as the oracle allows), and its images to f32 rounding.
+    #[test]
+    fn separable_route_keeps_the_histograms() {
+        let mut seed = 7u64;
+        let mut rnd = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 56) as u8
+        };
+        let (w, h) = (150, 140);
+        let cfg = FilterConfig::default();
+        let mut fast = FourierFilter::new(&cfg, w, h).unwrap();
+        let mut general = Dft2::new(&cfg, w, h);
+        let (mut ha, mut hb) =
+            (AngleHistogram::new(18, 10.0, w).unwrap(), AngleHistogram::new(18, 10.0, w).unwrap());
+        let mut want = vec![0.0; w * h];
+        for _ in 0..4 {
+            let img = GrayFrame::from_vec(w, h, (0..w * h).map(|_| rnd()).collect());
+            let got = fast.apply(&img).unwrap().to_vec();
+            general.apply(&img.data, h, w, &mut want).unwrap();
+            for (a, b) in got.iter().zip(&want) {
+                assert!((a - b).abs() <= 1e-6 * 255.0, "{a} vs {b}");
+            }
+            let a = ha.counts(&got, w, h).unwrap();
+            let b = hb.counts(&want, w, h).unwrap();
+            for (k, (x, y)) in a.iter().zip(b).enumerate() {
+                assert!(x.abs_diff(*y) <= 1, "bin {k}: {x} vs {y}");
             }
         }
     }
