@@ -548,7 +548,9 @@ impl OrientationHistogram {
     /// The whole frame; inlined into each target-feature variant so that each is compiled for it.
     #[inline(always)]
     fn count_frame_generic(&mut self, data: &[u8]) {
-        let (w, limit, map) = (self.width, self.limit, self.angles.cell_map());
+        // The integer limit as f32: exact up to 2^24, and any larger value stays above every
+        // 8-bit magnitude, so the f32 test equals the integer one.
+        let (w, limit, map) = (self.width, self.limit as f32, self.angles.cell_map());
         let (angles, votes) = (&self.angles, &mut self.votes);
         let (pseudo, cell) = (&mut self.pseudo, &mut self.cell);
         for (a, r, b, rows) in strips(data, w, self.height) {
@@ -622,7 +624,7 @@ fn half_plane_cells(
     above: &[u8],
     row: &[u8],
     below: &[u8],
-    limit: i32,
+    limit: f32,
     pseudo: &mut [f32],
     cell: &mut [u32],
 ) {
@@ -631,9 +633,11 @@ fn half_plane_cells(
     let (pseudo, cell) = (&mut pseudo[..n], &mut cell[..n]);
     for i in 0..n {
         let (x, y) = sobel_at_u8(a, r, b, i);
-        let (x, y) = (x as i32, y as i32);
-        let q = half_plane_pseudo(x as f32, y as f32);
+        let (x, y) = (x as f32, y as f32);
+        let q = half_plane_pseudo(x, y);
         pseudo[i] = q;
+        // Exact in f32: |gx|, |gy| <= 1020, so gx^2 + gy^2 <= 2_080_800 < 2^24 (and cheaper than
+        // the i32 multiply).
         cell[i] = if x * x + y * y > limit { map.cell(q) } else { map.no_vote };
     }
 }
