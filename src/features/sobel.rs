@@ -18,7 +18,7 @@ use crate::{Error, Result};
 /// too, so every path computes the same values.
 /// In i16 (|gx|, |gy| <= 1020, so nothing overflows), which packs twice the lanes of i32.
 #[inline(always)]
-pub fn sobel_at_u8(a: &[u8], r: &[u8], b: &[u8], i: usize) -> (i16, i16) {
+pub(crate) fn sobel_at_u8(a: &[u8], r: &[u8], b: &[u8], i: usize) -> (i16, i16) {
     let (a0, a1, a2) = (a[i] as i16, a[i + 1] as i16, a[i + 2] as i16);
     let (r0, r2) = (r[i] as i16, r[i + 2] as i16);
     let (b0, b1, b2) = (b[i] as i16, b[i + 1] as i16, b[i + 2] as i16);
@@ -28,7 +28,7 @@ pub fn sobel_at_u8(a: &[u8], r: &[u8], b: &[u8], i: usize) -> (i16, i16) {
 /// Sobel gx, gy of the interior pixel at column `i + 1` of an `f32` image, in the same order of
 /// operations as [`sobel_row_f32`] (so that the same bits come out).
 #[inline(always)]
-pub fn sobel_at_f32(a: &[f32], r: &[f32], b: &[f32], i: usize) -> (f32, f32) {
+pub(crate) fn sobel_at_f32(a: &[f32], r: &[f32], b: &[f32], i: usize) -> (f32, f32) {
     (
         (a[i + 2] - a[i]) + 2.0 * (r[i + 2] - r[i]) + (b[i + 2] - b[i]),
         (b[i] + 2.0 * b[i + 1] + b[i + 2]) - (a[i] + 2.0 * a[i + 1] + a[i + 2]),
