@@ -7,11 +7,11 @@
 //! ([`FourierFilter`]). Its Sobel gradients then vote into an atan2 histogram over [-pi, pi)
 //! ([`FourierHistogram`]).
 //!
-//! Speed comes from the structure, not from approximation: the padded frame is real, so each of its
-//! M non-zero rows needs one real FFT of length Q giving N + 1 columns of the half spectrum (the
-//! other half is their conjugate mirror, and H is symmetric, so it stays so after filtering); the
-//! N + 1 columns take one complex FFT each way; only the M rows that survive the crop are inverted
-//! back to real. Plans, H (with the 1/(PQ) scale folded in) and every buffer are made in `new`.
+//! Speed comes from the structure, not from approximation: the general route uses real row FFTs
+//! and skips the all-zero padded rows; the Gaussian low-pass, whose transfer function is separable, filters
+//! columns then rows, two real signals per complex FFT (see `Separable` for why that is exact).
+//! The angle histogram replaces atan2 with the exact table of the orientation histogram. Plans, H
+//! (with the FFT scale folded in) and every buffer are made in `new`.
 
 use std::sync::Arc;
 
@@ -25,9 +25,10 @@ use crate::{Error, Result};
 
 use super::FrameFeature;
 use super::orientation::{
-    AngleBins, AngleRange, check_bins, check_frame, check_threshold, full_circle_pseudo, normalise,
+    AngleBins, AngleRange, CellMap, STRIP, Votes, check_bins, check_frame, check_threshold,
+    full_circle_pseudo, has_avx2, mask_seams, normalise, strips,
 };
-use super::sobel::sobel_row_f32;
+use super::sobel::sobel_at_f32;
 
 /// The shape of a low- or high-pass transfer function.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -200,9 +201,77 @@ fn fft_error(e: impl std::fmt::Display) -> Error {
 const BLOCK: usize = 8;
 
 /// The padded-DFT filter for one frame size: `apply` gives the filtered M x N image.
+///
+/// A Gaussian low-pass takes a faster route to the same result (`Separable`); every other filter
+/// the general 2-D route (`Dft2`).
 pub struct FourierFilter {
     width: usize,
     height: usize,
+    route: Route,
+    out: Vec<f32>,
+}
+
+enum Route {
+    Dft2(Box<Dft2>),
+    Separable(Box<Separable>),
+}
+
+impl FourierFilter {
+    /// Validates `filter` and plans for `width` x `height` frames.
+    pub fn new(filter: &FilterConfig, width: usize, height: usize) -> Result<Self> {
+        filter.validate()?;
+        if width < 1 || height < 1 {
+            return Err(Error::config(format!(
+                "fourier filter: frame size {width} x {height} is empty; width and height must be at least 1"
+            )));
+        }
+        let route = match *filter {
+            // Not the high-pass: f - low(f) is exact in exact arithmetic, but in f32 it cancels
+            // when the low-pass keeps almost everything (a large D0), losing the 1e-4 accuracy
+            // that H_high = 1 - H computed in f64 keeps.
+            FilterConfig::Low { shape: FilterShape::Gaussian, cutoff } => {
+                Route::Separable(Box::new(Separable::new(cutoff, width, height)))
+            }
+            _ => Route::Dft2(Box::new(Dft2::new(filter, width, height))),
+        };
+        Ok(FourierFilter { width, height, route, out: vec![0.0; width * height] })
+    }
+
+    /// Frame width N.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Frame height M.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// Filters `frame`; returns the filtered image, row-major `height x width`, valid until the
+    /// next call. Errors when the frame is not the planned size.
+    pub fn apply(&mut self, frame: &GrayFrame) -> Result<&[f32]> {
+        check_frame("fourier filter", frame, self.width, self.height)?;
+        let (m, n) = (self.height, self.width);
+        match &mut self.route {
+            Route::Dft2(d) => d.apply(&frame.data, m, n, &mut self.out)?,
+            Route::Separable(s) => s.apply(&frame.data, m, n, &mut self.out),
+        }
+        Ok(&self.out)
+    }
+
+    /// The last filtered image (zeros before the first [`apply`](Self::apply)).
+    pub fn filtered(&self) -> &[f32] {
+        &self.out
+    }
+}
+
+/// The general route: 2-D DFT of the padded frame, product with H, inverse, crop.
+///
+/// The padded frame is real, so each of its M non-zero rows needs one real FFT of length Q giving
+/// N + 1 columns of the half spectrum (the other half is their conjugate mirror, and H is
+/// symmetric, so it stays so after filtering); the N + 1 columns take one complex FFT each way;
+/// only the M rows that survive the crop are inverted back to real.
+struct Dft2 {
     /// Padded height P = 2M: the length of every column transform.
     p: usize,
     r2c: Arc<dyn RealToComplex<f32>>,
@@ -217,18 +286,10 @@ pub struct FourierFilter {
     /// The N + 1 half-spectrum columns of length P, each contiguous for the column FFTs.
     cols: Vec<Complex32>,
     scratch: Vec<Complex32>,
-    out: Vec<f32>,
 }
 
-impl FourierFilter {
-    /// Validates `filter` and plans for `width` x `height` frames.
-    pub fn new(filter: &FilterConfig, width: usize, height: usize) -> Result<Self> {
-        filter.validate()?;
-        if width < 1 || height < 1 {
-            return Err(Error::config(format!(
-                "fourier filter: frame size {width} x {height} is empty; width and height must be at least 1"
-            )));
-        }
+impl Dft2 {
+    fn new(filter: &FilterConfig, width: usize, height: usize) -> Self {
         let (p, q) = (2 * height, 2 * width);
         let half = width + 1; // q / 2 + 1
         let mut real_planner = RealFftPlanner::<f32>::new();
@@ -254,9 +315,7 @@ impl FourierFilter {
                 h[v * p + u] = (full[u * q + v] * scale) as f32;
             }
         }
-        Ok(FourierFilter {
-            width,
-            height,
+        Dft2 {
             p,
             r2c,
             c2r,
@@ -267,25 +326,11 @@ impl FourierFilter {
             block: vec![Complex32::new(0.0, 0.0); BLOCK * half],
             cols: vec![Complex32::new(0.0, 0.0); half * p],
             scratch: vec![Complex32::new(0.0, 0.0); scratch_len],
-            out: vec![0.0; width * height],
-        })
+        }
     }
 
-    /// Frame width N.
-    pub fn width(&self) -> usize {
-        self.width
-    }
-
-    /// Frame height M.
-    pub fn height(&self) -> usize {
-        self.height
-    }
-
-    /// Filters `frame`; returns the filtered image, row-major `height x width`, valid until the
-    /// next call. Errors when the frame is not the planned size.
-    pub fn apply(&mut self, frame: &GrayFrame) -> Result<&[f32]> {
-        check_frame("fourier filter", frame, self.width, self.height)?;
-        let (m, n, p) = (self.height, self.width, self.p);
+    fn apply(&mut self, data: &[u8], m: usize, n: usize, out: &mut [f32]) -> Result<()> {
+        let p = self.p;
         let half = n + 1;
         // Rows: only the M non-zero rows of the padded frame need a transform. They go through in
         // blocks so that the transpose into columns writes whole cache lines.
@@ -293,7 +338,7 @@ impl FourierFilter {
             let rows = BLOCK.min(m - y0);
             for r in 0..rows {
                 let y = y0 + r;
-                let src = &frame.data[y * n..(y + 1) * n];
+                let src = &data[y * n..(y + 1) * n];
                 for (d, &s) in self.row_real[..n].iter_mut().zip(src) {
                     *d = s as f32;
                 }
@@ -339,68 +384,183 @@ impl FourierFilter {
                 self.c2r
                     .process_with_scratch(spec, &mut self.row_real, &mut self.scratch)
                     .map_err(fft_error)?;
-                self.out[y * n..(y + 1) * n].copy_from_slice(&self.row_real[..n]);
+                out[y * n..(y + 1) * n].copy_from_slice(&self.row_real[..n]);
             }
         }
-        Ok(&self.out)
+        Ok(())
+    }
+}
+
+/// The Gaussian route: the same padded-DFT filter as [`Dft2`] in exact arithmetic, in about 2/3
+/// of the FFT work.
+///
+/// Why it is the same: on the uncentred grid the Gaussian transfer function is separable,
+/// H(u, v) = exp(-(u'^2 + v'^2) / (2 D0^2)) = h_P(u) h_Q(v), and the 2-D DFT is the column DFT
+/// followed by the row DFT, so IDFT2(H . DFT2(x)) is the 1-D filter h_P along every column of the
+/// padded frame followed by h_Q along every row. The padded columns x >= N are zero and stay zero
+/// under the column filter, so each row's input is its first N filtered values padded with zeros;
+/// the rows y >= M are cropped away and never computed.
+///
+/// Why two at a time: h_P is real and symmetric (h_P(u) = h_P(-u)), so the 1-D filter maps real
+/// signals to real signals and is linear over the reals: filtering a + i b gives
+/// filt(a) + i filt(b). Two columns (then two rows) go through one complex FFT pair, with no
+/// real-FFT pre- and post-processing.
+struct Separable {
+    p: usize,
+    q: usize,
+    col_fwd: Arc<dyn Fft<f32>>,
+    col_inv: Arc<dyn Fft<f32>>,
+    row_fwd: Arc<dyn Fft<f32>>,
+    row_inv: Arc<dyn Fft<f32>>,
+    /// h_P(u) / P and h_Q(v) / Q (rustfft does not normalise).
+    hp: Vec<f32>,
+    hq: Vec<f32>,
+    /// ceil(N/2) column pairs of length P (column 2j in re, 2j+1 in im).
+    cols: Vec<Complex32>,
+    /// ceil(M/2) row pairs of length Q (row 2i in re, 2i+1 in im).
+    rows: Vec<Complex32>,
+    scratch: Vec<Complex32>,
+}
+
+impl Separable {
+    fn new(cutoff: f64, width: usize, height: usize) -> Self {
+        let (p, q) = (2 * height, 2 * width);
+        let mut planner = FftPlanner::<f32>::new();
+        let col_fwd = planner.plan_fft_forward(p);
+        let col_inv = planner.plan_fft_inverse(p);
+        let row_fwd = planner.plan_fft_forward(q);
+        let row_inv = planner.plan_fft_inverse(q);
+        let scratch_len = [&col_fwd, &col_inv, &row_fwd, &row_inv]
+            .iter()
+            .map(|f| f.get_inplace_scratch_len())
+            .max()
+            .unwrap_or(0);
+        // The same h as FilterConfig::transfer on one axis (its u' wrap, its exp of d^2).
+        let axis = |len: usize| -> Vec<f32> {
+            (0..len)
+                .map(|i| {
+                    let f = if i <= len / 2 { i as f64 } else { i as f64 - len as f64 };
+                    ((-(f * f) / (2.0 * cutoff * cutoff)).exp() / len as f64) as f32
+                })
+                .collect()
+        };
+        let zero = Complex32::new(0.0, 0.0);
+        Separable {
+            p,
+            q,
+            col_fwd,
+            col_inv,
+            row_fwd,
+            row_inv,
+            hp: axis(p),
+            hq: axis(q),
+            cols: vec![zero; width.div_ceil(2) * p],
+            rows: vec![zero; height.div_ceil(2) * q],
+            scratch: vec![zero; scratch_len],
+        }
     }
 
-    /// The last filtered image (zeros before the first [`apply`](Self::apply)).
-    pub fn filtered(&self) -> &[f32] {
-        &self.out
+    fn apply(&mut self, data: &[u8], m: usize, n: usize, out: &mut [f32]) {
+        let (p, q) = (self.p, self.q);
+        let zero = Complex32::new(0.0, 0.0);
+        // Column pairs of the padded frame: rows y < M from the frame, the rest zeros.
+        for (j, col) in self.cols.chunks_exact_mut(p).enumerate() {
+            let (x, two) = (2 * j, 2 * j + 1 < n);
+            for (y, c) in col[..m].iter_mut().enumerate() {
+                let row = &data[y * n..(y + 1) * n];
+                *c = Complex32::new(row[x] as f32, if two { row[x + 1] as f32 } else { 0.0 });
+            }
+            col[m..].fill(zero);
+        }
+        self.col_fwd.process_with_scratch(&mut self.cols, &mut self.scratch);
+        for col in self.cols.chunks_exact_mut(p) {
+            for (c, &h) in col.iter_mut().zip(&self.hp) {
+                *c *= h;
+            }
+        }
+        self.col_inv.process_with_scratch(&mut self.cols, &mut self.scratch);
+        // Row pairs of the column-filtered frame (rows y < M only, columns x >= N are zero).
+        for (i, row) in self.rows.chunks_exact_mut(q).enumerate() {
+            let (y, two) = (2 * i, 2 * i + 1 < m);
+            for (x, r) in row[..n].iter_mut().enumerate() {
+                let c = &self.cols[(x / 2) * p + y..];
+                let part = |z: Complex32| if x % 2 == 0 { z.re } else { z.im };
+                *r = Complex32::new(part(c[0]), if two { part(c[1]) } else { 0.0 });
+            }
+            row[n..].fill(zero);
+        }
+        self.row_fwd.process_with_scratch(&mut self.rows, &mut self.scratch);
+        for row in self.rows.chunks_exact_mut(q) {
+            for (r, &h) in row.iter_mut().zip(&self.hq) {
+                *r *= h;
+            }
+        }
+        self.row_inv.process_with_scratch(&mut self.rows, &mut self.scratch);
+        for (y, o) in out.chunks_exact_mut(n).enumerate() {
+            let r = &self.rows[(y / 2) * q..(y / 2) * q + n];
+            if y % 2 == 0 {
+                for (o, z) in o.iter_mut().zip(r) {
+                    *o = z.re;
+                }
+            } else {
+                for (o, z) in o.iter_mut().zip(r) {
+                    *o = z.im;
+                }
+            }
+        }
     }
 }
 
 /// Counts gradient directions of `f32` images over [-pi, pi) (the second half of System B's
 /// feature), with buffers for one image width.
+///
+/// As in the orientation histogram, one pass over the rows: Sobel, magnitude test, pseudo-angle
+/// and table cell in a vectorised loop (AVX2 when available; the same IEEE operations in the same
+/// order, so the same bits), then the table lookup and count.
 pub struct AngleHistogram {
     angles: AngleBins,
     /// threshold^2: votes when gx^2 + gy^2 > limit (in f32, so equal to the sqrt test up to
     /// rounding).
     limit: f32,
-    gx: Vec<f32>,
-    gy: Vec<f32>,
+    width: usize,
     pseudo: Vec<f32>,
     cell: Vec<u32>,
-    partial: Vec<u32>,
+    votes: Votes,
     counts: Vec<u64>,
+    avx2: bool,
 }
-
-/// Interleaved partial histograms, as in the orientation histogram.
-const LANES: usize = 4;
 
 impl AngleHistogram {
     /// Plans for `bins` bins and images `width` wide; `threshold` as in [`FourierConfig`].
     pub fn new(bins: usize, threshold: f64, width: usize) -> Result<Self> {
         check_bins("angle histogram", bins)?;
         check_threshold("angle histogram", threshold)?;
-        let n = width.saturating_sub(2);
+        let n = STRIP * width;
         Ok(AngleHistogram {
             angles: AngleBins::new(bins, AngleRange::FullCircle)?,
             limit: (threshold * threshold) as f32,
-            gx: vec![0.0; n],
-            gy: vec![0.0; n],
+            width,
             pseudo: vec![0.0; n],
             cell: vec![0; n],
-            partial: vec![0; LANES * (bins + 1)],
+            votes: Votes::new(),
             counts: vec![0; bins],
+            avx2: has_avx2(),
         })
     }
 
     /// Vote counts per bin of the interior Sobel gradients of `img` (row-major, `width` as
     /// planned, any height); zeros for images smaller than 3x3.
     pub fn counts(&mut self, img: &[f32], width: usize, height: usize) -> Result<&[u64]> {
-        if width.saturating_sub(2) != self.gx.len() || width * height != img.len() {
+        if width != self.width || width.checked_mul(height) != Some(img.len()) {
             return Err(Error::data(format!(
                 "angle histogram: image of {} values as {width} x {height} does not fit the planned width {}",
                 img.len(),
-                self.gx.len() + 2
+                self.width
             )));
         }
-        let bins = self.angles.bins();
-        let stride = bins + 1;
-        self.partial.fill(0);
+        self.votes.clear();
         if width >= 3 && height >= 3 {
+<<<<<<< HEAD
             for y in 1..height - 1 {
                 let row = |k: usize| &img[k * width..(k + 1) * width];
                 sobel_row_f32(row(y - 1), row(y), row(y + 1), &mut self.gx, &mut self.gy);
@@ -420,25 +580,73 @@ impl AngleHistogram {
         }
         for (k, c) in self.counts.iter_mut().enumerate() {
             *c = (0..LANES).map(|l| self.partial[l * stride + k] as u64).sum();
+=======
+            self.count_image(img, height);
+>>>>>>> features
         }
+        self.votes.total(&mut self.counts);
         Ok(&self.counts)
+    }
+
+    fn count_image(&mut self, img: &[f32], height: usize) {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: `avx2` is true only when the CPU was detected to have AVX2.
+            unsafe { self.count_image_avx2(img, height) };
+            return;
+        }
+        self.count_image_generic(img, height);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn count_image_avx2(&mut self, img: &[f32], height: usize) {
+        self.count_image_generic(img, height);
+    }
+
+    #[inline(always)]
+    fn count_image_generic(&mut self, img: &[f32], height: usize) {
+        let (w, limit, map) = (self.width, self.limit, self.angles.cell_map());
+        let (angles, votes) = (&self.angles, &mut self.votes);
+        let (pseudo, cell) = (&mut self.pseudo, &mut self.cell);
+        for (a, r, b, rows) in strips(img, w, height) {
+            let n = rows * w - 2;
+            let (pseudo, cell) = (&mut pseudo[..n], &mut cell[..n]);
+            full_circle_cells(map, a, r, b, limit, pseudo, cell);
+            mask_seams(cell, w, rows, map.no_vote);
+            votes.add_row(angles, cell, pseudo, |i| sobel_at_f32(a, r, b, i));
+        }
     }
 }
 
-/// The vectorised pass over one row (see the orientation histogram's twin): pseudo-angle and cell.
+/// The vectorised pass over one row (see the orientation histogram's twin): Sobel, magnitude
+/// test, pseudo-angle and cell.
+#[inline(always)]
 fn full_circle_cells(
-    angles: &AngleBins,
-    gx: &[f32],
-    gy: &[f32],
+    map: CellMap,
+    above: &[f32],
+    row: &[f32],
+    below: &[f32],
     limit: f32,
     pseudo: &mut [f32],
     cell: &mut [u32],
 ) {
+<<<<<<< HEAD
     let no_vote = angles.no_vote_cell();
     for (((&gx, &gy), p), c) in gx.iter().zip(gy).zip(pseudo.iter_mut()).zip(cell.iter_mut()) {
         let q = full_circle_pseudo(gx, gy);
         *p = q;
         *c = if gx * gx + gy * gy > limit { angles.cell(q) } else { no_vote };
+=======
+    let n = pseudo.len().min(cell.len()).min(above.len().min(row.len()).min(below.len()).saturating_sub(2));
+    let (a, r, b) = (&above[..n + 2], &row[..n + 2], &below[..n + 2]);
+    let (pseudo, cell) = (&mut pseudo[..n], &mut cell[..n]);
+    for i in 0..n {
+        let (gx, gy) = sobel_at_f32(a, r, b, i);
+        let q = full_circle_pseudo(gx, gy);
+        pseudo[i] = q;
+        cell[i] = if gx * gx + gy * gy > limit { map.cell(q) } else { map.no_vote };
+>>>>>>> features
     }
 }
 
@@ -564,6 +772,40 @@ mod tests {
         }
     }
 
+    /// The Gaussian's separable route against the general 2-D route on random frames: odd and
+    /// even sizes (a lone last column or row in a pair), narrow and wide cutoffs.
+    #[test]
+    fn separable_gaussian_equals_general_route() {
+        let mut seed = 12345u64;
+        let mut rnd = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 56) as u8
+        };
+        for (w, h) in [(1, 1), (2, 3), (3, 2), (7, 5), (16, 9), (33, 40), (150, 140)] {
+            let img = GrayFrame::from_vec(w, h, (0..w * h).map(|_| rnd()).collect());
+            for cutoff in [0.3, 2.0, 7.5, 35.0, 400.0] {
+                {
+                    let cfg = FilterConfig::Low { shape: FilterShape::Gaussian, cutoff };
+                    let mut f = FourierFilter::new(&cfg, w, h).unwrap();
+                    assert!(matches!(f.route, Route::Separable(_)));
+                    let got = f.apply(&img).unwrap().to_vec();
+                    let mut want = vec![0.0; w * h];
+                    Dft2::new(&cfg, w, h).apply(&img.data, h, w, &mut want).unwrap();
+                    let scale = want.iter().fold(1.0f32, |a, &b| a.max(b.abs()));
+                    for (i, (g, e)) in got.iter().zip(&want).enumerate() {
+                        assert!((g - e).abs() <= 2e-5 * scale, "{w}x{h} {cfg:?} pixel {i}: {g} vs {e}");
+                    }
+                }
+            }
+        }
+        // Every other filter keeps the general route.
+        for cfg in all_filters() {
+            let f = FourierFilter::new(&cfg, 8, 6).unwrap();
+            let gaussian = matches!(cfg, FilterConfig::Low { shape: FilterShape::Gaussian, .. });
+            assert_eq!(matches!(f.route, Route::Separable(_)), gaussian, "{cfg:?}");
+        }
+    }
+
     #[test]
     fn low_pass_removes_period_two_stripes_and_keeps_slow_ramp() {
         let (w, h) = (32, 32);
@@ -685,6 +927,38 @@ mod tests {
                 for v in 0..q {
                     assert_eq!(h[u * q + v], h[((p - u) % p) * q + (q - v) % q], "{f:?} {u} {v}");
                 }
+            }
+        }
+    }
+
+    /// At the benchmark's size and filter, the separable route's histograms equal the general
+    /// route's to within one vote a bin (f32 rounding may move a pixel across the threshold or a
+    /// bin boundary, as the oracle allows), and its images to f32 rounding.
+    #[test]
+    fn separable_route_keeps_the_histograms() {
+        let mut seed = 7u64;
+        let mut rnd = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 56) as u8
+        };
+        let (w, h) = (150, 140);
+        let cfg = FilterConfig::default();
+        let mut fast = FourierFilter::new(&cfg, w, h).unwrap();
+        let mut general = Dft2::new(&cfg, w, h);
+        let (mut ha, mut hb) =
+            (AngleHistogram::new(18, 10.0, w).unwrap(), AngleHistogram::new(18, 10.0, w).unwrap());
+        let mut want = vec![0.0; w * h];
+        for _ in 0..4 {
+            let img = GrayFrame::from_vec(w, h, (0..w * h).map(|_| rnd()).collect());
+            let got = fast.apply(&img).unwrap().to_vec();
+            general.apply(&img.data, h, w, &mut want).unwrap();
+            for (a, b) in got.iter().zip(&want) {
+                assert!((a - b).abs() <= 1e-6 * 255.0, "{a} vs {b}");
+            }
+            let a = ha.counts(&got, w, h).unwrap();
+            let b = hb.counts(&want, w, h).unwrap();
+            for (k, (x, y)) in a.iter().zip(b).enumerate() {
+                assert!(x.abs_diff(*y) <= 1, "bin {k}: {x} vs {y}");
             }
         }
     }

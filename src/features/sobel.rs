@@ -13,6 +13,28 @@
 
 use crate::{Error, Result};
 
+/// Sobel gx, gy of the interior pixel at column `i + 1` of the row between `above` and `below`
+/// (all three at least `i + 3` long). The hot loops inline this; the row functions below use it
+/// too, so every path computes the same values.
+/// In i16 (|gx|, |gy| <= 1020, so nothing overflows), which packs twice the lanes of i32.
+#[inline(always)]
+pub(crate) fn sobel_at_u8(a: &[u8], r: &[u8], b: &[u8], i: usize) -> (i16, i16) {
+    let (a0, a1, a2) = (a[i] as i16, a[i + 1] as i16, a[i + 2] as i16);
+    let (r0, r2) = (r[i] as i16, r[i + 2] as i16);
+    let (b0, b1, b2) = (b[i] as i16, b[i + 1] as i16, b[i + 2] as i16);
+    ((a2 - a0) + 2 * (r2 - r0) + (b2 - b0), (b0 + 2 * b1 + b2) - (a0 + 2 * a1 + a2))
+}
+
+/// Sobel gx, gy of the interior pixel at column `i + 1` of an `f32` image, in the same order of
+/// operations as [`sobel_row_f32`] (so that the same bits come out).
+#[inline(always)]
+pub(crate) fn sobel_at_f32(a: &[f32], r: &[f32], b: &[f32], i: usize) -> (f32, f32) {
+    (
+        (a[i + 2] - a[i]) + 2.0 * (r[i + 2] - r[i]) + (b[i + 2] - b[i]),
+        (b[i] + 2.0 * b[i + 1] + b[i + 2]) - (a[i] + 2.0 * a[i + 1] + a[i + 2]),
+    )
+}
+
 /// Sobel gx, gy of one interior row of an 8-bit image.
 ///
 /// `above`, `row` and `below` are three consecutive rows of equal width `w >= 3`; writes the
@@ -24,11 +46,7 @@ pub fn sobel_row_u8(above: &[u8], row: &[u8], below: &[u8], gx: &mut [i16], gy: 
     let (a, r, b) = (&above[..n + 2], &row[..n + 2], &below[..n + 2]);
     let (gx, gy) = (&mut gx[..n], &mut gy[..n]);
     for i in 0..n {
-        let (a0, a1, a2) = (a[i] as i16, a[i + 1] as i16, a[i + 2] as i16);
-        let (r0, r2) = (r[i] as i16, r[i + 2] as i16);
-        let (b0, b1, b2) = (b[i] as i16, b[i + 1] as i16, b[i + 2] as i16);
-        gx[i] = (a2 - a0) + 2 * (r2 - r0) + (b2 - b0);
-        gy[i] = (b0 + 2 * b1 + b2) - (a0 + 2 * a1 + a2);
+        (gx[i], gy[i]) = sobel_at_u8(a, r, b, i);
     }
 }
 
@@ -41,8 +59,7 @@ pub fn sobel_row_f32(above: &[f32], row: &[f32], below: &[f32], gx: &mut [f32], 
     let (a, r, b) = (&above[..n + 2], &row[..n + 2], &below[..n + 2]);
     let (gx, gy) = (&mut gx[..n], &mut gy[..n]);
     for i in 0..n {
-        gx[i] = (a[i + 2] - a[i]) + 2.0 * (r[i + 2] - r[i]) + (b[i + 2] - b[i]);
-        gy[i] = (b[i] + 2.0 * b[i + 1] + b[i + 2]) - (a[i] + 2.0 * a[i + 1] + a[i + 2]);
+        (gx[i], gy[i]) = sobel_at_f32(a, r, b, i);
     }
 }
 
