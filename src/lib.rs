@@ -32,9 +32,9 @@ pub mod sequence;
 pub mod series;
 pub mod source;
 pub mod synth;
+pub mod track;
 pub mod util;
 pub mod vq;
-pub mod track;
 
 pub use error::{Error, Result};
 pub use frame::{GrayFrame, RgbFrame};

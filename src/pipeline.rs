@@ -88,7 +88,8 @@ impl PipelineConfig {
             PipelineConfig::Series { .. } => self.extract(&SampleData::SeriesFile(spec.into())),
             PipelineConfig::Fingertip { .. } => {
                 let is_series = Path::new(spec).extension().is_some_and(|e| {
-                    crate::dataset::SERIES_EXTENSIONS.contains(&e.to_string_lossy().to_ascii_lowercase().as_str())
+                    crate::dataset::SERIES_EXTENSIONS
+                        .contains(&e.to_string_lossy().to_ascii_lowercase().as_str())
                 });
                 if is_series {
                     self.extract(&SampleData::SeriesFile(spec.into()))

@@ -8,8 +8,8 @@ pub mod classify;
 pub mod dtw;
 pub mod features;
 pub mod hmm;
-pub mod video;
 pub mod track;
+pub mod video;
 
 use std::time::Instant;
 

@@ -84,7 +84,8 @@ pub fn run(a: &EvaluateArgs) -> anyhow::Result<ExitCode> {
     let cfg = EvaluateConfig {
         pipelines: {
             // Trajectory files for training and videos for testing meet in the fingertip path.
-            let mixed = ds.samples.iter().any(|s| s.data.is_video()) && ds.samples.iter().any(|s| !s.data.is_video());
+            let mixed =
+                ds.samples.iter().any(|s| s.data.is_video()) && ds.samples.iter().any(|s| !s.data.is_video());
             a.pipeline.pipelines_or(ds.is_video(), series_dim(&ds)?, mixed.then_some("fingertip"))?
         },
         classifiers: presets::expand(&a.classifier, presets::CLASSIFIERS),

@@ -289,7 +289,13 @@ fn run_one(
             let t = std::time::Instant::now();
             // A sample that could not be extracted (an empty sequence) is answered "unknown".
             let pred = if e.sequence.is_empty() {
-                Prediction { label: None, best: 0, scores: vec![f64::NAN; classes.len()], kind: ScoreKind::Distance, threshold: None }
+                Prediction {
+                    label: None,
+                    best: 0,
+                    scores: vec![f64::NAN; classes.len()],
+                    kind: ScoreKind::Distance,
+                    threshold: None,
+                }
             } else {
                 match model.predict(&e.sequence) {
                     Ok(pr) => pr,

@@ -560,29 +560,7 @@ impl AngleHistogram {
         }
         self.votes.clear();
         if width >= 3 && height >= 3 {
-<<<<<<< HEAD
-            for y in 1..height - 1 {
-                let row = |k: usize| &img[k * width..(k + 1) * width];
-                sobel_row_f32(row(y - 1), row(y), row(y + 1), &mut self.gx, &mut self.gy);
-                full_circle_cells(
-                    &self.angles,
-                    &self.gx,
-                    &self.gy,
-                    self.limit,
-                    &mut self.pseudo,
-                    &mut self.cell,
-                );
-                for (i, (&c, &p)) in self.cell.iter().zip(&self.pseudo).enumerate() {
-                    let b = self.angles.bin_of_cell(c, p, self.gx[i], self.gy[i]);
-                    self.partial[(i % LANES) * stride + b] += 1;
-                }
-            }
-        }
-        for (k, c) in self.counts.iter_mut().enumerate() {
-            *c = (0..LANES).map(|l| self.partial[l * stride + k] as u64).sum();
-=======
             self.count_image(img, height);
->>>>>>> features
         }
         self.votes.total(&mut self.counts);
         Ok(&self.counts)
@@ -631,13 +609,6 @@ fn full_circle_cells(
     pseudo: &mut [f32],
     cell: &mut [u32],
 ) {
-<<<<<<< HEAD
-    let no_vote = angles.no_vote_cell();
-    for (((&gx, &gy), p), c) in gx.iter().zip(gy).zip(pseudo.iter_mut()).zip(cell.iter_mut()) {
-        let q = full_circle_pseudo(gx, gy);
-        *p = q;
-        *c = if gx * gx + gy * gy > limit { angles.cell(q) } else { no_vote };
-=======
     let n = pseudo.len().min(cell.len()).min(above.len().min(row.len()).min(below.len()).saturating_sub(2));
     let (a, r, b) = (&above[..n + 2], &row[..n + 2], &below[..n + 2]);
     let (pseudo, cell) = (&mut pseudo[..n], &mut cell[..n]);
@@ -646,7 +617,6 @@ fn full_circle_cells(
         let q = full_circle_pseudo(gx, gy);
         pseudo[i] = q;
         cell[i] = if gx * gx + gy * gy > limit { map.cell(q) } else { map.no_vote };
->>>>>>> features
     }
 }
 

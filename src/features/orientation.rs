@@ -521,36 +521,9 @@ impl OrientationHistogram {
     /// interior pixels whose magnitude is above the threshold.
     pub fn counts(&mut self, frame: &GrayFrame) -> Result<&[u64]> {
         check_frame("orientation histogram", frame, self.width, self.height)?;
-<<<<<<< HEAD
-        self.partial.fill(0);
-        let (w, h) = (self.width, self.height);
-        if w >= 3 && h >= 3 {
-            let stride = self.cfg.bins + 1;
-            for y in 1..h - 1 {
-                let row = |k: usize| &frame.data[k * w..(k + 1) * w];
-                sobel_row_u8(row(y - 1), row(y), row(y + 1), &mut self.gx, &mut self.gy);
-                half_plane_cells(
-                    &self.angles,
-                    &self.gx,
-                    &self.gy,
-                    self.limit,
-                    &mut self.pseudo,
-                    &mut self.cell,
-                );
-                for (i, (&c, &p)) in self.cell.iter().zip(&self.pseudo).enumerate() {
-                    let b = self.angles.bin_of_cell(c, p, self.gx[i] as f32, self.gy[i] as f32);
-                    self.partial[(i % LANES) * stride + b] += 1;
-                }
-            }
-        }
-        let stride = self.cfg.bins + 1;
-        for (k, c) in self.counts.iter_mut().enumerate() {
-            *c = (0..LANES).map(|l| self.partial[l * stride + k] as u64).sum();
-=======
         self.votes.clear();
         if self.width >= 3 && self.height >= 3 {
             self.count_frame(&frame.data);
->>>>>>> features
         }
         self.votes.total(&mut self.counts);
         Ok(&self.counts)
@@ -655,14 +628,6 @@ fn half_plane_cells(
     pseudo: &mut [f32],
     cell: &mut [u32],
 ) {
-<<<<<<< HEAD
-    let no_vote = angles.no_vote_cell();
-    for (((&gx, &gy), p), c) in gx.iter().zip(gy).zip(pseudo.iter_mut()).zip(cell.iter_mut()) {
-        let (x, y) = (gx as i32, gy as i32);
-        let q = half_plane_pseudo(x as f32, y as f32);
-        *p = q;
-        *c = if x * x + y * y > limit { angles.cell(q) } else { no_vote };
-=======
     let n = pseudo.len().min(cell.len()).min(above.len().min(row.len()).min(below.len()).saturating_sub(2));
     let (a, r, b) = (&above[..n + 2], &row[..n + 2], &below[..n + 2]);
     let (pseudo, cell) = (&mut pseudo[..n], &mut cell[..n]);
@@ -674,7 +639,6 @@ fn half_plane_cells(
         // Exact in f32: |gx|, |gy| <= 1020, so gx^2 + gy^2 <= 2_080_800 < 2^24 (and cheaper than
         // the i32 multiply).
         cell[i] = if x * x + y * y > limit { map.cell(q) } else { map.no_vote };
->>>>>>> features
     }
 }
 
