@@ -45,8 +45,8 @@ fn clutter(w: usize, h: usize, ox: i64, oy: i64) -> RgbFrame {
                     [cell];
             let stripe = if (u + 2 * v).rem_euclid(11) < 2 { 40 } else { 0 };
             let k = 3 * (y * w + x);
-            for c in 0..3 {
-                f.data[k + c] = base[c].saturating_sub(stripe);
+            for (d, b) in f.data[k..k + 3].iter_mut().zip(base) {
+                *d = b.saturating_sub(stripe);
             }
         }
     }
