@@ -57,5 +57,9 @@ mod tests {
     fn print_feature_timings() {
         println!("orientation_hist_us {:.1}", super::orientation_hist_us());
         println!("fourier_hist_us {:.1}", super::fourier_hist_us());
+        let cfg = super::OrientationConfig { bins: 36, ..Default::default() };
+        if let Ok(mut f) = super::OrientationHistogram::new(cfg, super::W, super::H) {
+            println!("orientation_hist_36_us {:.1}", super::time(&mut f));
+        }
     }
 }
