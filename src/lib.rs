@@ -34,7 +34,6 @@ pub mod source;
 pub mod synth;
 pub mod util;
 pub mod vq;
-pub mod synth;
 pub mod track;
 
 pub use error::{Error, Result};
