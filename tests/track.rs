@@ -268,6 +268,51 @@ fn numbered(dir: &Path, ext: &str) -> Vec<PathBuf> {
     v
 }
 
+/// Decodes `input` at the tracker's working size; with `TRACK_CACHE=dir` the decoded frames are
+/// kept there (raw RGB) so that repeated evaluations skip ffmpeg (the decode time is then the
+/// cache read).
+fn decode_cached(input: &Input, cfg: &TrackerConfig) -> ((usize, usize), f64, Vec<RgbFrame>) {
+    let cache = std::env::var("TRACK_CACHE").ok().map(|d| {
+        let name = input.path().to_string_lossy().replace('/', "_");
+        Path::new(&d).join(format!("{name}.{}.rgb", cfg.work_width))
+    });
+    if let Some(bytes) = cache.as_ref().and_then(|c| std::fs::read(c).ok()) {
+        let num = |i: usize| u32::from_le_bytes(bytes[4 * i..4 * i + 4].try_into().unwrap()) as usize;
+        let (ow, oh, w, h, n, fps_milli) = (num(0), num(1), num(2), num(3), num(4), num(5));
+        let frames = (0..n)
+            .map(|i| RgbFrame {
+                width: w,
+                height: h,
+                data: bytes[24 + i * 3 * w * h..24 + (i + 1) * 3 * w * h].to_vec(),
+            })
+            .collect();
+        return ((ow, oh), fps_milli as f64 / 1000.0, frames);
+    }
+    let info = source::probe(input).unwrap();
+    let work = cfg.work_size(info.width, info.height);
+    let mut src = source::open(input, &SourceOptions { size: Some(work), format: PixelFormat::Rgb }).unwrap();
+    let mut frames = Vec::new();
+    loop {
+        let mut f = RgbFrame::new(work.0, work.1);
+        if !src.read_rgb(&mut f).unwrap() {
+            break;
+        }
+        frames.push(f);
+    }
+    let fps = info.fps.unwrap_or(30.0);
+    if let Some(c) = cache {
+        let mut bytes = Vec::new();
+        for v in [info.width, info.height, work.0, work.1, frames.len(), (fps * 1000.0).round() as usize] {
+            bytes.extend((v as u32).to_le_bytes());
+        }
+        for f in &frames {
+            bytes.extend(&f.data);
+        }
+        std::fs::write(c, bytes).unwrap();
+    }
+    ((info.width, info.height), fps, frames)
+}
+
 /// The EgoGestAR evaluation: 1-NN DTW on the 2000 training trajectories, tested on the videos.
 /// Run: `cargo test --release --test track -- --ignored --nocapture egogestar`; a tracker config
 /// as JSON in `TRACK_CFG`, the DTW band in `TRACK_BAND` (steps, default 4).
@@ -322,23 +367,12 @@ fn egogestar_video_evaluation() {
         for video in numbered(&vroot.join(&vclass), "mp4") {
             let input = Input::File(video.clone());
             let t = Instant::now();
-            let info = source::probe(&input).unwrap();
-            let work = cfg.work_size(info.width, info.height);
-            let mut src =
-                source::open(&input, &SourceOptions { size: Some(work), format: PixelFormat::Rgb }).unwrap();
-            let mut frames = Vec::new();
-            loop {
-                let mut f = RgbFrame::new(work.0, work.1);
-                if !src.read_rgb(&mut f).unwrap() {
-                    break;
-                }
-                frames.push(f);
-            }
+            let (info_size, fps, frames) = decode_cached(&input, &cfg);
             dec_ms.push(t.elapsed().as_secs_f64() * 1e3);
             nframes += frames.len();
             let t = Instant::now();
             let tr =
-                track::track_work_frames(&frames, (info.width, info.height), info.fps.unwrap_or(30.0), &cfg)
+                track::track_work_frames(&frames, info_size, fps, &cfg)
                     .unwrap();
             trk_ms.push(t.elapsed().as_secs_f64() * 1e3);
             let t = Instant::now();

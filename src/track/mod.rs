@@ -42,7 +42,7 @@ use crate::source::{self, Input, PixelFormat, Resizer, SourceOptions};
 use crate::{Error, Result};
 
 use background::{PhaseCorrelator, median_background};
-use blob::{Labeller, choose_hand, outline};
+use blob::{Blob, Labeller, choose_hand, outline};
 use colour::ColourModel;
 
 /// Parameters of the tracker. Every length is relative to the frame (a fraction of its width,
@@ -96,6 +96,15 @@ pub struct TrackerConfig {
     pub min_path_frames: usize,
     /// Most outline points kept per frame (for overlays; 0 keeps none).
     pub outline_points: usize,
+    /// Reject "ghosts": pixels that differ from the background only because the background image
+    /// holds the hand there (a hand that stayed put long enough to enter the median) and the
+    /// frame shows what is really behind it. A pixel is not hand when the background image's
+    /// colour at that place is more hand-like (colour log ratio) than the frame's, by more than
+    /// this margin (>= 0; a negative value turns the check off).
+    pub ghost_margin: f64,
+    /// Rounds of colour learning (1..=4): the first learns from the largest moving region, each
+    /// further round from the hand regions the previous model (with the ghost check) finds.
+    pub colour_rounds: usize,
     /// Express the path in background coordinates (the camera's motion removed) instead of image
     /// coordinates.
     pub stabilise_path: bool,
@@ -125,6 +134,8 @@ impl Default for TrackerConfig {
             min_path_frames: 6,
             outline_points: 200,
             stabilise_path: false,
+            ghost_margin: 1.0,
+            colour_rounds: 1,
         }
     }
 }
@@ -155,6 +166,7 @@ impl TrackerConfig {
             ("tip_width_depth", self.tip_width_depth, 0.0, 1.0),
             ("max_step", self.max_step, 1e-6, 10.0),
             ("max_gap_s", self.max_gap_s, 0.0, 1e3),
+            ("ghost_margin", self.ghost_margin, -1e3, 1e3),
         ] {
             if !in_range(v, lo, hi) {
                 return bad(name, &format!("a number in [{lo}, {hi}]"), v.to_string());
@@ -165,6 +177,9 @@ impl TrackerConfig {
                 "tracker: diff_noise_k and diff_min are both 0, so every pixel would differ from \
                  the background; set diff_min (30 is usual)",
             ));
+        }
+        if !(1..=4).contains(&self.colour_rounds) {
+            return bad("colour_rounds", "1..=4 (2 is usual)", self.colour_rounds.to_string());
         }
         if self.min_path_frames < 2 {
             return bad("min_path_frames", "at least 2 (6 is usual)", self.min_path_frames.to_string());
@@ -382,7 +397,7 @@ struct Tracker<'a> {
     orig: (usize, usize),
     fps: f64,
     gray: Vec<u8>,
-    diff: Vec<f32>,
+    colsum: Vec<u8>,
     coloured: Vec<u8>,
     mask: Vec<u8>,
     filtered: Vec<u8>,
@@ -401,7 +416,7 @@ impl<'a> Tracker<'a> {
             orig,
             fps,
             gray: vec![0; w * h],
-            diff: vec![0.0; w * h],
+            colsum: vec![0; w * h],
             coloured: vec![0; w * h],
             mask: vec![0; w * h],
             filtered: vec![0; w * h],
@@ -466,31 +481,52 @@ impl<'a> Tracker<'a> {
             }
         }
 
-        // 2. Colour model from the largest clearly-moving region of every frame.
+        // 2. Every frame's difference and colour bins, computed once for all passes.
+        let px = w * h;
         let mut model = ColourModel::new(cfg.luma_bins, cfg.chroma_bins)?;
-        let min_area = (cfg.min_area * (w * h) as f64).ceil() as usize;
-        // Every pixel's colour bin, computed once for both passes.
-        let mut bins = vec![0u32; n * w * h];
-        for ((f, &s), fb) in frames.iter().zip(&shifts).zip(bins.chunks_exact_mut(w * h)) {
-            self.difference(f, &bg, s);
-            for k in 0..w * h {
-                fb[k] = model.bin(&f[3 * k..3 * k + 3]) as u32;
-                self.mask[k] = u8::from(self.diff[k] > 1.0);
-            }
-            majority(&self.mask, &mut self.filtered, w, h);
-            let blobs = self.labeller.label(&self.filtered, w, h);
-            let hand = choose_hand(blobs, min_area, cfg.edge_bonus).map(|b| b.label);
-            let labels = self.labeller.labels();
-            for k in 0..w * h {
-                if Some(labels[k]) == hand {
-                    model.add_hand(fb[k] as usize);
-                } else if k % 3 == 0 && self.filtered[k] == 0 {
-                    model.add_background(fb[k] as usize, 3.0);
-                }
+        let mut diffs = vec![0f32; n * px];
+        let mut bins = vec![0u32; n * px];
+        for (((f, &s), d), fb) in
+            frames.iter().zip(&shifts).zip(diffs.chunks_exact_mut(px)).zip(bins.chunks_exact_mut(px))
+        {
+            self.difference(f, &bg, s, d);
+            for (b, p) in fb.iter_mut().zip(f.chunks_exact(3)) {
+                *b = model.bin(p) as u32;
             }
         }
-        let use_colour = model.hand_samples() > 0.0 && cfg.colour_weight > 0.0;
-        model.finish();
+        let bg_bins: Vec<u32> = bg.chunks_exact(3).map(|p| model.bin(p) as u32).collect();
+
+        // Colour model: first from the largest clearly-moving region of every frame, then
+        // (`colour_rounds` > 1) again from the hand regions that model and the ghost check find,
+        // which drops ghosts and clutter that only differ from the background.
+        let min_area = (cfg.min_area * px as f64).ceil() as usize;
+        let mut use_colour = false;
+        let mut bg_lr = vec![0f32; px];
+        for round in 0..cfg.colour_rounds.max(1) {
+            let mut next = ColourModel::new(cfg.luma_bins, cfg.chroma_bins)?;
+            for i in 0..n {
+                let (d, fb) = (&diffs[i * px..(i + 1) * px], &bins[i * px..(i + 1) * px]);
+                let colour = (round > 0 && use_colour).then_some((&model, bg_lr.as_slice()));
+                let hand = self.segment(d, fb, shifts[i], colour, min_area).map(|b| b.label);
+                let labels = self.labeller.labels();
+                for k in 0..px {
+                    if Some(labels[k]) == hand {
+                        next.add_hand(fb[k] as usize);
+                    } else if k % 3 == 0 && self.filtered[k] == 0 {
+                        next.add_background(fb[k] as usize, 3.0);
+                    }
+                }
+            }
+            if next.hand_samples() == 0.0 {
+                break;
+            }
+            next.finish();
+            model = next;
+            use_colour = cfg.colour_weight > 0.0;
+            for (l, &b) in bg_lr.iter_mut().zip(&bg_bins) {
+                *l = model.log_ratio(b as usize);
+            }
+        }
 
         // 3-4. Hand region and fingertip in every frame.
         let (sx, sy) = (self.orig.0 as f64 / w as f64, self.orig.1 as f64 / h as f64);
@@ -498,19 +534,11 @@ impl<'a> Tracker<'a> {
         let tip_rows = (cfg.tip_depth * h as f64).round() as usize;
         let prominence = (cfg.candidate_prominence * h as f64).round().max(1.0) as usize;
         let width_rows = (cfg.tip_width_depth * h as f64).round() as usize;
-        let floor = cfg.diff_floor as f32;
-        let weight = cfg.colour_weight as f32;
-        for ((f, &s), fb) in frames.iter().zip(&shifts).zip(bins.chunks_exact(w * h)) {
-            self.difference(f, &bg, s);
-            for (((m, c), &d), &b) in self.mask.iter_mut().zip(&mut self.coloured).zip(&self.diff).zip(fb) {
-                let lr = if use_colour { model.log_ratio(b as usize) } else { 0.0 };
-                *c = u8::from(lr > 0.0);
-                *m = u8::from(d > floor && d.max(1e-6).ln() + weight * lr > 0.0);
-            }
-            majority(&self.mask, &mut self.filtered, w, h);
-            let blobs = self.labeller.label(&self.filtered, w, h);
+        for i in 0..n {
+            let (d, fb, s) = (&diffs[i * px..(i + 1) * px], &bins[i * px..(i + 1) * px], shifts[i]);
+            let colour = use_colour.then_some((&model, bg_lr.as_slice()));
             let mut ft = FrameTrack { shift: [s.0 as f64 * sx, s.1 as f64 * sy], ..empty.clone() };
-            if let Some(b) = choose_hand(blobs, min_area, cfg.edge_bonus) {
+            if let Some(b) = self.segment(d, fb, s, colour, min_area) {
                 let labels = self.labeller.labels();
                 let tip = fingertip::topmost(labels, w, &b, tip_rows);
                 fingertip::upper_profile(labels, w, &b, &mut self.profile);
@@ -520,7 +548,7 @@ impl<'a> Tracker<'a> {
                 ft.fingertip = Some(to_orig(tip[0], tip[1]));
                 ft.confidence = coloured as f64 / b.area as f64;
                 ft.bbox = Some([x0 as f64 * sx, y0 as f64 * sy, (x1 + 1) as f64 * sx, (y1 + 1) as f64 * sy]);
-                ft.area = b.area as f64 / (w * h) as f64;
+                ft.area = b.area as f64 / px as f64;
                 ft.candidates = fingertip::count_peaks(&self.profile, prominence);
                 ft.tip_width = fingertip::tip_width(labels, w, &b, width_rows) as f64 / w as f64;
                 if cfg.outline_points > 0 {
@@ -580,25 +608,77 @@ impl<'a> Tracker<'a> {
         Ok(track)
     }
 
+    /// The hand region of one frame: pixels that differ from the background (`diff`, relative)
+    /// and, with a colour model, whose difference and colour evidence together say hand and that
+    /// are no ghost; majority-filtered, labelled (into `self.labeller`), the best region chosen.
+    /// Also fills `self.coloured` (the colour alone says hand).
+    fn segment(
+        &mut self,
+        diff: &[f32],
+        bins: &[u32],
+        (dx, dy): (i32, i32),
+        colour: Option<(&ColourModel, &[f32])>,
+        min_area: usize,
+    ) -> Option<Blob> {
+        let (w, h) = (self.w, self.h);
+        match colour {
+            None => {
+                for ((m, c), &d) in self.mask.iter_mut().zip(&mut self.coloured).zip(diff) {
+                    *m = u8::from(d > 1.0);
+                    *c = 0;
+                }
+            }
+            Some((model, bg_lr)) => {
+                let floor = self.cfg.diff_floor as f32;
+                let weight = self.cfg.colour_weight as f32;
+                let ghosts = self.cfg.ghost_margin >= 0.0;
+                let margin = self.cfg.ghost_margin as f32;
+                for y in 0..h {
+                    // The frame at (x, y) shows the background at (x - dx, y - dy).
+                    let by = y as i32 - dy;
+                    for x in 0..w {
+                        let k = y * w + x;
+                        let lr = model.log_ratio(bins[k] as usize);
+                        self.coloured[k] = u8::from(lr > 0.0);
+                        let d = diff[k];
+                        let mut hand = d > floor && d.max(1e-6).ln() + weight * lr > 0.0;
+                        let bx = x as i32 - dx;
+                        if hand && ghosts && bx >= 0 && by >= 0 && (bx as usize) < w && (by as usize) < h {
+                            // A ghost: the background image there is more hand-like than the frame.
+                            let g = bg_lr[by as usize * w + bx as usize];
+                            hand = !(g > 0.0 && g - lr > margin);
+                        }
+                        self.mask[k] = u8::from(hand);
+                    }
+                }
+            }
+        }
+        majority(&self.mask, &mut self.filtered, &mut self.colsum, w, h);
+        let blobs = self.labeller.label(&self.filtered, w, h);
+        choose_hand(blobs, min_area, self.cfg.edge_bonus)
+    }
+
     /// Fills `diff` with every pixel's difference from the background relative to the frame's
     /// threshold; pixels whose background is outside the view (camera shift) get 0.
-    fn difference(&mut self, f: &[u8], bg: &[u8], (dx, dy): (i32, i32)) {
+    fn difference(&mut self, f: &[u8], bg: &[u8], (dx, dy): (i32, i32), diff: &mut [f32]) {
         let (w, h) = (self.w as i32, self.h as i32);
         self.hist.iter_mut().for_each(|c| *c = 0);
         let mut valid = 0u32;
         for y in 0..h {
+            let by = y - dy;
             for x in 0..w {
                 let k = (y * w + x) as usize;
                 // The frame at (x, y) shows the background at (x - dx, y - dy).
-                let (bx, by) = (x - dx, y - dy);
+                let bx = x - dx;
                 if bx < 0 || by < 0 || bx >= w || by >= h {
-                    self.diff[k] = -1.0;
+                    diff[k] = -1.0;
                     continue;
                 }
-                let b = (by * w + bx) as usize;
-                let d: i32 = (0..3).map(|c| (f[3 * k + c] as i32 - bg[3 * b + c] as i32).abs()).sum();
-                self.diff[k] = d as f32;
-                self.hist[d as usize] += 1;
+                let b = 3 * (by * w + bx) as usize;
+                let (p, q) = (&f[3 * k..3 * k + 3], &bg[b..b + 3]);
+                let d = p[0].abs_diff(q[0]) as usize + p[1].abs_diff(q[1]) as usize + p[2].abs_diff(q[2]) as usize;
+                diff[k] = d as f32;
+                self.hist[d] += 1;
                 valid += 1;
             }
         }
@@ -612,7 +692,7 @@ impl<'a> Tracker<'a> {
             }
         }
         let t = (self.cfg.diff_noise_k * median as f64).max(self.cfg.diff_min).max(1.0) as f32;
-        for d in self.diff.iter_mut() {
+        for d in diff.iter_mut() {
             *d = if *d < 0.0 { 0.0 } else { *d / t };
         }
     }
@@ -620,15 +700,30 @@ impl<'a> Tracker<'a> {
 
 /// 3x3 majority filter of a binary mask (a pixel is set when at least 5 of the 9 are; outside
 /// the image counts as unset): removes speckle and fills pinholes, keeps regions 2 pixels wide.
-fn majority(src: &[u8], dst: &mut [u8], w: usize, h: usize) {
+/// `colsum` is a `w * h` scratch buffer (vertical 3-sums, so each pixel costs 6 additions).
+fn majority(src: &[u8], dst: &mut [u8], colsum: &mut [u8], w: usize, h: usize) {
     for y in 0..h {
+        let (up, down) = (y.saturating_sub(1), (y + 1).min(h - 1));
         for x in 0..w {
-            let mut n = 0;
-            for yy in y.saturating_sub(1)..(y + 2).min(h) {
-                let row = &src[yy * w..yy * w + w];
-                for &v in &row[x.saturating_sub(1)..(x + 2).min(w)] {
-                    n += v as u32;
-                }
+            let mut v = src[y * w + x];
+            if up != y {
+                v += src[up * w + x];
+            }
+            if down != y {
+                v += src[down * w + x];
+            }
+            colsum[y * w + x] = v;
+        }
+    }
+    for y in 0..h {
+        let row = &colsum[y * w..y * w + w];
+        for x in 0..w {
+            let mut n = row[x] as u32;
+            if x > 0 {
+                n += row[x - 1] as u32;
+            }
+            if x + 1 < w {
+                n += row[x + 1] as u32;
             }
             dst[y * w + x] = u8::from(n >= 5);
         }
