@@ -386,6 +386,29 @@ fn egogestar_video_evaluation() {
                 let _ = m0.predict(&q).unwrap();
                 (Some(p.best), d[p.best], (d[p.best] - mean[p.best]) / sd[p.best])
             };
+            let second = if path.is_empty() {
+                f64::INFINITY
+            } else {
+                let q = feature.apply(&path).unwrap();
+                let mut d = m0.class_distances(&q).unwrap();
+                d.sort_by(f64::total_cmp);
+                d[1]
+            };
+            let (lo, hi) = tr.path_points.iter().fold(([f64::MAX; 2], [f64::MIN; 2]), |(lo, hi), p| {
+                ([lo[0].min(p[0]), lo[1].min(p[1])], [hi[0].max(p[0]), hi[1].max(p[1])])
+            });
+            let extent = (hi[0] - lo[0]).hypot(hi[1] - lo[1]) / (tr.width as f64).hypot(tr.height as f64);
+            eprintln!(
+                "FEAT {} {:.3} {:.3} {:.3} {:.3} {:.3} {:.3} {}",
+                video.display(),
+                dist,
+                second / dist,
+                extent,
+                tr.shape.median_tip_width,
+                tr.shape.pointing_share,
+                tr.shape.mean_candidates,
+                tr.path_points.len()
+            );
             rec_ms.push(t.elapsed().as_secs_f64() * 1e3);
             let name = format!("{vclass}/{}", video.file_stem().unwrap().to_string_lossy());
             if let Ok(odir) = std::env::var("TRACK_OVERLAYS")

@@ -129,13 +129,13 @@ impl Default for TrackerConfig {
             candidate_prominence: 0.06,
             tip_width_depth: 0.1,
             max_step: 0.08,
-            max_gap_s: 0.3,
+            max_gap_s: 0.6,
             smooth: 5,
             min_path_frames: 6,
             outline_points: 200,
             stabilise_path: false,
             ghost_margin: 1.0,
-            colour_rounds: 1,
+            colour_rounds: 2,
         }
     }
 }
