@@ -349,6 +349,7 @@ fn egogestar_video_evaluation() {
 
     let vroot = dir.join("data/egogestar/videos");
     struct Row {
+        rejected: bool,
         truth: Option<usize>,
         best: Option<usize>,
         z: f64,
@@ -437,6 +438,7 @@ fn egogestar_video_evaluation() {
                 }
             );
             rows.push(Row {
+                rejected: track::reject(&tr, dist, second),
                 truth,
                 best,
                 z,
@@ -456,6 +458,7 @@ fn egogestar_video_evaluation() {
     println!("{:<34} {:>9} {:>13} {:>14}", "rejection rule", "correct", "gest. rejected", "uncl. rejected");
     type Rule = Box<dyn Fn(&Row) -> bool>;
     let mut rules: Vec<(String, Rule)> = Vec::new();
+    rules.push(("track::reject (default rule)".into(), Box::new(|r: &Row| r.rejected)));
     for k in [1.0, 2.0, 3.0, 4.0, 6.0] {
         rules.push((format!("DTW z > {k}"), Box::new(move |r: &Row| r.z > k)));
     }

@@ -21,6 +21,8 @@
 //! 5. **Path** ([`path`]): detections are grouped into runs that move at most
 //!    [`TrackerConfig::max_step`] per frame; the longest run is kept, its gaps interpolated and the
 //!    path smoothed.
+//! 6. **Rejection** ([`reject`]): a clip whose 1-NN match is ambiguous and whose hand has a wide
+//!    tip (an open hand, not one pointing finger) is not a gesture.
 //!
 //! Coordinates are ORIGINAL-frame pixels (pixel centres at integers, y growing downward, as in
 //! EgoGestAR's trajectory files, whose values span 0..640 x 0..480). The median background needs
@@ -33,6 +35,7 @@ pub mod colour;
 pub mod fingertip;
 pub mod overlay;
 pub mod path;
+pub mod reject;
 
 use serde::{Deserialize, Serialize};
 
@@ -40,6 +43,8 @@ use crate::frame::RgbFrame;
 use crate::sequence::Sequence;
 use crate::source::{self, Input, PixelFormat, Resizer, SourceOptions};
 use crate::{Error, Result};
+
+pub use reject::{RejectionRule, reject};
 
 use background::{PhaseCorrelator, median_background};
 use blob::{Blob, Labeller, choose_hand, outline};
