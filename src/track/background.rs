@@ -20,27 +20,58 @@ pub fn median_background(
     h: usize,
     channels: usize,
 ) -> Vec<u8> {
+    let m = frames.len();
     let mut out = vec![0u8; w * h * channels];
-    let mut vals: Vec<u8> = Vec::with_capacity(frames.len());
-    for y in 0..h {
-        for x in 0..w {
-            for c in 0..channels {
-                vals.clear();
-                for (f, &(dx, dy)) in frames.iter().zip(shifts) {
-                    let (sx, sy) = (x as i32 + dx, y as i32 + dy);
-                    if sx >= 0 && sy >= 0 && (sx as usize) < w && (sy as usize) < h {
-                        vals.push(f[(sy as usize * w + sx as usize) * channels + c]);
-                    }
+    // Every background value's samples side by side (frames outer, so each frame is read in
+    // order and the bounds are checked per row, not per pixel).
+    let mut vals = vec![0u8; w * h * channels * m];
+    let mut count = vec![0usize; w * h];
+    for (f, &(dx, dy)) in frames.iter().zip(shifts) {
+        let (x0, x1) = ((-dx).max(0) as usize, (w as i32 - dx).clamp(0, w as i32) as usize);
+        for y in 0..h {
+            let sy = y as i32 + dy;
+            if sy < 0 || sy >= h as i32 {
+                continue;
+            }
+            for x in x0..x1 {
+                let p = y * w + x;
+                let src = (sy as usize * w + (x as i32 + dx) as usize) * channels;
+                for c in 0..channels {
+                    vals[(p * channels + c) * m + count[p]] = f[src + c];
                 }
-                if vals.is_empty() {
-                    vals.extend(frames.iter().map(|f| f[(y * w + x) * channels + c]));
-                }
-                let mid = vals.len() / 2;
-                out[(y * w + x) * channels + c] = *vals.select_nth_unstable(mid).1;
+                count[p] += 1;
             }
         }
     }
+    let mut fallback: Vec<u8> = Vec::with_capacity(m);
+    for (p, &k) in count.iter().enumerate() {
+        for c in 0..channels {
+            let i = p * channels + c;
+            out[i] = if k > 0 {
+                let v = &mut vals[i * m..i * m + k];
+                *v.select_nth_unstable(k / 2).1
+            } else {
+                fallback.clear();
+                fallback.extend(frames.iter().map(|f| f[i]));
+                let mid = fallback.len() / 2;
+                *fallback.select_nth_unstable(mid).1
+            };
+        }
+    }
     out
+}
+
+/// Halves a gray image (`w * h`) by averaging 2x2 blocks into `out` (`(w / 2) * (h / 2)`; an odd
+/// last row or column is dropped).
+pub fn half(gray: &[u8], w: usize, h: usize, out: &mut [u8]) {
+    let (hw, hh) = (w / 2, h / 2);
+    for y in 0..hh {
+        let (r0, r1) = (&gray[2 * y * w..2 * y * w + w], &gray[(2 * y + 1) * w..(2 * y + 1) * w + w]);
+        for x in 0..hw {
+            let s = r0[2 * x] as u32 + r0[2 * x + 1] as u32 + r1[2 * x] as u32 + r1[2 * x + 1] as u32;
+            out[y * hw + x] = ((s + 2) / 4) as u8;
+        }
+    }
 }
 
 /// Translation between a reference image and others by phase correlation, with its FFT plans and
@@ -109,6 +140,14 @@ impl PhaseCorrelator {
     /// by `dx` right and `dy` down), limited to `max` pixels per axis, and the height of the
     /// correlation peak (1 for a pure translation, near 0 when nothing matches).
     pub fn shift(&mut self, gray: &[u8], max: (usize, usize)) -> (i32, i32, f32) {
+        let (dx, dy, peak) = self.shift_subpixel(gray, max);
+        (dx.round() as i32, dy.round() as i32, peak)
+    }
+
+    /// As [`PhaseCorrelator::shift`], refined to a fraction of a pixel by a parabola through the
+    /// peak and its neighbours on each axis (so that a half-resolution search still lands within
+    /// about a pixel at full resolution).
+    pub fn shift_subpixel(&mut self, gray: &[u8], max: (usize, usize)) -> (f32, f32, f32) {
         self.load(gray);
         self.forward();
         for (b, r) in self.buf.iter_mut().zip(&self.reference) {
@@ -118,7 +157,7 @@ impl PhaseCorrelator {
         }
         self.inverse();
         let (w, h) = (self.w as i32, self.h as i32);
-        let (mut best, mut at) = (f32::NEG_INFINITY, (0, 0));
+        let (mut best, mut at) = (f32::NEG_INFINITY, (0i32, 0i32));
         for dy in -(max.1.min(self.h / 2) as i32)..=(max.1.min(self.h / 2) as i32) {
             for dx in -(max.0.min(self.w / 2) as i32)..=(max.0.min(self.w / 2) as i32) {
                 let k = (dy.rem_euclid(h) * w + dx.rem_euclid(w)) as usize;
@@ -130,7 +169,15 @@ impl PhaseCorrelator {
             }
         }
         let peak = best / (self.w * self.h) as f32;
-        (at.0, at.1, if peak.is_finite() { peak } else { 0.0 })
+        let value = |dx: i32, dy: i32| self.buf[(dy.rem_euclid(h) * w + dx.rem_euclid(w)) as usize].re;
+        // Vertex of the parabola through (-1, a), (0, b), (1, c): (a - c) / (2 (a - 2b + c)).
+        let vertex = |a: f32, b: f32, c: f32| {
+            let den = a - 2.0 * b + c;
+            if den < 0.0 && den.is_finite() { (0.5 * (a - c) / den).clamp(-0.5, 0.5) } else { 0.0 }
+        };
+        let fx = if self.w >= 3 { vertex(value(at.0 - 1, at.1), best, value(at.0 + 1, at.1)) } else { 0.0 };
+        let fy = if self.h >= 3 { vertex(value(at.0, at.1 - 1), best, value(at.0, at.1 + 1)) } else { 0.0 };
+        (at.0 as f32 + fx, at.1 as f32 + fy, if peak.is_finite() { peak } else { 0.0 })
     }
 
     fn load(&mut self, gray: &[u8]) {
@@ -200,6 +247,23 @@ mod tests {
             assert_eq!((sx, sy), (dx, dy), "peak {peak}");
             assert!(peak > 0.1);
         }
+    }
+
+    #[test]
+    fn half_resolution_search_finds_a_full_resolution_shift() {
+        let (w, h) = (80, 60);
+        let mut pc = PhaseCorrelator::new(w / 2, h / 2);
+        let mut small = vec![0u8; (w / 2) * (h / 2)];
+        half(&texture(w, h, 0, 0), w, h, &mut small);
+        pc.set_reference(&small);
+        for (dx, dy) in [(0, 0), (3, -2), (-5, 4), (7, 6)] {
+            half(&texture(w, h, dx, dy), w, h, &mut small);
+            let (sx, sy, _) = pc.shift_subpixel(&small, (8, 8));
+            assert!((2.0 * sx - dx as f32).abs() <= 1.0 && (2.0 * sy - dy as f32).abs() <= 1.0, "{sx} {sy}");
+        }
+        let mut out = [0u8; 1];
+        half(&[0, 4, 8, 255, 4, 8, 255, 255, 255], 3, 3, &mut out);
+        assert_eq!(out, [4]);
     }
 
     #[test]

@@ -62,6 +62,13 @@ pub struct TrackerConfig {
     pub background_frames: usize,
     /// Register frames to the background (camera motion). Off for a fixed camera.
     pub align: bool,
+    /// Search the camera shift on frames halved in size (4 times less work; the peak is refined
+    /// to a fraction of a pixel, so the shift stays within about a pixel).
+    pub align_half: bool,
+    /// Registration passes (1..=3): the first registers against the median of the unregistered
+    /// frames (blurred when the camera moves), each further one against the median of the frames
+    /// as the previous pass registered them.
+    pub align_passes: usize,
     /// Largest camera shift searched, as a fraction of the frame's width and height (0..=0.5).
     pub max_shift: f64,
     /// A pixel differs from the background when its difference exceeds this many times the
@@ -121,6 +128,8 @@ impl Default for TrackerConfig {
             work_width: 160,
             background_frames: 32,
             align: true,
+            align_half: false,
+            align_passes: 2,
             max_shift: 0.15,
             diff_noise_k: 4.0,
             diff_min: 30.0,
@@ -182,6 +191,9 @@ impl TrackerConfig {
                 "tracker: diff_noise_k and diff_min are both 0, so every pixel would differ from \
                  the background; set diff_min (30 is usual)",
             ));
+        }
+        if !(1..=3).contains(&self.align_passes) {
+            return bad("align_passes", "1..=3 (2 is usual)", self.align_passes.to_string());
         }
         if !(1..=4).contains(&self.colour_rounds) {
             return bad("colour_rounds", "1..=4 (2 is usual)", self.colour_rounds.to_string());
@@ -401,7 +413,6 @@ struct Tracker<'a> {
     h: usize,
     orig: (usize, usize),
     fps: f64,
-    gray: Vec<u8>,
     colsum: Vec<u8>,
     coloured: Vec<u8>,
     mask: Vec<u8>,
@@ -420,7 +431,6 @@ impl<'a> Tracker<'a> {
             h,
             orig,
             fps,
-            gray: vec![0; w * h],
             colsum: vec![0; w * h],
             coloured: vec![0; w * h],
             mask: vec![0; w * h],
@@ -463,31 +473,52 @@ impl<'a> Tracker<'a> {
             return Ok(track);
         }
 
-        // 1. Background and camera shifts: median of unregistered frames, register, median again.
+        // 1. Background and camera shifts: the camera's shifts are found against the gray median
+        // of the unregistered frames, then against the median of the registered ones; the colour
+        // background is the median of the registered frames.
+        let px = w * h;
         let step = n.div_ceil(cfg.background_frames);
         let sample: Vec<usize> = (0..n).step_by(step.max(1)).collect();
         let refs: Vec<&[u8]> = sample.iter().map(|&i| frames[i]).collect();
         let mut shifts = vec![(0i32, 0i32); n];
-        let mut bg = median_background(&refs, &vec![(0, 0); refs.len()], w, h, 3);
         if cfg.align {
-            let max =
-                ((cfg.max_shift * w as f64).round() as usize, (cfg.max_shift * h as f64).round() as usize);
-            let mut pc = PhaseCorrelator::new(w, h);
-            for _ in 0..2 {
-                source::rgb_to_gray(&bg, &mut self.gray);
-                pc.set_reference(&self.gray);
-                for (s, f) in shifts.iter_mut().zip(frames) {
-                    source::rgb_to_gray(f, &mut self.gray);
-                    let (dx, dy, _) = pc.shift(&self.gray, max);
-                    *s = (dx, dy);
+            let mut grays = vec![0u8; n * px];
+            for (g, f) in grays.chunks_exact_mut(px).zip(frames) {
+                source::rgb_to_gray(f, g);
+            }
+            let gray_refs: Vec<&[u8]> = sample.iter().map(|&i| &grays[i * px..(i + 1) * px]).collect();
+            // Search at half resolution (a quarter of the work) when the frame is big enough.
+            let scale = if cfg.align_half && w >= 32 && h >= 32 { 2 } else { 1 };
+            let (aw, ah) = (w / scale, h / scale);
+            let mut small = vec![0u8; aw * ah];
+            let max = (
+                (cfg.max_shift * aw as f64).round() as usize,
+                (cfg.max_shift * ah as f64).round() as usize,
+            );
+            let mut pc = PhaseCorrelator::new(aw, ah);
+            let mut shrink = |g: &[u8], out: &mut Vec<u8>| {
+                if scale == 1 {
+                    out.copy_from_slice(g);
+                } else {
+                    background::half(g, w, h, out);
                 }
+            };
+            for _ in 0..cfg.align_passes {
                 let sub: Vec<(i32, i32)> = sample.iter().map(|&i| shifts[i]).collect();
-                bg = median_background(&refs, &sub, w, h, 3);
+                let reference = median_background(&gray_refs, &sub, w, h, 1);
+                shrink(&reference, &mut small);
+                pc.set_reference(&small);
+                for (s, g) in shifts.iter_mut().zip(grays.chunks_exact(px)) {
+                    shrink(g, &mut small);
+                    let (dx, dy, _) = pc.shift_subpixel(&small, max);
+                    *s = ((dx * scale as f32).round() as i32, (dy * scale as f32).round() as i32);
+                }
             }
         }
+        let sub: Vec<(i32, i32)> = sample.iter().map(|&i| shifts[i]).collect();
+        let bg = median_background(&refs, &sub, w, h, 3);
 
         // 2. Every frame's difference and colour bins, computed once for all passes.
-        let px = w * h;
         let mut model = ColourModel::new(cfg.luma_bins, cfg.chroma_bins)?;
         let mut diffs = vec![0f32; n * px];
         let mut bins = vec![0u32; n * px];
@@ -509,6 +540,7 @@ impl<'a> Tracker<'a> {
         let mut bg_lr = vec![0f32; px];
         for round in 0..cfg.colour_rounds.max(1) {
             let mut next = ColourModel::new(cfg.luma_bins, cfg.chroma_bins)?;
+            // The background-sample frames are enough to learn colours from.
             for i in 0..n {
                 let (d, fb) = (&diffs[i * px..(i + 1) * px], &bins[i * px..(i + 1) * px]);
                 let colour = (round > 0 && use_colour).then_some((&model, bg_lr.as_slice()));
