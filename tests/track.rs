@@ -45,8 +45,8 @@ fn clutter(w: usize, h: usize, ox: i64, oy: i64) -> RgbFrame {
                     [cell];
             let stripe = if (u + 2 * v).rem_euclid(11) < 2 { 40 } else { 0 };
             let k = 3 * (y * w + x);
-            for c in 0..3 {
-                f.data[k + c] = base[c].saturating_sub(stripe);
+            for (d, b) in f.data[k..k + 3].iter_mut().zip(base) {
+                *d = b.saturating_sub(stripe);
             }
         }
     }
@@ -372,9 +372,7 @@ fn egogestar_video_evaluation() {
             dec_ms.push(t.elapsed().as_secs_f64() * 1e3);
             nframes += frames.len();
             let t = Instant::now();
-            let tr =
-                track::track_work_frames(&frames, info_size, fps, &cfg)
-                    .unwrap();
+            let tr = track::track_work_frames(&frames, info_size, fps, &cfg).unwrap();
             trk_ms.push(t.elapsed().as_secs_f64() * 1e3);
             let t = Instant::now();
             let path = tr.path();

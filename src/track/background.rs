@@ -61,19 +61,6 @@ pub fn median_background(
     out
 }
 
-/// Halves a gray image (`w * h`) by averaging 2x2 blocks into `out` (`(w / 2) * (h / 2)`; an odd
-/// last row or column is dropped).
-pub fn half(gray: &[u8], w: usize, h: usize, out: &mut [u8]) {
-    let (hw, hh) = (w / 2, h / 2);
-    for y in 0..hh {
-        let (r0, r1) = (&gray[2 * y * w..2 * y * w + w], &gray[(2 * y + 1) * w..(2 * y + 1) * w + w]);
-        for x in 0..hw {
-            let s = r0[2 * x] as u32 + r0[2 * x + 1] as u32 + r1[2 * x] as u32 + r1[2 * x + 1] as u32;
-            out[y * hw + x] = ((s + 2) / 4) as u8;
-        }
-    }
-}
-
 /// Translation between a reference image and others by phase correlation, with its FFT plans and
 /// buffers made once for one image size.
 pub struct PhaseCorrelator {
@@ -140,14 +127,12 @@ impl PhaseCorrelator {
     /// by `dx` right and `dy` down), limited to `max` pixels per axis, and the height of the
     /// correlation peak (1 for a pure translation, near 0 when nothing matches).
     pub fn shift(&mut self, gray: &[u8], max: (usize, usize)) -> (i32, i32, f32) {
-        let (dx, dy, peak) = self.shift_subpixel(gray, max);
-        (dx.round() as i32, dy.round() as i32, peak)
+        let (at, peak) = self.peak(gray, max);
+        (at.0, at.1, peak)
     }
 
-    /// As [`PhaseCorrelator::shift`], refined to a fraction of a pixel by a parabola through the
-    /// peak and its neighbours on each axis (so that a half-resolution search still lands within
-    /// about a pixel at full resolution).
-    pub fn shift_subpixel(&mut self, gray: &[u8], max: (usize, usize)) -> (f32, f32, f32) {
+    /// The integer correlation peak within `max` and its height (see [`PhaseCorrelator::shift`]).
+    fn peak(&mut self, gray: &[u8], max: (usize, usize)) -> ((i32, i32), f32) {
         self.load(gray);
         self.forward();
         for (b, r) in self.buf.iter_mut().zip(&self.reference) {
@@ -169,15 +154,7 @@ impl PhaseCorrelator {
             }
         }
         let peak = best / (self.w * self.h) as f32;
-        let value = |dx: i32, dy: i32| self.buf[(dy.rem_euclid(h) * w + dx.rem_euclid(w)) as usize].re;
-        // Vertex of the parabola through (-1, a), (0, b), (1, c): (a - c) / (2 (a - 2b + c)).
-        let vertex = |a: f32, b: f32, c: f32| {
-            let den = a - 2.0 * b + c;
-            if den < 0.0 && den.is_finite() { (0.5 * (a - c) / den).clamp(-0.5, 0.5) } else { 0.0 }
-        };
-        let fx = if self.w >= 3 { vertex(value(at.0 - 1, at.1), best, value(at.0 + 1, at.1)) } else { 0.0 };
-        let fy = if self.h >= 3 { vertex(value(at.0, at.1 - 1), best, value(at.0, at.1 + 1)) } else { 0.0 };
-        (at.0 as f32 + fx, at.1 as f32 + fy, if peak.is_finite() { peak } else { 0.0 })
+        (at, if peak.is_finite() { peak } else { 0.0 })
     }
 
     fn load(&mut self, gray: &[u8]) {
@@ -247,23 +224,6 @@ mod tests {
             assert_eq!((sx, sy), (dx, dy), "peak {peak}");
             assert!(peak > 0.1);
         }
-    }
-
-    #[test]
-    fn half_resolution_search_finds_a_full_resolution_shift() {
-        let (w, h) = (80, 60);
-        let mut pc = PhaseCorrelator::new(w / 2, h / 2);
-        let mut small = vec![0u8; (w / 2) * (h / 2)];
-        half(&texture(w, h, 0, 0), w, h, &mut small);
-        pc.set_reference(&small);
-        for (dx, dy) in [(0, 0), (3, -2), (-5, 4), (7, 6)] {
-            half(&texture(w, h, dx, dy), w, h, &mut small);
-            let (sx, sy, _) = pc.shift_subpixel(&small, (8, 8));
-            assert!((2.0 * sx - dx as f32).abs() <= 1.0 && (2.0 * sy - dy as f32).abs() <= 1.0, "{sx} {sy}");
-        }
-        let mut out = [0u8; 1];
-        half(&[0, 4, 8, 255, 4, 8, 255, 255, 255], 3, 3, &mut out);
-        assert_eq!(out, [4]);
     }
 
     #[test]

@@ -62,9 +62,6 @@ pub struct TrackerConfig {
     pub background_frames: usize,
     /// Register frames to the background (camera motion). Off for a fixed camera.
     pub align: bool,
-    /// Search the camera shift on frames halved in size (4 times less work; the peak is refined
-    /// to a fraction of a pixel, so the shift stays within about a pixel).
-    pub align_half: bool,
     /// Registration passes (1..=3): the first registers against the median of the unregistered
     /// frames (blurred when the camera moves), each further one against the median of the frames
     /// as the previous pass registered them.
@@ -128,7 +125,6 @@ impl Default for TrackerConfig {
             work_width: 160,
             background_frames: 32,
             align: true,
-            align_half: false,
             align_passes: 2,
             max_shift: 0.15,
             diff_noise_k: 4.0,
@@ -473,45 +469,35 @@ impl<'a> Tracker<'a> {
             return Ok(track);
         }
 
-        // 1. Background and camera shifts: the camera's shifts are found against the gray median
-        // of the unregistered frames, then against the median of the registered ones; the colour
-        // background is the median of the registered frames.
+        // 1. Background and camera shifts: the camera's shifts are found against the median of
+        // the unregistered frames, then against the median of the registered ones; the background
+        // is the median of the registered frames.
         let px = w * h;
         let step = n.div_ceil(cfg.background_frames);
         let sample: Vec<usize> = (0..n).step_by(step.max(1)).collect();
         let refs: Vec<&[u8]> = sample.iter().map(|&i| frames[i]).collect();
         let mut shifts = vec![(0i32, 0i32); n];
         if cfg.align {
-            let mut grays = vec![0u8; n * px];
-            for (g, f) in grays.chunks_exact_mut(px).zip(frames) {
-                source::rgb_to_gray(f, g);
-            }
-            let gray_refs: Vec<&[u8]> = sample.iter().map(|&i| &grays[i * px..(i + 1) * px]).collect();
-            // Search at half resolution (a quarter of the work) when the frame is big enough.
-            let scale = if cfg.align_half && w >= 32 && h >= 32 { 2 } else { 1 };
-            let (aw, ah) = (w / scale, h / scale);
-            let mut small = vec![0u8; aw * ah];
-            let max = (
-                (cfg.max_shift * aw as f64).round() as usize,
-                (cfg.max_shift * ah as f64).round() as usize,
-            );
-            let mut pc = PhaseCorrelator::new(aw, ah);
-            let mut shrink = |g: &[u8], out: &mut Vec<u8>| {
-                if scale == 1 {
-                    out.copy_from_slice(g);
-                } else {
-                    background::half(g, w, h, out);
-                }
-            };
-            for _ in 0..cfg.align_passes {
+            let mut gray = vec![0u8; px];
+            let mut reference = vec![0u8; px];
+            let max =
+                ((cfg.max_shift * w as f64).round() as usize, (cfg.max_shift * h as f64).round() as usize);
+            let mut pc = PhaseCorrelator::new(w, h);
+            let mut previous: Vec<(i32, i32)> = Vec::new();
+            for pass in 0..cfg.align_passes {
                 let sub: Vec<(i32, i32)> = sample.iter().map(|&i| shifts[i]).collect();
-                let reference = median_background(&gray_refs, &sub, w, h, 1);
-                shrink(&reference, &mut small);
-                pc.set_reference(&small);
-                for (s, g) in shifts.iter_mut().zip(grays.chunks_exact(px)) {
-                    shrink(g, &mut small);
-                    let (dx, dy, _) = pc.shift_subpixel(&small, max);
-                    *s = ((dx * scale as f32).round() as i32, (dy * scale as f32).round() as i32);
+                // Unchanged sample shifts give the same reference and so the same shifts again:
+                // a still camera costs one pass.
+                if pass > 0 && sub == previous {
+                    break;
+                }
+                previous.clone_from(&sub);
+                source::rgb_to_gray(&median_background(&refs, &sub, w, h, 3), &mut reference);
+                pc.set_reference(&reference);
+                for (s, f) in shifts.iter_mut().zip(frames) {
+                    source::rgb_to_gray(f, &mut gray);
+                    let (dx, dy, _) = pc.shift(&gray, max);
+                    *s = (dx, dy);
                 }
             }
         }
@@ -713,7 +699,9 @@ impl<'a> Tracker<'a> {
                 }
                 let b = 3 * (by * w + bx) as usize;
                 let (p, q) = (&f[3 * k..3 * k + 3], &bg[b..b + 3]);
-                let d = p[0].abs_diff(q[0]) as usize + p[1].abs_diff(q[1]) as usize + p[2].abs_diff(q[2]) as usize;
+                let d = p[0].abs_diff(q[0]) as usize
+                    + p[1].abs_diff(q[1]) as usize
+                    + p[2].abs_diff(q[2]) as usize;
                 diff[k] = d as f32;
                 self.hist[d] += 1;
                 valid += 1;

@@ -70,7 +70,12 @@ mod tests {
             path_frames: Vec::new(),
             path_points: Vec::new(),
             status,
-            shape: ShapeCue { frames: 20, pointing_share: 0.5, mean_candidates: 1.5, median_tip_width: width },
+            shape: ShapeCue {
+                frames: 20,
+                pointing_share: 0.5,
+                mean_candidates: 1.5,
+                median_tip_width: width,
+            },
         }
     }
 
