@@ -35,6 +35,7 @@ pub mod synth;
 pub mod track;
 pub mod util;
 pub mod vq;
+pub mod track;
 
 pub use error::{Error, Result};
 pub use frame::{GrayFrame, RgbFrame};

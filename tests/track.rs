@@ -268,6 +268,51 @@ fn numbered(dir: &Path, ext: &str) -> Vec<PathBuf> {
     v
 }
 
+/// Decodes `input` at the tracker's working size; with `TRACK_CACHE=dir` the decoded frames are
+/// kept there (raw RGB) so that repeated evaluations skip ffmpeg (the decode time is then the
+/// cache read).
+fn decode_cached(input: &Input, cfg: &TrackerConfig) -> ((usize, usize), f64, Vec<RgbFrame>) {
+    let cache = std::env::var("TRACK_CACHE").ok().map(|d| {
+        let name = input.path().to_string_lossy().replace('/', "_");
+        Path::new(&d).join(format!("{name}.{}.rgb", cfg.work_width))
+    });
+    if let Some(bytes) = cache.as_ref().and_then(|c| std::fs::read(c).ok()) {
+        let num = |i: usize| u32::from_le_bytes(bytes[4 * i..4 * i + 4].try_into().unwrap()) as usize;
+        let (ow, oh, w, h, n, fps_milli) = (num(0), num(1), num(2), num(3), num(4), num(5));
+        let frames = (0..n)
+            .map(|i| RgbFrame {
+                width: w,
+                height: h,
+                data: bytes[24 + i * 3 * w * h..24 + (i + 1) * 3 * w * h].to_vec(),
+            })
+            .collect();
+        return ((ow, oh), fps_milli as f64 / 1000.0, frames);
+    }
+    let info = source::probe(input).unwrap();
+    let work = cfg.work_size(info.width, info.height);
+    let mut src = source::open(input, &SourceOptions { size: Some(work), format: PixelFormat::Rgb }).unwrap();
+    let mut frames = Vec::new();
+    loop {
+        let mut f = RgbFrame::new(work.0, work.1);
+        if !src.read_rgb(&mut f).unwrap() {
+            break;
+        }
+        frames.push(f);
+    }
+    let fps = info.fps.unwrap_or(30.0);
+    if let Some(c) = cache {
+        let mut bytes = Vec::new();
+        for v in [info.width, info.height, work.0, work.1, frames.len(), (fps * 1000.0).round() as usize] {
+            bytes.extend((v as u32).to_le_bytes());
+        }
+        for f in &frames {
+            bytes.extend(&f.data);
+        }
+        std::fs::write(c, bytes).unwrap();
+    }
+    ((info.width, info.height), fps, frames)
+}
+
 /// The EgoGestAR evaluation: 1-NN DTW on the 2000 training trajectories, tested on the videos.
 /// Run: `cargo test --release --test track -- --ignored --nocapture egogestar`; a tracker config
 /// as JSON in `TRACK_CFG`, the DTW band in `TRACK_BAND` (steps, default 4).
@@ -304,6 +349,7 @@ fn egogestar_video_evaluation() {
 
     let vroot = dir.join("data/egogestar/videos");
     struct Row {
+        rejected: bool,
         truth: Option<usize>,
         best: Option<usize>,
         z: f64,
@@ -322,24 +368,11 @@ fn egogestar_video_evaluation() {
         for video in numbered(&vroot.join(&vclass), "mp4") {
             let input = Input::File(video.clone());
             let t = Instant::now();
-            let info = source::probe(&input).unwrap();
-            let work = cfg.work_size(info.width, info.height);
-            let mut src =
-                source::open(&input, &SourceOptions { size: Some(work), format: PixelFormat::Rgb }).unwrap();
-            let mut frames = Vec::new();
-            loop {
-                let mut f = RgbFrame::new(work.0, work.1);
-                if !src.read_rgb(&mut f).unwrap() {
-                    break;
-                }
-                frames.push(f);
-            }
+            let (info_size, fps, frames) = decode_cached(&input, &cfg);
             dec_ms.push(t.elapsed().as_secs_f64() * 1e3);
             nframes += frames.len();
             let t = Instant::now();
-            let tr =
-                track::track_work_frames(&frames, (info.width, info.height), info.fps.unwrap_or(30.0), &cfg)
-                    .unwrap();
+            let tr = track::track_work_frames(&frames, info_size, fps, &cfg).unwrap();
             trk_ms.push(t.elapsed().as_secs_f64() * 1e3);
             let t = Instant::now();
             let path = tr.path();
@@ -352,6 +385,29 @@ fn egogestar_video_evaluation() {
                 let _ = m0.predict(&q).unwrap();
                 (Some(p.best), d[p.best], (d[p.best] - mean[p.best]) / sd[p.best])
             };
+            let second = if path.is_empty() {
+                f64::INFINITY
+            } else {
+                let q = feature.apply(&path).unwrap();
+                let mut d = m0.class_distances(&q).unwrap();
+                d.sort_by(f64::total_cmp);
+                d[1]
+            };
+            let (lo, hi) = tr.path_points.iter().fold(([f64::MAX; 2], [f64::MIN; 2]), |(lo, hi), p| {
+                ([lo[0].min(p[0]), lo[1].min(p[1])], [hi[0].max(p[0]), hi[1].max(p[1])])
+            });
+            let extent = (hi[0] - lo[0]).hypot(hi[1] - lo[1]) / (tr.width as f64).hypot(tr.height as f64);
+            eprintln!(
+                "FEAT {} {:.3} {:.3} {:.3} {:.3} {:.3} {:.3} {}",
+                video.display(),
+                dist,
+                second / dist,
+                extent,
+                tr.shape.median_tip_width,
+                tr.shape.pointing_share,
+                tr.shape.mean_candidates,
+                tr.path_points.len()
+            );
             rec_ms.push(t.elapsed().as_secs_f64() * 1e3);
             let name = format!("{vclass}/{}", video.file_stem().unwrap().to_string_lossy());
             if let Ok(odir) = std::env::var("TRACK_OVERLAYS")
@@ -380,6 +436,7 @@ fn egogestar_video_evaluation() {
                 }
             );
             rows.push(Row {
+                rejected: track::reject(&tr, dist, second),
                 truth,
                 best,
                 z,
@@ -399,6 +456,7 @@ fn egogestar_video_evaluation() {
     println!("{:<34} {:>9} {:>13} {:>14}", "rejection rule", "correct", "gest. rejected", "uncl. rejected");
     type Rule = Box<dyn Fn(&Row) -> bool>;
     let mut rules: Vec<(String, Rule)> = Vec::new();
+    rules.push(("track::reject (default rule)".into(), Box::new(|r: &Row| r.rejected)));
     for k in [1.0, 2.0, 3.0, 4.0, 6.0] {
         rules.push((format!("DTW z > {k}"), Box::new(move |r: &Row| r.z > k)));
     }

@@ -20,24 +20,42 @@ pub fn median_background(
     h: usize,
     channels: usize,
 ) -> Vec<u8> {
+    let m = frames.len();
     let mut out = vec![0u8; w * h * channels];
-    let mut vals: Vec<u8> = Vec::with_capacity(frames.len());
-    for y in 0..h {
-        for x in 0..w {
-            for c in 0..channels {
-                vals.clear();
-                for (f, &(dx, dy)) in frames.iter().zip(shifts) {
-                    let (sx, sy) = (x as i32 + dx, y as i32 + dy);
-                    if sx >= 0 && sy >= 0 && (sx as usize) < w && (sy as usize) < h {
-                        vals.push(f[(sy as usize * w + sx as usize) * channels + c]);
-                    }
-                }
-                if vals.is_empty() {
-                    vals.extend(frames.iter().map(|f| f[(y * w + x) * channels + c]));
-                }
-                let mid = vals.len() / 2;
-                out[(y * w + x) * channels + c] = *vals.select_nth_unstable(mid).1;
+    // Every background value's samples side by side (frames outer, so each frame is read in
+    // order and the bounds are checked per row, not per pixel).
+    let mut vals = vec![0u8; w * h * channels * m];
+    let mut count = vec![0usize; w * h];
+    for (f, &(dx, dy)) in frames.iter().zip(shifts) {
+        let (x0, x1) = ((-dx).max(0) as usize, (w as i32 - dx).clamp(0, w as i32) as usize);
+        for y in 0..h {
+            let sy = y as i32 + dy;
+            if sy < 0 || sy >= h as i32 {
+                continue;
             }
+            for x in x0..x1 {
+                let p = y * w + x;
+                let src = (sy as usize * w + (x as i32 + dx) as usize) * channels;
+                for c in 0..channels {
+                    vals[(p * channels + c) * m + count[p]] = f[src + c];
+                }
+                count[p] += 1;
+            }
+        }
+    }
+    let mut fallback: Vec<u8> = Vec::with_capacity(m);
+    for (p, &k) in count.iter().enumerate() {
+        for c in 0..channels {
+            let i = p * channels + c;
+            out[i] = if k > 0 {
+                let v = &mut vals[i * m..i * m + k];
+                *v.select_nth_unstable(k / 2).1
+            } else {
+                fallback.clear();
+                fallback.extend(frames.iter().map(|f| f[i]));
+                let mid = fallback.len() / 2;
+                *fallback.select_nth_unstable(mid).1
+            };
         }
     }
     out
@@ -109,6 +127,12 @@ impl PhaseCorrelator {
     /// by `dx` right and `dy` down), limited to `max` pixels per axis, and the height of the
     /// correlation peak (1 for a pure translation, near 0 when nothing matches).
     pub fn shift(&mut self, gray: &[u8], max: (usize, usize)) -> (i32, i32, f32) {
+        let (at, peak) = self.peak(gray, max);
+        (at.0, at.1, peak)
+    }
+
+    /// The integer correlation peak within `max` and its height (see [`PhaseCorrelator::shift`]).
+    fn peak(&mut self, gray: &[u8], max: (usize, usize)) -> ((i32, i32), f32) {
         self.load(gray);
         self.forward();
         for (b, r) in self.buf.iter_mut().zip(&self.reference) {
@@ -118,7 +142,7 @@ impl PhaseCorrelator {
         }
         self.inverse();
         let (w, h) = (self.w as i32, self.h as i32);
-        let (mut best, mut at) = (f32::NEG_INFINITY, (0, 0));
+        let (mut best, mut at) = (f32::NEG_INFINITY, (0i32, 0i32));
         for dy in -(max.1.min(self.h / 2) as i32)..=(max.1.min(self.h / 2) as i32) {
             for dx in -(max.0.min(self.w / 2) as i32)..=(max.0.min(self.w / 2) as i32) {
                 let k = (dy.rem_euclid(h) * w + dx.rem_euclid(w)) as usize;
@@ -130,7 +154,7 @@ impl PhaseCorrelator {
             }
         }
         let peak = best / (self.w * self.h) as f32;
-        (at.0, at.1, if peak.is_finite() { peak } else { 0.0 })
+        (at, if peak.is_finite() { peak } else { 0.0 })
     }
 
     fn load(&mut self, gray: &[u8]) {
