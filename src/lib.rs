@@ -35,7 +35,6 @@ pub mod synth;
 pub mod track;
 pub mod util;
 pub mod vq;
-pub mod track;
 
 pub use error::{Error, Result};
 pub use frame::{GrayFrame, RgbFrame};
