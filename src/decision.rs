@@ -12,6 +12,17 @@ use crate::classify::{Prediction, ScoreKind};
 /// Default number of standard deviations a gesture may lie beyond its class's training mean.
 pub const DEFAULT_REJECTION_K: f64 = 3.0;
 
+/// Checks a classifier's `rejection_k` setting: absent (never reject) or a finite number >= 0.
+/// Every classifier validates it here, so that one rule holds for all of them.
+pub fn check_rejection_k(k: Option<f64>) -> crate::Result<()> {
+    match k {
+        Some(k) if !(k.is_finite() && k >= 0.0) => Err(crate::Error::config(format!(
+            "rejection_k must be a finite number >= 0 (e.g. 3), or absent to turn rejection off; got {k}"
+        ))),
+        _ => Ok(()),
+    }
+}
+
 /// Per-class rejection thresholds learned from training scores.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Rejection {

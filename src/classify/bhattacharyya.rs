@@ -10,7 +10,7 @@ use std::cell::RefCell;
 
 use serde::{Deserialize, Serialize};
 
-use crate::classify::distance::{check_rejection_k, check_test, check_training};
+use crate::classify::distance::{check_test, check_training};
 use crate::classify::gaussian::{self, Gaussian, Regularisation, cholesky_lanes, packed_len};
 use crate::classify::{Classifier, Labelled, Prediction, ScoreKind};
 use crate::decision::{self, DEFAULT_REJECTION_K, Rejection};
@@ -73,7 +73,7 @@ impl BhattacharyyaConfig {
     /// Checks every parameter.
     pub fn validate(&self) -> Result<()> {
         self.regularisation.validate()?;
-        check_rejection_k(self.rejection_k)
+        crate::decision::check_rejection_k(self.rejection_k)
     }
 
     /// Fits one Gaussian per training gesture and learns the rejection thresholds.

@@ -145,16 +145,6 @@ pub(crate) fn check_test(seq: &Sequence, dim: usize) -> Result<()> {
     check_sequence(seq, "the gesture to recognise")
 }
 
-/// Checks a `rejection_k` setting.
-pub(crate) fn check_rejection_k(k: Option<f64>) -> Result<()> {
-    match k {
-        Some(k) if !(k.is_finite() && k >= 0.0) => Err(Error::config(format!(
-            "rejection_k must be a finite number >= 0 (e.g. 3), or absent to turn rejection off; got {k}"
-        ))),
-        _ => Ok(()),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -79,12 +79,7 @@ impl DtwConfig {
         {
             return Err(Error::config(format!("dtw: band fraction must be in [0, 1], got {f}")));
         }
-        if let Some(k) = self.rejection_k
-            && !k.is_finite()
-        {
-            return Err(Error::config("dtw: rejection_k must be a finite number (3 is usual)"));
-        }
-        Ok(())
+        crate::decision::check_rejection_k(self.rejection_k)
     }
 
     /// Stores the (normalised) training sequences as templates and, if `rejection_k` is set,

@@ -153,12 +153,7 @@ impl HmmConfig {
                 "the Viterbi agreement share must lie in [0, 1], got {min_share} (System A: 0.6)"
             )));
         }
-        if let Some(k) = self.rejection_k
-            && !k.is_finite()
-        {
-            return Err(Error::config(format!("the rejection coefficient must be finite, got {k}")));
-        }
-        Ok(())
+        crate::decision::check_rejection_k(self.rejection_k)
     }
 
     /// Trains one HMM per class on `data` (see the module documentation for every step).

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::classify::distance::{Metric, check_rejection_k, check_test, check_training};
+use crate::classify::distance::{Metric, check_test, check_training};
 use crate::classify::{Classifier, Labelled, Prediction, ScoreKind};
 use crate::decision::{self, DEFAULT_REJECTION_K, Rejection};
 use crate::sequence::Sequence;
@@ -50,7 +50,7 @@ impl NearestConfig {
     /// Checks every parameter.
     pub fn validate(&self) -> Result<()> {
         self.metric.validate()?;
-        check_rejection_k(self.rejection_k)
+        crate::decision::check_rejection_k(self.rejection_k)
     }
 
     /// Computes the frame-mean feature of every training sample (and the class means for
