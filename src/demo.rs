@@ -102,7 +102,7 @@ pub fn render_protocol(
                         let PipelineConfig::Video { features, .. } = q else { unreachable!("checked above") };
                         let t = Instant::now();
                         let sequence = frame_features(features, &frames)?;
-                        Ok(Extracted { sequence, decode_ms, feature_ms: t.elapsed().as_secs_f64() * 1e3 })
+                        Ok(Extracted::new(sequence, decode_ms, t.elapsed().as_secs_f64() * 1e3))
                     })
                     .collect::<Result<Vec<_>>>();
                 on_sample();

@@ -15,9 +15,14 @@ pub enum Error {
     #[error("{}: {message}", path.display())]
     Input { path: PathBuf, message: String },
 
-    /// The external `ffmpeg` / `ffprobe` program is missing or failed.
+    /// The external `ffmpeg` / `ffprobe` program failed on an input.
     #[error("{0}")]
     Ffmpeg(String),
+
+    /// A program mudra runs (`ffmpeg`, `ffprobe`) is not installed or cannot be started: nothing
+    /// that needs it can work, whatever the input.
+    #[error("{0}")]
+    MissingProgram(String),
 
     /// A model file is corrupt, from another format version, or does not fit the data.
     #[error("{}: {message}", path.display())]

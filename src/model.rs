@@ -24,6 +24,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::classify::{Classifier, Prediction, TrainedClassifier};
 use crate::pipeline::{Extracted, PipelineConfig};
+use crate::track::ShapeCue;
 use crate::util::atomic_write;
 use crate::{Error, Result};
 
@@ -60,6 +61,11 @@ pub struct Recognition {
     /// The recognised class name, or `None` for an unknown gesture.
     pub label: Option<String>,
     pub prediction: Prediction,
+    /// Why the pipeline's own evidence rejected the gesture (a tracked hand that is open and
+    /// matches ambiguously), when it did.
+    pub rejected_because: Option<String>,
+    /// The tracked hand's shape, for tracking pipelines.
+    pub hand: Option<ShapeCue>,
     pub decode_ms: f64,
     pub feature_ms: f64,
     pub classify_ms: f64,
@@ -133,11 +139,13 @@ impl Model {
     /// Classifies an already extracted sequence.
     pub fn recognize_extracted(&self, e: Extracted) -> Result<Recognition> {
         let t = std::time::Instant::now();
-        let prediction = self.classifier.predict(&e.sequence)?;
+        let (prediction, rejected_because) = self.pipeline.review(&e, self.classifier.predict(&e.sequence)?);
         let classify_ms = t.elapsed().as_secs_f64() * 1e3;
         Ok(Recognition {
             label: prediction.label.map(|l| self.classes[l].clone()),
             prediction,
+            rejected_because,
+            hand: e.hand,
             decode_ms: e.decode_ms,
             feature_ms: e.feature_ms,
             classify_ms,

@@ -11,6 +11,7 @@ use crate::classify::hmm::{HmmConfig, HmmDecision, Quantiser};
 use crate::classify::nearest::{NearestConfig, NearestTarget};
 use crate::decision::DEFAULT_REJECTION_K;
 use crate::features::{FeatureConfig, FilterConfig, FilterShape, FourierConfig, OrientationConfig};
+use crate::pipeline::PipelineConfig;
 use crate::series::SeriesFeature;
 use crate::{Error, Result};
 
@@ -38,14 +39,38 @@ pub const FINGERTIP_FEATURES: &[(&str, &str)] = &[
     ("fingertip-motion", "the same path plus direction and speed per point"),
 ];
 
-/// The fingertip pipeline called `name`, if it is one.
-pub fn fingertip_pipeline(name: &str) -> Option<crate::pipeline::PipelineConfig> {
+/// Feature names for videos that compute a frame feature on the tracked hand alone.
+pub const HAND_FEATURES: &[(&str, &str)] = &[
+    ("hand-orientation", "the orientation histogram of the tracked hand, cut out onto black, per frame"),
+    ("hand-fourier", "the Fourier angle histogram of the tracked hand, cut out onto black, per frame"),
+];
+
+/// The tracking pipeline called `name` (a fingertip or hand feature), if it is one. A hand
+/// feature's frame feature goes through `tune` (the command line's bin and filter options).
+pub fn tracking_pipeline(
+    name: &str,
+    tune: impl FnOnce(FeatureConfig) -> FeatureConfig,
+) -> Result<Option<PipelineConfig>> {
     let features = match name {
         "fingertip" => SeriesFeature::Path { points: 32 },
         "fingertip-motion" => SeriesFeature::PathMotion { points: 32 },
-        _ => return None,
+        _ => {
+            let Some(frame) = name.strip_prefix("hand-") else { return Ok(None) };
+            if !HAND_FEATURES.iter().any(|(n, _)| *n == name) {
+                return Err(unknown("hand feature", name, HAND_FEATURES));
+            }
+            return Ok(Some(PipelineConfig::HandRegion {
+                tracker: Default::default(),
+                window: Default::default(),
+                features: tune(video_feature(frame)?),
+            }));
+        }
     };
-    Some(crate::pipeline::PipelineConfig::Fingertip { tracker: Default::default(), features })
+    Ok(Some(PipelineConfig::Fingertip {
+        tracker: Default::default(),
+        features,
+        rejection: Default::default(),
+    }))
 }
 
 /// Classifier names, with a one-line description each.

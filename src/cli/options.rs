@@ -36,7 +36,8 @@ pub enum Shape {
 pub struct FeatureArgs {
     /// Feature stage(s), comma-separated, or `all`. Video: orientation, orientation36, fourier,
     /// fourier36. Series: raw, znorm, derivative, path, path-motion, chain. Both (videos tracked,
-    /// trajectory files as they are): fingertip, fingertip-motion. Default:
+    /// trajectory files as they are): fingertip, fingertip-motion. Video, on the tracked hand
+    /// cut out of the frame: hand-orientation, hand-fourier. Default:
     /// orientation,fourier for video, path for 2-D series, raw,derivative otherwise.
     #[arg(long, value_name = "NAMES")]
     pub features: Option<String>,
@@ -119,10 +120,13 @@ impl FeatureArgs {
         };
         let mut table = table.to_vec();
         table.extend_from_slice(presets::FINGERTIP_FEATURES);
+        if video {
+            table.extend_from_slice(presets::HAND_FEATURES);
+        }
         presets::expand(names, &table)
             .iter()
             .map(|n| {
-                if let Some(p) = presets::fingertip_pipeline(n) {
+                if let Some(p) = presets::tracking_pipeline(n, |f| self.tune(f))? {
                     return Ok(p);
                 }
                 Ok(if video {

@@ -58,6 +58,8 @@ pub fn run(a: &RecognizeArgs) -> anyhow::Result<ExitCode> {
             "score_kind": r.prediction.kind,
             "scores": scores,
             "threshold": r.prediction.threshold,
+            "rejected_because": r.rejected_because,
+            "hand": r.hand,
             "features": model.pipeline.name(),
             "decode_ms": r.decode_ms,
             "feature_ms": r.feature_ms,
@@ -68,6 +70,11 @@ pub fn run(a: &RecognizeArgs) -> anyhow::Result<ExitCode> {
     } else {
         match &r.label {
             Some(l) => println!("{l}"),
+            None if r.rejected_because.is_some() => println!(
+                "unknown gesture (nearest: {}; {})",
+                model.classes[r.prediction.best],
+                r.rejected_because.as_deref().unwrap_or_default()
+            ),
             None => match r.prediction.threshold {
                 Some(t) => println!(
                     "unknown gesture (nearest: {}, score {:.4} beyond its threshold {t:.4})",
@@ -90,6 +97,14 @@ pub fn run(a: &RecognizeArgs) -> anyhow::Result<ExitCode> {
             "time: decode {:.1} ms, features {:.2} ms, classify {:.3} ms",
             r.decode_ms, r.feature_ms, r.classify_ms
         );
+        if let Some(h) = &r.hand {
+            println!(
+                "hand: {} frames tracked, one fingertip in {:.0}% of them, tip width {:.3} of the frame",
+                h.frames,
+                100.0 * h.pointing_share,
+                h.median_tip_width
+            );
+        }
         if let Some(m) = &mimicked {
             println!("HOAP-2 imitation: {} ({} rows), {}", m.csv.display(), m.rows, m.gif.display());
         }

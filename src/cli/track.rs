@@ -2,13 +2,13 @@
 //! optionally with an animated GIF of what the tracker saw.
 
 use std::path::PathBuf;
-use std::time::Instant;
 
 use anyhow::Context;
 use clap::Args;
+use mudra::pipeline::tracked::{HandWindow, track_input, write_hand_sheet};
 use mudra::source::Input;
+use mudra::track::TrackerConfig;
 use mudra::track::overlay::{OverlayOptions, write_overlay_video};
-use mudra::track::{TrackerConfig, track_video};
 
 #[derive(Args, Debug)]
 pub struct TrackArgs {
@@ -26,6 +26,10 @@ pub struct TrackArgs {
     /// Working width of the tracker in pixels (overrides the config file).
     #[arg(long)]
     pub width: Option<usize>,
+    /// Write a PNG contact sheet of the hand windows the hand-* features see (the tracked hand
+    /// around its fingertip, cut out onto black), one per frame of the kept path.
+    #[arg(long, value_name = "FILE.png")]
+    pub hand_sheet: Option<PathBuf>,
     /// Print the whole track (every frame, the path, the shape cue) as one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -45,9 +49,15 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
     }
     cfg.validate()?;
     let input = Input::parse(&a.video);
-    let t = Instant::now();
-    let track = track_video(&input, &cfg)?;
-    let ms = t.elapsed().as_secs_f64() * 1e3;
+    let clip = track_input(&input, &cfg)?;
+    let ms = clip.track_ms;
+    if let Some(path) = &a.hand_sheet {
+        if !clip.track.is_tracked() {
+            anyhow::bail!("no hand was followed ({:?}): there is no hand sheet to draw", clip.track.status);
+        }
+        write_hand_sheet(path, &HandWindow::default().cut(&clip)?, 10)?;
+    }
+    let track = clip.track;
     if let Some(path) = &a.overlay {
         let opts = OverlayOptions { width: a.overlay_width, every: 1 };
         write_overlay_video(&input, &track, path, &opts)?;
@@ -58,7 +68,7 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
     }
     let found = track.frames.iter().filter(|f| f.fingertip.is_some()).count();
     println!(
-        "{}: {:?}, {} frames ({}x{}, tracked at {}x{}), hand in {found}, path of {} points, {ms:.0} ms",
+        "{}: {:?}, {} frames ({}x{}, tracked at {}x{}), hand in {found}, path of {} points, decoded in {:.0} ms, tracked in {ms:.0} ms",
         a.video,
         track.status,
         track.frames.len(),
@@ -66,7 +76,8 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
         track.height,
         track.work_size.0,
         track.work_size.1,
-        track.path_points.len()
+        track.path_points.len(),
+        clip.decode_ms
     );
     println!(
         "shape: one fingertip in {:.0}% of path frames, {:.2} candidates on average, tip width {:.3} -> {}",

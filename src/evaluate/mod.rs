@@ -127,7 +127,8 @@ pub fn evaluate(ds: &Dataset, cfg: &EvaluateConfig, on_sample: &(dyn Fn() + Sync
         .par_iter()
         .map(|s| {
             let r = extract_all(&cfg.pipelines, &s.data).map_err(|e| match e {
-                e @ (Error::Input { .. } | Error::Io { .. } | Error::Ffmpeg(_)) => e,
+                e
+                @ (Error::Input { .. } | Error::Io { .. } | Error::Ffmpeg(_) | Error::MissingProgram(_)) => e,
                 other => Error::data(format!("{}: {other}", s.name)),
             });
             on_sample();
@@ -138,18 +139,30 @@ pub fn evaluate(ds: &Dataset, cfg: &EvaluateConfig, on_sample: &(dyn Fn() + Sync
     // sample that cannot be read stops the evaluation, since every classifier depends on it.
     let negatives = negative_indices(ds, cfg)?;
     let folds = cfg.split.folds(ds, &negatives)?;
+    // A missing program fails every sample alike, and so does a test set none of which could be
+    // read: both stop the evaluation rather than report 0%.
     let mut failed = Vec::new();
     let mut extracted = Vec::with_capacity(results.len());
+    let mut first_error = None;
     for (i, r) in results.into_iter().enumerate() {
         match r {
             Ok(e) => extracted.push(e),
+            Err(e @ Error::MissingProgram(_)) => return Err(e),
             Err(e) if folds.iter().any(|f| f.train.contains(&i)) => return Err(e),
             Err(e) => {
                 failed.push((ds.samples[i].name.clone(), e.to_string()));
-                let empty = Extracted { sequence: crate::Sequence::new(1), decode_ms: 0.0, feature_ms: 0.0 };
+                first_error.get_or_insert(e);
+                let empty = Extracted::new(crate::Sequence::new(1), 0.0, 0.0);
                 extracted.push(vec![empty; cfg.pipelines.len()]);
             }
         }
+    }
+    let tested: std::collections::BTreeSet<usize> =
+        folds.iter().flat_map(|f| f.test.iter().copied()).collect();
+    if let Some(e) = first_error
+        && failed.len() >= tested.len()
+    {
+        return Err(Error::data(format!("no test sample could be read or tracked; the first: {e}")));
     }
     let mut report = evaluate_extracted(ds, &extracted, cfg)?;
     report.failed_samples = failed;
@@ -192,7 +205,7 @@ pub fn evaluate_extracted(
             let spec = presets::classifier(name, symbols_of(&cfg.pipelines[p]))?
                 .with_rejection(Some(cfg.rejection_k));
             spec.validate()?;
-            Ok(run_one(ds, &folds, extracted, p, &cfg.pipelines[p].name(), name, &spec, &classes, &to_pos))
+            Ok(run_one(ds, &folds, extracted, p, &cfg.pipelines[p], name, &spec, &classes, &to_pos))
         })
         .collect::<Result<Vec<_>>>()?;
 
@@ -257,7 +270,7 @@ fn run_one(
     folds: &[crate::dataset::Fold],
     extracted: &[Vec<Extracted>],
     p: usize,
-    features: &str,
+    pipeline: &PipelineConfig,
     classifier: &str,
     spec: &crate::classify::ClassifierSpec,
     classes: &[String],
@@ -298,7 +311,7 @@ fn run_one(
                 }
             } else {
                 match model.predict(&e.sequence) {
-                    Ok(pr) => pr,
+                    Ok(pr) => pipeline.review(e, pr).0,
                     Err(err) => {
                         error = Some(format!("{}: {err}", ds.samples[i].name));
                         break 'folds;
@@ -329,7 +342,7 @@ fn run_one(
     let positives = plain.total().max(1) as f64;
     let n = classes.len();
     EvalResult {
-        features: features.to_string(),
+        features: pipeline.name(),
         classifier: classifier.to_string(),
         accuracy: plain.accuracy(),
         accuracy_with_rejection: with_rej.accuracy(),

@@ -397,13 +397,13 @@ fn check_file(input: &Input) -> Result<()> {
 
 fn missing_program(program: &std::path::Path, var: &str, input: &Input, e: &std::io::Error) -> Error {
     if e.kind() == ErrorKind::NotFound {
-        Error::Ffmpeg(format!(
+        Error::MissingProgram(format!(
             "cannot read {input}: the program `{}` was not found; install ffmpeg (apt-get install ffmpeg) \
              or set {var} to the program's path",
             program.display()
         ))
     } else {
-        Error::Ffmpeg(format!(
+        Error::MissingProgram(format!(
             "cannot read {input}: could not run `{}`: {e}; check {var} and PATH",
             program.display()
         ))

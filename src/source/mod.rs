@@ -207,6 +207,25 @@ pub fn probe(input: &Input) -> Result<VideoInfo> {
     }
 }
 
+/// Decodes every frame of `input` into memory at `opts.size` (ffmpeg scales while decoding, which
+/// is far cheaper than resizing afterwards). An input that decodes to no frame is an error.
+pub fn decode_all<F: Frame>(input: &Input, opts: &SourceOptions) -> Result<Vec<F>> {
+    let mut src = open(input, &SourceOptions { format: F::FORMAT, ..*opts })?;
+    let info = src.info();
+    let mut frames = Vec::with_capacity(info.frame_count.unwrap_or(64).min(10_000));
+    loop {
+        let mut f = F::blank(info.width, info.height);
+        if !F::read_from(src.as_mut(), &mut f)? {
+            break;
+        }
+        frames.push(f);
+    }
+    if frames.is_empty() {
+        return Err(Error::input(input.path(), "no frames decoded: give a video with at least one frame"));
+    }
+    Ok(frames)
+}
+
 /// An 8-bit frame type a source can fill: [`GrayFrame`] or [`RgbFrame`]. Lets the preprocessing
 /// stage be written once for both.
 pub trait Frame: Clone + Send {

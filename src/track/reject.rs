@@ -15,7 +15,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::Track;
+use super::{ShapeCue, Track};
+use crate::classify::{Prediction, ScoreKind};
 
 /// When to reject a tracked clip's best match. See the module documentation.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -36,18 +37,90 @@ impl Default for RejectionRule {
 }
 
 impl RejectionRule {
+    /// Checks both thresholds; the message names the bad one.
+    pub fn validate(&self) -> crate::Result<()> {
+        if !(self.max_ratio.is_finite() && self.max_ratio >= 1.0) {
+            return Err(crate::Error::config(format!(
+                "rejection: max_ratio is {}; it must be a number >= 1 (1.4 is usual, 1 turns the rule off)",
+                self.max_ratio
+            )));
+        }
+        if !(0.0..=1.0).contains(&self.min_tip_width) {
+            return Err(crate::Error::config(format!(
+                "rejection: min_tip_width is {}; it must be in [0, 1] (0.08 is usual)",
+                self.min_tip_width
+            )));
+        }
+        Ok(())
+    }
+
     /// True when the clip should be rejected: it is not tracked, a distance is not a number,
     /// or the match is ambiguous (`second < max_ratio * best`) and the tip is wide. `best` and
     /// `second` are the smallest and second-smallest class distances of the path (`second`
     /// infinite with one class: never ambiguous).
     pub fn rejects(&self, track: &Track, best: f64, second: f64) -> bool {
-        if !track.is_tracked() || best.is_nan() || second.is_nan() || best < 0.0 || best.is_infinite() {
-            return true;
+        !track.is_tracked() || self.distance_reason(&track.shape, best, second).is_some()
+    }
+
+    /// Reviews a classifier's decision on a tracked clip whose hand had `shape`; returns why the
+    /// clip is not a gesture, or `None` to keep the decision.
+    ///
+    /// For distances the classifier's doubt is the ambiguity of the match (its learned
+    /// thresholds come from clean training data and are too strict for tracked videos, so they
+    /// are replaced); for likelihoods and agreements, where ratios mean nothing, the doubt is
+    /// the classifier's own rejection. Either way the clip is rejected only when the hand is
+    /// also wide: a narrow pointing finger is taken at its word.
+    pub fn review(&self, shape: &ShapeCue, pred: &Prediction) -> Option<String> {
+        if pred.kind == ScoreKind::Distance {
+            let (best, second) = best_two(&pred.scores);
+            return self.distance_reason(shape, best, second);
+        }
+        let wide = self.wide(shape);
+        (pred.label.is_none() && wide).then(|| {
+            format!(
+                "the classifier doubts the match and the hand is open (tip width {:.3} >= {})",
+                shape.median_tip_width, self.min_tip_width
+            )
+        })
+    }
+
+    fn wide(&self, shape: &ShapeCue) -> bool {
+        shape.frames > 0 && shape.median_tip_width >= self.min_tip_width
+    }
+
+    fn distance_reason(&self, shape: &ShapeCue, best: f64, second: f64) -> Option<String> {
+        if best.is_nan() || second.is_nan() || best < 0.0 || best.is_infinite() {
+            return Some(format!("no usable distance (best {best}, second {second})"));
         }
         let ambiguous = second < self.max_ratio * best;
-        let wide = track.shape.frames > 0 && track.shape.median_tip_width >= self.min_tip_width;
-        ambiguous && wide
+        (ambiguous && self.wide(shape)).then(|| {
+            format!(
+                "the match is ambiguous (second-best class {:.2}x the best, under {}) and the hand is \
+                 open (tip width {:.3} >= {})",
+                second / best,
+                self.max_ratio,
+                shape.median_tip_width,
+                self.min_tip_width
+            )
+        })
     }
+}
+
+/// The smallest and second-smallest of `scores` (infinite when absent); NaN when any is NaN.
+fn best_two(scores: &[f64]) -> (f64, f64) {
+    let (mut a, mut b) = (f64::INFINITY, f64::INFINITY);
+    for &s in scores {
+        if s.is_nan() {
+            return (f64::NAN, f64::NAN);
+        }
+        if s < a {
+            b = a;
+            a = s;
+        } else if s < b {
+            b = s;
+        }
+    }
+    (a, b)
 }
 
 /// [`RejectionRule::rejects`] with the default rule.
@@ -57,7 +130,7 @@ pub fn reject(track: &Track, best: f64, second: f64) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use super::super::{ShapeCue, TrackStatus};
+    use super::super::TrackStatus;
     use super::*;
 
     fn track(width: f64, status: TrackStatus) -> Track {
@@ -93,5 +166,39 @@ mod tests {
         assert!(reject(&wide, 1.0, 1.1));
         let back: RejectionRule = serde_json::from_str(r#"{"max_ratio": 1.2}"#).unwrap();
         assert_eq!(back.min_tip_width, 0.08);
+    }
+
+    fn prediction(kind: ScoreKind, scores: &[f64], label: Option<usize>) -> Prediction {
+        Prediction { label, best: 0, scores: scores.to_vec(), kind, threshold: None }
+    }
+
+    #[test]
+    fn reviews_distances_by_ambiguity_and_other_scores_by_the_classifier() {
+        let r = RejectionRule::default();
+        let (wide, narrow) =
+            (track(0.15, TrackStatus::Tracked).shape, track(0.04, TrackStatus::Tracked).shape);
+        // Distances: the learned threshold (label None) is overruled by a clear match ...
+        let clear = prediction(ScoreKind::Distance, &[1.0, 3.0, 2.0], None);
+        assert_eq!(r.review(&wide, &clear), None);
+        // ... and an ambiguous match of an open hand is rejected, whatever the threshold said.
+        let close = prediction(ScoreKind::Distance, &[1.0, 1.2, 5.0], Some(0));
+        let why = r.review(&wide, &close).unwrap();
+        assert!(why.contains("1.20x") && why.contains("open"), "{why}");
+        assert_eq!(r.review(&narrow, &close), None);
+        assert!(r.review(&wide, &prediction(ScoreKind::Distance, &[f64::NAN, 1.0], Some(0))).is_some());
+        // Likelihoods: rejected only when the classifier doubts AND the hand is open.
+        let doubted = prediction(ScoreKind::LogLikelihood, &[-10.0, -11.0], None);
+        assert!(r.review(&wide, &doubted).is_some());
+        assert_eq!(r.review(&narrow, &doubted), None);
+        assert_eq!(r.review(&wide, &prediction(ScoreKind::LogLikelihood, &[-10.0, -11.0], Some(0))), None);
+        assert_eq!(best_two(&[3.0, 1.0, 2.0]), (1.0, 2.0));
+        assert_eq!(best_two(&[3.0]), (3.0, f64::INFINITY));
+    }
+
+    #[test]
+    fn thresholds_are_validated() {
+        assert!(RejectionRule::default().validate().is_ok());
+        assert!(RejectionRule { max_ratio: 0.5, ..Default::default() }.validate().is_err());
+        assert!(RejectionRule { min_tip_width: f64::NAN, ..Default::default() }.validate().is_err());
     }
 }

@@ -1,12 +1,18 @@
 //! From a sample to the [`Sequence`] a classifier reads: source -> preprocess -> features,
 //! configured once and stored in the model file, so that recognising with a model reproduces its
 //! training pipeline exactly.
+//!
+//! [`tracked`] holds the pipelines that track the hand in a video first (fingertip paths, and
+//! histograms of the hand cut out of the frame).
+
+pub mod tracked;
 
 use std::path::Path;
 use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use crate::classify::Prediction;
 use crate::dataset::SampleData;
 use crate::dataset::timeseries::read_text_series;
 use crate::features::FeatureConfig;
@@ -15,8 +21,10 @@ use crate::preprocess::{PreprocessConfig, load_clip};
 use crate::sequence::Sequence;
 use crate::series::SeriesFeature;
 use crate::source::Input;
-use crate::track::{TrackerConfig, track_video};
+use crate::track::{RejectionRule, ShapeCue, TrackerConfig};
+
 use crate::{Error, Result};
+pub use tracked::HandWindow;
 
 /// How a gesture becomes a sequence of feature vectors.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -30,7 +38,17 @@ pub enum PipelineConfig {
     /// Fingertip paths, from either kind of sample: a video is tracked ([`crate::track`]) into the
     /// fingertip's path in frame pixels, a series file is taken as such a path already; then the
     /// series feature (a normalised path). Trains on trajectory files, recognises videos.
-    Fingertip { tracker: TrackerConfig, features: SeriesFeature },
+    /// `rejection` reviews the classifier's decision on tracked videos with the hand's shape.
+    Fingertip {
+        tracker: TrackerConfig,
+        features: SeriesFeature,
+        #[serde(default)]
+        rejection: RejectionRule,
+    },
+    /// A frame feature of the hand alone: the video is tracked, and in every frame of the kept
+    /// path a square window around the fingertip, with everything outside the hand region set
+    /// to black (the papers' dark backdrop), gives one feature vector.
+    HandRegion { tracker: TrackerConfig, window: HandWindow, features: FeatureConfig },
 }
 
 /// A sample's sequence and what it cost.
@@ -39,8 +57,17 @@ pub struct Extracted {
     pub sequence: Sequence,
     /// Decoding, resampling, resizing and background subtraction (or reading a series file), ms.
     pub decode_ms: f64,
-    /// The feature stage alone, ms.
+    /// The feature stage alone (for tracked videos, tracking included), ms.
     pub feature_ms: f64,
+    /// The tracked hand's shape, for videos through a tracking pipeline.
+    pub hand: Option<ShapeCue>,
+}
+
+impl Extracted {
+    /// A sequence with its costs and no hand.
+    pub fn new(sequence: Sequence, decode_ms: f64, feature_ms: f64) -> Extracted {
+        Extracted { sequence, decode_ms, feature_ms, hand: None }
+    }
 }
 
 impl PipelineConfig {
@@ -52,8 +79,14 @@ impl PipelineConfig {
                 features.validate()
             }
             PipelineConfig::Series { features } => features.validate(),
-            PipelineConfig::Fingertip { tracker, features } => {
+            PipelineConfig::Fingertip { tracker, features, rejection } => {
                 tracker.validate()?;
+                rejection.validate()?;
+                features.validate()
+            }
+            PipelineConfig::HandRegion { tracker, window, features } => {
+                tracker.validate()?;
+                window.validate()?;
                 features.validate()
             }
         }
@@ -65,12 +98,35 @@ impl PipelineConfig {
             PipelineConfig::Video { features, .. } => features.name().to_string(),
             PipelineConfig::Series { features } => features.name().to_string(),
             PipelineConfig::Fingertip { features, .. } => format!("fingertip-{}", features.name()),
+            PipelineConfig::HandRegion { features, .. } => format!("hand-{}", features.name()),
         }
     }
 
-    /// True for the video pipeline.
+    /// The tracker, for pipelines that track the hand.
+    pub fn tracker(&self) -> Option<&TrackerConfig> {
+        match self {
+            PipelineConfig::Fingertip { tracker, .. } | PipelineConfig::HandRegion { tracker, .. } => {
+                Some(tracker)
+            }
+            _ => None,
+        }
+    }
+
+    /// The final decision on a sample: the classifier's, unless the pipeline's own evidence (the
+    /// tracked hand's shape, for fingertip paths) says the sample is no gesture. Returns the
+    /// prediction, its label cleared when rejected, and why.
+    pub fn review(&self, e: &Extracted, mut pred: Prediction) -> (Prediction, Option<String>) {
+        let (PipelineConfig::Fingertip { rejection, .. }, Some(hand)) = (self, &e.hand) else {
+            return (pred, None);
+        };
+        let reason = rejection.review(hand, &pred);
+        pred.label = if reason.is_some() { None } else { Some(pred.best) };
+        (pred, reason)
+    }
+
+    /// True for the pipelines that read video only.
     pub fn is_video(&self) -> bool {
-        matches!(self, PipelineConfig::Video { .. })
+        matches!(self, PipelineConfig::Video { .. } | PipelineConfig::HandRegion { .. })
     }
 
     /// Runs the pipeline on one dataset sample.
@@ -86,7 +142,7 @@ impl PipelineConfig {
         match self {
             PipelineConfig::Video { .. } => self.extract_video(&Input::parse(spec)),
             PipelineConfig::Series { .. } => self.extract(&SampleData::SeriesFile(spec.into())),
-            PipelineConfig::Fingertip { .. } => {
+            PipelineConfig::Fingertip { .. } | PipelineConfig::HandRegion { .. } => {
                 let is_series = Path::new(spec).extension().is_some_and(|e| {
                     crate::dataset::SERIES_EXTENSIONS
                         .contains(&e.to_string_lossy().to_ascii_lowercase().as_str())
@@ -94,7 +150,8 @@ impl PipelineConfig {
                 if is_series {
                     self.extract(&SampleData::SeriesFile(spec.into()))
                 } else {
-                    fingertip_of_video(self, &Input::parse(spec))
+                    let clip = tracked::track_input(&Input::parse(spec), self.tracker().expect("tracks"))?;
+                    tracked::extract(self, &clip)
                 }
             }
         }
@@ -109,7 +166,7 @@ impl PipelineConfig {
         let decode_ms = ms(t);
         let t = Instant::now();
         let sequence = frame_features(features, &clip.frames)?;
-        Ok(Extracted { sequence, decode_ms, feature_ms: ms(t) })
+        Ok(Extracted::new(sequence, decode_ms, ms(t)))
     }
 }
 
@@ -140,8 +197,14 @@ pub fn extract_all(pipes: &[PipelineConfig], data: &SampleData) -> Result<Vec<Ex
                 if out[i].is_some() {
                     continue;
                 }
-                if matches!(pipes[i], PipelineConfig::Fingertip { .. }) {
-                    out[i] = Some(fingertip_of_video(&pipes[i], &input)?);
+                // Track once for every pipeline with the same tracker.
+                if let Some(tracker) = pipes[i].tracker() {
+                    let clip = tracked::track_input(&input, tracker)?;
+                    for j in i..pipes.len() {
+                        if pipes[j].tracker() == Some(tracker) {
+                            out[j] = Some(tracked::extract(&pipes[j], &clip)?);
+                        }
+                    }
                     continue;
                 }
                 let PipelineConfig::Video { preprocess, .. } = &pipes[i] else {
@@ -156,7 +219,7 @@ pub fn extract_all(pipes: &[PipelineConfig], data: &SampleData) -> Result<Vec<Ex
                     {
                         let t = Instant::now();
                         let sequence = frame_features(features, &clip.frames)?;
-                        out[j] = Some(Extracted { sequence, decode_ms, feature_ms: ms(t) });
+                        out[j] = Some(Extracted::new(sequence, decode_ms, ms(t)));
                     }
                 }
             }
@@ -180,33 +243,13 @@ pub fn extract_all(pipes: &[PipelineConfig], data: &SampleData) -> Result<Vec<Ex
                 };
                 let t = Instant::now();
                 let sequence = features.apply(&raw)?;
-                *o = Some(Extracted { sequence, decode_ms, feature_ms: ms(t) });
+                *o = Some(Extracted::new(sequence, decode_ms, ms(t)));
             }
         }
     }
     Ok(out.into_iter().map(|e| e.expect("every pipeline ran")).collect())
 }
 
-/// Tracks the fingertip through a video and applies the pipeline's series feature to its path.
-/// A video in which no hand is followed long enough is an error that says so.
-fn fingertip_of_video(pipe: &PipelineConfig, input: &Input) -> Result<Extracted> {
-    let PipelineConfig::Fingertip { tracker, features } = pipe else {
-        return Err(Error::config("not a fingertip pipeline"));
-    };
-    let t = Instant::now();
-    let track = track_video(input, tracker)?;
-    let decode_ms = ms(t);
-    if !track.is_tracked() {
-        return Err(Error::input(
-            input.path(),
-            format!("no fingertip path could be followed ({:?}): is a hand in view?", track.status),
-        ));
-    }
-    let t = Instant::now();
-    let sequence = features.apply(&track.path())?;
-    Ok(Extracted { sequence, decode_ms, feature_ms: ms(t) })
-}
-
-fn ms(t: Instant) -> f64 {
+pub(crate) fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }

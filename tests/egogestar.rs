@@ -1,0 +1,121 @@
+//! The cross-modal workflow on the shared EgoGestAR data, through the command line: a fingertip
+//! model trained on trajectory files recognises videos, and rejects an open hand waving with the
+//! reason; the hand sheet shows what the hand features see; a missing ffprobe stops an
+//! evaluation instead of reporting 0%.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn mudra(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mudra")).args(args).output().expect("mudra runs")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+fn shared() -> Option<PathBuf> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/egogestar");
+    if dir.join("videos").is_dir() && dir.join("trajectories/train").is_dir() {
+        return Some(dir);
+    }
+    if std::env::var("MUDRA_REQUIRE_SHARED").as_deref() == Ok("1") {
+        panic!("../shared/data/egogestar is missing and MUDRA_REQUIRE_SHARED=1");
+    }
+    eprintln!("skipping: ../shared/data/egogestar not found");
+    None
+}
+
+fn have_ffmpeg() -> bool {
+    let ok = Command::new("ffmpeg").arg("-version").output().is_ok_and(|o| o.status.success());
+    if !ok && std::env::var("MUDRA_REQUIRE_FFMPEG").as_deref() == Ok("1") {
+        panic!("ffmpeg is missing and MUDRA_REQUIRE_FFMPEG=1");
+    }
+    ok
+}
+
+#[test]
+fn trained_on_trajectories_recognises_and_rejects_videos() {
+    let (Some(dir), true) = (shared(), have_ffmpeg()) else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let model = tmp.path().join("fingertip.json");
+    let train = dir.join("trajectories/train");
+    let o = mudra(&[
+        "train",
+        train.to_str().unwrap(),
+        "--features",
+        "fingertip",
+        "--classifier",
+        "dtw",
+        "-o",
+        model.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "train: {}", text(&o.stderr));
+
+    let recognise = |video: &str| -> serde_json::Value {
+        let v = dir.join("videos").join(video);
+        let o = mudra(&["recognize", model.to_str().unwrap(), v.to_str().unwrap(), "--json"]);
+        assert!(o.status.success(), "recognize {video}: {}", text(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let up = recognise("up/2.mp4");
+    assert_eq!(up["label"], "up", "{up}");
+    assert!(up["rejected_because"].is_null());
+    assert!(up["hand"]["frames"].as_u64().unwrap() >= 6);
+
+    // An open hand waving: nearest some class, but ambiguous and wide, so rejected with a reason.
+    let wave = recognise("unclassified/5.mp4");
+    assert!(wave["label"].is_null(), "{wave}");
+    let why = wave["rejected_because"].as_str().unwrap();
+    assert!(why.contains("ambiguous") && why.contains("open"), "{why}");
+    assert!(wave["hand"]["median_tip_width"].as_f64().unwrap() >= 0.08);
+
+    // The same in text.
+    let v = dir.join("videos/unclassified/5.mp4");
+    let o = mudra(&["recognize", model.to_str().unwrap(), v.to_str().unwrap()]);
+    let out = text(&o.stdout);
+    assert!(out.starts_with("unknown gesture (nearest: "), "{out}");
+    assert!(out.contains("hand: "), "{out}");
+}
+
+#[test]
+fn hand_sheet_is_a_png_of_the_path_frames() {
+    let (Some(dir), true) = (shared(), have_ffmpeg()) else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let sheet = tmp.path().join("hand.png");
+    let v = dir.join("videos/circlecc/2.mp4");
+    let o = mudra(&["track", v.to_str().unwrap(), "--hand-sheet", sheet.to_str().unwrap()]);
+    assert!(o.status.success(), "track: {}", text(&o.stderr));
+    let img = image::open(&sheet).unwrap().to_luma8();
+    // Windows of 48 pixels (0.4 of 120 rows) plus a 2-pixel gutter, 10 to a row.
+    assert_eq!(img.width(), 10 * 50);
+    assert_eq!(img.height() % 50, 0);
+    // Some hand (bright) and some masked-out black in the first window.
+    let first: Vec<u8> =
+        (1..49).flat_map(|y| (1..49).map(move |x| (x, y))).map(|(x, y)| img.get_pixel(x, y)[0]).collect();
+    assert!(first.contains(&0) && first.iter().any(|&p| p > 60));
+}
+
+#[test]
+fn a_missing_ffprobe_stops_the_evaluation() {
+    let Some(dir) = shared() else { return };
+    let o = Command::new(env!("CARGO_BIN_EXE_mudra"))
+        .args([
+            "evaluate",
+            "--train",
+            dir.join("trajectories/train").to_str().unwrap(),
+            "--test",
+            dir.join("videos").to_str().unwrap(),
+            "--features",
+            "fingertip",
+            "--classifier",
+            "dtw",
+        ])
+        .env("MUDRA_FFPROBE", "/nonexistent/ffprobe")
+        .output()
+        .unwrap();
+    let err = text(&o.stderr);
+    assert!(!o.status.success(), "{}", text(&o.stdout));
+    assert!(err.contains("was not found") && err.contains("install ffmpeg"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
