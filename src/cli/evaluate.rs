@@ -172,6 +172,32 @@ pub fn print_text(r: &EvalReport) {
         }
         println!();
     }
+    // The samples that went wrong, so that a user can look at them (`mudra track FILE --overlay`).
+    let wrong: Vec<_> = best
+        .samples
+        .iter()
+        .filter(|o| {
+            let negative = r.negative_classes.contains(&o.truth);
+            if negative { o.label.is_some() } else { o.label.as_ref() != Some(&o.truth) }
+        })
+        .collect();
+    if !wrong.is_empty() {
+        println!();
+        println!("with rejection, {} sample(s) went wrong:", wrong.len());
+        for o in wrong {
+            let said = o.label.as_deref().unwrap_or("unknown");
+            let why = match (&o.best, &o.rejected_because) {
+                (None, _) => " (could not be read or tracked)".to_string(),
+                (Some(b), Some(why)) => format!(" (nearest {b}: {why})"),
+                (Some(b), None) if o.label.is_none() => format!(" (nearest {b}, beyond its threshold)"),
+                _ => String::new(),
+            };
+            println!("  {:<28} {} -> {said}{why}", o.sample, o.truth);
+        }
+    }
+    for (name, why) in &r.failed_samples {
+        println!("  not read: {name}: {why}");
+    }
 }
 
 fn truncate(s: &str, w: usize) -> String {

@@ -80,8 +80,25 @@ pub struct EvalResult {
     pub test_times_ms: Vec<f64>,
     /// The first test gesture's prediction (every class's score), for the report's distance bars.
     pub example: Option<(String, Prediction)>,
+    /// Every test sample's outcome, in test order: which videos failed, and why.
+    pub samples: Vec<SampleOutcome>,
     /// Set when this classifier could not be trained or run on these features.
     pub error: Option<String>,
+}
+
+/// What one test sample was recognised as.
+#[derive(Clone, Debug, Serialize)]
+pub struct SampleOutcome {
+    /// The sample's name (`class/file`).
+    pub sample: String,
+    /// Its folder's class (a negative class included).
+    pub truth: String,
+    /// The best-scoring trained class (`None` when the sample could not be read or tracked).
+    pub best: Option<String>,
+    /// The decision with rejection (`None`: unknown gesture).
+    pub label: Option<String>,
+    /// Why the pipeline's own evidence rejected it, when it did.
+    pub rejected_because: Option<String>,
 }
 
 /// One feature stage's mean feature vector per class: `(features, [(class, mean)])`.
@@ -283,6 +300,7 @@ fn run_one(
     let (mut decode, mut feature, mut classify, mut recog, mut train) =
         (vec![], vec![], vec![], vec![], vec![]);
     let mut example = None;
+    let mut samples = Vec::new();
     let mut error = None;
     'folds: for fold in folds {
         let sequences: Vec<_> = fold.train.iter().map(|&i| extracted[i][p].sequence.clone()).collect();
@@ -301,6 +319,7 @@ fn run_one(
             let e = &extracted[i][p];
             let t = std::time::Instant::now();
             // A sample that could not be extracted (an empty sequence) is answered "unknown".
+            let mut reason = None;
             let pred = if e.sequence.is_empty() {
                 Prediction {
                     label: None,
@@ -311,7 +330,11 @@ fn run_one(
                 }
             } else {
                 match model.predict(&e.sequence) {
-                    Ok(pr) => pipeline.review(e, pr).0,
+                    Ok(pr) => {
+                        let (pr, why) = pipeline.review(e, pr);
+                        reason = why;
+                        pr
+                    }
                     Err(err) => {
                         error = Some(format!("{}: {err}", ds.samples[i].name));
                         break 'folds;
@@ -326,6 +349,13 @@ fn run_one(
             if example.is_none() {
                 example = Some((ds.samples[i].name.clone(), pred.clone()));
             }
+            samples.push(SampleOutcome {
+                sample: ds.samples[i].name.clone(),
+                truth: ds.classes[ds.samples[i].class].clone(),
+                best: (!e.sequence.is_empty()).then(|| classes[pred.best].clone()),
+                label: pred.label.map(|l| classes[l].clone()),
+                rejected_because: reason,
+            });
             match to_pos[ds.samples[i].class] {
                 Some(truth) => {
                     plain.add(truth, (!e.sequence.is_empty()).then_some(pred.best));
@@ -367,6 +397,7 @@ fn run_one(
         },
         test_times_ms: recog,
         example,
+        samples,
         error,
     }
 }
