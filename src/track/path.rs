@@ -2,13 +2,13 @@
 //!
 //! A tracker that loses the finger for a frame latches onto clutter, and when the hand leaves the
 //! view it jumps to whatever moves next. Detections are therefore grouped into runs, each point
-//! joining the run whose last point it is close to (in pixels per elapsed frame); the longest run
+//! joining the run whose last point it is close to (see [`reach`]); the longest run
 //! is the gesture. Frames missing inside it are interpolated linearly, then the path is smoothed
 //! with a centred moving average.
 
 /// Which frames to keep: the members of the longest run of `points` (by number of detections,
 /// the earliest on a tie). A detection joins the open run whose last point is nearest, if it lies
-/// within `max_step * frames elapsed` of it and at most `max_gap` frames passed without one;
+/// within [`reach`] of it and at most `max_gap` frames passed without one;
 /// otherwise it starts a run of its own.
 pub fn longest_run(points: &[Option<[f64; 2]>], max_step: f64, max_gap: usize) -> Vec<bool> {
     struct Run {
@@ -29,7 +29,7 @@ pub fn longest_run(points: &[Option<[f64; 2]>], max_step: f64, max_gap: usize) -
                 continue;
             }
             let d = (p[0] - run.at[0]).hypot(p[1] - run.at[1]);
-            if d <= max_step * elapsed as f64 && best.is_none_or(|(_, bd)| d < bd) {
+            if d <= reach(max_step, elapsed) && best.is_none_or(|(_, bd)| d < bd) {
                 best = Some((r, d));
             }
         }
@@ -51,6 +51,16 @@ pub fn longest_run(points: &[Option<[f64; 2]>], max_step: f64, max_gap: usize) -
         }
     }
     keep
+}
+
+/// How far a detection may be from a run's last point `elapsed` frames later. The per-frame
+/// step covers the fingertip's detection jitter, which does not add up over a gap; the hand
+/// itself moves at most a quarter of that per frame (for 640x480 at 30 fps, about 480 pixels a
+/// second). Growing by the whole step per missed frame would let a run cross the frame during
+/// a half-second gap and latch onto clutter.
+fn reach(max_step: f64, elapsed: usize) -> f64 {
+    const HAND_SHARE: f64 = 0.25;
+    max_step * (1.0 + HAND_SHARE * (elapsed.max(1) - 1) as f64)
 }
 
 /// The kept points from the first kept frame to the last, every frame in between filled by linear
@@ -103,7 +113,7 @@ mod tests {
 
     #[test]
     fn a_spike_and_a_jump_to_clutter_are_dropped() {
-        let mut pts: Vec<Option<[f64; 2]>> = (0..10).map(|i| Some([10.0 * i as f64, 50.0])).collect();
+        let mut pts: Vec<Option<[f64; 2]>> = (0..10).map(|i| Some([3.0 * i as f64, 50.0])).collect();
         pts[4] = Some([300.0, 300.0]); // one-frame spike
         pts[6] = None; // a miss
         // The hand leaves: the tracker jumps to clutter far away for three frames.
@@ -113,8 +123,22 @@ mod tests {
         assert_eq!(kept, vec![0, 1, 2, 3, 5, 7, 8, 9]);
         let path = interpolate(&pts, &keep);
         assert_eq!(path.len(), 10);
-        assert_eq!(path[4], (4, [40.0, 50.0]));
-        assert_eq!(path[6], (6, [60.0, 50.0]));
+        assert_eq!(path[4], (4, [12.0, 50.0]));
+        assert_eq!(path[6], (6, [18.0, 50.0]));
+    }
+
+    #[test]
+    fn a_gap_does_not_let_a_run_cross_the_frame() {
+        // A still hand for 5 frames, lost for 10, then something 100 pixels away: jitter of up to
+        // 15 a frame does not add up to 100 over the gap.
+        let mut pts: Vec<Option<[f64; 2]>> = vec![None; 16];
+        (0..5).for_each(|i| pts[i] = Some([0.0, 0.0]));
+        pts[15] = Some([100.0, 0.0]);
+        let keep = longest_run(&pts, 15.0, 12);
+        assert!(!keep[15] && keep[0]);
+        // Within reach: 15 * (1 + 0.25 * 10) = 52.5.
+        pts[15] = Some([50.0, 0.0]);
+        assert!(longest_run(&pts, 15.0, 12)[15]);
     }
 
     #[test]
