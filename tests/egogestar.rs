@@ -76,6 +76,21 @@ fn trained_on_trajectories_recognises_and_rejects_videos() {
     let out = text(&o.stdout);
     assert!(out.starts_with("unknown gesture (nearest: "), "{out}");
     assert!(out.contains("hand: "), "{out}");
+
+    // A black video and a one-frame video: a clear error naming the file, no panic.
+    for (name, args) in [
+        ("black.mp4", ["-f", "lavfi", "-i", "color=black:s=320x240:r=30", "-t", "1"]),
+        ("one.mp4", ["-f", "lavfi", "-i", "testsrc=s=320x240:r=30", "-frames:v", "1"]),
+    ] {
+        let v = tmp.path().join(name);
+        let made =
+            Command::new("ffmpeg").args(["-loglevel", "error", "-y"]).args(args).arg(&v).status().unwrap();
+        assert!(made.success());
+        let o = mudra(&["recognize", model.to_str().unwrap(), v.to_str().unwrap()]);
+        let err = text(&o.stderr);
+        assert!(!o.status.success() && err.contains(name) && !err.contains("panicked"), "{err}");
+        assert!(err.contains("no moving hand") || err.contains("single frame"), "{err}");
+    }
 }
 
 #[test]

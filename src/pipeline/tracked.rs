@@ -12,11 +12,13 @@ use serde::{Deserialize, Serialize};
 use super::{Extracted, PipelineConfig, frame_features, ms};
 use crate::frame::{GrayFrame, RgbFrame};
 use crate::source::{self, Input, SourceOptions};
-use crate::track::{Track, TrackerConfig, track_work_frames};
+use crate::track::{Track, TrackStatus, TrackerConfig, track_work_frames};
 use crate::{Error, Result};
 
 /// A clip decoded at the tracker's working size and tracked.
 pub struct TrackedClip {
+    /// What was tracked (for messages).
+    pub source: std::path::PathBuf,
     /// The frames the tracker saw (working size, RGB).
     pub frames: Vec<RgbFrame>,
     pub track: Track,
@@ -37,18 +39,29 @@ pub fn track_input(input: &Input, tracker: &TrackerConfig) -> Result<TrackedClip
     let decode_ms = ms(t);
     let t = Instant::now();
     let track = track_work_frames(&frames, (info.width, info.height), info.fps.unwrap_or(30.0), tracker)?;
-    Ok(TrackedClip { frames, track, decode_ms, track_ms: ms(t) })
+    Ok(TrackedClip { source: input.path(), frames, track, decode_ms, track_ms: ms(t) })
 }
 
 /// Runs a tracking pipeline's feature stage on a tracked clip. A clip in which no hand was
 /// followed long enough is an error that says so.
 pub fn extract(pipe: &PipelineConfig, clip: &TrackedClip) -> Result<Extracted> {
     let track = &clip.track;
-    if !track.is_tracked() {
-        return Err(Error::data(format!(
-            "no fingertip path could be followed ({:?}): is a moving hand in view?",
-            track.status
-        )));
+    let why = match track.status {
+        TrackStatus::Tracked => None,
+        TrackStatus::NoHand => {
+            Some("no moving hand was found in any frame (a still or black video?)".to_string())
+        }
+        TrackStatus::SingleFrame => {
+            Some("has a single frame: tracking needs the hand to move against a background".to_string())
+        }
+        TrackStatus::TooShort => Some(format!(
+            "the hand was followed for only {} frames, too few for a gesture: is one pointing hand \
+             moving in view?",
+            track.path_points.len()
+        )),
+    };
+    if let Some(why) = why {
+        return Err(Error::input(&clip.source, why));
     }
     let t = Instant::now();
     let sequence = match pipe {
