@@ -116,18 +116,19 @@ pub fn print_text(r: &EvalReport) {
         println!("negatives (should be rejected): {}", r.negative_classes.join(", "));
     }
     println!();
+    let fw = r.results.iter().map(|x| x.features.len()).max().unwrap_or(8).max(13);
     println!(
-        "{:<13} {:<16} {:>8} {:>10} {:>9} {:>9} {:>11} {:>11}",
+        "{:<fw$} {:<16} {:>8} {:>10} {:>9} {:>9} {:>11} {:>11}",
         "features", "classifier", "accuracy", "with-rej", "false-rej", "neg-rej", "recog ms", "p95 ms"
     );
     for x in &r.results {
         if let Some(e) = &x.error {
-            println!("{:<13} {:<16} failed: {e}", x.features, x.classifier);
+            println!("{:<fw$} {:<16} failed: {e}", x.features, x.classifier);
             continue;
         }
         let neg = x.negatives_rejected.map_or("-".to_string(), |v| format!("{:.1}%", 100.0 * v));
         println!(
-            "{:<13} {:<16} {:>7.1}% {:>9.1}% {:>8.1}% {:>9} {:>11.3} {:>11.3}",
+            "{:<fw$} {:<16} {:>7.1}% {:>9.1}% {:>8.1}% {:>9} {:>11.3} {:>11.3}",
             x.features,
             x.classifier,
             100.0 * x.accuracy,
