@@ -15,6 +15,10 @@
 //! }
 //! ```
 //!
+//! `pipeline.input` is `video`, `series`, `fingertip` (a tracker, a series feature and the
+//! `rejection` rule of [`crate::track::RejectionRule`]; a file without the rule gets the default
+//! one) or `hand_region` (a tracker, the hand `window` and a frame feature).
+//!
 //! A file that is not JSON, lacks the `format` tag, or carries another `version` is refused with a
 //! message saying which; a file is written atomically.
 

@@ -265,6 +265,20 @@ mod tests {
     }
 
     #[test]
+    fn a_fingertip_model_from_before_the_rule_gets_the_default_rule() {
+        let pipe = crate::presets::tracking_pipeline("fingertip", |f| f).unwrap().unwrap();
+        let mut json = serde_json::to_value(&pipe).unwrap();
+        assert!(json.as_object_mut().unwrap().remove("rejection").is_some());
+        let back: PipelineConfig = serde_json::from_value(json).unwrap();
+        assert_eq!(back, pipe);
+        let hand = crate::presets::tracking_pipeline("hand-orientation", |f| f).unwrap().unwrap();
+        assert_eq!(hand.name(), "hand-orientation");
+        assert!(hand.is_video() && hand.tracker().is_some());
+        assert!(crate::presets::tracking_pipeline("hand-nothing", |f| f).is_err());
+        assert!(crate::presets::tracking_pipeline("orientation", |f| f).unwrap().is_none());
+    }
+
+    #[test]
     fn window_is_validated() {
         assert!(HandWindow::default().validate().is_ok());
         assert!(HandWindow { side: 0.0, ..Default::default() }.validate().is_err());
