@@ -315,7 +315,8 @@ fn decode_cached(input: &Input, cfg: &TrackerConfig) -> ((usize, usize), f64, Ve
 
 /// The EgoGestAR evaluation: 1-NN DTW on the 2000 training trajectories, tested on the videos.
 /// Run: `cargo test --release --test track -- --ignored --nocapture egogestar`; a tracker config
-/// as JSON in `TRACK_CFG`, the DTW band in `TRACK_BAND` (steps, default 4).
+/// as JSON in `TRACK_CFG`, the DTW band in `TRACK_BAND` (steps, default 4); `TRACK_DUMP=dir` writes
+/// every track there as JSON.
 #[test]
 #[ignore]
 fn egogestar_video_evaluation() {
@@ -410,6 +411,11 @@ fn egogestar_video_evaluation() {
             );
             rec_ms.push(t.elapsed().as_secs_f64() * 1e3);
             let name = format!("{vclass}/{}", video.file_stem().unwrap().to_string_lossy());
+            // `TRACK_DUMP=dir` keeps every track as JSON, to compare two tracker versions exactly.
+            if let Ok(ddir) = std::env::var("TRACK_DUMP") {
+                let out = Path::new(&ddir).join(format!("{}.json", name.replace('/', "_")));
+                std::fs::write(out, serde_json::to_string(&tr).unwrap()).unwrap();
+            }
             if let Ok(odir) = std::env::var("TRACK_OVERLAYS")
                 && std::env::var("TRACK_OVERLAY_ONLY").is_ok_and(|o| o.split(',').any(|x| x == name))
             {
