@@ -1,0 +1,165 @@
+//! The tracker's parameters: every length relative to the frame, validated once.
+
+use serde::{Deserialize, Serialize};
+
+use super::colour::ColourModel;
+use crate::{Error, Result};
+
+/// Parameters of the tracker. Every length is relative to the frame (a fraction of its width,
+/// height or diagonal), so a setting means the same at any resolution.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrackerConfig {
+    /// Width the tracker works at, in pixels (8..=1280); the height keeps the aspect ratio.
+    /// 160 (160x120 for 4:3 video) is fast and enough for a pointing finger.
+    pub work_width: usize,
+    /// At most this many frames, evenly spread, make the median background (>= 1).
+    pub background_frames: usize,
+    /// Register frames to the background (camera motion). Off for a fixed camera.
+    pub align: bool,
+    /// Registration passes (1..=3): the first registers against the median of the unregistered
+    /// frames (blurred when the camera moves), each further one against the median of the frames
+    /// as the previous pass registered them.
+    pub align_passes: usize,
+    /// Largest camera shift searched, as a fraction of the frame's width and height (0..=0.5).
+    pub max_shift: f64,
+    /// A pixel differs from the background when its difference exceeds this many times the
+    /// frame's median difference ...
+    pub diff_noise_k: f64,
+    /// ... and at least this much (sum of absolute RGB differences, 0..=765).
+    pub diff_min: f64,
+    /// Luma bins of the colour model (1..=64).
+    pub luma_bins: usize,
+    /// Cr and Cb bins of the colour model (2..=128).
+    pub chroma_bins: usize,
+    /// Weight of the colour log ratio against the log of the relative difference (>= 0; 0 is
+    /// background subtraction alone).
+    pub colour_weight: f64,
+    /// Pixels whose relative difference is below this are never hand, whatever their colour
+    /// (0..=1).
+    pub diff_floor: f64,
+    /// Smallest hand region, as a fraction of the frame's area (0..1).
+    pub min_area: f64,
+    /// Factor by which a region touching the left, right or bottom edge outweighs others (>= 1).
+    pub edge_bonus: f64,
+    /// The fingertip is the mean of the region's pixels in this top fraction of the frame height.
+    pub tip_depth: f64,
+    /// A fingertip candidate is a peak of the region's upper profile at least this prominent, as
+    /// a fraction of the frame height.
+    pub candidate_prominence: f64,
+    /// The tip width is measured over this fraction of the frame height below the tip.
+    pub tip_width_depth: f64,
+    /// Largest fingertip move between consecutive frames of one run, as a fraction of the frame
+    /// diagonal per 1/30 s (scaled by the frame rate).
+    pub max_step: f64,
+    /// Longest gap (seconds) without a detection inside one run.
+    pub max_gap_s: f64,
+    /// Moving-average window of the path, in frames (0 or 1: none).
+    pub smooth: usize,
+    /// A path of fewer frames than this is [`TrackStatus::TooShort`] (>= 2).
+    pub min_path_frames: usize,
+    /// Most outline points kept per frame (for overlays; 0 keeps none).
+    pub outline_points: usize,
+    /// Reject "ghosts": pixels that differ from the background only because the background image
+    /// holds the hand there (a hand that stayed put long enough to enter the median) and the
+    /// frame shows what is really behind it. A pixel is not hand when the background image's
+    /// colour at that place is more hand-like (colour log ratio) than the frame's, by more than
+    /// this margin (>= 0; a negative value turns the check off).
+    pub ghost_margin: f64,
+    /// Rounds of colour learning (1..=4): the first learns from the largest moving region, each
+    /// further round from the hand regions the previous model (with the ghost check) finds.
+    pub colour_rounds: usize,
+    /// Express the path in background coordinates (the camera's motion removed) instead of image
+    /// coordinates.
+    pub stabilise_path: bool,
+}
+
+impl Default for TrackerConfig {
+    fn default() -> Self {
+        TrackerConfig {
+            work_width: 160,
+            background_frames: 32,
+            align: true,
+            align_passes: 2,
+            max_shift: 0.15,
+            diff_noise_k: 4.0,
+            diff_min: 30.0,
+            luma_bins: 4,
+            chroma_bins: 32,
+            colour_weight: 1.0,
+            diff_floor: 0.35,
+            min_area: 0.003,
+            edge_bonus: 2.0,
+            tip_depth: 0.02,
+            candidate_prominence: 0.06,
+            tip_width_depth: 0.1,
+            max_step: 0.08,
+            max_gap_s: 0.6,
+            smooth: 5,
+            min_path_frames: 6,
+            outline_points: 200,
+            stabilise_path: false,
+            ghost_margin: 1.0,
+            colour_rounds: 2,
+        }
+    }
+}
+
+impl TrackerConfig {
+    /// Checks every parameter; the message names the bad one and its range.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |name: &str, range: &str, v: String| {
+            Err(Error::config(format!("tracker: {name} is {v}; it must be {range}")))
+        };
+        let in_range = |v: f64, lo: f64, hi: f64| v.is_finite() && v >= lo && v <= hi;
+        if !(8..=1280).contains(&self.work_width) {
+            return bad("work_width", "8..=1280 pixels (160 is usual)", self.work_width.to_string());
+        }
+        if self.background_frames == 0 {
+            return bad("background_frames", "at least 1 (64 is usual)", "0".into());
+        }
+        for (name, v, lo, hi) in [
+            ("max_shift", self.max_shift, 0.0, 0.5),
+            ("diff_noise_k", self.diff_noise_k, 0.0, 1e3),
+            ("diff_min", self.diff_min, 0.0, 765.0),
+            ("colour_weight", self.colour_weight, 0.0, 1e3),
+            ("diff_floor", self.diff_floor, 0.0, 1.0),
+            ("min_area", self.min_area, 0.0, 1.0),
+            ("edge_bonus", self.edge_bonus, 1.0, 1e6),
+            ("tip_depth", self.tip_depth, 0.0, 1.0),
+            ("candidate_prominence", self.candidate_prominence, 0.0, 1.0),
+            ("tip_width_depth", self.tip_width_depth, 0.0, 1.0),
+            ("max_step", self.max_step, 1e-6, 10.0),
+            ("max_gap_s", self.max_gap_s, 0.0, 1e3),
+            ("ghost_margin", self.ghost_margin, -1e3, 1e3),
+        ] {
+            if !in_range(v, lo, hi) {
+                return bad(name, &format!("a number in [{lo}, {hi}]"), v.to_string());
+            }
+        }
+        if self.diff_noise_k == 0.0 && self.diff_min == 0.0 {
+            return Err(Error::config(
+                "tracker: diff_noise_k and diff_min are both 0, so every pixel would differ from \
+                 the background; set diff_min (30 is usual)",
+            ));
+        }
+        if !(1..=3).contains(&self.align_passes) {
+            return bad("align_passes", "1..=3 (2 is usual)", self.align_passes.to_string());
+        }
+        if !(1..=4).contains(&self.colour_rounds) {
+            return bad("colour_rounds", "1..=4 (2 is usual)", self.colour_rounds.to_string());
+        }
+        if self.min_path_frames < 2 {
+            return bad("min_path_frames", "at least 2 (6 is usual)", self.min_path_frames.to_string());
+        }
+        ColourModel::new(self.luma_bins, self.chroma_bins).map(|_| ())
+    }
+
+    /// The working size for frames of `width` x `height`: `work_width` wide (never wider than the
+    /// frame), the height keeping the aspect ratio, both at least 1.
+    pub fn work_size(&self, width: usize, height: usize) -> (usize, usize) {
+        let w = self.work_width.min(width).max(1);
+        let h = ((height as f64 * w as f64 / width.max(1) as f64).round() as usize).max(1);
+        (w, h)
+    }
+}

@@ -1,0 +1,367 @@
+//! The tracking of one clip at the working size: background and camera shifts, colour learning,
+//! the hand region and fingertip of every frame, the path.
+
+use super::background::{PhaseCorrelator, median_background};
+use super::blob::{Blob, Labeller, choose_hand, outline};
+use super::colour::ColourModel;
+use super::{FrameTrack, ShapeCue, Track, TrackStatus, TrackerConfig, fingertip, path};
+use crate::Result;
+use crate::source;
+
+/// Buffers of one clip's tracking at the working size, allocated once.
+pub(super) struct Tracker<'a> {
+    cfg: &'a TrackerConfig,
+    w: usize,
+    h: usize,
+    orig: (usize, usize),
+    fps: f64,
+    colsum: Vec<u8>,
+    coloured: Vec<u8>,
+    mask: Vec<u8>,
+    filtered: Vec<u8>,
+    labeller: Labeller,
+    profile: Vec<usize>,
+    hist: Vec<u32>,
+}
+
+impl<'a> Tracker<'a> {
+    pub(super) fn new(
+        cfg: &'a TrackerConfig,
+        work: (usize, usize),
+        orig: (usize, usize),
+        fps: f64,
+    ) -> Result<Self> {
+        let (w, h) = work;
+        Ok(Tracker {
+            cfg,
+            w,
+            h,
+            orig,
+            fps,
+            colsum: vec![0; w * h],
+            coloured: vec![0; w * h],
+            mask: vec![0; w * h],
+            filtered: vec![0; w * h],
+            labeller: Labeller::default(),
+            profile: Vec::with_capacity(w),
+            hist: vec![0; 766],
+        })
+    }
+
+    pub(super) fn run(mut self, frames: &[&[u8]]) -> Result<Track> {
+        let (w, h) = (self.w, self.h);
+        let n = frames.len();
+        let cfg = self.cfg;
+        let mut track = Track {
+            width: self.orig.0,
+            height: self.orig.1,
+            fps: self.fps,
+            work_size: (w, h),
+            frames: Vec::with_capacity(n),
+            path_frames: Vec::new(),
+            path_points: Vec::new(),
+            status: TrackStatus::NoHand,
+            shape: ShapeCue::default(),
+        };
+        let empty = FrameTrack {
+            fingertip: None,
+            confidence: 0.0,
+            bbox: None,
+            outline: Vec::new(),
+            area: 0.0,
+            candidates: 0,
+            tip_width: 0.0,
+            shift: [0.0, 0.0],
+            in_path: false,
+        };
+        if n == 1 {
+            track.frames.push(empty);
+            track.status = TrackStatus::SingleFrame;
+            return Ok(track);
+        }
+
+        // 1. Background and camera shifts: the camera's shifts are found against the median of
+        // the unregistered frames, then against the median of the registered ones; the background
+        // is the median of the registered frames.
+        let px = w * h;
+        let step = n.div_ceil(cfg.background_frames);
+        let sample: Vec<usize> = (0..n).step_by(step.max(1)).collect();
+        let refs: Vec<&[u8]> = sample.iter().map(|&i| frames[i]).collect();
+        let mut shifts = vec![(0i32, 0i32); n];
+        if cfg.align {
+            let mut gray = vec![0u8; px];
+            let mut reference = vec![0u8; px];
+            let max =
+                ((cfg.max_shift * w as f64).round() as usize, (cfg.max_shift * h as f64).round() as usize);
+            let mut pc = PhaseCorrelator::new(w, h);
+            let mut previous: Vec<(i32, i32)> = Vec::new();
+            for pass in 0..cfg.align_passes {
+                let sub: Vec<(i32, i32)> = sample.iter().map(|&i| shifts[i]).collect();
+                // Unchanged sample shifts give the same reference and so the same shifts again:
+                // a still camera costs one pass.
+                if pass > 0 && sub == previous {
+                    break;
+                }
+                previous.clone_from(&sub);
+                source::rgb_to_gray(&median_background(&refs, &sub, w, h, 3), &mut reference);
+                pc.set_reference(&reference);
+                for (s, f) in shifts.iter_mut().zip(frames) {
+                    source::rgb_to_gray(f, &mut gray);
+                    let (dx, dy, _) = pc.shift(&gray, max);
+                    *s = (dx, dy);
+                }
+            }
+        }
+        let sub: Vec<(i32, i32)> = sample.iter().map(|&i| shifts[i]).collect();
+        let bg = median_background(&refs, &sub, w, h, 3);
+
+        // 2. Every frame's difference and colour bins, computed once for all passes.
+        let mut model = ColourModel::new(cfg.luma_bins, cfg.chroma_bins)?;
+        let mut diffs = vec![0f32; n * px];
+        let mut bins = vec![0u32; n * px];
+        for (((f, &s), d), fb) in
+            frames.iter().zip(&shifts).zip(diffs.chunks_exact_mut(px)).zip(bins.chunks_exact_mut(px))
+        {
+            self.difference(f, &bg, s, d);
+            for (b, p) in fb.iter_mut().zip(f.chunks_exact(3)) {
+                *b = model.bin(p) as u32;
+            }
+        }
+        let bg_bins: Vec<u32> = bg.chunks_exact(3).map(|p| model.bin(p) as u32).collect();
+
+        // Colour model: first from the largest clearly-moving region of every frame, then
+        // (`colour_rounds` > 1) again from the hand regions that model and the ghost check find,
+        // which drops ghosts and clutter that only differ from the background.
+        let min_area = (cfg.min_area * px as f64).ceil() as usize;
+        let mut use_colour = false;
+        let mut bg_lr = vec![0f32; px];
+        for round in 0..cfg.colour_rounds.max(1) {
+            let mut next = ColourModel::new(cfg.luma_bins, cfg.chroma_bins)?;
+            // The background-sample frames are enough to learn colours from.
+            for i in 0..n {
+                let (d, fb) = (&diffs[i * px..(i + 1) * px], &bins[i * px..(i + 1) * px]);
+                let colour = (round > 0 && use_colour).then_some((&model, bg_lr.as_slice()));
+                let hand = self.segment(d, fb, shifts[i], colour, min_area).map(|b| b.label);
+                let labels = self.labeller.labels();
+                for k in 0..px {
+                    if Some(labels[k]) == hand {
+                        next.add_hand(fb[k] as usize);
+                    } else if k % 3 == 0 && self.filtered[k] == 0 {
+                        next.add_background(fb[k] as usize, 3.0);
+                    }
+                }
+            }
+            if next.hand_samples() == 0.0 {
+                break;
+            }
+            next.finish();
+            model = next;
+            use_colour = cfg.colour_weight > 0.0;
+            for (l, &b) in bg_lr.iter_mut().zip(&bg_bins) {
+                *l = model.log_ratio(b as usize);
+            }
+        }
+
+        // 3-4. Hand region and fingertip in every frame.
+        let (sx, sy) = (self.orig.0 as f64 / w as f64, self.orig.1 as f64 / h as f64);
+        let to_orig = |x: f64, y: f64| [(x + 0.5) * sx - 0.5, (y + 0.5) * sy - 0.5];
+        let tip_rows = (cfg.tip_depth * h as f64).round() as usize;
+        let prominence = (cfg.candidate_prominence * h as f64).round().max(1.0) as usize;
+        let width_rows = (cfg.tip_width_depth * h as f64).round() as usize;
+        for i in 0..n {
+            let (d, fb, s) = (&diffs[i * px..(i + 1) * px], &bins[i * px..(i + 1) * px], shifts[i]);
+            let colour = use_colour.then_some((&model, bg_lr.as_slice()));
+            let mut ft = FrameTrack { shift: [s.0 as f64 * sx, s.1 as f64 * sy], ..empty.clone() };
+            if let Some(b) = self.segment(d, fb, s, colour, min_area) {
+                let labels = self.labeller.labels();
+                let tip = fingertip::topmost(labels, w, &b, tip_rows);
+                fingertip::upper_profile(labels, w, &b, &mut self.profile);
+                let coloured =
+                    labels.iter().zip(&self.coloured).filter(|(l, c)| **l == b.label && **c == 1).count();
+                let [x0, y0, x1, y1] = b.bbox;
+                ft.fingertip = Some(to_orig(tip[0], tip[1]));
+                ft.confidence = coloured as f64 / b.area as f64;
+                ft.bbox = Some([x0 as f64 * sx, y0 as f64 * sy, (x1 + 1) as f64 * sx, (y1 + 1) as f64 * sy]);
+                ft.area = b.area as f64 / px as f64;
+                ft.candidates = fingertip::count_peaks(&self.profile, prominence);
+                ft.tip_width = fingertip::tip_width(labels, w, &b, width_rows) as f64 / w as f64;
+                if cfg.outline_points > 0 {
+                    ft.outline = outline(labels, w, h, b.label, cfg.outline_points)
+                        .into_iter()
+                        .map(|p| {
+                            let o = to_orig(p[0] as f64, p[1] as f64);
+                            [o[0] as f32, o[1] as f32]
+                        })
+                        .collect();
+                }
+            }
+            track.frames.push(ft);
+        }
+
+        // 5. Path.
+        let tips: Vec<Option<[f64; 2]>> = track
+            .frames
+            .iter()
+            .map(|f| {
+                f.fingertip
+                    .map(|p| if cfg.stabilise_path { [p[0] - f.shift[0], p[1] - f.shift[1]] } else { p })
+            })
+            .collect();
+        if tips.iter().all(Option::is_none) {
+            track.status = TrackStatus::NoHand;
+            return Ok(track);
+        }
+        let diag = (self.orig.0 as f64).hypot(self.orig.1 as f64);
+        let max_step = cfg.max_step * diag * 30.0 / self.fps;
+        let max_gap = (cfg.max_gap_s * self.fps).round() as usize;
+        let keep = path::longest_run(&tips, max_step, max_gap);
+        let filled = path::interpolate(&tips, &keep);
+        track.path_frames = filled.iter().map(|p| p.0).collect();
+        track.path_points = filled.iter().map(|p| p.1).collect();
+        path::smooth(&mut track.path_points, cfg.smooth);
+        let mut kept = Vec::new();
+        for (f, &k) in track.frames.iter_mut().zip(&keep) {
+            f.in_path = k;
+            if k {
+                kept.push((f.candidates, f.tip_width));
+            }
+        }
+        let m = kept.len();
+        let mut widths: Vec<f64> = kept.iter().map(|k| k.1).collect();
+        track.shape = ShapeCue {
+            frames: m,
+            pointing_share: kept.iter().filter(|k| k.0 == 1).count() as f64 / m.max(1) as f64,
+            mean_candidates: kept.iter().map(|k| k.0 as f64).sum::<f64>() / m.max(1) as f64,
+            median_tip_width: crate::bench::median(&mut widths),
+        };
+        track.status = if track.path_points.len() >= cfg.min_path_frames {
+            TrackStatus::Tracked
+        } else {
+            TrackStatus::TooShort
+        };
+        Ok(track)
+    }
+
+    /// The hand region of one frame: pixels that differ from the background (`diff`, relative)
+    /// and, with a colour model, whose difference and colour evidence together say hand and that
+    /// are no ghost; majority-filtered, labelled (into `self.labeller`), the best region chosen.
+    /// Also fills `self.coloured` (the colour alone says hand).
+    fn segment(
+        &mut self,
+        diff: &[f32],
+        bins: &[u32],
+        (dx, dy): (i32, i32),
+        colour: Option<(&ColourModel, &[f32])>,
+        min_area: usize,
+    ) -> Option<Blob> {
+        let (w, h) = (self.w, self.h);
+        match colour {
+            None => {
+                for ((m, c), &d) in self.mask.iter_mut().zip(&mut self.coloured).zip(diff) {
+                    *m = u8::from(d > 1.0);
+                    *c = 0;
+                }
+            }
+            Some((model, bg_lr)) => {
+                let floor = self.cfg.diff_floor as f32;
+                let weight = self.cfg.colour_weight as f32;
+                let ghosts = self.cfg.ghost_margin >= 0.0;
+                let margin = self.cfg.ghost_margin as f32;
+                for y in 0..h {
+                    // The frame at (x, y) shows the background at (x - dx, y - dy).
+                    let by = y as i32 - dy;
+                    for x in 0..w {
+                        let k = y * w + x;
+                        let lr = model.log_ratio(bins[k] as usize);
+                        self.coloured[k] = u8::from(lr > 0.0);
+                        let d = diff[k];
+                        let mut hand = d > floor && d.max(1e-6).ln() + weight * lr > 0.0;
+                        let bx = x as i32 - dx;
+                        if hand && ghosts && bx >= 0 && by >= 0 && (bx as usize) < w && (by as usize) < h {
+                            // A ghost: the background image there is more hand-like than the frame.
+                            let g = bg_lr[by as usize * w + bx as usize];
+                            hand = !(g > 0.0 && g - lr > margin);
+                        }
+                        self.mask[k] = u8::from(hand);
+                    }
+                }
+            }
+        }
+        majority(&self.mask, &mut self.filtered, &mut self.colsum, w, h);
+        let blobs = self.labeller.label(&self.filtered, w, h);
+        choose_hand(blobs, min_area, self.cfg.edge_bonus)
+    }
+
+    /// Fills `diff` with every pixel's difference from the background relative to the frame's
+    /// threshold; pixels whose background is outside the view (camera shift) get 0.
+    fn difference(&mut self, f: &[u8], bg: &[u8], (dx, dy): (i32, i32), diff: &mut [f32]) {
+        let (w, h) = (self.w as i32, self.h as i32);
+        self.hist.iter_mut().for_each(|c| *c = 0);
+        let mut valid = 0u32;
+        for y in 0..h {
+            let by = y - dy;
+            for x in 0..w {
+                let k = (y * w + x) as usize;
+                // The frame at (x, y) shows the background at (x - dx, y - dy).
+                let bx = x - dx;
+                if bx < 0 || by < 0 || bx >= w || by >= h {
+                    diff[k] = -1.0;
+                    continue;
+                }
+                let b = 3 * (by * w + bx) as usize;
+                let (p, q) = (&f[3 * k..3 * k + 3], &bg[b..b + 3]);
+                let d = p[0].abs_diff(q[0]) as usize
+                    + p[1].abs_diff(q[1]) as usize
+                    + p[2].abs_diff(q[2]) as usize;
+                diff[k] = d as f32;
+                self.hist[d] += 1;
+                valid += 1;
+            }
+        }
+        // The median difference by counting: most pixels are background, so it measures noise.
+        let (mut acc, mut median) = (0u32, 0usize);
+        for (v, &c) in self.hist.iter().enumerate() {
+            acc += c;
+            if 2 * acc >= valid {
+                median = v;
+                break;
+            }
+        }
+        let t = (self.cfg.diff_noise_k * median as f64).max(self.cfg.diff_min).max(1.0) as f32;
+        for d in diff.iter_mut() {
+            *d = if *d < 0.0 { 0.0 } else { *d / t };
+        }
+    }
+}
+
+/// 3x3 majority filter of a binary mask (a pixel is set when at least 5 of the 9 are; outside
+/// the image counts as unset): removes speckle and fills pinholes, keeps regions 2 pixels wide.
+/// `colsum` is a `w * h` scratch buffer (vertical 3-sums, so each pixel costs 6 additions).
+fn majority(src: &[u8], dst: &mut [u8], colsum: &mut [u8], w: usize, h: usize) {
+    for y in 0..h {
+        let (up, down) = (y.saturating_sub(1), (y + 1).min(h - 1));
+        for x in 0..w {
+            let mut v = src[y * w + x];
+            if up != y {
+                v += src[up * w + x];
+            }
+            if down != y {
+                v += src[down * w + x];
+            }
+            colsum[y * w + x] = v;
+        }
+    }
+    for y in 0..h {
+        let row = &colsum[y * w..y * w + w];
+        for x in 0..w {
+            let mut n = row[x] as u32;
+            if x > 0 {
+                n += row[x - 1] as u32;
+            }
+            if x + 1 < w {
+                n += row[x + 1] as u32;
+            }
+            dst[y * w + x] = u8::from(n >= 5);
+        }
+    }
+}
