@@ -1,12 +1,17 @@
 //! The tracking of one clip at the working size: background and camera shifts, colour learning,
 //! the hand region and fingertip of every frame, the path.
 
+use rustfft::num_complex::Complex32;
+
 use super::background::{PhaseCorrelator, median_background};
 use super::blob::{Blob, Labeller, choose_hand, outline};
 use super::colour::ColourModel;
 use super::{FrameTrack, ShapeCue, Track, TrackStatus, TrackerConfig, fingertip, path};
 use crate::Result;
 use crate::source;
+
+/// A median background and the shifts of the sample frames it registered.
+type Median = (Vec<(i32, i32)>, Vec<u8>);
 
 /// Buffers of one clip's tracking at the working size, allocated once.
 pub(super) struct Tracker<'a> {
@@ -88,32 +93,47 @@ impl<'a> Tracker<'a> {
         let sample: Vec<usize> = (0..n).step_by(step.max(1)).collect();
         let refs: Vec<&[u8]> = sample.iter().map(|&i| frames[i]).collect();
         let mut shifts = vec![(0i32, 0i32); n];
+        // The last median made, with the sample shifts it was made with.
+        let mut last: Option<Median> = None;
         if cfg.align {
             let mut gray = vec![0u8; px];
             let mut reference = vec![0u8; px];
             let max =
                 ((cfg.max_shift * w as f64).round() as usize, (cfg.max_shift * h as f64).round() as usize);
             let mut pc = PhaseCorrelator::new(w, h);
-            let mut previous: Vec<(i32, i32)> = Vec::new();
+            // A frame's spectrum does not depend on the reference: with several passes every
+            // frame's is kept, so that later passes only correlate.
+            let sl = pc.spectrum_len();
+            let keep = cfg.align_passes > 1;
+            let mut spectra = vec![Complex32::default(); if keep { n * sl } else { sl }];
             for pass in 0..cfg.align_passes {
                 let sub: Vec<(i32, i32)> = sample.iter().map(|&i| shifts[i]).collect();
                 // Unchanged sample shifts give the same reference and so the same shifts again:
                 // a still camera costs one pass.
-                if pass > 0 && sub == previous {
+                if last.as_ref().is_some_and(|(previous, _)| *previous == sub) {
                     break;
                 }
-                previous.clone_from(&sub);
-                source::rgb_to_gray(&median_background(&refs, &sub, w, h, 3), &mut reference);
+                let median = median_background(&refs, &sub, w, h, 3);
+                source::rgb_to_gray(&median, &mut reference);
                 pc.set_reference(&reference);
-                for (s, f) in shifts.iter_mut().zip(frames) {
-                    source::rgb_to_gray(f, &mut gray);
-                    let (dx, dy, _) = pc.shift(&gray, max);
+                last = Some((sub, median));
+                for (i, (s, f)) in shifts.iter_mut().zip(frames).enumerate() {
+                    let spec = if keep { &mut spectra[i * sl..(i + 1) * sl] } else { &mut spectra[..] };
+                    if pass == 0 {
+                        source::rgb_to_gray(f, &mut gray);
+                        pc.spectrum(&gray, spec);
+                    }
+                    let (dx, dy, _) = pc.shift_of_spectrum(spec, max);
                     *s = (dx, dy);
                 }
             }
         }
         let sub: Vec<(i32, i32)> = sample.iter().map(|&i| shifts[i]).collect();
-        let bg = median_background(&refs, &sub, w, h, 3);
+        // The median of the final pass's reference is the background when the shifts stayed.
+        let bg = match last {
+            Some((previous, median)) if previous == sub => median,
+            _ => median_background(&refs, &sub, w, h, 3),
+        };
 
         // 2. Every frame's difference and colour bins, computed once for all passes.
         let mut model = ColourModel::new(cfg.luma_bins, cfg.chroma_bins)?;
