@@ -15,47 +15,87 @@ pub struct Blob {
 }
 
 /// Labels 8-connected regions of nonzero `mask` pixels, with its buffers kept between calls.
+///
+/// Works on runs (horizontal stretches of set pixels): each run joins the runs of the row above
+/// that it touches (union-find), so the work grows with the number of runs, not of pixels.
 #[derive(Clone, Debug, Default)]
 pub struct Labeller {
     labels: Vec<u32>,
-    stack: Vec<usize>,
     blobs: Vec<Blob>,
+    /// Runs in raster order: row, first and one-past-last column.
+    runs: Vec<(usize, usize, usize)>,
+    /// Union-find parent of every run; a root is its region's first run in raster order.
+    parent: Vec<usize>,
+    /// Label of every run.
+    run_label: Vec<u32>,
 }
 
 impl Labeller {
-    /// Labels `mask` (`w * h`, nonzero = set) and returns its regions, in label order.
+    /// Labels `mask` (`w * h`, nonzero = set) and returns its regions, in label order (that of
+    /// each region's first pixel in raster order).
     pub fn label(&mut self, mask: &[u8], w: usize, h: usize) -> &[Blob] {
         self.labels.clear();
         self.labels.resize(w * h, 0);
         self.blobs.clear();
-        for start in 0..w * h {
-            if mask[start] == 0 || self.labels[start] != 0 {
-                continue;
-            }
-            let label = self.blobs.len() as u32 + 1;
-            let (mut x0, mut y0, mut x1, mut y1) = (w, h, 0, 0);
-            let mut area = 0;
-            self.labels[start] = label;
-            self.stack.push(start);
-            while let Some(k) = self.stack.pop() {
-                let (x, y) = (k % w, k / w);
-                area += 1;
-                x0 = x0.min(x);
-                x1 = x1.max(x);
-                y0 = y0.min(y);
-                y1 = y1.max(y);
-                for ny in y.saturating_sub(1)..(y + 2).min(h) {
-                    for nx in x.saturating_sub(1)..(x + 2).min(w) {
-                        let n = ny * w + nx;
-                        if mask[n] != 0 && self.labels[n] == 0 {
-                            self.labels[n] = label;
-                            self.stack.push(n);
-                        }
-                    }
+        self.runs.clear();
+        self.parent.clear();
+        // Runs of the row above: indices above_start..above_end of self.runs.
+        let (mut above_start, mut above_end) = (0, 0);
+        for y in 0..h {
+            let row = &mask[y * w..(y + 1) * w];
+            let row_start = self.runs.len();
+            let mut x = 0;
+            // The first run above that may still touch a run of this row.
+            let mut a = above_start;
+            while x < w {
+                if row[x] == 0 {
+                    x += 1;
+                    continue;
                 }
+                let x0 = x;
+                while x < w && row[x] != 0 {
+                    x += 1;
+                }
+                let r = self.runs.len();
+                self.runs.push((y, x0, x));
+                self.parent.push(r);
+                // A run above [a0, a1) touches [x0, x) (8-connected) when a0 <= x and a1 >= x0.
+                while a < above_end && self.runs[a].2 < x0 {
+                    a += 1;
+                }
+                let mut b = a;
+                while b < above_end && self.runs[b].1 <= x {
+                    union(&mut self.parent, r, b);
+                    b += 1;
+                }
+                // The last run touched may touch the next run of this row too.
+                a = b.saturating_sub(1).max(a);
             }
-            let touches_edge = x0 == 0 || y1 + 1 == h || x1 + 1 == w;
-            self.blobs.push(Blob { label, area, bbox: [x0, y0, x1, y1], touches_edge });
+            above_start = row_start;
+            above_end = self.runs.len();
+        }
+        self.run_label.clear();
+        self.run_label.resize(self.runs.len(), 0);
+        for r in 0..self.runs.len() {
+            let root = find(&mut self.parent, r);
+            let (y, x0, x1) = self.runs[r];
+            // Roots come first in raster order, so a region's label exists before its other runs.
+            let label = if root == r {
+                let label = self.blobs.len() as u32 + 1;
+                self.blobs.push(Blob { label, area: 0, bbox: [x0, y, x1 - 1, y], touches_edge: false });
+                label
+            } else {
+                self.run_label[root]
+            };
+            self.run_label[r] = label;
+            let b = &mut self.blobs[label as usize - 1];
+            b.area += x1 - x0;
+            b.bbox = [b.bbox[0].min(x0), b.bbox[1], b.bbox[2].max(x1 - 1), y];
+            self.labels[y * w + x0..y * w + x1].fill(label);
+        }
+        for b in &mut self.blobs {
+            let [x0, _, x1, y1] = b.bbox;
+            b.touches_edge = x0 == 0 || y1 + 1 == h || x1 + 1 == w;
         }
         &self.blobs
     }
@@ -69,6 +109,22 @@ impl Labeller {
     pub fn blobs(&self) -> &[Blob] {
         &self.blobs
     }
+}
+
+/// The root of run `r`, halving the path on the way.
+fn find(parent: &mut [usize], mut r: usize) -> usize {
+    while parent[r] != r {
+        parent[r] = parent[parent[r]];
+        r = parent[r];
+    }
+    r
+}
+
+/// Joins the sets of runs `a` and `b` under the earlier root.
+fn union(parent: &mut [usize], a: usize, b: usize) {
+    let (ra, rb) = (find(parent, a), find(parent, b));
+    let (lo, hi) = (ra.min(rb), ra.max(rb));
+    parent[hi] = lo;
 }
 
 /// The hand among `blobs`: the largest by area, an edge-touching region counting `edge_bonus`
@@ -155,6 +211,70 @@ mod tests {
         // Diagonal neighbours join.
         let diag = [1, 0, 0, 1];
         assert_eq!(l.label(&diag, 2, 2).len(), 1);
+    }
+
+    /// Labelling by flood fill from each region's first pixel: the definition the run-based
+    /// labeller must match, labels and regions alike.
+    fn flood_fill(mask: &[u8], w: usize, h: usize) -> (Vec<u32>, Vec<Blob>) {
+        let mut labels = vec![0u32; w * h];
+        let mut blobs = Vec::new();
+        for start in 0..w * h {
+            if mask[start] == 0 || labels[start] != 0 {
+                continue;
+            }
+            let label = blobs.len() as u32 + 1;
+            let (mut x0, mut y0, mut x1, mut y1, mut area) = (w, h, 0, 0, 0);
+            labels[start] = label;
+            let mut stack = vec![start];
+            while let Some(k) = stack.pop() {
+                let (x, y) = (k % w, k / w);
+                area += 1;
+                (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+                for ny in y.saturating_sub(1)..(y + 2).min(h) {
+                    for nx in x.saturating_sub(1)..(x + 2).min(w) {
+                        let n = ny * w + nx;
+                        if mask[n] != 0 && labels[n] == 0 {
+                            labels[n] = label;
+                            stack.push(n);
+                        }
+                    }
+                }
+            }
+            let touches_edge = x0 == 0 || y1 + 1 == h || x1 + 1 == w;
+            blobs.push(Blob { label, area, bbox: [x0, y0, x1, y1], touches_edge });
+        }
+        (labels, blobs)
+    }
+
+    #[test]
+    fn runs_label_like_a_flood_fill() {
+        let mut seed = 7u64;
+        let mut l = Labeller::default();
+        for (w, h) in [(1, 1), (1, 9), (9, 1), (13, 11), (40, 30)] {
+            for density in [10u64, 35, 50, 65, 90] {
+                for _ in 0..20 {
+                    let mask: Vec<u8> = (0..w * h)
+                        .map(|_| {
+                            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                            u8::from((seed >> 33) % 100 < density)
+                        })
+                        .collect();
+                    let (labels, blobs) = flood_fill(&mask, w, h);
+                    assert_eq!(l.label(&mask, w, h), blobs.as_slice());
+                    assert_eq!(l.labels(), labels.as_slice());
+                }
+            }
+        }
+        // A U whose arms meet only below their first rows, beside a bar with a foot.
+        #[rustfmt::skip]
+        let u = [
+            1, 0, 0, 1, 0, 1,
+            1, 0, 0, 1, 0, 1,
+            0, 1, 1, 0, 0, 1,
+            0, 0, 0, 0, 1, 0,
+        ];
+        assert_eq!(l.label(&u, 6, 4), flood_fill(&u, 6, 4).1.as_slice());
+        assert_eq!(l.blobs().len(), 2);
     }
 
     #[test]
