@@ -155,18 +155,28 @@ impl<'a> Tracker<'a> {
         let min_area = (cfg.min_area * px as f64).ceil() as usize;
         let mut use_colour = false;
         let mut bg_lr = vec![0f32; px];
+        let mut evidence = Vec::new();
         for round in 0..cfg.colour_rounds.max(1) {
             let mut next = ColourModel::new(cfg.luma_bins, cfg.chroma_bins)?;
             // The background-sample frames are enough to learn colours from.
             for i in 0..n {
                 let (d, fb) = (&diffs[i * px..(i + 1) * px], &bins[i * px..(i + 1) * px]);
-                let colour = (round > 0 && use_colour).then_some((&model, bg_lr.as_slice()));
-                let hand = self.segment(d, fb, shifts[i], colour, min_area).map(|b| b.label);
-                let labels = self.labeller.labels();
-                for k in 0..px {
-                    if Some(labels[k]) == hand {
-                        next.add_hand(fb[k] as usize);
-                    } else if k % 3 == 0 && self.filtered[k] == 0 {
+                let colour = (round > 0 && use_colour).then_some((evidence.as_slice(), bg_lr.as_slice()));
+                let hand = self.segment(d, fb, shifts[i], colour, min_area);
+                // Counts are whole numbers, so the order they are added in does not matter.
+                if let Some(b) = hand {
+                    let [x0, y0, x1, y1] = b.bbox;
+                    let labels = self.labeller.labels();
+                    for y in y0..=y1 {
+                        for k in y * w + x0..=y * w + x1 {
+                            if labels[k] == b.label {
+                                next.add_hand(fb[k] as usize);
+                            }
+                        }
+                    }
+                }
+                for k in (0..px).step_by(3) {
+                    if self.filtered[k] == 0 {
                         next.add_background(fb[k] as usize, 3.0);
                     }
                 }
@@ -180,6 +190,7 @@ impl<'a> Tracker<'a> {
             for (l, &b) in bg_lr.iter_mut().zip(&bg_bins) {
                 *l = model.log_ratio(b as usize);
             }
+            evidence = bin_evidence(&model, cfg.diff_floor as f32, cfg.colour_weight as f32);
         }
 
         // 3-4. Hand region and fingertip in every frame.
@@ -190,7 +201,7 @@ impl<'a> Tracker<'a> {
         let width_rows = (cfg.tip_width_depth * h as f64).round() as usize;
         for i in 0..n {
             let (d, fb, s) = (&diffs[i * px..(i + 1) * px], &bins[i * px..(i + 1) * px], shifts[i]);
-            let colour = use_colour.then_some((&model, bg_lr.as_slice()));
+            let colour = use_colour.then_some((evidence.as_slice(), bg_lr.as_slice()));
             let mut ft = FrameTrack { shift: [s.0 as f64 * sx, s.1 as f64 * sy], ..empty.clone() };
             if let Some(b) = self.segment(d, fb, s, colour, min_area) {
                 let labels = self.labeller.labels();
@@ -271,7 +282,7 @@ impl<'a> Tracker<'a> {
         diff: &[f32],
         bins: &[u32],
         (dx, dy): (i32, i32),
-        colour: Option<(&ColourModel, &[f32])>,
+        colour: Option<(&[BinEvidence], &[f32])>,
         min_area: usize,
     ) -> Option<Blob> {
         let (w, h) = (self.w, self.h);
@@ -282,27 +293,29 @@ impl<'a> Tracker<'a> {
                     *c = 0;
                 }
             }
-            Some((model, bg_lr)) => {
-                let floor = self.cfg.diff_floor as f32;
-                let weight = self.cfg.colour_weight as f32;
+            Some((evidence, bg_lr)) => {
                 let ghosts = self.cfg.ghost_margin >= 0.0;
                 let margin = self.cfg.ghost_margin as f32;
                 for y in 0..h {
                     // The frame at (x, y) shows the background at (x - dx, y - dy).
                     let by = y as i32 - dy;
-                    for x in 0..w {
-                        let k = y * w + x;
-                        let lr = model.log_ratio(bins[k] as usize);
-                        self.coloured[k] = u8::from(lr > 0.0);
-                        let d = diff[k];
-                        let mut hand = d > floor && d.max(1e-6).ln() + weight * lr > 0.0;
+                    let row = y * w..(y + 1) * w;
+                    for (x, ((m, c), (&d, &bin))) in self.mask[row.clone()]
+                        .iter_mut()
+                        .zip(&mut self.coloured[row.clone()])
+                        .zip(diff[row.clone()].iter().zip(&bins[row]))
+                        .enumerate()
+                    {
+                        let e = evidence[bin as usize];
+                        *c = u8::from(e.log_ratio > 0.0);
+                        let mut hand = d >= e.min_diff;
                         let bx = x as i32 - dx;
                         if hand && ghosts && bx >= 0 && by >= 0 && (bx as usize) < w && (by as usize) < h {
                             // A ghost: the background image there is more hand-like than the frame.
                             let g = bg_lr[by as usize * w + bx as usize];
-                            hand = !(g > 0.0 && g - lr > margin);
+                            hand = !(g > 0.0 && g - e.log_ratio > margin);
                         }
-                        self.mask[k] = u8::from(hand);
+                        *m = u8::from(hand);
                     }
                 }
             }
@@ -315,28 +328,32 @@ impl<'a> Tracker<'a> {
     /// Fills `diff` with every pixel's difference from the background relative to the frame's
     /// threshold; pixels whose background is outside the view (camera shift) get 0.
     fn difference(&mut self, f: &[u8], bg: &[u8], (dx, dy): (i32, i32), diff: &mut [f32]) {
-        let (w, h) = (self.w as i32, self.h as i32);
+        let (w, h) = (self.w, self.h);
         self.hist.iter_mut().for_each(|c| *c = 0);
         let mut valid = 0u32;
+        // The frame at (x, y) shows the background at (x - dx, y - dy): columns x0..x1 of a row
+        // have it in view.
+        let (x0, x1) = (dx.clamp(0, w as i32) as usize, (w as i32 + dx).clamp(0, w as i32) as usize);
         for y in 0..h {
-            let by = y - dy;
-            for x in 0..w {
-                let k = (y * w + x) as usize;
-                // The frame at (x, y) shows the background at (x - dx, y - dy).
-                let bx = x - dx;
-                if bx < 0 || by < 0 || bx >= w || by >= h {
-                    diff[k] = -1.0;
-                    continue;
-                }
-                let b = 3 * (by * w + bx) as usize;
-                let (p, q) = (&f[3 * k..3 * k + 3], &bg[b..b + 3]);
-                let d = p[0].abs_diff(q[0]) as usize
+            let row = &mut diff[y * w..(y + 1) * w];
+            let by = y as i32 - dy;
+            if by < 0 || by >= h as i32 || x0 >= x1 {
+                row.fill(-1.0);
+                continue;
+            }
+            row[..x0].fill(-1.0);
+            row[x1..].fill(-1.0);
+            let p = &f[3 * (y * w + x0)..3 * (y * w + x1)];
+            let b0 = by as usize * w + (x0 as i32 - dx) as usize;
+            let q = &bg[3 * b0..3 * (b0 + x1 - x0)];
+            for ((d, p), q) in row[x0..x1].iter_mut().zip(p.chunks_exact(3)).zip(q.chunks_exact(3)) {
+                let v = p[0].abs_diff(q[0]) as usize
                     + p[1].abs_diff(q[1]) as usize
                     + p[2].abs_diff(q[2]) as usize;
-                diff[k] = d as f32;
-                self.hist[d] += 1;
-                valid += 1;
+                *d = v as f32;
+                self.hist[v] += 1;
             }
+            valid += (x1 - x0) as u32;
         }
         // The median difference by counting: most pixels are background, so it measures noise.
         let (mut acc, mut median) = (0u32, 0usize);
@@ -359,29 +376,116 @@ impl<'a> Tracker<'a> {
 /// `colsum` is a `w * h` scratch buffer (vertical 3-sums, so each pixel costs 6 additions).
 fn majority(src: &[u8], dst: &mut [u8], colsum: &mut [u8], w: usize, h: usize) {
     for y in 0..h {
-        let (up, down) = (y.saturating_sub(1), (y + 1).min(h - 1));
-        for x in 0..w {
-            let mut v = src[y * w + x];
-            if up != y {
-                v += src[up * w + x];
+        let sums = &mut colsum[y * w..(y + 1) * w];
+        sums.copy_from_slice(&src[y * w..(y + 1) * w]);
+        for ny in [y.wrapping_sub(1), y + 1] {
+            if ny < h {
+                sums.iter_mut().zip(&src[ny * w..(ny + 1) * w]).for_each(|(s, &v)| *s += v);
             }
-            if down != y {
-                v += src[down * w + x];
-            }
-            colsum[y * w + x] = v;
         }
     }
-    for y in 0..h {
-        let row = &colsum[y * w..y * w + w];
-        for x in 0..w {
-            let mut n = row[x] as u32;
-            if x > 0 {
-                n += row[x - 1] as u32;
-            }
-            if x + 1 < w {
-                n += row[x + 1] as u32;
-            }
-            dst[y * w + x] = u8::from(n >= 5);
+    for (sums, out) in colsum.chunks_exact(w).zip(dst.chunks_exact_mut(w)) {
+        if w == 1 {
+            out[0] = u8::from(sums[0] >= 5);
+            continue;
         }
+        // Whole rows in slices, so that the interior is branch-free (and vectorised).
+        out[0] = u8::from(sums[0] + sums[1] >= 5);
+        for (o, s) in out[1..w - 1].iter_mut().zip(sums.windows(3)) {
+            *o = u8::from(s[0] + s[1] + s[2] >= 5);
+        }
+        out[w - 1] = u8::from(sums[w - 2] + sums[w - 1] >= 5);
+    }
+}
+
+/// What a colour bin says in [`Tracker::segment`].
+#[derive(Clone, Copy, Debug)]
+struct BinEvidence {
+    /// The colour model's log ratio.
+    log_ratio: f32,
+    /// A pixel of this colour is hand when its relative difference `d >= min_diff`: the same
+    /// test as `d > floor && ln(max(d, 1e-6)) + weight * log_ratio > 0` in f32, with the
+    /// logarithm taken once per bin instead of once per pixel.
+    min_diff: f32,
+}
+
+fn bin_evidence(model: &ColourModel, floor: f32, weight: f32) -> Vec<BinEvidence> {
+    (0..model.bins())
+        .map(|b| {
+            let log_ratio = model.log_ratio(b);
+            BinEvidence { log_ratio, min_diff: min_diff(weight * log_ratio).max(floor.next_up()) }
+        })
+        .collect()
+}
+
+/// The smallest f32 `d` for which `ln(max(d, 1e-6)) + wl > 0` as f32 arithmetic computes it
+/// (infinite when there is none). That sum rises with `d`, so it starts from `exp(-wl)` and
+/// steps by one f32 to the exact edge (a few steps: the rounding is that of one `ln` and one sum).
+fn min_diff(wl: f32) -> f32 {
+    let says_hand = |d: f32| d.max(1e-6).ln() + wl > 0.0;
+    if says_hand(0.0) {
+        return 0.0;
+    }
+    if !says_hand(f32::MAX) {
+        return f32::INFINITY;
+    }
+    // Between 1e-6 (which says "not hand", as 0 does) and f32::MAX (which says "hand").
+    let mut d = ((-(wl as f64)).exp() as f32).clamp(1e-6, f32::MAX);
+    if says_hand(d) {
+        while says_hand(d.next_down()) {
+            d = d.next_down();
+        }
+    } else {
+        while !says_hand(d) {
+            d = d.next_up();
+        }
+    }
+    d
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn min_diff_is_the_edge_of_the_log_test() {
+        for wl in [-30.0f32, -6.0, -1.0, -0.3, -1e-3, 0.0, 1e-7, 0.2, 1.0, 5.0, 13.0, 13.9, 14.0, 40.0] {
+            let d0 = min_diff(wl);
+            let says_hand = |d: f32| d.max(1e-6).ln() + wl > 0.0;
+            if d0 == 0.0 {
+                assert!(says_hand(0.0));
+            } else if d0.is_infinite() {
+                assert!(!says_hand(f32::MAX));
+            } else {
+                assert!(says_hand(d0) && !says_hand(d0.next_down()), "wl {wl}");
+            }
+            // Pixel-like values either side agree with the log test.
+            for k in 0..2000 {
+                let d = k as f32 / 97.0;
+                assert_eq!(d >= d0, says_hand(d), "wl {wl} d {d}");
+            }
+        }
+    }
+
+    #[test]
+    fn majority_of_a_small_mask() {
+        #[rustfmt::skip]
+        let src = [
+            1, 1, 0, 0,
+            1, 0, 0, 1,
+            1, 1, 0, 0,
+        ];
+        let (mut dst, mut colsum) = ([0u8; 12], [0u8; 12]);
+        majority(&src, &mut dst, &mut colsum, 4, 3);
+        #[rustfmt::skip]
+        let want = [
+            0, 0, 0, 0,
+            1, 1, 0, 0,
+            0, 0, 0, 0,
+        ];
+        assert_eq!(dst, want);
+        let mut one = [0u8; 1];
+        majority(&[1], &mut one, &mut [0], 1, 1);
+        assert_eq!(one, [0]);
     }
 }
