@@ -161,6 +161,17 @@ fn sorting_network(n: usize) -> Vec<(usize, usize)> {
     out
 }
 
+/// The normalised cross-power of an image's and the reference's spectrum at one frequency.
+#[inline]
+fn cross_power(b: Complex32, r: Complex32) -> Complex32 {
+    let p = b * r.conj();
+    // |p| in f64 from exact squares, rounded once to f32: the value `hypot` gives, without a
+    // library call per value (so the loop vectorises).
+    let (re, im) = (p.re as f64, p.im as f64);
+    let n = (re * re + im * im).sqrt() as f32;
+    if n > 1e-12 { p / n } else { Complex32::default() }
+}
+
 /// Translation between a reference image and others by phase correlation, with its FFT plans and
 /// buffers made once for one image size.
 ///
@@ -263,24 +274,25 @@ impl PhaseCorrelator {
     /// correlation peak (1 for a pure translation, near 0 when nothing matches).
     pub fn shift(&mut self, gray: &[u8], max: (usize, usize)) -> (i32, i32, f32) {
         self.forward(gray);
+        for (b, r) in self.spec.iter_mut().zip(&self.reference) {
+            *b = cross_power(*b, *r);
+        }
         let (at, peak) = self.peak(max);
         (at.0, at.1, peak)
     }
 
     /// [`PhaseCorrelator::shift`] of the image whose [`PhaseCorrelator::spectrum`] is `spectrum`.
     pub fn shift_of_spectrum(&mut self, spectrum: &[Complex32], max: (usize, usize)) -> (i32, i32, f32) {
-        self.spec.copy_from_slice(spectrum);
+        for ((b, &s), r) in self.spec.iter_mut().zip(spectrum).zip(&self.reference) {
+            *b = cross_power(s, *r);
+        }
         let (at, peak) = self.peak(max);
         (at.0, at.1, peak)
     }
 
-    /// The integer correlation peak within `max` and its height, for the image in `self.spec`.
+    /// The integer correlation peak within `max` and its height, for the normalised cross-power
+    /// spectrum in `self.spec`.
     fn peak(&mut self, max: (usize, usize)) -> ((i32, i32), f32) {
-        for (b, r) in self.spec.iter_mut().zip(&self.reference) {
-            let p = *b * r.conj();
-            let n = p.norm();
-            *b = if n > 1e-12 { p / n } else { Complex32::default() };
-        }
         let (w, h, wc) = (self.w, self.h, self.wc);
         for col in self.spec.chunks_exact_mut(h) {
             self.col_ifft.process_with_scratch(col, &mut self.scratch);
