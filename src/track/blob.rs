@@ -28,14 +28,23 @@ pub struct Labeller {
     parent: Vec<usize>,
     /// Label of every run.
     run_label: Vec<u32>,
+    /// Width of the last call: with the same size, only its runs need clearing.
+    width: usize,
 }
 
 impl Labeller {
     /// Labels `mask` (`w * h`, nonzero = set) and returns its regions, in label order (that of
     /// each region's first pixel in raster order).
     pub fn label(&mut self, mask: &[u8], w: usize, h: usize) -> &[Blob] {
-        self.labels.clear();
-        self.labels.resize(w * h, 0);
+        if self.width == w && self.labels.len() == w * h {
+            for &(y, x0, x1) in &self.runs {
+                self.labels[y * w + x0..y * w + x1].fill(0);
+            }
+        } else {
+            self.labels.clear();
+            self.labels.resize(w * h, 0);
+            self.width = w;
+        }
         self.blobs.clear();
         self.runs.clear();
         self.parent.clear();

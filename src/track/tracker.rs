@@ -21,7 +21,6 @@ pub(super) struct Tracker<'a> {
     orig: (usize, usize),
     fps: f64,
     colsum: Vec<u8>,
-    coloured: Vec<u8>,
     mask: Vec<u8>,
     filtered: Vec<u8>,
     labeller: Labeller,
@@ -44,7 +43,6 @@ impl<'a> Tracker<'a> {
             orig,
             fps,
             colsum: vec![0; w * h],
-            coloured: vec![0; w * h],
             mask: vec![0; w * h],
             filtered: vec![0; w * h],
             labeller: Labeller::default(),
@@ -139,12 +137,18 @@ impl<'a> Tracker<'a> {
         let mut model = ColourModel::new(cfg.luma_bins, cfg.chroma_bins)?;
         let mut diffs = vec![0f32; n * px];
         let mut bins = vec![0u32; n * px];
+        // Bin counts of every third pixel of all frames: the background samples of a colour
+        // round are these minus the ones its masks cover.
+        let mut every_third = vec![0u32; model.bins()];
         for (((f, &s), d), fb) in
             frames.iter().zip(&shifts).zip(diffs.chunks_exact_mut(px)).zip(bins.chunks_exact_mut(px))
         {
             self.difference(f, &bg, s, d);
             for (b, p) in fb.iter_mut().zip(f.chunks_exact(3)) {
                 *b = model.bin(p) as u32;
+            }
+            for &b in fb.iter().step_by(3) {
+                every_third[b as usize] += 1;
             }
         }
         let bg_bins: Vec<u32> = bg.chunks_exact(3).map(|p| model.bin(p) as u32).collect();
@@ -158,6 +162,7 @@ impl<'a> Tracker<'a> {
         let mut evidence = Vec::new();
         for round in 0..cfg.colour_rounds.max(1) {
             let mut next = ColourModel::new(cfg.luma_bins, cfg.chroma_bins)?;
+            let mut back = every_third.clone();
             // The background-sample frames are enough to learn colours from.
             for i in 0..n {
                 let (d, fb) = (&diffs[i * px..(i + 1) * px], &bins[i * px..(i + 1) * px]);
@@ -176,9 +181,14 @@ impl<'a> Tracker<'a> {
                     }
                 }
                 for k in (0..px).step_by(3) {
-                    if self.filtered[k] == 0 {
-                        next.add_background(fb[k] as usize, 3.0);
+                    if self.filtered[k] != 0 {
+                        back[fb[k] as usize] -= 1;
                     }
+                }
+            }
+            for (b, &c) in back.iter().enumerate() {
+                if c > 0 {
+                    next.add_background(b, 3.0 * c as f64);
                 }
             }
             if next.hand_samples() == 0.0 {
@@ -207,8 +217,17 @@ impl<'a> Tracker<'a> {
                 let labels = self.labeller.labels();
                 let tip = fingertip::topmost(labels, w, &b, tip_rows);
                 fingertip::upper_profile(labels, w, &b, &mut self.profile);
-                let coloured =
-                    labels.iter().zip(&self.coloured).filter(|(l, c)| **l == b.label && **c == 1).count();
+                // Pixels whose colour alone says hand (none without a colour model).
+                let mut coloured = 0;
+                if use_colour {
+                    let [x0, y0, x1, y1] = b.bbox;
+                    for y in y0..=y1 {
+                        for k in y * w + x0..=y * w + x1 {
+                            coloured +=
+                                usize::from(labels[k] == b.label && evidence[fb[k] as usize].log_ratio > 0.0);
+                        }
+                    }
+                }
                 let [x0, y0, x1, y1] = b.bbox;
                 ft.fingertip = Some(to_orig(tip[0], tip[1]));
                 ft.confidence = coloured as f64 / b.area as f64;
@@ -276,7 +295,6 @@ impl<'a> Tracker<'a> {
     /// The hand region of one frame: pixels that differ from the background (`diff`, relative)
     /// and, with a colour model, whose difference and colour evidence together say hand and that
     /// are no ghost; majority-filtered, labelled (into `self.labeller`), the best region chosen.
-    /// Also fills `self.coloured` (the colour alone says hand).
     fn segment(
         &mut self,
         diff: &[f32],
@@ -288,32 +306,35 @@ impl<'a> Tracker<'a> {
         let (w, h) = (self.w, self.h);
         match colour {
             None => {
-                for ((m, c), &d) in self.mask.iter_mut().zip(&mut self.coloured).zip(diff) {
+                for (m, &d) in self.mask.iter_mut().zip(diff) {
                     *m = u8::from(d > 1.0);
-                    *c = 0;
                 }
             }
             Some((evidence, bg_lr)) => {
                 let ghosts = self.cfg.ghost_margin >= 0.0;
                 let margin = self.cfg.ghost_margin as f32;
+                // Every bin's min_diff is above the floor, and most pixels are below it.
+                let floor = (self.cfg.diff_floor as f32).next_up();
                 for y in 0..h {
                     // The frame at (x, y) shows the background at (x - dx, y - dy).
                     let by = y as i32 - dy;
                     let row = y * w..(y + 1) * w;
-                    for (x, ((m, c), (&d, &bin))) in self.mask[row.clone()]
+                    for (x, (m, (&d, &bin))) in self.mask[row.clone()]
                         .iter_mut()
-                        .zip(&mut self.coloured[row.clone()])
                         .zip(diff[row.clone()].iter().zip(&bins[row]))
                         .enumerate()
                     {
-                        let e = evidence[bin as usize];
-                        *c = u8::from(e.log_ratio > 0.0);
-                        let mut hand = d >= e.min_diff;
-                        let bx = x as i32 - dx;
-                        if hand && ghosts && bx >= 0 && by >= 0 && (bx as usize) < w && (by as usize) < h {
-                            // A ghost: the background image there is more hand-like than the frame.
-                            let g = bg_lr[by as usize * w + bx as usize];
-                            hand = !(g > 0.0 && g - e.log_ratio > margin);
+                        let mut hand = false;
+                        if d >= floor {
+                            let e = evidence[bin as usize];
+                            hand = d >= e.min_diff;
+                            let bx = x as i32 - dx;
+                            if hand && ghosts && bx >= 0 && by >= 0 && (bx as usize) < w && (by as usize) < h
+                            {
+                                // A ghost: the background image there is more hand-like than the frame.
+                                let g = bg_lr[by as usize * w + bx as usize];
+                                hand = !(g > 0.0 && g - e.log_ratio > margin);
+                            }
                         }
                         *m = u8::from(hand);
                     }
