@@ -495,3 +495,41 @@ fn egogestar_video_evaluation() {
     );
     println!("bench track_frame_us: {:.0} us", mudra::bench::track::track_frame_us());
 }
+
+/// Tracking time alone on every EgoGestAR clip (decoded once, at the working size): each clip
+/// tracked `TRACK_RUNS` times (default 5), its median kept. Prints the median clip and the time
+/// per frame. Run: `TRACK_CACHE=/tmp/trackcache cargo test --release --test track -- --ignored
+/// --nocapture track_timing`.
+#[test]
+#[ignore]
+fn track_timing() {
+    let Some(dir) = shared() else { return };
+    let cfg = TrackerConfig::default();
+    let runs: usize = std::env::var("TRACK_RUNS").ok().and_then(|s| s.parse().ok()).unwrap_or(5);
+    let vroot = dir.join("data/egogestar/videos");
+    let mut clips = Vec::new();
+    for vclass in class_dirs(&vroot) {
+        for video in numbered(&vroot.join(&vclass), "mp4") {
+            clips.push(decode_cached(&Input::File(video), &cfg));
+        }
+    }
+    let (mut per_clip, mut frames) = (Vec::new(), 0usize);
+    for (size, fps, f) in &clips {
+        let mut t: Vec<f64> = (0..runs.max(1))
+            .map(|_| {
+                let t = Instant::now();
+                std::hint::black_box(track::track_work_frames(f, *size, *fps, &cfg).unwrap());
+                t.elapsed().as_secs_f64() * 1e3
+            })
+            .collect();
+        per_clip.push(mudra::bench::median(&mut t));
+        frames += f.len();
+    }
+    let total: f64 = per_clip.iter().sum();
+    println!(
+        "track per gesture (median of {} clips, each the median of {runs} runs): {:.1} ms; per frame {:.3} ms ({frames} frames)",
+        per_clip.len(),
+        mudra::bench::median(&mut per_clip),
+        total / frames as f64,
+    );
+}

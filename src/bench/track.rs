@@ -1,5 +1,5 @@
-//! The tracker's cost per frame, beyond decoding: tracking a clip of frames already at the working
-//! size (what ffmpeg delivers when asked to scale while decoding), divided by its frame count.
+//! The tracker's cost beyond decoding: tracking a clip of frames already at the working size (what
+//! ffmpeg delivers when asked to scale while decoding), per clip and per frame.
 
 use crate::frame::RgbFrame;
 use crate::source::{self, Input, PixelFormat, SourceOptions};
@@ -8,19 +8,48 @@ use crate::track::{TrackerConfig, track_work_frames};
 /// The shared EgoGestAR video the benchmark tracks when it is present.
 const VIDEO: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/egogestar/videos/circlecc/2.mp4");
 
-/// Median microseconds per frame of [`track_work_frames`] with the default config, on a 640x480
-/// video's frames decoded at the working size: the shared EgoGestAR clip when it and ffmpeg are
-/// present, otherwise 90 synthetic frames (a textured background, a moving skin-coloured blob).
-pub fn track_frame_us() -> f64 {
+/// Runs per figure (median reported).
+const RUNS: usize = 7;
+
+/// The tracker's cost on one clip.
+#[derive(Clone, Copy, Debug)]
+pub struct TrackTiming {
+    /// Frames of the clip tracked.
+    pub frames: usize,
+    /// Median milliseconds to track the whole clip.
+    pub gesture_ms: f64,
+    /// `gesture_ms` per frame, in microseconds.
+    pub frame_us: f64,
+}
+
+impl TrackTiming {
+    /// The share of one core that tracking a 30 fps stream at this cost takes
+    /// (`frame_us / 33333`).
+    pub fn core_share_30fps(&self) -> f64 {
+        self.frame_us / (1e6 / 30.0)
+    }
+}
+
+/// Times [`track_work_frames`] with the default config on a 640x480 video's frames decoded at the
+/// working size (the decoding is not timed): the shared EgoGestAR clip `circlecc/2.mp4` when it
+/// and ffmpeg are present, otherwise 90 synthetic frames (a textured background, a moving
+/// skin-coloured blob). Median of 7 runs, after one warm-up.
+pub fn track_timing() -> TrackTiming {
     let cfg = TrackerConfig::default();
     let original = (640, 480);
     let work = cfg.work_size(original.0, original.1);
     let frames = decoded(work).unwrap_or_else(|| synthetic(work, 90));
-    let n = frames.len().max(1) as f64;
-    super::median_us(1, 5, |_| {
+    let us = super::median_us(1, RUNS, |_| {
         let t = track_work_frames(&frames, original, 30.0, &cfg);
         std::hint::black_box(&t);
-    }) / n
+    });
+    let n = frames.len().max(1);
+    TrackTiming { frames: n, gesture_ms: us / 1e3, frame_us: us / n as f64 }
+}
+
+/// Median microseconds per frame of [`track_work_frames`] (see [`track_timing`]).
+pub fn track_frame_us() -> f64 {
+    track_timing().frame_us
 }
 
 fn decoded(work: (usize, usize)) -> Option<Vec<RgbFrame>> {

@@ -25,7 +25,9 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<ExitCode> {
     let mut out = serde_json::Map::new();
     let mut put = |k: &str, v: f64| {
         if !a.json {
-            eprintln!("{k:<22} {v:>10.2}");
+            // Shares and other small figures need more digits than microseconds do.
+            let digits = if v.abs() < 1.0 { 4 } else { 2 };
+            eprintln!("{k:<22} {v:>10.digits$}");
         }
         out.insert(k.to_string(), serde_json::json!(v));
     };
@@ -35,6 +37,10 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<ExitCode> {
     put("hmm_score_us", bench::hmm::hmm_score_us());
     put("hmm_fit_ms", bench::hmm::hmm_fit_ms());
     put("dtw_us", bench::dtw::dtw_us());
+    let track = bench::track::track_timing();
+    put("track_frame_us", track.frame_us);
+    put("track_gesture_ms", track.gesture_ms);
+    put("track_core_share_30fps", track.core_share_30fps());
     let mut videos = Vec::new();
     for v in &a.videos {
         for name in ["orientation", "fourier"] {
