@@ -261,12 +261,12 @@ impl PhaseCorrelator {
         self.reference.copy_from_slice(spectrum);
     }
 
-    /// The windowed spectrum of `gray` (`w * h` bytes) into `out` ([`PhaseCorrelator::spectrum_len`]
-    /// values): an image's spectrum does not depend on the reference, so it can be kept for
-    /// several references.
-    pub fn spectrum(&mut self, gray: &[u8], out: &mut [Complex32]) {
+    /// The windowed spectrum of `gray` (`w * h` bytes), [`PhaseCorrelator::spectrum_len`] values:
+    /// an image's spectrum does not depend on the reference, so it can be kept for several
+    /// references.
+    pub fn spectrum(&mut self, gray: &[u8]) -> &[Complex32] {
         self.forward(gray);
-        out.copy_from_slice(&self.spec);
+        &self.spec
     }
 
     /// The shift `(dx, dy)` of `gray` against the reference (the image shows the reference moved
@@ -380,8 +380,8 @@ mod tests {
             let (sx, sy, peak) = pc.shift(&texture(w, h, dx, dy), (12, 12));
             assert_eq!((sx, sy), (dx, dy), "peak {peak}");
             assert!(peak > 0.1);
-            let mut spec = vec![Complex32::default(); pc.spectrum_len()];
-            pc.spectrum(&texture(w, h, dx, dy), &mut spec);
+            let spec = pc.spectrum(&texture(w, h, dx, dy)).to_vec();
+            assert_eq!(spec.len(), pc.spectrum_len());
             assert_eq!(pc.shift_of_spectrum(&spec, (12, 12)), (sx, sy, peak));
         }
         // Odd sizes take realfft's other path.

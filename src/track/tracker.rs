@@ -103,7 +103,7 @@ impl<'a> Tracker<'a> {
             // frame's is kept, so that later passes only correlate.
             let sl = pc.spectrum_len();
             let keep = cfg.align_passes > 1;
-            let mut spectra = vec![Complex32::default(); if keep { n * sl } else { sl }];
+            let mut spectra: Vec<Complex32> = Vec::with_capacity(if keep { n * sl } else { sl });
             for pass in 0..cfg.align_passes {
                 let sub: Vec<(i32, i32)> = sample.iter().map(|&i| shifts[i]).collect();
                 // Unchanged sample shifts give the same reference and so the same shifts again:
@@ -116,11 +116,14 @@ impl<'a> Tracker<'a> {
                 pc.set_reference(&reference);
                 last = Some((sub, median));
                 for (i, (s, f)) in shifts.iter_mut().zip(frames).enumerate() {
-                    let spec = if keep { &mut spectra[i * sl..(i + 1) * sl] } else { &mut spectra[..] };
                     if pass == 0 {
                         source::rgb_to_gray(f, &mut gray);
-                        pc.spectrum(&gray, spec);
+                        if !keep {
+                            spectra.clear();
+                        }
+                        spectra.extend_from_slice(pc.spectrum(&gray));
                     }
+                    let spec = if keep { &spectra[i * sl..(i + 1) * sl] } else { &spectra[..] };
                     let (dx, dy, _) = pc.shift_of_spectrum(spec, max);
                     *s = (dx, dy);
                 }
@@ -135,19 +138,16 @@ impl<'a> Tracker<'a> {
 
         // 2. Every frame's difference and colour bins, computed once for all passes.
         let mut model = ColourModel::new(cfg.luma_bins, cfg.chroma_bins)?;
-        let mut diffs = vec![0f32; n * px];
-        let mut bins = vec![0u32; n * px];
+        // Filled frame by frame (zeroing these large buffers first would cost a pass of its own).
+        let mut diffs: Vec<f32> = Vec::with_capacity(n * px);
+        let mut bins: Vec<u32> = Vec::with_capacity(n * px);
         // Bin counts of every third pixel of all frames: the background samples of a colour
         // round are these minus the ones its masks cover.
         let mut every_third = vec![0u32; model.bins()];
-        for (((f, &s), d), fb) in
-            frames.iter().zip(&shifts).zip(diffs.chunks_exact_mut(px)).zip(bins.chunks_exact_mut(px))
-        {
-            self.difference(f, &bg, s, d);
-            for (b, p) in fb.iter_mut().zip(f.chunks_exact(3)) {
-                *b = model.bin(p) as u32;
-            }
-            for &b in fb.iter().step_by(3) {
+        for (f, &s) in frames.iter().zip(&shifts) {
+            self.difference(f, &bg, s, &mut diffs);
+            bins.extend(f.chunks_exact(3).map(|p| model.bin(p) as u32));
+            for &b in bins[bins.len() - px..].iter().step_by(3) {
                 every_third[b as usize] += 1;
             }
         }
@@ -346,36 +346,38 @@ impl<'a> Tracker<'a> {
         choose_hand(blobs, min_area, self.cfg.edge_bonus)
     }
 
-    /// Fills `diff` with every pixel's difference from the background relative to the frame's
+    /// Appends to `diff` every pixel's difference from the background relative to the frame's
     /// threshold; pixels whose background is outside the view (camera shift) get 0.
-    fn difference(&mut self, f: &[u8], bg: &[u8], (dx, dy): (i32, i32), diff: &mut [f32]) {
+    fn difference(&mut self, f: &[u8], bg: &[u8], (dx, dy): (i32, i32), diff: &mut Vec<f32>) {
         let (w, h) = (self.w, self.h);
         self.hist.iter_mut().for_each(|c| *c = 0);
         let mut valid = 0u32;
+        let start = diff.len();
         // The frame at (x, y) shows the background at (x - dx, y - dy): columns x0..x1 of a row
         // have it in view.
         let (x0, x1) = (dx.clamp(0, w as i32) as usize, (w as i32 + dx).clamp(0, w as i32) as usize);
         for y in 0..h {
-            let row = &mut diff[y * w..(y + 1) * w];
             let by = y as i32 - dy;
             if by < 0 || by >= h as i32 || x0 >= x1 {
-                row.fill(-1.0);
+                diff.extend(std::iter::repeat_n(-1.0, w));
                 continue;
             }
-            row[..x0].fill(-1.0);
-            row[x1..].fill(-1.0);
+            diff.extend(std::iter::repeat_n(-1.0, x0));
             let p = &f[3 * (y * w + x0)..3 * (y * w + x1)];
             let b0 = by as usize * w + (x0 as i32 - dx) as usize;
             let q = &bg[3 * b0..3 * (b0 + x1 - x0)];
-            for ((d, p), q) in row[x0..x1].iter_mut().zip(p.chunks_exact(3)).zip(q.chunks_exact(3)) {
+            let hist = &mut self.hist;
+            diff.extend(p.chunks_exact(3).zip(q.chunks_exact(3)).map(|(p, q)| {
                 let v = p[0].abs_diff(q[0]) as usize
                     + p[1].abs_diff(q[1]) as usize
                     + p[2].abs_diff(q[2]) as usize;
-                *d = v as f32;
-                self.hist[v] += 1;
-            }
+                hist[v] += 1;
+                v as f32
+            }));
+            diff.extend(std::iter::repeat_n(-1.0, w - x1));
             valid += (x1 - x0) as u32;
         }
+        let diff = &mut diff[start..];
         // The median difference by counting: most pixels are background, so it measures noise.
         let (mut acc, mut median) = (0u32, 0usize);
         for (v, &c) in self.hist.iter().enumerate() {
