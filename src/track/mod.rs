@@ -43,7 +43,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::frame::RgbFrame;
 use crate::sequence::Sequence;
-use crate::source::{self, Input, PixelFormat, Resizer, SourceOptions};
+use crate::source::{self, Input, Resizer, SourceOptions};
 use crate::{Error, Result};
 
 pub use config::TrackerConfig;
@@ -161,18 +161,8 @@ pub fn track_video(input: &Input, cfg: &TrackerConfig) -> Result<Track> {
     cfg.validate()?;
     let info = source::probe(input)?;
     let work = cfg.work_size(info.width, info.height);
-    let mut src = source::open(input, &SourceOptions { size: Some(work), format: PixelFormat::Rgb })?;
-    let mut frames = Vec::with_capacity(info.frame_count.unwrap_or(64).min(10_000));
-    loop {
-        let mut f = RgbFrame::new(work.0, work.1);
-        if !src.read_rgb(&mut f)? {
-            break;
-        }
-        frames.push(f);
-    }
-    if frames.is_empty() {
-        return Err(Error::input(input.path(), "no frames decoded: is it a video?"));
-    }
+    let frames: Vec<RgbFrame> =
+        source::decode_all(input, &SourceOptions { size: Some(work), ..Default::default() })?;
     track_work_frames(&frames, (info.width, info.height), info.fps.unwrap_or(30.0), cfg)
 }
 
