@@ -93,8 +93,9 @@ pub fn run(a: &RecognizeArgs) -> anyhow::Result<ExitCode> {
         for c in order {
             println!("  {:<16} {:.6}", model.classes[c], r.prediction.scores[c]);
         }
+        let features = if r.hand.is_some() { "tracking and features" } else { "features" };
         println!(
-            "time: decode {:.1} ms, features {:.2} ms, classify {:.3} ms",
+            "time: decode {:.1} ms, {features} {:.2} ms, classify {:.3} ms",
             r.decode_ms, r.feature_ms, r.classify_ms
         );
         if let Some(h) = &r.hand {
