@@ -3,8 +3,11 @@
 //! reason; the hand sheet shows what the hand features see; a missing ffprobe stops an
 //! evaluation instead of reporting 0%.
 
-use std::path::PathBuf;
+mod common;
+
 use std::process::{Command, Output};
+
+use common::{have_ffmpeg, shared};
 
 fn mudra(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_mudra")).args(args).output().expect("mudra runs")
@@ -14,29 +17,9 @@ fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
 }
 
-fn shared() -> Option<PathBuf> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/egogestar");
-    if dir.join("videos").is_dir() && dir.join("trajectories/train").is_dir() {
-        return Some(dir);
-    }
-    if std::env::var("MUDRA_REQUIRE_SHARED").as_deref() == Ok("1") {
-        panic!("../shared/data/egogestar is missing and MUDRA_REQUIRE_SHARED=1");
-    }
-    eprintln!("skipping: ../shared/data/egogestar not found");
-    None
-}
-
-fn have_ffmpeg() -> bool {
-    let ok = Command::new("ffmpeg").arg("-version").output().is_ok_and(|o| o.status.success());
-    if !ok && std::env::var("MUDRA_REQUIRE_FFMPEG").as_deref() == Ok("1") {
-        panic!("ffmpeg is missing and MUDRA_REQUIRE_FFMPEG=1");
-    }
-    ok
-}
-
 #[test]
 fn trained_on_trajectories_recognises_and_rejects_videos() {
-    let (Some(dir), true) = (shared(), have_ffmpeg()) else { return };
+    let (Some(dir), true) = (shared("data/egogestar"), have_ffmpeg()) else { return };
     let tmp = tempfile::tempdir().unwrap();
     let model = tmp.path().join("fingertip.json");
     let train = dir.join("trajectories/train");
@@ -95,7 +78,7 @@ fn trained_on_trajectories_recognises_and_rejects_videos() {
 
 #[test]
 fn hand_sheet_is_a_png_of_the_path_frames() {
-    let (Some(dir), true) = (shared(), have_ffmpeg()) else { return };
+    let (Some(dir), true) = (shared("data/egogestar"), have_ffmpeg()) else { return };
     let tmp = tempfile::tempdir().unwrap();
     let sheet = tmp.path().join("hand.png");
     let v = dir.join("videos/circlecc/2.mp4");
@@ -113,7 +96,7 @@ fn hand_sheet_is_a_png_of_the_path_frames() {
 
 #[test]
 fn a_missing_ffprobe_stops_the_evaluation() {
-    let Some(dir) = shared() else { return };
+    let Some(dir) = shared("data/egogestar") else { return };
     let o = Command::new(env!("CARGO_BIN_EXE_mudra"))
         .args([
             "evaluate",

@@ -1,7 +1,11 @@
 //! Tracker tests: synthetic clips with a drawn pointing hand, the degenerate inputs, an overlay,
 //! one real video, and (ignored) the EgoGestAR video evaluation.
 
+mod common;
+
 use std::path::{Path, PathBuf};
+
+use common::have_ffmpeg;
 use std::time::Instant;
 
 use mudra::RgbFrame;
@@ -10,28 +14,8 @@ use mudra::classify::{Classifier, Labelled};
 use mudra::dataset::timeseries::read_text_series;
 use mudra::decision::decide;
 use mudra::series::SeriesFeature;
-use mudra::source::{self, Input, PixelFormat, SourceOptions};
+use mudra::source::{self, Input, SourceOptions};
 use mudra::track::{self, TrackStatus, TrackerConfig};
-
-fn shared() -> Option<PathBuf> {
-    let dir = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared"));
-    if dir.join("data/egogestar/videos").is_dir() {
-        return Some(dir);
-    }
-    if std::env::var("MUDRA_REQUIRE_SHARED").as_deref() == Ok("1") {
-        panic!("../shared/data/egogestar is missing and MUDRA_REQUIRE_SHARED=1");
-    }
-    eprintln!("skipping: ../shared/data/egogestar not found");
-    None
-}
-
-fn have_ffmpeg() -> bool {
-    let ok = std::process::Command::new("ffmpeg").arg("-version").output().is_ok_and(|o| o.status.success());
-    if !ok && std::env::var("MUDRA_REQUIRE_FFMPEG").as_deref() == Ok("1") {
-        panic!("ffmpeg is missing and MUDRA_REQUIRE_FFMPEG=1");
-    }
-    ok
-}
 
 /// A cluttered background: blocks of saturated colours and stripes, including a pinkish one.
 fn clutter(w: usize, h: usize, ox: i64, oy: i64) -> RgbFrame {
@@ -226,12 +210,12 @@ fn overlay_gif_is_written_and_decodes() {
 
 #[test]
 fn a_real_video_gives_a_plausible_path() {
-    let Some(dir) = shared() else { return };
+    let Some(dir) = common::shared("data/egogestar") else { return };
     if !have_ffmpeg() {
         eprintln!("skipping: no ffmpeg");
         return;
     }
-    let video = dir.join("data/egogestar/videos/up/1.mp4");
+    let video = dir.join("videos/up/1.mp4");
     let info = source::probe(&Input::File(video.clone())).unwrap();
     let t = track::track_video(&Input::File(video), &TrackerConfig::default()).unwrap();
     assert_eq!(t.frames.len(), info.frame_count.unwrap());
@@ -290,15 +274,8 @@ fn decode_cached(input: &Input, cfg: &TrackerConfig) -> ((usize, usize), f64, Ve
     }
     let info = source::probe(input).unwrap();
     let work = cfg.work_size(info.width, info.height);
-    let mut src = source::open(input, &SourceOptions { size: Some(work), format: PixelFormat::Rgb }).unwrap();
-    let mut frames = Vec::new();
-    loop {
-        let mut f = RgbFrame::new(work.0, work.1);
-        if !src.read_rgb(&mut f).unwrap() {
-            break;
-        }
-        frames.push(f);
-    }
+    let frames: Vec<RgbFrame> =
+        source::decode_all(input, &SourceOptions { size: Some(work), ..Default::default() }).unwrap();
     let fps = info.fps.unwrap_or(30.0);
     if let Some(c) = cache {
         let mut bytes = Vec::new();
@@ -320,12 +297,12 @@ fn decode_cached(input: &Input, cfg: &TrackerConfig) -> ((usize, usize), f64, Ve
 #[test]
 #[ignore]
 fn egogestar_video_evaluation() {
-    let Some(dir) = shared() else { return };
+    let Some(dir) = common::shared("data/egogestar") else { return };
     let cfg: TrackerConfig =
         std::env::var("TRACK_CFG").map(|s| serde_json::from_str(&s).unwrap()).unwrap_or_default();
     let band: usize = std::env::var("TRACK_BAND").ok().and_then(|s| s.parse().ok()).unwrap_or(4);
     let feature = SeriesFeature::Path { points: 32 };
-    let troot = dir.join("data/egogestar/trajectories/train");
+    let troot = dir.join("trajectories/train");
     let classes = class_dirs(&troot);
     assert_eq!(classes, CLASSES);
     let (mut seqs, mut labels) = (Vec::new(), Vec::new());
@@ -348,7 +325,7 @@ fn egogestar_video_evaluation() {
     let sd: Vec<f64> =
         m1.rejection().unwrap().thresholds.iter().zip(&mean).map(|(t, m)| t.unwrap() - m).collect();
 
-    let vroot = dir.join("data/egogestar/videos");
+    let vroot = dir.join("videos");
     struct Row {
         rejected: bool,
         truth: Option<usize>,
@@ -503,10 +480,10 @@ fn egogestar_video_evaluation() {
 #[test]
 #[ignore]
 fn track_timing() {
-    let Some(dir) = shared() else { return };
+    let Some(dir) = common::shared("data/egogestar") else { return };
     let cfg = TrackerConfig::default();
     let runs: usize = std::env::var("TRACK_RUNS").ok().and_then(|s| s.parse().ok()).unwrap_or(5);
-    let vroot = dir.join("data/egogestar/videos");
+    let vroot = dir.join("videos");
     let mut clips = Vec::new();
     for vclass in class_dirs(&vroot) {
         for video in numbered(&vroot.join(&vclass), "mp4") {

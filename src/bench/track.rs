@@ -2,7 +2,7 @@
 //! ffmpeg delivers when asked to scale while decoding), per clip and per frame.
 
 use crate::frame::RgbFrame;
-use crate::source::{self, Input, PixelFormat, SourceOptions};
+use crate::source::{self, Input, SourceOptions};
 use crate::track::{TrackerConfig, track_work_frames};
 
 /// The shared EgoGestAR video the benchmark tracks when it is present.
@@ -57,16 +57,8 @@ fn decoded(work: (usize, usize)) -> Option<Vec<RgbFrame>> {
     if !std::path::Path::new(VIDEO).is_file() {
         return None;
     }
-    let mut src = source::open(&input, &SourceOptions { size: Some(work), format: PixelFormat::Rgb }).ok()?;
-    let mut frames = Vec::new();
-    loop {
-        let mut f = RgbFrame::new(work.0, work.1);
-        match src.read_rgb(&mut f) {
-            Ok(true) => frames.push(f),
-            Ok(false) => break,
-            Err(_) => return None,
-        }
-    }
+    let frames: Vec<RgbFrame> =
+        source::decode_all(&input, &SourceOptions { size: Some(work), ..Default::default() }).ok()?;
     (frames.len() > 1).then_some(frames)
 }
 

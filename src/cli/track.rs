@@ -52,9 +52,7 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
     let clip = track_input(&input, &cfg)?;
     let ms = clip.track_ms;
     if let Some(path) = &a.hand_sheet {
-        if !clip.track.is_tracked() {
-            anyhow::bail!("no hand was followed ({:?}): there is no hand sheet to draw", clip.track.status);
-        }
+        clip.require_tracked().context("there is no hand sheet to draw")?;
         write_hand_sheet(path, &HandWindow::default().cut(&clip)?, 10)?;
     }
     let track = clip.track;

@@ -42,27 +42,34 @@ pub fn track_input(input: &Input, tracker: &TrackerConfig) -> Result<TrackedClip
     Ok(TrackedClip { source: input.path(), frames, track, decode_ms, track_ms: ms(t) })
 }
 
+impl TrackedClip {
+    /// An error that names the clip and says what the tracker saw, unless a hand was followed
+    /// long enough for a gesture.
+    pub fn require_tracked(&self) -> Result<()> {
+        let track = &self.track;
+        let why = match track.status {
+            TrackStatus::Tracked => None,
+            TrackStatus::NoHand => {
+                Some("no moving hand was found in any frame (a still or black video?)".to_string())
+            }
+            TrackStatus::SingleFrame => {
+                Some("has a single frame: tracking needs the hand to move against a background".to_string())
+            }
+            TrackStatus::TooShort => Some(format!(
+                "the hand was followed for only {} frames, too few for a gesture: is one pointing hand \
+                 moving in view?",
+                track.path_points.len()
+            )),
+        };
+        why.map_or(Ok(()), |why| Err(Error::input(&self.source, why)))
+    }
+}
+
 /// Runs a tracking pipeline's feature stage on a tracked clip. A clip in which no hand was
 /// followed long enough is an error that says so.
 pub fn extract(pipe: &PipelineConfig, clip: &TrackedClip) -> Result<Extracted> {
+    clip.require_tracked()?;
     let track = &clip.track;
-    let why = match track.status {
-        TrackStatus::Tracked => None,
-        TrackStatus::NoHand => {
-            Some("no moving hand was found in any frame (a still or black video?)".to_string())
-        }
-        TrackStatus::SingleFrame => {
-            Some("has a single frame: tracking needs the hand to move against a background".to_string())
-        }
-        TrackStatus::TooShort => Some(format!(
-            "the hand was followed for only {} frames, too few for a gesture: is one pointing hand \
-             moving in view?",
-            track.path_points.len()
-        )),
-    };
-    if let Some(why) = why {
-        return Err(Error::input(&clip.source, why));
-    }
     let t = Instant::now();
     let sequence = match pipe {
         PipelineConfig::Fingertip { features, .. } => features.apply(&track.path())?,
