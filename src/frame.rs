@@ -41,3 +41,75 @@ impl RgbFrame {
         RgbFrame { width, height, data: vec![0; 3 * width * height] }
     }
 }
+
+/// Pixel layout of the frames a source delivers.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PixelFormat {
+    /// 8-bit luma (BT.601 weights from colour sources).
+    #[default]
+    Gray,
+    /// 8-bit RGB, interleaved.
+    Rgb,
+}
+
+impl PixelFormat {
+    /// Bytes per pixel.
+    pub fn channels(self) -> usize {
+        match self {
+            PixelFormat::Gray => 1,
+            PixelFormat::Rgb => 3,
+        }
+    }
+}
+
+/// An 8-bit frame type a source can fill: [`GrayFrame`] or [`RgbFrame`]. Lets the sources and the
+/// preprocessing stage be written once for both.
+pub trait Frame: Clone + Send + std::any::Any {
+    /// Pixel format of this frame type.
+    const FORMAT: PixelFormat;
+    /// A black frame.
+    fn blank(width: usize, height: usize) -> Self;
+    /// `(width, height)` in pixels.
+    fn size(&self) -> (usize, usize);
+    /// The interleaved bytes, row-major.
+    fn bytes(&self) -> &[u8];
+    /// The interleaved bytes, mutable.
+    fn bytes_mut(&mut self) -> &mut [u8];
+    /// `true` when the byte buffer matches the stated size (the fields are public).
+    fn is_consistent(&self) -> bool {
+        let (w, h) = self.size();
+        self.bytes().len() == w * h * Self::FORMAT.channels()
+    }
+}
+
+impl Frame for GrayFrame {
+    const FORMAT: PixelFormat = PixelFormat::Gray;
+    fn blank(width: usize, height: usize) -> Self {
+        GrayFrame::new(width, height)
+    }
+    fn size(&self) -> (usize, usize) {
+        (self.width, self.height)
+    }
+    fn bytes(&self) -> &[u8] {
+        &self.data
+    }
+    fn bytes_mut(&mut self) -> &mut [u8] {
+        &mut self.data
+    }
+}
+
+impl Frame for RgbFrame {
+    const FORMAT: PixelFormat = PixelFormat::Rgb;
+    fn blank(width: usize, height: usize) -> Self {
+        RgbFrame::new(width, height)
+    }
+    fn size(&self) -> (usize, usize) {
+        (self.width, self.height)
+    }
+    fn bytes(&self) -> &[u8] {
+        &self.data
+    }
+    fn bytes_mut(&mut self) -> &mut [u8] {
+        &mut self.data
+    }
+}

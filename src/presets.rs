@@ -10,9 +10,9 @@ use crate::classify::dtw::{Band, DtwConfig};
 use crate::classify::hmm::{HmmConfig, HmmDecision, Quantiser};
 use crate::classify::nearest::{NearestConfig, NearestTarget};
 use crate::decision::DEFAULT_REJECTION_K;
+use crate::features::series::SeriesFeature;
 use crate::features::{FeatureConfig, FilterConfig, FilterShape, FourierConfig, OrientationConfig};
 use crate::pipeline::PipelineConfig;
-use crate::series::SeriesFeature;
 use crate::{Error, Result};
 
 /// Feature names for video data, with a one-line description each.

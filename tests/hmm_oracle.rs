@@ -3,7 +3,7 @@
 //! log-probability, posteriors, and one Baum-Welch iteration over all sequences of a case, to 1e-9
 //! relative.
 
-use mudra::hmm::DiscreteHmm;
+use mudra::classify::hmm::discrete::DiscreteHmm;
 use serde_json::Value;
 
 const ORACLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/oracles/hmm_categorical.json");

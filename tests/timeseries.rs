@@ -10,7 +10,7 @@ use mudra::Sequence;
 use mudra::classify::dtw::{Band, DtwConfig, dtw_distance, lb_keogh, lb_kim};
 use mudra::classify::{Classifier, Labelled};
 use mudra::dataset::timeseries::{parse_ts, read_text_series, read_ts_dataset, read_ts_file};
-use mudra::series::SeriesFeature;
+use mudra::features::series::SeriesFeature;
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

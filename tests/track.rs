@@ -13,7 +13,7 @@ use mudra::classify::dtw::{Band, DtwConfig};
 use mudra::classify::{Classifier, Labelled};
 use mudra::dataset::timeseries::read_text_series;
 use mudra::decision::decide;
-use mudra::series::SeriesFeature;
+use mudra::features::series::SeriesFeature;
 use mudra::source::{self, Input, SourceOptions};
 use mudra::track::{self, TrackStatus, TrackerConfig};
 

@@ -6,7 +6,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::median_us;
-use crate::hmm::DiscreteHmm;
+use crate::classify::hmm::discrete::DiscreteHmm;
 
 /// The peer's `left_right`: 5 states, 16 symbols, stay 0.6 / move 0.4, random emissions.
 fn left_right(rng: &mut ChaCha8Rng) -> DiscreteHmm {

@@ -26,8 +26,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::classify::{Classifier, Labelled, Prediction, ScoreKind};
 use crate::decision::{Rejection, decide};
+use crate::features::series::znormalise_in_place;
 use crate::sequence::Sequence;
-use crate::series::znormalise_in_place;
 use crate::{Error, Result};
 
 /// Number of templates one block holds and one recurrence pass serves.
@@ -876,7 +876,7 @@ mod tests {
     fn brute(model: &DtwModel, q: &Sequence) -> Vec<f64> {
         let mut q = q.clone();
         if model.config.znormalise {
-            q = crate::series::znormalise(&q);
+            q = crate::features::series::znormalise(&q);
         }
         let mut best = vec![f64::INFINITY; model.classes.len()];
         for (t, l) in model.templates.iter().zip(&model.labels) {

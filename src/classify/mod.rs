@@ -12,6 +12,7 @@ pub mod gaussian;
 pub mod hmm;
 pub mod nearest;
 pub mod spec;
+pub mod vq;
 
 use serde::{Deserialize, Serialize};
 

@@ -59,7 +59,7 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<ExitCode> {
     pipe.validate()?;
     let symbols = match pipe {
         mudra::pipeline::PipelineConfig::Series {
-            features: mudra::series::SeriesFeature::ChainCode { directions, .. },
+            features: mudra::features::series::SeriesFeature::ChainCode { directions, .. },
         } => Some(*directions),
         _ => None,
     };

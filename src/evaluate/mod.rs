@@ -14,9 +14,9 @@ use serde::Serialize;
 
 use crate::classify::{Classifier, Labelled, Prediction, ScoreKind};
 use crate::dataset::{Dataset, SplitSpec};
+use crate::features::series::SeriesFeature;
 use crate::pipeline::{Extracted, PipelineConfig, extract_all};
 use crate::presets;
-use crate::series::SeriesFeature;
 use crate::{Error, Result};
 
 pub use metrics::{ClassMetrics, Confusion, quantile};

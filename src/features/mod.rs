@@ -8,6 +8,7 @@
 
 pub mod fourier;
 pub mod orientation;
+pub mod series;
 pub mod sobel;
 
 use serde::{Deserialize, Serialize};

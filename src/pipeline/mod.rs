@@ -16,10 +16,10 @@ use crate::classify::Prediction;
 use crate::dataset::SampleData;
 use crate::dataset::timeseries::read_text_series;
 use crate::features::FeatureConfig;
+use crate::features::series::SeriesFeature;
 use crate::frame::GrayFrame;
 use crate::preprocess::{PreprocessConfig, load_clip};
 use crate::sequence::Sequence;
-use crate::series::SeriesFeature;
 use crate::source::Input;
 use crate::track::{RejectionRule, ShapeCue, TrackerConfig};
 

@@ -9,7 +9,7 @@
 //! For an even number of frames the median is the mean of the two middle values, rounded up. RGB
 //! frames are treated channel by channel.
 
-use crate::source::Frame;
+use crate::frame::Frame;
 use crate::{Error, Result};
 
 /// The per-pixel (per-byte) median of `frames`, all of one size. Errors on an empty list or

@@ -30,9 +30,9 @@ pub mod temporal;
 
 use serde::{Deserialize, Serialize};
 
-use crate::frame::{GrayFrame, RgbFrame};
+use crate::frame::{Frame, GrayFrame, RgbFrame};
 use crate::source::ffmpeg::FfmpegSource;
-use crate::source::{Frame, FrameSource, ImageFolder, Input, Resizer, SourceOptions};
+use crate::source::{FrameSource, ImageFolder, Input, Resizer, SourceOptions};
 use crate::{Error, Result};
 
 use temporal::{DecimatingBuffer, pick, sample_indices};
@@ -215,7 +215,7 @@ fn stream<F: Frame>(
             return Ok(None);
         }
         if buf.wants_next() {
-            if !F::read_from(src, buf.slot())? {
+            if !crate::source::read_frame(src, buf.slot())? {
                 break;
             }
             buf.commit();
@@ -280,7 +280,7 @@ fn select_pass<F: Frame>(input: &Input, cfg: &PreprocessConfig, count: usize) ->
     let mut frames = Vec::with_capacity(wanted.len());
     for _ in 0..wanted.len() {
         let mut f = F::blank(cfg.width, cfg.height);
-        if !F::read_from(&mut src, &mut f)? {
+        if !crate::source::read_frame(&mut src, &mut f)? {
             return Ok(None);
         }
         frames.push(f);
@@ -294,7 +294,7 @@ fn select_pass<F: Frame>(input: &Input, cfg: &PreprocessConfig, count: usize) ->
 
 /// Frames that decode from `input`, counted through a 1x1 pipe (decoding, no real scaling).
 fn count_frames(input: &Input) -> Result<usize> {
-    let mut src = FfmpegSource::spawn(input, (1, 1), crate::source::PixelFormat::Gray, None)?;
+    let mut src = FfmpegSource::spawn(input, (1, 1), crate::frame::PixelFormat::Gray, None)?;
     let mut n = 0;
     while src.skip()? {
         n += 1;
@@ -317,7 +317,7 @@ fn load_images<F: Frame>(dir: &std::path::Path, cfg: &PreprocessConfig) -> Resul
             next += 1;
         }
         let mut f = F::blank(cfg.width, cfg.height);
-        if !F::read_from(&mut src, &mut f)? {
+        if !crate::source::read_frame(&mut src, &mut f)? {
             return Err(Error::input(dir, "the folder changed while it was read: read it again"));
         }
         next += 1;

@@ -10,7 +10,7 @@
 //! fourth, and so on; N frames chosen from it at the end are uniform over the stream to within
 //! one stride, not exactly at the indices above.
 
-use crate::source::Frame;
+use crate::frame::Frame;
 
 /// The N frame indices sampled from F decoded frames: `round(i * (F - 1) / (N - 1))`.
 ///

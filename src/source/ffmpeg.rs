@@ -24,10 +24,8 @@ use std::path::PathBuf;
 use std::process::{Child, ChildStdout, Command, ExitStatus, Stdio};
 use std::thread::JoinHandle;
 
-use super::{
-    FrameSource, Input, PixelFormat, SourceOptions, VideoInfo, check_size, fit, gray_to_rgb, rgb_to_gray,
-};
-use crate::frame::{GrayFrame, RgbFrame};
+use super::{FrameSource, Input, SourceOptions, VideoInfo, check_size, fit, gray_to_rgb, rgb_to_gray};
+use crate::frame::{GrayFrame, PixelFormat, RgbFrame};
 use crate::{Error, Result};
 
 /// Environment variable naming the ffmpeg program to run instead of `ffmpeg` from `PATH`.

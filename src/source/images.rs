@@ -8,10 +8,8 @@
 
 use std::path::{Path, PathBuf};
 
-use super::{
-    FrameSource, Input, PixelFormat, Resizer, SourceOptions, VideoInfo, check_size, fit, rgb_to_gray,
-};
-use crate::frame::{GrayFrame, RgbFrame};
+use super::{FrameSource, Input, Resizer, SourceOptions, VideoInfo, check_size, fit, rgb_to_gray};
+use crate::frame::{GrayFrame, PixelFormat, RgbFrame};
 use crate::{Error, Result};
 
 const EXTENSIONS: &[&str] = &["png", "jpg", "jpeg", "bmp", "pgm", "ppm", "pnm"];

@@ -20,7 +20,7 @@ pub mod resize;
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-use crate::frame::{GrayFrame, RgbFrame};
+use crate::frame::{Frame, GrayFrame, PixelFormat, RgbFrame};
 use crate::{Error, Result};
 
 pub use ffmpeg::FfmpegSource;
@@ -127,26 +127,6 @@ impl fmt::Display for Input {
     }
 }
 
-/// Pixel layout of the frames a source delivers.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum PixelFormat {
-    /// 8-bit luma (BT.601 weights from colour sources).
-    #[default]
-    Gray,
-    /// 8-bit RGB, interleaved.
-    Rgb,
-}
-
-impl PixelFormat {
-    /// Bytes per pixel.
-    pub fn channels(self) -> usize {
-        match self {
-            PixelFormat::Gray => 1,
-            PixelFormat::Rgb => 3,
-        }
-    }
-}
-
 /// How to open a source: the output size and pixel format, fixed for the whole stream.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct SourceOptions {
@@ -215,7 +195,7 @@ pub fn decode_all<F: Frame>(input: &Input, opts: &SourceOptions) -> Result<Vec<F
     let mut frames = Vec::with_capacity(info.frame_count.unwrap_or(64).min(10_000));
     loop {
         let mut f = F::blank(info.width, info.height);
-        if !F::read_from(src.as_mut(), &mut f)? {
+        if !read_frame(src.as_mut(), &mut f)? {
             break;
         }
         frames.push(f);
@@ -226,63 +206,15 @@ pub fn decode_all<F: Frame>(input: &Input, opts: &SourceOptions) -> Result<Vec<F
     Ok(frames)
 }
 
-/// An 8-bit frame type a source can fill: [`GrayFrame`] or [`RgbFrame`]. Lets the preprocessing
-/// stage be written once for both.
-pub trait Frame: Clone + Send {
-    /// Pixel format of this frame type.
-    const FORMAT: PixelFormat;
-    /// A black frame.
-    fn blank(width: usize, height: usize) -> Self;
-    /// `(width, height)` in pixels.
-    fn size(&self) -> (usize, usize);
-    /// The interleaved bytes, row-major.
-    fn bytes(&self) -> &[u8];
-    /// The interleaved bytes, mutable.
-    fn bytes_mut(&mut self) -> &mut [u8];
-    /// Reads the next frame of `source` into `self` (see [`FrameSource`]).
-    fn read_from(source: &mut dyn FrameSource, frame: &mut Self) -> Result<bool>;
-    /// `true` when the byte buffer matches the stated size (the fields are public).
-    fn is_consistent(&self) -> bool {
-        let (w, h) = self.size();
-        self.bytes().len() == w * h * Self::FORMAT.channels()
+/// Reads the next frame of `source` into `frame`, in the frame type's own format.
+pub fn read_frame<F: Frame>(source: &mut dyn FrameSource, frame: &mut F) -> Result<bool> {
+    let any = frame as &mut dyn std::any::Any;
+    if let Some(g) = any.downcast_mut::<GrayFrame>() {
+        return source.read_gray(g);
     }
-}
-
-impl Frame for GrayFrame {
-    const FORMAT: PixelFormat = PixelFormat::Gray;
-    fn blank(width: usize, height: usize) -> Self {
-        GrayFrame::new(width, height)
-    }
-    fn size(&self) -> (usize, usize) {
-        (self.width, self.height)
-    }
-    fn bytes(&self) -> &[u8] {
-        &self.data
-    }
-    fn bytes_mut(&mut self) -> &mut [u8] {
-        &mut self.data
-    }
-    fn read_from(source: &mut dyn FrameSource, frame: &mut Self) -> Result<bool> {
-        source.read_gray(frame)
-    }
-}
-
-impl Frame for RgbFrame {
-    const FORMAT: PixelFormat = PixelFormat::Rgb;
-    fn blank(width: usize, height: usize) -> Self {
-        RgbFrame::new(width, height)
-    }
-    fn size(&self) -> (usize, usize) {
-        (self.width, self.height)
-    }
-    fn bytes(&self) -> &[u8] {
-        &self.data
-    }
-    fn bytes_mut(&mut self) -> &mut [u8] {
-        &mut self.data
-    }
-    fn read_from(source: &mut dyn FrameSource, frame: &mut Self) -> Result<bool> {
-        source.read_rgb(frame)
+    match any.downcast_mut::<RgbFrame>() {
+        Some(c) => source.read_rgb(c),
+        None => Err(Error::config("frames are read as GrayFrame or RgbFrame")),
     }
 }
 

@@ -143,7 +143,7 @@ pub struct Track {
 
 impl Track {
     /// The path as a 2-column [`Sequence`] of `x y` rows (empty when nothing was tracked), the
-    /// input of [`crate::series::SeriesFeature::Path`].
+    /// input of [`crate::features::series::SeriesFeature::Path`].
     pub fn path(&self) -> Sequence {
         let data = self.path_points.iter().flat_map(|p| *p).collect();
         Sequence::from_vec(2, data).unwrap_or_else(|_| Sequence::new(2))

@@ -8,8 +8,9 @@
 use std::path::Path;
 
 use super::Track;
+use crate::frame::PixelFormat;
 use crate::frame::RgbFrame;
-use crate::source::{self, Input, PixelFormat, SourceOptions};
+use crate::source::{self, Input, SourceOptions};
 use crate::{Error, Result};
 
 /// Palette indices of the drawing colours, after the 216 of the cube.

@@ -2,7 +2,7 @@
 //! gesture, the most likely gesture wins.
 //!
 //! Fitting ([`HmmConfig::fit`]):
-//! 1. Symbols. [`Quantiser::Lbg`] fits an LBG codebook ([`crate::vq`]) on every frame of every
+//! 1. Symbols. [`Quantiser::Lbg`] fits an LBG codebook ([`crate::classify::vq`]) on every frame of every
 //!    training sequence and replaces each frame by its codeword index. [`Quantiser::Symbols`] takes
 //!    sequences that are symbols already (one value a step, a non-negative integer below `count`:
 //!    chain codes of fingertip paths, for instance).
@@ -39,13 +39,15 @@
 //! left-right path need not reach the last state.
 
 use rayon::prelude::*;
+pub mod discrete;
+
 use serde::{Deserialize, Serialize};
 
+use crate::classify::hmm::discrete::{DiscreteHmm, Topology};
+use crate::classify::vq::{Codebook, LbgConfig};
 use crate::classify::{Classifier, Labelled, Prediction, ScoreKind};
 use crate::decision::{self, DEFAULT_REJECTION_K, Rejection};
-use crate::hmm::{DiscreteHmm, Topology};
 use crate::sequence::Sequence;
-use crate::vq::{Codebook, LbgConfig};
 use crate::{Error, Result};
 
 /// How frames become symbols.
