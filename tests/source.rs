@@ -6,10 +6,11 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
+use mudra::frame::PixelFormat;
 use mudra::frame::{GrayFrame, RgbFrame};
 use mudra::preprocess::temporal::sample_indices;
 use mudra::preprocess::{BackgroundMode, PreprocessConfig, load_clip, load_clip_rgb, preprocess_frames};
-use mudra::source::{self, Input, PixelFormat, Resizer, SourceOptions};
+use mudra::source::{self, Input, Resizer, SourceOptions};
 
 fn have_ffmpeg() -> bool {
     let ok = |p: &str| Command::new(p).arg("-version").output().is_ok_and(|o| o.status.success());
