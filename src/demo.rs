@@ -11,15 +11,16 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use crate::classify::{Classifier, Labelled};
+use crate::classify::{Labelled, NamedClassifier};
 use crate::dataset::{Dataset, Sample, SampleData, SplitSpec};
+use crate::decision::DEFAULT_REJECTION_K;
 use crate::evaluate::{EvalReport, EvaluateConfig, evaluate_extracted};
 use crate::frame::GrayFrame;
 use crate::lexicon::Lexicon;
 use crate::model::{Model, TrainedOn};
-use crate::pipeline::{Extracted, PipelineConfig, frame_features};
+use crate::pipeline::{Extracted, FrameFeatures, PipelineConfig};
 use crate::preprocess::preprocess_frames;
-use crate::presets;
+use crate::recognize::Recognizer;
 use crate::synth::{DatasetSpec, FrameRenderer, Performer, Protocol, SampleVariation, render_clip};
 use crate::{Error, Result};
 
@@ -75,8 +76,18 @@ pub fn render_protocol(
     let extracted = specs
         .par_iter()
         .map_init(
-            || FrameRenderer::new(w, h),
-            |renderer, s| {
+            // Per worker: a renderer and every pipeline's feature, planned once.
+            || {
+                let planned: Vec<FrameFeatures> = pipelines
+                    .iter()
+                    .filter_map(|q| match q {
+                        PipelineConfig::Video { features, .. } => Some(FrameFeatures::new(features.clone())),
+                        _ => None,
+                    })
+                    .collect();
+                (FrameRenderer::new(w, h), planned)
+            },
+            |(renderer, planned), s| {
                 let renderer = renderer.as_mut().map_err(|e| Error::config(e.to_string()))?;
                 let g = lexicon
                     .get(&s.gesture)
@@ -96,12 +107,11 @@ pub fn render_protocol(
                 }
                 let frames = preprocess_frames(&frames, &preprocess)?.frames;
                 let decode_ms = t.elapsed().as_secs_f64() * 1e3;
-                let out = pipelines
-                    .iter()
-                    .map(|q| {
-                        let PipelineConfig::Video { features, .. } = q else { unreachable!("checked above") };
+                let out = planned
+                    .iter_mut()
+                    .map(|stage| {
                         let t = Instant::now();
-                        let sequence = frame_features(features, &frames)?;
+                        let sequence = stage.sequence(&frames)?;
                         Ok(Extracted::new(sequence, decode_ms, t.elapsed().as_secs_f64() * 1e3))
                     })
                     .collect::<Result<Vec<_>>>();
@@ -132,7 +142,7 @@ pub fn render_protocol(
 pub fn evaluate_protocol(
     r: &Rendered,
     pipelines: &[PipelineConfig],
-    classifiers: &[String],
+    classifiers: &[NamedClassifier],
     k: f64,
 ) -> Result<(EvaluateConfig, EvalReport)> {
     let cfg = EvaluateConfig {
@@ -165,24 +175,26 @@ pub fn recognise_held_out(
     r: &Rendered,
     pipelines: &[PipelineConfig],
     features: usize,
-    classifier: &str,
+    classifier: &NamedClassifier,
     dir: &Path,
 ) -> Result<(PathBuf, Vec<HeldOut>)> {
     let fold = protocol_split(r.protocol, r.seed).folds(&r.dataset, &[])?.remove(0);
     let sequences: Vec<_> = fold.train.iter().map(|&i| r.extracted[i][features].sequence.clone()).collect();
     let labels: Vec<usize> = fold.train.iter().map(|&i| r.dataset.samples[i].class).collect();
-    let spec = presets::classifier(classifier, None)?;
-    let fitted =
-        spec.fit(&Labelled { classes: &r.dataset.classes, sequences: &sequences, labels: &labels })?;
-    let model = Model::new(
+    let data = Labelled { classes: &r.dataset.classes, sequences: &sequences, labels: &labels };
+    let trained_on = TrainedOn { dataset: r.dataset.describe(), samples: sequences.len() };
+    let model = Model::fit(
         pipelines[features].clone(),
-        fitted,
-        TrainedOn { dataset: r.dataset.describe(), samples: sequences.len() },
-    );
+        &classifier.spec,
+        Some(DEFAULT_REJECTION_K),
+        &data,
+        trained_on,
+    )?;
     std::fs::create_dir_all(dir.join("videos")).map_err(|e| Error::io(dir, e))?;
     let model_path = dir.join("model.json");
     model.save(&model_path)?;
     let encoder = crate::synth::dataset::find_encoder().ok();
+    let mut recognizer = Recognizer::new(model.clone())?;
     let mut out = Vec::new();
     for (c, gesture) in r.dataset.classes.iter().enumerate() {
         let Some(&i) = fold.test.iter().find(|&&i| r.dataset.samples[i].class == c) else { continue };
@@ -199,12 +211,12 @@ pub fn recognise_held_out(
                 let path = dir.join("videos").join(format!("{gesture}.mp4"));
                 crate::synth::dataset::write_mp4(&clip, &path, enc)?;
                 let t = Instant::now();
-                let rec = model.recognize(&path.to_string_lossy())?;
+                let rec = recognizer.recognize(&path.to_string_lossy())?;
                 (rec.label, Some(path), t.elapsed().as_secs_f64() * 1e3)
             }
             None => {
                 let t = Instant::now();
-                let p = model.classifier.predict(&r.extracted[i][features].sequence)?;
+                let p = model.decide_sequence(&r.extracted[i][features].sequence, None)?.prediction;
                 (p.label.map(|l| model.classes[l].clone()), None, t.elapsed().as_secs_f64() * 1e3)
             }
         };

@@ -25,12 +25,14 @@ pub mod model;
 pub mod pipeline;
 pub mod preprocess;
 pub mod presets;
+pub mod recognize;
 pub mod report;
 pub mod robot;
 pub mod sequence;
 pub mod source;
 pub mod synth;
 pub mod track;
+pub mod train;
 pub mod util;
 
 pub use error::{Error, Result};

@@ -1,41 +1,46 @@
 //! The model file: one JSON document holding every stage's configuration and fitted state, so that
 //! recognising with it reproduces the training pipeline exactly.
 //!
-//! Format (version 1):
+//! Format (version 2):
 //!
 //! ```json
 //! {
 //!   "format": "mudra-model",
-//!   "version": 1,
+//!   "version": 2,
 //!   "mudra": "0.1.0",
 //!   "classes": ["ABOVE", "BELOW", ...],
 //!   "pipeline": { "input": "video", "preprocess": {...}, "features": {"kind": "orientation", ...} },
 //!   "classifier": { "classifier": "bhattacharyya", ... fitted state ... },
+//!   "decision": { "thresholds": {"k": 3.0, "thresholds": [...]}, "hand": null },
 //!   "trained_on": { "dataset": "...", "samples": 35 }
 //! }
 //! ```
 //!
-//! `pipeline.input` is `video`, `series`, `fingertip` (a tracker, a series feature and the
-//! `rejection` rule of [`crate::track::RejectionRule`]; a file without the rule gets the default
-//! one) or `hand_region` (a tracker, the hand `window` and a frame feature).
+//! `pipeline.input` is `video`, `series`, `fingertip` (a tracker and a series feature) or
+//! `hand_region` (a tracker, the hand `window` and a frame feature). `decision` is the
+//! [`DecisionConfig`]: per-class `thresholds` (`null`: never unknown) and, for fingertip models,
+//! the `hand` rule that reviews tracked videos ([`crate::decision::RejectionRule`]).
 //!
-//! A file that is not JSON, lacks the `format` tag, or carries another `version` is refused with a
-//! message saying which; a file is written atomically.
+//! Version 1 files (which kept the thresholds inside `classifier.rejection` and the hand rule in
+//! `pipeline.rejection`) are read and moved into `decision`. A file that is not JSON, lacks the
+//! `format` tag, or carries another `version` is refused with a message saying which; a file is
+//! written atomically.
 
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::classify::{Classifier, Prediction, TrainedClassifier};
-use crate::pipeline::{Extracted, PipelineConfig};
+use crate::classify::{Classifier, ClassifierSpec, Labelled, TrainedClassifier};
+use crate::decision::{Decision, DecisionConfig, Rejection, RejectionRule};
+use crate::pipeline::PipelineConfig;
 use crate::track::ShapeCue;
 use crate::util::atomic_write;
 use crate::{Error, Result};
 
 /// The value of the `format` field.
 pub const FORMAT: &str = "mudra-model";
-/// The model format version this build reads and writes.
-pub const VERSION: u32 = 1;
+/// The model format version this build writes (it also reads version 1).
+pub const VERSION: u32 = 2;
 
 /// Where a model came from.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -56,28 +61,18 @@ pub struct Model {
     pub classes: Vec<String>,
     pub pipeline: PipelineConfig,
     pub classifier: TrainedClassifier,
+    pub decision: DecisionConfig,
     pub trained_on: TrainedOn,
 }
 
-/// One recognised gesture with its costs.
-#[derive(Clone, Debug, Serialize)]
-pub struct Recognition {
-    /// The recognised class name, or `None` for an unknown gesture.
-    pub label: Option<String>,
-    pub prediction: Prediction,
-    /// Why the pipeline's own evidence rejected the gesture (a tracked hand that is open and
-    /// matches ambiguously), when it did.
-    pub rejected_because: Option<String>,
-    /// The tracked hand's shape, for tracking pipelines.
-    pub hand: Option<ShapeCue>,
-    pub decode_ms: f64,
-    pub feature_ms: f64,
-    pub classify_ms: f64,
-}
-
 impl Model {
-    /// Wraps a fitted classifier and its pipeline.
-    pub fn new(pipeline: PipelineConfig, classifier: TrainedClassifier, trained_on: TrainedOn) -> Model {
+    /// Wraps a fitted classifier, its decision stage and its pipeline.
+    pub fn new(
+        pipeline: PipelineConfig,
+        classifier: TrainedClassifier,
+        decision: DecisionConfig,
+        trained_on: TrainedOn,
+    ) -> Model {
         Model {
             format: FORMAT.to_string(),
             version: VERSION,
@@ -85,8 +80,45 @@ impl Model {
             classes: classifier.classes().to_vec(),
             pipeline,
             classifier,
+            decision,
             trained_on,
         }
+    }
+
+    /// Fits `spec` on `data` (sequences made by `pipeline`) and learns the decision: thresholds
+    /// at `rejection_k` standard deviations of the classifier's own training scores (`None`:
+    /// never unknown) and, for fingertip pipelines, the default hand rule.
+    ///
+    /// ```
+    /// use mudra::classify::{ClassifierSpec, Labelled};
+    /// use mudra::model::{Model, TrainedOn};
+    /// use mudra::{Sequence, pipeline::PipelineConfig};
+    ///
+    /// let seq = |v: &[f64]| Sequence::from_vec(1, v.to_vec()).unwrap();
+    /// let sequences = [seq(&[0.0, 1.0]), seq(&[0.1, 1.1]), seq(&[5.0, 6.0]), seq(&[5.2, 6.1])];
+    /// let classes = ["low".to_string(), "high".to_string()];
+    /// let data = Labelled { classes: &classes, sequences: &sequences, labels: &[0, 0, 1, 1] };
+    /// let pipeline = PipelineConfig::Series { features: Default::default() };
+    /// let spec = mudra::presets::classifier("dtw").unwrap();
+    /// let trained_on = TrainedOn { dataset: "example".into(), samples: 4 };
+    /// let model = Model::fit(pipeline, &spec, Some(3.0), &data, trained_on).unwrap();
+    /// let answer = model.decide_sequence(&seq(&[5.1, 6.0]), None).unwrap();
+    /// assert_eq!(answer.prediction.best, 1);
+    /// ```
+    pub fn fit(
+        pipeline: PipelineConfig,
+        spec: &ClassifierSpec,
+        rejection_k: Option<f64>,
+        data: &Labelled,
+        trained_on: TrainedOn,
+    ) -> Result<Model> {
+        pipeline.validate()?;
+        let spec = spec.for_symbols(pipeline.symbols());
+        spec.validate()?;
+        let classifier = spec.fit(data)?;
+        let hand = pipeline.is_fingertip().then(RejectionRule::default);
+        let decision = DecisionConfig::learn(&classifier, data, rejection_k, hand)?;
+        Ok(Model::new(pipeline, classifier, decision, trained_on))
     }
 
     /// Reads and checks a model file.
@@ -107,21 +139,44 @@ impl Model {
                 return Err(bad("is not a mudra model file: no \"format\": \"mudra-model\" field".into()));
             }
         }
-        match value.get("version").and_then(|v| v.as_u64()) {
-            Some(v) if v == VERSION as u64 => {}
+        let mut value = value;
+        let v1 = match value.get("version").and_then(|v| v.as_u64()) {
+            Some(v) if v == VERSION as u64 => None,
+            Some(1) => Some(take_v1_decision(&mut value)),
             Some(v) => {
                 return Err(bad(format!(
-                    "is model format version {v}, this mudra reads version {VERSION}: retrain it with `mudra train`"
+                    "is model format version {v}, this mudra reads versions 1 and {VERSION}: retrain it with \
+                     `mudra train`"
                 )));
             }
             None => return Err(bad("has no format version: it is corrupt or not a mudra model".into())),
-        }
-        let model: Model = serde_json::from_value(value)
+        };
+        let mut model: Model = serde_json::from_value(value)
             .map_err(|e| bad(format!("is corrupt: {e}; retrain it with `mudra train`")))?;
+        if let Some((thresholds, hand)) = v1 {
+            let thresholds = thresholds
+                .map(|t| serde_json::from_value::<Rejection>(t))
+                .transpose()
+                .map_err(|e| bad(format!("is corrupt: its rejection thresholds: {e}")))?;
+            let fixed = model.classifier.fixed_threshold().map(|t| Rejection::fixed(t, model.classes.len()));
+            let hand = match hand {
+                Some(h) => Some(
+                    serde_json::from_value(h)
+                        .map_err(|e| bad(format!("is corrupt: its rejection rule: {e}")))?,
+                ),
+                None => model.pipeline.is_fingertip().then(RejectionRule::default),
+            };
+            model.decision = DecisionConfig { thresholds: fixed.or(thresholds), hand };
+            model.version = VERSION;
+        }
         model.pipeline.validate().map_err(|e| bad(format!("holds an invalid pipeline: {e}")))?;
         if model.classes != model.classifier.classes() {
             return Err(bad("is corrupt: its class list does not match its classifier".into()));
         }
+        model
+            .decision
+            .validate(model.classes.len())
+            .map_err(|e| bad(format!("holds an invalid decision stage: {e}")))?;
         Ok(model)
     }
 
@@ -134,25 +189,22 @@ impl Model {
         atomic_write(path, text.as_bytes())
     }
 
-    /// Recognises the gesture in `input` (a video, frame folder, stream, or series file).
-    pub fn recognize(&self, input: &str) -> Result<Recognition> {
-        let extracted = self.pipeline.extract_input(input)?;
-        self.recognize_extracted(extracted)
+    /// Decides on a sequence made by this model's pipeline; `hand` is the tracked hand's shape
+    /// when the sequence comes from a tracked video.
+    pub fn decide_sequence(&self, seq: &crate::Sequence, hand: Option<&ShapeCue>) -> Result<Decision> {
+        self.decision.classify(&self.classifier, seq, hand)
     }
+}
 
-    /// Classifies an already extracted sequence.
-    pub fn recognize_extracted(&self, e: Extracted) -> Result<Recognition> {
-        let t = std::time::Instant::now();
-        let (prediction, rejected_because) = self.pipeline.review(&e, self.classifier.predict(&e.sequence)?);
-        let classify_ms = t.elapsed().as_secs_f64() * 1e3;
-        Ok(Recognition {
-            label: prediction.label.map(|l| self.classes[l].clone()),
-            prediction,
-            rejected_because,
-            hand: e.hand,
-            decode_ms: e.decode_ms,
-            feature_ms: e.feature_ms,
-            classify_ms,
-        })
-    }
+/// Takes a version-1 file's decision state out of `value`: the classifier's learned thresholds
+/// and a fingertip pipeline's hand rule, as raw JSON (`None` where absent).
+fn take_v1_decision(value: &mut serde_json::Value) -> (Option<serde_json::Value>, Option<serde_json::Value>) {
+    let mut take = |section: &str| {
+        value
+            .get_mut(section)
+            .and_then(|s| s.as_object_mut())
+            .and_then(|o| o.remove("rejection"))
+            .filter(|r| !r.is_null())
+    };
+    (take("classifier"), take("pipeline"))
 }

@@ -3,13 +3,12 @@
 //! Every name maps to a full configuration that is written into the model file, so a preset is
 //! only a shorthand, never hidden state.
 
-use crate::classify::ClassifierSpec;
 use crate::classify::bhattacharyya::{BhattacharyyaConfig, BhattacharyyaVariant};
 use crate::classify::distance::Metric;
 use crate::classify::dtw::{Band, DtwConfig};
-use crate::classify::hmm::{HmmConfig, HmmDecision, Quantiser};
+use crate::classify::hmm::{HmmConfig, HmmDecision};
 use crate::classify::nearest::{NearestConfig, NearestTarget};
-use crate::decision::DEFAULT_REJECTION_K;
+use crate::classify::{ClassifierSpec, NamedClassifier};
 use crate::features::series::SeriesFeature;
 use crate::features::{FeatureConfig, FilterConfig, FilterShape, FourierConfig, OrientationConfig};
 use crate::pipeline::PipelineConfig;
@@ -66,11 +65,7 @@ pub fn tracking_pipeline(
             }));
         }
     };
-    Ok(Some(PipelineConfig::Fingertip {
-        tracker: Default::default(),
-        features,
-        rejection: Default::default(),
-    }))
+    Ok(Some(PipelineConfig::Fingertip { tracker: Default::default(), features }))
 }
 
 /// Classifier names, with a one-line description each.
@@ -126,19 +121,12 @@ pub fn series_feature(name: &str) -> Result<SeriesFeature> {
     })
 }
 
-/// The classifier called `name`. `symbols` is the alphabet size when the features are symbols
-/// already (chain codes): the HMMs then skip vector quantisation.
-pub fn classifier(name: &str, symbols: Option<usize>) -> Result<ClassifierSpec> {
-    let k = Some(DEFAULT_REJECTION_K);
-    let nn = |metric, target| ClassifierSpec::Nearest(NearestConfig { metric, target, rejection_k: k });
-    let hmm = |decision| {
-        let quantiser = match symbols {
-            Some(count) => Quantiser::Symbols { count },
-            None => Quantiser::Lbg { size: 16 },
-        };
-        ClassifierSpec::Hmm(HmmConfig { quantiser, decision, ..HmmConfig::default() })
-    };
-    let dtw = |band, znormalise| ClassifierSpec::Dtw(DtwConfig { band, znormalise, rejection_k: k });
+/// The classifier called `name` (for features that are symbols already, adapt it with
+/// [`ClassifierSpec::for_symbols`]).
+pub fn classifier(name: &str) -> Result<ClassifierSpec> {
+    let nn = |metric, target| ClassifierSpec::Nearest(NearestConfig { metric, target });
+    let hmm = |decision| ClassifierSpec::Hmm(HmmConfig { decision, ..HmmConfig::default() });
+    let dtw = |band, znormalise| ClassifierSpec::Dtw(DtwConfig { band, znormalise });
     Ok(match name {
         "bhattacharyya" => ClassifierSpec::Bhattacharyya(BhattacharyyaConfig::default()),
         "bhattacharyya-a" => ClassifierSpec::Bhattacharyya(BhattacharyyaConfig {
@@ -159,6 +147,27 @@ pub fn classifier(name: &str, symbols: Option<usize>) -> Result<ClassifierSpec> 
         "dtw-z" => dtw(None, true),
         _ => return Err(unknown("classifier", name, CLASSIFIERS)),
     })
+}
+
+/// The pipeline called `name` with default settings: a video feature (for `video` datasets), a
+/// series feature, or a tracking one (`fingertip`, `hand-orientation`, ...).
+pub fn pipeline(name: &str, video: bool) -> Result<PipelineConfig> {
+    if let Some(p) = tracking_pipeline(name, |f| f)? {
+        return Ok(p);
+    }
+    Ok(if video {
+        PipelineConfig::Video { preprocess: Default::default(), features: video_feature(name)? }
+    } else {
+        PipelineConfig::Series { features: series_feature(name)? }
+    })
+}
+
+/// The classifiers of a comma-separated list of names (`all`: every one), each with its name.
+pub fn classifiers(list: &str) -> Result<Vec<NamedClassifier>> {
+    expand(list, CLASSIFIERS)
+        .into_iter()
+        .map(|name| Ok(NamedClassifier { spec: classifier(&name)?, name }))
+        .collect()
 }
 
 /// Expands a comma-separated list of names, where `all` stands for every name in `table`.

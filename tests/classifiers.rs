@@ -9,6 +9,7 @@ use mudra::classify::distance::Metric;
 use mudra::classify::gaussian::{Gaussian, Regularisation};
 use mudra::classify::nearest::{NearestConfig, NearestModel, NearestTarget};
 use mudra::classify::{Classifier, Labelled, ScoreKind};
+use mudra::decision::decided;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -154,9 +155,12 @@ fn bhattacharyya_classifies_toy_set_and_rejects_far_gesture() {
     for variant in [BhattacharyyaVariant::Standard, BhattacharyyaVariant::SystemA] {
         // k = 10: with 6 training gestures a class's spread is a rough estimate, and an
         // in-class gesture may lie just beyond mean + 3 sd.
-        let model = BhattacharyyaConfig { variant, rejection_k: Some(10.0), ..Default::default() }
-            .fit(&data)
-            .unwrap();
+        let model = decided(
+            BhattacharyyaConfig { variant, ..Default::default() }.fit(&data).unwrap(),
+            &data,
+            Some(10.0),
+        )
+        .unwrap();
         assert_eq!(model.classes(), &classes[..]);
         for &i in &test {
             let p = model.predict(&seqs[i]).unwrap();
@@ -191,11 +195,8 @@ fn bhattacharyya_classifies_toy_set_and_rejects_far_gesture() {
         let p = model.predict(&seq(18, &far)).unwrap();
         assert_eq!(p.label, None, "{p:?}");
         assert!(p.threshold.is_some());
-        let p = BhattacharyyaConfig { variant, rejection_k: None, ..Default::default() }
-            .fit(&data)
-            .unwrap()
-            .predict(&seq(18, &far))
-            .unwrap();
+        let always = BhattacharyyaConfig { variant, ..Default::default() }.fit(&data).unwrap();
+        let p = decided(always, &data, None).unwrap().predict(&seq(18, &far)).unwrap();
         assert!(p.label.is_some());
     }
 }
@@ -211,7 +212,8 @@ fn nearest_classifies_toy_set_and_rejects_far_gesture() {
     far.chunks_exact_mut(18).for_each(|r| r[17] = 1.0);
     for metric in [Metric::Euclidean, Metric::CityBlock, Metric::Minkowski { p: 3.0 }, Metric::Chebyshev] {
         for target in [NearestTarget::Sample, NearestTarget::ClassMean] {
-            let model = NearestConfig { metric, target, rejection_k: Some(10.0) }.fit(&data).unwrap();
+            let model =
+                decided(NearestConfig { metric, target }.fit(&data).unwrap(), &data, Some(10.0)).unwrap();
             for &i in &test {
                 let p = model.predict(&seqs[i]).unwrap();
                 assert_eq!(p.label, Some(labels[i]), "{metric:?} {target:?} {p:?}");
@@ -233,18 +235,16 @@ fn nearest_scores_are_distances_to_means() {
     let labels = vec![0, 0, 1];
     let data = Labelled { classes: &classes, sequences: &seqs, labels: &labels };
     let q = seq(2, &[4.0, 0.0]);
-    let sample = NearestConfig { rejection_k: None, ..Default::default() }.fit(&data).unwrap();
-    assert_eq!(sample.predict(&q).unwrap().scores, vec![2.0, 6.0]);
+    let sample = NearestConfig::default().fit(&data).unwrap();
+    assert_eq!(sample.score(&q).unwrap(), vec![2.0, 6.0]);
     let mean =
-        NearestConfig { target: NearestTarget::ClassMean, metric: Metric::CityBlock, rejection_k: None }
-            .fit(&data)
-            .unwrap();
-    assert_eq!(mean.predict(&q).unwrap().scores, vec![3.0, 6.0]);
+        NearestConfig { target: NearestTarget::ClassMean, metric: Metric::CityBlock }.fit(&data).unwrap();
+    assert_eq!(mean.score(&q).unwrap(), vec![3.0, 6.0]);
     // Class b has a single sample: it trains, without a threshold.
-    let with_rej = NearestConfig::default().fit(&data).unwrap();
-    assert_eq!(with_rej.rejection().unwrap().thresholds[1], None);
-    let bh = BhattacharyyaConfig::default().fit(&data).unwrap();
-    assert_eq!(bh.rejection().unwrap().thresholds[1], None);
+    let with_rej = decided(NearestConfig::default().fit(&data).unwrap(), &data, Some(3.0)).unwrap();
+    assert_eq!(with_rej.decision.thresholds.as_ref().unwrap().thresholds[1], None);
+    let bh = decided(BhattacharyyaConfig::default().fit(&data).unwrap(), &data, Some(3.0)).unwrap();
+    assert_eq!(bh.decision.thresholds.as_ref().unwrap().thresholds[1], None);
     assert_eq!(bh.predict(&seq(2, &[10.0, 0.5, 10.0, -0.5])).unwrap().label, Some(1));
 }
 
@@ -279,7 +279,6 @@ fn serde_round_trip_predicts_identically() {
     let bh = BhattacharyyaConfig {
         variant: BhattacharyyaVariant::SystemA,
         regularisation: Regularisation::Shrinkage { lambda: 0.1 },
-        rejection_k: Some(2.0),
     }
     .fit(&data)
     .unwrap();
@@ -291,20 +290,18 @@ fn serde_round_trip_predicts_identically() {
     assert!(json_nn.contains("\"kind\":\"minkowski\""));
     let back_nn: NearestModel = serde_json::from_str(&json_nn).unwrap();
     for s in &seqs {
-        assert_eq!(bh.predict(s).unwrap(), back.predict(s).unwrap());
-        assert_eq!(nn.predict(s).unwrap(), back_nn.predict(s).unwrap());
+        assert_eq!(bh.score(s).unwrap(), back.score(s).unwrap());
+        assert_eq!(nn.score(s).unwrap(), back_nn.score(s).unwrap());
     }
-    // Configs read from hand-written JSON, defaults filled in.
+    // Configs read from hand-written JSON, defaults filled in (a version-1 `rejection_k` is
+    // ignored: rejection is the decision stage's now).
     let cfg: BhattacharyyaConfig = serde_json::from_str(r#"{"variant": "standard"}"#).unwrap();
     assert_eq!(cfg, BhattacharyyaConfig::default());
     let cfg: NearestConfig = serde_json::from_str(
         r#"{"metric": {"kind": "chebyshev"}, "target": "class_mean", "rejection_k": null}"#,
     )
     .unwrap();
-    assert_eq!(
-        (cfg.metric, cfg.target, cfg.rejection_k),
-        (Metric::Chebyshev, NearestTarget::ClassMean, None)
-    );
+    assert_eq!((cfg.metric, cfg.target), (Metric::Chebyshev, NearestTarget::ClassMean));
     // A corrupt file is an error, not a later panic.
     let broken = json.replacen("\"dim\":18", "\"dim\":17", 1);
     assert!(serde_json::from_str::<BhattacharyyaModel>(&broken).is_err());
@@ -345,11 +342,11 @@ fn bad_inputs_are_errors() {
     let nn = NearestConfig::default().fit(&data).unwrap();
     let models: [&dyn Classifier; 2] = [&bh, &nn];
     for m in models {
-        assert!(m.predict(&s3).unwrap_err().to_string().contains("trained on 2"));
-        assert!(m.predict(&Sequence::new(2)).is_err());
+        assert!(m.score(&s3).unwrap_err().to_string().contains("trained on 2"));
+        assert!(m.score(&Sequence::new(2)).is_err());
     }
     assert!(bh.template_distances(&s3).is_err());
-    assert!(BhattacharyyaConfig { rejection_k: Some(-1.0), ..Default::default() }.validate().is_err());
+    assert!(decided(bh.clone(), &data, Some(-1.0)).is_err());
     assert!(
         BhattacharyyaConfig { regularisation: Regularisation::Ridge { epsilon: 0.0 }, ..Default::default() }
             .validate()

@@ -7,9 +7,10 @@
 use std::path::{Path, PathBuf};
 
 use mudra::Sequence;
+use mudra::classify::Labelled;
 use mudra::classify::dtw::{Band, DtwConfig, dtw_distance, lb_keogh, lb_kim};
-use mudra::classify::{Classifier, Labelled};
 use mudra::dataset::timeseries::{parse_ts, read_text_series, read_ts_dataset, read_ts_file};
+use mudra::decision::decided;
 use mudra::features::series::SeriesFeature;
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
@@ -168,7 +169,12 @@ fn one_nn_toy_classification() {
         }
     }
     let data = Labelled { classes: &classes, sequences: &seqs, labels: &labels };
-    let model = DtwConfig { band: Some(Band::Fraction(0.2)), ..Default::default() }.fit(&data).unwrap();
+    let model = decided(
+        DtwConfig { band: Some(Band::Fraction(0.2)), ..Default::default() }.fit(&data).unwrap(),
+        &data,
+        None,
+    )
+    .unwrap();
     assert_eq!(model.predict(&mk(0, 27, 0.25)).unwrap().label, Some(0));
     assert_eq!(model.predict(&mk(1, 33, 0.25)).unwrap().label, Some(1));
 }
@@ -206,7 +212,7 @@ fn gunpoint_counts() {
 }
 
 fn accuracy(cfg: &DtwConfig, train: Labelled, test: Labelled) -> f64 {
-    let model = cfg.fit(&train).unwrap();
+    let model = decided(cfg.fit(&train).unwrap(), &train, None).unwrap();
     let right =
         test.sequences.iter().zip(test.labels).filter(|(s, l)| model.predict(s).unwrap().best == **l).count();
     right as f64 / test.sequences.len() as f64
@@ -227,7 +233,7 @@ fn report_uea_accuracy() {
                 Some(Band::Fraction(0.1)),
                 Some(Band::Fraction(0.2)),
             ] {
-                let cfg = DtwConfig { band, znormalise, rejection_k: None };
+                let cfg = DtwConfig { band, znormalise };
                 let t = std::time::Instant::now();
                 let acc = accuracy(&cfg, train.labelled(), test.labelled());
                 println!(
@@ -278,7 +284,7 @@ fn report_egogestar_cv() {
     for feature in [SeriesFeature::Path { points: 32 }, SeriesFeature::PathMotion { points: 32 }] {
         let seqs: Vec<Sequence> = raw.iter().map(|s| feature.apply(s).unwrap()).collect();
         for band in [None, Some(Band::Steps(2)), Some(Band::Steps(4)), Some(Band::Steps(8))] {
-            let cfg = DtwConfig { band, znormalise: false, rejection_k: None };
+            let cfg = DtwConfig { band, znormalise: false };
             let t = std::time::Instant::now();
             let mut right = 0;
             for k in 0..5 {
@@ -290,7 +296,8 @@ fn report_egogestar_cv() {
                 };
                 let (trs, trl) = pick(false);
                 let (tes, tel) = pick(true);
-                let model = cfg.fit(&Labelled { classes: &classes, sequences: &trs, labels: &trl }).unwrap();
+                let training = Labelled { classes: &classes, sequences: &trs, labels: &trl };
+                let model = decided(cfg.fit(&training).unwrap(), &training, None).unwrap();
                 right += tes.iter().zip(&tel).filter(|(s, l)| model.predict(s).unwrap().best == **l).count();
             }
             println!(

@@ -9,10 +9,10 @@ use common::have_ffmpeg;
 use std::time::Instant;
 
 use mudra::RgbFrame;
+use mudra::classify::Labelled;
 use mudra::classify::dtw::{Band, DtwConfig};
-use mudra::classify::{Classifier, Labelled};
 use mudra::dataset::timeseries::read_text_series;
-use mudra::decision::decide;
+use mudra::decision::{DecisionConfig, RejectionRule, decide};
 use mudra::features::series::SeriesFeature;
 use mudra::source::{self, Input, SourceOptions};
 use mudra::track::{self, TrackStatus, TrackerConfig};
@@ -314,16 +314,12 @@ fn egogestar_video_evaluation() {
     }
     let data = Labelled { classes: &classes, sequences: &seqs, labels: &labels };
     let t0 = Instant::now();
-    let fit = |k: f64| {
-        DtwConfig { band: Some(Band::Steps(band)), znormalise: false, rejection_k: Some(k) }
-            .fit(&data)
-            .unwrap()
-    };
-    let (m0, m1) = (fit(0.0), fit(1.0));
-    eprintln!("trained on {} trajectories in {:.1} s (two fits)", seqs.len(), t0.elapsed().as_secs_f64());
-    let mean: Vec<f64> = m0.rejection().unwrap().thresholds.iter().map(|t| t.unwrap()).collect();
-    let sd: Vec<f64> =
-        m1.rejection().unwrap().thresholds.iter().zip(&mean).map(|(t, m)| t.unwrap() - m).collect();
+    let m0 = DtwConfig { band: Some(Band::Steps(band)), znormalise: false }.fit(&data).unwrap();
+    let thresholds = |k: f64| DecisionConfig::learn(&m0, &data, Some(k), None).unwrap().thresholds.unwrap();
+    let (t0s, t1s) = (thresholds(0.0), thresholds(1.0));
+    eprintln!("trained on {} trajectories in {:.1} s", seqs.len(), t0.elapsed().as_secs_f64());
+    let mean: Vec<f64> = t0s.thresholds.iter().map(|t| t.unwrap()).collect();
+    let sd: Vec<f64> = t1s.thresholds.iter().zip(&mean).map(|(t, m)| t.unwrap() - m).collect();
 
     let vroot = dir.join("videos");
     struct Row {
@@ -360,7 +356,6 @@ fn egogestar_video_evaluation() {
                 let q = feature.apply(&path).unwrap();
                 let d = m0.class_distances(&q).unwrap();
                 let p = decide(mudra::classify::ScoreKind::Distance, d.clone(), None);
-                let _ = m0.predict(&q).unwrap();
                 (Some(p.best), d[p.best], (d[p.best] - mean[p.best]) / sd[p.best])
             };
             let second = if path.is_empty() {
@@ -419,7 +414,7 @@ fn egogestar_video_evaluation() {
                 }
             );
             rows.push(Row {
-                rejected: track::reject(&tr, dist, second),
+                rejected: RejectionRule::default().rejects(&tr, dist, second),
                 truth,
                 best,
                 z,
@@ -439,7 +434,7 @@ fn egogestar_video_evaluation() {
     println!("{:<34} {:>9} {:>13} {:>14}", "rejection rule", "correct", "gest. rejected", "uncl. rejected");
     type Rule = Box<dyn Fn(&Row) -> bool>;
     let mut rules: Vec<(String, Rule)> = Vec::new();
-    rules.push(("track::reject (default rule)".into(), Box::new(|r: &Row| r.rejected)));
+    rules.push(("the default RejectionRule".into(), Box::new(|r: &Row| r.rejected)));
     for k in [1.0, 2.0, 3.0, 4.0, 6.0] {
         rules.push((format!("DTW z > {k}"), Box::new(move |r: &Row| r.z > k)));
     }

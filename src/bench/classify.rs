@@ -5,8 +5,9 @@ use std::hint::black_box;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use crate::classify::Labelled;
 use crate::classify::bhattacharyya::BhattacharyyaConfig;
-use crate::classify::{Classifier, Labelled};
+use crate::decision::{DEFAULT_REJECTION_K, DecisionConfig};
 use crate::sequence::Sequence;
 
 /// Frames, bins, sequences (1 test pool + 35 templates) as in the peer.
@@ -27,8 +28,10 @@ pub fn bhattacharyya_us() -> f64 {
     let labels: Vec<usize> = (0..SEQUENCES - 1).map(|i| i / 7).collect();
     let data = Labelled { classes: &classes, sequences: &seqs[1..], labels: &labels };
     let model = BhattacharyyaConfig::default().fit(&data).expect("the benchmark's training set is valid");
+    let decision = DecisionConfig::learn(&model, &data, Some(DEFAULT_REJECTION_K), None)
+        .expect("the benchmark's training set is valid");
     super::median_us(20, 50, |i| {
-        black_box(model.predict(black_box(&seqs[i % 20])).expect("valid test gesture"));
+        black_box(decision.classify(&model, black_box(&seqs[i % 20]), None).expect("valid test gesture"));
     })
 }
 

@@ -3,8 +3,9 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use crate::classify::Labelled;
 use crate::classify::dtw::{DtwConfig, DtwModel};
-use crate::classify::{Classifier, Labelled};
+use crate::decision::DecisionConfig;
 use crate::sequence::Sequence;
 
 /// Rows, feature size and template count of the peer's workload.
@@ -48,8 +49,9 @@ pub fn dtw_workload() -> (Vec<Sequence>, DtwModel) {
 /// local cost: the peer's `dtw_us`.
 pub fn dtw_us() -> f64 {
     let (queries, model) = dtw_workload();
+    let decision = DecisionConfig::default();
     super::median_us(queries.len(), 10, |i| {
-        let p = model.predict(&queries[i % queries.len()]);
+        let p = decision.classify(&model, &queries[i % queries.len()], None);
         std::hint::black_box(p.ok());
     })
 }

@@ -9,6 +9,8 @@ use serde::Serialize;
 
 use crate::classify::{ClassifierSpec, Labelled};
 use crate::dataset::SampleData;
+use crate::decision::DEFAULT_REJECTION_K;
+use crate::model::{Model, TrainedOn};
 use crate::pipeline::PipelineConfig;
 use crate::source::ffmpeg::ffmpeg_program;
 use crate::{Error, Result};
@@ -34,17 +36,16 @@ pub fn video_end_to_end(file: &Path, pipeline: &PipelineConfig, runs: usize) -> 
     let classes: Vec<String> = (0..5).map(|c| format!("class{c}")).collect();
     let sequences: Vec<_> = (0..35).map(|_| e.sequence.clone()).collect();
     let labels: Vec<usize> = (0..35).map(|i| i / 7).collect();
-    let model = ClassifierSpec::Bhattacharyya(Default::default()).fit(&Labelled {
-        classes: &classes,
-        sequences: &sequences,
-        labels: &labels,
-    })?;
+    let training = Labelled { classes: &classes, sequences: &sequences, labels: &labels };
+    let trained_on = TrainedOn { dataset: "benchmark".into(), samples: sequences.len() };
+    let spec = ClassifierSpec::Bhattacharyya(Default::default());
+    let model = Model::fit(pipeline.clone(), &spec, Some(DEFAULT_REJECTION_K), &training, trained_on)?;
     let mut mudra = Vec::new();
     let mut ffmpeg = Vec::new();
     for _ in 0..runs.max(1) {
         let t = Instant::now();
         let e = pipeline.extract(&data)?;
-        crate::classify::Classifier::predict(&model, &e.sequence)?;
+        model.decide_sequence(&e.sequence, None)?;
         mudra.push(t.elapsed().as_secs_f64() * 1e3);
 
         let t = Instant::now();

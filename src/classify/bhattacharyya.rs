@@ -12,8 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::classify::distance::{check_test, check_training};
 use crate::classify::gaussian::{self, Gaussian, Regularisation, cholesky_lanes, packed_len};
-use crate::classify::{Classifier, Labelled, Prediction, ScoreKind};
-use crate::decision::{self, DEFAULT_REJECTION_K, Rejection};
+use crate::classify::{Classifier, Labelled, ScoreKind};
 use crate::sequence::Sequence;
 use crate::{Error, Result};
 
@@ -39,7 +38,7 @@ impl BhattacharyyaVariant {
 }
 
 /// Parameters of the Bhattacharyya classifier.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct BhattacharyyaConfig {
     /// Textbook or System A's printing of the formula. Default: standard.
     #[serde(default)]
@@ -47,36 +46,15 @@ pub struct BhattacharyyaConfig {
     /// How each gesture's covariance is made positive definite. Default: relative ridge 1e-3.
     #[serde(default)]
     pub regularisation: Regularisation,
-    /// Rejection coefficient k (threshold = mean + k sd of the leave-one-out nearest distances of a
-    /// class's training gestures); `None` turns rejection off. Default:
-    /// `Some(DEFAULT_REJECTION_K)`, because every mudra classifier can say "unknown"; set `None`
-    /// to reproduce System A, which always answers.
-    #[serde(default = "default_k")]
-    pub rejection_k: Option<f64>,
-}
-
-fn default_k() -> Option<f64> {
-    Some(DEFAULT_REJECTION_K)
-}
-
-impl Default for BhattacharyyaConfig {
-    fn default() -> Self {
-        BhattacharyyaConfig {
-            variant: BhattacharyyaVariant::Standard,
-            regularisation: Regularisation::default(),
-            rejection_k: default_k(),
-        }
-    }
 }
 
 impl BhattacharyyaConfig {
     /// Checks every parameter.
     pub fn validate(&self) -> Result<()> {
-        self.regularisation.validate()?;
-        crate::decision::check_rejection_k(self.rejection_k)
+        self.regularisation.validate()
     }
 
-    /// Fits one Gaussian per training gesture and learns the rejection thresholds.
+    /// Fits one Gaussian per training gesture.
     pub fn fit(&self, data: &Labelled) -> Result<BhattacharyyaModel> {
         self.validate()?;
         let dim = check_training(data)?;
@@ -85,18 +63,13 @@ impl BhattacharyyaConfig {
             .iter()
             .map(|s| Gaussian::fit(s, self.regularisation))
             .collect::<Result<Vec<_>>>()?;
-        let mut model = BhattacharyyaModel {
+        Ok(BhattacharyyaModel {
             config: self.clone(),
             classes: data.classes.to_vec(),
             dim,
             templates,
             labels: data.labels.to_vec(),
-            rejection: None,
-        };
-        if let Some(k) = self.rejection_k {
-            model.rejection = Some(Rejection::learn(ScoreKind::Distance, &model.leave_one_out(), k));
-        }
-        Ok(model)
+        })
     }
 }
 
@@ -109,7 +82,6 @@ pub struct BhattacharyyaModel {
     dim: usize,
     templates: Vec<Gaussian>,
     labels: Vec<usize>,
-    rejection: Option<Rejection>,
 }
 
 /// The serialised form of a [`BhattacharyyaModel`], checked before it becomes one.
@@ -120,7 +92,6 @@ struct BhattacharyyaModelData {
     dim: usize,
     templates: Vec<Gaussian>,
     labels: Vec<usize>,
-    rejection: Option<Rejection>,
 }
 
 impl TryFrom<BhattacharyyaModelData> for BhattacharyyaModel {
@@ -132,7 +103,6 @@ impl TryFrom<BhattacharyyaModelData> for BhattacharyyaModel {
             dim: m.dim,
             templates: m.templates,
             labels: m.labels,
-            rejection: m.rejection,
         };
         model.validate()?;
         Ok(model)
@@ -152,7 +122,7 @@ const fn pair_scratch(d: usize, n: usize) -> usize {
 
 thread_local! {
     /// Per-thread scratch of `each_distance`, grown to the largest model's need and then reused:
-    /// recognising a gesture allocates nothing but its returned scores (`predict` takes `&self`,
+    /// recognising a gesture allocates nothing but its returned scores (`score` takes `&self`,
     /// so the buffer cannot live in the model).
     static SCRATCH: RefCell<Vec<f64>> = const { RefCell::new(Vec::new()) };
 }
@@ -192,11 +162,6 @@ impl BhattacharyyaModel {
         &self.labels
     }
 
-    /// The learned rejection thresholds, if rejection is on.
-    pub fn rejection(&self) -> Option<&Rejection> {
-        self.rejection.as_ref()
-    }
-
     /// Checks internal consistency (used when a model is read from a file).
     pub fn validate(&self) -> Result<()> {
         self.config.validate()?;
@@ -213,11 +178,6 @@ impl BhattacharyyaModel {
         }
         if self.dim == 0 || self.templates.iter().any(|g| g.dim() != self.dim) {
             return bad("training gestures differ in dimension");
-        }
-        if let Some(r) = &self.rejection
-            && r.thresholds.len() != c
-        {
-            return bad("the rejection has not one threshold per class");
         }
         Ok(())
     }
@@ -284,16 +244,25 @@ impl Classifier for BhattacharyyaModel {
         &self.classes
     }
 
-    /// A class's score is the distance to its nearest training gesture; the nearest class wins,
-    /// unless it lies beyond that class's rejection threshold.
-    fn predict(&self, seq: &Sequence) -> Result<Prediction> {
+    fn kind(&self) -> ScoreKind {
+        ScoreKind::Distance
+    }
+
+    /// A class's score is the distance to its nearest training gesture.
+    fn score(&self, seq: &Sequence) -> Result<Vec<f64>> {
         let mut scores = vec![f64::INFINITY; self.classes.len()];
         let labels = &self.labels;
         self.each_distance(seq, |i, d| {
             let s = &mut scores[labels[i]];
             *s = s.min(d);
         })?;
-        Ok(decision::decide(ScoreKind::Distance, scores, self.rejection.as_ref()))
+        Ok(scores)
+    }
+
+    /// Each training gesture's distance to its nearest other gesture of its class (the templates
+    /// are the training data, so `data` is not read again).
+    fn own_scores(&self, _data: &Labelled) -> Result<Vec<Vec<f64>>> {
+        Ok(self.leave_one_out())
     }
 }
 

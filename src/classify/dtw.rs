@@ -24,8 +24,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use crate::classify::{Classifier, Labelled, Prediction, ScoreKind};
-use crate::decision::{Rejection, decide};
+use crate::classify::{Classifier, Labelled, ScoreKind};
 use crate::features::series::znormalise_in_place;
 use crate::sequence::Sequence;
 use crate::{Error, Result};
@@ -65,10 +64,6 @@ pub struct DtwConfig {
     /// Z-normalise every sequence (per channel, over time) before matching.
     #[serde(default)]
     pub znormalise: bool,
-    /// Learn per-class rejection thresholds with this many standard deviations
-    /// ([`crate::decision::DEFAULT_REJECTION_K`] is the usual value); `None` never rejects.
-    #[serde(default)]
-    pub rejection_k: Option<f64>,
 }
 
 impl DtwConfig {
@@ -79,12 +74,10 @@ impl DtwConfig {
         {
             return Err(Error::config(format!("dtw: band fraction must be in [0, 1], got {f}")));
         }
-        crate::decision::check_rejection_k(self.rejection_k)
+        Ok(())
     }
 
-    /// Stores the (normalised) training sequences as templates and, if `rejection_k` is set,
-    /// learns rejection thresholds from each template's distance to its nearest other template of
-    /// the same class (leave-one-out).
+    /// Stores the (normalised) training sequences as templates.
     pub fn fit(&self, data: &Labelled) -> Result<DtwModel> {
         self.validate()?;
         if data.sequences.is_empty() {
@@ -118,19 +111,13 @@ impl DtwConfig {
                 Sequence::from_vec(dim, v)
             })
             .collect::<Result<Vec<_>>>()?;
-        let mut model = DtwModel::assemble(Stored {
+        Ok(DtwModel::assemble(Stored {
             config: self.clone(),
             classes: data.classes.to_vec(),
             dim,
             templates,
             labels: data.labels.to_vec(),
-            rejection: None,
-        });
-        if let Some(k) = self.rejection_k {
-            let own = model.leave_one_out();
-            model.rejection = Some(Rejection::learn(ScoreKind::Distance, &own, k));
-        }
-        Ok(model)
+        }))
     }
 }
 
@@ -143,7 +130,6 @@ struct Stored {
     /// Templates as matched (already z-normalised when the config says so).
     templates: Vec<Sequence>,
     labels: Vec<usize>,
-    rejection: Option<Rejection>,
 }
 
 /// Up to `lanes` templates of one length, interleaved: value `c` of row `j` of lane `l` is at
@@ -170,7 +156,6 @@ pub struct DtwModel {
     dim: usize,
     templates: Vec<Sequence>,
     labels: Vec<usize>,
-    rejection: Option<Rejection>,
     blocks: Vec<Block>,
 }
 
@@ -182,18 +167,11 @@ impl From<Stored> for DtwModel {
 
 impl From<DtwModel> for Stored {
     fn from(m: DtwModel) -> Self {
-        Stored {
-            config: m.config,
-            classes: m.classes,
-            dim: m.dim,
-            templates: m.templates,
-            labels: m.labels,
-            rejection: m.rejection,
-        }
+        Stored { config: m.config, classes: m.classes, dim: m.dim, templates: m.templates, labels: m.labels }
     }
 }
 
-/// Per-thread buffers of the recurrence, so that `predict(&self)` does not allocate per call.
+/// Per-thread buffers of the recurrence, so that `score(&self)` does not allocate per call.
 #[derive(Default)]
 struct Scratch {
     prev: Vec<f64>,
@@ -226,7 +204,6 @@ impl DtwModel {
             dim: s.dim,
             templates: s.templates,
             labels: s.labels,
-            rejection: s.rejection,
             blocks,
         }
     }
@@ -239,11 +216,6 @@ impl DtwModel {
     /// The stored templates (after normalisation) and their labels.
     pub fn templates(&self) -> (&[Sequence], &[usize]) {
         (&self.templates, &self.labels)
-    }
-
-    /// The learned rejection thresholds, if any.
-    pub fn rejection(&self) -> Option<&Rejection> {
-        self.rejection.as_ref()
     }
 
     /// Every class's smallest DTW distance to `seq` (INFINITY for a class without templates).
@@ -471,9 +443,18 @@ impl Classifier for DtwModel {
         &self.classes
     }
 
-    fn predict(&self, seq: &Sequence) -> Result<Prediction> {
-        let scores = self.class_distances(seq)?;
-        Ok(decide(ScoreKind::Distance, scores, self.rejection.as_ref()))
+    fn kind(&self) -> ScoreKind {
+        ScoreKind::Distance
+    }
+
+    fn score(&self, seq: &Sequence) -> Result<Vec<f64>> {
+        self.class_distances(seq)
+    }
+
+    /// Each template's distance to its nearest other template of its class (the templates are the
+    /// training data, so `data` is not read again).
+    fn own_scores(&self, _data: &Labelled) -> Result<Vec<Vec<f64>>> {
+        Ok(self.leave_one_out())
     }
 }
 
@@ -792,6 +773,7 @@ pub fn lb_keogh(a: &Sequence, b: &Sequence, band: Option<usize>) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::decision::decided;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
@@ -906,9 +888,9 @@ mod tests {
         for cfg in [
             DtwConfig::default(),
             DtwConfig { band: Some(Band::Steps(2)), ..Default::default() },
-            DtwConfig { band: Some(Band::Fraction(0.1)), znormalise: true, rejection_k: Some(3.0) },
+            DtwConfig { band: Some(Band::Fraction(0.1)), znormalise: true },
         ] {
-            let model = cfg.fit(&data).unwrap();
+            let model = decided(cfg.fit(&data).unwrap(), &data, Some(3.0)).unwrap();
             for _ in 0..20 {
                 let n = rng.random_range(10..18);
                 let q = random_seq(&mut rng, n, 2);
@@ -922,7 +904,7 @@ mod tests {
                 assert_eq!(d, 0.0);
                 assert_eq!(labels[t], *l);
             }
-            let back: DtwModel = serde_json::from_str(&serde_json::to_string(&model).unwrap()).unwrap();
+            let back: DtwModel = serde_json::from_str(&serde_json::to_string(&model.model).unwrap()).unwrap();
             assert_eq!(back.class_distances(&seqs[7]).unwrap(), model.class_distances(&seqs[7]).unwrap());
         }
     }
@@ -940,7 +922,7 @@ mod tests {
         ];
         let labels = vec![0, 0, 0, 1, 1];
         let data = Labelled { classes: &classes, sequences: &seqs, labels: &labels };
-        let model = DtwConfig { rejection_k: Some(1.0), ..Default::default() }.fit(&data).unwrap();
+        let model = decided(DtwConfig::default().fit(&data).unwrap(), &data, Some(1.0)).unwrap();
         let own = model.leave_one_out();
         // Nearest same-class neighbours: 0.1, 0.1, 0.3 (to [0 0 0]); 0.2 and 0.2.
         assert!(
@@ -968,9 +950,8 @@ mod tests {
         );
         let cfg = DtwConfig { band: Some(Band::Fraction(1.5)), ..Default::default() };
         assert!(matches!(cfg.validate(), Err(Error::Config(_))));
-        let model = DtwConfig::default()
-            .fit(&Labelled { classes: &classes, sequences: &seqs, labels: &[0] })
-            .unwrap();
+        let data = Labelled { classes: &classes, sequences: &seqs, labels: &[0] };
+        let model = decided(DtwConfig::default().fit(&data).unwrap(), &data, None).unwrap();
         assert!(model.predict(&Sequence::from_vec(3, vec![0.0; 3]).unwrap()).is_err());
         assert!(model.predict(&Sequence::new(2)).is_err());
         assert!(model.predict(&Sequence::from_vec(2, vec![f64::NAN, 0.0]).unwrap()).is_err());

@@ -1,9 +1,9 @@
 //! The classifier stage: from a gesture's [`Sequence`] to a score for every class.
 //!
 //! Shape (after linfa): a validated parameter struct (`*Config`) is `fit` on labelled sequences and
-//! returns a new, immutable fitted model that only predicts. A prediction is a returned value: every
-//! class's score, the winning class, and "unknown" when the per-class rejection threshold learned at
-//! training (GRT's null rejection) says no.
+//! returns a new, immutable fitted model that only scores: every class's score for a sequence.
+//! Turning scores into a label or "unknown" is the decision stage's work ([`crate::decision`]),
+//! from the training scores a classifier reports ([`Classifier::own_scores`]).
 
 pub mod bhattacharyya;
 pub mod distance;
@@ -16,7 +16,7 @@ pub mod vq;
 
 use serde::{Deserialize, Serialize};
 
-pub use spec::{ClassifierSpec, TrainedClassifier};
+pub use spec::{ClassifierSpec, NamedClassifier, TrainedClassifier};
 
 use crate::Result;
 use crate::sequence::Sequence;
@@ -55,25 +55,21 @@ impl ScoreKind {
     }
 }
 
-/// The answer for one gesture.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Prediction {
-    /// The recognised class, or `None` for "unknown gesture" (rejected).
-    pub label: Option<usize>,
-    /// The best-scoring class, whether or not it was accepted.
-    pub best: usize,
-    /// One score per class, in the model's class order.
-    pub scores: Vec<f64>,
-    /// What the scores mean.
-    pub kind: ScoreKind,
-    /// The rejection threshold of the best class that decided acceptance, if rejection is on.
-    pub threshold: Option<f64>,
-}
-
-/// A fitted classifier.
+/// A fitted classifier: it scores, the decision stage ([`crate::decision`]) decides.
 pub trait Classifier: Send + Sync {
     /// The class names, in score order.
     fn classes(&self) -> &[String];
-    /// Scores `seq` against every class and decides.
-    fn predict(&self, seq: &Sequence) -> Result<Prediction>;
+    /// What the scores mean.
+    fn kind(&self) -> ScoreKind;
+    /// Every class's score for `seq`, in class order.
+    fn score(&self, seq: &Sequence) -> Result<Vec<f64>>;
+    /// Per class, the scores of its training samples in `data` (the data the classifier was fitted
+    /// on) against their own class, leave-one-out where a sample would otherwise match itself: what
+    /// rejection thresholds are learned from.
+    fn own_scores(&self, data: &Labelled) -> Result<Vec<Vec<f64>>>;
+    /// A fixed acceptance threshold of the classifier's own rule (System A's Viterbi agreement
+    /// share), which replaces learned thresholds; `None` for most classifiers.
+    fn fixed_threshold(&self) -> Option<f64> {
+        None
+    }
 }

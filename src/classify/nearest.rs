@@ -4,8 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::classify::distance::{Metric, check_test, check_training};
-use crate::classify::{Classifier, Labelled, Prediction, ScoreKind};
-use crate::decision::{self, DEFAULT_REJECTION_K, Rejection};
+use crate::classify::{Classifier, Labelled, ScoreKind};
 use crate::sequence::Sequence;
 use crate::{Error, Result};
 
@@ -29,32 +28,22 @@ pub struct NearestConfig {
     /// Samples or class means. Default: samples.
     #[serde(default)]
     pub target: NearestTarget,
-    /// Rejection coefficient k (threshold = mean + k sd of the training distances: leave-one-out
-    /// nearest distances for `Sample`, distances to the own class mean for `ClassMean`); `None`
-    /// turns rejection off. Default: `Some(DEFAULT_REJECTION_K)`; `None` reproduces System B.
-    #[serde(default = "default_k")]
-    pub rejection_k: Option<f64>,
-}
-
-fn default_k() -> Option<f64> {
-    Some(DEFAULT_REJECTION_K)
 }
 
 impl Default for NearestConfig {
     fn default() -> Self {
-        NearestConfig { metric: Metric::Euclidean, target: NearestTarget::Sample, rejection_k: default_k() }
+        NearestConfig { metric: Metric::Euclidean, target: NearestTarget::Sample }
     }
 }
 
 impl NearestConfig {
     /// Checks every parameter.
     pub fn validate(&self) -> Result<()> {
-        self.metric.validate()?;
-        crate::decision::check_rejection_k(self.rejection_k)
+        self.metric.validate()
     }
 
     /// Computes the frame-mean feature of every training sample (and the class means for
-    /// `ClassMean`) and learns the rejection thresholds.
+    /// `ClassMean`).
     pub fn fit(&self, data: &Labelled) -> Result<NearestModel> {
         self.validate()?;
         let dim = check_training(data)?;
@@ -75,19 +64,7 @@ impl NearestConfig {
                 (means, (0..c).collect())
             }
         };
-        let mut model = NearestModel {
-            config: self.clone(),
-            classes: data.classes.to_vec(),
-            dim,
-            points,
-            point_labels,
-            rejection: None,
-        };
-        if let Some(k) = self.rejection_k {
-            let own = model.own_distances(&features, data.labels);
-            model.rejection = Some(Rejection::learn(ScoreKind::Distance, &own, k));
-        }
-        Ok(model)
+        Ok(NearestModel { config: self.clone(), classes: data.classes.to_vec(), dim, points, point_labels })
     }
 }
 
@@ -102,7 +79,6 @@ pub struct NearestModel {
     /// Reference points, row-major, `dim` values each.
     points: Vec<f64>,
     point_labels: Vec<usize>,
-    rejection: Option<Rejection>,
 }
 
 /// The serialised form of a [`NearestModel`], checked before it becomes one.
@@ -113,7 +89,6 @@ struct NearestModelData {
     dim: usize,
     points: Vec<f64>,
     point_labels: Vec<usize>,
-    rejection: Option<Rejection>,
 }
 
 impl TryFrom<NearestModelData> for NearestModel {
@@ -125,7 +100,6 @@ impl TryFrom<NearestModelData> for NearestModel {
             dim: m.dim,
             points: m.points,
             point_labels: m.point_labels,
-            rejection: m.rejection,
         };
         model.validate()?;
         Ok(model)
@@ -153,11 +127,6 @@ impl NearestModel {
         &self.point_labels
     }
 
-    /// The learned rejection thresholds, if rejection is on.
-    pub fn rejection(&self) -> Option<&Rejection> {
-        self.rejection.as_ref()
-    }
-
     /// Checks internal consistency (used when a model is read from a file).
     pub fn validate(&self) -> Result<()> {
         self.config.validate()?;
@@ -174,11 +143,6 @@ impl NearestModel {
         }
         if self.points.iter().any(|v| !v.is_finite()) {
             return bad("a reference point is not finite");
-        }
-        if let Some(r) = &self.rejection
-            && r.thresholds.len() != c
-        {
-            return bad("the rejection has not one threshold per class");
         }
         Ok(())
     }
@@ -218,15 +182,25 @@ impl Classifier for NearestModel {
         &self.classes
     }
 
-    /// A class's score is the distance to its nearest reference point; the nearest class wins,
-    /// unless it lies beyond that class's rejection threshold.
-    fn predict(&self, seq: &Sequence) -> Result<Prediction> {
+    fn kind(&self) -> ScoreKind {
+        ScoreKind::Distance
+    }
+
+    /// A class's score is the distance to its nearest reference point.
+    fn score(&self, seq: &Sequence) -> Result<Vec<f64>> {
         check_test(seq, self.dim)?;
         let f = seq.mean();
         let mut scores = vec![f64::INFINITY; self.classes.len()];
         for (p, &l) in self.points().zip(&self.point_labels) {
             scores[l] = scores[l].min(self.config.metric.eval(&f, p));
         }
-        Ok(decision::decide(ScoreKind::Distance, scores, self.rejection.as_ref()))
+        Ok(scores)
+    }
+
+    /// Leave-one-out nearest distances for `Sample`, distances to the own class mean for
+    /// `ClassMean`.
+    fn own_scores(&self, data: &Labelled) -> Result<Vec<Vec<f64>>> {
+        let features: Vec<Vec<f64>> = data.sequences.iter().map(Sequence::mean).collect();
+        Ok(self.own_distances(&features, data.labels))
     }
 }

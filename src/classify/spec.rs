@@ -6,9 +6,10 @@ use serde::{Deserialize, Serialize};
 
 use super::bhattacharyya::{BhattacharyyaConfig, BhattacharyyaModel};
 use super::dtw::{DtwConfig, DtwModel};
+use super::hmm::Quantiser;
 use super::hmm::{HmmConfig, HmmModel};
 use super::nearest::{NearestConfig, NearestModel};
-use super::{Classifier, Labelled, Prediction};
+use super::{Classifier, Labelled, ScoreKind};
 use crate::Result;
 use crate::sequence::Sequence;
 
@@ -47,17 +48,22 @@ impl ClassifierSpec {
         }
     }
 
-    /// The same classifier with rejection at `k` standard deviations (`None`: never reject).
-    pub fn with_rejection(&self, k: Option<f64>) -> ClassifierSpec {
+    /// The classifier as it must be for features that are symbols already (chain codes, an
+    /// alphabet of `symbols`): the HMMs then skip vector quantisation. `None` leaves it as it is.
+    pub fn for_symbols(&self, symbols: Option<usize>) -> ClassifierSpec {
         let mut s = self.clone();
-        match &mut s {
-            ClassifierSpec::Bhattacharyya(c) => c.rejection_k = k,
-            ClassifierSpec::Nearest(c) => c.rejection_k = k,
-            ClassifierSpec::Hmm(c) => c.rejection_k = k,
-            ClassifierSpec::Dtw(c) => c.rejection_k = k,
+        if let (ClassifierSpec::Hmm(c), Some(count)) = (&mut s, symbols) {
+            c.quantiser = Quantiser::Symbols { count };
         }
         s
     }
+}
+
+/// A classifier with the name it goes by in tables and reports (a preset's name, or the user's).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct NamedClassifier {
+    pub name: String,
+    pub spec: ClassifierSpec,
 }
 
 /// A fitted classifier of any kind, as stored in a model file.
@@ -86,7 +92,19 @@ impl Classifier for TrainedClassifier {
         self.inner().classes()
     }
 
-    fn predict(&self, seq: &Sequence) -> Result<Prediction> {
-        self.inner().predict(seq)
+    fn kind(&self) -> ScoreKind {
+        self.inner().kind()
+    }
+
+    fn score(&self, seq: &Sequence) -> Result<Vec<f64>> {
+        self.inner().score(seq)
+    }
+
+    fn own_scores(&self, data: &Labelled) -> Result<Vec<Vec<f64>>> {
+        self.inner().own_scores(data)
+    }
+
+    fn fixed_threshold(&self) -> Option<f64> {
+        self.inner().fixed_threshold()
     }
 }

@@ -9,7 +9,7 @@ use mudra::demo::{evaluate_protocol, protocol_name, recognise_held_out, render_p
 use mudra::lexicon::Lexicon;
 use mudra::pipeline::PipelineConfig;
 use mudra::presets;
-use mudra::robot::imitate::{ImitateOptions, mimic_to_dir};
+use mudra::robot::{ImitateOptions, Mimicked, mimic_recognised};
 use mudra::synth::Protocol;
 
 use super::evaluate::print_text;
@@ -57,7 +57,7 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<ExitCode> {
             Ok(PipelineConfig::Video { preprocess: Default::default(), features: presets::video_feature(n)? })
         })
         .collect::<mudra::Result<_>>()?;
-    let classifiers = presets::expand(&a.classifier, presets::CLASSIFIERS);
+    let classifiers = presets::classifiers(&a.classifier)?;
     let protocols = match a.protocol {
         Which::A => vec![Protocol::A],
         Which::B => vec![Protocol::B],
@@ -94,12 +94,16 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<ExitCode> {
             })
             .ok_or_else(|| anyhow::anyhow!("no classifier could be trained"))?;
         let features = pipelines.iter().position(|q| q.name() == best.features).unwrap_or(0);
-        let classifier = best.classifier.as_str();
+        let classifier = classifiers
+            .iter()
+            .find(|c| c.name == best.classifier)
+            .ok_or_else(|| anyhow::anyhow!("the best classifier is not one of those evaluated"))?;
         let (model, held) = recognise_held_out(&lexicon, &rendered, &pipelines, features, classifier, &dir)?;
         println!();
         println!(
-            "held-out videos recognised through decoding ({} + {classifier}, model {}):",
+            "held-out videos recognised through decoding ({} + {}, model {}):",
             pipelines[features].name(),
+            classifier.name,
             model.display()
         );
         let mut right = 0;
@@ -123,12 +127,19 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<ExitCode> {
             let robot = a.out.join("robot");
             println!("HOAP-2 imitating the recognised System A gestures:");
             for h in &held {
-                let Some(g) = h.recognised.as_deref().and_then(|r| lexicon.get(r)) else {
-                    println!("  {}: unknown gesture, no motion", h.gesture);
-                    continue;
-                };
-                let out = mimic_to_dir(g, &robot, &ImitateOptions::default())?;
-                println!("  {:<10} {} ({} rows), {}", g.name, out.csv.display(), out.rows, out.gif.display());
+                match mimic_recognised(h.recognised.as_deref(), &lexicon, &robot, &ImitateOptions::default())?
+                {
+                    Mimicked::Moved(out) => {
+                        let name = h.recognised.as_deref().unwrap_or_default();
+                        println!(
+                            "  {name:<10} {} ({} rows), {}",
+                            out.csv.display(),
+                            out.rows,
+                            out.gif.display()
+                        )
+                    }
+                    _ => println!("  {}: unknown gesture, no motion", h.gesture),
+                }
             }
             println!();
         }

@@ -11,7 +11,6 @@ use mudra::presets;
 
 use super::options::FeatureArgs;
 use super::progress;
-use super::train::series_dim;
 
 #[derive(Args, Debug)]
 pub struct EvaluateArgs {
@@ -82,13 +81,13 @@ pub fn run(a: &EvaluateArgs) -> anyhow::Result<ExitCode> {
         negatives.push("unclassified".into());
     }
     let cfg = EvaluateConfig {
-        pipelines: {
-            // Trajectory files for training and videos for testing meet in the fingertip path.
-            let mixed =
-                ds.samples.iter().any(|s| s.data.is_video()) && ds.samples.iter().any(|s| !s.data.is_video());
-            a.pipeline.pipelines_or(ds.is_video(), series_dim(&ds)?, mixed.then_some("fingertip"))?
-        },
-        classifiers: presets::expand(&a.classifier, presets::CLASSIFIERS),
+        // Trajectory files for training and videos for testing meet in the fingertip path.
+        pipelines: a.pipeline.pipelines_or(
+            ds.is_video(),
+            ds.series_dim()?,
+            ds.is_mixed().then_some("fingertip"),
+        )?,
+        classifiers: presets::classifiers(&a.classifier)?,
         split,
         negatives,
         rejection_k: a.reject_k,

@@ -5,12 +5,9 @@ use std::process::ExitCode;
 
 use anyhow::bail;
 use clap::Args;
-use mudra::classify::{ClassifierSpec, Labelled};
 use mudra::dataset::Dataset;
-use mudra::model::{Model, TrainedOn};
-use mudra::pipeline::extract_all;
 use mudra::presets;
-use rayon::prelude::*;
+use mudra::train::{TrainConfig, train};
 
 use super::options::FeatureArgs;
 use super::progress;
@@ -44,72 +41,30 @@ pub struct TrainArgs {
 
 pub fn run(a: &TrainArgs) -> anyhow::Result<ExitCode> {
     let ds = Dataset::open(&a.dataset)?;
-    let negatives: Vec<&str> = a.negative.split(',').map(str::trim).collect();
-    let keep: Vec<usize> = (0..ds.samples.len())
-        .filter(|&i| !negatives.contains(&ds.classes[ds.samples[i].class].as_str()))
-        .filter(|&i| ds.given_test.as_ref().is_none_or(|t| !t[i]))
-        .collect();
-    let series_dim = series_dim(&ds)?;
-    let pipes = a.pipeline.pipelines(ds.is_video(), series_dim)?;
+    let pipes = a.pipeline.pipelines(ds.is_video(), ds.series_dim()?)?;
     if pipes.len() != 1 && a.pipeline.features.is_some() {
         bail!("a model has one feature stage: give one name to --features");
     }
     // Without --features, the first default stage (orientation for video, path for 2-D series).
-    let pipe = pipes.first().ok_or_else(|| anyhow::anyhow!("no feature stage given"))?;
-    pipe.validate()?;
-    let symbols = match pipe {
-        mudra::pipeline::PipelineConfig::Series {
-            features: mudra::features::series::SeriesFeature::ChainCode { directions, .. },
-        } => Some(*directions),
-        _ => None,
+    let pipeline = pipes.into_iter().next().ok_or_else(|| anyhow::anyhow!("no feature stage given"))?;
+    let cfg = TrainConfig {
+        pipeline,
+        classifier: presets::classifier(&a.classifier)?,
+        rejection_k: (!a.no_reject).then_some(a.reject_k),
+        negatives: a.negative.split(',').map(|n| n.trim().to_string()).collect(),
     };
-    let spec: ClassifierSpec =
-        presets::classifier(&a.classifier, symbols)?.with_rejection((!a.no_reject).then_some(a.reject_k));
-    spec.validate()?;
-
-    let bar = progress::bar(keep.len(), "features", a.quiet);
-    let seqs = keep
-        .par_iter()
-        .map(|&i| {
-            let r = extract_all(std::slice::from_ref(pipe), &ds.samples[i].data)
-                .map(|mut v| v.remove(0).sequence);
-            bar.inc(1);
-            r
-        })
-        .collect::<mudra::Result<Vec<_>>>()?;
+    let bar = progress::bar(cfg.training_samples(&ds).len(), "features", a.quiet);
+    let trained = train(&ds, &cfg, &|| bar.inc(1))?;
     bar.finish_and_clear();
-
-    // The trained classes, in dataset order.
-    let present: Vec<usize> =
-        (0..ds.classes.len()).filter(|&c| keep.iter().any(|&i| ds.samples[i].class == c)).collect();
-    let classes: Vec<String> = present.iter().map(|&c| ds.classes[c].clone()).collect();
-    let labels: Vec<usize> = keep
-        .iter()
-        .map(|&i| present.iter().position(|&c| c == ds.samples[i].class).expect("kept class is present"))
-        .collect();
-
-    let t = std::time::Instant::now();
-    let fitted = spec.fit(&Labelled { classes: &classes, sequences: &seqs, labels: &labels })?;
-    let train_ms = t.elapsed().as_secs_f64() * 1e3;
-    let model = Model::new(pipe.clone(), fitted, TrainedOn { dataset: ds.describe(), samples: seqs.len() });
-    model.save(&a.output)?;
+    trained.model.save(&a.output)?;
     eprintln!(
-        "trained {} on {} gestures of {} classes with {} features in {train_ms:.1} ms; wrote {}",
+        "trained {} on {} gestures of {} classes with {} features in {:.1} ms; wrote {}",
         a.classifier,
-        seqs.len(),
-        classes.len(),
-        pipe.name(),
+        trained.model.trained_on.samples,
+        trained.model.classes.len(),
+        cfg.pipeline.name(),
+        trained.fit_ms,
         a.output.display()
     );
     Ok(ExitCode::SUCCESS)
-}
-
-/// The vector width of a series dataset (read from its first sample), `None` for video.
-pub fn series_dim(ds: &Dataset) -> mudra::Result<Option<usize>> {
-    use mudra::dataset::SampleData;
-    Ok(match ds.samples.first().map(|s| &s.data) {
-        Some(SampleData::SeriesFile(p)) => Some(mudra::dataset::timeseries::read_text_series(p)?.dim()),
-        Some(SampleData::Series(s)) => Some(s.dim()),
-        _ => None,
-    })
 }

@@ -215,6 +215,21 @@ impl Dataset {
         self.samples.first().is_some_and(|s| s.data.is_video())
     }
 
+    /// The vector width of a series dataset (read from its first sample), `None` for video.
+    pub fn series_dim(&self) -> Result<Option<usize>> {
+        Ok(match self.samples.first().map(|s| &s.data) {
+            Some(SampleData::SeriesFile(p)) => Some(timeseries::read_text_series(p)?.dim()),
+            Some(SampleData::Series(s)) => Some(s.dim()),
+            _ => None,
+        })
+    }
+
+    /// True when the dataset mixes videos and series files (trajectory files for training,
+    /// videos for testing: they meet in the fingertip path).
+    pub fn is_mixed(&self) -> bool {
+        self.samples.iter().any(|s| s.data.is_video()) && self.samples.iter().any(|s| !s.data.is_video())
+    }
+
     /// Number of samples of each class.
     pub fn counts(&self) -> Vec<usize> {
         let mut c = vec![0; self.classes.len()];

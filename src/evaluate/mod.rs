@@ -12,11 +12,11 @@ pub mod to_report;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::classify::{Classifier, Labelled, Prediction, ScoreKind};
+use crate::classify::{Labelled, NamedClassifier};
 use crate::dataset::{Dataset, SplitSpec};
-use crate::features::series::SeriesFeature;
+use crate::decision::{Decision, Prediction};
+use crate::model::{Model, TrainedOn};
 use crate::pipeline::{Extracted, PipelineConfig, extract_all};
-use crate::presets;
 use crate::{Error, Result};
 
 pub use metrics::{ClassMetrics, Confusion, quantile};
@@ -26,8 +26,9 @@ pub use metrics::{ClassMetrics, Confusion, quantile};
 pub struct EvaluateConfig {
     /// The feature pipelines to compare.
     pub pipelines: Vec<PipelineConfig>,
-    /// Classifier names (see [`presets::CLASSIFIERS`]).
-    pub classifiers: Vec<String>,
+    /// The classifiers to compare, each with its name ([`crate::presets::classifiers`] makes
+    /// them from the command line's names).
+    pub classifiers: Vec<NamedClassifier>,
     pub split: SplitSpec,
     /// Classes whose samples are negatives: never trained, expected to be rejected.
     pub negatives: Vec<String>,
@@ -122,14 +123,6 @@ pub struct EvalReport {
     pub failed_samples: Vec<(String, String)>,
 }
 
-/// The alphabet size when a series feature produces symbols (the HMM then skips quantisation).
-fn symbols_of(p: &PipelineConfig) -> Option<usize> {
-    match p {
-        PipelineConfig::Series { features: SeriesFeature::ChainCode { directions, .. } } => Some(*directions),
-        _ => None,
-    }
-}
-
 /// Runs the evaluation. `on_sample` is called once per sample extracted (for progress bars).
 pub fn evaluate(ds: &Dataset, cfg: &EvaluateConfig, on_sample: &(dyn Fn() + Sync)) -> Result<EvalReport> {
     if cfg.pipelines.is_empty() || cfg.classifiers.is_empty() {
@@ -214,15 +207,14 @@ pub fn evaluate_extracted(
     let classes: Vec<String> =
         ds.classes.iter().enumerate().filter(|(c, _)| to_pos[*c].is_some()).map(|(_, n)| n.clone()).collect();
 
-    let jobs: Vec<(usize, &String)> =
+    let jobs: Vec<(usize, &NamedClassifier)> =
         (0..cfg.pipelines.len()).flat_map(|p| cfg.classifiers.iter().map(move |c| (p, c))).collect();
     let results = jobs
         .par_iter()
-        .map(|&(p, name)| {
-            let spec = presets::classifier(name, symbols_of(&cfg.pipelines[p]))?
-                .with_rejection(Some(cfg.rejection_k));
-            spec.validate()?;
-            Ok(run_one(ds, &folds, extracted, p, &cfg.pipelines[p], name, &spec, &classes, &to_pos))
+        .map(|&(p, classifier)| {
+            classifier.spec.for_symbols(cfg.pipelines[p].symbols()).validate()?;
+            let fold_data = FoldData { ds, folds: &folds, extracted, classes: &classes, to_pos: &to_pos };
+            Ok(run_one(&fold_data, p, &cfg.pipelines[p], classifier, cfg.rejection_k))
         })
         .collect::<Result<Vec<_>>>()?;
 
@@ -281,18 +273,24 @@ fn negative_indices(ds: &Dataset, cfg: &EvaluateConfig) -> Result<Vec<usize>> {
     Ok(negatives)
 }
 
-#[allow(clippy::too_many_arguments)]
+/// What every feature x classifier job reads: the dataset, its folds, every sample's extracted
+/// sequences, the trained classes and the map from dataset classes to them.
+struct FoldData<'a> {
+    ds: &'a Dataset,
+    folds: &'a [crate::dataset::Fold],
+    extracted: &'a [Vec<Extracted>],
+    classes: &'a [String],
+    to_pos: &'a [Option<usize>],
+}
+
 fn run_one(
-    ds: &Dataset,
-    folds: &[crate::dataset::Fold],
-    extracted: &[Vec<Extracted>],
+    d: &FoldData,
     p: usize,
     pipeline: &PipelineConfig,
-    classifier: &str,
-    spec: &crate::classify::ClassifierSpec,
-    classes: &[String],
-    to_pos: &[Option<usize>],
+    classifier: &NamedClassifier,
+    rejection_k: f64,
 ) -> EvalResult {
+    let FoldData { ds, folds, extracted, classes, to_pos } = *d;
     let mut plain = Confusion::new(classes);
     let mut with_rej = Confusion::new(classes);
     let (mut negatives, mut negatives_rejected) = (0usize, 0usize);
@@ -306,8 +304,11 @@ fn run_one(
         let sequences: Vec<_> = fold.train.iter().map(|&i| extracted[i][p].sequence.clone()).collect();
         let labels: Vec<usize> =
             fold.train.iter().map(|&i| to_pos[ds.samples[i].class].expect("positive")).collect();
+        let data = Labelled { classes, sequences: &sequences, labels: &labels };
+        let trained_on = TrainedOn { dataset: String::new(), samples: sequences.len() };
         let t = std::time::Instant::now();
-        let model = match spec.fit(&Labelled { classes, sequences: &sequences, labels: &labels }) {
+        let model = match Model::fit(pipeline.clone(), &classifier.spec, Some(rejection_k), &data, trained_on)
+        {
             Ok(m) => m,
             Err(e) => {
                 error = Some(e.to_string());
@@ -321,19 +322,12 @@ fn run_one(
             // A sample that could not be extracted (an empty sequence) is answered "unknown".
             let mut reason = None;
             let pred = if e.sequence.is_empty() {
-                Prediction {
-                    label: None,
-                    best: 0,
-                    scores: vec![f64::NAN; classes.len()],
-                    kind: ScoreKind::Distance,
-                    threshold: None,
-                }
+                Prediction::unscored(classes.len())
             } else {
-                match model.predict(&e.sequence) {
-                    Ok(pr) => {
-                        let (pr, why) = pipeline.review(e, pr);
-                        reason = why;
-                        pr
+                match model.decide_sequence(&e.sequence, e.hand.as_ref()) {
+                    Ok(Decision { prediction, rejected_because }) => {
+                        reason = rejected_because;
+                        prediction
                     }
                     Err(err) => {
                         error = Some(format!("{}: {err}", ds.samples[i].name));
@@ -373,7 +367,7 @@ fn run_one(
     let n = classes.len();
     EvalResult {
         features: pipeline.name(),
-        classifier: classifier.to_string(),
+        classifier: classifier.name.clone(),
         accuracy: plain.accuracy(),
         accuracy_with_rejection: with_rej.accuracy(),
         labels: classes.to_vec(),

@@ -5,6 +5,7 @@
 //! [`tracked`] holds the pipelines that track the hand in a video first (fingertip paths, and
 //! histograms of the hand cut out of the frame).
 
+mod planned;
 pub mod tracked;
 
 use std::path::Path;
@@ -12,18 +13,18 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use crate::classify::Prediction;
 use crate::dataset::SampleData;
 use crate::dataset::timeseries::read_text_series;
-use crate::features::FeatureConfig;
 use crate::features::series::SeriesFeature;
+use crate::features::{FeatureConfig, FrameFeature};
 use crate::frame::GrayFrame;
 use crate::preprocess::{PreprocessConfig, load_clip};
 use crate::sequence::Sequence;
 use crate::source::Input;
-use crate::track::{RejectionRule, ShapeCue, TrackerConfig};
+use crate::track::{ShapeCue, TrackerConfig};
 
 use crate::{Error, Result};
+pub use planned::Planned;
 pub use tracked::HandWindow;
 
 /// How a gesture becomes a sequence of feature vectors.
@@ -38,13 +39,7 @@ pub enum PipelineConfig {
     /// Fingertip paths, from either kind of sample: a video is tracked ([`crate::track`]) into the
     /// fingertip's path in frame pixels, a series file is taken as such a path already; then the
     /// series feature (a normalised path). Trains on trajectory files, recognises videos.
-    /// `rejection` reviews the classifier's decision on tracked videos with the hand's shape.
-    Fingertip {
-        tracker: TrackerConfig,
-        features: SeriesFeature,
-        #[serde(default)]
-        rejection: RejectionRule,
-    },
+    Fingertip { tracker: TrackerConfig, features: SeriesFeature },
     /// A frame feature of the hand alone: the video is tracked, and in every frame of the kept
     /// path a square window around the fingertip, with everything outside the hand region set
     /// to black (the papers' dark backdrop), gives one feature vector.
@@ -79,9 +74,8 @@ impl PipelineConfig {
                 features.validate()
             }
             PipelineConfig::Series { features } => features.validate(),
-            PipelineConfig::Fingertip { tracker, features, rejection } => {
+            PipelineConfig::Fingertip { tracker, features } => {
                 tracker.validate()?;
-                rejection.validate()?;
                 features.validate()
             }
             PipelineConfig::HandRegion { tracker, window, features } => {
@@ -112,16 +106,21 @@ impl PipelineConfig {
         }
     }
 
-    /// The final decision on a sample: the classifier's, unless the pipeline's own evidence (the
-    /// tracked hand's shape, for fingertip paths) says the sample is no gesture. Returns the
-    /// prediction, its label cleared when rejected, and why.
-    pub fn review(&self, e: &Extracted, mut pred: Prediction) -> (Prediction, Option<String>) {
-        let (PipelineConfig::Fingertip { rejection, .. }, Some(hand)) = (self, &e.hand) else {
-            return (pred, None);
-        };
-        let reason = rejection.review(hand, &pred);
-        pred.label = if reason.is_some() { None } else { Some(pred.best) };
-        (pred, reason)
+    /// True for the fingertip-path pipelines, whose decisions on tracked videos the hand rule
+    /// reviews ([`crate::decision::hand`]).
+    pub fn is_fingertip(&self) -> bool {
+        matches!(self, PipelineConfig::Fingertip { .. })
+    }
+
+    /// The alphabet size when the series feature produces symbols (chain codes), for
+    /// [`crate::classify::ClassifierSpec::for_symbols`].
+    pub fn symbols(&self) -> Option<usize> {
+        match self {
+            PipelineConfig::Series { features: SeriesFeature::ChainCode { directions, .. } } => {
+                Some(*directions)
+            }
+            _ => None,
+        }
     }
 
     /// True for the pipelines that read video only.
@@ -137,49 +136,47 @@ impl PipelineConfig {
 
     /// Runs the pipeline on an input named on the command line: for the video pipeline anything
     /// [`Input::parse`] understands (a file, a frame folder, a URL, a camera), for the series
-    /// pipeline a text file of vectors.
+    /// pipeline a text file of vectors. (A [`Planned`] pipeline does the same and keeps its
+    /// extractor for the next input.)
     pub fn extract_input(&self, spec: &str) -> Result<Extracted> {
-        match self {
-            PipelineConfig::Video { .. } => self.extract_video(&Input::parse(spec)),
-            PipelineConfig::Series { .. } => self.extract(&SampleData::SeriesFile(spec.into())),
-            PipelineConfig::Fingertip { .. } | PipelineConfig::HandRegion { .. } => {
-                let is_series = Path::new(spec).extension().is_some_and(|e| {
-                    crate::dataset::SERIES_EXTENSIONS
-                        .contains(&e.to_string_lossy().to_ascii_lowercase().as_str())
-                });
-                if is_series {
-                    self.extract(&SampleData::SeriesFile(spec.into()))
-                } else {
-                    let clip = tracked::track_input(&Input::parse(spec), self.tracker().expect("tracks"))?;
-                    tracked::extract(self, &clip)
-                }
-            }
-        }
-    }
-
-    fn extract_video(&self, input: &Input) -> Result<Extracted> {
-        let PipelineConfig::Video { preprocess, features } = self else {
-            return Err(Error::config("this model reads series files, not video"));
-        };
-        let t = Instant::now();
-        let clip = load_clip(input, preprocess)?;
-        let decode_ms = ms(t);
-        let t = Instant::now();
-        let sequence = frame_features(features, &clip.frames)?;
-        Ok(Extracted::new(sequence, decode_ms, ms(t)))
+        Planned::new(self.clone())?.input(spec)
     }
 }
 
 /// One feature vector per frame. Frames must all have one size.
 pub fn frame_features(features: &FeatureConfig, frames: &[GrayFrame]) -> Result<Sequence> {
-    let first = frames.first().ok_or_else(|| Error::data("no frames to compute features of"))?;
-    let mut extractor = features.build(first.width, first.height)?;
-    let dim = extractor.dim();
-    let mut data = vec![0.0; dim * frames.len()];
-    for (f, out) in frames.iter().zip(data.chunks_exact_mut(dim)) {
-        extractor.extract(f, out)?;
+    FrameFeatures::new(features.clone()).sequence(frames)
+}
+
+/// A frame feature planned once and kept: its extractor (FFT plans, scratch buffers) is built for
+/// the first frame size it sees and rebuilt only when the size changes, so that a stream of
+/// gestures of one size plans once.
+pub struct FrameFeatures {
+    config: FeatureConfig,
+    planned: Option<((usize, usize), Box<dyn FrameFeature>)>,
+}
+
+impl FrameFeatures {
+    /// Nothing is planned until the first frames arrive.
+    pub fn new(config: FeatureConfig) -> FrameFeatures {
+        FrameFeatures { config, planned: None }
     }
-    Sequence::from_vec(dim, data)
+
+    /// One feature vector per frame. Frames must all have one size.
+    pub fn sequence(&mut self, frames: &[GrayFrame]) -> Result<Sequence> {
+        let first = frames.first().ok_or_else(|| Error::data("no frames to compute features of"))?;
+        let size = (first.width, first.height);
+        let extractor = match &mut self.planned {
+            Some((s, e)) if *s == size => e,
+            planned => &mut planned.insert((size, self.config.build(size.0, size.1)?)).1,
+        };
+        let dim = extractor.dim();
+        let mut data = vec![0.0; dim * frames.len()];
+        for (f, out) in frames.iter().zip(data.chunks_exact_mut(dim)) {
+            extractor.extract(f, out)?;
+        }
+        Sequence::from_vec(dim, data)
+    }
 }
 
 /// Runs several pipelines on one sample, decoding it once for all video pipelines that share
@@ -202,7 +199,7 @@ pub fn extract_all(pipes: &[PipelineConfig], data: &SampleData) -> Result<Vec<Ex
                     let clip = tracked::track_input(&input, tracker)?;
                     for j in i..pipes.len() {
                         if pipes[j].tracker() == Some(tracker) {
-                            out[j] = Some(tracked::extract(&pipes[j], &clip)?);
+                            out[j] = Some(tracked::extract(&pipes[j], &clip, None)?);
                         }
                     }
                     continue;

@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use super::{Extracted, PipelineConfig, frame_features, ms};
+use super::{Extracted, FrameFeatures, PipelineConfig, ms};
 use crate::frame::{GrayFrame, RgbFrame};
 use crate::source::{self, Input, SourceOptions};
 use crate::track::{Track, TrackStatus, TrackerConfig, track_work_frames};
@@ -65,9 +65,14 @@ impl TrackedClip {
     }
 }
 
-/// Runs a tracking pipeline's feature stage on a tracked clip. A clip in which no hand was
-/// followed long enough is an error that says so.
-pub fn extract(pipe: &PipelineConfig, clip: &TrackedClip) -> Result<Extracted> {
+/// Runs a tracking pipeline's feature stage on a tracked clip, through `planned` (a hand
+/// feature's extractor kept from earlier clips) when given. A clip in which no hand was followed
+/// long enough is an error that says so.
+pub fn extract(
+    pipe: &PipelineConfig,
+    clip: &TrackedClip,
+    planned: Option<&mut FrameFeatures>,
+) -> Result<Extracted> {
     clip.require_tracked()?;
     let track = &clip.track;
     let t = Instant::now();
@@ -75,7 +80,10 @@ pub fn extract(pipe: &PipelineConfig, clip: &TrackedClip) -> Result<Extracted> {
         PipelineConfig::Fingertip { features, .. } => features.apply(&track.path())?,
         PipelineConfig::HandRegion { window, features, .. } => {
             let crops = window.cut(clip)?;
-            frame_features(features, &crops)?
+            match planned {
+                Some(p) => p.sequence(&crops)?,
+                None => FrameFeatures::new(features.clone()).sequence(&crops)?,
+            }
         }
         _ => return Err(Error::config("internal: not a tracking pipeline")),
     };

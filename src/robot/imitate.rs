@@ -6,7 +6,7 @@ use super::playback::{GifSummary, PlaybackOptions, write_contact_sheet, write_gi
 use super::retarget::{ClampNote, RetargetOptions, retarget};
 use super::webots::{MotionFile, ROW_PERIOD_S};
 use super::{model::driven_joints, motion::Tolerance};
-use crate::lexicon::Gesture;
+use crate::lexicon::{Gesture, Lexicon};
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 
@@ -106,6 +106,32 @@ pub fn mimic_to_dir(gesture: &Gesture, dir: &Path, opts: &ImitateOptions) -> Res
     im.file.write(&csv)?;
     let gif_summary = write_gif(&gif, &im.trajectory, name, &opts.playback)?;
     Ok(MimicOutput { csv, gif, gif_summary, rows: im.file.rows.len() })
+}
+
+/// What the robot did with a recognised gesture.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Mimicked {
+    /// It imitated the gesture: the files written.
+    Moved(MimicOutput),
+    /// The label names no gesture of the lexicon (a taught gesture): no motion.
+    NotInLexicon(String),
+    /// The gesture was unknown: the robot does not move.
+    Unknown,
+}
+
+/// The step from a recognised label (`None`: unknown gesture) through `lexicon` to the HOAP-2:
+/// writes `DIR/<GESTURE>.csv` and `.gif` ([`mimic_to_dir`]) when the label is a lexicon gesture.
+pub fn mimic_recognised(
+    label: Option<&str>,
+    lexicon: &Lexicon,
+    dir: &Path,
+    opts: &ImitateOptions,
+) -> Result<Mimicked> {
+    let Some(label) = label else { return Ok(Mimicked::Unknown) };
+    match lexicon.get(label) {
+        Some(g) => Ok(Mimicked::Moved(mimic_to_dir(g, dir, opts)?)),
+        None => Ok(Mimicked::NotInLexicon(label.to_string())),
+    }
 }
 
 /// Writes the contact sheet of an imitation to `path` (PNG).

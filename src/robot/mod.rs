@@ -8,7 +8,8 @@
 //! - [`webots`]: the 27-field motion files the Webots HOAP-2 sample controller plays.
 //! - [`playback`]: the controller emulated on the kinematic model, rendered as GIF and PNG.
 //! - `live` (feature `webots`): the same rows sent to a running Webots HOAP-2.
-//! - [`imitate`]: all of it for one gesture, as `mudra mimic` and `recognize --mimic` use it.
+//! - [`imitate`]: all of it for one gesture, and the step from a recognised label through the
+//!   lexicon to the robot ([`mimic_recognised`]), as `mudra mimic` and `recognize --mimic` use it.
 
 pub mod imitate;
 pub mod kinematics;
@@ -20,7 +21,9 @@ pub mod playback;
 pub mod retarget;
 pub mod webots;
 
-pub use imitate::{ImitateOptions, Imitation, MimicOutput, imitate, mimic_to_dir};
+pub use imitate::{
+    ImitateOptions, Imitation, MimicOutput, Mimicked, imitate, mimic_recognised, mimic_to_dir,
+};
 pub use model::{Angles, JOINT_COUNT, JOINTS, Joint};
 pub use motion::{Clip, Trajectory, Violation};
 pub use webots::MotionFile;

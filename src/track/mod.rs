@@ -20,9 +20,8 @@
 //!    tip describe the hand's shape.
 //! 5. **Path** ([`path`]): detections are grouped into runs that move at most
 //!    [`TrackerConfig::max_step`] per frame; the longest run is kept, its gaps interpolated and the
-//!    path smoothed.
-//! 6. **Rejection** ([`reject`]): a clip whose 1-NN match is ambiguous and whose hand has a wide
-//!    tip (an open hand, not one pointing finger) is not a gesture.
+//!    path smoothed. The hand's shape over the path ([`ShapeCue`]) lets the decision stage reject
+//!    clips that are no pointing gesture ([`crate::decision::hand`]).
 //!
 //! Coordinates are ORIGINAL-frame pixels (pixel centres at integers, y growing downward, as in
 //! EgoGestAR's trajectory files, whose values span 0..640 x 0..480). The median background needs
@@ -36,7 +35,6 @@ mod config;
 pub mod fingertip;
 pub mod overlay;
 pub mod path;
-pub mod reject;
 mod tracker;
 
 use serde::{Deserialize, Serialize};
@@ -47,7 +45,6 @@ use crate::source::{self, Input, Resizer, SourceOptions};
 use crate::{Error, Result};
 
 pub use config::TrackerConfig;
-pub use reject::{RejectionRule, reject};
 
 use tracker::Tracker;
 

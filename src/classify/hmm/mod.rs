@@ -23,8 +23,9 @@
 //! - `LogLikelihood`: each class's score is the forward log-likelihood of the test symbols divided
 //!   by their number (log-likelihood per step). Dividing by the one test length does not change
 //!   which class wins, and it makes scores of gestures of different lengths comparable, which the
-//!   rejection needs: the threshold of class `c` is learned ([`Rejection::learn`], `rejection_k`)
-//!   from the per-step log-likelihoods of `c`'s own training samples under `c`'s model. Those are
+//!   rejection needs: the threshold of class `c` is learned by the decision stage
+//!   ([`crate::decision::Rejection::learn`]) from the per-step log-likelihoods of `c`'s own
+//!   training samples under `c`'s model ([`Classifier::own_scores`]). Those are
 //!   in-sample (not leave-one-out; refitting per sample would multiply training time by the number
 //!   of samples), so they are slightly optimistic and the threshold slightly strict.
 //! - `ViterbiAgreement { min_share }`, System A's own rule: the test symbols are decoded (Viterbi)
@@ -32,7 +33,7 @@
 //!   model is resampled to the test length (index `round(i (L_train - 1) / (L_test - 1))`) and the
 //!   share of positions where the two paths agree is computed; the class score is its best share.
 //!   The best class is accepted when its share is at least `min_share` (default 0.6), otherwise the
-//!   gesture is unknown; `rejection_k` is not used by this rule.
+//!   gesture is unknown ([`Classifier::fixed_threshold`]); no threshold is learned for this rule.
 //!
 //! A class with a single training sample is fine (Baum-Welch works on one sequence; the class just
 //! gets no rejection threshold). Sequences shorter than the number of states are fine too: a
@@ -45,8 +46,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::classify::hmm::discrete::{DiscreteHmm, Topology};
 use crate::classify::vq::{Codebook, LbgConfig};
-use crate::classify::{Classifier, Labelled, Prediction, ScoreKind};
-use crate::decision::{self, DEFAULT_REJECTION_K, Rejection};
+use crate::classify::{Classifier, Labelled, ScoreKind};
 use crate::sequence::Sequence;
 use crate::{Error, Result};
 
@@ -108,8 +108,6 @@ pub struct HmmConfig {
     pub emission_floor: f64,
     /// The decision rule (default: log-likelihood).
     pub decision: HmmDecision,
-    /// Rejection coefficient for the log-likelihood rule; `None` never rejects (default 3).
-    pub rejection_k: Option<f64>,
 }
 
 impl Default for HmmConfig {
@@ -122,7 +120,6 @@ impl Default for HmmConfig {
             tol: 1e-4,
             emission_floor: 1e-3,
             decision: HmmDecision::LogLikelihood,
-            rejection_k: Some(DEFAULT_REJECTION_K),
         }
     }
 }
@@ -155,7 +152,7 @@ impl HmmConfig {
                 "the Viterbi agreement share must lie in [0, 1], got {min_share} (System A: 0.6)"
             )));
         }
-        crate::decision::check_rejection_k(self.rejection_k)
+        Ok(())
     }
 
     /// Trains one HMM per class on `data` (see the module documentation for every step).
@@ -178,7 +175,7 @@ impl HmmConfig {
             })
             .collect::<Result<_>>()?;
         let m = self.quantiser.alphabet();
-        let fitted: Vec<(DiscreteHmm, Vec<f64>, Vec<Vec<usize>>)> = (0..data.classes.len())
+        let fitted: Vec<(DiscreteHmm, Vec<Vec<usize>>)> = (0..data.classes.len())
             .into_par_iter()
             .map(|c| {
                 let seqs: Vec<&[usize]> = data.of_class(c).map(|i| &symbols[i][..]).collect();
@@ -187,41 +184,17 @@ impl HmmConfig {
                     Error::data(format!("training the HMM of class '{}': {e}", data.classes[c]))
                 })?;
                 let model = trained.with_emission_floor(self.emission_floor)?;
-                let own = seqs
-                    .iter()
-                    .map(|s| Ok(model.score(s)? / s.len() as f64))
-                    .collect::<Result<Vec<f64>>>()?;
                 let paths = match self.decision {
                     HmmDecision::ViterbiAgreement { .. } => {
                         seqs.iter().map(|s| Ok(model.decode(s)?.0)).collect::<Result<_>>()?
                     }
                     HmmDecision::LogLikelihood => Vec::new(),
                 };
-                Ok((model, own, paths))
+                Ok((model, paths))
             })
             .collect::<Result<_>>()?;
-        let mut models = Vec::with_capacity(fitted.len());
-        let mut own = Vec::with_capacity(fitted.len());
-        let mut paths = Vec::with_capacity(fitted.len());
-        for (h, o, p) in fitted {
-            models.push(h);
-            own.push(o);
-            paths.push(p);
-        }
-        let rejection = match (self.decision, self.rejection_k) {
-            (HmmDecision::LogLikelihood, Some(k)) => {
-                Some(Rejection::learn(ScoreKind::LogLikelihood, &own, k))
-            }
-            _ => None,
-        };
-        Ok(HmmModel {
-            config: self.clone(),
-            classes: data.classes.to_vec(),
-            codebook,
-            models,
-            rejection,
-            paths,
-        })
+        let (models, paths) = fitted.into_iter().unzip();
+        Ok(HmmModel { config: self.clone(), classes: data.classes.to_vec(), codebook, models, paths })
     }
 }
 
@@ -355,8 +328,8 @@ fn agreement(test: &[usize], train: &[usize]) -> f64 {
     same as f64 / test.len() as f64
 }
 
-/// A trained HMM classifier: the codebook (for LBG), one HMM per class, the rejection thresholds
-/// (log-likelihood rule) or the training Viterbi paths (agreement rule).
+/// A trained HMM classifier: the codebook (for LBG), one HMM per class and, for the agreement rule,
+/// the training Viterbi paths.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "ModelParts", into = "ModelParts")]
 pub struct HmmModel {
@@ -364,7 +337,6 @@ pub struct HmmModel {
     classes: Vec<String>,
     codebook: Option<Codebook>,
     models: Vec<DiscreteHmm>,
-    rejection: Option<Rejection>,
     /// `paths[c][k]`: Viterbi path of class `c`'s k-th training sample under `models[c]`
     /// (empty unless the decision is `ViterbiAgreement`).
     paths: Vec<Vec<Vec<usize>>>,
@@ -377,15 +349,14 @@ struct ModelParts {
     classes: Vec<String>,
     codebook: Option<Codebook>,
     models: Vec<DiscreteHmm>,
-    rejection: Option<Rejection>,
     #[serde(default)]
     paths: Vec<Vec<Vec<usize>>>,
 }
 
 impl From<HmmModel> for ModelParts {
     fn from(h: HmmModel) -> Self {
-        let HmmModel { config, classes, codebook, models, rejection, paths } = h;
-        ModelParts { config, classes, codebook, models, rejection, paths }
+        let HmmModel { config, classes, codebook, models, paths } = h;
+        ModelParts { config, classes, codebook, models, paths }
     }
 }
 
@@ -406,11 +377,6 @@ impl TryFrom<ModelParts> for HmmModel {
             (Quantiser::Symbols { .. }, None) => {}
             _ => return bad("the codebook does not match the quantiser"),
         }
-        if let Some(r) = &p.rejection
-            && r.thresholds.len() != p.classes.len()
-        {
-            return bad("the number of rejection thresholds differs from the number of classes");
-        }
         if let HmmDecision::ViterbiAgreement { .. } = p.config.decision {
             let ok = p.paths.len() == p.classes.len()
                 && p.paths.iter().zip(&p.models).all(|(ps, h)| {
@@ -420,8 +386,8 @@ impl TryFrom<ModelParts> for HmmModel {
                 return bad("the training Viterbi paths are missing or out of range");
             }
         }
-        let ModelParts { config, classes, codebook, models, rejection, paths } = p;
-        Ok(HmmModel { config, classes, codebook, models, rejection, paths })
+        let ModelParts { config, classes, codebook, models, paths } = p;
+        Ok(HmmModel { config, classes, codebook, models, paths })
     }
 }
 
@@ -441,47 +407,29 @@ impl HmmModel {
         self.codebook.as_ref()
     }
 
-    /// The learned rejection thresholds (log-likelihood rule with `rejection_k` set).
-    pub fn rejection(&self) -> Option<&Rejection> {
-        self.rejection.as_ref()
-    }
-
     /// The symbols of `seq` as the models see them.
     pub fn symbols(&self, seq: &Sequence) -> Result<Vec<usize>> {
         to_symbols(self.config.quantiser, self.codebook.as_ref(), seq)
     }
 
-    /// Scores and decides for a sequence that is symbols already (what [`Classifier::predict`]
-    /// does after quantising).
-    pub fn predict_symbols(&self, symbols: &[usize]) -> Result<Prediction> {
+    /// Scores a sequence that is symbols already (what [`Classifier::score`] does after
+    /// quantising).
+    pub fn score_symbols(&self, symbols: &[usize]) -> Result<Vec<f64>> {
         if symbols.is_empty() {
             return Err(Error::data("an HMM cannot score an empty sequence"));
         }
         match self.config.decision {
             HmmDecision::LogLikelihood => {
                 let per_step = 1.0 / symbols.len() as f64;
-                let scores = self
-                    .models
-                    .iter()
-                    .map(|h| Ok(h.score(symbols)? * per_step))
-                    .collect::<Result<Vec<f64>>>()?;
-                Ok(decision::decide(ScoreKind::LogLikelihood, scores, self.rejection.as_ref()))
+                self.models.iter().map(|h| Ok(h.score(symbols)? * per_step)).collect()
             }
-            HmmDecision::ViterbiAgreement { min_share } => {
+            HmmDecision::ViterbiAgreement { .. } => {
                 let mut scores = Vec::with_capacity(self.models.len());
                 for (h, train) in self.models.iter().zip(&self.paths) {
                     let (path, _) = h.decode(symbols)?;
                     scores.push(train.iter().map(|p| agreement(&path, p)).fold(0.0, f64::max));
                 }
-                let best = decision::best_class(ScoreKind::Agreement, &scores);
-                let accepted = scores[best] >= min_share;
-                Ok(Prediction {
-                    label: accepted.then_some(best),
-                    best,
-                    scores,
-                    kind: ScoreKind::Agreement,
-                    threshold: Some(min_share),
-                })
+                Ok(scores)
             }
         }
     }
@@ -492,14 +440,52 @@ impl Classifier for HmmModel {
         &self.classes
     }
 
-    fn predict(&self, seq: &Sequence) -> Result<Prediction> {
-        self.predict_symbols(&self.symbols(seq)?)
+    fn kind(&self) -> ScoreKind {
+        match self.config.decision {
+            HmmDecision::LogLikelihood => ScoreKind::LogLikelihood,
+            HmmDecision::ViterbiAgreement { .. } => ScoreKind::Agreement,
+        }
+    }
+
+    fn score(&self, seq: &Sequence) -> Result<Vec<f64>> {
+        self.score_symbols(&self.symbols(seq)?)
+    }
+
+    /// The per-step log-likelihood of each class's training samples under its own model
+    /// (in-sample: see the module documentation).
+    fn own_scores(&self, data: &Labelled) -> Result<Vec<Vec<f64>>> {
+        (0..self.classes.len())
+            .into_par_iter()
+            .map(|c| {
+                data.of_class(c)
+                    .map(|i| {
+                        let s = self.symbols(&data.sequences[i])?;
+                        Ok(self.models[c].score(&s)? / s.len() as f64)
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// System A's rule accepts the best class at a fixed Viterbi agreement share.
+    fn fixed_threshold(&self) -> Option<f64> {
+        match self.config.decision {
+            HmmDecision::ViterbiAgreement { min_share } => Some(min_share),
+            HmmDecision::LogLikelihood => None,
+        }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::decision::Prediction;
+    use crate::decision::{Decided, decided};
+
+    /// The decision on symbols that need no quantising.
+    fn decide_symbols(m: &Decided<HmmModel>, symbols: &[usize]) -> Result<Prediction> {
+        Ok(m.decision.decide(m.model.kind(), m.model.score_symbols(symbols)?, None).prediction)
+    }
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
@@ -579,7 +565,7 @@ mod tests {
         HmmConfig { quantiser: Quantiser::Symbols { count: 6 }, states: 4, ..HmmConfig::default() }
     }
 
-    fn accuracy(model: &HmmModel, seqs: &[Sequence], labels: &[usize]) -> f64 {
+    fn accuracy(model: &Decided<HmmModel>, seqs: &[Sequence], labels: &[usize]) -> f64 {
         let right = seqs.iter().zip(labels).filter(|(s, l)| model.predict(s).unwrap().best == **l).count();
         right as f64 / seqs.len() as f64
     }
@@ -590,7 +576,7 @@ mod tests {
         let (train, train_l) = dataset(8, 1);
         let (test, test_l) = dataset(10, 2);
         let data = Labelled { classes: &names, sequences: &train, labels: &train_l };
-        let model = symbols_config().fit(&data).unwrap();
+        let model = decided(symbols_config().fit(&data).unwrap(), &data, Some(3.0)).unwrap();
         assert!(accuracy(&model, &test, &test_l) >= 0.95);
         let p = model.predict(&test[0]).unwrap();
         assert_eq!(p.kind, ScoreKind::LogLikelihood);
@@ -613,7 +599,9 @@ mod tests {
         let (test, test_l) = dataset(6, 12);
         let data = Labelled { classes: &names, sequences: &train, labels: &train_l };
         for topology in [Topology::Ergodic, Topology::LeftRight { jump: 2 }] {
-            let model = HmmConfig { topology, ..symbols_config() }.fit(&data).unwrap();
+            let model =
+                decided(HmmConfig { topology, ..symbols_config() }.fit(&data).unwrap(), &data, Some(3.0))
+                    .unwrap();
             assert!(accuracy(&model, &test, &test_l) >= 0.9, "{topology:?}");
             for h in model.models() {
                 for i in 0..4 {
@@ -650,7 +638,7 @@ mod tests {
         let (train, test) = (to_vectors(&train), to_vectors(&test));
         let data = Labelled { classes: &names, sequences: &train, labels: &train_l };
         let cfg = HmmConfig { quantiser: Quantiser::Lbg { size: 8 }, states: 4, ..HmmConfig::default() };
-        let model = cfg.fit(&data).unwrap();
+        let model = decided(cfg.fit(&data).unwrap(), &data, Some(3.0)).unwrap();
         assert_eq!(model.codebook().unwrap().len(), 8);
         assert!(accuracy(&model, &test, &test_l) >= 0.9);
         assert!(model.predict(&Sequence::from_vec(3, vec![0.0; 3]).unwrap()).is_err());
@@ -663,7 +651,7 @@ mod tests {
         let (train, train_l) = dataset(8, 6);
         let data = Labelled { classes: &names, sequences: &train, labels: &train_l };
         let cfg = HmmConfig { quantiser: Quantiser::Symbols { count: 8 }, states: 4, ..HmmConfig::default() };
-        let model = cfg.fit(&data).unwrap();
+        let model = decided(cfg.fit(&data).unwrap(), &data, Some(3.0)).unwrap();
         let odd = as_seq(&[0, 1, 7, 2, 6, 3, 3]);
         let p = model.predict(&odd).unwrap();
         assert!(p.scores.iter().all(|s| s.is_finite()), "{:?}", p.scores);
@@ -687,12 +675,12 @@ mod tests {
             decision: HmmDecision::ViterbiAgreement { min_share },
             ..symbols_config()
         };
-        let model = cfg(0.6).fit(&data).unwrap();
+        let model = decided(cfg(0.6).fit(&data).unwrap(), &data, Some(3.0)).unwrap();
         let acc = accuracy(&model, &test, &test_l);
         assert!(acc >= 0.8);
         // The scores are the best shares, recomputed here independently.
         let sym = model.symbols(&test[0]).unwrap();
-        let p = model.predict_symbols(&sym).unwrap();
+        let p = decide_symbols(&model, &sym).unwrap();
         assert_eq!(p.kind, ScoreKind::Agreement);
         for c in 0..3 {
             let h = &model.models()[c];
@@ -718,9 +706,13 @@ mod tests {
         // Accept exactly when the best share reaches min_share.
         let s = p.scores[p.best];
         assert!(s > 0.0 && s < 1.0, "{s}");
-        let at = cfg(s).fit(&data).unwrap().predict_symbols(&sym).unwrap();
+        let at = decide_symbols(&decided(cfg(s).fit(&data).unwrap(), &data, None).unwrap(), &sym).unwrap();
         assert_eq!((at.label, at.threshold), (Some(at.best), Some(s)));
-        let above = cfg((s + 1e-9).min(1.0)).fit(&data).unwrap().predict_symbols(&sym).unwrap();
+        let above = decide_symbols(
+            &decided(cfg((s + 1e-9).min(1.0)).fit(&data).unwrap(), &data, None).unwrap(),
+            &sym,
+        )
+        .unwrap();
         assert_eq!(above.label, None);
         assert_eq!(above.scores, p.scores);
         // A training sample agrees with itself completely.
@@ -747,7 +739,12 @@ mod tests {
         let labels = vec![0, 0, 1, 2];
         let data = Labelled { classes: &names, sequences: &train, labels: &labels };
         for decision in [HmmDecision::LogLikelihood, HmmDecision::ViterbiAgreement { min_share: 0.6 }] {
-            let model = HmmConfig { states: 5, decision, ..symbols_config() }.fit(&data).unwrap();
+            let model = decided(
+                HmmConfig { states: 5, decision, ..symbols_config() }.fit(&data).unwrap(),
+                &data,
+                Some(3.0),
+            )
+            .unwrap();
             for s in [as_seq(&[0]), as_seq(&[1, 0]), as_seq(&[5; 40]), as_seq(&[0, 1, 2, 3, 4, 5])] {
                 let p = model.predict(&s).unwrap();
                 assert!(p.scores.iter().all(|v| v.is_finite()), "{p:?}");
@@ -789,10 +786,10 @@ mod tests {
         t[1] = Sequence::from_vec(2, vec![0.0, 1.0]).unwrap();
         assert!(symbols_config().fit(&Labelled { sequences: &t, ..data }).is_err());
         assert!(symbols_config().fit(&Labelled { labels: &labels[1..], ..data }).is_err());
-        let model = symbols_config().fit(&data).unwrap();
+        let model = decided(symbols_config().fit(&data).unwrap(), &data, Some(3.0)).unwrap();
         assert!(model.predict(&Sequence::new(1)).is_err());
         assert!(model.predict(&as_seq(&[9])).is_err());
-        assert!(model.predict_symbols(&[]).is_err());
+        assert!(decide_symbols(&model, &[]).is_err());
     }
 
     #[test]
@@ -805,9 +802,9 @@ mod tests {
             HmmConfig { decision: HmmDecision::ViterbiAgreement { min_share: 0.6 }, ..symbols_config() },
         ];
         for cfg in cfgs {
-            let model = cfg.fit(&data).unwrap();
-            let json = serde_json::to_string(&model).unwrap();
-            let back: HmmModel = serde_json::from_str(&json).unwrap();
+            let model = decided(cfg.fit(&data).unwrap(), &data, Some(3.0)).unwrap();
+            let json = serde_json::to_string(&model.model).unwrap();
+            let back = decided(serde_json::from_str::<HmmModel>(&json).unwrap(), &data, Some(3.0)).unwrap();
             assert_eq!(back.config(), model.config());
             assert_eq!(back.classes(), model.classes());
             for s in &train {

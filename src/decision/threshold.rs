@@ -1,19 +1,20 @@
-//! The decision stage: from every class's score to a label or "unknown gesture".
+//! Learned rejection thresholds: null rejection as GRT does it.
 //!
-//! Null rejection as GRT does it: at training, each classifier scores its own training samples
-//! against their own class (leave-one-out where a sample would otherwise match itself); the class
-//! threshold is the mean of those scores plus `k` standard deviations (minus, for scores where higher
-//! is better). A test gesture whose best class scores beyond that class's threshold is unknown.
+//! At training, each classifier scores its own training samples against their own class
+//! (leave-one-out where a sample would otherwise match itself,
+//! [`Classifier::own_scores`](crate::classify::Classifier::own_scores)); the class threshold is
+//! the mean of those scores plus `k` standard deviations (minus, for scores where higher is
+//! better). A test gesture whose best class scores beyond that class's threshold is unknown.
 
 use serde::{Deserialize, Serialize};
 
-use crate::classify::{Prediction, ScoreKind};
+use super::Prediction;
+use crate::classify::ScoreKind;
 
 /// Default number of standard deviations a gesture may lie beyond its class's training mean.
 pub const DEFAULT_REJECTION_K: f64 = 3.0;
 
-/// Checks a classifier's `rejection_k` setting: absent (never reject) or a finite number >= 0.
-/// Every classifier validates it here, so that one rule holds for all of them.
+/// Checks a `rejection_k` setting: absent (never reject) or a finite number >= 0.
 pub fn check_rejection_k(k: Option<f64>) -> crate::Result<()> {
     match k {
         Some(k) if !(k.is_finite() && k >= 0.0) => Err(crate::Error::config(format!(
@@ -23,11 +24,12 @@ pub fn check_rejection_k(k: Option<f64>) -> crate::Result<()> {
     }
 }
 
-/// Per-class rejection thresholds learned from training scores.
+/// Per-class rejection thresholds, learned from training scores or fixed by a classifier's own
+/// rule (System A's Viterbi agreement share).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Rejection {
-    /// The coefficient the thresholds were made with.
-    pub k: f64,
+    /// The coefficient the thresholds were learned with; `None` for a classifier's fixed rule.
+    pub k: Option<f64>,
     /// One threshold per class; `None` when the class had too few samples to learn a spread.
     pub thresholds: Vec<Option<f64>>,
 }
@@ -52,7 +54,12 @@ impl Rejection {
                 Some(if kind.lower_is_better() { mean + k * sd } else { mean - k * sd })
             })
             .collect();
-        Rejection { k, thresholds }
+        Rejection { k: Some(k), thresholds }
+    }
+
+    /// The same threshold for each of `classes` classes (a classifier's fixed acceptance rule).
+    pub fn fixed(threshold: f64, classes: usize) -> Self {
+        Rejection { k: None, thresholds: vec![Some(threshold); classes] }
     }
 }
 
@@ -101,7 +108,7 @@ mod tests {
     #[test]
     fn distance_beyond_threshold_is_unknown() {
         let r = Rejection::learn(ScoreKind::Distance, &[vec![1.0, 2.0, 3.0], vec![1.0, 1.0]], 1.0);
-        assert_eq!(r.thresholds[0], Some(3.0));
+        assert_eq!((r.k, r.thresholds[0]), (Some(1.0), Some(3.0)));
         let p = decide(ScoreKind::Distance, vec![2.5, 10.0], Some(&r));
         assert_eq!(p.label, Some(0));
         let p = decide(ScoreKind::Distance, vec![3.5, 10.0], Some(&r));

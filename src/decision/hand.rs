@@ -1,9 +1,10 @@
-//! Rejecting clips that are not one of the known gestures (an open hand waving, several fingers).
+//! Reviewing decisions on tracked videos: rejecting clips that are not one of the known gestures
+//! (an open hand waving, several fingers).
 //!
 //! Two cues, both scale-free: the *ambiguity* of the 1-NN match (the second-best class distance
 //! over the best: a real gesture is much nearer its own class than any other, a random wiggle is
 //! about as far from several) and the hand's *shape* (the median tip width of
-//! [`ShapeCue`](super::ShapeCue): one pointing finger is narrow, an open hand wide). A clip is
+//! [`ShapeCue`]: one pointing finger is narrow, an open hand wide). A clip is
 //! rejected when it is not tracked, or when its match is ambiguous AND its tip is wide: either
 //! cue alone also rejects many true gestures (a backlit finger looks wide, a sloppy `del` is
 //! near `star`).
@@ -15,8 +16,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{ShapeCue, Track};
-use crate::classify::{Prediction, ScoreKind};
+use super::Prediction;
+use crate::classify::ScoreKind;
+use crate::track::{ShapeCue, Track};
 
 /// When to reject a tracked clip's best match. See the module documentation.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -130,8 +132,8 @@ pub fn reject(track: &Track, best: f64, second: f64) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use super::super::TrackStatus;
     use super::*;
+    use crate::track::TrackStatus;
 
     fn track(width: f64, status: TrackStatus) -> Track {
         Track {

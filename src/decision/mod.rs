@@ -1,0 +1,158 @@
+//! The decision stage: from every class's score to a label or "unknown gesture", with the reason.
+//!
+//! Classifiers only score ([`Classifier::score`]); this stage turns the scores into a
+//! [`Prediction`], in up to two steps that a model stores in its [`DecisionConfig`]:
+//!
+//! 1. [`threshold`]: the best class by the scores' kind, rejected when it lies beyond its class's
+//!    threshold, learned at training from the classifier's own training scores (GRT's null
+//!    rejection) or fixed by the classifier's own rule (System A's Viterbi agreement share).
+//! 2. [`hand`]: for tracked videos, a review of that answer with the tracked hand's shape (an
+//!    ambiguous match of an open hand is no pointing gesture).
+
+pub mod hand;
+pub mod threshold;
+
+use serde::{Deserialize, Serialize};
+
+use crate::classify::{Classifier, Labelled, ScoreKind};
+use crate::track::ShapeCue;
+use crate::{Error, Result};
+
+pub use hand::RejectionRule;
+pub use threshold::{DEFAULT_REJECTION_K, Rejection, best_class, check_rejection_k, decide};
+
+/// The answer for one gesture.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Prediction {
+    /// The recognised class, or `None` for "unknown gesture" (rejected).
+    pub label: Option<usize>,
+    /// The best-scoring class, whether or not it was accepted.
+    pub best: usize,
+    /// One score per class, in the model's class order.
+    pub scores: Vec<f64>,
+    /// What the scores mean.
+    pub kind: ScoreKind,
+    /// The rejection threshold of the best class that decided acceptance, if rejection is on.
+    pub threshold: Option<f64>,
+}
+
+impl Prediction {
+    /// The answer for a gesture that could not be scored (not read, not tracked): unknown, with
+    /// every class's score NaN.
+    pub fn unscored(classes: usize) -> Prediction {
+        Prediction {
+            label: None,
+            best: 0,
+            scores: vec![f64::NAN; classes],
+            kind: ScoreKind::Distance,
+            threshold: None,
+        }
+    }
+}
+
+/// A decision and, when the hand review rejected the gesture, why.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Decision {
+    pub prediction: Prediction,
+    /// Why the tracked hand's evidence rejected the gesture, when it did.
+    pub rejected_because: Option<String>,
+}
+
+/// How a model decides: stored in the model file beside the classifier.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DecisionConfig {
+    /// Per-class thresholds; `None`: the best class is always the answer.
+    #[serde(default)]
+    pub thresholds: Option<Rejection>,
+    /// The hand-shape review of tracked videos (fingertip models); `None`: no review.
+    #[serde(default)]
+    pub hand: Option<RejectionRule>,
+}
+
+impl DecisionConfig {
+    /// The decision of a fitted `classifier`: its fixed acceptance rule if it has one, else
+    /// thresholds at `k` standard deviations of its own training scores on `data` (the data it
+    /// was fitted on; `k = None` never rejects); `hand` reviews tracked videos.
+    pub fn learn(
+        classifier: &dyn Classifier,
+        data: &Labelled,
+        k: Option<f64>,
+        hand: Option<RejectionRule>,
+    ) -> Result<DecisionConfig> {
+        check_rejection_k(k)?;
+        let thresholds = match (classifier.fixed_threshold(), k) {
+            (Some(t), _) => Some(Rejection::fixed(t, classifier.classes().len())),
+            (None, Some(k)) => Some(Rejection::learn(classifier.kind(), &classifier.own_scores(data)?, k)),
+            (None, None) => None,
+        };
+        Ok(DecisionConfig { thresholds, hand })
+    }
+
+    /// Checks the stored state against a model of `classes` classes.
+    pub fn validate(&self, classes: usize) -> Result<()> {
+        if let Some(r) = &self.thresholds {
+            check_rejection_k(r.k)?;
+            if r.thresholds.len() != classes {
+                return Err(Error::data(format!(
+                    "the decision has {} thresholds for {classes} classes",
+                    r.thresholds.len()
+                )));
+            }
+        }
+        if let Some(h) = &self.hand {
+            h.validate()?;
+        }
+        Ok(())
+    }
+
+    /// Decides on one gesture's `scores` (of `kind`); `shape` is the tracked hand's shape when
+    /// the gesture is a tracked video, which the hand rule (if any) then reviews.
+    pub fn decide(&self, kind: ScoreKind, scores: Vec<f64>, shape: Option<&ShapeCue>) -> Decision {
+        let mut prediction = decide(kind, scores, self.thresholds.as_ref());
+        let (Some(rule), Some(shape)) = (&self.hand, shape) else {
+            return Decision { prediction, rejected_because: None };
+        };
+        let rejected_because = rule.review(shape, &prediction);
+        prediction.label = if rejected_because.is_some() { None } else { Some(prediction.best) };
+        Decision { prediction, rejected_because }
+    }
+
+    /// [`DecisionConfig::decide`] on `seq`'s scores by `classifier`.
+    pub fn classify(
+        &self,
+        classifier: &dyn Classifier,
+        seq: &crate::Sequence,
+        shape: Option<&ShapeCue>,
+    ) -> Result<Decision> {
+        Ok(self.decide(classifier.kind(), classifier.score(seq)?, shape))
+    }
+}
+
+/// A fitted classifier with its decision: what a [`crate::model::Model`] is without a pipeline,
+/// for classifying sequences directly (and for the classifiers' own tests).
+pub struct Decided<M> {
+    pub model: M,
+    pub decision: DecisionConfig,
+}
+
+/// `model` with thresholds at `k` standard deviations learned on `data`, the data it was fitted
+/// on (`None`: never unknown).
+pub fn decided<M: Classifier>(model: M, data: &Labelled, k: Option<f64>) -> Result<Decided<M>> {
+    let decision = DecisionConfig::learn(&model, data, k, None)?;
+    Ok(Decided { model, decision })
+}
+
+impl<M> std::ops::Deref for Decided<M> {
+    type Target = M;
+    fn deref(&self) -> &M {
+        &self.model
+    }
+}
+
+impl<M: Classifier> Decided<M> {
+    /// The decision on `seq`.
+    pub fn predict(&self, seq: &crate::Sequence) -> Result<Prediction> {
+        Ok(self.decision.classify(&self.model, seq, None)?.prediction)
+    }
+}

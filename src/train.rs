@@ -1,0 +1,97 @@
+//! Training: a dataset becomes a [`Model`]. Negative classes and a given test split are left out,
+//! the remaining classes indexed in dataset order, every sample's features extracted (in
+//! parallel), the classifier fitted and the decision learned.
+//!
+//! ```no_run
+//! use mudra::dataset::Dataset;
+//! use mudra::train::{TrainConfig, train};
+//!
+//! let ds = Dataset::open("my-gestures".as_ref())?;
+//! let cfg = TrainConfig {
+//!     pipeline: mudra::presets::pipeline("orientation", ds.is_video())?,
+//!     classifier: mudra::presets::classifier("bhattacharyya")?,
+//!     rejection_k: Some(mudra::decision::DEFAULT_REJECTION_K),
+//!     negatives: vec!["unclassified".into()],
+//! };
+//! let trained = train(&ds, &cfg, &|| {})?;
+//! trained.model.save("gestures.json".as_ref())?;
+//! # Ok::<(), mudra::Error>(())
+//! ```
+
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use crate::classify::{ClassifierSpec, Labelled};
+use crate::dataset::Dataset;
+use crate::model::{Model, TrainedOn};
+use crate::pipeline::PipelineConfig;
+use crate::{Error, Result};
+
+/// What to train.
+#[derive(Clone, Debug)]
+pub struct TrainConfig {
+    /// How samples become sequences.
+    pub pipeline: PipelineConfig,
+    /// The classifier to fit.
+    pub classifier: ClassifierSpec,
+    /// Rejection: a gesture beyond its class's training mean + k standard deviations is unknown;
+    /// `None` never answers "unknown".
+    pub rejection_k: Option<f64>,
+    /// Classes left out of training (movements that should be rejected, e.g. `unclassified`).
+    pub negatives: Vec<String>,
+}
+
+/// A trained model and what training cost.
+#[derive(Clone, Debug)]
+pub struct Trained {
+    pub model: Model,
+    /// Fitting the classifier and learning the decision, ms (features not included).
+    pub fit_ms: f64,
+}
+
+impl TrainConfig {
+    /// The samples of `ds` it trains on: all but the negatives and a given test split.
+    pub fn training_samples(&self, ds: &Dataset) -> Vec<usize> {
+        (0..ds.samples.len())
+            .filter(|&i| !self.negatives.contains(&ds.classes[ds.samples[i].class]))
+            .filter(|&i| ds.given_test.as_ref().is_none_or(|t| !t[i]))
+            .collect()
+    }
+}
+
+/// Trains `cfg` on `ds`; `on_sample` is called once per training sample extracted (for progress
+/// bars: [`TrainConfig::training_samples`] says how many).
+pub fn train(ds: &Dataset, cfg: &TrainConfig, on_sample: &(dyn Fn() + Sync)) -> Result<Trained> {
+    cfg.pipeline.validate()?;
+    cfg.classifier.for_symbols(cfg.pipeline.symbols()).validate()?;
+    crate::decision::check_rejection_k(cfg.rejection_k)?;
+    let keep = cfg.training_samples(ds);
+    if keep.is_empty() {
+        return Err(Error::input(
+            &ds.root,
+            "has no training sample once the negative classes are left out: add gesture folders",
+        ));
+    }
+    let sequences = keep
+        .par_iter()
+        .map(|&i| {
+            let r = cfg.pipeline.extract(&ds.samples[i].data).map(|e| e.sequence);
+            on_sample();
+            r
+        })
+        .collect::<Result<Vec<_>>>()?;
+    // The trained classes, in dataset order.
+    let present: Vec<usize> =
+        (0..ds.classes.len()).filter(|&c| keep.iter().any(|&i| ds.samples[i].class == c)).collect();
+    let classes: Vec<String> = present.iter().map(|&c| ds.classes[c].clone()).collect();
+    let labels: Vec<usize> = keep
+        .iter()
+        .map(|&i| present.iter().position(|&c| c == ds.samples[i].class).expect("kept class is present"))
+        .collect();
+    let t = Instant::now();
+    let data = Labelled { classes: &classes, sequences: &sequences, labels: &labels };
+    let trained_on = TrainedOn { dataset: ds.describe(), samples: sequences.len() };
+    let model = Model::fit(cfg.pipeline.clone(), &cfg.classifier, cfg.rejection_k, &data, trained_on)?;
+    Ok(Trained { model, fit_ms: t.elapsed().as_secs_f64() * 1e3 })
+}
