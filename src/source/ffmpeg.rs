@@ -90,46 +90,7 @@ impl FfmpegSource {
         check_size(input, size)?;
         check_file(input)?;
         let (w, h) = size;
-        let pix_fmt = match format {
-            PixelFormat::Gray => "gray",
-            PixelFormat::Rgb => "rgb24",
-        };
-        let mut filters = String::new();
-        if let Some(frames) = select {
-            let terms: Vec<String> = frames.iter().map(|n| format!("eq(n,{n})")).collect();
-            // Quoted so that the commas inside the expression do not split the filter chain.
-            filters.push_str(&format!("select='{}',", terms.join("+")));
-        }
-        // An explicit size always, even when keeping the source's: the pipe must carry exactly
-        // w*h pixels a frame whatever rotation metadata or odd sizes the input has.
-        filters.push_str(&format!("scale={w}:{h}:flags=area,format={pix_fmt}"));
-
-        let mut args: Vec<OsString> =
-            ["-nostdin", "-hide_banner", "-loglevel", "error"].iter().map(Into::into).collect();
-        match input {
-            Input::File(path) => {
-                args.push("-i".into());
-                args.push(path.clone().into_os_string());
-            }
-            Input::Stream { url, format } => {
-                if let Some(f) = format {
-                    args.push("-f".into());
-                    args.push(f.into());
-                }
-                args.push("-i".into());
-                args.push(url.into());
-            }
-            Input::Images(dir) => {
-                return Err(Error::input(dir, "is an image folder, not a video: open it as an image folder"));
-            }
-        }
-        for a in ["-map", "0:v:0", "-an", "-sn", "-dn", "-fps_mode", "passthrough", "-vf"] {
-            args.push(a.into());
-        }
-        args.push(filters.into());
-        for a in ["-f", "rawvideo", "-pix_fmt", pix_fmt, "-"] {
-            args.push(a.into());
-        }
+        let args = command_args(input, size, format, select)?;
 
         let program = ffmpeg_program();
         let mut child = Command::new(&program)
@@ -274,6 +235,57 @@ impl Drop for FfmpegSource {
             let _ = t.join();
         }
     }
+}
+
+/// ffmpeg's arguments for [`FfmpegSource::spawn`] (see the module documentation).
+fn command_args(
+    input: &Input,
+    size: (usize, usize),
+    format: PixelFormat,
+    select: Option<&[usize]>,
+) -> Result<Vec<OsString>> {
+    let (w, h) = size;
+    let pix_fmt = match format {
+        PixelFormat::Gray => "gray",
+        PixelFormat::Rgb => "rgb24",
+    };
+    let mut filters = String::new();
+    if let Some(frames) = select {
+        let terms: Vec<String> = frames.iter().map(|n| format!("eq(n,{n})")).collect();
+        // Quoted so that the commas inside the expression do not split the filter chain.
+        filters.push_str(&format!("select='{}',", terms.join("+")));
+    }
+    // An explicit size always, even when keeping the source's: the pipe must carry exactly
+    // w*h pixels a frame whatever rotation metadata or odd sizes the input has.
+    filters.push_str(&format!("scale={w}:{h}:flags=area,format={pix_fmt}"));
+
+    let mut args: Vec<OsString> =
+        ["-nostdin", "-hide_banner", "-loglevel", "error"].iter().map(Into::into).collect();
+    match input {
+        Input::File(path) => {
+            args.push("-i".into());
+            args.push(path.clone().into_os_string());
+        }
+        Input::Stream { url, format } => {
+            if let Some(f) = format {
+                args.push("-f".into());
+                args.push(f.into());
+            }
+            args.push("-i".into());
+            args.push(url.into());
+        }
+        Input::Images(dir) => {
+            return Err(Error::input(dir, "is an image folder, not a video: open it as an image folder"));
+        }
+    }
+    for a in ["-map", "0:v:0", "-an", "-sn", "-dn", "-fps_mode", "passthrough", "-vf"] {
+        args.push(a.into());
+    }
+    args.push(filters.into());
+    for a in ["-f", "rawvideo", "-pix_fmt", pix_fmt, "-"] {
+        args.push(a.into());
+    }
+    Ok(args)
 }
 
 /// Size, frame rate and frame count of a video file or stream, from `ffprobe`. The count is the

@@ -10,12 +10,15 @@
 //!   `image` crate and resized in Rust by [`resize::Resizer`] (the same area filter).
 //!
 //! An [`Input`] says which one; [`open`] opens it and [`probe`] reads its size, rate and frame
-//! count without decoding. Grayscale conversion uses the BT.601 weights everywhere (what ffmpeg's
+//! count without decoding. [`decode_all`] reads every frame; [`read_sampled`] keeps only the
+//! frames a sampling rule names, whatever the source's length, and [`decode_indices`] the frames
+//! at given numbers ([`sampled`] explains the strategies). Grayscale conversion uses the BT.601 weights everywhere (what ffmpeg's
 //! `gray` format uses), so a video and the same frames saved as images give the same pixels.
 
 pub mod ffmpeg;
 pub mod images;
 pub mod resize;
+pub mod sampled;
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -26,6 +29,7 @@ use crate::{Error, Result};
 pub use ffmpeg::FfmpegSource;
 pub use images::ImageFolder;
 pub use resize::Resizer;
+pub use sampled::{Sampled, decode_indices, read_sampled};
 
 /// ffmpeg input formats (`-f`) that may prefix an input spec as `FORMAT:ARG`: the capture devices
 /// and the filter-graph source. Other formats use the `-f FORMAT ARG` spelling.
