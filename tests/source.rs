@@ -184,6 +184,28 @@ fn long_file_path_selects_inside_ffmpeg() {
 }
 
 #[test]
+fn decode_indices_gives_the_frames_at_those_numbers() {
+    if !have_ffmpeg() {
+        return;
+    }
+    let input = Input::File(shared_videos().0.clone());
+    let all = read_all_gray(&input, (32, 24));
+    let opts = SourceOptions { size: Some((32, 24)), format: PixelFormat::Gray };
+    let got: Vec<GrayFrame> = source::decode_indices(&input, &opts, &[0, 7, 7, 59]).unwrap();
+    assert_eq!(got.len(), 4);
+    for (f, i) in got.iter().zip([0, 7, 7, 59]) {
+        assert_eq!(f.data, all[i].data, "frame {i}");
+    }
+    let msg = err_text(source::decode_indices::<GrayFrame>(&input, &opts, &[3, 60]));
+    assert!(msg.contains("slow.mp4") && msg.contains("ends before frame 60"), "{msg}");
+    assert!(matches!(
+        source::decode_indices::<GrayFrame>(&input, &opts, &[5, 2]),
+        Err(mudra::Error::Config(_))
+    ));
+    assert!(matches!(source::decode_indices::<GrayFrame>(&input, &opts, &[]), Err(mudra::Error::Config(_))));
+}
+
+#[test]
 fn truncated_files_use_what_decodes_or_fail() {
     if !have_ffmpeg() {
         return;
@@ -361,6 +383,18 @@ fn image_folders_in_natural_order_gray_and_rgb() {
     assert!(src.read_rgb(&mut rgb).unwrap());
     assert_eq!((rgb.width, rgb.height, rgb.data.len()), (8, 6, 8 * 6 * 3));
     assert_eq!(&rgb.data[..3], &[20, 20, 20]);
+
+    let picked: Vec<GrayFrame> =
+        source::decode_indices(&input, &SourceOptions { size: None, format: PixelFormat::Gray }, &[1, 1, 4])
+            .unwrap();
+    assert_eq!(
+        picked.iter().map(|f| (f.width, f.data[0])).collect::<Vec<_>>(),
+        vec![(8, 20), (8, 20), (8, 200)]
+    );
+    assert!(
+        err_text(source::decode_indices::<GrayFrame>(&input, &SourceOptions::default(), &[5]))
+            .contains("ends before frame 5")
+    );
 
     let clip = load_clip(&input, &cfg(3, 5, 5)).unwrap();
     assert_eq!(clip.indices, vec![0, 2, 4]);

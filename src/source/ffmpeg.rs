@@ -5,10 +5,16 @@
 //! buffer the caller reuses, so memory does not grow with the input's length. The command is
 //!
 //! ```text
-//! ffmpeg -nostdin -hide_banner -loglevel error [-f FORMAT] -i INPUT -map 0:v:0 -an -sn -dn
-//!        -fps_mode passthrough -vf [select=...,]scale=W:H:flags=area,format=gray
+//! ffmpeg -nostdin -hide_banner -loglevel error -threads 1 [-f FORMAT] -i INPUT -map 0:v:0
+//!        -an -sn -dn -fps_mode passthrough -vf [select=...,]scale=W:H:flags=area,format=gray
 //!        -f rawvideo -pix_fmt gray -
 //! ```
+//!
+//! Memory does not grow with the input's resolution beyond what the decoder itself must hold:
+//! only frames of the output size cross the pipe, and `-threads 1` keeps ffmpeg to one decoding
+//! thread (each frame thread would hold its own native-size frames). The decoder's reference
+//! frames are at the native size whatever is asked (H.264 has no reduced-resolution decoding):
+//! about 85 MB more for a 3840x2160 H.264 video than for a 640x480 one.
 //!
 //! `-fps_mode passthrough` (ffmpeg 5.1 and later) delivers every decoded frame once: the default
 //! could duplicate or drop frames to keep a constant rate, which would move the sampled indices.
@@ -261,6 +267,11 @@ fn command_args(
 
     let mut args: Vec<OsString> =
         ["-nostdin", "-hide_banner", "-loglevel", "error"].iter().map(Into::into).collect();
+    // One decoding thread. Each of ffmpeg's frame threads holds its own frames at the input's
+    // native size, so the automatic count (cores + 1, up to 16) multiplies a 4K video's memory;
+    // mudra decodes short clips, which one thread decodes as fast, and runs clips in parallel
+    // itself. The decoded frames are the same whatever the thread count.
+    args.extend(["-threads", "1"].map(OsString::from));
     match input {
         Input::File(path) => {
             args.push("-i".into());
@@ -479,6 +490,40 @@ pub(crate) fn explain(input: &Input, stderr: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// ffmpeg's arguments as text, and the position of `a` among them.
+    fn args_of(
+        input: &Input,
+        size: (usize, usize),
+        format: PixelFormat,
+        select: Option<&[usize]>,
+    ) -> Vec<String> {
+        let args = command_args(input, size, format, select).unwrap();
+        args.iter().map(|a| a.to_string_lossy().into_owned()).collect()
+    }
+
+    fn at(args: &[String], a: &str) -> usize {
+        args.iter().position(|x| x == a).unwrap_or_else(|| panic!("no {a} in {args:?}"))
+    }
+
+    #[test]
+    fn ffmpeg_decodes_on_one_thread_and_sends_scaled_frames() {
+        // Memory must not grow with the input's resolution: one decoding thread (an option of
+        // the input, so before -i), and frames scaled inside ffmpeg to the asked size.
+        let args = args_of(&Input::File("clip.mp4".into()), (150, 140), PixelFormat::Gray, None);
+        assert_eq!(args[at(&args, "-threads") + 1], "1");
+        assert!(at(&args, "-threads") < at(&args, "-i"), "{args:?}");
+        assert_eq!(args[at(&args, "-vf") + 1], "scale=150:140:flags=area,format=gray");
+        assert_eq!(&args[args.len() - 3..], ["-pix_fmt", "gray", "-"]);
+
+        let args = args_of(&Input::parse("lavfi:testsrc"), (20, 10), PixelFormat::Rgb, Some(&[0, 4, 9]));
+        assert_eq!(args[at(&args, "-threads") + 1], "1");
+        assert!(at(&args, "-threads") < at(&args, "-f"), "{args:?}");
+        assert_eq!(
+            args[at(&args, "-vf") + 1],
+            "select='eq(n,0)+eq(n,4)+eq(n,9)',scale=20:10:flags=area,format=rgb24"
+        );
+    }
 
     #[test]
     fn explain_keeps_the_last_two_meaningful_lines() {
