@@ -6,32 +6,11 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::median_us;
-use crate::classify::hmm::discrete::DiscreteHmm;
+use crate::classify::hmm::discrete::{DiscreteHmm, random_rows};
 
 /// The peer's `left_right`: 5 states, 16 symbols, stay 0.6 / move 0.4, random emissions.
 fn left_right(rng: &mut ChaCha8Rng) -> DiscreteHmm {
-    let (n, m) = (5, 16);
-    let trans = (0..n)
-        .map(|i| {
-            let mut r = vec![0.0; n];
-            if i + 1 < n {
-                r[i] = 0.6;
-                r[i + 1] = 0.4;
-            } else {
-                r[i] = 1.0;
-            }
-            r
-        })
-        .collect();
-    let emit = (0..n)
-        .map(|_| {
-            let r: Vec<f64> = (0..m).map(|_| rng.random::<f64>() + 0.05).collect();
-            let s: f64 = r.iter().sum();
-            r.iter().map(|x| x / s).collect()
-        })
-        .collect();
-    let start = (0..n).map(|i| if i == 0 { 1.0 } else { 0.0 }).collect();
-    DiscreteHmm::new(start, trans, emit).expect("the benchmark model is valid")
+    DiscreteHmm::left_right(0.6, 0.4, random_rows(5, 16, 0.05, rng)).expect("the benchmark model is valid")
 }
 
 fn random_symbols(rng: &mut ChaCha8Rng, len: usize) -> Vec<usize> {

@@ -66,6 +66,24 @@ impl Topology {
     }
 }
 
+/// `rows` random probability rows of `cols` values: each value uniform in `[floor, 1 + floor)`,
+/// then the row normalised (the peer benchmark's and hmmlearn's kind of random emissions; the
+/// floor keeps every symbol possible).
+pub fn random_rows<R: Rng + ?Sized>(rows: usize, cols: usize, floor: f64, rng: &mut R) -> Vec<Vec<f64>> {
+    (0..rows)
+        .map(|_| {
+            let r: Vec<f64> = (0..cols).map(|_| rng.random::<f64>() + floor).collect();
+            let s: f64 = r.iter().sum();
+            r.iter().map(|x| x / s).collect()
+        })
+        .collect()
+}
+
+/// The start distribution of a left-right chain of `n` states: all of it on state 0.
+pub(crate) fn left_right_start(n: usize) -> Vec<f64> {
+    (0..n).map(|i| if i == 0 { 1.0 } else { 0.0 }).collect()
+}
+
 /// Outcome of [`DiscreteHmm::fit`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FitReport {
@@ -189,6 +207,27 @@ impl DiscreteHmm {
         Self::from_flat(n, m, start, transitions.concat(), emissions.concat())
     }
 
+    /// A left-right chain with one state per emission row: it starts in state 0, stays in a state
+    /// with probability `stay` and moves to the next with `advance` (the two must sum to 1,
+    /// within 1e-9); the last state keeps the chain for good. The shape of System A's models and
+    /// of the peer benchmark's (stay 0.6, move 0.4).
+    pub fn left_right(stay: f64, advance: f64, emissions: Vec<Vec<f64>>) -> Result<Self> {
+        let n = emissions.len();
+        let trans = (0..n)
+            .map(|i| {
+                let mut r = vec![0.0; n];
+                if i + 1 < n {
+                    r[i] = stay;
+                    r[i + 1] = advance;
+                } else {
+                    r[i] = 1.0;
+                }
+                r
+            })
+            .collect();
+        Self::new(left_right_start(n), trans, emissions)
+    }
+
     /// Uniform probabilities under `topology`: the start is state 0 for left-right, uniform for
     /// ergodic; each row spreads evenly over its allowed transitions; emissions are uniform.
     pub fn uniform(n_states: usize, n_symbols: usize, topology: Topology) -> Result<Self> {
@@ -202,7 +241,7 @@ impl DiscreteHmm {
         let n = n_states;
         let start = match topology {
             Topology::Ergodic => vec![1.0 / n as f64; n],
-            Topology::LeftRight { .. } => (0..n).map(|i| if i == 0 { 1.0 } else { 0.0 }).collect(),
+            Topology::LeftRight { .. } => left_right_start(n),
         };
         let mut trans = vec![0.0; n * n];
         for i in 0..n {
@@ -748,24 +787,7 @@ mod tests {
 
     fn left_right(n: usize, m: usize, seed: u64) -> DiscreteHmm {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let mut trans = vec![vec![0.0; n]; n];
-        for (i, r) in trans.iter_mut().enumerate() {
-            if i + 1 < n {
-                r[i] = 0.6;
-                r[i + 1] = 0.4;
-            } else {
-                r[i] = 1.0;
-            }
-        }
-        let emissions = (0..n)
-            .map(|_| {
-                let r: Vec<f64> = (0..m).map(|_| rng.random::<f64>() + 0.05).collect();
-                let s: f64 = r.iter().sum();
-                r.iter().map(|x| x / s).collect()
-            })
-            .collect();
-        let start = (0..n).map(|i| if i == 0 { 1.0 } else { 0.0 }).collect();
-        DiscreteHmm::new(start, trans, emissions).unwrap()
+        DiscreteHmm::left_right(0.6, 0.4, random_rows(n, m, 0.05, &mut rng)).unwrap()
     }
 
     /// Every state path of a tiny model enumerated: the joint log-probability of each.

@@ -43,7 +43,7 @@ pub mod discrete;
 
 use serde::{Deserialize, Serialize};
 
-use crate::classify::hmm::discrete::{DiscreteHmm, Topology};
+use crate::classify::hmm::discrete::{DiscreteHmm, Topology, left_right_start};
 use crate::classify::vq::{Codebook, LbgConfig};
 use crate::classify::{Classifier, Labelled, Prediction, ScoreKind};
 use crate::decision::{self, DEFAULT_REJECTION_K, Rejection};
@@ -325,7 +325,7 @@ fn segmental_init(
         }
     }
     let start = match topology {
-        Topology::LeftRight { .. } => (0..n).map(|i| if i == 0 { 1.0 } else { 0.0 }).collect(),
+        Topology::LeftRight { .. } => left_right_start(n),
         Topology::Ergodic => {
             let total = (seqs.len() + n) as f64;
             (0..n).map(|i| if i == 0 { (seqs.len() + 1) as f64 / total } else { 1.0 / total }).collect()
@@ -505,25 +505,11 @@ mod tests {
 
     /// A left-right source whose state `i` emits mostly the symbols of `favourite[i]`.
     fn source(favourite: &[usize], m: usize) -> DiscreteHmm {
-        let n = favourite.len();
-        let trans = (0..n)
-            .map(|i| {
-                let mut r = vec![0.0; n];
-                if i + 1 < n {
-                    r[i] = 0.8;
-                    r[i + 1] = 0.2;
-                } else {
-                    r[i] = 1.0;
-                }
-                r
-            })
-            .collect();
         let emit = favourite
             .iter()
             .map(|&f| (0..m).map(|k| if k == f { 0.7 } else { 0.3 / (m - 1) as f64 }).collect())
             .collect();
-        let start = (0..n).map(|i| if i == 0 { 1.0 } else { 0.0 }).collect();
-        DiscreteHmm::new(start, trans, emit).unwrap()
+        DiscreteHmm::left_right(0.8, 0.2, emit).unwrap()
     }
 
     fn sources() -> Vec<DiscreteHmm> {
