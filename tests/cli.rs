@@ -1,8 +1,12 @@
 //! The command line end to end: synth -> train -> recognize on frame folders and MP4 files, and
 //! every bad input giving a clear error and a non-zero exit, never a panic.
 
+mod common;
+
 use std::path::Path;
 use std::process::{Command, Output};
+
+use common::have_ffmpeg;
 
 fn mudra(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_mudra")).args(args).output().expect("mudra runs")
@@ -22,17 +26,6 @@ fn fails_with(o: &Output, needle: &str) {
     assert!(!o.status.success(), "expected failure, got success: {}", stdout(o));
     assert!(e.contains(needle), "expected {needle:?} in: {e}");
     assert!(!e.contains("panicked"), "panicked: {e}");
-}
-
-fn have_ffmpeg() -> bool {
-    let ok = Command::new("ffmpeg").arg("-version").output().is_ok_and(|o| o.status.success());
-    if !ok {
-        if std::env::var("MUDRA_REQUIRE_FFMPEG").is_ok_and(|v| v == "1") {
-            panic!("ffmpeg is required (MUDRA_REQUIRE_FFMPEG=1) but not installed");
-        }
-        eprintln!("skipping: ffmpeg is not installed");
-    }
-    ok
 }
 
 fn synth(dir: &Path, format: &str) {

@@ -3,26 +3,13 @@
 //! filtered image to 1e-4 of its largest absolute value and the angle histograms within one vote a
 //! bin.
 
+mod common;
+
 use mudra::GrayFrame;
 use mudra::features::{
     FilterConfig, FilterShape, FourierConfig, FourierHistogram, OrientationConfig, OrientationHistogram,
 };
 use serde_json::Value;
-
-const ORACLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/oracles/features.json");
-
-fn load() -> Option<Value> {
-    match std::fs::read_to_string(ORACLE) {
-        Ok(text) => Some(serde_json::from_str(&text).expect("features.json is valid JSON")),
-        Err(e) => {
-            if std::env::var("MUDRA_REQUIRE_SHARED").as_deref() == Ok("1") {
-                panic!("{ORACLE}: {e} (MUDRA_REQUIRE_SHARED=1)");
-            }
-            eprintln!("skipping: {ORACLE} not readable ({e})");
-            None
-        }
-    }
-}
 
 fn frame(case: &Value) -> GrayFrame {
     let rows = case["pixels"].as_array().expect("pixels is a list of rows");
@@ -61,7 +48,7 @@ fn filter(f: &Value) -> FilterConfig {
 
 #[test]
 fn orientation_histograms_match_exactly() {
-    let Some(oracle) = load() else { return };
+    let Some(oracle) = common::shared_json("oracles/features.json") else { return };
     let cases = oracle["cases"].as_array().unwrap();
     assert_eq!(cases.len(), 5);
     for case in cases {
@@ -90,7 +77,7 @@ fn orientation_histograms_match_exactly() {
 
 #[test]
 fn fourier_filtered_images_and_angle_histograms_match() {
-    let Some(oracle) = load() else { return };
+    let Some(oracle) = common::shared_json("oracles/features.json") else { return };
     let mut checked = 0;
     for case in oracle["cases"].as_array().unwrap() {
         let img = frame(case);

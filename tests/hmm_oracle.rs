@@ -3,24 +3,12 @@
 //! log-probability, posteriors, and one Baum-Welch iteration over all sequences of a case, to 1e-9
 //! relative.
 
+mod common;
+
 use mudra::classify::hmm::discrete::DiscreteHmm;
 use serde_json::Value;
 
-const ORACLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/oracles/hmm_categorical.json");
 const REL: f64 = 1e-9;
-
-fn load() -> Option<Value> {
-    match std::fs::read_to_string(ORACLE) {
-        Ok(s) => Some(serde_json::from_str(&s).expect("the HMM oracle is not valid JSON")),
-        Err(e) => {
-            if std::env::var("MUDRA_REQUIRE_SHARED").as_deref() == Ok("1") {
-                panic!("{ORACLE}: {e} (MUDRA_REQUIRE_SHARED=1)");
-            }
-            eprintln!("skipping: {ORACLE} not readable ({e})");
-            None
-        }
-    }
-}
 
 fn vec_f(v: &Value) -> Vec<f64> {
     v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
@@ -48,7 +36,7 @@ fn close_all(what: &str, got: &[f64], want: &[f64]) {
 
 #[test]
 fn matches_hmmlearn_categorical() {
-    let Some(oracle) = load() else { return };
+    let Some(oracle) = common::shared_json("oracles/hmm_categorical.json") else { return };
     let cases = oracle["cases"].as_array().unwrap();
     assert_eq!(cases.len(), 5);
     for case in cases {

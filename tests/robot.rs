@@ -2,6 +2,9 @@
 //! rows, retargeting signs checked with forward kinematics, and the five System A gestures played
 //! end to end.
 
+mod common;
+
+use common::shared;
 use mudra::lexicon::{ArmPose, Gesture, HandShape, Keyframe, Lexicon};
 use mudra::robot::kinematics::{Landmark, Pose, forward_kinematics};
 use mudra::robot::model::{JOINTS, PulseSign, driven_joints, joint};
@@ -10,25 +13,6 @@ use mudra::robot::playback::{PlaybackOptions, render_gif, simulate};
 use mudra::robot::retarget::{RetargetOptions, Side, Stance, arm_to_joints, neutral_pose, retarget};
 use mudra::robot::webots::MotionFile;
 use mudra::robot::{ImitateOptions, imitate, mimic_to_dir};
-use std::path::{Path, PathBuf};
-
-/// `../shared/<rel>` beside the crate (`MUDRA_SHARED_DIR` overrides the folder, for worktrees
-/// that do not sit beside it); `None` (with a message) when absent, a panic when absent and
-/// `MUDRA_REQUIRE_SHARED=1`.
-fn shared(rel: &str) -> Option<PathBuf> {
-    let base = std::env::var_os("MUDRA_SHARED_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared")).to_path_buf());
-    let p = base.join(rel);
-    if p.exists() {
-        return Some(p);
-    }
-    if std::env::var("MUDRA_REQUIRE_SHARED").as_deref() == Ok("1") {
-        panic!("{} is missing and MUDRA_REQUIRE_SHARED=1", p.display());
-    }
-    eprintln!("skipping: {} not found", p.display());
-    None
-}
 
 fn arm(pitch: f64, roll: f64, yaw: f64, elbow: f64) -> ArmPose {
     ArmPose {

@@ -2,27 +2,18 @@
 //! temporary folder (skipped when ffmpeg is absent, unless MUDRA_REQUIRE_FFMPEG=1), image
 //! folders, every error case, and background subtraction on a synthetic clip.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
+use common::have_ffmpeg;
 use mudra::frame::PixelFormat;
 use mudra::frame::{GrayFrame, RgbFrame};
 use mudra::preprocess::temporal::sample_indices;
 use mudra::preprocess::{BackgroundMode, PreprocessConfig, load_clip, load_clip_rgb, preprocess_frames};
 use mudra::source::{self, Input, Resizer, SourceOptions};
-
-fn have_ffmpeg() -> bool {
-    let ok = |p: &str| Command::new(p).arg("-version").output().is_ok_and(|o| o.status.success());
-    if ok("ffmpeg") && ok("ffprobe") {
-        return true;
-    }
-    if std::env::var("MUDRA_REQUIRE_FFMPEG").as_deref() == Ok("1") {
-        panic!("ffmpeg/ffprobe not found and MUDRA_REQUIRE_FFMPEG=1");
-    }
-    eprintln!("ffmpeg not found: skipping");
-    false
-}
 
 /// Runs ffmpeg with `args` to write `dir/name`.
 fn make(dir: &Path, name: &str, args: &[&str]) -> PathBuf {
