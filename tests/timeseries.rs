@@ -4,6 +4,8 @@
 //! The accuracy and speed figures come from the ignored tests:
 //! `cargo test --release --test timeseries -- --ignored --nocapture`.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use mudra::Sequence;
@@ -14,21 +16,6 @@ use mudra::features::series::SeriesFeature;
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-
-/// `../shared` beside the crate (or `MUDRA_SHARED_DIR`, for a worktree that lives elsewhere).
-fn shared() -> Option<PathBuf> {
-    let p = std::env::var_os("MUDRA_SHARED_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared")));
-    if p.join("data").is_dir() {
-        return Some(p);
-    }
-    if std::env::var("MUDRA_REQUIRE_SHARED").as_deref() == Ok("1") {
-        panic!("../shared/data is missing and MUDRA_REQUIRE_SHARED=1");
-    }
-    eprintln!("skipping: ../shared/data is not there");
-    None
-}
 
 const SMALL_TS: &str = "\
 # A two-channel toy problem.
@@ -195,13 +182,13 @@ fn series_features_properties() {
 
 #[test]
 fn gunpoint_counts() {
-    let Some(shared) = shared() else { return };
-    let (train, test) = read_ts_dataset(shared.join("data/uea/GunPoint")).unwrap();
+    let Some(data) = common::shared("data") else { return };
+    let (train, test) = read_ts_dataset(data.join("uea/GunPoint")).unwrap();
     assert_eq!((train.sequences.len(), test.sequences.len()), (50, 150));
     assert_eq!(train.classes.len(), 2);
     assert_eq!(train.sequences[0].len(), 150);
     assert_eq!(train.sequences[0].dim(), 1);
-    let (train, _) = read_ts_dataset(shared.join("data/uea/BasicMotions")).unwrap();
+    let (train, _) = read_ts_dataset(data.join("uea/BasicMotions")).unwrap();
     assert_eq!((train.sequences.len(), train.classes.len(), train.sequences[0].dim()), (40, 4, 6));
 }
 
@@ -215,9 +202,9 @@ fn accuracy(cfg: &DtwConfig, train: Labelled, test: Labelled) -> f64 {
 #[test]
 #[ignore = "measurement: run with --release -- --ignored --nocapture"]
 fn report_uea_accuracy() {
-    let Some(shared) = shared() else { return };
+    let Some(data) = common::shared("data") else { return };
     for name in ["GunPoint", "BasicMotions"] {
-        let (train, test) = read_ts_dataset(shared.join("data/uea").join(name)).unwrap();
+        let (train, test) = read_ts_dataset(data.join("uea").join(name)).unwrap();
         for znormalise in [false, true] {
             for band in [
                 None,
@@ -257,8 +244,8 @@ fn stratified_folds(labels: &[usize], k: usize, seed: u64) -> Vec<usize> {
 #[test]
 #[ignore = "measurement: run with --release -- --ignored --nocapture"]
 fn report_egogestar_cv() {
-    let Some(shared) = shared() else { return };
-    let root = shared.join("data/egogestar/trajectories/train");
+    let Some(data) = common::shared("data") else { return };
+    let root = data.join("egogestar/trajectories/train");
     let mut classes: Vec<String> =
         std::fs::read_dir(&root).unwrap().filter_map(|e| e.ok()?.file_name().into_string().ok()).collect();
     classes.sort();
@@ -307,5 +294,5 @@ fn report_egogestar_cv() {
 fn report_dtw_speed() {
     let mut v: Vec<f64> = (0..7).map(|_| mudra::bench::dtw::dtw_us()).collect();
     println!("dtw_us runs: {v:?}");
-    println!("dtw_us median of 7: {:.2}", mudra::bench::median(&mut v));
+    println!("dtw_us median of 7: {:.2}", mudra::util::stats::median(&mut v));
 }

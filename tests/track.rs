@@ -461,7 +461,7 @@ fn egogestar_video_evaluation() {
         let uncl = rows.len() - gestures;
         println!("{name:<34} {acc:>5}/{gestures} {grej:>9}/{gestures} {urej:>10}/{uncl}");
     }
-    let med = |v: &mut Vec<f64>| mudra::bench::median(v);
+    let med = |v: &mut Vec<f64>| mudra::util::stats::median(v);
     println!(
         "\nper gesture (median): decode {:.1} ms, track {:.1} ms, recognise {:.2} ms; per frame: track {:.3} ms ({} frames)",
         med(&mut dec_ms),
@@ -499,14 +499,14 @@ fn track_timing() {
                 t.elapsed().as_secs_f64() * 1e3
             })
             .collect();
-        per_clip.push(mudra::bench::median(&mut t));
+        per_clip.push(mudra::util::stats::median(&mut t));
         frames += f.len();
     }
     let total: f64 = per_clip.iter().sum();
     println!(
         "track per gesture (median of {} clips, each the median of {runs} runs): {:.1} ms; per frame {:.3} ms ({frames} frames)",
         per_clip.len(),
-        mudra::bench::median(&mut per_clip),
+        mudra::util::stats::median(&mut per_clip),
         total / frames as f64,
     );
 }

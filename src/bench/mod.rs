@@ -8,10 +8,13 @@ pub mod classify;
 pub mod dtw;
 pub mod features;
 pub mod hmm;
+pub mod synth;
 pub mod track;
 pub mod video;
 
 use std::time::Instant;
+
+use crate::util::stats::median;
 
 /// Median wall time of `f` in microseconds over `repeat` passes of `calls` calls each, after one
 /// untimed warm-up call. `f` receives the call index.
@@ -26,14 +29,4 @@ pub fn median_us(calls: usize, repeat: usize, mut f: impl FnMut(usize)) -> f64 {
         }
     }
     median(&mut times)
-}
-
-/// Median of `v` (sorted in place); NaN-free input assumed, 0 for an empty slice.
-pub fn median(v: &mut [f64]) -> f64 {
-    if v.is_empty() {
-        return 0.0;
-    }
-    v.sort_by(|a, b| a.total_cmp(b));
-    let n = v.len();
-    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
 }

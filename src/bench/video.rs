@@ -5,6 +5,8 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Instant;
 
+use crate::util::stats::median;
+
 use serde::Serialize;
 
 use crate::classify::{ClassifierSpec, Labelled};
@@ -63,7 +65,7 @@ pub fn video_end_to_end(file: &Path, pipeline: &PipelineConfig, runs: usize) -> 
             return Err(Error::input(file, "ffmpeg could not decode it"));
         }
     }
-    let (m, f) = (super::median(&mut mudra), super::median(&mut ffmpeg));
+    let (m, f) = (median(&mut mudra), median(&mut ffmpeg));
     Ok(VideoBench {
         file: file.display().to_string(),
         features: pipeline.name(),

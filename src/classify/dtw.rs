@@ -28,6 +28,7 @@ use crate::classify::{Classifier, Labelled, Prediction, ScoreKind};
 use crate::decision::{Rejection, decide};
 use crate::features::series::znormalise_in_place;
 use crate::sequence::Sequence;
+use crate::util::cpu::{Isa, isa};
 use crate::{Error, Result};
 
 /// Number of templates one block holds and one recurrence pass serves.
@@ -438,32 +439,6 @@ impl DtwModel {
         }
         winner
     }
-}
-
-/// Vector units the kernels are compiled for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Isa {
-    #[cfg(target_arch = "x86_64")]
-    Avx512,
-    #[cfg(target_arch = "x86_64")]
-    Avx2,
-    Portable,
-}
-
-/// The widest vector unit of this CPU (std caches the detection, so this is cheap per call).
-fn isa() -> Isa {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("fma") {
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                return Isa::Avx512;
-            }
-            if std::arch::is_x86_feature_detected!("avx2") {
-                return Isa::Avx2;
-            }
-        }
-    }
-    Isa::Portable
 }
 
 impl Classifier for DtwModel {

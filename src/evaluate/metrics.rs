@@ -75,17 +75,8 @@ pub struct ClassMetrics {
     pub support: usize,
 }
 
-/// The `q`-quantile (0..=1) of `values` by linear interpolation (NumPy's default); 0 when empty.
-pub fn quantile(values: &[f64], q: f64) -> f64 {
-    let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
-    if v.is_empty() {
-        return 0.0;
-    }
-    v.sort_by(|a, b| a.total_cmp(b));
-    let pos = q.clamp(0.0, 1.0) * (v.len() - 1) as f64;
-    let (lo, hi) = (pos.floor() as usize, pos.ceil() as usize);
-    v[lo] + (v[hi] - v[lo]) * (pos - lo as f64)
-}
+/// The timing percentiles of the evaluation: the crate's one quantile (NumPy's interpolation).
+pub use crate::util::stats::quantile;
 
 #[cfg(test)]
 mod tests {
@@ -105,13 +96,5 @@ mod tests {
         assert_eq!((m[0].precision, m[0].recall), (1.0, 0.5));
         assert_eq!((m[1].precision, m[1].recall), (0.5, 0.5));
         assert!((m[0].f1 - 2.0 / 3.0).abs() < 1e-12);
-    }
-
-    #[test]
-    fn quantiles_like_numpy() {
-        let v = [1.0, 2.0, 3.0, 4.0];
-        assert_eq!(quantile(&v, 0.5), 2.5);
-        assert!((quantile(&v, 0.95) - 3.85).abs() < 1e-12);
-        assert_eq!(quantile(&[], 0.5), 0.0);
     }
 }

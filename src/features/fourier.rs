@@ -13,20 +13,18 @@
 //! The angle histogram replaces atan2 with the exact table of the orientation histogram. Plans, H
 //! (with the FFT scale folded in) and every buffer are made in `new`.
 
-use std::sync::Arc;
-
-use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 use rustfft::num_complex::Complex32;
-use rustfft::{Fft, FftPlanner};
 use serde::{Deserialize, Serialize};
 
 use crate::frame::GrayFrame;
+use crate::util::cpu::has_avx2;
+use crate::util::fft2d::{ComplexFft2Plans, Fft2Plans};
 use crate::{Error, Result};
 
 use super::FrameFeature;
-use super::orientation::{
+use super::bins::{
     AngleBins, AngleRange, CellMap, STRIP, Votes, check_bins, check_frame, check_threshold,
-    full_circle_pseudo, has_avx2, mask_seams, normalise, strips,
+    full_circle_pseudo, mask_seams, normalise, strips,
 };
 use super::sobel::sobel_at_f32;
 
@@ -274,10 +272,8 @@ impl FourierFilter {
 struct Dft2 {
     /// Padded height P = 2M: the length of every column transform.
     p: usize,
-    r2c: Arc<dyn RealToComplex<f32>>,
-    c2r: Arc<dyn ComplexToReal<f32>>,
-    col_fwd: Arc<dyn Fft<f32>>,
-    col_inv: Arc<dyn Fft<f32>>,
+    /// Real row transforms of length Q, complex column transforms of length P.
+    plans: Fft2Plans,
     /// H on the half spectrum, column-major like `cols` (`h[v * p + u]`), scaled by 1/(PQ).
     h: Vec<f32>,
     row_real: Vec<f32>,
@@ -292,21 +288,8 @@ impl Dft2 {
     fn new(filter: &FilterConfig, width: usize, height: usize) -> Self {
         let (p, q) = (2 * height, 2 * width);
         let half = width + 1; // q / 2 + 1
-        let mut real_planner = RealFftPlanner::<f32>::new();
-        let r2c = real_planner.plan_fft_forward(q);
-        let c2r = real_planner.plan_fft_inverse(q);
-        let mut planner = FftPlanner::<f32>::new();
-        let col_fwd = planner.plan_fft_forward(p);
-        let col_inv = planner.plan_fft_inverse(p);
-        let scratch_len = [
-            r2c.get_scratch_len(),
-            c2r.get_scratch_len(),
-            col_fwd.get_inplace_scratch_len(),
-            col_inv.get_inplace_scratch_len(),
-        ]
-        .into_iter()
-        .max()
-        .unwrap_or(0);
+        let plans = Fft2Plans::new(q, p);
+        let scratch_len = plans.scratch_len();
         let full = filter.transfer(p, q);
         let scale = 1.0 / (p * q) as f64;
         let mut h = vec![0.0f32; half * p];
@@ -317,10 +300,7 @@ impl Dft2 {
         }
         Dft2 {
             p,
-            r2c,
-            c2r,
-            col_fwd,
-            col_inv,
+            plans,
             h,
             row_real: vec![0.0; q],
             block: vec![Complex32::new(0.0, 0.0); BLOCK * half],
@@ -345,7 +325,8 @@ impl Dft2 {
                 // realfft uses its input as scratch, so the padding is restored every row.
                 self.row_real[n..].fill(0.0);
                 let spec = &mut self.block[r * half..(r + 1) * half];
-                self.r2c
+                self.plans
+                    .row_fwd
                     .process_with_scratch(&mut self.row_real, spec, &mut self.scratch)
                     .map_err(fft_error)?;
             }
@@ -360,11 +341,11 @@ impl Dft2 {
             self.cols[v * p + m..(v + 1) * p].fill(Complex32::new(0.0, 0.0));
         }
         // Columns: forward, filter, inverse (rustfft runs all N + 1 of them in one call).
-        self.col_fwd.process_with_scratch(&mut self.cols, &mut self.scratch);
+        self.plans.col_fwd.process_with_scratch(&mut self.cols, &mut self.scratch);
         for (c, &h) in self.cols.iter_mut().zip(&self.h) {
             *c *= h;
         }
-        self.col_inv.process_with_scratch(&mut self.cols, &mut self.scratch);
+        self.plans.col_inv.process_with_scratch(&mut self.cols, &mut self.scratch);
         // Rows back to real: only the M rows of the crop, and of each only its first N samples.
         for y0 in (0..m).step_by(BLOCK) {
             let rows = BLOCK.min(m - y0);
@@ -381,7 +362,8 @@ impl Dft2 {
                 // residue (taking the real part, as real(IFFT) does).
                 spec[0].im = 0.0;
                 spec[half - 1].im = 0.0;
-                self.c2r
+                self.plans
+                    .row_inv
                     .process_with_scratch(spec, &mut self.row_real, &mut self.scratch)
                     .map_err(fft_error)?;
                 out[y * n..(y + 1) * n].copy_from_slice(&self.row_real[..n]);
@@ -408,10 +390,8 @@ impl Dft2 {
 struct Separable {
     p: usize,
     q: usize,
-    col_fwd: Arc<dyn Fft<f32>>,
-    col_inv: Arc<dyn Fft<f32>>,
-    row_fwd: Arc<dyn Fft<f32>>,
-    row_inv: Arc<dyn Fft<f32>>,
+    /// Complex row transforms of length Q, column transforms of length P.
+    plans: ComplexFft2Plans,
     /// h_P(u) / P and h_Q(v) / Q (rustfft does not normalise).
     hp: Vec<f32>,
     hq: Vec<f32>,
@@ -425,16 +405,8 @@ struct Separable {
 impl Separable {
     fn new(cutoff: f64, width: usize, height: usize) -> Self {
         let (p, q) = (2 * height, 2 * width);
-        let mut planner = FftPlanner::<f32>::new();
-        let col_fwd = planner.plan_fft_forward(p);
-        let col_inv = planner.plan_fft_inverse(p);
-        let row_fwd = planner.plan_fft_forward(q);
-        let row_inv = planner.plan_fft_inverse(q);
-        let scratch_len = [&col_fwd, &col_inv, &row_fwd, &row_inv]
-            .iter()
-            .map(|f| f.get_inplace_scratch_len())
-            .max()
-            .unwrap_or(0);
+        let plans = ComplexFft2Plans::new(q, p);
+        let scratch_len = plans.scratch_len();
         // The same h as FilterConfig::transfer on one axis (its u' wrap, its exp of d^2).
         let axis = |len: usize| -> Vec<f32> {
             (0..len)
@@ -448,10 +420,7 @@ impl Separable {
         Separable {
             p,
             q,
-            col_fwd,
-            col_inv,
-            row_fwd,
-            row_inv,
+            plans,
             hp: axis(p),
             hq: axis(q),
             cols: vec![zero; width.div_ceil(2) * p],
@@ -472,13 +441,13 @@ impl Separable {
             }
             col[m..].fill(zero);
         }
-        self.col_fwd.process_with_scratch(&mut self.cols, &mut self.scratch);
+        self.plans.col_fwd.process_with_scratch(&mut self.cols, &mut self.scratch);
         for col in self.cols.chunks_exact_mut(p) {
             for (c, &h) in col.iter_mut().zip(&self.hp) {
                 *c *= h;
             }
         }
-        self.col_inv.process_with_scratch(&mut self.cols, &mut self.scratch);
+        self.plans.col_inv.process_with_scratch(&mut self.cols, &mut self.scratch);
         // Row pairs of the column-filtered frame (rows y < M only, columns x >= N are zero).
         for (i, row) in self.rows.chunks_exact_mut(q).enumerate() {
             let (y, two) = (2 * i, 2 * i + 1 < m);
@@ -489,13 +458,13 @@ impl Separable {
             }
             row[n..].fill(zero);
         }
-        self.row_fwd.process_with_scratch(&mut self.rows, &mut self.scratch);
+        self.plans.row_fwd.process_with_scratch(&mut self.rows, &mut self.scratch);
         for row in self.rows.chunks_exact_mut(q) {
             for (r, &h) in row.iter_mut().zip(&self.hq) {
                 *r *= h;
             }
         }
-        self.row_inv.process_with_scratch(&mut self.rows, &mut self.scratch);
+        self.plans.row_inv.process_with_scratch(&mut self.rows, &mut self.scratch);
         for (y, o) in out.chunks_exact_mut(n).enumerate() {
             let r = &self.rows[(y / 2) * q..(y / 2) * q + n];
             if y % 2 == 0 {
@@ -537,7 +506,7 @@ impl AngleHistogram {
         check_threshold("angle histogram", threshold)?;
         let n = STRIP * width;
         Ok(AngleHistogram {
-            angles: AngleBins::new(bins, AngleRange::FullCircle)?,
+            angles: AngleBins::new(bins, AngleRange::Full)?,
             limit: (threshold * threshold) as f32,
             width,
             pseudo: vec![0.0; n],

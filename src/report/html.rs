@@ -3,7 +3,8 @@
 
 use std::fmt::Write;
 
-use super::{ReportInput, ResultEntry, median_p95};
+use super::{ReportInput, ResultEntry};
+use crate::util::stats::median_p95;
 use crate::{Error, Result};
 
 /// One figure on the page: its file name beside the page, and its caption.

@@ -24,6 +24,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use crate::classify::ScoreKind;
+use crate::util::atomic_write;
 use crate::{Error, Result};
 
 pub use confusion::confusion_figure_size;
@@ -116,26 +117,9 @@ pub struct ResultEntry {
 /// Precision, recall and F1 of one class: the evaluation's own type.
 pub use crate::evaluate::metrics::ClassMetrics;
 
-/// The angular range an angle histogram covers, from its first bin's start to its last bin's end.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum AngleRange {
-    /// [-pi, pi): directed angles (System B's Fourier path).
-    Full,
-    /// [-pi/2, pi/2): axial orientations, a direction and its opposite are one bin (System A).
-    Half,
-}
-
-impl AngleRange {
-    /// The range's start and end in radians.
-    pub fn bounds(self) -> (f64, f64) {
-        use std::f64::consts::{FRAC_PI_2, PI};
-        match self {
-            AngleRange::Full => (-PI, PI),
-            AngleRange::Half => (-FRAC_PI_2, FRAC_PI_2),
-        }
-    }
-}
+/// The angular range an angle histogram covers: the feature stage's own type, so that a polar
+/// figure is drawn over the range its bins were counted over.
+pub use crate::features::bins::AngleRange;
 
 /// One gesture's angle histogram (often the mean over its frames), for a polar figure.
 #[derive(Clone, Debug, Serialize)]
@@ -272,7 +256,7 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<ReportFiles> {
     let mut write_png =
         |name: String, png: Vec<u8>, caption: String, section: &mut Vec<html::Figure>| -> Result<()> {
             let path = dir.join(&name);
-            write_atomically(&path, &png)?;
+            atomic_write(&path, &png)?;
             figures.push(path);
             section.push(html::Figure { file: name, caption });
             Ok(())
@@ -301,7 +285,7 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<ReportFiles> {
 
     let page = html::page(input, &page_figures)?;
     let index = dir.join("index.html");
-    write_atomically(&index, page.as_bytes())?;
+    atomic_write(&index, page.as_bytes())?;
     Ok(ReportFiles { index, figures })
 }
 
@@ -320,33 +304,6 @@ fn slug(s: &str) -> String {
     }
     let out = out.trim_end_matches('-').to_string();
     if out.is_empty() { "x".to_string() } else { out }
-}
-
-/// Writes `bytes` to a temporary file beside `path`, then renames it onto `path`.
-fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    let file_name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{file_name}.tmp-{}", std::process::id()));
-    if let Err(e) = std::fs::write(&tmp, bytes) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(Error::io(path, e));
-    }
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::io(path, e)
-    })
-}
-
-/// Median and 95th percentile (nearest rank) of the finite values of `v`; `None` when none is.
-pub fn median_p95(v: &[f64]) -> Option<(f64, f64)> {
-    let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
-    if s.is_empty() {
-        return None;
-    }
-    s.sort_by(|a, b| a.total_cmp(b));
-    let n = s.len();
-    let median = if n % 2 == 1 { s[n / 2] } else { 0.5 * (s[n / 2 - 1] + s[n / 2]) };
-    let rank = ((0.95 * n as f64).ceil() as usize).clamp(1, n);
-    Some((median, s[rank - 1]))
 }
 
 #[cfg(test)]
@@ -395,14 +352,6 @@ mod tests {
         assert!(e.contains("4 columns"), "{e}");
         let e = accuracy_of(&names(2), &[vec![1, 0], vec![0]]).unwrap_err().to_string();
         assert!(e.contains("row 1"), "{e}");
-    }
-
-    #[test]
-    fn median_and_p95_skip_non_finite_values() {
-        assert_eq!(median_p95(&[f64::NAN, f64::INFINITY]), None);
-        let v: Vec<f64> = (1..=20).map(f64::from).chain([f64::NAN]).collect();
-        assert_eq!(median_p95(&v), Some((10.5, 19.0)));
-        assert_eq!(median_p95(&[4.0]), Some((4.0, 4.0)));
     }
 
     #[test]

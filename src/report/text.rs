@@ -1,32 +1,18 @@
-//! Text on the figures, drawn from the bundled DejaVu Sans with `ab_glyph`.
+//! Text on the figures: the bundled font and glyph layout of [`crate::util::text`], as a plotters
+//! element.
 //!
 //! plotters' own `ab_glyph` text path drops each glyph's left side bearing (digits and
 //! punctuation then sit unevenly: "1 8", "11·8"), so figures draw their text with this element
-//! instead; it lays glyphs out with advances, kerning and bearings, anchors the line on any
-//! side or its centre, and can turn it to read upwards.
+//! instead; it anchors the line on any side or its centre, and can turn it to read upwards.
 
-use std::sync::OnceLock;
-
-use ab_glyph::{Font, FontRef, PxScale, ScaleFont, point};
 use plotters::backend::DrawingBackend;
 use plotters::element::{Drawable, PointCollection};
 use plotters::style::RGBColor;
 pub(super) use plotters::style::text_anchor::{HPos, VPos};
 use plotters_backend::{BackendColor, DrawingErrorKind};
 
-use crate::{Error, Result};
-
-/// DejaVu Sans, bundled so that drawing text needs no system font library.
-static FONT_BYTES: &[u8] =
-    include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/fonts/DejaVuSans.ttf"));
-
-/// The parsed bundled font.
-pub(super) fn font() -> Result<&'static FontRef<'static>> {
-    static FONT: OnceLock<Option<FontRef<'static>>> = OnceLock::new();
-    FONT.get_or_init(|| FontRef::try_from_slice(FONT_BYTES).ok())
-        .as_ref()
-        .ok_or_else(|| Error::data("the bundled font assets/fonts/DejaVuSans.ttf could not be parsed"))
-}
+pub(super) use crate::util::text::font;
+use crate::util::text::{self, ascent_descent, rasterise};
 
 /// One line of text at a pixel position. `size` is the line height in pixels (ascent to descent).
 #[derive(Clone)]
@@ -63,19 +49,7 @@ impl Label {
 
 /// Width in pixels of `s` at `size`.
 pub(super) fn width(s: &str, size: f64) -> f64 {
-    let Ok(font) = font() else { return 0.0 };
-    let font = font.as_scaled(PxScale::from(size as f32));
-    let mut w = 0.0f32;
-    let mut prev = None;
-    for c in s.chars() {
-        let id = font.glyph_id(c);
-        if let Some(p) = prev {
-            w += font.kern(p, id);
-        }
-        w += font.h_advance(id);
-        prev = Some(id);
-    }
-    w as f64
+    text::width(s, size as f32) as f64
 }
 
 /// `s`, shortened by an ellipsis in its middle until it is at most `max_px` wide at `size`; the
@@ -129,15 +103,13 @@ impl<DB: DrawingBackend> Drawable<DB> for Label {
         let (Some(at), Ok(font)) = (pos.next(), font()) else {
             return Ok(());
         };
-        let scale = PxScale::from(self.size);
-        let scaled = font.as_scaled(scale);
         let w = width(&self.text, self.size as f64) as f32;
         let x0 = match self.h {
             HPos::Left => 0.0,
             HPos::Center => -w / 2.0,
             HPos::Right => -w,
         };
-        let (ascent, descent) = (scaled.ascent(), scaled.descent());
+        let (ascent, descent) = ascent_descent(font, self.size);
         let baseline = match self.v {
             VPos::Top => ascent,
             VPos::Center => (ascent + descent) / 2.0,
@@ -145,32 +117,16 @@ impl<DB: DrawingBackend> Drawable<DB> for Label {
         };
         let rgb = (self.color.0, self.color.1, self.color.2);
         let mut first_error = None;
-        let mut pen = x0;
-        let mut prev = None;
-        for c in self.text.chars() {
-            let id = scaled.glyph_id(c);
-            if let Some(p) = prev {
-                pen += scaled.kern(p, id);
+        rasterise(font, &self.text, self.size, (x0, baseline), |lx, ly, coverage| {
+            if coverage <= 0.0 || first_error.is_some() {
+                return;
             }
-            prev = Some(id);
-            let glyph = id.with_scale_and_position(scale, point(pen, baseline));
-            pen += scaled.h_advance(id);
-            let Some(outline) = font.outline_glyph(glyph) else {
-                continue;
-            };
-            let b = outline.px_bounds();
-            outline.draw(|gx, gy, coverage| {
-                if coverage <= 0.0 || first_error.is_some() {
-                    return;
-                }
-                let (lx, ly) = (b.min.x as i32 + gx as i32, b.min.y as i32 + gy as i32);
-                let (x, y) = if self.upward { (at.0 + ly, at.1 - lx) } else { (at.0 + lx, at.1 + ly) };
-                let color = BackendColor { alpha: coverage.min(1.0) as f64, rgb };
-                if let Err(e) = backend.draw_pixel((x, y), color) {
-                    first_error = Some(e);
-                }
-            });
-        }
+            let (x, y) = if self.upward { (at.0 + ly, at.1 - lx) } else { (at.0 + lx, at.1 + ly) };
+            let color = BackendColor { alpha: coverage.min(1.0) as f64, rgb };
+            if let Err(e) = backend.draw_pixel((x, y), color) {
+                first_error = Some(e);
+            }
+        });
         first_error.map_or(Ok(()), Err)
     }
 }
@@ -178,13 +134,6 @@ impl<DB: DrawingBackend> Drawable<DB> for Label {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn widths_grow_with_text_and_size() {
-        assert_eq!(width("", 14.0), 0.0);
-        assert!(width("ABOVE", 14.0) > width("ABO", 14.0));
-        assert!((width("ABOVE", 28.0) / width("ABOVE", 14.0) - 2.0).abs() < 0.05);
-    }
 
     #[test]
     fn fitting_keeps_both_ends() {

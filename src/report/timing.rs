@@ -6,8 +6,9 @@ use plotters::prelude::*;
 
 use super::draw::{self, Area, DrawResult, INK, LIGHT, SERIES};
 use super::text::{self, HPos, Label, VPos};
-use super::{FIGURE_SIZE, ResultEntry, median_p95};
+use super::{FIGURE_SIZE, ResultEntry};
 use crate::Result;
+use crate::util::stats::median_p95;
 
 /// Above this ratio between the slowest and the fastest median the y axis is logarithmic, so the
 /// fast lines do not lie flat on the floor.

@@ -11,13 +11,11 @@
 use super::kinematics::{Landmark, LinkPoses, Pose, Vec3, forward_kinematics};
 use super::model::{Angles, JOINTS, MAX_VELOCITY, link_index};
 use super::motion::Trajectory;
-use super::webots::write_atomic;
+use crate::util::atomic_write;
+use crate::util::text;
 use crate::{Error, Result};
-use ab_glyph::{Font, FontRef, PxScale, ScaleFont, point};
+use ab_glyph::FontRef;
 use tiny_skia::{Color, FillRule, LineCap, Paint, PathBuilder, Pixmap, Rect, Stroke, Transform};
-
-/// The bundled font, embedded so that rendering needs no file at run time.
-const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 
 /// The motor state after each control step.
 #[derive(Clone, Debug, PartialEq)]
@@ -165,7 +163,7 @@ impl View {
 /// Draws HOAP-2 poses into a fixed-size RGBA buffer that is allocated once.
 pub struct Renderer {
     pixmap: Pixmap,
-    font: FontRef<'static>,
+    font: &'static FontRef<'static>,
     shapes: Vec<Shape>,
     order: Vec<(f64, usize)>,
     scale: f64,
@@ -177,7 +175,7 @@ impl Renderer {
     pub fn new(width: u32, height: u32) -> Result<Renderer> {
         let pixmap = Pixmap::new(width, height)
             .ok_or_else(|| Error::config(format!("cannot allocate a {width}x{height} frame")))?;
-        let font = FontRef::try_from_slice(FONT).map_err(|e| Error::data(format!("bundled font: {e}")))?;
+        let font = text::font()?;
         // Fit 0.66 m across a half-frame and 0.64 m of height above the floor band.
         let scale = (width as f64 / 2.0 / 0.66).min((height as f64 - 48.0) / 0.64);
         Ok(Renderer { pixmap, font, shapes: Vec::with_capacity(64), order: Vec::with_capacity(64), scale })
@@ -262,12 +260,12 @@ impl Renderer {
                 View::Side => "side",
             };
             let lx = w * (0.5 * panel as f32) + 6.0;
-            draw_text(&mut self.pixmap, &self.font, label, lx, h - 6.0, 12.0, TEXT);
+            draw_text(&mut self.pixmap, self.font, label, lx, h - 6.0, 12.0, TEXT);
         }
-        draw_text(&mut self.pixmap, &self.font, title, 6.0, 19.0, 17.0, TEXT);
+        draw_text(&mut self.pixmap, self.font, title, 6.0, 19.0, 17.0, TEXT);
         let t = format!("t = {time_s:.2} s");
-        let tw = text_width(&self.font, &t, 14.0);
-        draw_text(&mut self.pixmap, &self.font, &t, w - tw - 6.0, 18.0, 14.0, TEXT);
+        let tw = text::width(&t, 14.0);
+        draw_text(&mut self.pixmap, self.font, &t, w - tw - 6.0, 18.0, 14.0, TEXT);
         self.pixmap.data()
     }
 
@@ -425,54 +423,21 @@ fn fill_hull(pm: &mut Pixmap, pts: &[(f32, f32)], fill: Rgb, edge: Rgb) {
     }
 }
 
-fn text_width(font: &FontRef<'_>, text: &str, px: f32) -> f32 {
-    let sf = font.as_scaled(PxScale::from(px));
-    let mut w = 0.0;
-    let mut prev = None;
-    for ch in text.chars() {
-        let id = sf.glyph_id(ch);
-        if let Some(p) = prev {
-            w += sf.kern(p, id);
-        }
-        w += sf.h_advance(id);
-        prev = Some(id);
-    }
-    w
-}
-
 /// Draws `text` with its baseline at `y`, blending glyph coverage into the opaque frame.
-fn draw_text(pm: &mut Pixmap, font: &FontRef<'_>, text: &str, x: f32, y: f32, px: f32, c: Rgb) {
-    let scale = PxScale::from(px);
-    let sf = font.as_scaled(scale);
+fn draw_text(pm: &mut Pixmap, font: &FontRef<'_>, s: &str, x: f32, y: f32, px: f32, c: Rgb) {
     let (w, h) = (pm.width() as i32, pm.height() as i32);
     let data = pm.data_mut();
-    let mut pen = x;
-    let mut prev = None;
-    for ch in text.chars() {
-        let id = sf.glyph_id(ch);
-        if let Some(p) = prev {
-            pen += sf.kern(p, id);
+    text::rasterise(font, s, px, (x, y), |px_, py_, cov| {
+        if px_ < 0 || py_ < 0 || px_ >= w || py_ >= h {
+            return;
         }
-        prev = Some(id);
-        let glyph = id.with_scale_and_position(scale, point(pen, y));
-        pen += sf.h_advance(id);
-        let Some(og) = font.outline_glyph(glyph) else {
-            continue;
-        };
-        let b = og.px_bounds();
-        og.draw(|gx, gy, cov| {
-            let (px_, py_) = (b.min.x as i32 + gx as i32, b.min.y as i32 + gy as i32);
-            if px_ < 0 || py_ < 0 || px_ >= w || py_ >= h {
-                return;
-            }
-            let k = (py_ * w + px_) as usize * 4;
-            let a = cov.clamp(0.0, 1.0);
-            for ch in 0..3 {
-                let d = data[k + ch] as f32;
-                data[k + ch] = (c[ch] as f32 * a + d * (1.0 - a)).round() as u8;
-            }
-        });
-    }
+        let k = (py_ * w + px_) as usize * 4;
+        let a = cov.clamp(0.0, 1.0);
+        for ch in 0..3 {
+            let d = data[k + ch] as f32;
+            data[k + ch] = (c[ch] as f32 * a + d * (1.0 - a)).round() as u8;
+        }
+    });
 }
 
 /// Size and frame count of an encoded animation.
@@ -607,7 +572,7 @@ pub fn write_gif(
     opts: &PlaybackOptions,
 ) -> Result<GifSummary> {
     let (bytes, summary) = render_gif(traj, title, opts)?;
-    write_atomic(path, &bytes)?;
+    atomic_write(path, &bytes)?;
     Ok(summary)
 }
 
@@ -653,7 +618,7 @@ pub fn write_contact_sheet(
     sheet
         .write_to(&mut bytes, image::ImageFormat::Png)
         .map_err(|e| Error::data(format!("PNG encoding failed: {e}")))?;
-    write_atomic(path, bytes.get_ref())
+    atomic_write(path, bytes.get_ref())
 }
 
 #[cfg(test)]

@@ -10,7 +10,6 @@ use super::model::{Angles, JOINT_COUNT, JOINTS, PULSES_PER_DEGREE, driven_joints
 use super::motion::{Tolerance, Trajectory, Violation, ViolationRun, summarize};
 use crate::{Error, Result};
 use serde::Serialize;
-use std::io::Write;
 use std::path::Path;
 
 /// Fields in a row.
@@ -181,29 +180,8 @@ impl MotionFile {
     /// Writes the file atomically: to a temporary file beside it, then renamed over `path`, so a
     /// reader (or Webots) never sees half a file.
     pub fn write(&self, path: &Path) -> Result<()> {
-        write_atomic(path, self.to_text().as_bytes())
+        crate::util::atomic_write(path, self.to_text().as_bytes())
     }
-}
-
-/// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => std::path::PathBuf::from("."),
-    };
-    let name =
-        path.file_name().ok_or_else(|| Error::input(path, "not a file name"))?.to_string_lossy().into_owned();
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::io(path, e)
-    })
 }
 
 /// Encodes `traj` (1 ms rows) and writes it atomically to `path`.

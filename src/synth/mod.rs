@@ -289,33 +289,6 @@ pub(crate) fn seeded_rng(seed: u64, tags: &[&str], nums: &[u64]) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(h)
 }
 
-/// Median time (microseconds) to render one gray frame at `width x height` from a 640x480
-/// 15 fps clip of System A's ARISE, cycling through its frames: the work the demo does per
-/// frame. For `mudra bench`; `calls` frames a pass, `repeat` passes.
-pub fn bench_render_us(width: usize, height: usize, calls: usize, repeat: usize) -> Result<f64> {
-    let lex = crate::lexicon::Lexicon::builtin();
-    let g = lex.get("ARISE").ok_or_else(|| Error::data("the built-in lexicon has no ARISE"))?;
-    let clip = render_clip(
-        g,
-        &Performer::new(0, 0),
-        &SampleVariation::new(0, "ARISE", 0, 0),
-        &RenderConfig::default(),
-    )?;
-    let mut r = FrameRenderer::new(width, height)?;
-    let mut out = GrayFrame::new(width, height);
-    let n = clip.frame_count();
-    let mut failed = None;
-    let us = crate::bench::median_us(calls.max(1), repeat.max(1), |i| {
-        if let Err(e) = r.render_gray(&clip, i % n, &mut out) {
-            failed = Some(e);
-        }
-    });
-    match failed {
-        Some(e) => Err(e),
-        None => Ok(us),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

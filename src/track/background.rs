@@ -5,11 +5,9 @@
 //! cross-power spectrum); the background is then the per-pixel median of the registered frames,
 //! in which a moving hand, present at any one pixel in a minority of frames, does not appear.
 
-use std::sync::Arc;
-
-use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 use rustfft::num_complex::Complex32;
-use rustfft::{Fft, FftPlanner};
+
+use crate::util::fft2d::Fft2Plans;
 
 /// Values per block of the median's sorting network: the block's samples of every frame (32 x 256
 /// bytes for 32 frames) stay in L1 while all comparators run over them.
@@ -183,10 +181,8 @@ pub struct PhaseCorrelator {
     h: usize,
     /// Spectrum columns, `w / 2 + 1`.
     wc: usize,
-    row_fft: Arc<dyn RealToComplex<f32>>,
-    row_ifft: Arc<dyn ComplexToReal<f32>>,
-    col_fft: Arc<dyn Fft<f32>>,
-    col_ifft: Arc<dyn Fft<f32>>,
+    /// Real row transforms of length `w`, complex column transforms of length `h`.
+    plans: Fft2Plans,
     window: Vec<f32>,
     /// The reference's spectrum, column-major (`wc` columns of `h`).
     reference: Vec<Complex32>,
@@ -204,17 +200,8 @@ impl PhaseCorrelator {
     /// A correlator for `w` x `h` gray images (both at least 1).
     pub fn new(w: usize, h: usize) -> PhaseCorrelator {
         let (w, h) = (w.max(1), h.max(1));
-        let mut real_planner = RealFftPlanner::<f32>::new();
-        let row_fft = real_planner.plan_fft_forward(w);
-        let row_ifft = real_planner.plan_fft_inverse(w);
-        let mut planner = FftPlanner::<f32>::new();
-        let col_fft = planner.plan_fft_forward(h);
-        let col_ifft = planner.plan_fft_inverse(h);
-        let need = [row_fft.get_scratch_len(), row_ifft.get_scratch_len()]
-            .into_iter()
-            .chain([&col_fft, &col_ifft].iter().map(|f| f.get_inplace_scratch_len()))
-            .max()
-            .unwrap_or(0);
+        let plans = Fft2Plans::new(w, h);
+        let need = plans.scratch_len();
         // A Hann window, so that the image borders (which wrap around in the FFT) do not
         // correlate as a strong edge at zero shift.
         let hann = |i: usize, n: usize| {
@@ -231,10 +218,7 @@ impl PhaseCorrelator {
             w,
             h,
             wc,
-            row_fft,
-            row_ifft,
-            col_fft,
-            col_ifft,
+            plans,
             window,
             reference: vec![Complex32::default(); wc * h],
             spec: vec![Complex32::default(); wc * h],
@@ -295,7 +279,7 @@ impl PhaseCorrelator {
     fn peak(&mut self, max: (usize, usize)) -> ((i32, i32), f32) {
         let (w, h, wc) = (self.w, self.h, self.wc);
         for col in self.spec.chunks_exact_mut(h) {
-            self.col_ifft.process_with_scratch(col, &mut self.scratch);
+            self.plans.col_inv.process_with_scratch(col, &mut self.scratch);
         }
         let (mx, my) = (max.0.min(w / 2) as i32, max.1.min(h / 2) as i32);
         let (mut best, mut at) = (f32::NEG_INFINITY, (0i32, 0i32));
@@ -310,7 +294,8 @@ impl PhaseCorrelator {
             if w % 2 == 0 {
                 self.rows[wc - 1].im = 0.0;
             }
-            self.row_ifft
+            self.plans
+                .row_inv
                 .process_with_scratch(&mut self.rows[..wc], &mut self.surface, &mut self.scratch)
                 .expect("buffer sizes are fixed at construction");
             for dx in -mx..=mx {
@@ -335,7 +320,8 @@ impl PhaseCorrelator {
             for ((r, &g), &wv) in self.real.iter_mut().zip(g).zip(win) {
                 *r = (g as f32 - mean) * wv;
             }
-            self.row_fft
+            self.plans
+                .row_fwd
                 .process_with_scratch(&mut self.real, row, &mut self.scratch)
                 .expect("buffer sizes are fixed at construction");
         }
@@ -345,7 +331,7 @@ impl PhaseCorrelator {
                 self.spec[x * h + y] = v;
             }
         }
-        self.col_fft.process_with_scratch(&mut self.spec, &mut self.scratch);
+        self.plans.col_fwd.process_with_scratch(&mut self.spec, &mut self.scratch);
     }
 }
 

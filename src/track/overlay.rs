@@ -178,7 +178,7 @@ pub fn write_overlay_video(
         i += 1;
     }
     let bytes = render_overlay(&frames, track, track.fps, opts)?;
-    crate::robot::webots::write_atomic(path, &bytes)?;
+    crate::util::atomic_write(path, &bytes)?;
     Ok(frames.len().div_ceil(opts.every))
 }
 
@@ -191,6 +191,6 @@ pub fn write_overlay(
     opts: &OverlayOptions,
 ) -> Result<usize> {
     let bytes = render_overlay(frames, track, fps, opts)?;
-    crate::robot::webots::write_atomic(path, &bytes)?;
+    crate::util::atomic_write(path, &bytes)?;
     Ok(frames.len().div_ceil(opts.every))
 }

@@ -282,7 +282,7 @@ impl<'a> Tracker<'a> {
             frames: m,
             pointing_share: kept.iter().filter(|k| k.0 == 1).count() as f64 / m.max(1) as f64,
             mean_candidates: kept.iter().map(|k| k.0 as f64).sum::<f64>() / m.max(1) as f64,
-            median_tip_width: crate::bench::median(&mut widths),
+            median_tip_width: crate::util::stats::median(&mut widths),
         };
         track.status = if track.path_points.len() >= cfg.min_path_frames {
             TrackStatus::Tracked

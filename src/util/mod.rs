@@ -1,31 +1,23 @@
-//! Small helpers shared by every stage: atomic file writes and natural ordering of names.
+//! Helpers shared by more than one stage, one file per idea, below every stage so that any of
+//! them may use one without importing another stage (or `bench`) for it:
+//!
+//! - [`atomic`]: the one atomic file write (temporary file, fsync, rename, fsync of the folder);
+//! - [`stats`]: median, quantile, median and 95th percentile of timings and measurements;
+//! - [`fft2d`]: the plan set of a 2-D FFT made of real row and complex column transforms;
+//! - [`cpu`]: the run-time CPU-feature checks that guard the SIMD kernels;
+//! - [`text`]: the bundled DejaVu Sans (embedded once) and its glyph layout, for the report's
+//!   figures and the robot's playback frames;
+//! - natural ordering of file names ([`natural_cmp`]), here.
+
+pub mod atomic;
+pub mod cpu;
+pub mod fft2d;
+pub mod stats;
+pub mod text;
 
 use std::cmp::Ordering;
-use std::io::Write;
-use std::path::Path;
 
-use crate::{Error, Result};
-
-/// Writes `bytes` to `path` atomically: a temporary file in the same folder, flushed, then renamed
-/// over the target, so that a reader never sees half a file and a failure leaves the old one.
-pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
-        f.write_all(bytes).map_err(|e| Error::io(&tmp, e))?;
-        f.sync_all().map_err(|e| Error::io(&tmp, e))?;
-        std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
-}
+pub use atomic::atomic_write;
 
 /// Compares names the way a person counts: runs of digits compare by value, so `2` comes before
 /// `10` and `frame9.png` before `frame10.png`; other characters compare as text.
@@ -72,15 +64,5 @@ mod tests {
         let mut v = vec!["10.png", "2.png", "1.png", "frame10", "frame9", "a", "002.png"];
         v.sort_by(|a, b| natural_cmp(a, b));
         assert_eq!(v, ["1.png", "2.png", "002.png", "10.png", "a", "frame9", "frame10"]);
-    }
-
-    #[test]
-    fn atomic_write_replaces() {
-        let d = tempfile::tempdir().unwrap();
-        let p = d.path().join("x.json");
-        atomic_write(&p, b"one").unwrap();
-        atomic_write(&p, b"two").unwrap();
-        assert_eq!(std::fs::read(&p).unwrap(), b"two");
-        assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 1);
     }
 }
