@@ -5,6 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::sobel::SobelPixel;
 use crate::frame::GrayFrame;
 use crate::{Error, Result};
 
@@ -459,6 +460,35 @@ pub(crate) fn strips<T>(data: &[T], w: usize, h: usize) -> impl Iterator<Item = 
     })
 }
 
+/// The vectorised pass over one strip of either histogram: per interior pixel the Sobel gradient,
+/// the magnitude test `gx^2 + gy^2 > limit` in f32, the pseudo-angle by `angle` and its table cell
+/// (the no-vote cell where the magnitude is not above the limit). Takes the map by value and plain
+/// slices so nothing in the loop can alias; inlined, with `angle`, into each caller's
+/// target-feature function.
+///
+/// For 8-bit frames the f32 test is exact: |gx|, |gy| <= 1020, so gx^2 + gy^2 <= 2_080_800 < 2^24
+/// (and cheaper than the i32 multiply).
+#[inline(always)]
+pub(crate) fn row_cells<T: SobelPixel>(
+    map: CellMap,
+    (above, row, below): (&[T], &[T], &[T]),
+    limit: f32,
+    angle: impl Fn(f32, f32) -> f32,
+    pseudo: &mut [f32],
+    cell: &mut [u32],
+) {
+    let n = pseudo.len().min(cell.len()).min(above.len().min(row.len()).min(below.len()).saturating_sub(2));
+    let (a, r, b) = (&above[..n + 2], &row[..n + 2], &below[..n + 2]);
+    let (pseudo, cell) = (&mut pseudo[..n], &mut cell[..n]);
+    for i in 0..n {
+        let (x, y) = T::sobel_at(a, r, b, i);
+        let (x, y): (f32, f32) = (x.into(), y.into());
+        let q = angle(x, y);
+        pseudo[i] = q;
+        cell[i] = if x * x + y * y > limit { map.cell(q) } else { map.no_vote };
+    }
+}
+
 /// Marks the border pixels inside a strip of `rows` rows (last column of one row, first of the
 /// next) as not voting.
 #[inline(always)]
@@ -506,6 +536,32 @@ pub(crate) fn normalise(what: &str, counts: &[u64], out: &mut [f64]) -> Result<(
     Ok(())
 }
 
+/// The number of 8-bit gradients (every (gx, gy) in [-1020, 1020]^2 but (0, 0)) that `fast`
+/// puts in another bin than [`reference_bin`] does, printing the first few.
+#[cfg(test)]
+pub(crate) fn mismatches_with_atan2(
+    bins: usize,
+    range: AngleRange,
+    fast: impl Fn(i16, i16) -> usize,
+) -> usize {
+    let mut bad = 0;
+    for gx in -1020i16..=1020 {
+        for gy in -1020i16..=1020 {
+            if gx == 0 && gy == 0 {
+                continue;
+            }
+            let (f, slow) = (fast(gx, gy), reference_bin(bins, range, gx as f64, gy as f64));
+            if f != slow {
+                bad += 1;
+                if bad < 5 {
+                    eprintln!("{bins} bins {range:?} gx={gx} gy={gy}: fast {f}, atan2 {slow}");
+                }
+            }
+        }
+    }
+    bad
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -517,22 +573,7 @@ mod tests {
             [(18, AngleRange::Half), (36, AngleRange::Half), (18, AngleRange::Full), (36, AngleRange::Full)]
         {
             let ab = AngleBins::new(bins, range).unwrap();
-            let mut bad = 0;
-            for gx in -1020i32..=1020 {
-                for gy in -1020i32..=1020 {
-                    if gx == 0 && gy == 0 {
-                        continue;
-                    }
-                    let fast = ab.bin(gx as f32, gy as f32);
-                    let slow = reference_bin(bins, range, gx as f64, gy as f64);
-                    if fast != slow {
-                        bad += 1;
-                        if bad < 5 {
-                            eprintln!("{bins} {range:?} gx={gx} gy={gy}: table {fast}, atan2 {slow}");
-                        }
-                    }
-                }
-            }
+            let bad = mismatches_with_atan2(bins, range, |gx, gy| ab.bin(gx as f32, gy as f32));
             assert_eq!(bad, 0, "{bins} bins {range:?}");
         }
     }

@@ -23,8 +23,8 @@ use crate::{Error, Result};
 
 use super::FrameFeature;
 use super::bins::{
-    AngleBins, AngleRange, CellMap, STRIP, Votes, check_bins, check_frame, check_threshold,
-    full_circle_pseudo, mask_seams, normalise, strips,
+    AngleBins, AngleRange, STRIP, Votes, check_bins, check_frame, check_threshold, full_circle_pseudo,
+    mask_seams, normalise, row_cells, strips,
 };
 use super::sobel::sobel_at_f32;
 
@@ -341,11 +341,11 @@ impl Dft2 {
             self.cols[v * p + m..(v + 1) * p].fill(Complex32::new(0.0, 0.0));
         }
         // Columns: forward, filter, inverse (rustfft runs all N + 1 of them in one call).
-        self.plans.col_fwd.process_with_scratch(&mut self.cols, &mut self.scratch);
+        self.plans.cols.fwd.process_with_scratch(&mut self.cols, &mut self.scratch);
         for (c, &h) in self.cols.iter_mut().zip(&self.h) {
             *c *= h;
         }
-        self.plans.col_inv.process_with_scratch(&mut self.cols, &mut self.scratch);
+        self.plans.cols.inv.process_with_scratch(&mut self.cols, &mut self.scratch);
         // Rows back to real: only the M rows of the crop, and of each only its first N samples.
         for y0 in (0..m).step_by(BLOCK) {
             let rows = BLOCK.min(m - y0);
@@ -441,13 +441,13 @@ impl Separable {
             }
             col[m..].fill(zero);
         }
-        self.plans.col_fwd.process_with_scratch(&mut self.cols, &mut self.scratch);
+        self.plans.cols.fwd.process_with_scratch(&mut self.cols, &mut self.scratch);
         for col in self.cols.chunks_exact_mut(p) {
             for (c, &h) in col.iter_mut().zip(&self.hp) {
                 *c *= h;
             }
         }
-        self.plans.col_inv.process_with_scratch(&mut self.cols, &mut self.scratch);
+        self.plans.cols.inv.process_with_scratch(&mut self.cols, &mut self.scratch);
         // Row pairs of the column-filtered frame (rows y < M only, columns x >= N are zero).
         for (i, row) in self.rows.chunks_exact_mut(q).enumerate() {
             let (y, two) = (2 * i, 2 * i + 1 < m);
@@ -458,13 +458,13 @@ impl Separable {
             }
             row[n..].fill(zero);
         }
-        self.plans.row_fwd.process_with_scratch(&mut self.rows, &mut self.scratch);
+        self.plans.rows.fwd.process_with_scratch(&mut self.rows, &mut self.scratch);
         for row in self.rows.chunks_exact_mut(q) {
             for (r, &h) in row.iter_mut().zip(&self.hq) {
                 *r *= h;
             }
         }
-        self.plans.row_inv.process_with_scratch(&mut self.rows, &mut self.scratch);
+        self.plans.rows.inv.process_with_scratch(&mut self.rows, &mut self.scratch);
         for (y, o) in out.chunks_exact_mut(n).enumerate() {
             let r = &self.rows[(y / 2) * q..(y / 2) * q + n];
             if y % 2 == 0 {
@@ -559,33 +559,10 @@ impl AngleHistogram {
         for (a, r, b, rows) in strips(img, w, height) {
             let n = rows * w - 2;
             let (pseudo, cell) = (&mut pseudo[..n], &mut cell[..n]);
-            full_circle_cells(map, a, r, b, limit, pseudo, cell);
+            row_cells(map, (a, r, b), limit, full_circle_pseudo, pseudo, cell);
             mask_seams(cell, w, rows, map.no_vote);
             votes.add_row(angles, cell, pseudo, |i| sobel_at_f32(a, r, b, i));
         }
-    }
-}
-
-/// The vectorised pass over one row (see the orientation histogram's twin): Sobel, magnitude
-/// test, pseudo-angle and cell.
-#[inline(always)]
-fn full_circle_cells(
-    map: CellMap,
-    above: &[f32],
-    row: &[f32],
-    below: &[f32],
-    limit: f32,
-    pseudo: &mut [f32],
-    cell: &mut [u32],
-) {
-    let n = pseudo.len().min(cell.len()).min(above.len().min(row.len()).min(below.len()).saturating_sub(2));
-    let (a, r, b) = (&above[..n + 2], &row[..n + 2], &below[..n + 2]);
-    let (pseudo, cell) = (&mut pseudo[..n], &mut cell[..n]);
-    for i in 0..n {
-        let (gx, gy) = sobel_at_f32(a, r, b, i);
-        let q = full_circle_pseudo(gx, gy);
-        pseudo[i] = q;
-        cell[i] = if gx * gx + gy * gy > limit { map.cell(q) } else { map.no_vote };
     }
 }
 
@@ -644,6 +621,14 @@ mod tests {
             h,
             (0..w * h).map(|i| f(i % w, i / w).round().clamp(0.0, 255.0) as u8).collect(),
         )
+    }
+
+    /// Pseudo-random bytes from a 64-bit LCG (Knuth's MMIX constants), its top byte a step.
+    fn lcg_bytes(mut seed: u64) -> impl FnMut() -> u8 {
+        move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 56) as u8
+        }
     }
 
     /// The padded-DFT filter straight from its definition, O((PQ)^2), in f64.
@@ -715,11 +700,7 @@ mod tests {
     /// even sizes (a lone last column or row in a pair), narrow and wide cutoffs.
     #[test]
     fn separable_gaussian_equals_general_route() {
-        let mut seed = 12345u64;
-        let mut rnd = move || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 56) as u8
-        };
+        let mut rnd = lcg_bytes(12345u64);
         for (w, h) in [(1, 1), (2, 3), (3, 2), (7, 5), (16, 9), (33, 40), (150, 140)] {
             let img = GrayFrame::from_vec(w, h, (0..w * h).map(|_| rnd()).collect());
             for cutoff in [0.3, 2.0, 7.5, 35.0, 400.0] {
@@ -875,11 +856,7 @@ mod tests {
     /// bin boundary, as the oracle allows), and its images to f32 rounding.
     #[test]
     fn separable_route_keeps_the_histograms() {
-        let mut seed = 7u64;
-        let mut rnd = move || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 56) as u8
-        };
+        let mut rnd = lcg_bytes(7u64);
         let (w, h) = (150, 140);
         let cfg = FilterConfig::default();
         let mut fast = FourierFilter::new(&cfg, w, h).unwrap();

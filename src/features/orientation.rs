@@ -17,8 +17,8 @@ use crate::{Error, Result};
 
 use super::FrameFeature;
 use super::bins::{
-    AngleBins, AngleRange, CellMap, MAX_BINS, STRIP, Votes, check_bins, check_frame, check_threshold,
-    half_plane_pseudo, mask_seams, normalise, reference_bin, strips,
+    AngleBins, AngleRange, MAX_BINS, STRIP, Votes, check_bins, check_frame, check_threshold,
+    half_plane_pseudo, mask_seams, normalise, reference_bin, row_cells, strips,
 };
 use super::sobel::sobel_at_u8;
 use crate::util::cpu::has_avx2;
@@ -370,40 +370,13 @@ impl OrientationHistogram {
         for (a, r, b, rows) in strips(data, w, self.height) {
             let n = rows * w - 2;
             let (pseudo, cell) = (&mut pseudo[..n], &mut cell[..n]);
-            half_plane_cells(map, a, r, b, limit, pseudo, cell);
+            row_cells(map, (a, r, b), limit, half_plane_pseudo, pseudo, cell);
             mask_seams(cell, w, rows, map.no_vote);
             votes.add_row(angles, cell, pseudo, |i| {
                 let (gx, gy) = sobel_at_u8(a, r, b, i);
                 (gx as f32, gy as f32)
             });
         }
-    }
-}
-
-/// The vectorised pass over one row: Sobel, magnitude test, pseudo-angle and table cell of every
-/// interior pixel (the no-vote cell where the magnitude is not above the limit). Takes the map by
-/// value and plain slices so nothing in the loop can alias.
-#[inline(always)]
-fn half_plane_cells(
-    map: CellMap,
-    above: &[u8],
-    row: &[u8],
-    below: &[u8],
-    limit: f32,
-    pseudo: &mut [f32],
-    cell: &mut [u32],
-) {
-    let n = pseudo.len().min(cell.len()).min(above.len().min(row.len()).min(below.len()).saturating_sub(2));
-    let (a, r, b) = (&above[..n + 2], &row[..n + 2], &below[..n + 2]);
-    let (pseudo, cell) = (&mut pseudo[..n], &mut cell[..n]);
-    for i in 0..n {
-        let (x, y) = sobel_at_u8(a, r, b, i);
-        let (x, y) = (x as f32, y as f32);
-        let q = half_plane_pseudo(x, y);
-        pseudo[i] = q;
-        // Exact in f32: |gx|, |gy| <= 1020, so gx^2 + gy^2 <= 2_080_800 < 2^24 (and cheaper than
-        // the i32 multiply).
-        cell[i] = if x * x + y * y > limit { map.cell(q) } else { map.no_vote };
     }
 }
 
@@ -433,6 +406,7 @@ impl FrameFeature for OrientationHistogram {
 
 #[cfg(test)]
 mod tests {
+    use super::super::bins::mismatches_with_atan2;
     use super::*;
 
     fn hist(frame: &GrayFrame, bins: usize) -> Vec<f64> {
@@ -544,22 +518,7 @@ mod tests {
     fn cross_bins_equal_atan2_for_all_integer_gradients() {
         for bins in [18, 36] {
             let cb = CrossBins::new(bins).unwrap();
-            let mut bad = 0;
-            for gx in -1020i16..=1020 {
-                for gy in -1020i16..=1020 {
-                    if gx == 0 && gy == 0 {
-                        continue;
-                    }
-                    let fast = cb.bin(gx, gy);
-                    let slow = reference_bin(bins, AngleRange::Half, gx as f64, gy as f64);
-                    if fast != slow {
-                        bad += 1;
-                        if bad < 5 {
-                            eprintln!("{bins} gx={gx} gy={gy}: cross {fast}, atan2 {slow}");
-                        }
-                    }
-                }
-            }
+            let bad = mismatches_with_atan2(bins, AngleRange::Half, |gx, gy| cb.bin(gx, gy));
             assert_eq!(bad, 0, "{bins} bins");
         }
     }

@@ -8,8 +8,9 @@
 //! ```
 //!
 //! The one-pixel border has no full neighbourhood and never votes, so only interior pixels are
-//! computed: a `w x h` image gives `(w-2) x (h-2)` gradients. The row functions are the hot loops
-//! (written so the compiler vectorises them); the whole-image functions are for tests and reports.
+//! computed: a `w x h` image gives `(w-2) x (h-2)` gradients. The per-pixel functions are inlined
+//! into the hot loops (written so the compiler vectorises them); the row and whole-image
+//! functions, generic over [`SobelPixel`], are for tests and reports.
 
 use crate::{Error, Result};
 
@@ -26,7 +27,7 @@ pub(crate) fn sobel_at_u8(a: &[u8], r: &[u8], b: &[u8], i: usize) -> (i16, i16) 
 }
 
 /// Sobel gx, gy of the interior pixel at column `i + 1` of an `f32` image, in the same order of
-/// operations as [`sobel_row_f32`] (so that the same bits come out).
+/// operations everywhere (so that the same bits come out).
 #[inline(always)]
 pub(crate) fn sobel_at_f32(a: &[f32], r: &[f32], b: &[f32], i: usize) -> (f32, f32) {
     (
@@ -35,65 +36,66 @@ pub(crate) fn sobel_at_f32(a: &[f32], r: &[f32], b: &[f32], i: usize) -> (f32, f
     )
 }
 
-/// Sobel gx, gy of one interior row of an 8-bit image.
+/// A pixel type of the Sobel kernels: 8-bit frames, with exact `i16` gradients, and the
+/// Fourier-filtered `f32` images. One generic row and image function serve both, so that every
+/// path computes the same values.
+pub trait SobelPixel: Copy {
+    /// The gradient type: `i16` for `u8` (values in [-1020, 1020]), `f32` for `f32`.
+    type Grad: Copy + Default + Into<f32>;
+
+    /// gx, gy of the interior pixel at column `i + 1` (see [`sobel_at_u8`], [`sobel_at_f32`]).
+    fn sobel_at(a: &[Self], r: &[Self], b: &[Self], i: usize) -> (Self::Grad, Self::Grad);
+}
+
+impl SobelPixel for u8 {
+    type Grad = i16;
+
+    #[inline(always)]
+    fn sobel_at(a: &[u8], r: &[u8], b: &[u8], i: usize) -> (i16, i16) {
+        sobel_at_u8(a, r, b, i)
+    }
+}
+
+impl SobelPixel for f32 {
+    type Grad = f32;
+
+    #[inline(always)]
+    fn sobel_at(a: &[f32], r: &[f32], b: &[f32], i: usize) -> (f32, f32) {
+        sobel_at_f32(a, r, b, i)
+    }
+}
+
+/// Sobel gx, gy of one interior row.
 ///
 /// `above`, `row` and `below` are three consecutive rows of equal width `w >= 3`; writes the
-/// `w - 2` gradients of x = 1..w-1 into `gx[..w-2]` and `gy[..w-2]`. The values are exact
-/// integers in [-1020, 1020], hence `i16`. Shorter slices shorten the output rather than panic.
+/// `w - 2` gradients of x = 1..w-1 into `gx[..w-2]` and `gy[..w-2]`. Shorter slices shorten the
+/// output rather than panic.
 #[inline]
-pub fn sobel_row_u8(above: &[u8], row: &[u8], below: &[u8], gx: &mut [i16], gy: &mut [i16]) {
+pub fn sobel_row<T: SobelPixel>(above: &[T], row: &[T], below: &[T], gx: &mut [T::Grad], gy: &mut [T::Grad]) {
     let n = above.len().min(row.len()).min(below.len()).saturating_sub(2).min(gx.len()).min(gy.len());
     let (a, r, b) = (&above[..n + 2], &row[..n + 2], &below[..n + 2]);
     let (gx, gy) = (&mut gx[..n], &mut gy[..n]);
     for i in 0..n {
-        (gx[i], gy[i]) = sobel_at_u8(a, r, b, i);
+        (gx[i], gy[i]) = T::sobel_at(a, r, b, i);
     }
 }
 
-/// Sobel gx, gy of one interior row of an `f32` image (the Fourier-filtered frame).
-///
-/// Same layout as [`sobel_row_u8`]: three rows of width `w >= 3` in, `w - 2` gradients out.
-#[inline]
-pub fn sobel_row_f32(above: &[f32], row: &[f32], below: &[f32], gx: &mut [f32], gy: &mut [f32]) {
-    let n = above.len().min(row.len()).min(below.len()).saturating_sub(2).min(gx.len()).min(gy.len());
-    let (a, r, b) = (&above[..n + 2], &row[..n + 2], &below[..n + 2]);
-    let (gx, gy) = (&mut gx[..n], &mut gy[..n]);
-    for i in 0..n {
-        (gx[i], gy[i]) = sobel_at_f32(a, r, b, i);
-    }
-}
-
-/// Interior gradients of a whole 8-bit image, row-major `(width-2) x (height-2)`.
+/// Interior gradients of a whole image, row-major `(width-2) x (height-2)`.
 ///
 /// Returns empty vectors for images smaller than 3x3 (no interior pixel), and an error when
 /// `data.len() != width * height`.
-pub fn sobel_u8(data: &[u8], width: usize, height: usize) -> Result<(Vec<i16>, Vec<i16>)> {
+pub fn sobel<T: SobelPixel>(data: &[T], width: usize, height: usize) -> Result<(Vec<T::Grad>, Vec<T::Grad>)> {
     check_len(data.len(), width, height)?;
     if width < 3 || height < 3 {
         return Ok((Vec::new(), Vec::new()));
     }
     let n = width - 2;
-    let (mut gx, mut gy) = (vec![0; n * (height - 2)], vec![0; n * (height - 2)]);
+    let len = n * (height - 2);
+    let (mut gx, mut gy) = (vec![T::Grad::default(); len], vec![T::Grad::default(); len]);
     for y in 1..height - 1 {
         let row = |k: usize| &data[k * width..(k + 1) * width];
         let o = (y - 1) * n;
-        sobel_row_u8(row(y - 1), row(y), row(y + 1), &mut gx[o..o + n], &mut gy[o..o + n]);
-    }
-    Ok((gx, gy))
-}
-
-/// Interior gradients of a whole `f32` image, row-major `(width-2) x (height-2)`; see [`sobel_u8`].
-pub fn sobel_f32(data: &[f32], width: usize, height: usize) -> Result<(Vec<f32>, Vec<f32>)> {
-    check_len(data.len(), width, height)?;
-    if width < 3 || height < 3 {
-        return Ok((Vec::new(), Vec::new()));
-    }
-    let n = width - 2;
-    let (mut gx, mut gy) = (vec![0.0; n * (height - 2)], vec![0.0; n * (height - 2)]);
-    for y in 1..height - 1 {
-        let row = |k: usize| &data[k * width..(k + 1) * width];
-        let o = (y - 1) * n;
-        sobel_row_f32(row(y - 1), row(y), row(y + 1), &mut gx[o..o + n], &mut gy[o..o + n]);
+        sobel_row(row(y - 1), row(y), row(y + 1), &mut gx[o..o + n], &mut gy[o..o + n]);
     }
     Ok((gx, gy))
 }
@@ -125,8 +127,8 @@ mod tests {
         let data: Vec<u8> = (0..w * h).map(|i| ((i * 97 + 13) % 256) as u8).collect();
         let pf: Vec<f64> = data.iter().map(|&v| v as f64).collect();
         let df: Vec<f32> = data.iter().map(|&v| v as f32).collect();
-        let (gx, gy) = sobel_u8(&data, w, h).unwrap();
-        let (fx, fy) = sobel_f32(&df, w, h).unwrap();
+        let (gx, gy) = sobel(&data, w, h).unwrap();
+        let (fx, fy) = sobel(&df, w, h).unwrap();
         for y in 1..h - 1 {
             for x in 1..w - 1 {
                 let (ex, ey) = naive(&pf, w, x, y);
@@ -141,17 +143,17 @@ mod tests {
     fn signs_follow_opencv() {
         // Brighter to the right: gx > 0; brighter downwards: gy > 0.
         let right: Vec<u8> = (0..9).map(|i| if i % 3 == 2 { 100 } else { 0 }).collect();
-        assert_eq!(sobel_u8(&right, 3, 3).unwrap(), (vec![400], vec![0]));
+        assert_eq!(sobel(&right, 3, 3).unwrap(), (vec![400], vec![0]));
         let down: Vec<u8> = (0..9).map(|i| if i / 3 == 2 { 100 } else { 0 }).collect();
-        assert_eq!(sobel_u8(&down, 3, 3).unwrap(), (vec![0], vec![400]));
+        assert_eq!(sobel(&down, 3, 3).unwrap(), (vec![0], vec![400]));
     }
 
     #[test]
     fn extremes_fit_i16_and_small_images_are_empty() {
         let data: Vec<u8> = (0..9).map(|i| if i % 3 == 2 || i / 3 == 2 { 255 } else { 0 }).collect();
-        let (gx, gy) = sobel_u8(&data, 3, 3).unwrap();
+        let (gx, gy) = sobel(&data, 3, 3).unwrap();
         assert_eq!((gx[0], gy[0]), (765, 765));
-        assert_eq!(sobel_u8(&[1, 2, 3, 4], 2, 2).unwrap(), (vec![], vec![]));
-        assert!(sobel_u8(&[1, 2, 3], 2, 2).is_err());
+        assert_eq!(sobel::<u8>(&[1, 2, 3, 4], 2, 2).unwrap(), (vec![], vec![]));
+        assert!(sobel::<u8>(&[1, 2, 3], 2, 2).is_err());
     }
 }

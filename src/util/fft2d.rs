@@ -12,18 +12,35 @@ use std::sync::Arc;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 use rustfft::{Fft, FftPlanner};
 
-/// Forward and inverse plans for a real image: real-to-complex row transforms of length
-/// `row_len` (giving `row_len / 2 + 1` columns) and complex column transforms of length `col_len`.
-/// rustfft and realfft do not normalise: a forward and inverse pair scales by `row_len * col_len`.
+/// Forward and inverse complex transforms of one length, in place.
+pub struct FftPair {
+    /// Forward transform.
+    pub fwd: Arc<dyn Fft<f32>>,
+    /// Inverse transform (unnormalised).
+    pub inv: Arc<dyn Fft<f32>>,
+}
+
+impl FftPair {
+    fn plan(planner: &mut FftPlanner<f32>, len: usize) -> Self {
+        FftPair { fwd: planner.plan_fft_forward(len), inv: planner.plan_fft_inverse(len) }
+    }
+
+    fn scratch_len(&self) -> usize {
+        self.fwd.get_inplace_scratch_len().max(self.inv.get_inplace_scratch_len())
+    }
+}
+
+/// The plans of a real image: real-to-complex row transforms of length `row_len` (giving
+/// `row_len / 2 + 1` columns of the half spectrum) and complex column transforms of length
+/// `col_len`. rustfft and realfft do not normalise: a forward and inverse pass scales by
+/// `row_len * col_len`.
 pub struct Fft2Plans {
     /// Row transform, real to half spectrum.
     pub row_fwd: Arc<dyn RealToComplex<f32>>,
     /// Row transform, half spectrum to real.
     pub row_inv: Arc<dyn ComplexToReal<f32>>,
-    /// Column transform, forward (in place).
-    pub col_fwd: Arc<dyn Fft<f32>>,
-    /// Column transform, inverse (in place).
-    pub col_inv: Arc<dyn Fft<f32>>,
+    /// Column transforms.
+    pub cols: FftPair,
 }
 
 impl Fft2Plans {
@@ -32,57 +49,37 @@ impl Fft2Plans {
         let mut real_planner = RealFftPlanner::<f32>::new();
         let row_fwd = real_planner.plan_fft_forward(row_len);
         let row_inv = real_planner.plan_fft_inverse(row_len);
-        let mut planner = FftPlanner::<f32>::new();
-        let col_fwd = planner.plan_fft_forward(col_len);
-        let col_inv = planner.plan_fft_inverse(col_len);
-        Fft2Plans { row_fwd, row_inv, col_fwd, col_inv }
+        let cols = FftPair::plan(&mut FftPlanner::new(), col_len);
+        Fft2Plans { row_fwd, row_inv, cols }
     }
 
     /// The scratch length that serves all four transforms (the column ones in place).
     pub fn scratch_len(&self) -> usize {
-        [
-            self.row_fwd.get_scratch_len(),
-            self.row_inv.get_scratch_len(),
-            self.col_fwd.get_inplace_scratch_len(),
-            self.col_inv.get_inplace_scratch_len(),
-        ]
-        .into_iter()
-        .max()
-        .unwrap_or(0)
+        self.row_fwd.get_scratch_len().max(self.row_inv.get_scratch_len()).max(self.cols.scratch_len())
     }
 }
 
-/// Forward and inverse complex plans for rows of `row_len` and columns of `col_len` samples, all
-/// in place (for signals packed two real ones to a complex one).
+/// The plans of complex rows of `row_len` and columns of `col_len` samples, all in place (for
+/// real signals packed two to a complex one).
 pub struct ComplexFft2Plans {
-    /// Row transform, forward.
-    pub row_fwd: Arc<dyn Fft<f32>>,
-    /// Row transform, inverse.
-    pub row_inv: Arc<dyn Fft<f32>>,
-    /// Column transform, forward.
-    pub col_fwd: Arc<dyn Fft<f32>>,
-    /// Column transform, inverse.
-    pub col_inv: Arc<dyn Fft<f32>>,
+    /// Row transforms.
+    pub rows: FftPair,
+    /// Column transforms.
+    pub cols: FftPair,
 }
 
 impl ComplexFft2Plans {
     /// Plans rows of `row_len` and columns of `col_len` complex samples.
     pub fn new(row_len: usize, col_len: usize) -> Self {
         let mut planner = FftPlanner::<f32>::new();
-        let col_fwd = planner.plan_fft_forward(col_len);
-        let col_inv = planner.plan_fft_inverse(col_len);
-        let row_fwd = planner.plan_fft_forward(row_len);
-        let row_inv = planner.plan_fft_inverse(row_len);
-        ComplexFft2Plans { row_fwd, row_inv, col_fwd, col_inv }
+        let cols = FftPair::plan(&mut planner, col_len);
+        let rows = FftPair::plan(&mut planner, row_len);
+        ComplexFft2Plans { rows, cols }
     }
 
     /// The in-place scratch length that serves all four transforms.
     pub fn scratch_len(&self) -> usize {
-        [&self.col_fwd, &self.col_inv, &self.row_fwd, &self.row_inv]
-            .iter()
-            .map(|f| f.get_inplace_scratch_len())
-            .max()
-            .unwrap_or(0)
+        self.rows.scratch_len().max(self.cols.scratch_len())
     }
 }
 
@@ -108,8 +105,8 @@ mod tests {
                 cols[x * h + y] = c;
             }
         }
-        plans.col_fwd.process_with_scratch(&mut cols, &mut scratch);
-        plans.col_inv.process_with_scratch(&mut cols, &mut scratch);
+        plans.cols.fwd.process_with_scratch(&mut cols, &mut scratch);
+        plans.cols.inv.process_with_scratch(&mut cols, &mut scratch);
         for y in 0..h {
             for (x, s) in spec.iter_mut().enumerate() {
                 *s = cols[x * h + y];
