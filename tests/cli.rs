@@ -4,21 +4,9 @@
 mod common;
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
-use common::have_ffmpeg;
-
-fn mudra(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mudra")).args(args).output().expect("mudra runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
+use common::{have_ffmpeg, mudra, stderr, stdout};
 
 /// A failure must exit non-zero with `needle` in its message and no panic.
 fn fails_with(o: &Output, needle: &str) {
@@ -52,24 +40,28 @@ fn synth(dir: &Path, format: &str) {
     assert!(o.status.success(), "synth failed: {}", stderr(&o));
 }
 
+/// `mudra train DATA -o MODEL --features orientation -q` and `extra`.
+fn train(data: &Path, model: &Path, extra: &[&str]) -> Output {
+    let (data, model) = (data.to_str().unwrap(), model.to_str().unwrap());
+    let mut args = vec!["train", data, "-o", model, "--features", "orientation", "-q"];
+    args.extend_from_slice(extra);
+    mudra(&args)
+}
+
 #[test]
 fn train_then_recognize_frame_folders() {
     let tmp = tempfile::tempdir().unwrap();
     let data = tmp.path().join("data");
     synth(&data, "frames");
     let model = tmp.path().join("m.json");
-    let o = mudra(&[
-        "train",
-        data.to_str().unwrap(),
-        "-o",
-        model.to_str().unwrap(),
-        "--features",
-        "orientation",
-        "--classifier",
-        "nn-euclidean",
-        "-q",
-    ]);
+    let o = train(&data, &model, &["--classifier", "nn-euclidean"]);
     assert!(o.status.success(), "train failed: {}", stderr(&o));
+    // A model file into a folder that does not exist: said once, with the folder and what to do.
+    let missing = tmp.path().join("missing-folder");
+    let o = train(&data, &missing.join("m.json"), &["--classifier", "nn-euclidean"]);
+    fails_with(&o, &format!("the folder {} does not exist", missing.display()));
+    let e = stderr(&o);
+    assert!(e.contains("mkdir -p") && !e.contains(".m.json.") && !e.contains("No such file"), "{e}");
     let sample = data.join("ACROSS").join("p2_02");
     let o = mudra(&["recognize", model.to_str().unwrap(), sample.to_str().unwrap(), "--json"]);
     assert!(o.status.success(), "recognize failed: {}", stderr(&o));
@@ -111,15 +103,7 @@ fn recognize_mp4_and_mimic() {
     let data = tmp.path().join("data");
     synth(&data, "mp4");
     let model = tmp.path().join("m.json");
-    let o = mudra(&[
-        "train",
-        data.to_str().unwrap(),
-        "-o",
-        model.to_str().unwrap(),
-        "--features",
-        "orientation",
-        "-q",
-    ]);
+    let o = train(&data, &model, &[]);
     assert!(o.status.success(), "train failed: {}", stderr(&o));
     let video = data.join("ARISE").join("p1_01.mp4");
     let robot = tmp.path().join("robot");

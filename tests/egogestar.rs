@@ -5,13 +5,9 @@
 
 mod common;
 
-use std::process::{Command, Output};
+use std::process::Command;
 
-use common::{have_ffmpeg, shared};
-
-fn mudra(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mudra")).args(args).output().expect("mudra runs")
-}
+use common::{egogestar_with_ffmpeg, mudra, shared};
 
 fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
@@ -19,7 +15,7 @@ fn text(b: &[u8]) -> String {
 
 #[test]
 fn trained_on_trajectories_recognises_and_rejects_videos() {
-    let (Some(dir), true) = (shared("data/egogestar"), have_ffmpeg()) else { return };
+    let Some(dir) = egogestar_with_ffmpeg() else { return };
     let tmp = tempfile::tempdir().unwrap();
     let model = tmp.path().join("fingertip.json");
     let train = dir.join("trajectories/train");
@@ -78,7 +74,7 @@ fn trained_on_trajectories_recognises_and_rejects_videos() {
 
 #[test]
 fn hand_sheet_is_a_png_of_the_path_frames() {
-    let (Some(dir), true) = (shared("data/egogestar"), have_ffmpeg()) else { return };
+    let Some(dir) = egogestar_with_ffmpeg() else { return };
     let tmp = tempfile::tempdir().unwrap();
     let sheet = tmp.path().join("hand.png");
     let v = dir.join("videos/circlecc/2.mp4");

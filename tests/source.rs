@@ -62,6 +62,11 @@ fn shared_videos() -> &'static (PathBuf, PathBuf) {
     })
 }
 
+/// The header-last test video as an input; `None` (skipping) without ffmpeg.
+fn slow_video() -> Option<Input> {
+    have_ffmpeg().then(|| Input::File(shared_videos().0.clone()))
+}
+
 fn read_all_gray(input: &Input, size: (usize, usize)) -> Vec<GrayFrame> {
     let mut src =
         source::open(input, &SourceOptions { size: Some(size), format: PixelFormat::Gray }).unwrap();
@@ -91,10 +96,7 @@ fn cfg(frames: usize, width: usize, height: usize) -> PreprocessConfig {
 
 #[test]
 fn video_probe_open_and_read_in_both_formats() {
-    if !have_ffmpeg() {
-        return;
-    }
-    let input = Input::File(shared_videos().0.clone());
+    let Some(input) = slow_video() else { return };
     let info = source::probe(&input).unwrap();
     assert_eq!((info.width, info.height, info.frame_count), (320, 240, Some(60)));
     assert!((info.fps.unwrap() - 30.0).abs() < 1e-9);
@@ -124,10 +126,7 @@ fn video_probe_open_and_read_in_both_formats() {
 
 #[test]
 fn load_clip_picks_the_sampled_frames_exactly() {
-    if !have_ffmpeg() {
-        return;
-    }
-    let input = Input::File(shared_videos().0.clone());
+    let Some(input) = slow_video() else { return };
     let all = read_all_gray(&input, (150, 140));
     let clip = load_clip(&input, &PreprocessConfig::default()).unwrap();
     assert_eq!(clip.source_frames, 60);
@@ -150,12 +149,9 @@ fn load_clip_picks_the_sampled_frames_exactly() {
 
 #[test]
 fn long_file_path_selects_inside_ffmpeg() {
-    if !have_ffmpeg() {
-        return;
-    }
     // 1024x1024 frames: the 16 MiB buffer holds 16 of the 60, so the load probes the count and
     // decodes again with ffmpeg's select filter.
-    let input = Input::File(shared_videos().0.clone());
+    let Some(input) = slow_video() else { return };
     let c = cfg(5, 1024, 1024);
     let clip = load_clip(&input, &c).unwrap();
     assert_eq!(clip.indices, sample_indices(60, 5));
@@ -305,10 +301,7 @@ fn lavfi_streams_exact_when_short_decimated_when_long() {
 
 #[test]
 fn rust_resize_matches_ffmpeg_area_scaling() {
-    if !have_ffmpeg() {
-        return;
-    }
-    let input = Input::File(shared_videos().0.clone());
+    let Some(input) = slow_video() else { return };
     let native = read_all_gray(&input, (320, 240));
     let scaled = read_all_gray(&input, (150, 140));
     let mut r = Resizer::new((320, 240), (150, 140), 1);

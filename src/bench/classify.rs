@@ -48,14 +48,5 @@ fn histogram_sequences(seed: u64) -> Vec<Sequence> {
             h
         })
         .collect();
-    (0..SEQUENCES)
-        .map(|_| {
-            let mut data = Vec::with_capacity(FRAMES * BINS);
-            for _ in 0..FRAMES {
-                let row = &pool[rng.random_range(0..pool.len())];
-                data.extend(row.iter().map(|v| v + rng.random::<f64>() * 1e-3));
-            }
-            Sequence::from_vec(BINS, data).expect("30 rows of 18")
-        })
-        .collect()
+    super::sequences_from_pool(&mut rng, &pool, SEQUENCES, FRAMES)
 }

@@ -26,16 +26,7 @@ pub fn dtw_workload() -> (Vec<Sequence>, DtwModel) {
             h.iter().map(|v| v / s).collect()
         })
         .collect();
-    let seqs: Vec<Sequence> = (0..TEMPLATES + 1)
-        .map(|_| {
-            let mut data = Vec::with_capacity(ROWS * BINS);
-            for _ in 0..ROWS {
-                let h = &hists[rng.random_range(0..hists.len())];
-                data.extend(h.iter().map(|v| v + rng.random::<f64>() * 1e-3));
-            }
-            Sequence::from_vec(BINS, data).expect("30 x 18 values")
-        })
-        .collect();
+    let seqs = super::sequences_from_pool(&mut rng, &hists, TEMPLATES + 1, ROWS);
     let classes: Vec<String> = (0..CLASSES).map(|c| format!("g{c}")).collect();
     let labels: Vec<usize> = (0..TEMPLATES).map(|i| i % CLASSES).collect();
     let data = Labelled { classes: &classes, sequences: &seqs[1..], labels: &labels };

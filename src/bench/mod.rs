@@ -14,6 +14,11 @@ pub mod video;
 
 use std::time::Instant;
 
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+
+use crate::sequence::Sequence;
+
 use crate::util::stats::median;
 
 /// Median wall time of `f` in microseconds over `repeat` passes of `calls` calls each, after one
@@ -29,4 +34,25 @@ pub fn median_us(calls: usize, repeat: usize, mut f: impl FnMut(usize)) -> f64 {
         }
     }
     median(&mut times)
+}
+
+/// `count` sequences of `rows` rows, each row drawn from `pool` plus uniform noise in
+/// [0, 1e-3): the peer's way of making gestures from a pool of histograms.
+fn sequences_from_pool<R: AsRef<[f64]>>(
+    rng: &mut ChaCha8Rng,
+    pool: &[R],
+    count: usize,
+    rows: usize,
+) -> Vec<Sequence> {
+    let dim = pool.first().map_or(0, |r| r.as_ref().len());
+    (0..count)
+        .map(|_| {
+            let mut data = Vec::with_capacity(rows * dim);
+            for _ in 0..rows {
+                let row = pool[rng.random_range(0..pool.len())].as_ref();
+                data.extend(row.iter().map(|v| v + rng.random::<f64>() * 1e-3));
+            }
+            Sequence::from_vec(dim, data).expect("rows of the pool's length")
+        })
+        .collect()
 }

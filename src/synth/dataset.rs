@@ -238,6 +238,11 @@ fn write_frames(clip: &super::Clip, dir: &Path) -> Result<()> {
     Ok(())
 }
 
+/// The error when the `ffmpeg` program cannot be started.
+fn cannot_run_ffmpeg(e: std::io::Error) -> Error {
+    Error::Ffmpeg(format!("cannot run ffmpeg ({e}); install ffmpeg or use --format frames"))
+}
+
 /// The best MP4 video encoder of the installed `ffmpeg`: libx264, else mpeg4.
 pub fn find_encoder() -> Result<String> {
     let out = Command::new(crate::source::ffmpeg::ffmpeg_program())
@@ -245,9 +250,7 @@ pub fn find_encoder() -> Result<String> {
         .stdin(Stdio::null())
         .stderr(Stdio::null())
         .output()
-        .map_err(|e| {
-            Error::Ffmpeg(format!("cannot run ffmpeg ({e}); install ffmpeg or use --format frames"))
-        })?;
+        .map_err(cannot_run_ffmpeg)?;
     let list = String::from_utf8_lossy(&out.stdout);
     let has = |name: &str| list.lines().any(|l| l.split_whitespace().nth(1) == Some(name));
     if has("libx264") {
@@ -282,9 +285,7 @@ pub fn write_mp4(clip: &super::Clip, path: &Path, encoder: &str) -> Result<()> {
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
-        .map_err(|e| {
-            Error::Ffmpeg(format!("cannot run ffmpeg ({e}); install ffmpeg or use --format frames"))
-        })?;
+        .map_err(cannot_run_ffmpeg)?;
     let mut r = FrameRenderer::new(cfg.width, cfg.height)?;
     let mut frame = RgbFrame::new(cfg.width, cfg.height);
     let mut stdin = child.stdin.take().ok_or_else(|| Error::Ffmpeg("ffmpeg has no standard input".into()))?;

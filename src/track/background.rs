@@ -279,7 +279,7 @@ impl PhaseCorrelator {
     fn peak(&mut self, max: (usize, usize)) -> ((i32, i32), f32) {
         let (w, h, wc) = (self.w, self.h, self.wc);
         for col in self.spec.chunks_exact_mut(h) {
-            self.plans.col_inv.process_with_scratch(col, &mut self.scratch);
+            self.plans.cols.inv.process_with_scratch(col, &mut self.scratch);
         }
         let (mx, my) = (max.0.min(w / 2) as i32, max.1.min(h / 2) as i32);
         let (mut best, mut at) = (f32::NEG_INFINITY, (0i32, 0i32));
@@ -331,7 +331,7 @@ impl PhaseCorrelator {
                 self.spec[x * h + y] = v;
             }
         }
-        self.plans.col_fwd.process_with_scratch(&mut self.spec, &mut self.scratch);
+        self.plans.cols.fwd.process_with_scratch(&mut self.spec, &mut self.scratch);
     }
 }
 

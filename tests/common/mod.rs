@@ -8,6 +8,7 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
 
 /// The shared data folder: `MUDRA_SHARED_DIR`, or `../shared` beside the crate.
 pub fn shared_dir() -> PathBuf {
@@ -51,4 +52,25 @@ pub fn have_ffmpeg() -> bool {
         eprintln!("skipping: ffmpeg or ffprobe is not installed");
     }
     ok
+}
+
+/// Runs the `mudra` binary of this build with `args`.
+pub fn mudra(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mudra")).args(args).output().expect("mudra runs")
+}
+
+/// The `mudra` binary's standard error as text.
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// The `mudra` binary's standard output as text.
+pub fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// `<shared>/data/egogestar` when it and ffmpeg are both there (see [`shared`], [`have_ffmpeg`]).
+pub fn egogestar_with_ffmpeg() -> Option<PathBuf> {
+    let dir = shared("data/egogestar")?;
+    have_ffmpeg().then_some(dir)
 }
