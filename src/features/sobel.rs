@@ -80,11 +80,14 @@ pub fn sobel_row<T: SobelPixel>(above: &[T], row: &[T], below: &[T], gx: &mut [T
     }
 }
 
+/// The gx and gy of every interior pixel of an image, row-major.
+pub type Gradients<T> = (Vec<<T as SobelPixel>::Grad>, Vec<<T as SobelPixel>::Grad>);
+
 /// Interior gradients of a whole image, row-major `(width-2) x (height-2)`.
 ///
 /// Returns empty vectors for images smaller than 3x3 (no interior pixel), and an error when
 /// `data.len() != width * height`.
-pub fn sobel<T: SobelPixel>(data: &[T], width: usize, height: usize) -> Result<(Vec<T::Grad>, Vec<T::Grad>)> {
+pub fn sobel<T: SobelPixel>(data: &[T], width: usize, height: usize) -> Result<Gradients<T>> {
     check_len(data.len(), width, height)?;
     if width < 3 || height < 3 {
         return Ok((Vec::new(), Vec::new()));
