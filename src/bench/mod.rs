@@ -8,10 +8,18 @@ pub mod classify;
 pub mod dtw;
 pub mod features;
 pub mod hmm;
+pub mod synth;
 pub mod track;
 pub mod video;
 
 use std::time::Instant;
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+
+use crate::sequence::Sequence;
+
+use crate::util::stats::median;
 
 /// Median wall time of `f` in microseconds over `repeat` passes of `calls` calls each, after one
 /// untimed warm-up call. `f` receives the call index.
@@ -28,12 +36,23 @@ pub fn median_us(calls: usize, repeat: usize, mut f: impl FnMut(usize)) -> f64 {
     median(&mut times)
 }
 
-/// Median of `v` (sorted in place); NaN-free input assumed, 0 for an empty slice.
-pub fn median(v: &mut [f64]) -> f64 {
-    if v.is_empty() {
-        return 0.0;
-    }
-    v.sort_by(|a, b| a.total_cmp(b));
-    let n = v.len();
-    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+/// `count` sequences of `rows` rows, each row drawn from `pool` plus uniform noise in
+/// [0, 1e-3): the peer's way of making gestures from a pool of histograms.
+fn sequences_from_pool<R: AsRef<[f64]>>(
+    rng: &mut ChaCha8Rng,
+    pool: &[R],
+    count: usize,
+    rows: usize,
+) -> Vec<Sequence> {
+    let dim = pool.first().map_or(0, |r| r.as_ref().len());
+    (0..count)
+        .map(|_| {
+            let mut data = Vec::with_capacity(rows * dim);
+            for _ in 0..rows {
+                let row = pool[rng.random_range(0..pool.len())].as_ref();
+                data.extend(row.iter().map(|v| v + rng.random::<f64>() * 1e-3));
+            }
+            Sequence::from_vec(dim, data).expect("rows of the pool's length")
+        })
+        .collect()
 }
