@@ -13,6 +13,8 @@
 //! - `elbow`: flexion, 0 = straight, positive bends the forearm (up to about 115).
 //! - `wrist`: flexion of the hand, positive = palm-ward.
 
+use std::path::Path;
+
 use serde::{Deserialize, Serialize};
 
 /// The shape of a hand at a keyframe.
@@ -289,6 +291,25 @@ impl Lexicon {
         let lex: Lexicon = serde_json::from_str(json)
             .map_err(|e| crate::Error::data(format!("the lexicon JSON is malformed: {e}")))?;
         lex.validate()?;
+        Ok(lex)
+    }
+
+    /// Reads a lexicon file (the format of `assets/lexicon.json`) and validates it. Every error
+    /// names the file; a malformed document also its line and column.
+    pub fn load(path: &Path) -> crate::Result<Lexicon> {
+        let text = std::fs::read_to_string(path).map_err(|e| crate::Error::io(path, e))?;
+        Lexicon::parse(&text, path)
+    }
+
+    /// Parses and validates the text of a lexicon file; `path` names it in errors.
+    pub fn parse(json: &str, path: &Path) -> crate::Result<Lexicon> {
+        let lex: Lexicon = serde_json::from_str(json).map_err(|e| {
+            crate::Error::input(
+                path,
+                format!("is not a valid lexicon: {e}; see assets/lexicon.json for the format"),
+            )
+        })?;
+        lex.validate().map_err(|e| crate::Error::input(path, format!("is not a valid lexicon: {e}")))?;
         Ok(lex)
     }
 

@@ -116,7 +116,9 @@ impl Model {
             }
             None => return Err(bad("has no format version: it is corrupt or not a mudra model".into())),
         }
-        let model: Model = serde_json::from_value(value)
+        // From the text again rather than from `value`, so that an error says where (line and
+        // column) the file is corrupt.
+        let model: Model = serde_json::from_str(text)
             .map_err(|e| bad(format!("is corrupt: {e}; retrain it with `mudra train`")))?;
         model.pipeline.validate().map_err(|e| bad(format!("holds an invalid pipeline: {e}")))?;
         if model.classes != model.classifier.classes() {

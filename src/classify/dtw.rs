@@ -163,7 +163,7 @@ struct Block {
 
 /// A fitted DTW 1-NN classifier. Serialisable (the lead's model files); immutable.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(from = "Stored", into = "Stored")]
+#[serde(try_from = "Stored", into = "Stored")]
 pub struct DtwModel {
     config: DtwConfig,
     classes: Vec<String>,
@@ -174,9 +174,41 @@ pub struct DtwModel {
     blocks: Vec<Block>,
 }
 
-impl From<Stored> for DtwModel {
-    fn from(s: Stored) -> Self {
-        DtwModel::assemble(s)
+impl TryFrom<Stored> for DtwModel {
+    type Error = Error;
+    /// A model file is checked before its blocks are built: they index templates by label and
+    /// by dimension, so a corrupt file must be refused here, not panic there.
+    fn try_from(s: Stored) -> Result<Self> {
+        s.config.validate()?;
+        let bad = |what: String| Err(Error::data(format!("dtw model: {what}")));
+        if s.classes.is_empty() || s.templates.is_empty() || s.dim == 0 {
+            return bad("no classes, no templates or no dimension".into());
+        }
+        if s.labels.len() != s.templates.len() {
+            return bad(format!("{} templates but {} labels", s.templates.len(), s.labels.len()));
+        }
+        for (i, (t, &l)) in s.templates.iter().zip(&s.labels).enumerate() {
+            if l >= s.classes.len() {
+                return bad(format!("template {i} has label {l}, but there are {} classes", s.classes.len()));
+            }
+            let v = t.as_slice();
+            if t.dim() != s.dim || v.is_empty() || !v.len().is_multiple_of(s.dim) {
+                return bad(format!("template {i} is not a sequence of {}-value rows", s.dim));
+            }
+            if v.iter().any(|x| !x.is_finite()) {
+                return bad(format!("template {i} holds a value that is not finite"));
+            }
+        }
+        if let Some(r) = &s.rejection
+            && r.thresholds.len() != s.classes.len()
+        {
+            return bad(format!(
+                "{} rejection thresholds for {} classes",
+                r.thresholds.len(),
+                s.classes.len()
+            ));
+        }
+        Ok(DtwModel::assemble(s))
     }
 }
 

@@ -55,6 +55,10 @@ pub fn parse_ts(text: &str, path: &Path) -> Result<TsData> {
     let mut dims: Option<usize> = None;
     let mut series_len: Option<usize> = None;
     let mut equal_length = false;
+    // `@missing false` and `@univariate true` are promises about the data: a case that breaks one
+    // is an error rather than read as something else.
+    let mut missing = true;
+    let mut univariate = false;
     let mut in_data = false;
     let mut sequences = Vec::new();
     let mut labels = Vec::new();
@@ -88,9 +92,11 @@ pub fn parse_ts(text: &str, path: &Path) -> Result<TsData> {
                 "timestamps" if flag(&rest)? => {
                     return Err(err(line_no, "time-stamped .ts data is not supported".into()));
                 }
-                "timestamps" | "missing" | "univariate" => {
+                "timestamps" => {
                     flag(&rest)?;
                 }
+                "missing" => missing = flag(&rest)?,
+                "univariate" => univariate = flag(&rest)?,
                 "dimensions" => dims = Some(number(&rest)?),
                 "equallength" => equal_length = flag(&rest)?,
                 "serieslength" => series_len = Some(number(&rest)?),
@@ -104,6 +110,12 @@ pub fn parse_ts(text: &str, path: &Path) -> Result<TsData> {
                     let names: Vec<String> = rest[1..].iter().map(|s| s.to_string()).collect();
                     if names.is_empty() {
                         return Err(err(line_no, "@classLabel true lists no class names".into()));
+                    }
+                    if let Some(k) = (1..names.len()).find(|&k| names[..k].contains(&names[k])) {
+                        return Err(err(
+                            line_no,
+                            format!("@classLabel names class {:?} twice; give every class once", names[k]),
+                        ));
                     }
                     classes = Some(names);
                 }
@@ -127,11 +139,17 @@ pub fn parse_ts(text: &str, path: &Path) -> Result<TsData> {
         let Some(classes) = classes.as_ref() else {
             return Err(err(line_no, "@data before @classLabel: the class names are unknown".into()));
         };
-        let (seq, label) = parse_case(line, classes).map_err(|m| err(line_no, m))?;
+        let (seq, label) = parse_case(line, classes, missing).map_err(|m| err(line_no, m))?;
         if let Some(d) = dims
             && seq.dim() != d
         {
             return Err(err(line_no, format!("{} channels, but @dimensions is {d}", seq.dim())));
+        }
+        if univariate && seq.dim() != 1 {
+            return Err(err(
+                line_no,
+                format!("{} channels, but @univariate is true (set it to false)", seq.dim()),
+            ));
         }
         if let Some(first) = sequences.first().map(Sequence::dim)
             && seq.dim() != first
@@ -143,6 +161,15 @@ pub fn parse_ts(text: &str, path: &Path) -> Result<TsData> {
             && seq.len() != n
         {
             return Err(err(line_no, format!("{} time steps, but @seriesLength is {n}", seq.len())));
+        }
+        if equal_length
+            && let Some(first) = sequences.first().map(Sequence::len)
+            && seq.len() != first
+        {
+            return Err(err(
+                line_no,
+                format!("{} time steps, the first case has {first}, but @equalLength is true", seq.len()),
+            ));
         }
         sequences.push(seq);
         labels.push(label);
@@ -156,8 +183,12 @@ pub fn parse_ts(text: &str, path: &Path) -> Result<TsData> {
     Ok(TsData { problem, classes: classes.unwrap_or_default(), sequences, labels })
 }
 
-/// One data line: `v,v,...:v,v,...:label`.
-fn parse_case(line: &str, classes: &[String]) -> std::result::Result<(Sequence, usize), String> {
+/// One data line: `v,v,...:v,v,...:label`. `missing`: whether `?` / `NaN` may stand for a value.
+fn parse_case(
+    line: &str,
+    classes: &[String],
+    missing: bool,
+) -> std::result::Result<(Sequence, usize), String> {
     let mut parts: Vec<&str> = line.split(':').collect();
     let label_text = parts.pop().unwrap_or("").trim();
     if parts.is_empty() {
@@ -173,6 +204,13 @@ fn parse_case(line: &str, classes: &[String]) -> std::result::Result<(Sequence, 
         for tok in part.split(',') {
             let tok = tok.trim();
             if tok == "?" || tok.eq_ignore_ascii_case("nan") {
+                if !missing {
+                    return Err(format!(
+                        "channel {}: a missing value {tok:?}, but @missing is false (set it to true if \
+                         the data has gaps)",
+                        c + 1
+                    ));
+                }
                 values.push(None);
             } else {
                 match tok.parse::<f64>() {
