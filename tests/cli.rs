@@ -183,3 +183,28 @@ fn bad_inputs_are_errors_not_panics() {
     std::fs::write(p("bad.txt"), "1 2\n3 x\n").unwrap();
     fails_with(&mudra(&["features", &p("bad.txt")]), "line 2");
 }
+
+#[test]
+fn evaluate_refuses_a_single_class_unless_negatives_are_tested() {
+    let tmp = tempfile::tempdir().unwrap();
+    let write = |class: &str, n: usize| {
+        std::fs::create_dir_all(tmp.path().join("one").join(class)).unwrap();
+        for i in 0..n {
+            let rows: String = (0..6).map(|t| format!("{} {}\n", t * (i + 1), 2 * t + i)).collect();
+            std::fs::write(tmp.path().join(format!("one/{class}/{i}.txt")), rows).unwrap();
+        }
+    };
+    write("WAVE", 4);
+    let dir = tmp.path().join("one").to_string_lossy().into_owned();
+    let o = mudra(&["evaluate", &dir, "--classifier", "nn-euclidean,dtw", "-q"]);
+    fails_with(&o, "only one class (WAVE): a recogniser needs at least two classes to tell apart");
+    assert!(!stdout(&o).contains("100"), "printed a result: {}", stdout(&o));
+    // Named negatives do not count as a second class...
+    write("noise", 2);
+    let o = mudra(&["evaluate", &dir, "--classifier", "dtw", "--negative", "noise", "-q"]);
+    assert!(o.status.success(), "one class with negatives to reject is a test of rejection: {}", stderr(&o));
+    assert!(stdout(&o).contains("noise"), "{}", stdout(&o));
+    // ...and without --negative a second folder is a second class.
+    let o = mudra(&["evaluate", &dir, "--classifier", "dtw", "-q"]);
+    assert!(o.status.success(), "two classes: {}", stderr(&o));
+}

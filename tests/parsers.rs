@@ -532,22 +532,28 @@ fn non_finite_numbers_are_refused_with_their_line() {
     let seeds = seeds();
     let dir = tempfile::tempdir().unwrap();
     for p in &PARSERS {
-        let n = (p.seeds)(seeds).len();
-        let strategy = (0..n, any::<Index>(), select(&NON_FINITE[..]));
+        // Per seed, the checked number tokens: (start, end, 1-based line).
+        let tokens: Vec<Vec<(usize, usize, usize)>> = (p.seeds)(seeds)
+            .iter()
+            .map(|seed| {
+                let text = seed.as_bytes();
+                let ls = lines(text);
+                numbers(text, p.json)
+                    .into_iter()
+                    .filter_map(|(a, b)| {
+                        let k = ls.partition_point(|&(_, end)| end <= a);
+                        let (start, end) = ls[k];
+                        let line = std::str::from_utf8(&text[start..end]).unwrap();
+                        (p.checked)(line, a - start).then_some((a, b, k + 1))
+                    })
+                    .collect()
+            })
+            .collect();
+        let strategy = (0..tokens.len(), any::<Index>(), select(&NON_FINITE[..]));
         runner(cases())
             .run(&strategy, |(seed, which, bad)| {
                 let text = (p.seeds)(seeds)[seed].as_bytes();
-                let checked: Vec<(usize, usize, usize)> = numbers(text, p.json)
-                    .into_iter()
-                    .filter_map(|(a, b)| {
-                        let line_start = text[..a].iter().rposition(|&c| c == b'\n').map_or(0, |k| k + 1);
-                        let line_end =
-                            text[a..].iter().position(|&c| c == b'\n').map_or(text.len(), |k| a + k);
-                        let line = std::str::from_utf8(&text[line_start..line_end]).unwrap();
-                        let line_no = text[..a].iter().filter(|&&c| c == b'\n').count() + 1;
-                        (p.checked)(line, a - line_start).then_some((a, b, line_no))
-                    })
-                    .collect();
+                let checked = &tokens[seed];
                 prop_assume!(!checked.is_empty());
                 let (a, b, line_no) = checked[which.index(checked.len())];
                 // `nan` is how some archive files write a missing value, where the header allows them.

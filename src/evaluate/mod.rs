@@ -138,6 +138,7 @@ pub fn evaluate(ds: &Dataset, cfg: &EvaluateConfig, on_sample: &(dyn Fn() + Sync
     for p in &cfg.pipelines {
         p.validate()?;
     }
+    check_classes(ds, &negative_indices(ds, cfg)?)?;
     // Decode each sample once, all feature stages at a time.
     let results: Vec<Result<Vec<Extracted>>> = ds
         .samples
@@ -198,6 +199,7 @@ pub fn evaluate_extracted(
         return Err(Error::data("evaluate: one extracted sequence per sample and feature stage is needed"));
     }
     let negatives = negative_indices(ds, cfg)?;
+    check_classes(ds, &negatives)?;
     let folds = cfg.split.folds(ds, &negatives)?;
     // Positive classes keep their order; `to_pos` maps a dataset class to its trained index.
     let to_pos: Vec<Option<usize>> = {
@@ -264,6 +266,26 @@ pub fn evaluate_extracted(
         class_means,
         failed_samples: Vec::new(),
     })
+}
+
+/// With one trained class every answer is that class and every classifier scores 100%: there is
+/// nothing to tell apart. Negatives to reject make it a meaningful test (of rejection).
+fn check_classes(ds: &Dataset, negatives: &[usize]) -> Result<()> {
+    let counts = ds.counts();
+    let present = |c: usize| counts.get(c).is_some_and(|&n| n > 0);
+    let positives: Vec<&str> = (0..ds.classes.len())
+        .filter(|&c| present(c) && !negatives.contains(&c))
+        .map(|c| ds.classes[c].as_str())
+        .collect();
+    match positives[..] {
+        [only] if !negatives.iter().any(|&c| present(c)) => Err(Error::data(format!(
+            "{}: only one class ({only}): a recogniser needs at least two classes to tell apart; \
+             add a folder of another gesture, or negatives that should be rejected (an \
+             `unclassified` folder, or --negative CLASS) to measure rejection",
+            ds.root.display()
+        ))),
+        _ => Ok(()),
+    }
 }
 
 /// Dataset class indices of the configured negative classes.
