@@ -151,8 +151,14 @@ impl Model {
             }
             None => return Err(bad("has no format version: it is corrupt or not a mudra model".into())),
         };
-        let mut model: Model = serde_json::from_value(value)
-            .map_err(|e| bad(format!("is corrupt: {e}; retrain it with `mudra train`")))?;
+        // A current file is read from its text again rather than from `value`, so that an error
+        // says where (line and column) it is corrupt; a version-1 file from its migrated value.
+        let parsed = match v1 {
+            None => serde_json::from_str(text),
+            Some(_) => serde_json::from_value(value),
+        };
+        let mut model: Model =
+            parsed.map_err(|e| bad(format!("is corrupt: {e}; retrain it with `mudra train`")))?;
         if let Some((thresholds, hand)) = v1 {
             let thresholds = thresholds
                 .map(|t| serde_json::from_value::<Rejection>(t))

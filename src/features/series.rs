@@ -26,6 +26,10 @@ fn default_directions() -> usize {
 }
 
 /// One series feature stage, with its parameters.
+/// Most points a path may be resampled to: far beyond any gesture's detail, and a bound on what a
+/// (corrupt or hostile) model file can make recognition allocate.
+pub const MAX_POINTS: usize = 4096;
+
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum SeriesFeature {
@@ -91,9 +95,9 @@ impl SeriesFeature {
         match *self {
             SeriesFeature::Raw | SeriesFeature::ZNormalised | SeriesFeature::WithDerivative => Ok(()),
             SeriesFeature::Path { points } | SeriesFeature::PathMotion { points } => {
-                if points < 2 {
+                if !(2..=MAX_POINTS).contains(&points) {
                     return Err(Error::config(format!(
-                        "series feature {}: points must be at least 2 (got {points}; 32 is usual)",
+                        "series feature {}: points must be 2 to {MAX_POINTS} (got {points}; 32 is usual)",
                         self.name()
                     )));
                 }
@@ -105,10 +109,10 @@ impl SeriesFeature {
                         "series feature chain_code: directions must be at least 2 (got {directions}; 8 is usual)"
                     )));
                 }
-                if points == 0 {
-                    return Err(Error::config(
-                        "series feature chain_code: points must be at least 1 (32 is usual)",
-                    ));
+                if !(1..=MAX_POINTS).contains(&points) {
+                    return Err(Error::config(format!(
+                        "series feature chain_code: points must be 1 to {MAX_POINTS} (got {points}; 32 is usual)"
+                    )));
                 }
                 Ok(())
             }
