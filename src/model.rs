@@ -161,7 +161,7 @@ impl Model {
             parsed.map_err(|e| bad(format!("is corrupt: {e}; retrain it with `mudra train`")))?;
         if let Some((thresholds, hand)) = v1 {
             let thresholds = thresholds
-                .map(|t| serde_json::from_value::<Rejection>(t))
+                .map(serde_json::from_value::<Rejection>)
                 .transpose()
                 .map_err(|e| bad(format!("is corrupt: its rejection thresholds: {e}")))?;
             let fixed = model.classifier.fixed_threshold().map(|t| Rejection::fixed(t, model.classes.len()));

@@ -9,7 +9,6 @@
 //! `mudra mimic`, models written by `mudra train`, and the built-in lexicon. The number of cases
 //! per property is `MUDRA_PARSER_CASES` (default 256).
 
-#[allow(dead_code)] // the ffmpeg helper: no parser here needs it
 mod common;
 
 use std::path::{Path, PathBuf};
@@ -380,7 +379,8 @@ fn read_model(p: &Path) -> Result<Result<(), String>, TestCaseError> {
             prop_assert_eq!(&m.classes, &m.classifier.classes().to_vec());
             // A model that loads must also answer (or refuse) a gesture without panicking.
             let seq = Sequence::from_vec(2, (0..16).map(|v| (v as f64).sin()).collect()).unwrap();
-            if let Ok(pred) = m.classifier.predict(&seq) {
+            if let Ok(d) = m.decide_sequence(&seq, None) {
+                let pred = d.prediction;
                 prop_assert!(pred.best < m.classes.len());
                 prop_assert_eq!(pred.scores.len(), m.classes.len());
             }

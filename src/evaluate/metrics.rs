@@ -63,17 +63,8 @@ impl Confusion {
     }
 }
 
-/// One class's scores: precision (of the gestures recognised as this class, the share that truly
-/// are; 0 when none was), recall (of this class's gestures, the share recognised; 0 when there are
-/// none), their harmonic mean F1 (0 when both are 0) and the number of test gestures.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct ClassMetrics {
-    pub class: String,
-    pub precision: f64,
-    pub recall: f64,
-    pub f1: f64,
-    pub support: usize,
-}
+/// One class's scores: the report's type, which evaluation fills.
+pub use crate::report::ClassMetrics;
 
 /// The timing percentiles of the evaluation: the crate's one quantile (NumPy's interpolation).
 pub use crate::util::stats::quantile;

@@ -114,8 +114,17 @@ pub struct ResultEntry {
     pub classify_ms_median: Option<f64>,
 }
 
-/// Precision, recall and F1 of one class: the evaluation's own type.
-pub use crate::evaluate::metrics::ClassMetrics;
+/// One class's scores: precision (of the gestures recognised as this class, the share that truly
+/// are; 0 when none was), recall (of this class's gestures, the share recognised; 0 when there are
+/// none), their harmonic mean F1 (0 when both are 0) and the number of test gestures.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, serde::Deserialize)]
+pub struct ClassMetrics {
+    pub class: String,
+    pub precision: f64,
+    pub recall: f64,
+    pub f1: f64,
+    pub support: usize,
+}
 
 /// The angular range an angle histogram covers: the feature stage's own type, so that a polar
 /// figure is drawn over the range its bins were counted over.
