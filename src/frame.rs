@@ -82,34 +82,26 @@ pub trait Frame: Clone + Send + std::any::Any {
     }
 }
 
-impl Frame for GrayFrame {
-    const FORMAT: PixelFormat = PixelFormat::Gray;
-    fn blank(width: usize, height: usize) -> Self {
-        GrayFrame::new(width, height)
-    }
-    fn size(&self) -> (usize, usize) {
-        (self.width, self.height)
-    }
-    fn bytes(&self) -> &[u8] {
-        &self.data
-    }
-    fn bytes_mut(&mut self) -> &mut [u8] {
-        &mut self.data
-    }
+/// The two frame types differ only in their format and constructor.
+macro_rules! impl_frame {
+    ($t:ty, $format:expr) => {
+        impl Frame for $t {
+            const FORMAT: PixelFormat = $format;
+            fn blank(width: usize, height: usize) -> Self {
+                <$t>::new(width, height)
+            }
+            fn size(&self) -> (usize, usize) {
+                (self.width, self.height)
+            }
+            fn bytes(&self) -> &[u8] {
+                &self.data
+            }
+            fn bytes_mut(&mut self) -> &mut [u8] {
+                &mut self.data
+            }
+        }
+    };
 }
 
-impl Frame for RgbFrame {
-    const FORMAT: PixelFormat = PixelFormat::Rgb;
-    fn blank(width: usize, height: usize) -> Self {
-        RgbFrame::new(width, height)
-    }
-    fn size(&self) -> (usize, usize) {
-        (self.width, self.height)
-    }
-    fn bytes(&self) -> &[u8] {
-        &self.data
-    }
-    fn bytes_mut(&mut self) -> &mut [u8] {
-        &mut self.data
-    }
-}
+impl_frame!(GrayFrame, PixelFormat::Gray);
+impl_frame!(RgbFrame, PixelFormat::Rgb);

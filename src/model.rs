@@ -212,5 +212,75 @@ fn take_v1_decision(value: &mut serde_json::Value) -> (Option<serde_json::Value>
             .and_then(|o| o.remove("rejection"))
             .filter(|r| !r.is_null())
     };
-    (take("classifier"), take("pipeline"))
+    let taken = (take("classifier"), take("pipeline"));
+    // Filled in from what was taken, once the classifier is read.
+    if let Some(o) = value.as_object_mut() {
+        o.insert("decision".into(), serde_json::json!({}));
+    }
+    taken
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sequence::Sequence;
+
+    fn fitted(pipeline: &str, classifier: &str) -> Model {
+        let seq = |v: &[f64]| Sequence::from_vec(2, v.to_vec()).unwrap();
+        let sequences: Vec<Sequence> = (0..6)
+            .map(|i| {
+                let (c, d) = ((i % 2) as f64, i as f64 * 0.01);
+                seq(&[c, d, c + 1.0, 2.0 * c + d, c + 2.0, d, 3.0 * c, 1.0 + d])
+            })
+            .collect();
+        let pipeline = crate::presets::pipeline(pipeline, false).unwrap();
+        let sequences: Vec<Sequence> = sequences
+            .into_iter()
+            .map(|s| pipeline.extract(&crate::dataset::SampleData::Series(s)).unwrap().sequence)
+            .collect();
+        let classes = ["a".to_string(), "b".to_string()];
+        let labels = [0, 1, 0, 1, 0, 1];
+        let data = Labelled { classes: &classes, sequences: &sequences, labels: &labels };
+        let spec = crate::presets::classifier(classifier).unwrap();
+        Model::fit(pipeline, &spec, Some(3.0), &data, TrainedOn { dataset: "toy".into(), samples: 6 })
+            .unwrap()
+    }
+
+    /// The model as version 1 wrote it: thresholds inside the classifier, the hand rule (if
+    /// `keep_rule`) inside a fingertip pipeline, no `decision`.
+    fn as_version_1(m: &Model, keep_rule: bool) -> String {
+        let mut v = serde_json::to_value(m).unwrap();
+        let decision = v.as_object_mut().unwrap().remove("decision").unwrap();
+        v["version"] = 1.into();
+        v["classifier"]["rejection"] = decision["thresholds"].clone();
+        if keep_rule && !decision["hand"].is_null() {
+            v["pipeline"]["rejection"] = decision["hand"].clone();
+        }
+        serde_json::to_string(&v).unwrap()
+    }
+
+    #[test]
+    fn version_1_files_move_into_the_decision_stage() {
+        let path = Path::new("old.json");
+        for (pipeline, classifier) in
+            [("fingertip", "dtw"), ("path", "bhattacharyya"), ("chain", "hmm-viterbi")]
+        {
+            let m = fitted(pipeline, classifier);
+            assert!(m.decision.thresholds.is_some(), "{classifier}");
+            assert_eq!(m.decision.hand.is_some(), pipeline == "fingertip");
+            let back = Model::from_json(&as_version_1(&m, true), path).unwrap();
+            assert_eq!((back.version, &back.decision), (VERSION, &m.decision), "{pipeline} {classifier}");
+        }
+        // A fingertip model from before the hand rule gets the default one.
+        let mut m = fitted("fingertip", "dtw");
+        m.decision.hand = Some(RejectionRule { max_ratio: 2.0, min_tip_width: 0.1 });
+        let back = Model::from_json(&as_version_1(&m, false), path).unwrap();
+        assert_eq!(back.decision.hand, Some(RejectionRule::default()));
+        let kept = Model::from_json(&as_version_1(&m, true), path).unwrap();
+        assert_eq!(kept.decision.hand, m.decision.hand);
+        // Version 3 is refused, saying which versions this build reads.
+        let future = serde_json::to_string(&m).unwrap().replace("\"version\":2", "\"version\":3");
+        let err = Model::from_json(&future, path).unwrap_err().to_string();
+        assert!(err.contains("versions 1 and 2"), "{err}");
+    }
 }

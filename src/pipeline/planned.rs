@@ -9,8 +9,8 @@ use super::{Extracted, FrameFeatures, PipelineConfig, ms, tracked};
 use crate::dataset::SampleData;
 use crate::frame::{GrayFrame, RgbFrame};
 use crate::preprocess::{load_clip, preprocess_frames};
-use crate::source::{Input, Resizer, rgb_to_gray};
-use crate::track::track_work_frames;
+use crate::source::{Input, rgb_to_gray};
+use crate::track::{to_work_size, track_work_frames};
 use crate::{Error, Result};
 
 /// A validated pipeline with its planned frame feature.
@@ -95,16 +95,7 @@ impl Planned {
             PipelineConfig::Fingertip { tracker, .. } | PipelineConfig::HandRegion { tracker, .. } => tracker,
         };
         let t = Instant::now();
-        let work = tracker.work_size(size.0, size.1);
-        let mut resizer = Resizer::new(size, work, 3);
-        let small: Vec<RgbFrame> = frames
-            .iter()
-            .map(|f| {
-                let mut out = RgbFrame::new(work.0, work.1);
-                resizer.resize(&f.data, &mut out.data);
-                out
-            })
-            .collect();
+        let small = to_work_size(frames, tracker);
         let decode_ms = decode_ms + ms(t);
         let t = Instant::now();
         let track = track_work_frames(&small, size, fps, tracker)?;

@@ -280,12 +280,9 @@ mod tests {
     }
 
     #[test]
-    fn a_fingertip_model_from_before_the_rule_gets_the_default_rule() {
+    fn tracking_pipelines_by_name() {
         let pipe = crate::presets::tracking_pipeline("fingertip", |f| f).unwrap().unwrap();
-        let mut json = serde_json::to_value(&pipe).unwrap();
-        assert!(json.as_object_mut().unwrap().remove("rejection").is_some());
-        let back: PipelineConfig = serde_json::from_value(json).unwrap();
-        assert_eq!(back, pipe);
+        assert!(pipe.is_fingertip() && !pipe.is_video());
         let hand = crate::presets::tracking_pipeline("hand-orientation", |f| f).unwrap().unwrap();
         assert_eq!(hand.name(), "hand-orientation");
         assert!(hand.is_video() && hand.tracker().is_some());

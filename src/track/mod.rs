@@ -218,15 +218,21 @@ pub fn track_frames(frames: &[RgbFrame], fps: f64, cfg: &TrackerConfig) -> Resul
             )));
         }
     }
-    let work = cfg.work_size(w, h);
-    let mut resizer = Resizer::new((w, h), work, 3);
-    let small: Vec<RgbFrame> = frames
+    track_work_frames(&to_work_size(frames, cfg), (w, h), fps, cfg)
+}
+
+/// Frames of one size shrunk to the tracker's working size ([`TrackerConfig::work_size`]).
+pub fn to_work_size(frames: &[RgbFrame], cfg: &TrackerConfig) -> Vec<RgbFrame> {
+    let Some(first) = frames.first() else { return Vec::new() };
+    let size = (first.width, first.height);
+    let work = cfg.work_size(size.0, size.1);
+    let mut resizer = Resizer::new(size, work, 3);
+    frames
         .iter()
         .map(|f| {
             let mut out = RgbFrame::new(work.0, work.1);
             resizer.resize(&f.data, &mut out.data);
             out
         })
-        .collect();
-    track_work_frames(&small, (w, h), fps, cfg)
+        .collect()
 }
