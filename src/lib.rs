@@ -23,7 +23,7 @@
 //! workflows sit on top: [`train`] (a dataset to a model), [`recognize`] (a
 //! [`recognize::Recognizer`], planned once, fed inputs or frames), [`evaluate`] (features x
 //! classifiers on folds), [`report`] (HTML and figures), [`demo`] (the embedded default), [`synth`]
-//! (synthetic sign videos), [`bench`]; [`presets`] names the configurations the command line
+//! (synthetic sign videos), [`bench`](mod@bench); [`presets`] names the configurations the command line
 //! offers. Shared helpers (atomic writes, quantiles, 2-D FFT plans, text drawing, CPU checks) are in
 //! [`util`].
 

@@ -63,7 +63,7 @@ fn squared_limit(threshold: f64) -> i32 {
 }
 
 /// The bin boundaries of the half-plane histogram as integer directions, for the cumulative-count
-/// kernel: a folded 8-bit gradient (u, v) (see [`fold_half_plane`]) lies in bin `k` or above exactly
+/// kernel: a folded 8-bit gradient (u, v) (see `fold_half_plane`) lies in bin `k` or above exactly
 /// when `p_k v - q_k u >= 0`, where `(p_k, q_k)` is the lattice direction of smallest angle among
 /// those that the atan2 convention puts in bin `k` or above. As no lattice direction lies strictly
 /// between that one and the true boundary, the integer sign test is exact (the unit tests check

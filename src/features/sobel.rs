@@ -43,7 +43,7 @@ pub trait SobelPixel: Copy {
     /// The gradient type: `i16` for `u8` (values in [-1020, 1020]), `f32` for `f32`.
     type Grad: Copy + Default + Into<f32>;
 
-    /// gx, gy of the interior pixel at column `i + 1` (see [`sobel_at_u8`], [`sobel_at_f32`]).
+    /// gx, gy of the interior pixel at column `i + 1`.
     fn sobel_at(a: &[Self], r: &[Self], b: &[Self], i: usize) -> (Self::Grad, Self::Grad);
 }
 

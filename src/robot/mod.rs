@@ -8,7 +8,7 @@
 //! - [`webots`]: the 27-field motion files the Webots HOAP-2 sample controller plays.
 //! - [`playback`]: the controller emulated on the kinematic model, rendered as GIF and PNG.
 //! - `live` (feature `webots`): the same rows sent to a running Webots HOAP-2.
-//! - [`imitate`]: all of it for one gesture, and the step from a recognised label through the
+//! - [`imitate`](mod@imitate): all of it for one gesture, and the step from a recognised label through the
 //!   lexicon to the robot ([`mimic_recognised`]), as `mudra mimic` and `recognize --mimic` use it.
 
 pub mod imitate;

@@ -56,7 +56,7 @@ pub struct TrackerConfig {
     pub max_gap_s: f64,
     /// Moving-average window of the path, in frames (0 or 1: none).
     pub smooth: usize,
-    /// A path of fewer frames than this is [`TrackStatus::TooShort`] (>= 2).
+    /// A path of fewer frames than this is [`TooShort`](super::TrackStatus::TooShort) (>= 2).
     pub min_path_frames: usize,
     /// Most outline points kept per frame (for overlays; 0 keeps none).
     pub outline_points: usize,

@@ -2,13 +2,13 @@
 //!
 //! A tracker that loses the finger for a frame latches onto clutter, and when the hand leaves the
 //! view it jumps to whatever moves next. Detections are therefore grouped into runs, each point
-//! joining the run whose last point it is close to (see [`reach`]); the longest run
+//! joining the run whose last point it is close to (see `reach`); the longest run
 //! is the gesture. Frames missing inside it are interpolated linearly, then the path is smoothed
 //! with a centred moving average.
 
 /// Which frames to keep: the members of the longest run of `points` (by number of detections,
 /// the earliest on a tie). A detection joins the open run whose last point is nearest, if it lies
-/// within [`reach`] of it and at most `max_gap` frames passed without one;
+/// within `reach` of it and at most `max_gap` frames passed without one;
 /// otherwise it starts a run of its own.
 pub fn longest_run(points: &[Option<[f64; 2]>], max_step: f64, max_gap: usize) -> Vec<bool> {
     struct Run {
