@@ -40,6 +40,8 @@ pub struct TrainArgs {
 }
 
 pub fn run(a: &TrainArgs) -> anyhow::Result<ExitCode> {
+    // Refuse a model path that cannot be written before the training, not after it.
+    mudra::util::atomic::check_destination(&a.output)?;
     let ds = Dataset::open(&a.dataset)?;
     let pipes = a.pipeline.pipelines(ds.is_video(), ds.series_dim()?)?;
     if pipes.len() != 1 && a.pipeline.features.is_some() {

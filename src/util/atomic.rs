@@ -35,6 +35,11 @@ pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<()> {
     sync_folder(&dir).map_err(|e| Error::io(&dir, e))
 }
 
+/// Checks, before long work, that [`atomic_write`] can put a file at `path`: its folder exists.
+pub fn check_destination(path: &Path) -> Result<()> {
+    missing_folder(path, &folder_of(path)).map_or(Ok(()), Err)
+}
+
 /// The folder `path` is written into (`.` for a bare file name).
 fn folder_of(path: &Path) -> PathBuf {
     match path.parent() {
