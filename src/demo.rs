@@ -224,3 +224,42 @@ pub fn recognise_held_out(
     }
     Ok((model_path, out))
 }
+
+/// Writes `dir/index.html`: a small page linking the protocols' reports and the robot
+/// animations in `dir/robot`.
+pub fn write_index(dir: &Path, reports: &[(&str, EvalReport)]) -> Result<()> {
+    use crate::report::escape_html;
+    let mut html = String::from(
+        "<!doctype html><html><head><meta charset=\"utf-8\"><title>mudra demo</title></head><body>\n<h1>mudra demo</h1>\n<ul>\n",
+    );
+    for (name, r) in reports {
+        let best = r.results.iter().filter(|x| x.error.is_none()).map(|x| x.accuracy).fold(0.0, f64::max);
+        html.push_str(&format!(
+            "<li><a href=\"{name}/index.html\">{}</a>: {} (best accuracy {:.1}%)</li>\n",
+            escape_html(name),
+            escape_html(&r.dataset),
+            100.0 * best
+        ));
+    }
+    html.push_str("</ul>\n");
+    let robot = dir.join("robot");
+    if robot.is_dir() {
+        html.push_str("<h2>HOAP-2 imitation</h2>\n");
+        let mut gifs: Vec<_> = std::fs::read_dir(&robot)
+            .map_err(|e| Error::io(&robot, e))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|e| e == "gif"))
+            .collect();
+        gifs.sort();
+        for g in gifs {
+            let f = g.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
+            html.push_str(&format!(
+                "<figure><img src=\"robot/{0}\"><figcaption>{0}</figcaption></figure>\n",
+                escape_html(&f)
+            ));
+        }
+    }
+    html.push_str("</body></html>\n");
+    crate::util::atomic_write(&dir.join("index.html"), html.as_bytes())?;
+    Ok(())
+}

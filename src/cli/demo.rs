@@ -5,7 +5,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Args, ValueEnum};
-use mudra::demo::{evaluate_protocol, protocol_name, recognise_held_out, render_protocol};
+use mudra::demo::{evaluate_protocol, protocol_name, recognise_held_out, render_protocol, write_index};
 use mudra::lexicon::Lexicon;
 use mudra::pipeline::PipelineConfig;
 use mudra::presets;
@@ -82,17 +82,7 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<ExitCode> {
         print_text(&report);
 
         // The held-out videos go to the evaluation's best feature x classifier.
-        // The first of the best, by accuracy with rejection, then without.
-        let key = |x: &mudra::evaluate::EvalResult| (x.accuracy_with_rejection, x.accuracy);
-        let best = report
-            .results
-            .iter()
-            .filter(|x| x.error.is_none())
-            .fold(None::<&mudra::evaluate::EvalResult>, |b, x| match b {
-                Some(b) if key(b) >= key(x) => Some(b),
-                _ => Some(x),
-            })
-            .ok_or_else(|| anyhow::anyhow!("no classifier could be trained"))?;
+        let best = report.best().ok_or_else(|| anyhow::anyhow!("no classifier could be trained"))?;
         let features = pipelines.iter().position(|q| q.name() == best.features).unwrap_or(0);
         let classifier = classifiers
             .iter()
@@ -152,41 +142,4 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<ExitCode> {
         t0.elapsed().as_secs_f64()
     );
     Ok(ExitCode::SUCCESS)
-}
-
-/// A small page linking the protocols' reports and the robot animations.
-fn write_index(dir: &std::path::Path, reports: &[(&str, mudra::evaluate::EvalReport)]) -> anyhow::Result<()> {
-    use mudra::report::escape_html;
-    let mut html = String::from(
-        "<!doctype html><html><head><meta charset=\"utf-8\"><title>mudra demo</title></head><body>\n<h1>mudra demo</h1>\n<ul>\n",
-    );
-    for (name, r) in reports {
-        let best = r.results.iter().filter(|x| x.error.is_none()).map(|x| x.accuracy).fold(0.0, f64::max);
-        html.push_str(&format!(
-            "<li><a href=\"{name}/index.html\">{}</a>: {} (best accuracy {:.1}%)</li>\n",
-            escape_html(name),
-            escape_html(&r.dataset),
-            100.0 * best
-        ));
-    }
-    html.push_str("</ul>\n");
-    let robot = dir.join("robot");
-    if robot.is_dir() {
-        html.push_str("<h2>HOAP-2 imitation</h2>\n");
-        let mut gifs: Vec<_> = std::fs::read_dir(&robot)?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|e| e == "gif"))
-            .collect();
-        gifs.sort();
-        for g in gifs {
-            let f = g.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
-            html.push_str(&format!(
-                "<figure><img src=\"robot/{0}\"><figcaption>{0}</figcaption></figure>\n",
-                escape_html(&f)
-            ));
-        }
-    }
-    html.push_str("</body></html>\n");
-    mudra::util::atomic_write(&dir.join("index.html"), html.as_bytes())?;
-    Ok(())
 }

@@ -79,7 +79,8 @@ pub fn run(args: &MimicArgs, lexicon: &Lexicon) -> anyhow::Result<()> {
     if let Some(p) = &args.png {
         write_sheet(&im, p, &opts.playback)?;
     }
-    let (peak, joint) = peak(&im.trajectory);
+    let (peak, joint) = im.trajectory.peak_velocity();
+    let joint = mudra::robot::JOINTS[joint].name;
     if args.json {
         let v = serde_json::json!({
             "gesture": im.name,
@@ -145,17 +146,4 @@ pub fn run(args: &MimicArgs, lexicon: &Lexicon) -> anyhow::Result<()> {
         println!("  (nothing written: give --csv, --gif and/or --png)");
     }
     Ok(())
-}
-
-fn peak(t: &mudra::robot::Trajectory) -> (f64, &'static str) {
-    let mut best = (0.0, mudra::robot::JOINTS[0].name);
-    for w in t.rows.windows(2) {
-        for (i, j) in mudra::robot::JOINTS.iter().enumerate() {
-            let v = ((w[1][i] - w[0][i]) / t.dt_s).abs();
-            if v > best.0 {
-                best = (v, j.name);
-            }
-        }
-    }
-    best
 }

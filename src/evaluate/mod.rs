@@ -123,6 +123,17 @@ pub struct EvalReport {
     pub failed_samples: Vec<(String, String)>,
 }
 
+impl EvalReport {
+    /// The best result that ran: by accuracy with rejection, then without; the first of equals.
+    pub fn best(&self) -> Option<&EvalResult> {
+        let key = |x: &EvalResult| (x.accuracy_with_rejection, x.accuracy);
+        self.results.iter().filter(|x| x.error.is_none()).fold(None, |b, x| match b {
+            Some(b) if key(b) >= key(x) => Some(b),
+            _ => Some(x),
+        })
+    }
+}
+
 /// Runs the evaluation. `on_sample` is called once per sample extracted (for progress bars).
 pub fn evaluate(ds: &Dataset, cfg: &EvaluateConfig, on_sample: &(dyn Fn() + Sync)) -> Result<EvalReport> {
     if cfg.pipelines.is_empty() || cfg.classifiers.is_empty() {

@@ -240,6 +240,20 @@ pub struct ClampReport {
 }
 
 impl Trajectory {
+    /// The highest joint speed between consecutive rows (rad/s), with the joint's index.
+    pub fn peak_velocity(&self) -> (f64, usize) {
+        let mut best = (0.0, 0);
+        for w in self.rows.windows(2) {
+            for i in 0..JOINT_COUNT {
+                let v = ((w[1][i] - w[0][i]) / self.dt_s).abs();
+                if v > best.0 {
+                    best = (v, i);
+                }
+            }
+        }
+        best
+    }
+
     /// Duration from the first to the last row (s).
     pub fn duration_s(&self) -> f64 {
         self.rows.len().saturating_sub(1) as f64 * self.dt_s
