@@ -28,6 +28,10 @@ pub const SERIES_FEATURES: &[(&str, &str)] = &[
     ("znorm", "every channel z-normalised over time"),
     ("derivative", "every channel with its derivative (for derivative DTW)"),
     ("path", "2-D path centred, scaled to unit size and resampled to 32 points by arc length"),
+    (
+        "path-trim",
+        "the path cut to one take: repeats (retraced within 0.1) and transit strokes (steps beyond 12 median steps) removed",
+    ),
     ("path-motion", "the normalised path plus direction and speed per point"),
     ("chain", "8-direction chain codes of the resampled path (symbols for the HMM)"),
 ];
@@ -116,6 +120,11 @@ pub fn series_feature(name: &str) -> Result<SeriesFeature> {
         "derivative" => SeriesFeature::WithDerivative,
         "path" => SeriesFeature::Path { points: 32 },
         "path-motion" => SeriesFeature::PathMotion { points: 32 },
+        "path-trim" => SeriesFeature::PathTrimmed {
+            points: 32,
+            jump: crate::features::transit::DEFAULT_JUMP,
+            retrace: crate::features::transit::DEFAULT_RETRACE,
+        },
         "chain" => SeriesFeature::ChainCode { directions: 8, points: 32 },
         _ => return Err(unknown("series feature", name, SERIES_FEATURES)),
     })

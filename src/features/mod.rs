@@ -11,6 +11,7 @@ pub mod fourier;
 pub mod orientation;
 pub mod series;
 pub mod sobel;
+pub mod transit;
 
 use serde::{Deserialize, Serialize};
 

@@ -9,6 +9,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::transit::{DEFAULT_JUMP, DEFAULT_RETRACE, longest_drawn_piece, one_take};
 use crate::sequence::Sequence;
 use crate::{Error, Result};
 
@@ -23,6 +24,14 @@ fn default_points() -> usize {
 
 fn default_directions() -> usize {
     DEFAULT_DIRECTIONS
+}
+
+fn default_jump() -> f64 {
+    DEFAULT_JUMP
+}
+
+fn default_retrace() -> f64 {
+    DEFAULT_RETRACE
 }
 
 /// One series feature stage, with its parameters.
@@ -62,6 +71,23 @@ pub enum SeriesFeature {
         #[serde(default = "default_points")]
         points: usize,
     },
+    /// The path of [`SeriesFeature::Path`] after its transit strokes are cut away: the path is
+    /// split at steps longer than `jump` times its median step (a hand moving into place, a
+    /// return to the start, a take recorded twice) and only the longest piece is kept; a path
+    /// whose second part retraces its first within `retrace` of its size is cut to its first
+    /// take before that ([`super::transit`]). Output: `points` rows of `x y`.
+    PathTrimmed {
+        /// Number of resampled points (default 32).
+        #[serde(default = "default_points")]
+        points: usize,
+        /// Transit threshold in median steps (> 1, default 12).
+        #[serde(default = "default_jump")]
+        jump: f64,
+        /// Retrace tolerance, a share of the path's size (>= 0, default 0.1; 0 cuts exact
+        /// repeats only).
+        #[serde(default = "default_retrace")]
+        retrace: f64,
+    },
     /// Freeman chain code: the path resampled by arc length to `points + 1` points, and the
     /// direction of each of the `points` steps quantised to `directions` codes. Code 0 is +x (to
     /// the right), codes increase towards +y (downward in image coordinates, so clockwise on the
@@ -86,6 +112,7 @@ impl SeriesFeature {
             SeriesFeature::WithDerivative => "derivative",
             SeriesFeature::Path { .. } => "path",
             SeriesFeature::PathMotion { .. } => "path-motion",
+            SeriesFeature::PathTrimmed { .. } => "path-trim",
             SeriesFeature::ChainCode { .. } => "chain",
         }
     }
@@ -99,6 +126,20 @@ impl SeriesFeature {
                     return Err(Error::config(format!(
                         "series feature {}: points must be 2 to {MAX_POINTS} (got {points}; 32 is usual)",
                         self.name()
+                    )));
+                }
+                Ok(())
+            }
+            SeriesFeature::PathTrimmed { points, jump, retrace } => {
+                SeriesFeature::Path { points }.validate()?;
+                if !(retrace.is_finite() && retrace >= 0.0) {
+                    return Err(Error::config(format!(
+                        "series feature path-trim: retrace must be a finite number >= 0 (got {retrace}; 0.1 is usual)"
+                    )));
+                }
+                if !(jump.is_finite() && jump > 1.0) {
+                    return Err(Error::config(format!(
+                        "series feature path-trim: jump must be a finite number above 1 (got {jump}; 12 is usual)"
                     )));
                 }
                 Ok(())
@@ -124,7 +165,7 @@ impl SeriesFeature {
         match self {
             SeriesFeature::Raw | SeriesFeature::ZNormalised => input_dim,
             SeriesFeature::WithDerivative => 2 * input_dim,
-            SeriesFeature::Path { .. } => 2,
+            SeriesFeature::Path { .. } | SeriesFeature::PathTrimmed { .. } => 2,
             SeriesFeature::PathMotion { .. } => 5,
             SeriesFeature::ChainCode { .. } => 1,
         }
@@ -150,6 +191,12 @@ impl SeriesFeature {
             SeriesFeature::Path { points } => {
                 let pts = as_points(seq, self.name())?;
                 let path = normalise(&resample(&pts, points));
+                rows_to_sequence(2, path.iter().flat_map(|p| *p))
+            }
+            SeriesFeature::PathTrimmed { points, jump, retrace } => {
+                let pts = as_points(seq, self.name())?;
+                let take = longest_drawn_piece(one_take(&pts, retrace), jump);
+                let path = normalise(&resample(take, points));
                 rows_to_sequence(2, path.iter().flat_map(|p| *p))
             }
             SeriesFeature::PathMotion { points } => path_motion(&as_points(seq, self.name())?, points),
@@ -254,7 +301,7 @@ fn arc_lengths(pts: &[[f64; 2]]) -> Vec<f64> {
 /// `count` points equally spaced along the polyline `pts` (>= 1 point), from its first point to
 /// its last. Repeated points are zero-length segments and simply skipped; a path of zero length
 /// gives `count` copies of its point.
-fn resample(pts: &[[f64; 2]], count: usize) -> Vec<[f64; 2]> {
+pub(crate) fn resample(pts: &[[f64; 2]], count: usize) -> Vec<[f64; 2]> {
     let s = arc_lengths(pts);
     let total = s[s.len() - 1];
     let mut out = Vec::with_capacity(count);
@@ -282,7 +329,7 @@ fn resample(pts: &[[f64; 2]], count: usize) -> Vec<[f64; 2]> {
 }
 
 /// Centre and scale of the bounding box: (cx, cy, longest side).
-fn bbox(pts: &[[f64; 2]]) -> (f64, f64, f64) {
+pub(crate) fn bbox(pts: &[[f64; 2]]) -> (f64, f64, f64) {
     let (mut x0, mut y0, mut x1, mut y1) =
         (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
     for p in pts {
@@ -367,6 +414,21 @@ mod tests {
         let ys: Vec<f64> = a.rows().map(|r| r[1]).collect();
         let (lo, hi) = ys.iter().fold((f64::MAX, f64::MIN), |(l, h), v| (l.min(*v), h.max(*v)));
         assert!((hi - lo - 1.0).abs() < 1e-12 && (hi + lo).abs() < 1e-12);
+    }
+
+    #[test]
+    fn trimmed_path_of_a_repeated_take_is_the_take() {
+        let take = [[0.0, 0.0], [0.0, 1.0], [0.0, 2.0], [1.0, 2.0], [2.0, 2.0], [2.0, 3.0]];
+        let twice: Vec<[f64; 2]> = take.iter().chain(take.iter()).copied().collect();
+        let f = SeriesFeature::PathTrimmed { points: 9, jump: 2.0, retrace: 0.1 };
+        let once = SeriesFeature::Path { points: 9 }.apply(&seq(&take)).unwrap();
+        assert_eq!(f.apply(&seq(&twice)).unwrap(), once);
+        // Without a transit the trimmed path is the plain path.
+        assert_eq!(f.apply(&seq(&take)).unwrap(), once);
+        assert!(SeriesFeature::PathTrimmed { points: 9, jump: 1.0, retrace: 0.1 }.validate().is_err());
+        assert!(SeriesFeature::PathTrimmed { points: 9, jump: 2.0, retrace: -1.0 }.validate().is_err());
+        let d: SeriesFeature = serde_json::from_str(r#"{"kind":"path_trimmed"}"#).unwrap();
+        assert_eq!(d, SeriesFeature::PathTrimmed { points: 32, jump: 12.0, retrace: 0.1 });
     }
 
     #[test]
