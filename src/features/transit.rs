@@ -108,16 +108,24 @@ mod tests {
 
     #[test]
     fn a_closed_take_recorded_twice_keeps_one() {
-        // A unit square drawn twice: the second take starts where the first ended.
-        let take =
-            [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [2.0, 1.0], [2.0, 2.0], [1.0, 2.0], [0.0, 2.0], [0.0, 1.0]];
-        let mut twice: Vec<[f64; 2]> = take.iter().chain(take.iter()).copied().collect();
-        twice.push([0.0, 0.0]);
+        // A square drawn twice, as the recorder stores it: each take closed, the second starting
+        // where the first ended, so no step is a transit.
+        let take = [
+            [0.0, 0.0],
+            [1.0, 0.0],
+            [2.0, 0.0],
+            [2.0, 1.0],
+            [2.0, 2.0],
+            [1.0, 2.0],
+            [0.0, 2.0],
+            [0.0, 1.0],
+            [0.0, 0.0],
+        ];
+        let twice: Vec<[f64; 2]> = take.iter().chain(take.iter()).copied().collect();
+        assert_eq!(longest_drawn_piece(&twice, 12.0), &twice[..]);
         assert_eq!(one_take(&twice, 0.1), &take[..]);
-        // Drawn once (closed), it never retraces itself.
-        let mut once = take.to_vec();
-        once.push([0.0, 0.0]);
-        assert_eq!(one_take(&once, 0.1), &once[..]);
+        // Drawn once, it never retraces itself.
+        assert_eq!(one_take(&take, 0.1), &take[..]);
         // Nor does a straight line: its halves lie side by side.
         let line: Vec<[f64; 2]> = (0..10).map(|i| [i as f64, 0.0]).collect();
         assert_eq!(one_take(&line, 0.1).len(), 10);
