@@ -112,12 +112,29 @@ impl Model {
         data: &Labelled,
         trained_on: TrainedOn,
     ) -> Result<Model> {
+        Self::fit_with(pipeline, spec, rejection_k, None, data, trained_on)
+    }
+
+    /// [`Model::fit`], rejecting by the best/second-best ratio calibrated by cross-validation on
+    /// `data` to the false-rejection rate `ratio_frr` when it is given (then `rejection_k` is not
+    /// used).
+    pub fn fit_with(
+        pipeline: PipelineConfig,
+        spec: &ClassifierSpec,
+        rejection_k: Option<f64>,
+        ratio_frr: Option<f64>,
+        data: &Labelled,
+        trained_on: TrainedOn,
+    ) -> Result<Model> {
         pipeline.validate()?;
         let spec = spec.for_symbols(pipeline.symbols());
         spec.validate()?;
         let classifier = spec.fit(data)?;
         let hand = pipeline.is_fingertip().then(RejectionRule::default);
-        let decision = DecisionConfig::learn(&classifier, data, rejection_k, hand)?;
+        let decision = match ratio_frr {
+            Some(frr) => DecisionConfig::learn_ratio(&spec, &classifier, data, frr, hand)?,
+            None => DecisionConfig::learn(&classifier, data, rejection_k, hand)?,
+        };
         Ok(Model::new(pipeline, classifier, decision, trained_on))
     }
 
@@ -172,7 +189,7 @@ impl Model {
                 ),
                 None => model.pipeline.is_fingertip().then(RejectionRule::default),
             };
-            model.decision = DecisionConfig { thresholds: fixed.or(thresholds), hand };
+            model.decision = DecisionConfig { thresholds: fixed.or(thresholds), hand, ratio: None };
             model.version = VERSION;
         }
         model.pipeline.validate().map_err(|e| bad(format!("holds an invalid pipeline: {e}")))?;

@@ -94,6 +94,11 @@ pub const CLASSIFIERS: &[(&str, &str)] = &[
     ("dtw", "dynamic time warping 1-NN, multivariate, unconstrained"),
     ("dtw-band", "DTW 1-NN with a Sakoe-Chiba band of 10% of the length"),
     ("dtw-z", "DTW 1-NN on z-normalised sequences"),
+    (
+        "dtw-ratio",
+        "DTW 1-NN, rejecting by the best/second-best class distance ratio, cross-validated on train to 1% false rejections",
+    ),
+    ("dtw-band-ratio", "DTW 1-NN with a 10% band, rejecting by the ratio rule of dtw-ratio"),
 ];
 
 /// The feature stage called `name` for video data.
@@ -154,8 +159,16 @@ pub fn classifier(name: &str) -> Result<ClassifierSpec> {
         "dtw" => dtw(None, false),
         "dtw-band" => dtw(Some(Band::Fraction(0.1)), false),
         "dtw-z" => dtw(None, true),
+        // The ratio-rejecting names score as their base classifier; see `ratio_frr`.
+        "dtw-ratio" | "dtw-band-ratio" => return classifier(name.trim_end_matches("-ratio")),
         _ => return Err(unknown("classifier", name, CLASSIFIERS)),
     })
+}
+
+/// The false-rejection rate the classifier called `name` calibrates its best/second-best ratio
+/// rule to, if it rejects that way (the `-ratio` names).
+pub fn ratio_frr(name: &str) -> Option<f64> {
+    name.ends_with("-ratio").then_some(crate::decision::ratio::DEFAULT_FRR)
 }
 
 /// The pipeline called `name` with default settings: a video feature (for `video` datasets), a
@@ -175,7 +188,7 @@ pub fn pipeline(name: &str, video: bool) -> Result<PipelineConfig> {
 pub fn classifiers(list: &str) -> Result<Vec<NamedClassifier>> {
     expand(list, CLASSIFIERS)
         .into_iter()
-        .map(|name| Ok(NamedClassifier { spec: classifier(&name)?, name }))
+        .map(|name| Ok(NamedClassifier { spec: classifier(&name)?, ratio_frr: ratio_frr(&name), name }))
         .collect()
 }
 

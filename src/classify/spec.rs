@@ -64,6 +64,10 @@ impl ClassifierSpec {
 pub struct NamedClassifier {
     pub name: String,
     pub spec: ClassifierSpec,
+    /// Reject by the best/second-best ratio, calibrated by cross-validation on the training data
+    /// to this false-rejection rate, instead of per-class thresholds (`None`: thresholds).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ratio_frr: Option<f64>,
 }
 
 /// A fitted classifier of any kind, as stored in a model file.

@@ -10,6 +10,7 @@
 //!    ambiguous match of an open hand is no pointing gesture).
 
 pub mod hand;
+pub mod ratio;
 pub mod threshold;
 
 use serde::{Deserialize, Serialize};
@@ -19,6 +20,7 @@ use crate::track::ShapeCue;
 use crate::{Error, Result};
 
 pub use hand::RejectionRule;
+pub use ratio::RatioRule;
 pub use threshold::{DEFAULT_REJECTION_K, Rejection, best_class, check_rejection_k, decide};
 
 /// The answer for one gesture.
@@ -68,6 +70,10 @@ pub struct DecisionConfig {
     /// The hand-shape review of tracked videos (fingertip models); `None`: no review.
     #[serde(default)]
     pub hand: Option<RejectionRule>,
+    /// The best/second-best ratio rule, calibrated by cross-validation; `None`: not used.
+    /// (Absent from older model files, which then decide as before.)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ratio: Option<RatioRule>,
 }
 
 impl DecisionConfig {
@@ -86,7 +92,24 @@ impl DecisionConfig {
             (None, Some(k)) => Some(Rejection::learn(classifier.kind(), &classifier.own_scores(data)?, k)),
             (None, None) => None,
         };
-        Ok(DecisionConfig { thresholds, hand })
+        Ok(DecisionConfig { thresholds, hand, ratio: None })
+    }
+
+    /// The decision of a `classifier` fitted by `spec` on `data` that rejects by the
+    /// best/second-best ratio ([`ratio`]) calibrated by cross-validation on `data` to
+    /// `target_frr`, instead of thresholds on its own training scores (a classifier's fixed rule
+    /// still applies); `hand` reviews tracked videos.
+    pub fn learn_ratio(
+        spec: &crate::classify::ClassifierSpec,
+        classifier: &dyn Classifier,
+        data: &Labelled,
+        target_frr: f64,
+        hand: Option<RejectionRule>,
+    ) -> Result<DecisionConfig> {
+        let thresholds =
+            classifier.fixed_threshold().map(|t| Rejection::fixed(t, classifier.classes().len()));
+        let ratio = Some(RatioRule::calibrate(spec, data, target_frr, ratio::DEFAULT_FOLDS)?);
+        Ok(DecisionConfig { thresholds, hand, ratio })
     }
 
     /// Checks the stored state against a model of `classes` classes.
@@ -103,6 +126,9 @@ impl DecisionConfig {
         if let Some(h) = &self.hand {
             h.validate()?;
         }
+        if let Some(r) = &self.ratio {
+            r.validate()?;
+        }
         Ok(())
     }
 
@@ -110,11 +136,18 @@ impl DecisionConfig {
     /// the gesture is a tracked video, which the hand rule (if any) then reviews.
     pub fn decide(&self, kind: ScoreKind, scores: Vec<f64>, shape: Option<&ShapeCue>) -> Decision {
         let mut prediction = decide(kind, scores, self.thresholds.as_ref());
-        let (Some(rule), Some(shape)) = (&self.hand, shape) else {
-            return Decision { prediction, rejected_because: None };
-        };
-        let rejected_because = rule.review(shape, &prediction);
-        prediction.label = if rejected_because.is_some() { None } else { Some(prediction.best) };
+        let mut rejected_because = None;
+        if let (Some(rule), Some(shape)) = (&self.hand, shape) {
+            rejected_because = rule.review(shape, &prediction);
+            prediction.label = if rejected_because.is_some() { None } else { Some(prediction.best) };
+        }
+        // Last, so that the hand review's acceptance cannot undo it.
+        if let Some(r) = &self.ratio
+            && prediction.label.is_some()
+            && !r.accepts(kind, &prediction.scores)
+        {
+            prediction.label = None;
+        }
         Decision { prediction, rejected_because }
     }
 

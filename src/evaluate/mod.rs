@@ -329,8 +329,15 @@ fn run_one(
         let data = Labelled { classes, sequences: &sequences, labels: &labels };
         let trained_on = TrainedOn { dataset: String::new(), samples: sequences.len() };
         let t = std::time::Instant::now();
-        let model = match Model::fit(pipeline.clone(), &classifier.spec, Some(rejection_k), &data, trained_on)
-        {
+        let fitted = Model::fit_with(
+            pipeline.clone(),
+            &classifier.spec,
+            Some(rejection_k),
+            classifier.ratio_frr,
+            &data,
+            trained_on,
+        );
+        let model = match fitted {
             Ok(m) => m,
             Err(e) => {
                 error = Some(e.to_string());
