@@ -11,6 +11,7 @@
 //!     pipeline: mudra::presets::pipeline("orientation", ds.is_video())?,
 //!     classifier: mudra::presets::classifier("bhattacharyya")?,
 //!     rejection_k: Some(mudra::decision::DEFAULT_REJECTION_K),
+//!     ratio_frr: None,
 //!     negatives: vec!["unclassified".into()],
 //! };
 //! let trained = train(&ds, &cfg, &|| {})?;
@@ -38,6 +39,9 @@ pub struct TrainConfig {
     /// Rejection: a gesture beyond its class's training mean + k standard deviations is unknown;
     /// `None` never answers "unknown".
     pub rejection_k: Option<f64>,
+    /// Reject by the best/second-best ratio instead, calibrated by cross-validation on the
+    /// training data to this false-rejection rate ([`crate::decision::ratio`]).
+    pub ratio_frr: Option<f64>,
     /// Classes left out of training (movements that should be rejected, e.g. `unclassified`).
     pub negatives: Vec<String>,
 }
@@ -92,6 +96,13 @@ pub fn train(ds: &Dataset, cfg: &TrainConfig, on_sample: &(dyn Fn() + Sync)) -> 
     let t = Instant::now();
     let data = Labelled { classes: &classes, sequences: &sequences, labels: &labels };
     let trained_on = TrainedOn { dataset: ds.describe(), samples: sequences.len() };
-    let model = Model::fit(cfg.pipeline.clone(), &cfg.classifier, cfg.rejection_k, &data, trained_on)?;
+    let model = Model::fit_with(
+        cfg.pipeline.clone(),
+        &cfg.classifier,
+        cfg.rejection_k,
+        cfg.ratio_frr,
+        &data,
+        trained_on,
+    )?;
     Ok(Trained { model, fit_ms: t.elapsed().as_secs_f64() * 1e3 })
 }

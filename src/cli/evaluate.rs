@@ -138,9 +138,12 @@ pub fn print_text(r: &EvalReport) {
             x.timing.recognition_ms_p95
         );
     }
-    let Some(best) =
-        r.results.iter().filter(|x| x.error.is_none()).max_by(|a, b| a.accuracy.total_cmp(&b.accuracy))
-    else {
+    // Ties in accuracy go to the better accuracy with rejection.
+    let Some(best) = r.results.iter().filter(|x| x.error.is_none()).max_by(|a, b| {
+        a.accuracy
+            .total_cmp(&b.accuracy)
+            .then(a.accuracy_with_rejection.total_cmp(&b.accuracy_with_rejection))
+    }) else {
         return;
     };
     println!();

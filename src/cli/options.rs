@@ -38,7 +38,7 @@ pub struct FeatureArgs {
     /// fourier36. Series: raw, znorm, derivative, path, path-motion, chain. Both (videos tracked,
     /// trajectory files as they are): fingertip, fingertip-motion. Video, on the tracked hand
     /// cut out of the frame: hand-orientation, hand-fourier. Default:
-    /// orientation,fourier for video, path for 2-D series, raw,derivative otherwise.
+    /// orientation,fourier for video, path,path-trim for 2-D series, raw,derivative otherwise.
     #[arg(long, value_name = "NAMES")]
     pub features: Option<String>,
     /// Frames kept per gesture, equally spaced in time (round(i(F-1)/(N-1))).
@@ -103,7 +103,7 @@ impl FeatureArgs {
         } else if video {
             "orientation,fourier"
         } else if series_dim == Some(2) {
-            "path"
+            "path,path-trim"
         } else {
             "raw,derivative"
         };

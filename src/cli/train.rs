@@ -51,6 +51,7 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<ExitCode> {
         pipeline,
         classifier: presets::classifier(&a.classifier)?,
         rejection_k: (!a.no_reject).then_some(a.reject_k),
+        ratio_frr: if a.no_reject { None } else { presets::ratio_frr(&a.classifier) },
         negatives: a.negative.split(',').map(|n| n.trim().to_string()).collect(),
     };
     let bar = progress::bar(cfg.training_samples(&ds).len(), "features", a.quiet);
