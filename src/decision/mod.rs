@@ -189,3 +189,26 @@ impl<M: Classifier> Decided<M> {
         Ok(self.decision.classify(&self.model, seq, None)?.prediction)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ratio_rule_rejects_ambiguous_gestures_and_old_decisions_read_without_it() {
+        let d = DecisionConfig {
+            ratio: Some(RatioRule { max_cue: 0.5, target_frr: 0.01, folds: 5 }),
+            ..DecisionConfig::default()
+        };
+        let clear = d.decide(ScoreKind::Distance, vec![1.0, 4.0], None).prediction;
+        assert_eq!(clear.label, Some(0));
+        let close = d.decide(ScoreKind::Distance, vec![3.0, 4.0], None).prediction;
+        assert_eq!((close.label, close.best), (None, 0));
+        let back: DecisionConfig = serde_json::from_str(&serde_json::to_string(&d).unwrap()).unwrap();
+        assert_eq!(back, d);
+        // A format-2 decision written before the ratio rule existed.
+        let old: DecisionConfig = serde_json::from_str(r#"{"thresholds":null,"hand":null}"#).unwrap();
+        assert_eq!(old.ratio, None);
+        assert!(!serde_json::to_string(&old).unwrap().contains("ratio"));
+    }
+}

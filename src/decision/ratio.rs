@@ -146,6 +146,34 @@ mod tests {
     }
 
     #[test]
+    fn calibration_holds_out_and_rejects_ties() {
+        use crate::Sequence;
+        use crate::classify::nearest::NearestConfig;
+        // Two classes of constant 1-D sequences at levels 0..1 and 10..11: every held-out cue is
+        // at most 1 / 9 (distance at most 1 to its own class, at least 9 to the other).
+        let classes = ["a".to_string(), "b".to_string()];
+        let mut sequences = Vec::new();
+        let mut labels = Vec::new();
+        for i in 0..10 {
+            for (c, base) in [(0, 0.0), (1, 10.0)] {
+                sequences.push(Sequence::from_vec(1, vec![base + i as f64 / 10.0; 3]).unwrap());
+                labels.push(c);
+            }
+        }
+        let data = Labelled { classes: &classes, sequences: &sequences, labels: &labels };
+        let spec = ClassifierSpec::Nearest(NearestConfig::default());
+        let r = RatioRule::calibrate(&spec, &data, 0.0, 5).unwrap();
+        assert_eq!(r.folds, 5);
+        assert!(r.max_cue > 0.0 && r.max_cue <= 1.0 / 9.0 + 1e-12, "{r:?}");
+        // A gesture half way between the classes is a tie: rejected.
+        assert!(!r.accepts(ScoreKind::Distance, &[5.0, 5.0]));
+        assert!(RatioRule::calibrate(&spec, &data, 1.0, 5).is_err());
+        // One sample of a class is too few to hold out.
+        let one = Labelled { classes: &classes, sequences: &sequences[..3], labels: &labels[..3] };
+        assert!(RatioRule::calibrate(&spec, &one, 0.01, 5).is_err());
+    }
+
+    #[test]
     fn accepts_up_to_max_cue() {
         let r = RatioRule { max_cue: 0.5, target_frr: 0.01, folds: 5 };
         assert!(r.accepts(ScoreKind::Distance, &[1.0, 2.0]));
