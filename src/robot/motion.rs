@@ -244,8 +244,8 @@ impl Trajectory {
     pub fn peak_velocity(&self) -> (f64, usize) {
         let mut best = (0.0, 0);
         for w in self.rows.windows(2) {
-            for i in 0..JOINT_COUNT {
-                let v = ((w[1][i] - w[0][i]) / self.dt_s).abs();
+            for (i, (b, a)) in w[1].iter().zip(&w[0]).enumerate() {
+                let v = ((b - a) / self.dt_s).abs();
                 if v > best.0 {
                     best = (v, i);
                 }
