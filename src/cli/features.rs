@@ -6,7 +6,7 @@ use std::process::ExitCode;
 
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
-use mudra::dataset::SERIES_EXTENSIONS;
+use mudra::dataset::is_series_file;
 
 use super::options::FeatureArgs;
 
@@ -35,11 +35,7 @@ pub struct FeaturesArgs {
 }
 
 pub fn run(a: &FeaturesArgs) -> anyhow::Result<ExitCode> {
-    let ext = std::path::Path::new(&a.input)
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase())
-        .unwrap_or_default();
-    let video = !SERIES_EXTENSIONS.contains(&ext.as_str());
+    let video = !is_series_file(std::path::Path::new(&a.input));
     let dim = if video { None } else { Some(mudra::dataset::timeseries::read_text_series(&a.input)?.dim()) };
     let pipes = a.pipeline.pipelines(video, dim)?;
     // Without --features, the first default stage (orientation for video).

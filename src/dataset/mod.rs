@@ -273,6 +273,11 @@ fn file_name(p: &Path) -> String {
     p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
 }
 
+/// True when `p` names a text series file (by its extension, [`SERIES_EXTENSIONS`]).
+pub fn is_series_file(p: &Path) -> bool {
+    SERIES_EXTENSIONS.contains(&extension(p).as_str())
+}
+
 fn extension(p: &Path) -> String {
     p.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default()
 }

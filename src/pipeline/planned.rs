@@ -6,7 +6,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use super::{Extracted, FrameFeatures, PipelineConfig, ms, tracked};
-use crate::dataset::SampleData;
+use crate::dataset::{SampleData, is_series_file};
 use crate::frame::{GrayFrame, RgbFrame};
 use crate::preprocess::{load_clip, preprocess_frames};
 use crate::source::{Input, rgb_to_gray};
@@ -54,7 +54,7 @@ impl Planned {
             }
             PipelineConfig::Series { .. } => self.pipeline.extract(&series_file()),
             PipelineConfig::Fingertip { tracker, .. } | PipelineConfig::HandRegion { tracker, .. } => {
-                if is_series_file(spec) {
+                if is_series_file(Path::new(spec)) {
                     return self.pipeline.extract(&series_file());
                 }
                 let clip = tracked::track_input(&Input::parse(spec), tracker)?;
@@ -124,11 +124,4 @@ impl Planned {
         let sequence = stage.sequence(&clip.frames)?;
         Ok(Extracted::new(sequence, decode_ms, ms(t)))
     }
-}
-
-/// True when `spec` names a series text file (by its extension).
-fn is_series_file(spec: &str) -> bool {
-    Path::new(spec).extension().is_some_and(|e| {
-        crate::dataset::SERIES_EXTENSIONS.contains(&e.to_string_lossy().to_ascii_lowercase().as_str())
-    })
 }

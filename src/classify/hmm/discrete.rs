@@ -546,9 +546,9 @@ impl DiscreteHmm {
             .collect())
     }
 
-    /// log beta: row `t` is log P(obs_t+1.. | state_t = i) (the last row is all zeros).
-    /// An error when the sequence is impossible under the model.
-    pub fn backward_log(&self, obs: &[usize]) -> Result<Vec<Vec<f64>>> {
+    /// The scaled forward variables, their scales and the scaled backward variables of `obs`
+    /// (row-major, `n_states()` a step). An error when the sequence is impossible under the model.
+    fn forward_backward(&self, obs: &[usize]) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>)> {
         self.check(obs)?;
         let (n, t_len) = (self.n, obs.len());
         let (mut alpha, mut scale) = (vec![0.0; t_len * n], vec![0.0; t_len]);
@@ -557,6 +557,14 @@ impl DiscreteHmm {
         }
         let mut beta = vec![0.0; t_len * n];
         self.backward_full(obs, &scale, &mut beta);
+        Ok((alpha, scale, beta))
+    }
+
+    /// log beta: row `t` is log P(obs_t+1.. | state_t = i) (the last row is all zeros).
+    /// An error when the sequence is impossible under the model.
+    pub fn backward_log(&self, obs: &[usize]) -> Result<Vec<Vec<f64>>> {
+        let (_, scale, beta) = self.forward_backward(obs)?;
+        let (n, t_len) = (self.n, obs.len());
         let mut out = vec![Vec::new(); t_len];
         let mut log_c = 0.0;
         for t in (0..t_len).rev() {
@@ -569,14 +577,8 @@ impl DiscreteHmm {
     /// Posterior state probabilities P(state_t = i | obs) (hmmlearn's `predict_proba`): one row of
     /// `n_states()` values per step. An error when the sequence is impossible under the model.
     pub fn predict_proba(&self, obs: &[usize]) -> Result<Vec<Vec<f64>>> {
-        self.check(obs)?;
-        let (n, t_len) = (self.n, obs.len());
-        let (mut alpha, mut scale) = (vec![0.0; t_len * n], vec![0.0; t_len]);
-        if !self.forward_full(obs, &mut alpha, &mut scale) {
-            return Err(Self::impossible());
-        }
-        let mut beta = vec![0.0; t_len * n];
-        self.backward_full(obs, &scale, &mut beta);
+        let (alpha, _, beta) = self.forward_backward(obs)?;
+        let n = self.n;
         Ok(alpha
             .chunks_exact(n)
             .zip(beta.chunks_exact(n))
