@@ -290,7 +290,7 @@ mod tests {
         }
         // A fingertip model from before the hand rule gets the default one.
         let mut m = fitted("fingertip", "dtw");
-        m.decision.hand = Some(RejectionRule { max_ratio: 2.0, min_tip_width: 0.1 });
+        m.decision.hand = Some(RejectionRule { max_ratio: 2.0, min_tip_width: 0.1, ..Default::default() });
         let back = Model::from_json(&as_version_1(&m, false), path).unwrap();
         assert_eq!(back.decision.hand, Some(RejectionRule::default()));
         let kept = Model::from_json(&as_version_1(&m, true), path).unwrap();

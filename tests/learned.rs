@@ -6,12 +6,17 @@
 //!
 //! Skips with a message without the cache, unless `MUDRA_REQUIRE_MODELS=1` (CI, after the script).
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use mudra::frame::RgbFrame;
+use mudra::pipeline::tracked::track_input;
+use mudra::source::Input;
 use mudra::track::learned::{
     Engine, INDEX_TIP, LearnedOptions, LearnedTracker, Models, NUM_LANDMARKS, models_dir,
 };
+use mudra::track::{TrackMethod, TrackStatus, TrackerConfig};
 use serde_json::Value;
 
 /// The model cache with its references, or `None` (with a message); a panic when absent and
@@ -159,4 +164,49 @@ fn tracking_reuses_the_last_landmarks_instead_of_the_detector() {
     tracker.reset();
     tracker.process(&frame).expect("tracking runs");
     assert_eq!(tracker.runs(), (2, 4), "after a reset the detector runs again");
+}
+
+/// The tracked pipelines' learned and hybrid trackers on real videos: a clip where the palm
+/// detector finds the hand is tracked by the landmarks, the hybrid's path stays near the learned
+/// one's, and a clip where it never finds one falls back to the classical tracker.
+#[test]
+fn learned_and_hybrid_trackers_fall_back_to_the_classical_one() {
+    let Some(_) = cache() else { return };
+    let Some(egogestar) = common::egogestar_with_ffmpeg() else { return };
+    let videos = egogestar.join("videos");
+    let track = |clip: &str, method: TrackMethod| {
+        let cfg = TrackerConfig { method, ..TrackerConfig::default() };
+        track_input(&Input::File(videos.join(clip)), &cfg).unwrap_or_else(|e| panic!("{clip}: {e}"))
+    };
+    let learned = track("right/5.mp4", TrackMethod::Learned);
+    assert_eq!((learned.method, learned.track.status), (TrackMethod::Learned, TrackStatus::Tracked));
+    assert_eq!(learned.track.work_size, (640, 480), "the models see full-size frames");
+    assert!(learned.track.shape.landmarks);
+    let hybrid = track("right/5.mp4", TrackMethod::Hybrid);
+    assert_eq!((hybrid.method, hybrid.track.status), (TrackMethod::Hybrid, TrackStatus::Tracked));
+    // Frame by frame, the hybrid's fingertip (interpolated where the model did not run) lies
+    // near the learned tracker's.
+    let mut d: Vec<f64> = learned
+        .track
+        .frames
+        .iter()
+        .zip(&hybrid.track.frames)
+        .filter_map(|(a, b)| Some((a.fingertip?, b.fingertip?)))
+        .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+        .collect();
+    assert!(
+        d.len() * 10 >= learned.track.path_points.len() * 9,
+        "{} of {}",
+        d.len(),
+        learned.track.path_points.len()
+    );
+    d.sort_by(f64::total_cmp);
+    assert!(d[d.len() / 2] < 6.0, "median {} px from the learned path", d[d.len() / 2]);
+    let none = track("carret/2.mp4", TrackMethod::Learned);
+    assert_eq!(
+        none.method,
+        TrackMethod::Classical,
+        "no hand for the models: the classical tracker takes over"
+    );
+    assert!(!none.track.shape.landmarks);
 }

@@ -1,10 +1,10 @@
 //! The learned tracker's cost per 640x480 frame beyond decoding: the whole tracker on a clip (the
-//! palm detector runs only when the hand is lost), and each model alone.
+//! palm detector runs only when the hand is lost), the hybrid, and each model alone.
 
 use crate::frame::RgbFrame;
 use crate::source::{self, Input, SourceOptions};
-use crate::track::TrackerConfig;
-use crate::track::learned::{LearnedOptions, LearnedTracker, Models, track_frames};
+use crate::track::learned::{LearnedOptions, LearnedTracker, Models, track_frames, track_frames_hybrid};
+use crate::track::{TrackerConfig, to_work_size, track_work_frames};
 use crate::{Error, Result};
 
 /// The shared EgoGestAR video the benchmark tracks (the classical tracker's benchmark clip).
@@ -20,6 +20,12 @@ pub struct LearnedTiming {
     pub frames: usize,
     /// Median microseconds per frame of tracking the whole clip (`track_frame_us_learned`).
     pub frame_us: f64,
+    /// The same for the hybrid tracker (`track_frame_us_hybrid`): the frames scaled to the
+    /// classical tracker's working size, the classical tracker, and the landmark model as often
+    /// as the hand's motion needs.
+    pub hybrid_frame_us: f64,
+    /// Landmark-model runs of the hybrid in one pass over the clip.
+    pub hybrid_landmark_runs: usize,
     /// Palm-detector runs in one pass over the clip.
     pub detector_runs: usize,
     /// Median microseconds of a still-image detection on a full frame: the palm detector, then
@@ -52,6 +58,21 @@ pub fn learned_timing() -> Result<Option<LearnedTiming>> {
         return Err(e);
     }
     let mut failed = None;
+    let mut hybrid_landmark_runs = 0;
+    let hybrid_us = super::median_us(1, RUNS, |_| {
+        let before = tracker.runs().1;
+        let small = to_work_size(&frames, &cfg);
+        let run = track_work_frames(&small, (first.width, first.height), 30.0, &cfg)
+            .and_then(|watch| track_frames_hybrid(&mut tracker, &frames, 30.0, &cfg, &watch));
+        if let Err(e) = run {
+            failed = Some(e);
+        }
+        hybrid_landmark_runs = tracker.runs().1 - before;
+    });
+    if let Some(e) = failed {
+        return Err(e);
+    }
+    let mut failed = None;
     let palm_us = super::median_us(1, 2 * RUNS, |_| {
         if let Err(e) = tracker.detect(first) {
             failed = Some(e);
@@ -75,5 +96,13 @@ pub fn learned_timing() -> Result<Option<LearnedTiming>> {
         )));
     }
     let n = frames.len() as f64;
-    Ok(Some(LearnedTiming { frames: frames.len(), frame_us: us / n, detector_runs, palm_us, landmark_us }))
+    Ok(Some(LearnedTiming {
+        frames: frames.len(),
+        frame_us: us / n,
+        hybrid_frame_us: hybrid_us / n,
+        hybrid_landmark_runs,
+        detector_runs,
+        palm_us,
+        landmark_us,
+    }))
 }

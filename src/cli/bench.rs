@@ -48,6 +48,8 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<ExitCode> {
     match bench::learned::learned_timing()? {
         Some(l) => {
             put("track_frame_us_learned", l.frame_us);
+            put("track_frame_us_hybrid", l.hybrid_frame_us);
+            put("hybrid_landmark_share", l.hybrid_landmark_runs as f64 / l.frames.max(1) as f64);
             put("learned_detect_us", l.palm_us);
             put("hand_landmark_us", l.landmark_us);
         }

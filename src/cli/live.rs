@@ -57,6 +57,9 @@ pub struct LiveArgs {
     /// No status line, even on a terminal.
     #[arg(long)]
     pub no_status: bool,
+    /// Track the hand with this tracker instead of the model's (tracked models only).
+    #[arg(long, value_enum)]
+    pub tracker: Option<super::options::TrackerKind>,
 }
 
 /// How the stream ended.
@@ -70,7 +73,11 @@ pub fn run(a: &LiveArgs) -> anyhow::Result<ExitCode> {
     if a.queue == 0 {
         anyhow::bail!("--queue 0 holds no frame: give at least 1 (8 is usual)");
     }
-    let mut engine = Engine::new(Model::load(&a.model)?)?;
+    let mut model = Model::load(&a.model)?;
+    if let Some(kind) = a.tracker {
+        super::options::set_tracker(&mut model.pipeline, kind);
+    }
+    let mut engine = Engine::new(model)?;
     let input = Input::parse(&a.input);
     let file = matches!(input, Input::File(_) | Input::Images(_));
     let cfg = ReaderConfig {

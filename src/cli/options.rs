@@ -7,7 +7,7 @@ use mudra::features::{FeatureConfig, FilterConfig, FilterShape};
 use mudra::pipeline::PipelineConfig;
 use mudra::preprocess::{BackgroundMode, PreprocessConfig};
 use mudra::presets;
-use mudra::track::TrackerConfig;
+use mudra::track::{TrackMethod, TrackerConfig};
 
 /// Background subtraction choices.
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -34,6 +34,39 @@ pub enum Shape {
     Butterworth,
 }
 
+/// Which hand tracker follows the fingertip (tracked features only).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
+pub enum TrackerKind {
+    /// Background subtraction and a per-clip colour model (no model files).
+    #[default]
+    Classical,
+    /// MediaPipe's palm and hand-landmark models, the classical tracker taking over on a clip
+    /// where they find no hand (needs scripts/fetch-models.sh once).
+    Learned,
+    /// The learned landmarks only as often as the hand's motion needs, the classical tracker
+    /// watching in between (needs scripts/fetch-models.sh once).
+    Hybrid,
+}
+
+impl TrackerKind {
+    /// The library's name for it.
+    pub fn method(self) -> TrackMethod {
+        match self {
+            TrackerKind::Classical => TrackMethod::Classical,
+            TrackerKind::Learned => TrackMethod::Learned,
+            TrackerKind::Hybrid => TrackMethod::Hybrid,
+        }
+    }
+}
+
+/// Sets the tracker of a tracking pipeline (a model's, for `recognize` and `live`); other
+/// pipelines are left alone.
+pub fn set_tracker(pipeline: &mut PipelineConfig, kind: TrackerKind) {
+    if let PipelineConfig::Fingertip { tracker, .. } | PipelineConfig::HandRegion { tracker, .. } = pipeline {
+        tracker.method = kind.method();
+    }
+}
+
 /// How a gesture becomes a feature sequence.
 #[derive(Args, Debug, Clone)]
 pub struct FeatureArgs {
@@ -49,6 +82,9 @@ pub struct FeatureArgs {
     /// `mudra track --config` reads it (missing fields take their defaults).
     #[arg(long, value_name = "FILE.json")]
     pub tracker_config: Option<PathBuf>,
+    /// The hand tracker of the tracked features (overrides the config file's `method`).
+    #[arg(long, value_enum)]
+    pub tracker: Option<TrackerKind>,
     /// Frames kept per gesture, equally spaced in time (round(i(F-1)/(N-1))).
     #[arg(long, default_value_t = 30, value_name = "N")]
     pub frames: usize,
@@ -142,6 +178,9 @@ impl FeatureArgs {
                         {
                             *tracker = cfg;
                         }
+                    }
+                    if let Some(kind) = self.tracker {
+                        set_tracker(&mut p, kind);
                     }
                     return Ok(p);
                 }

@@ -23,10 +23,17 @@ pub struct RecognizeArgs {
     /// file) and DIR/<GESTURE>.gif. Nothing is written for an unknown gesture.
     #[arg(long, value_name = "DIR")]
     pub mimic: Option<PathBuf>,
+    /// Track the hand with this tracker instead of the model's (tracked models only).
+    #[arg(long, value_enum)]
+    pub tracker: Option<super::options::TrackerKind>,
 }
 
 pub fn run(a: &RecognizeArgs) -> anyhow::Result<ExitCode> {
-    let mut recognizer = Recognizer::new(Model::load(&a.model)?)?;
+    let mut model = Model::load(&a.model)?;
+    if let Some(kind) = a.tracker {
+        super::options::set_tracker(&mut model.pipeline, kind);
+    }
+    let mut recognizer = Recognizer::new(model)?;
     let r = recognizer.recognize(&a.input)?;
     let model = recognizer.model();
     let mimicked = match &a.mimic {

@@ -4,22 +4,13 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use clap::{Args, ValueEnum};
+use clap::Args;
 use mudra::pipeline::tracked::{HandWindow, track_input, write_hand_sheet};
 use mudra::source::Input;
 use mudra::track::TrackerConfig;
-use mudra::track::learned::{LearnedOptions, LearnedTracker, Models, track_video};
-use mudra::track::overlay::{OverlayOptions, write_overlay_video};
 
-/// Which hand tracker follows the fingertip.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
-pub enum TrackerKind {
-    /// Background subtraction and a per-clip colour model (no model files).
-    #[default]
-    Classical,
-    /// MediaPipe's palm and hand-landmark models (needs scripts/fetch-models.sh once).
-    Learned,
-}
+use super::options::TrackerKind;
+use mudra::track::overlay::{OverlayOptions, write_overlay_video};
 
 #[derive(Args, Debug)]
 pub struct TrackArgs {
@@ -44,9 +35,10 @@ pub struct TrackArgs {
     /// Print the whole track (every frame, the path, the shape cue) as one JSON object.
     #[arg(long)]
     pub json: bool,
-    /// The tracker: `learned` runs MediaPipe's hand models (see scripts/fetch-models.sh).
-    #[arg(long, value_enum, default_value_t = TrackerKind::Classical)]
-    pub tracker: TrackerKind,
+    /// The tracker: `learned` runs MediaPipe's hand models (see scripts/fetch-models.sh), the
+    /// classical tracker taking over where they find no hand (overrides the config's `method`).
+    #[arg(long, value_enum)]
+    pub tracker: Option<TrackerKind>,
 }
 
 pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
@@ -59,30 +51,22 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
     }
     cfg.validate()?;
     let input = Input::parse(&a.video);
-    let (track, decode_ms, ms) = match a.tracker {
-        TrackerKind::Classical => {
-            let clip = track_input(&input, &cfg)?;
-            if let Some(path) = &a.hand_sheet {
-                clip.require_tracked().context("there is no hand sheet to draw")?;
-                write_hand_sheet(path, &HandWindow::default().cut(&clip)?, 10)?;
-            }
-            (clip.track, clip.decode_ms, clip.track_ms)
-        }
-        TrackerKind::Learned => {
-            anyhow::ensure!(a.hand_sheet.is_none(), "--hand-sheet needs the classical tracker's hand region");
-            let models = Models::locate()?;
-            let mut tracker = LearnedTracker::new(&models, LearnedOptions::default())?;
-            let clip = track_video(&input, &mut tracker, &cfg)?;
-            let frames = clip.track.frames.len().max(1);
-            eprintln!(
-                "learned tracker: palm detector in {} of {frames} frames, landmarks in {}, {:.1} ms a frame",
-                clip.runs.0,
-                clip.runs.1,
-                clip.track_ms / frames as f64
-            );
-            (clip.track, clip.decode_ms, clip.track_ms)
-        }
-    };
+    if let Some(kind) = a.tracker {
+        cfg.method = kind.method();
+    }
+    let clip = track_input(&input, &cfg)?;
+    if let Some(path) = &a.hand_sheet {
+        clip.require_tracked().context("there is no hand sheet to draw")?;
+        write_hand_sheet(path, &HandWindow::default().cut(&clip)?, 10)?;
+    }
+    if clip.method != cfg.method {
+        eprintln!(
+            "the {} tracker followed no hand for long enough: the {} tracker took over",
+            cfg.method.name(),
+            clip.method.name()
+        );
+    }
+    let (track, decode_ms, ms) = (clip.track, clip.decode_ms, clip.track_ms);
     if let Some(path) = &a.overlay {
         let opts = OverlayOptions { width: a.overlay_width, every: 1 };
         write_overlay_video(&input, &track, path, &opts)?;
@@ -93,9 +77,10 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
     }
     let found = track.frames.iter().filter(|f| f.fingertip.is_some()).count();
     println!(
-        "{}: {:?}, {} frames ({}x{}, tracked at {}x{}), hand in {found}, path of {} points, decoded in {:.0} ms, tracked in {ms:.0} ms",
+        "{}: {:?} by the {} tracker, {} frames ({}x{}, tracked at {}x{}), hand in {found}, path of {} points, decoded in {:.0} ms, tracked in {ms:.0} ms",
         a.video,
         track.status,
+        clip.method.name(),
         track.frames.len(),
         track.width,
         track.height,

@@ -28,13 +28,17 @@ pub struct RejectionRule {
     /// the best (>= 1; 1 turns the ambiguity cue off, so nothing tracked is rejected).
     pub max_ratio: f64,
     /// The tip is wide (not one pointing finger) when the path's median tip width is at least
-    /// this fraction of the frame width (0..=1).
+    /// this fraction of the frame width (0..=1). For the classical tracker's shapes.
     pub min_tip_width: f64,
+    /// For the learned tracker's shapes (from landmarks): the hand is not one pointing finger
+    /// when one finger alone (the thumb aside) is extended in fewer than this share of its frames
+    /// (0..=1).
+    pub min_pointing_share: f64,
 }
 
 impl Default for RejectionRule {
     fn default() -> Self {
-        RejectionRule { max_ratio: 1.4, min_tip_width: 0.08 }
+        RejectionRule { max_ratio: 1.4, min_tip_width: 0.08, min_pointing_share: 0.5 }
     }
 }
 
@@ -45,6 +49,12 @@ impl RejectionRule {
             return Err(crate::Error::config(format!(
                 "rejection: max_ratio is {}; it must be a number >= 1 (1.4 is usual, 1 turns the rule off)",
                 self.max_ratio
+            )));
+        }
+        if !(0.0..=1.0).contains(&self.min_pointing_share) {
+            return Err(crate::Error::config(format!(
+                "rejection: min_pointing_share is {}; it must be in [0, 1] (0.5 is usual)",
+                self.min_pointing_share
             )));
         }
         if !(0.0..=1.0).contains(&self.min_tip_width) {
@@ -77,17 +87,32 @@ impl RejectionRule {
             let (best, second) = best_two(&pred.scores);
             return self.distance_reason(shape, best, second);
         }
-        let wide = self.wide(shape);
-        (pred.label.is_none() && wide).then(|| {
-            format!(
-                "the classifier doubts the match and the hand is open (tip width {:.3} >= {})",
-                shape.median_tip_width, self.min_tip_width
-            )
-        })
+        (pred.label.is_none() && self.wide(shape))
+            .then(|| format!("the classifier doubts the match and {}", self.why_open(shape)))
     }
 
+    /// True when the hand is not one pointing finger: by its landmarks when it has them, else by
+    /// its width below the tip.
     fn wide(&self, shape: &ShapeCue) -> bool {
-        shape.frames > 0 && shape.median_tip_width >= self.min_tip_width
+        if shape.frames == 0 {
+            false
+        } else if shape.landmarks {
+            shape.pointing_share < self.min_pointing_share
+        } else {
+            shape.median_tip_width >= self.min_tip_width
+        }
+    }
+
+    fn why_open(&self, shape: &ShapeCue) -> String {
+        if shape.landmarks {
+            format!(
+                "the hand is not one pointing finger (one finger alone extended in {:.0}% of frames, under {:.0}%)",
+                100.0 * shape.pointing_share,
+                100.0 * self.min_pointing_share
+            )
+        } else {
+            format!("the hand is open (tip width {:.3} >= {})", shape.median_tip_width, self.min_tip_width)
+        }
     }
 
     fn distance_reason(&self, shape: &ShapeCue, best: f64, second: f64) -> Option<String> {
@@ -97,12 +122,10 @@ impl RejectionRule {
         let ambiguous = second < self.max_ratio * best;
         (ambiguous && self.wide(shape)).then(|| {
             format!(
-                "the match is ambiguous (second-best class {:.2}x the best, under {}) and the hand is \
-                 open (tip width {:.3} >= {})",
+                "the match is ambiguous (second-best class {:.2}x the best, under {}) and {}",
                 second / best,
                 self.max_ratio,
-                shape.median_tip_width,
-                self.min_tip_width
+                self.why_open(shape)
             )
         })
     }
@@ -150,6 +173,7 @@ mod tests {
                 pointing_share: 0.5,
                 mean_candidates: 1.5,
                 median_tip_width: width,
+                landmarks: false,
             },
         }
     }
@@ -195,6 +219,22 @@ mod tests {
         assert_eq!(r.review(&wide, &prediction(ScoreKind::LogLikelihood, &[-10.0, -11.0], Some(0))), None);
         assert_eq!(best_two(&[3.0, 1.0, 2.0]), (1.0, 2.0));
         assert_eq!(best_two(&[3.0]), (3.0, f64::INFINITY));
+    }
+
+    #[test]
+    fn landmark_shapes_are_judged_by_the_pointing_share() {
+        let r = RejectionRule::default();
+        let close = prediction(ScoreKind::Distance, &[1.0, 1.2, 5.0], Some(0));
+        // A landmark shape that is wide by tip width but points with the index alone: kept.
+        let mut shape = track(0.15, TrackStatus::Tracked).shape;
+        shape.landmarks = true;
+        shape.pointing_share = 0.9;
+        assert_eq!(r.review(&shape, &close), None);
+        // Two fingers out in most frames: rejected, and the reason says why.
+        shape.pointing_share = 0.2;
+        let why = r.review(&shape, &close).unwrap();
+        assert!(why.contains("not one pointing finger") && why.contains("20%"), "{why}");
+        assert!(RejectionRule { min_pointing_share: 1.5, ..Default::default() }.validate().is_err());
     }
 
     #[test]

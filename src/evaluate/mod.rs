@@ -103,6 +103,11 @@ pub struct SampleOutcome {
     pub label: Option<String>,
     /// Why the pipeline's own evidence rejected it, when it did.
     pub rejected_because: Option<String>,
+    /// Every trained class's score, in the order of [`EvalResult::labels`] (null when the
+    /// sample could not be scored), so that another rejection rule can be tried offline.
+    pub scores: Vec<f64>,
+    /// The tracked hand's shape, for tracked videos.
+    pub hand: Option<crate::track::ShapeCue>,
 }
 
 /// One feature stage's mean feature vector per class: `(features, [(class, mean)])`.
@@ -392,6 +397,8 @@ fn run_one(
                 best: (!e.sequence.is_empty()).then(|| classes[pred.best].clone()),
                 label: pred.label.map(|l| classes[l].clone()),
                 rejected_because: reason,
+                scores: pred.scores.clone(),
+                hand: e.hand.clone(),
             });
             match to_pos[ds.samples[i].class] {
                 Some(truth) => {

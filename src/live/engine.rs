@@ -22,7 +22,7 @@ use crate::model::Model;
 use crate::pipeline::tracked::{self, TrackedClip};
 use crate::pipeline::{FrameFeatures, PipelineConfig, Planned};
 use crate::recognize::Recognition;
-use crate::track::{TrackStatus, track_work_frames};
+use crate::track::{TrackMethod, TrackStatus, TrackerConfig, track_work_frames};
 use crate::{Error, Result};
 
 /// Counts of what the engine has seen, for a summary.
@@ -171,7 +171,15 @@ impl Engine {
         match &self.model.pipeline {
             PipelineConfig::Video { preprocess, .. } => Form::Gray((preprocess.width, preprocess.height)),
             PipelineConfig::Fingertip { tracker, .. } | PipelineConfig::HandRegion { tracker, .. } => {
-                Form::Rgb(tracker.work_size(input.0, input.1))
+                match tracker.method {
+                    TrackMethod::Classical => Form::Rgb(tracker.work_size(input.0, input.1)),
+                    // The hand models resample a crop to 192 or 224 pixels: 320 wide is enough,
+                    // and keeps a gesture's frames in a few tens of megabytes.
+                    TrackMethod::Learned | TrackMethod::Hybrid => Form::Rgb(
+                        TrackerConfig { work_width: LEARNED_LIVE_WIDTH, ..TrackerConfig::default() }
+                            .work_size(input.0, input.1),
+                    ),
+                }
             }
             PipelineConfig::Series { .. } => unreachable!("refused by with_config"),
         }
@@ -325,8 +333,19 @@ fn recognise_tracked(
     if n < 2 {
         return Ok(Err("a single frame: too little to track".into()));
     }
-    let t = Instant::now();
-    let track = track_work_frames(&frames, original, fps, tracker)?;
+    let clip = match tracker.method {
+        TrackMethod::Classical => {
+            let t = Instant::now();
+            let track = track_work_frames(&frames, original, fps, tracker)?;
+            let track_ms = t.elapsed().as_secs_f64() * 1e3;
+            let method = TrackMethod::Classical;
+            TrackedClip { source: "live".into(), frames, track, method, decode_ms: 0.0, track_ms }
+        }
+        TrackMethod::Learned | TrackMethod::Hybrid => {
+            tracked::track_frames("live".into(), &frames, fps, 0.0, tracker)?
+        }
+    };
+    let track = &clip.track;
     let why = match track.status {
         TrackStatus::Tracked => None,
         TrackStatus::NoHand => Some("no moving hand was found".to_string()),
@@ -338,16 +357,12 @@ fn recognise_tracked(
     if let Some(why) = why {
         return Ok(Err(why));
     }
-    let clip = TrackedClip {
-        source: "live".into(),
-        frames,
-        track,
-        decode_ms: 0.0,
-        track_ms: t.elapsed().as_secs_f64() * 1e3,
-    };
     let extracted = tracked::extract(&model.pipeline, &clip, hand_features.as_mut())?;
     Recognition::of(model, extracted).map(Ok)
 }
+
+/// Width at which a live engine keeps frames for the learned tracker.
+const LEARNED_LIVE_WIDTH: usize = 320;
 
 impl Spotter for Engine {
     fn push(&mut self, frame: &RgbFrame, t: f64) -> Result<Vec<SpottedEvent>> {

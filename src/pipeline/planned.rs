@@ -10,7 +10,6 @@ use crate::dataset::{SampleData, is_series_file};
 use crate::frame::{GrayFrame, RgbFrame};
 use crate::preprocess::{load_clip, preprocess_frames};
 use crate::source::{Input, rgb_to_gray};
-use crate::track::{to_work_size, track_work_frames};
 use crate::{Error, Result};
 
 /// A validated pipeline with its planned frame feature.
@@ -94,18 +93,7 @@ impl Planned {
             }
             PipelineConfig::Fingertip { tracker, .. } | PipelineConfig::HandRegion { tracker, .. } => tracker,
         };
-        let t = Instant::now();
-        let small = to_work_size(frames, tracker);
-        let decode_ms = decode_ms + ms(t);
-        let t = Instant::now();
-        let track = track_work_frames(&small, size, fps, tracker)?;
-        let clip = tracked::TrackedClip {
-            source: "frames".into(),
-            frames: small,
-            track,
-            decode_ms,
-            track_ms: ms(t),
-        };
+        let clip = tracked::track_frames("frames".into(), frames, fps, decode_ms, tracker)?;
         tracked::extract(&self.pipeline, &clip, self.frames.as_mut())
     }
 

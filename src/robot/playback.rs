@@ -388,32 +388,17 @@ fn stroke_line(pm: &mut Pixmap, a: (f32, f32), b: (f32, f32), width: f32, c: Rgb
     }
 }
 
-/// Fills the convex hull of `pts` (monotone chain) and outlines it.
+/// Fills the convex hull of `pts` and outlines it.
 fn fill_hull(pm: &mut Pixmap, pts: &[(f32, f32)], fill: Rgb, edge: Rgb) {
-    let mut p: Vec<(f32, f32)> = pts.to_vec();
-    p.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
-    let cross =
-        |o: (f32, f32), a: (f32, f32), b: (f32, f32)| (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0);
-    let mut hull: Vec<(f32, f32)> = Vec::with_capacity(16);
-    for pass in 0..2 {
-        let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &(f32, f32)>> =
-            if pass == 0 { Box::new(p.iter()) } else { Box::new(p.iter().rev()) };
-        for &q in iter {
-            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0 {
-                hull.pop();
-            }
-            hull.push(q);
-        }
-        hull.pop();
-    }
+    let pts: Vec<[f32; 2]> = pts.iter().map(|&(x, y)| [x, y]).collect();
+    let hull = crate::util::geometry::convex_hull(&pts);
     if hull.len() < 3 {
         return;
     }
     let mut pb = PathBuilder::new();
-    pb.move_to(hull[0].0, hull[0].1);
+    pb.move_to(hull[0][0], hull[0][1]);
     for q in &hull[1..] {
-        pb.line_to(q.0, q.1);
+        pb.line_to(q[0], q[1]);
     }
     pb.close();
     if let Some(path) = pb.finish() {

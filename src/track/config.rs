@@ -5,11 +5,51 @@ use serde::{Deserialize, Serialize};
 use super::colour::ColourModel;
 use crate::{Error, Result};
 
+/// Which tracker follows the hand ([`TrackerConfig::method`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TrackMethod {
+    /// Background difference, a per-clip colour model and the hand region's shape
+    /// ([`super::tracker`]): no model files, well under a millisecond a frame.
+    #[default]
+    Classical,
+    /// MediaPipe's palm detector and 21 hand landmarks ([`super::learned`]), on full-size frames;
+    /// the classical tracker takes over on a clip where they find no hand for long enough. Needs
+    /// the models that `scripts/fetch-models.sh` fetches.
+    Learned,
+    /// The learned landmarks run only as often as the hand's motion needs, the classical tracker
+    /// watching in between and taking over on a clip without a hand ([`super::learned`]'s
+    /// `track_frames_hybrid`; [`TrackerConfig::hybrid_max_stride`], [`TrackerConfig::hybrid_move`]).
+    Hybrid,
+}
+
+impl TrackMethod {
+    /// Its name on the command line and in model files.
+    pub fn name(self) -> &'static str {
+        match self {
+            TrackMethod::Classical => "classical",
+            TrackMethod::Learned => "learned",
+            TrackMethod::Hybrid => "hybrid",
+        }
+    }
+
+    /// True for the trackers that run MediaPipe's hand models.
+    pub fn is_learned(self) -> bool {
+        self != TrackMethod::Classical
+    }
+}
+
 /// Parameters of the tracker. Every length is relative to the frame (a fraction of its width,
 /// height or diagonal), so a setting means the same at any resolution.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TrackerConfig {
+    /// Which tracker follows the hand: the classical colour-and-motion tracker (the default, and
+    /// what model files without this field used) or MediaPipe's learned hand models
+    /// ([`super::learned`]), which fall back to the classical tracker on a clip where they find
+    /// no hand. The other settings are the classical tracker's, except `min_path_frames` and
+    /// `tip_width_depth`, which both use.
+    pub method: TrackMethod,
     /// Width the tracker works at, in pixels (8..=1280); the height keeps the aspect ratio.
     /// 160 (160x120 for 4:3 video) is fast and enough for a pointing finger.
     pub work_width: usize,
@@ -89,11 +129,19 @@ pub struct TrackerConfig {
     pub area_change_weight: f64,
     /// Score per unit of a region's colour share (the part of its pixels whose colour says hand).
     pub colour_share_weight: f64,
+    /// Hybrid tracker: the most frames between two runs of the landmark model (1..=8; 1 runs
+    /// it on every frame, as the learned tracker does).
+    pub hybrid_max_stride: usize,
+    /// Hybrid tracker: how far the fingertip may move between two runs of the landmark model,
+    /// as a fraction of the frame diagonal (0..=1); the skipped frames' fingertips are
+    /// interpolated.
+    pub hybrid_move: f64,
 }
 
 impl Default for TrackerConfig {
     fn default() -> Self {
         TrackerConfig {
+            method: TrackMethod::Classical,
             work_width: 160,
             background_frames: 32,
             align: true,
@@ -124,6 +172,8 @@ impl Default for TrackerConfig {
             jump_cap: 25.0,
             area_change_weight: 0.0,
             colour_share_weight: 0.0,
+            hybrid_max_stride: 3,
+            hybrid_move: 0.03,
         }
     }
 }
@@ -159,6 +209,7 @@ impl TrackerConfig {
             ("jump_cap", self.jump_cap, 0.0, 1e6),
             ("area_change_weight", self.area_change_weight, 0.0, 1e3),
             ("colour_share_weight", self.colour_share_weight, 0.0, 1e3),
+            ("hybrid_move", self.hybrid_move, 0.0, 1.0),
         ] {
             if !in_range(v, lo, hi) {
                 return bad(name, &format!("a number in [{lo}, {hi}]"), v.to_string());
@@ -181,6 +232,9 @@ impl TrackerConfig {
         }
         if !(1..=8).contains(&self.hand_candidates) {
             return bad("hand_candidates", "1..=8 (3 is usual)", self.hand_candidates.to_string());
+        }
+        if !(1..=8).contains(&self.hybrid_max_stride) {
+            return bad("hybrid_max_stride", "1..=8 (3 is usual)", self.hybrid_max_stride.to_string());
         }
         if self.min_path_frames < 2 {
             return bad("min_path_frames", "at least 2 (6 is usual)", self.min_path_frames.to_string());

@@ -46,7 +46,7 @@ use crate::sequence::Sequence;
 use crate::source::{self, Input, Resizer, SourceOptions};
 use crate::{Error, Result};
 
-pub use config::TrackerConfig;
+pub use config::{TrackMethod, TrackerConfig};
 
 use tracker::Tracker;
 
@@ -75,6 +75,23 @@ pub struct FrameTrack {
     pub shift: [f64; 2],
     /// True when this frame's detection is part of the kept path.
     pub in_path: bool,
+}
+
+impl FrameTrack {
+    /// A frame in which no hand was found.
+    pub fn none() -> FrameTrack {
+        FrameTrack {
+            fingertip: None,
+            confidence: 0.0,
+            bbox: None,
+            outline: Vec::new(),
+            area: 0.0,
+            candidates: 0,
+            tip_width: 0.0,
+            shift: [0.0, 0.0],
+            in_path: false,
+        }
+    }
 }
 
 /// How tracking went, overall.
@@ -106,6 +123,11 @@ pub struct ShapeCue {
     pub mean_candidates: f64,
     /// Median tip width (fraction of the frame width) over those frames.
     pub median_tip_width: f64,
+    /// True when the shape comes from the learned tracker's 21 landmarks: a "fingertip
+    /// candidate" is then an extended finger, so `pointing_share` is the share of frames in which
+    /// one finger alone (the thumb aside) is extended.
+    #[serde(default)]
+    pub landmarks: bool,
 }
 
 impl ShapeCue {

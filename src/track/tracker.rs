@@ -67,17 +67,7 @@ impl<'a> Tracker<'a> {
             status: TrackStatus::NoHand,
             shape: ShapeCue::default(),
         };
-        let empty = FrameTrack {
-            fingertip: None,
-            confidence: 0.0,
-            bbox: None,
-            outline: Vec::new(),
-            area: 0.0,
-            candidates: 0,
-            tip_width: 0.0,
-            shift: [0.0, 0.0],
-            in_path: false,
-        };
+        let empty = FrameTrack::none();
         if n == 1 {
             track.frames.push(empty);
             track.status = TrackStatus::SingleFrame;
@@ -272,6 +262,7 @@ impl<'a> Tracker<'a> {
             pointing_share: kept.iter().filter(|k| k.0 == 1).count() as f64 / m.max(1) as f64,
             mean_candidates: kept.iter().map(|k| k.0 as f64).sum::<f64>() / m.max(1) as f64,
             median_tip_width: crate::util::stats::median(&mut widths),
+            landmarks: false,
         };
         track.status = if track.path_points.len() >= cfg.min_path_frames {
             TrackStatus::Tracked

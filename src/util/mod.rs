@@ -4,6 +4,7 @@
 //! - [`atomic`]: the one atomic file write (temporary file, fsync, rename, fsync of the folder);
 //! - [`stats`]: median, quantile, median and 95th percentile of timings and measurements;
 //! - [`fft2d`]: the plan set of a 2-D FFT made of real row and complex column transforms;
+//! - [`geometry`]: the convex hull of a point set;
 //! - [`cpu`]: the run-time CPU-feature checks that guard the SIMD kernels;
 //! - [`text`]: the bundled DejaVu Sans (embedded once) and its glyph layout, for the report's
 //!   figures and the robot's playback frames;
@@ -12,6 +13,7 @@
 pub mod atomic;
 pub mod cpu;
 pub mod fft2d;
+pub mod geometry;
 pub mod stats;
 pub mod text;
 

@@ -9,6 +9,7 @@ use super::tracker::LearnedTracker;
 use crate::frame::RgbFrame;
 use crate::source::{self, Input, SourceOptions};
 use crate::track::{FrameTrack, ShapeCue, Track, TrackStatus, TrackerConfig};
+use crate::util::geometry::convex_hull;
 use crate::util::stats::median;
 use crate::{Error, Result};
 
@@ -35,9 +36,20 @@ pub fn track_frames(
         }
         out.push(tracker.process(f)?.map(|hand| frame_track(&hand, (w, h), cfg.tip_width_depth)));
     }
+    Ok(assemble(out, (w, h), fps, cfg))
+}
+
+/// The track of a clip from each frame's hand (`None`: none found): the path is every frame
+/// with a fingertip.
+pub(super) fn assemble(
+    out: Vec<Option<FrameTrack>>,
+    (w, h): (usize, usize),
+    fps: f64,
+    cfg: &TrackerConfig,
+) -> Track {
     let path_frames: Vec<usize> =
         out.iter().enumerate().filter(|(_, f)| f.is_some()).map(|(i, _)| i).collect();
-    let frames: Vec<FrameTrack> = out.into_iter().map(|f| f.unwrap_or_else(no_hand)).collect();
+    let frames: Vec<FrameTrack> = out.into_iter().map(|f| f.unwrap_or_else(FrameTrack::none)).collect();
     let path_points: Vec<[f64; 2]> = path_frames.iter().filter_map(|&i| frames[i].fingertip).collect();
     let status = match path_points.len() {
         0 => TrackStatus::NoHand,
@@ -46,7 +58,7 @@ pub fn track_frames(
     };
     let shape = shape_cue(&frames);
     let fps = if fps.is_finite() && fps > 0.0 { fps } else { 30.0 };
-    Ok(Track { width: w, height: h, fps, work_size: (w, h), frames, path_frames, path_points, status, shape })
+    Track { width: w, height: h, fps, work_size: (w, h), frames, path_frames, path_points, status, shape }
 }
 
 /// A video tracked by the learned tracker, with what it cost.
@@ -77,24 +89,10 @@ pub fn track_video(input: &Input, tracker: &mut LearnedTracker, cfg: &TrackerCon
     Ok(LearnedClip { track, decode_ms, track_ms, runs: (after.0 - before.0, after.1 - before.1) })
 }
 
-fn no_hand() -> FrameTrack {
-    FrameTrack {
-        fingertip: None,
-        confidence: 0.0,
-        bbox: None,
-        outline: Vec::new(),
-        area: 0.0,
-        candidates: 0,
-        tip_width: 0.0,
-        shift: [0.0, 0.0],
-        in_path: false,
-    }
-}
-
 /// One frame's hand as a [`FrameTrack`]: the outline is the landmarks' convex hull, the
 /// candidates the extended fingers, the tip width the hull's width `depth` of the frame height
 /// below its top (the classical tracker's measures, taken on the landmarks).
-fn frame_track(hand: &Hand, (w, h): (usize, usize), depth: f64) -> FrameTrack {
+pub(super) fn frame_track(hand: &Hand, (w, h): (usize, usize), depth: f64) -> FrameTrack {
     let hull = convex_hull(&hand.points);
     let (lo, hi) = hand.points.iter().fold(([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]), |(lo, hi), p| {
         ([lo[0].min(p[0]), lo[1].min(p[1])], [hi[0].max(p[0]), hi[1].max(p[1])])
@@ -119,32 +117,6 @@ fn frame_track(hand: &Hand, (w, h): (usize, usize), depth: f64) -> FrameTrack {
 pub fn extended_fingers(p: &[[f32; 2]; 21]) -> usize {
     let d = |i: usize| (p[i][0] - p[0][0]).hypot(p[i][1] - p[0][1]);
     [(8, 6), (12, 10), (16, 14), (20, 18)].iter().filter(|&&(tip, pip)| d(tip) > 1.1 * d(pip)).count()
-}
-
-/// Convex hull (monotone chain), counter-clockwise on screen.
-fn convex_hull(points: &[[f32; 2]]) -> Vec<[f32; 2]> {
-    let mut p: Vec<[f32; 2]> = points.to_vec();
-    p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
-    p.dedup();
-    if p.len() < 3 {
-        return p;
-    }
-    let cross =
-        |o: [f32; 2], a: [f32; 2], b: [f32; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
-    let mut hull: Vec<[f32; 2]> = Vec::with_capacity(2 * p.len());
-    for pass in 0..2 {
-        let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &[f32; 2]>> =
-            if pass == 0 { Box::new(p.iter()) } else { Box::new(p.iter().rev()) };
-        for &q in iter {
-            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0 {
-                hull.pop();
-            }
-            hull.push(q);
-        }
-        hull.pop();
-    }
-    hull
 }
 
 fn polygon_area(poly: &[[f32; 2]]) -> f64 {
@@ -193,6 +165,7 @@ fn shape_cue(frames: &[FrameTrack]) -> ShapeCue {
         pointing_share: with.iter().filter(|f| f.candidates == 1).count() as f64 / n,
         mean_candidates: with.iter().map(|f| f.candidates as f64).sum::<f64>() / n,
         median_tip_width: median(&mut widths),
+        landmarks: true,
     }
 }
 

@@ -27,8 +27,10 @@ pub mod anchors;
 mod clip;
 pub mod crop;
 mod engine;
+mod hybrid;
 pub mod landmarks;
 pub mod palm;
+mod pool;
 pub mod rect;
 mod tracker;
 
@@ -38,8 +40,10 @@ use crate::{Error, Result};
 
 pub use clip::{LearnedClip, extended_fingers, track_frames, track_video};
 pub use engine::Engine;
+pub use hybrid::track_frames_hybrid;
 pub use landmarks::{Hand, INDEX_TIP, LandmarkModel, NUM_LANDMARKS};
 pub use palm::{Palm, PalmDetector, PalmOptions};
+pub use pool::with_pooled;
 pub use tracker::{LearnedOptions, LearnedTracker};
 
 /// File name of the converted palm-detection model in the cache.

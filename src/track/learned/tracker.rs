@@ -87,6 +87,12 @@ impl LearnedTracker {
         }
     }
 
+    /// True while a hand is tracked: the next frame's crop comes from its landmarks, without the
+    /// palm detector.
+    pub fn is_tracking(&self) -> bool {
+        self.next.is_some()
+    }
+
     /// Forgets the tracked hand (a new video starts).
     pub fn reset(&mut self) {
         self.next = None;
