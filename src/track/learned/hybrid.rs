@@ -17,6 +17,9 @@ use crate::frame::RgbFrame;
 use crate::track::{FrameTrack, Track, TrackerConfig};
 use crate::{Error, Result};
 
+/// A run of the landmark model that found a hand: its frame and the fingertip.
+type Seen = (usize, [f64; 2]);
+
 /// Tracks `frames` (full resolution) with the landmark model run as often as needed;
 /// `classical` is the classical tracker's track of the same frames (in the same pixels).
 pub fn track_frames_hybrid(
@@ -40,7 +43,7 @@ pub fn track_frames_hybrid(
     let mut out: Vec<Option<FrameTrack>> = vec![None; n];
     let mut ran = vec![false; n];
     // The last two runs that found a hand, as (frame, fingertip), for the speed.
-    let (mut last, mut before): (Option<(usize, [f64; 2])>, Option<(usize, [f64; 2])>) = (None, None);
+    let (mut last, mut before): (Option<Seen>, Option<Seen>) = (None, None);
     let mut last_run: Option<usize> = None;
     for i in 0..n {
         let run = match last_run {
