@@ -46,6 +46,7 @@ pub mod recognize;
 pub mod report;
 pub mod robot;
 pub mod sequence;
+pub mod serve;
 pub mod source;
 pub mod synth;
 pub mod track;

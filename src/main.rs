@@ -45,6 +45,9 @@ enum Command {
     Motion(cli::motion::MotionArgs),
     /// Track the hand and fingertip through an egocentric video; draw what the tracker saw.
     Track(cli::track::TrackArgs),
+    /// A local web page: the webcam recognised live with the HOAP-2 imitating, video uploads,
+    /// teaching new gestures (127.0.0.1 by default).
+    Serve(cli::serve::ServeArgs),
 }
 
 fn main() -> ExitCode {
@@ -64,6 +67,7 @@ fn main() -> ExitCode {
         }
         Command::Motion(a) => cli::motion::run(&a).map(|()| ExitCode::SUCCESS),
         Command::Track(a) => cli::track::run(&a).map(|()| ExitCode::SUCCESS),
+        Command::Serve(a) => cli::serve::run(&a),
     };
     match result {
         Ok(code) => code,

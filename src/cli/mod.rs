@@ -12,6 +12,7 @@ pub mod options;
 pub mod progress;
 pub mod recognize;
 pub mod report;
+pub mod serve;
 pub mod spotting;
 pub mod synth;
 pub mod track;

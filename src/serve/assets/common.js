@@ -1,0 +1,184 @@
+// mudra serve: what the three pages share. Plain JavaScript, no libraries.
+"use strict";
+
+const Mudra = {};
+
+// The landmark order the server sends (robot::LANDMARKS).
+Mudra.L = { head: 0, neck: 1, lsh: 2, rsh: 3, lel: 4, rel: 5, lha: 6, rha: 7,
+            lhip: 8, rhip: 9, lkn: 10, rkn: 11, lan: 12, ran: 13, lso: 14, rso: 15 };
+
+Mudra.el = (tag, attrs, ...children) => {
+  const e = document.createElement(tag);
+  for (const [k, v] of Object.entries(attrs || {})) {
+    if (k === "class") e.className = v; else if (k === "text") e.textContent = v; else e.setAttribute(k, v);
+  }
+  for (const c of children) e.append(c);
+  return e;
+};
+
+Mudra.fmt = (v) => (v === null || v === undefined ? "-" : Math.abs(v) >= 100 ? v.toFixed(1) : v.toPrecision(4));
+
+// The WebSocket to the server's engine for this tab.
+Mudra.connect = function (model, onMessage, onState) {
+  const url = (location.protocol === "https:" ? "wss://" : "ws://") + location.host + "/ws" +
+    (model ? "?model=" + encodeURIComponent(model) : "");
+  const ws = new WebSocket(url);
+  ws.binaryType = "arraybuffer";
+  ws.onopen = () => onState("connected");
+  ws.onclose = (e) => onState("closed" + (e.reason ? ": " + e.reason : ""));
+  ws.onerror = () => onState("connection error");
+  ws.onmessage = (m) => {
+    if (typeof m.data !== "string") return;
+    let msg;
+    try { msg = JSON.parse(m.data); } catch (_) { return; }
+    onMessage(msg);
+  };
+  return ws;
+};
+
+// The camera, scaled into a canvas of the working size, sent as JPEG at up to `fps` frames a
+// second; a frame is skipped while the previous one is still being encoded or the socket has
+// more than a few frames unsent.
+Mudra.Camera = class {
+  constructor(video, canvas, width, height) {
+    this.video = video; this.canvas = canvas;
+    canvas.width = width; canvas.height = height;
+    this.ctx = canvas.getContext("2d");
+    this.encoding = false; this.sent = 0; this.skipped = 0; this.sentAt = new Map();
+    this.overlay = null;
+  }
+  async start() {
+    const stream = await navigator.mediaDevices.getUserMedia({ video: { width: 640, height: 480 }, audio: false });
+    this.video.srcObject = stream;
+    await this.video.play();
+  }
+  draw() {
+    const c = this.canvas;
+    if (this.video.readyState >= 2) this.ctx.drawImage(this.video, 0, 0, c.width, c.height);
+  }
+  send(ws, fps) {
+    const tick = () => {
+      this.draw();
+      if (ws.readyState === WebSocket.OPEN && !this.encoding && ws.bufferedAmount < 200000 && this.video.readyState >= 2) {
+        this.encoding = true;
+        this.canvas.toBlob((blob) => {
+          this.encoding = false;
+          if (!blob || ws.readyState !== WebSocket.OPEN) return;
+          this.sentAt.set(this.sent, performance.now());
+          if (this.sentAt.size > 300) this.sentAt.delete(this.sent - 300);
+          this.sent += 1;
+          ws.send(blob);
+        }, "image/jpeg", 0.8);
+      } else {
+        this.skipped += 1;
+      }
+      if (this.overlay) this.overlay(this.ctx);
+    };
+    this.timer = setInterval(tick, 1000 / fps);
+  }
+  stop() { clearInterval(this.timer); }
+};
+
+// Every class's score as bars, best first; the best class green.
+Mudra.drawBars = function (div, scores, lowerIsBetter) {
+  div.replaceChildren();
+  const vals = scores.map((s) => s[1]).filter((v) => v !== null && isFinite(v));
+  if (!vals.length) { div.append(Mudra.el("span", { class: "note", text: "no scores" })); return; }
+  const lo = Math.min(...vals), hi = Math.max(...vals), span = hi - lo || 1;
+  scores.forEach(([name, v], i) => {
+    const good = v === null ? 0 : lowerIsBetter ? (hi - v) / span : (v - lo) / span;
+    const bar = Mudra.el("div", { class: "bar" + (i === 0 ? " best" : "") });
+    bar.style.width = (8 + 92 * good).toFixed(1) + "%";
+    div.append(Mudra.el("span", { text: name }), Mudra.el("div", {}, bar), Mudra.el("span", { class: "value", text: Mudra.fmt(v) }));
+  });
+  div.append(Mudra.el("span", { class: "note", text: lowerIsBetter ? "distance: shorter bar, farther" : "log-likelihood" }));
+};
+
+// The HOAP-2 drawn front and side, as the GIF playback draws it: the same colours, the same
+// projections (front: the robot's left on screen right; side: forward on screen right), the
+// lower sole on the floor, farther parts first.
+Mudra.Robot = class {
+  constructor(canvas, rest) {
+    this.canvas = canvas; this.ctx = canvas.getContext("2d");
+    this.rest = rest; this.motion = null; this.t0 = 0; this.title = "HOAP-2";
+    this.frame = 0; this.playing = false;
+    this.draw(rest, this.title, 0);
+  }
+  play(motion) {
+    this.motion = motion; this.t0 = performance.now(); this.title = motion.gesture; this.playing = true;
+    const step = () => {
+      const k = Math.floor((performance.now() - this.t0) / 1000 / motion.dt);
+      if (this.motion !== motion) return;
+      const i = Math.min(k, motion.frames.length - 1);
+      this.frame = i;
+      this.draw(motion.frames[i], motion.gesture, i * motion.dt);
+      if (k < motion.frames.length - 1) requestAnimationFrame(step); else this.playing = false;
+    };
+    requestAnimationFrame(step);
+  }
+  draw(p, title, time) {
+    const c = this.canvas, g = this.ctx, w = c.width, h = c.height, L = Mudra.L;
+    g.fillStyle = "rgb(236,240,244)"; g.fillRect(0, 0, w, h);
+    const floorY = h - 22;
+    g.fillStyle = "rgb(196,202,210)"; g.fillRect(0, floorY, w, h - floorY); g.fillRect(w / 2 - 0.5, 26, 1, floorY - 30);
+    g.fillStyle = "rgb(150,158,170)"; g.fillRect(0, floorY - 1, w, 2);
+    const scale = Math.min(w / 2 / 0.66, (h - 48) / 0.64);
+    const LEFT = [52, 116, 214], RIGHT = [228, 118, 40], TORSO = [222, 226, 232], TRIM = [70, 78, 92];
+    const shade = (c, f) => "rgb(" + c.map((v) => Math.min(255, Math.round(v * f))).join(",") + ")";
+    for (const [panel, view] of [[0, "front"], [1, "side"]]) {
+      const cx = w * (0.25 + 0.5 * panel), centre = view === "front" ? 0 : -0.02;
+      const hor = (q) => (view === "front" ? q[1] : q[0]);
+      const depth = (q) => (view === "front" ? -q[0] : q[1]);
+      const proj = (q) => [cx + scale * (hor(q) - centre), floorY - scale * q[2]];
+      const mid = (a, b) => a.map((v, i) => (v + b[i]) / 2);
+      const shapes = [];
+      const bar = (a, b, width, col) => shapes.push({ d: (depth(a) + depth(b)) / 2, f: () => {
+        const [x1, y1] = proj(a), [x2, y2] = proj(b);
+        g.lineCap = "round";
+        g.strokeStyle = shade(col, 0.55); g.lineWidth = scale * width + 2; g.beginPath(); g.moveTo(x1, y1); g.lineTo(x2, y2); g.stroke();
+        g.strokeStyle = shade(col, 1); g.lineWidth = scale * width; g.beginPath(); g.moveTo(x1, y1); g.lineTo(x2, y2); g.stroke();
+      } });
+      const ball = (q, r, col) => shapes.push({ d: depth(q), f: () => {
+        const [x, y] = proj(q);
+        g.fillStyle = shade(col, 0.55); g.beginPath(); g.arc(x, y, scale * r + 1, 0, 7); g.fill();
+        g.fillStyle = shade(col, 1); g.beginPath(); g.arc(x, y, scale * r, 0, 7); g.fill();
+      } });
+      // Torso and pelvis as thick bars between the shoulders' and hips' midpoints.
+      const shMid = mid(p[L.lsh], p[L.rsh]), hipMid = mid(p[L.lhip], p[L.rhip]);
+      bar(shMid, hipMid, 0.1, TORSO);
+      bar(p[L.lsh], p[L.rsh], 0.05, TORSO);
+      bar(p[L.lhip], p[L.rhip], 0.05, TORSO.map((v) => v * 0.9));
+      bar(p[L.neck], p[L.head], 0.03, TRIM);
+      ball(p[L.head], 0.046, TORSO);
+      for (const [s, col] of [["l", LEFT], ["r", RIGHT]]) {
+        const q = (n) => p[L[s + n]];
+        ball(q("sh"), 0.024, col.map((v) => v * 0.8));
+        bar(q("sh"), q("el"), 0.028, col); bar(q("el"), q("ha"), 0.024, col);
+        ball(q("el"), 0.009, [40, 44, 52]);
+        bar(q("hip"), q("kn"), 0.036, col); bar(q("kn"), q("an"), 0.032, col);
+        ball(q("kn"), 0.01, [40, 44, 52]);
+        bar(q("an"), q("so"), 0.03, col.map((v) => v * 0.7));
+      }
+      shapes.sort((a, b) => b.d - a.d);
+      for (const s of shapes) s.f();
+      g.fillStyle = "rgb(30,34,40)"; g.font = "12px sans-serif"; g.fillText(view, w * 0.5 * panel + 6, h - 6);
+    }
+    g.fillStyle = "rgb(30,34,40)"; g.font = "bold 17px sans-serif"; g.fillText(title, 6, 19);
+    g.font = "14px sans-serif"; const t = "t = " + time.toFixed(2) + " s";
+    g.fillText(t, w - g.measureText(t).width - 6, 18);
+  }
+};
+
+// Shows the robot's answer to an event: plays the motion, or says why it stays still.
+Mudra.answer = function (robot, noteEl, answer) {
+  if (!answer) return;
+  if (answer.kind === "moves") { robot.play(answer); noteEl.textContent = "HOAP-2 imitating " + answer.gesture; }
+  else if (answer.kind === "not_in_lexicon") noteEl.textContent = answer.note + " (the robot stays still).";
+  else noteEl.textContent = "unknown gesture: the robot stays still";
+};
+
+// The models list as a <select>.
+Mudra.fillModels = function (select, names, current) {
+  select.replaceChildren(...names.map((n) => Mudra.el("option", { value: n, text: n })));
+  if (names.includes(current)) select.value = current;
+};

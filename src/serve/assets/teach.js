@@ -1,0 +1,84 @@
+// The Teach page: takes recorded from the camera, a model trained on them, recognised at once,
+// saved and downloaded.
+"use strict";
+
+(function () {
+  const $ = (id) => document.getElementById(id);
+  const state = window.mudra = { takes: {}, trained: false, saved: null, events: [], errors: [], lastLabel: null, recording: false };
+  const thumbs = {};  // gesture -> [data URL], in the server's order
+  const camera = new Mudra.Camera($("video"), $("camera"), 320, 240);
+  let ws = null;
+  camera.overlay = (g) => {
+    if (!state.recording) return;
+    g.strokeStyle = "#c23b3b"; g.lineWidth = 8; g.strokeRect(4, 4, 312, 232);
+  };
+  const send = (o) => ws.send(JSON.stringify(o));
+
+  function drawTakes() {
+    const div = $("takes");
+    div.replaceChildren();
+    for (const [g, n] of Object.entries(state.takes)) {
+      const row = Mudra.el("div", { class: "takes" }, Mudra.el("b", { text: `${g} (${n})` }));
+      for (let i = 0; i < n; i++) {
+        const del = Mudra.el("button", { text: "delete" });
+        del.onclick = () => { (thumbs[g] || []).splice(i, 1); send({ cmd: "take_delete", gesture: g, index: i }); };
+        const src = (thumbs[g] || [])[i];
+        row.append(Mudra.el("div", { class: "take" }, src ? Mudra.el("img", { src }) : "", `take ${i + 1}`, Mudra.el("br"), del));
+      }
+      div.append(row);
+    }
+  }
+
+  function onMessage(m) {
+    if (m.type === "frame") {
+      $("phase").textContent = m.recording ? "recording" : m.phase;
+      $("phase").className = "phase " + (m.recording ? "moving" : m.phase);
+      $("rates").textContent = `${m.dropped} dropped`;
+    } else if (m.type === "take") {
+      state.takes = m.takes; drawTakes();
+    } else if (m.type === "trained") {
+      state.trained = true; state.takes = m.takes;
+      $("trained").textContent = `trained on ${Object.keys(m.takes).join(", ")}` +
+        (m.rejects ? "" : " (fewer than three takes a gesture: it will not say unknown)") + ". Make a gesture now.";
+    } else if (m.type === "saved") {
+      state.saved = m.name;
+      const a = $("download"); a.href = m.download; a.textContent = `download ${m.name}.json`; a.setAttribute("download", m.name + ".json");
+    } else if (m.type === "event") {
+      state.events.push({ label: m.label, reason: m.reason }); state.lastLabel = m.label;
+      const unknown = m.label === null;
+      $("last-label").textContent = unknown ? "unknown gesture" : m.label;
+      $("last-label").className = "label" + (unknown ? " unknown" : "");
+      $("last-reason").textContent = unknown ? m.reason : "";
+      Mudra.drawBars($("bars"), m.scores, m.lower_is_better);
+      if (m.robot && m.robot.kind === "not_in_lexicon") $("robot-note").textContent = m.robot.note + ": the robot does not move.";
+    } else if (m.type === "error") {
+      state.errors.push(m.message); $("error").textContent = m.message;
+    }
+  }
+
+  // A countdown, then `seconds` of frames as one take of `gesture`.
+  state.record = function (gesture, seconds, countdown) {
+    return new Promise((resolve) => {
+      let n = countdown === undefined ? 3 : countdown;
+      const tick = () => {
+        if (n > 0) { $("countdown").textContent = n; n -= 1; setTimeout(tick, 1000); return; }
+        $("countdown").textContent = "";
+        state.recording = true;
+        send({ cmd: "take_start", gesture });
+        setTimeout(() => {
+          (thumbs[gesture] = thumbs[gesture] || []).push($("camera").toDataURL("image/jpeg", 0.6));
+        }, seconds * 500);
+        setTimeout(() => { state.recording = false; send({ cmd: "take_end" }); resolve(); }, seconds * 1000);
+      };
+      tick();
+    });
+  };
+
+  $("record").onclick = () => state.record($("gesture").value.trim(), +$("seconds").value);
+  $("train").onclick = () => send({ cmd: "train" });
+  $("save").onclick = () => send({ cmd: "save", name: $("name").value.trim() });
+  camera.start().then(() => {
+    ws = Mudra.connect(null, onMessage, (s) => { $("status").textContent = s; });
+    camera.send(ws, 30);
+  }, (e) => { $("error").textContent = "no camera: " + e.message; state.errors.push(e.message); });
+})();

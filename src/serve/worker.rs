@@ -1,0 +1,267 @@
+//! One connection's engine, on a thread of its own: JPEG frames decoded and pushed to a live
+//! [`Engine`], commands carried out, every answer sent back as a JSON text.
+//!
+//! The connection hands jobs over a bounded channel and counts what it could not hand over, so a
+//! page that sends faster than the engine keeps up loses frames, never memory.
+
+use std::io::Cursor;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::mpsc::Receiver;
+use std::time::Instant;
+
+use serde_json::Value;
+use tokio::sync::mpsc::Sender;
+
+use super::limits::Limits;
+use super::protocol::{self, Command, FrameReport};
+use super::robot::Motions;
+use super::store::ModelStore;
+use super::teach::Teacher;
+use crate::frame::RgbFrame;
+use crate::live::{Engine, Phase, Spotter};
+use crate::model::Model;
+use crate::{Error, Result};
+
+/// Work for a connection's engine.
+pub enum Job {
+    /// A binary message: a JPEG frame, numbered among those received, and when it arrived.
+    Frame { seq: u64, bytes: axum::body::Bytes, arrived: Instant },
+    /// A command from the page.
+    Command(Command),
+}
+
+/// Counters the connection and its worker share.
+#[derive(Default)]
+pub struct Counters {
+    /// Frames waiting for the worker.
+    pub in_flight: AtomicUsize,
+    /// Frames dropped because the worker was busy.
+    pub dropped: AtomicU64,
+    /// Messages refused by the rate limit.
+    pub limited: AtomicU64,
+}
+
+/// Decodes a JPEG message into an RGB frame, refusing anything else and frames over the limits.
+pub fn decode_jpeg(bytes: &[u8], limits: &Limits) -> Result<RgbFrame> {
+    if !bytes.starts_with(&[0xFF, 0xD8, 0xFF]) {
+        return Err(Error::data(
+            "a binary message must be one JPEG image (it does not start with a JPEG marker)",
+        ));
+    }
+    let mut reader = image::ImageReader::with_format(Cursor::new(bytes), image::ImageFormat::Jpeg);
+    let mut l = image::Limits::default();
+    l.max_image_width = Some(limits.max_side);
+    l.max_image_height = Some(limits.max_side);
+    l.max_alloc = Some(64 << 20);
+    reader.limits(l);
+    let img = reader
+        .decode()
+        .map_err(|e| Error::data(format!("the frame is not a JPEG image that can be decoded: {e}")))?;
+    let rgb = img.into_rgb8();
+    let (w, h) = (rgb.width() as usize, rgb.height() as usize);
+    Ok(RgbFrame { width: w, height: h, data: rgb.into_raw() })
+}
+
+/// A connection's engine and everything it answers with.
+pub struct Worker {
+    store: ModelStore,
+    motions: Motions,
+    limits: Limits,
+    counters: Arc<Counters>,
+    out: Sender<String>,
+    name: String,
+    model: Option<Arc<Model>>,
+    engine: Option<Engine>,
+    size: Option<(usize, usize)>,
+    started: Instant,
+    last_t: f64,
+    teacher: Teacher,
+}
+
+impl Worker {
+    /// A worker recognising with the store's model `name` (none when it has no such model).
+    pub fn new(
+        store: ModelStore,
+        motions: Motions,
+        limits: Limits,
+        counters: Arc<Counters>,
+        out: Sender<String>,
+        name: &str,
+    ) -> Worker {
+        let model = store.get(name);
+        Worker {
+            store,
+            motions,
+            limits,
+            counters,
+            out,
+            name: name.to_string(),
+            model,
+            engine: None,
+            size: None,
+            started: Instant::now(),
+            last_t: -1.0,
+            teacher: Teacher::default(),
+        }
+    }
+
+    /// Serves jobs until the connection drops its end of the channel.
+    pub fn run(mut self, jobs: Receiver<Job>) {
+        self.hello();
+        while let Ok(job) = jobs.recv() {
+            let ok = match job {
+                Job::Frame { seq, bytes, arrived } => {
+                    self.counters.in_flight.fetch_sub(1, Ordering::AcqRel);
+                    self.frame(seq, &bytes, arrived)
+                }
+                Job::Command(c) => self.command(c),
+            };
+            if !ok {
+                break;
+            }
+        }
+        // The page has gone: a gesture under way has nobody to be told to.
+    }
+
+    /// Sends `v`; false when the connection has gone.
+    fn send(&self, v: &Value) -> bool {
+        self.out.blocking_send(v.to_string()).is_ok()
+    }
+
+    fn error(&self, message: &str) -> bool {
+        self.send(&protocol::error(message))
+    }
+
+    fn hello(&self) -> bool {
+        let names = self.store.names();
+        self.send(&protocol::hello(&names, &self.name, self.model.as_deref(), &self.motions.rest_pose()))
+    }
+
+    fn frame(&mut self, seq: u64, bytes: &[u8], arrived: Instant) -> bool {
+        let frame = match decode_jpeg(bytes, &self.limits) {
+            Ok(f) => f,
+            Err(e) => return self.error(&e.to_string()),
+        };
+        let mut t = arrived.duration_since(self.started).as_secs_f64();
+        if t <= self.last_t {
+            t = self.last_t + 1e-6;
+        }
+        self.last_t = t;
+        let size = (frame.width, frame.height);
+        if self.teacher.recording() {
+            if let Err(e) = self.teacher.push(frame, t) {
+                return self.error(&e.to_string());
+            }
+            return self.send(&self.report(seq, t, Phase::Moving, (0.0, 0.0), size, arrived));
+        }
+        if self.size != Some(size) {
+            // One engine stream has one frame size: a new size starts a new stream.
+            self.engine = None;
+            self.size = Some(size);
+        }
+        let Some(model) = self.model.clone() else {
+            return self.error(&format!("there is no model called {:?}: choose one of the list", self.name));
+        };
+        if self.engine.is_none() {
+            match Engine::new((*model).clone()) {
+                Ok(e) => self.engine = Some(e),
+                Err(e) => return self.error(&e.to_string()),
+            }
+        }
+        let Some(engine) = self.engine.as_mut() else { return true };
+        let events = match engine.push(&frame, t) {
+            Ok(ev) => ev,
+            Err(e) => return self.error(&e.to_string()),
+        };
+        let cue = engine.last_cue();
+        let phase = if events.is_empty() { engine.watch().phase() } else { Phase::Recognising };
+        let stats = engine.stats();
+        if !self.send(&self.report(seq, t, phase, (cue.motion, cue.away), size, arrived)) {
+            return false;
+        }
+        for e in &events {
+            let robot = self.motions.answer(e.label.as_deref());
+            if !self.send(&protocol::event(e, &model, &robot, stats)) {
+                return false;
+            }
+        }
+        true
+    }
+
+    fn report(
+        &self,
+        seq: u64,
+        t: f64,
+        phase: Phase,
+        cue: (f64, f64),
+        size: (usize, usize),
+        arrived: Instant,
+    ) -> Value {
+        FrameReport {
+            seq,
+            t,
+            phase,
+            cue,
+            size,
+            ms: arrived.elapsed().as_secs_f64() * 1e3,
+            dropped: self.counters.dropped.load(Ordering::Relaxed),
+            limited: self.counters.limited.load(Ordering::Relaxed),
+            recording: self.teacher.recording(),
+        }
+        .to_json()
+    }
+
+    fn command(&mut self, c: Command) -> bool {
+        match c {
+            Command::Model { name } => match self.store.get(&name) {
+                Some(m) => {
+                    self.model = Some(m);
+                    self.name = name;
+                    self.engine = None;
+                    self.hello()
+                }
+                None => self.error(&format!("there is no model called {name:?}: choose one of the list")),
+            },
+            Command::TakeStart { gesture } => match self.teacher.start(&gesture) {
+                Ok(()) => true,
+                Err(e) => self.error(&e.to_string()),
+            },
+            Command::TakeEnd => match self.teacher.end() {
+                Ok(v) => self.send(&v),
+                Err(e) => self.error(&e.to_string()),
+            },
+            Command::TakeDelete { gesture, index } => match self.teacher.delete(&gesture, index) {
+                Ok(v) => self.send(&v),
+                Err(e) => self.error(&e.to_string()),
+            },
+            Command::Train => match self.teacher.train() {
+                Ok((model, v)) => {
+                    let model = Arc::new(model);
+                    self.model = Some(model);
+                    self.name = "taught (unsaved)".into();
+                    self.engine = None;
+                    self.send(&v)
+                }
+                Err(e) => self.error(&e.to_string()),
+            },
+            Command::Save { name } => {
+                if let Err(e) = super::store::check_name(&name) {
+                    return self.error(&e.to_string());
+                }
+                let Some(model) = self.teacher.trained() else {
+                    return self.error("nothing to save: record takes of two gestures and train first");
+                };
+                match self.store.save(&name, model.clone()) {
+                    Ok(_) => {
+                        self.name = name.clone();
+                        self.send(&serde_json::json!({
+                            "type": "saved", "name": name, "download": format!("/api/models/{name}"),
+                        })) && self.hello()
+                    }
+                    Err(e) => self.error(&e.to_string()),
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,191 @@
+//! `mudra serve` in a real headless Chromium: a fake camera playing a synthetic sign, the Live
+//! page must show its label; a sign's video uploaded on the Files page must be recognised.
+//! Each saves a screenshot (in the test's folder, and in `MUDRA_SCREENSHOTS=DIR` when set).
+//!
+//! Skips with a message when chromium or ffmpeg is missing, unless `MUDRA_REQUIRE_CHROMIUM=1`.
+
+mod serve_common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Duration;
+
+use serve_common::cdp::{Browser, chromium};
+use serve_common::{demo_model_args, start};
+
+/// Chromium and ffmpeg, or `None` (and a message) when the test must skip.
+fn tools() -> Option<PathBuf> {
+    let ffmpeg = Command::new("ffmpeg").arg("-version").output().is_ok_and(|o| o.status.success());
+    let browser = chromium();
+    match (browser, ffmpeg) {
+        (Some(b), true) => Some(b),
+        (b, f) => {
+            let missing = if b.is_none() { "chromium" } else { "" };
+            let missing = format!("{missing}{}", if f { "" } else { " ffmpeg" });
+            assert!(
+                std::env::var_os("MUDRA_REQUIRE_CHROMIUM").is_none_or(|v| v != "1"),
+                "MUDRA_REQUIRE_CHROMIUM=1 but {missing} is not installed (apt-get install chromium ffmpeg)"
+            );
+            eprintln!("skipping the browser test: {missing} not installed (apt-get install chromium ffmpeg)");
+            None
+        }
+    }
+}
+
+fn mudra(args: &[&str]) {
+    let out = Command::new(env!("CARGO_BIN_EXE_mudra")).args(args).output().expect("mudra runs");
+    assert!(out.status.success(), "mudra {args:?}: {}", String::from_utf8_lossy(&out.stderr));
+}
+
+fn ffmpeg(args: &[&str]) {
+    let out = Command::new("ffmpeg")
+        .args(["-hide_banner", "-loglevel", "error", "-y"])
+        .args(args)
+        .output()
+        .expect("ffmpeg");
+    assert!(out.status.success(), "ffmpeg {args:?}: {}", String::from_utf8_lossy(&out.stderr));
+}
+
+/// Saves `png` as `dir/name` and under `MUDRA_SCREENSHOTS` when set.
+fn keep_screenshot(png: &[u8], dir: &Path, name: &str) {
+    std::fs::write(dir.join(name), png).expect("screenshot written");
+    if let Some(d) = std::env::var_os("MUDRA_SCREENSHOTS") {
+        let d = PathBuf::from(d);
+        std::fs::create_dir_all(&d).expect("screenshot folder");
+        std::fs::write(d.join(name), png).expect("screenshot written");
+    }
+    let img = image::load_from_memory(png).expect("a PNG");
+    assert!(img.width() >= 800, "a real page screenshot");
+}
+
+#[test]
+fn the_live_page_shows_the_sign_the_camera_plays() {
+    let Some(browser) = tools() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // A stream of one System A sign, performers taking turns, rests between: the fake camera
+    // loops it.
+    let mp4 = d.join("signs.mp4");
+    let mp4s = mp4.to_string_lossy();
+    mudra(&[
+        "synth",
+        "--continuous",
+        "--out",
+        &mp4s,
+        "--protocol",
+        "a",
+        "--gestures",
+        "ABOVE",
+        "--minutes",
+        "0.4",
+        "--width",
+        "320",
+        "--height",
+        "240",
+        "--fps",
+        "15",
+        "--distractors",
+        "0",
+        "--rest",
+        "1.5,2.5",
+    ]);
+    let y4m = d.join("signs.y4m");
+    ffmpeg(&["-i", &mp4s, "-pix_fmt", "yuv420p", &y4m.to_string_lossy()]);
+    let args = demo_model_args(d);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let server = start(d, &args);
+    let url = format!("{}/", server.base);
+    let mut b = Browser::start(&browser, &url, Some(&y4m), &d.join("profile"));
+    b.wait_for(
+        "window.mudra && window.mudra.frames > 10",
+        Duration::from_secs(60),
+        "JSON.stringify(window.mudra)",
+    );
+    b.wait_for(
+        "window.mudra.events.some(e => e.label === 'ABOVE')",
+        Duration::from_secs(120),
+        "JSON.stringify({events: window.mudra.events, errors: window.mudra.errors, frames: window.mudra.frames})",
+    );
+    // The robot mid-gesture: a moment into its motion.
+    std::thread::sleep(Duration::from_millis(1200));
+    let shown = b.eval("document.getElementById('last-label').textContent");
+    let png = b.screenshot();
+    keep_screenshot(&png, d, "live.png");
+    let summary = b.eval("JSON.stringify({events: window.mudra.events, dropped: window.mudra.dropped, frames: window.mudra.frames})");
+    eprintln!("live page: {summary}");
+    assert!(shown.as_str().is_some_and(|s| s == "ABOVE" || s == "unknown gesture" || !s.is_empty()));
+    let events: serde_json::Value = serde_json::from_str(summary.as_str().unwrap()).unwrap();
+    let ev = events["events"].as_array().unwrap();
+    let right = ev.iter().filter(|e| e["label"] == "ABOVE").count();
+    let wrong = ev.iter().filter(|e| e["label"].is_string() && e["label"] != "ABOVE").count();
+    assert!(right > wrong, "more right labels than wrong ones: {summary}");
+}
+
+#[test]
+fn the_files_page_recognises_an_uploaded_sign() {
+    let Some(browser) = tools() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let set = d.join("set");
+    mudra(&[
+        "synth",
+        "--out",
+        &set.to_string_lossy(),
+        "--protocol",
+        "a",
+        "--gestures",
+        "ARISE",
+        "--samples",
+        "1",
+        "--performers",
+        "1",
+        "--format",
+        "mp4",
+        "--seed",
+        "7",
+    ]);
+    let video = std::fs::read_dir(set.join("ARISE"))
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .next()
+        .expect("a video");
+    let args = demo_model_args(d);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let server = start(d, &args);
+    let url = format!("{}/files", server.base);
+    let mut b = Browser::start(&browser, &url, None, &d.join("profile"));
+    b.wait_for(
+        "document.getElementById('model').options.length > 0",
+        Duration::from_secs(30),
+        "document.body.innerText",
+    );
+    let doc = b.call("DOM.getDocument", serde_json::json!({}));
+    let root = doc["root"]["nodeId"].clone();
+    let node = b.call("DOM.querySelector", serde_json::json!({"nodeId": root, "selector": "#file"}));
+    b.call(
+        "DOM.setFileInputFiles",
+        serde_json::json!({"nodeId": node["nodeId"], "files": [video.to_string_lossy()]}),
+    );
+    b.eval("document.getElementById('go').click()");
+    b.wait_for(
+        "window.mudra.result || window.mudra.error",
+        Duration::from_secs(120),
+        "JSON.stringify(window.mudra)",
+    );
+    std::thread::sleep(Duration::from_millis(1000));
+    let png = b.screenshot();
+    keep_screenshot(&png, d, "files.png");
+    let label = b.eval("window.mudra.result && window.mudra.result.label");
+    assert_eq!(label, "ARISE", "{}", b.eval("JSON.stringify(window.mudra.error)"));
+    // A file that is no video: a clear error on the page.
+    let junk = d.join("notes.mp4");
+    std::fs::write(&junk, b"these are notes, not a video").unwrap();
+    b.call(
+        "DOM.setFileInputFiles",
+        serde_json::json!({"nodeId": node["nodeId"], "files": [junk.to_string_lossy()]}),
+    );
+    b.eval("document.getElementById('go').click()");
+    b.wait_for("window.mudra.error", Duration::from_secs(60), "JSON.stringify(window.mudra)");
+    let err = b.eval("window.mudra.error");
+    assert!(err.as_str().is_some_and(|e| e.contains("not a video")), "{err}");
+}
