@@ -22,6 +22,7 @@ use super::limits::{Limits, origin_allowed};
 use super::robot::Motions;
 use super::store::{ModelStore, check_name};
 use crate::classify::Classifier;
+use crate::synth::Protocol;
 use crate::{Error, Result};
 
 /// How to start a server.
@@ -67,10 +68,24 @@ pub fn build_store(cfg: &ServeConfig, progress: &dyn Fn(&str)) -> Result<(ModelS
         first.get_or_insert(name);
     }
     if cfg.models.is_empty() {
-        progress("no --model given: training the demo's models on its synthetic signs (a few seconds)");
-        for (name, model) in super::store::demo_models(1, true)? {
+        progress(
+            "no --model given: training the demo's System A model on its synthetic signs (a few seconds)",
+        );
+        for (name, model) in super::store::demo_models(1, Protocol::A)? {
             first.get_or_insert(name.clone());
             store.insert(&name, model)?;
+        }
+        // System B's 560 signs take longer: its model joins the list when it is ready.
+        let later = store.clone();
+        let spawned = std::thread::Builder::new().name("mudra-demo-b".into()).spawn(move || {
+            if let Ok(models) = super::store::demo_models(1, Protocol::B) {
+                for (name, model) in models {
+                    let _ = later.insert(&name, model);
+                }
+            }
+        });
+        if spawned.is_err() {
+            progress("cannot train System B's model in the background: only System A's is offered");
         }
     }
     let (loaded, skipped) = store.load_dir()?;

@@ -133,15 +133,15 @@ impl ModelStore {
     }
 }
 
-/// Trains the demo's models on its synthetic signs (as `mudra demo` renders them): `system-a`
-/// (System A's 5 signs, orientation histograms, Bhattacharyya) and, with `both`, `system-b`
-/// (System B's 16 signs, Fourier angle histograms, nearest neighbour).
-pub fn demo_models(seed: u64, both: bool) -> Result<Vec<(String, Model)>> {
+/// Trains the demo's model of `protocol` on its synthetic signs (as `mudra demo` renders them):
+/// `system-a` (System A's 5 signs, orientation histograms, Bhattacharyya) or `system-b` (System
+/// B's 16 signs, Fourier angle histograms, nearest neighbour).
+pub fn demo_models(seed: u64, protocol: Protocol) -> Result<Vec<(String, Model)>> {
     let lexicon = Lexicon::builtin();
-    let mut plan = vec![(Protocol::A, "orientation", "bhattacharyya", "system-a")];
-    if both {
-        plan.push((Protocol::B, "fourier", "nn-euclidean", "system-b"));
-    }
+    let plan = match protocol {
+        Protocol::A => [(Protocol::A, "orientation", "bhattacharyya", "system-a")],
+        Protocol::B => [(Protocol::B, "fourier", "nn-euclidean", "system-b")],
+    };
     let mut out = Vec::new();
     for (protocol, features, classifier, name) in plan {
         let pipeline = PipelineConfig::Video {

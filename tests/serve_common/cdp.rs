@@ -21,7 +21,7 @@ pub fn chromium() -> Option<PathBuf> {
 /// A headless Chromium with a fake camera playing `clip` (y4m), killed when dropped.
 pub struct Browser {
     child: Child,
-    page: WebSocket<TcpStream>,
+    page: WebSocket<tungstenite::stream::MaybeTlsStream<TcpStream>>,
     next_id: u64,
 }
 

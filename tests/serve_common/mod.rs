@@ -66,7 +66,8 @@ pub fn start(dir: &Path, args: &[&str]) -> Server {
 pub fn demo_model_args(dir: &Path) -> Vec<String> {
     let a = dir.join("system-a.json");
     if !a.exists() {
-        let models = mudra::serve::store::demo_models(1, false).expect("demo models train");
+        let models =
+            mudra::serve::store::demo_models(1, mudra::synth::Protocol::A).expect("demo models train");
         for (name, model) in models {
             model.save(&dir.join(format!("{name}.json"))).expect("model saved");
         }
