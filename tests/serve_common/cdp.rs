@@ -141,8 +141,11 @@ fn http_get(port: u16, path: &str) -> String {
     let _ = s.write_all(
         format!("GET {path} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nConnection: close\r\n\r\n").as_bytes(),
     );
-    let mut raw = String::new();
-    let _ = s.read_to_string(&mut raw);
+    // DevTools may keep the connection open: read what comes within the timeout.
+    let _ = s.set_read_timeout(Some(Duration::from_millis(1500)));
+    let mut bytes = Vec::new();
+    let _ = s.read_to_end(&mut bytes);
+    let raw = String::from_utf8_lossy(&bytes).into_owned();
     raw.split_once("\r\n\r\n").map(|(_, b)| b.to_string()).unwrap_or_default()
 }
 
