@@ -87,7 +87,8 @@ fn the_live_page_shows_the_sign_the_camera_plays() {
         "--distractors",
         "0",
         "--rest",
-        "1.5,2.5",
+        "1.5",
+        "2.5",
     ]);
     let y4m = d.join("signs.y4m");
     ffmpeg(&["-i", &mp4s, "-pix_fmt", "yuv420p", &y4m.to_string_lossy()]);
