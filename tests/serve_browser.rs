@@ -190,3 +190,106 @@ fn the_files_page_recognises_an_uploaded_sign() {
     let err = b.eval("window.mudra.error");
     assert!(err.as_str().is_some_and(|e| e.contains("not a video")), "{err}");
 }
+
+#[test]
+fn the_teach_page_learns_two_gestures_and_recognises_them() {
+    let Some(browser) = tools() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let set = d.join("set");
+    mudra(&[
+        "synth",
+        "--out",
+        &set.to_string_lossy(),
+        "--protocol",
+        "a",
+        "--gestures",
+        "ABOVE,ARISE",
+        "--samples",
+        "1",
+        "--performers",
+        "1",
+        "--format",
+        "mp4",
+        "--seed",
+        "3",
+        "--width",
+        "320",
+        "--height",
+        "240",
+    ]);
+    let first = |g: &str| {
+        std::fs::read_dir(set.join(g))
+            .unwrap()
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .next()
+            .expect("a video")
+    };
+    let (a, b) = (first("ABOVE"), first("ARISE"));
+    // One gesture after the other, each with a second of stillness around it, looped by the fake
+    // camera. A white square in the top left corner marks the first gesture's stretch, one in
+    // the top right the second's, so the page knows which is playing (the squares look alike to
+    // the position-free orientation histograms).
+    let y4m = d.join("two.y4m");
+    let pad = "tpad=start_duration=1:start_mode=clone:stop_duration=1:stop_mode=clone";
+    let graph = format!(
+        "[0:v]{pad},drawbox=x=0:y=0:w=14:h=14:color=white:t=fill[a];\
+         [1:v]{pad},drawbox=x=iw-14:y=0:w=14:h=14:color=white:t=fill[b];[a][b]concat=n=2:v=1[v]"
+    );
+    ffmpeg(&[
+        "-i",
+        &a.to_string_lossy(),
+        "-i",
+        &b.to_string_lossy(),
+        "-filter_complex",
+        &graph,
+        "-map",
+        "[v]",
+        "-pix_fmt",
+        "yuv420p",
+        &y4m.to_string_lossy(),
+    ]);
+    let args = demo_model_args(d);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let server = start(d, &args);
+    let url = format!("{}/teach", server.base);
+    let mut br = Browser::start(&browser, &url, Some(&y4m), &d.join("profile"));
+    br.wait_for("window.mudra && window.mudra.record", Duration::from_secs(30), "document.body.innerText");
+    // Which gesture the camera shows now: 1 (top left square), 2 (top right) or 0.
+    br.eval(
+        "window.marker = () => { const g = document.getElementById('camera').getContext('2d'); \
+         const l = g.getImageData(3, 3, 1, 1).data[0], r = g.getImageData(316, 3, 1, 1).data[0]; \
+         return l > 200 && r < 150 ? 1 : r > 200 && l < 150 ? 2 : 0; }; \
+         window.takeOf = (which, name) => new Promise((done) => { \
+           let phase = 0; const t = setInterval(() => { const m = window.marker(); \
+             if (phase === 0 && m !== which) phase = 1; \
+             else if (phase === 1 && m === which) { phase = 2; window.mudra.recording = true; \
+               window.mudraSend({cmd: 'take_start', gesture: name}); } \
+             else if (phase === 2 && m !== which) { clearInterval(t); window.mudra.recording = false; \
+               window.mudraSend({cmd: 'take_end'}); setTimeout(done, 300); } }, 20); }); 1",
+    );
+    for k in 0..2 {
+        br.eval("window.takeOf(1, 'HELLO')");
+        br.eval("window.takeOf(2, 'THANKS')");
+        br.wait_for(
+            &format!("(window.mudra.takes.HELLO || 0) > {k} && (window.mudra.takes.THANKS || 0) > {k}"),
+            Duration::from_secs(60),
+            "JSON.stringify(window.mudra)",
+        );
+    }
+    br.eval("document.getElementById('train').click()");
+    br.wait_for("window.mudra.trained", Duration::from_secs(30), "JSON.stringify(window.mudra)");
+    br.wait_for(
+        "window.mudra.events.some(e => e.label === 'HELLO') && window.mudra.events.some(e => e.label === 'THANKS')",
+        Duration::from_secs(90),
+        "JSON.stringify(window.mudra)",
+    );
+    br.eval("document.getElementById('save').click()");
+    br.wait_for("window.mudra.saved", Duration::from_secs(30), "JSON.stringify(window.mudra)");
+    std::thread::sleep(Duration::from_millis(500));
+    let png = br.screenshot();
+    keep_screenshot(&png, d, "teach.png");
+    assert!(server.models_dir.join("taught.json").exists(), "the model is saved in the models folder");
+    let summary = br.eval("JSON.stringify(window.mudra.events)");
+    eprintln!("teach page events: {summary}");
+}

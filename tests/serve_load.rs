@@ -56,9 +56,7 @@ fn eight_clients_at_30_fps() {
             let frames = frames.clone();
             std::thread::spawn(move || {
                 let mut ws = connect_ok(&server);
-                if let tungstenite::stream::MaybeTlsStream::Plain(s) = ws.get_mut() {
-                    let _ = s.set_read_timeout(Some(Duration::from_millis(1)));
-                }
+                let _ = ws.get_mut().set_read_timeout(Some(Duration::from_millis(1)));
                 let mut r = ClientResult::default();
                 let start = Instant::now();
                 let period = Duration::from_secs_f64(1.0 / 30.0);

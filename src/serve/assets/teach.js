@@ -13,6 +13,8 @@
     g.strokeStyle = "#c23b3b"; g.lineWidth = 8; g.strokeRect(4, 4, 312, 232);
   };
   const send = (o) => ws.send(JSON.stringify(o));
+  // For scripted takes (the browser tests): the same socket.
+  window.mudraSend = send;
 
   function drawTakes() {
     const div = $("takes");
