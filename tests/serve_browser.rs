@@ -255,10 +255,11 @@ fn the_teach_page_learns_two_gestures_and_recognises_them() {
     let url = format!("{}/teach", server.base);
     let mut br = Browser::start(&browser, &url, Some(&y4m), &d.join("profile"));
     br.wait_for("window.mudra && window.mudra.record", Duration::from_secs(30), "document.body.innerText");
-    // Which gesture the camera shows now: 1 (top left square), 2 (top right) or 0.
+    // Which gesture the camera shows now: 1 (top left square), 2 (top right) or 0 (read inside
+    // the squares, clear of the red border the page draws while recording; green channel).
     br.eval(
         "window.marker = () => { const g = document.getElementById('camera').getContext('2d'); \
-         const l = g.getImageData(3, 3, 1, 1).data[0], r = g.getImageData(316, 3, 1, 1).data[0]; \
+         const l = g.getImageData(11, 11, 1, 1).data[1], r = g.getImageData(308, 11, 1, 1).data[1]; \
          return l > 200 && r < 150 ? 1 : r > 200 && l < 150 ? 2 : 0; }; \
          window.takeOf = (which, name) => new Promise((done) => { \
            let phase = 0; const t = setInterval(() => { const m = window.marker(); \
