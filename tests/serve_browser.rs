@@ -114,7 +114,10 @@ fn the_live_page_shows_the_sign_the_camera_plays() {
     keep_screenshot(&png, d, "live.png");
     let summary = b.eval("JSON.stringify({events: window.mudra.events, dropped: window.mudra.dropped, frames: window.mudra.frames})");
     eprintln!("live page: {summary}");
-    assert!(shown.as_str().is_some_and(|s| s == "ABOVE" || s == "unknown gesture" || !s.is_empty()));
+    assert!(
+        shown.as_str().is_some_and(|s| s == "ABOVE" || s == "unknown gesture"),
+        "the page shows the last gesture: {shown}"
+    );
     let events: serde_json::Value = serde_json::from_str(summary.as_str().unwrap()).unwrap();
     let ev = events["events"].as_array().unwrap();
     let right = ev.iter().filter(|e| e["label"] == "ABOVE").count();

@@ -34,6 +34,9 @@ pub fn check_name(name: &str) -> Result<()> {
     }
 }
 
+/// A file of the models folder that could not be loaded, and why.
+pub type Skipped = (PathBuf, Error);
+
 /// The models by name, shared by every connection.
 #[derive(Clone)]
 pub struct ModelStore {
@@ -75,7 +78,7 @@ impl ModelStore {
 
     /// Loads every `*.json` model in the models folder; files that are not models are skipped
     /// and returned with the reason.
-    pub fn load_dir(&self) -> Result<(Vec<String>, Vec<(PathBuf, Error)>)> {
+    pub fn load_dir(&self) -> Result<(Vec<String>, Vec<Skipped>)> {
         let mut loaded = Vec::new();
         let mut skipped = Vec::new();
         let Ok(entries) = std::fs::read_dir(&self.dir) else { return Ok((loaded, skipped)) };
