@@ -131,28 +131,8 @@ fn the_files_page_recognises_an_uploaded_sign() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let set = d.join("set");
-    mudra(&[
-        "synth",
-        "--out",
-        &set.to_string_lossy(),
-        "--protocol",
-        "a",
-        "--gestures",
-        "ARISE",
-        "--samples",
-        "1",
-        "--performers",
-        "1",
-        "--format",
-        "mp4",
-        "--seed",
-        "7",
-    ]);
-    let video = std::fs::read_dir(set.join("ARISE"))
-        .unwrap()
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .next()
-        .expect("a video");
+    synth_clips(&set, "ARISE", "7", &[]);
+    let video = first_clip(&set, "ARISE");
     let args = demo_model_args(d);
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let server = start(d, &args);
@@ -200,34 +180,8 @@ fn the_teach_page_learns_two_gestures_and_recognises_them() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let set = d.join("set");
-    mudra(&[
-        "synth",
-        "--out",
-        &set.to_string_lossy(),
-        "--protocol",
-        "a",
-        "--gestures",
-        "ABOVE,ARISE",
-        "--samples",
-        "1",
-        "--performers",
-        "1",
-        "--format",
-        "mp4",
-        "--seed",
-        "3",
-        "--width",
-        "320",
-        "--height",
-        "240",
-    ]);
-    let first = |g: &str| {
-        std::fs::read_dir(set.join(g))
-            .unwrap()
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .next()
-            .expect("a video")
-    };
+    synth_clips(&set, "ABOVE,ARISE", "3", &["--width", "320", "--height", "240"]);
+    let first = |g: &str| first_clip(&set, g);
     let (a, b) = (first("ABOVE"), first("ARISE"));
     // One gesture after the other, each with a second of stillness around it, looped by the fake
     // camera. A white square in the top left corner marks the first gesture's stretch, one in
@@ -296,4 +250,38 @@ fn the_teach_page_learns_two_gestures_and_recognises_them() {
     assert!(server.models_dir.join("taught.json").exists(), "the model is saved in the models folder");
     let summary = br.eval("JSON.stringify(window.mudra.events)");
     eprintln!("teach page events: {summary}");
+}
+
+/// One synthetic System A sample of each of `gestures` (comma-separated) as MP4, under
+/// `set/<GESTURE>/`, rendered with `seed` and any `extra` options of `mudra synth`.
+fn synth_clips(set: &Path, gestures: &str, seed: &str, extra: &[&str]) {
+    let out = set.to_string_lossy();
+    let mut args = vec![
+        "synth",
+        "--out",
+        &out,
+        "--protocol",
+        "a",
+        "--gestures",
+        gestures,
+        "--samples",
+        "1",
+        "--performers",
+        "1",
+        "--format",
+        "mp4",
+        "--seed",
+        seed,
+    ];
+    args.extend_from_slice(extra);
+    mudra(&args);
+}
+
+/// The first clip `synth_clips` wrote for `gesture`.
+fn first_clip(set: &Path, gesture: &str) -> PathBuf {
+    std::fs::read_dir(set.join(gesture))
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .next()
+        .expect("a video")
 }
