@@ -2,12 +2,9 @@
 //! the index fingertip (landmark 8) in every frame with a hand, and the hand's shape from its
 //! landmarks.
 
-use std::time::Instant;
-
 use super::landmarks::{Hand, INDEX_TIP};
 use super::tracker::LearnedTracker;
 use crate::frame::RgbFrame;
-use crate::source::{self, Input, SourceOptions};
 use crate::track::{FrameTrack, ShapeCue, Track, TrackStatus, TrackerConfig};
 use crate::util::geometry::convex_hull;
 use crate::util::stats::median;
@@ -59,34 +56,6 @@ pub(super) fn assemble(
     let shape = shape_cue(&frames);
     let fps = if fps.is_finite() && fps > 0.0 { fps } else { 30.0 };
     Track { width: w, height: h, fps, work_size: (w, h), frames, path_frames, path_points, status, shape }
-}
-
-/// A video tracked by the learned tracker, with what it cost.
-#[derive(Clone, Debug)]
-pub struct LearnedClip {
-    /// The track, in the video's pixels.
-    pub track: Track,
-    /// Probing and decoding at full resolution, ms.
-    pub decode_ms: f64,
-    /// Tracking alone, ms.
-    pub track_ms: f64,
-    /// Palm-detector and landmark-model runs.
-    pub runs: (usize, usize),
-}
-
-/// Decodes `input` at its own size (the models crop from the full frame) and tracks it.
-pub fn track_video(input: &Input, tracker: &mut LearnedTracker, cfg: &TrackerConfig) -> Result<LearnedClip> {
-    cfg.validate()?;
-    let t = Instant::now();
-    let info = source::probe(input)?;
-    let frames: Vec<RgbFrame> = source::decode_all(input, &SourceOptions::default())?;
-    let decode_ms = t.elapsed().as_secs_f64() * 1e3;
-    let before = tracker.runs();
-    let t = Instant::now();
-    let track = track_frames(tracker, &frames, info.fps.unwrap_or(30.0), cfg)?;
-    let track_ms = t.elapsed().as_secs_f64() * 1e3;
-    let after = tracker.runs();
-    Ok(LearnedClip { track, decode_ms, track_ms, runs: (after.0 - before.0, after.1 - before.1) })
 }
 
 /// One frame's hand as a [`FrameTrack`]: the outline is the landmarks' convex hull, the

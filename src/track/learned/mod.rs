@@ -18,8 +18,9 @@
 //!    21 landmarks and the hand-presence score, mapped back to image pixels. A presence below
 //!    [`LearnedOptions::min_presence`] loses the hand: the next frame runs the detector again.
 //!
-//! [`track_video`] and [`track_frames`] turn a clip into the classical tracker's
-//! [`Track`](crate::track::Track): the index fingertip's path and the hand's shape.
+//! [`track_frames`] (and, for a video, `pipeline::tracked::track_input`) turns a clip into the
+//! classical tracker's [`Track`](crate::track::Track): the index fingertip's path and the hand's
+//! shape.
 //!
 //! Coordinates are image pixels, pixel centres at integers, y growing downward.
 
@@ -38,7 +39,7 @@ use std::path::{Path, PathBuf};
 
 use crate::{Error, Result};
 
-pub use clip::{LearnedClip, extended_fingers, track_frames, track_video};
+pub use clip::{extended_fingers, track_frames};
 pub use engine::Engine;
 pub use hybrid::track_frames_hybrid;
 pub use landmarks::{Hand, INDEX_TIP, LandmarkModel, NUM_LANDMARKS};
