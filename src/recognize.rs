@@ -23,7 +23,7 @@ use crate::decision::{Decision, Prediction};
 use crate::frame::RgbFrame;
 use crate::model::Model;
 use crate::pipeline::{Extracted, Planned};
-use crate::track::ShapeCue;
+use crate::track::{ShapeCue, Track};
 use crate::{Error, Result};
 
 /// One recognised gesture with its costs.
@@ -37,6 +37,9 @@ pub struct Recognition {
     pub rejected_because: Option<String>,
     /// The tracked hand's shape, for tracking pipelines.
     pub hand: Option<ShapeCue>,
+    /// The track the path came from, for tracking pipelines (not serialised: overlays draw it).
+    #[serde(skip)]
+    pub track: Option<Track>,
     pub decode_ms: f64,
     pub feature_ms: f64,
     pub classify_ms: f64,
@@ -54,6 +57,7 @@ impl Recognition {
             prediction,
             rejected_because,
             hand: e.hand,
+            track: e.track,
             decode_ms: e.decode_ms,
             feature_ms: e.feature_ms,
             classify_ms,

@@ -60,6 +60,21 @@ pub struct LiveArgs {
     /// Track the hand with this tracker instead of the model's (tracked models only).
     #[arg(long, value_enum)]
     pub tracker: Option<super::options::TrackerKind>,
+    /// The engine's settings as a JSON object whose fields replace the model's defaults, e.g.
+    /// `{"quiet_s": 0.2, "min_s": 0.4}` (the fields are those of `LiveConfig` in the library's
+    /// documentation: motion thresholds, quiet time, shortest and longest gesture, pre-roll).
+    #[arg(long, value_name = "FILE.json")]
+    pub live_config: Option<PathBuf>,
+}
+
+/// The engine for `model`: the defaults for its pipeline, changed by the settings file if given.
+pub(super) fn engine_for(model: Model, settings: Option<&std::path::Path>) -> anyhow::Result<Engine> {
+    let defaults = mudra::live::LiveConfig::for_pipeline(&model.pipeline);
+    let cfg = match settings {
+        Some(path) => defaults.with_file(path)?,
+        None => defaults,
+    };
+    Ok(Engine::with_config(model, cfg)?)
 }
 
 /// How the stream ended.
@@ -77,7 +92,7 @@ pub fn run(a: &LiveArgs) -> anyhow::Result<ExitCode> {
     if let Some(kind) = a.tracker {
         super::options::set_tracker(&mut model.pipeline, kind);
     }
-    let mut engine = Engine::new(model)?;
+    let mut engine = engine_for(model, a.live_config.as_deref())?;
     let input = Input::parse(&a.input);
     let file = matches!(input, Input::File(_) | Input::Images(_));
     let cfg = ReaderConfig {

@@ -34,6 +34,10 @@ pub struct StreamArgs {
     /// With --stream-folder: the joined stream's frame rate (each clip plays at its own).
     #[arg(long, default_value_t = 30.0)]
     pub stream_fps: f64,
+    /// The live engine's settings as a JSON object (`mudra live --help` names them); the fields
+    /// it names replace the model's defaults.
+    #[arg(long, value_name = "FILE.json")]
+    pub live_config: Option<PathBuf>,
     /// Also write each spotted event as it comes, one JSON object a line, to this file.
     #[arg(long, value_name = "FILE")]
     pub events: Option<PathBuf>,
@@ -50,7 +54,7 @@ impl StreamArgs {
 pub fn run(a: &StreamArgs, seed: u64, json: bool, quiet: bool) -> anyhow::Result<ExitCode> {
     let Some(model_path) = &a.model else { bail!("give the model to spot with: --model MODEL") };
     let model = Model::load(model_path)?;
-    let mut engine = mudra::live::Engine::new(model)?;
+    let mut engine = super::live::engine_for(model, a.live_config.as_deref())?;
     let mut lines = Vec::new();
     let mut on_event = |e: &mudra::live::SpottedEvent| {
         if !quiet && !json {

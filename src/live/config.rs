@@ -146,6 +146,24 @@ impl LiveConfig {
         Ok(())
     }
 
+    /// `self` with the settings that the JSON object in `path` names replaced (the others keep
+    /// their values, so a file can change one field of a pipeline's defaults), checked.
+    pub fn with_file(&self, path: &std::path::Path) -> Result<LiveConfig> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let bad = |m: String| Error::config(format!("live settings {}: {m}", path.display()));
+        let given: serde_json::Value = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+        let serde_json::Value::Object(given) = given else {
+            return Err(bad("expected a JSON object of settings, e.g. {\"quiet_s\": 0.2}".into()));
+        };
+        let mut merged = serde_json::to_value(self).map_err(|e| bad(e.to_string()))?;
+        if let serde_json::Value::Object(m) = &mut merged {
+            m.extend(given);
+        }
+        let cfg: LiveConfig = serde_json::from_value(merged).map_err(|e| bad(e.to_string()))?;
+        cfg.validate().map_err(|e| bad(e.to_string()))?;
+        Ok(cfg)
+    }
+
     /// Most frames a gesture's buffer holds at `fps` frames a second: the longest movement with
     /// its pre- and post-roll, so that memory stays bounded whatever the stream does.
     pub fn max_frames(&self, fps: f64) -> usize {
@@ -174,6 +192,26 @@ mod tests {
             assert!(e.contains(name), "{e}");
         }
         assert!(LiveConfig::default().max_frames(30.0) >= 240);
+    }
+
+    #[test]
+    fn a_settings_file_changes_only_what_it_names() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("live.json");
+        let base = LiveConfig::for_pipeline(&crate::presets::pipeline("fingertip", true).unwrap());
+        std::fs::write(&path, r#"{"quiet_s": 0.2}"#).unwrap();
+        let cfg = base.with_file(&path).unwrap();
+        assert_eq!(cfg, LiveConfig { quiet_s: 0.2, ..base.clone() });
+        for (text, says) in [
+            (r#"{"quiet": 0.2}"#, "unknown field"),
+            (r#"{"quiet_s": -1}"#, "quiet_s"),
+            ("[1]", "JSON object"),
+            ("{", "EOF"),
+        ] {
+            std::fs::write(&path, text).unwrap();
+            let e = base.with_file(&path).unwrap_err().to_string();
+            assert!(e.contains(says) && e.contains("live.json"), "{text}: {e}");
+        }
         assert_eq!(LiveConfig::default().max_frames(f64::NAN), LiveConfig::default().max_frames(30.0));
     }
 }

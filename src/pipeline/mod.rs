@@ -21,7 +21,7 @@ use crate::frame::GrayFrame;
 use crate::preprocess::{PreprocessConfig, load_clip};
 use crate::sequence::Sequence;
 use crate::source::Input;
-use crate::track::{ShapeCue, TrackerConfig};
+use crate::track::{ShapeCue, Track, TrackerConfig};
 
 use crate::{Error, Result};
 pub use planned::Planned;
@@ -56,12 +56,15 @@ pub struct Extracted {
     pub feature_ms: f64,
     /// The tracked hand's shape, for videos through a tracking pipeline.
     pub hand: Option<ShapeCue>,
+    /// The whole track the sequence came from (every frame's hand box and fingertip, the path),
+    /// for videos through a tracking pipeline: what an overlay draws.
+    pub track: Option<Track>,
 }
 
 impl Extracted {
     /// A sequence with its costs and no hand.
     pub fn new(sequence: Sequence, decode_ms: f64, feature_ms: f64) -> Extracted {
-        Extracted { sequence, decode_ms, feature_ms, hand: None }
+        Extracted { sequence, decode_ms, feature_ms, hand: None, track: None }
     }
 }
 

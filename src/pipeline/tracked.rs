@@ -176,6 +176,7 @@ pub fn extract(
         decode_ms: clip.decode_ms,
         feature_ms: clip.track_ms + ms(t),
         hand: Some(track.shape.clone()),
+        track: Some(track.clone()),
     })
 }
 

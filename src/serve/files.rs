@@ -87,8 +87,14 @@ pub fn recognise_upload(upload: &Upload, model: &Model) -> Result<Value> {
     answer["ranked"] =
         rec.ranked(model).into_iter().map(|(c, s)| json!([c, super::protocol::number(s)])).collect();
     let input = Input::File(upload.path().to_path_buf());
-    let cfg = TrackerConfig::default();
-    match track_video(&input, &cfg) {
+    // A tracking model's recogniser has tracked the video already, with the model's own tracker
+    // (possibly the learned one): draw that track. A whole-frame model's overlay shows the
+    // classical tracker's view.
+    let track = match rec.track {
+        Some(track) => Ok(track),
+        None => track_video(&input, &TrackerConfig::default()),
+    };
+    match track {
         Ok(track) => {
             let gif = upload.path().with_extension("gif");
             let overlay = write_overlay_video(&input, &track, &gif, &OverlayOptions::default())
