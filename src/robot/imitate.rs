@@ -1,9 +1,11 @@
 //! Imitation end to end: a gesture -> retargeted clip -> 1 ms rows -> validated -> Webots motion
-//! file and rendered playback. What `mudra mimic` and `recognize --mimic DIR` call.
+//! file and rendered playback. What `mudra mimic` and `recognize --mimic DIR` call. A gesture the
+//! lexicon lacks but whose fingertip path was seen goes the same way through [`imitate_traced`].
 
+use super::ik::{TraceOptions, trace};
 use super::motion::{ClampReport, Trajectory, Violation};
 use super::playback::{GifSummary, PlaybackOptions, write_contact_sheet, write_gif};
-use super::retarget::{ClampNote, RetargetOptions, retarget};
+use super::retarget::{ClampNote, RetargetOptions, Retargeted, retarget};
 use super::webots::{MotionFile, ROW_PERIOD_S};
 use super::{model::driven_joints, motion::Tolerance};
 use crate::lexicon::{Gesture, Lexicon};
@@ -13,8 +15,10 @@ use std::path::{Path, PathBuf};
 /// Imitation settings.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ImitateOptions {
-    /// Retargeting.
+    /// Retargeting (also the timing of traced paths).
     pub retarget: RetargetOptions,
+    /// Tracing a fingertip path ([`imitate_traced`]).
+    pub trace: TraceOptions,
     /// Rendering.
     pub playback: PlaybackOptions,
     /// Clamp the sampled rows into the position and velocity limits instead of failing on a
@@ -45,21 +49,33 @@ pub struct Imitation {
 /// Errors list the violations when the rows break a limit and clamping was not asked for.
 pub fn imitate(gesture: &Gesture, opts: &ImitateOptions) -> Result<Imitation> {
     let rt = retarget(gesture, &opts.retarget)?;
+    imitate_retargeted(&gesture.name, rt, opts)
+}
+
+/// The right hand tracing a seen fingertip path ([`super::ik::trace`]: normalised image points,
+/// x right, y down, one every `1 / fps` s), sampled, validated and encoded as [`imitate`] does
+/// for a lexicon gesture. Errors on a path too short or broken to trace.
+pub fn imitate_traced(name: &str, points: &[[f64; 2]], fps: f64, opts: &ImitateOptions) -> Result<Imitation> {
+    let traced = trace(name, points, fps, &opts.trace, &opts.retarget)?;
+    imitate_retargeted(name, traced.retargeted, opts)
+}
+
+fn imitate_retargeted(name: &str, rt: Retargeted, opts: &ImitateOptions) -> Result<Imitation> {
     let mut rows = rt.clip.sample_rows(ROW_PERIOD_S)?;
     let clamped_rows = if opts.clamp { rows.clamp() } else { ClampReport::default() };
     let violations = rows.validate(Tolerance::EXACT);
     if !violations.is_empty() {
-        return Err(violation_error(&gesture.name, &violations));
+        return Err(violation_error(name, &violations));
     }
     let file = MotionFile::from_trajectory(&rows)?;
     let trajectory = file.to_trajectory();
     // Pulse rounding must not push a row past a limit; checked on what Webots will read.
     let violations = trajectory.violations(&driven_joints(), Tolerance::pulses(trajectory.dt_s));
     if !violations.is_empty() {
-        return Err(violation_error(&gesture.name, &violations));
+        return Err(violation_error(name, &violations));
     }
     Ok(Imitation {
-        name: gesture.name.clone(),
+        name: name.to_string(),
         file,
         trajectory,
         clamped_keyframes: rt.clamped,
@@ -137,4 +153,33 @@ pub fn mimic_recognised(
 /// Writes the contact sheet of an imitation to `path` (PNG).
 pub fn write_sheet(im: &Imitation, path: &Path, opts: &PlaybackOptions) -> Result<()> {
     write_contact_sheet(path, &im.trajectory, &im.name, opts)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::webots::check_file;
+    use super::*;
+
+    #[test]
+    fn a_traced_circle_passes_the_motion_check_and_plays() {
+        let circle: Vec<[f64; 2]> = (0..=45)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / 45.0;
+                [0.5 + 0.15 * a.cos(), 0.4 - 0.15 * a.sin()]
+            })
+            .collect();
+        let opts = ImitateOptions::default();
+        let im = imitate_traced("circle", &circle, 30.0, &opts).unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        let csv = tmp.path().join("circle.csv");
+        im.file.write(&csv).unwrap();
+        // What `mudra motion check` runs on the file.
+        let c = check_file(&csv).unwrap();
+        assert!(c.ok() && c.violations.is_empty(), "{:?}", c.runs);
+        assert!(c.duration_s > 1.5);
+        let gif = tmp.path().join("circle.gif");
+        let summary = write_gif(&gif, &im.trajectory, &im.name, &opts.playback).unwrap();
+        assert!(summary.frames > 20 && std::fs::metadata(&gif).unwrap().len() > 1000);
+        assert!(imitate_traced("none", &[], 30.0, &opts).is_err());
+    }
 }

@@ -5,12 +5,15 @@
 //! - [`kinematics`]: forward kinematics, every link's pose for a joint-angle vector.
 //! - [`motion`]: keyframed clips with minimum-jerk interpolation, 1 ms rows, limit validation.
 //! - [`retarget`]: lexicon gestures (degrees, human conventions) to HOAP-2 joint angles.
+//! - [`ik`]: a seen fingertip path traced by the right hand (inverse kinematics), for gestures
+//!   with no lexicon motion.
 //! - [`webots`]: the 27-field motion files the Webots HOAP-2 sample controller plays.
 //! - [`playback`]: the controller emulated on the kinematic model, rendered as GIF and PNG.
 //! - `live` (feature `webots`): the same rows sent to a running Webots HOAP-2.
 //! - [`imitate`](mod@imitate): all of it for one gesture, and the step from a recognised label through the
 //!   lexicon to the robot ([`mimic_recognised`]), as `mudra mimic` and `recognize --mimic` use it.
 
+pub mod ik;
 pub mod imitate;
 pub mod kinematics;
 #[cfg(feature = "webots")]
@@ -22,7 +25,7 @@ pub mod retarget;
 pub mod webots;
 
 pub use imitate::{
-    ImitateOptions, Imitation, MimicOutput, Mimicked, imitate, mimic_recognised, mimic_to_dir,
+    ImitateOptions, Imitation, MimicOutput, Mimicked, imitate, imitate_traced, mimic_recognised, mimic_to_dir,
 };
 pub use model::{Angles, JOINT_COUNT, JOINTS, Joint};
 pub use motion::{Clip, Trajectory, Violation};

@@ -188,7 +188,8 @@ fn max_delta(a: &Angles, b: &Angles) -> f64 {
     a.iter().zip(b.iter()).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
 }
 
-fn ceil_ms(t: f64) -> f64 {
+/// `t` rounded up to whole milliseconds, so keyframes fall on motion-file rows.
+pub(crate) fn ceil_ms(t: f64) -> f64 {
     (t * 1000.0 - 1e-6).ceil() / 1000.0
 }
 
