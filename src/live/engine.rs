@@ -12,7 +12,7 @@ use std::time::Instant;
 
 use super::buffer::FrameBuffer;
 use super::config::LiveConfig;
-use super::event::{SpottedEvent, Spotter};
+use super::event::{SeenPath, SpottedEvent, Spotter};
 use super::intake::{Form, Intake};
 use super::motion::{Cue, MotionCue};
 use super::segmenter::{Phase, Rest, Segmenter, Step};
@@ -265,6 +265,7 @@ impl Engine {
         let (from, to) = (start - self.cfg.preroll_s, (end + self.cfg.postroll_s).min(t));
         let stream = self.stream.as_mut().expect("a movement needs a stream");
         let size = stream.intake.input();
+        let mut path = None;
         let outcome = match &mut stream.store {
             Store::Gray(b) => {
                 let (frames, _) = b.copy_between(from, to);
@@ -272,12 +273,12 @@ impl Engine {
             }
             Store::Rgb(b) => {
                 let (frames, span) = b.copy_between(from, to);
-                recognise_tracked(&self.model, &mut self.hand_features, frames, span, size)
+                recognise_tracked(&self.model, &mut self.hand_features, frames, span, size, &mut path)
             }
         };
         self.stats.recognised += 1;
         let mut event =
-            SpottedEvent { start, end, label: None, reason: None, scores: Vec::new(), latency_ms: 0.0 };
+            SpottedEvent { start, end, label: None, reason: None, scores: Vec::new(), latency_ms: 0.0, path };
         match outcome {
             Ok(Ok(r)) => {
                 event.scores = r.ranked(&self.model).into_iter().map(|(c, s)| (c.to_string(), s)).collect();
@@ -309,6 +310,7 @@ impl Engine {
             )),
             scores: Vec::new(),
             latency_ms: 0.0,
+            path: None,
         }
     }
 }
@@ -321,6 +323,7 @@ fn recognise_tracked(
     frames: Vec<RgbFrame>,
     span: Option<(f64, f64)>,
     original: (usize, usize),
+    path: &mut Option<SeenPath>, // the followed path, for the robot to trace
 ) -> Result<std::result::Result<Recognition, String>> {
     let Some(tracker) = model.pipeline.tracker() else {
         return Err(Error::config("internal: a colour store needs a tracking pipeline"));
@@ -357,6 +360,7 @@ fn recognise_tracked(
     if let Some(why) = why {
         return Ok(Err(why));
     }
+    *path = SeenPath::of(track);
     let extracted = tracked::extract(&model.pipeline, &clip, hand_features.as_mut())?;
     Recognition::of(model, extracted).map(Ok)
 }

@@ -2,7 +2,37 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::track::Track;
 use crate::{Result, RgbFrame};
+
+/// The fingertip path a tracked gesture followed: what the robot traces when the gesture has no
+/// lexicon motion.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SeenPath {
+    /// Frames a second of the points.
+    pub fps: f64,
+    /// One point a frame, `[x, y]` as a share of the frame's width and height (x right, y down;
+    /// about 0..1, a stabilised path may stray a little outside), rounded to 1e-4.
+    pub points: Vec<[f32; 2]>,
+}
+
+impl SeenPath {
+    /// The path of `track`, `None` when it has no points or no frame size.
+    pub fn of(track: &Track) -> Option<SeenPath> {
+        let (w, h) = (track.width as f64, track.height as f64);
+        if track.path_points.is_empty() || w <= 0.0 || h <= 0.0 {
+            return None;
+        }
+        let norm = |v: f64, size: f64| ((v / size * 1e4).round() / 1e4) as f32;
+        let points = track.path_points.iter().map(|p| [norm(p[0], w), norm(p[1], h)]).collect();
+        Some(SeenPath { fps: track.fps, points })
+    }
+
+    /// The points as `f64`, as [`crate::robot::ik`] takes them.
+    pub fn points_f64(&self) -> Vec<[f64; 2]> {
+        self.points.iter().map(|p| [p[0] as f64, p[1] as f64]).collect()
+    }
+}
 
 /// One gesture spotted in a stream: where it started and ended, what it was, and how sure.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -19,6 +49,10 @@ pub struct SpottedEvent {
     pub scores: Vec<(String, f64)>,
     /// Wall-clock time from receiving the gesture's last frame to emitting this event, in ms.
     pub latency_ms: f64,
+    /// The tracked fingertip path, for models that track a hand (`None` for whole-frame
+    /// models and when no hand was followed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub path: Option<SeenPath>,
 }
 
 /// One stretch of a stream's truth: a gesture of a class, or a non-gesture movement
