@@ -6,6 +6,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use serde_json::{Value, json};
 
+use crate::live::event::SeenPath;
 use crate::model::Model;
 use crate::recognize::Recognizer;
 use crate::source::Input;
@@ -75,8 +76,9 @@ impl Drop for Upload {
 
 /// Recognises the uploaded video with `model` and tracks the hand through it for the overlay:
 /// the recognition (as `mudra recognize --json` prints it), the tracker's per-frame boxes and
-/// fingertips, and the overlay animation as a base64 GIF.
-pub fn recognise_upload(upload: &Upload, model: &Model) -> Result<Value> {
+/// fingertips, and the overlay animation as a base64 GIF; with the fingertip path when the hand
+/// was followed (what the robot traces for a gesture the lexicon lacks).
+pub fn recognise_upload(upload: &Upload, model: &Model) -> Result<(Value, Option<SeenPath>)> {
     let spec = upload.path().to_string_lossy().into_owned();
     let mut recognizer = Recognizer::new(model.clone())?;
     let rec = recognizer.recognize(&spec).map_err(|e| {
@@ -88,8 +90,12 @@ pub fn recognise_upload(upload: &Upload, model: &Model) -> Result<Value> {
         rec.ranked(model).into_iter().map(|(c, s)| json!([c, super::protocol::number(s)])).collect();
     let input = Input::File(upload.path().to_path_buf());
     let cfg = TrackerConfig::default();
+    let mut seen = None;
     match track_video(&input, &cfg) {
         Ok(track) => {
+            if track.is_tracked() {
+                seen = SeenPath::of(&track);
+            }
             let gif = upload.path().with_extension("gif");
             let overlay = write_overlay_video(&input, &track, &gif, &OverlayOptions::default())
                 .and_then(|_| std::fs::read(&gif).map_err(|e| Error::io(&gif, e)));
@@ -108,7 +114,7 @@ pub fn recognise_upload(upload: &Upload, model: &Model) -> Result<Value> {
         }
         Err(e) => answer["track_error"] = json!(e.to_string()),
     }
-    Ok(answer)
+    Ok((answer, seen))
 }
 
 /// Standard base64 with padding.

@@ -1,6 +1,8 @@
 //! The HOAP-2's answer to a recognised label, as points a page can draw: the motion played as the
 //! GIF playback plays it (the sample controller's 50 ms steps on the kinematic model), each step's
-//! body landmarks in metres, the lower sole on the floor.
+//! body landmarks in metres, the lower sole on the floor. A label the lexicon lacks (a taught or
+//! pointing gesture) whose fingertip path was tracked is answered by the right hand tracing that
+//! path ([`crate::robot::ik`]).
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
@@ -8,12 +10,16 @@ use std::sync::{Arc, Mutex};
 use serde::Serialize;
 
 use crate::lexicon::Lexicon;
-use crate::robot::imitate;
+use crate::live::event::SeenPath;
 use crate::robot::kinematics::Landmark;
 use crate::robot::playback::{PlaybackOptions, simulate, standing_fk};
+use crate::robot::{Imitation, imitate, imitate_traced};
 
 /// Landmarks sent per step, in this order.
 pub const LANDMARKS: [Landmark; 16] = Landmark::ALL;
+
+/// What the page says when the robot traces a path.
+pub const TRACES_NOTE: &str = "traces the seen fingertip path";
 
 /// The robot's motion for one gesture.
 #[derive(Clone, Debug, Serialize)]
@@ -25,15 +31,21 @@ pub struct RobotMotion {
     /// Per step, [`LANDMARKS`]' world positions `[x, y, z]` (x forward, y left, z up), metres,
     /// rounded to 0.1 mm.
     pub frames: Vec<Vec<[f32; 3]>>,
+    /// What the motion is, when it is not the lexicon's sign.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
 }
 
 /// What the robot does with a recognised label.
 #[derive(Clone, Debug, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum RobotAnswer {
-    /// It plays the gesture.
+    /// It plays the gesture's lexicon motion.
     Moves(Arc<RobotMotion>),
-    /// The label is no lexicon gesture (a taught one): the robot stays still.
+    /// The label is no lexicon sign but its fingertip path was seen: the right hand traces it.
+    Traces(Arc<RobotMotion>),
+    /// The label is no lexicon gesture and no path was seen (a whole-frame model's taught
+    /// gesture): the robot stays still.
     NotInLexicon {
         /// Why, for the page.
         note: String,
@@ -42,7 +54,8 @@ pub enum RobotAnswer {
     Still,
 }
 
-/// Motions computed once per gesture and shared by every connection.
+/// Motions computed once per lexicon gesture and shared by every connection; traced paths are
+/// computed for each take (no two are alike) and not kept.
 #[derive(Clone)]
 pub struct Motions {
     lexicon: Arc<Lexicon>,
@@ -55,33 +68,45 @@ impl Default for Motions {
     }
 }
 
+/// The imitation played on the kinematic model, as landmarks per control step.
+fn played(im: crate::Result<Imitation>, label: &str, note: Option<&str>) -> crate::Result<RobotMotion> {
+    let step = PlaybackOptions::default().control_step_s;
+    let sim = im.and_then(|im| simulate(&im.trajectory, step))?;
+    let frames = sim
+        .iter()
+        .map(|f| {
+            let fk = standing_fk(&f.angles);
+            LANDMARKS.iter().map(|&l| fk.point(l).map(|v| ((v * 1e4).round() / 1e4) as f32)).collect()
+        })
+        .collect();
+    Ok(RobotMotion { gesture: label.to_string(), dt: step, frames, note: note.map(str::to_string) })
+}
+
 impl Motions {
-    /// The robot's answer to `label` (`None`: unknown gesture).
-    pub fn answer(&self, label: Option<&str>) -> RobotAnswer {
+    /// The robot's answer to `label` (`None`: unknown gesture): the lexicon's motion for a sign,
+    /// else the right hand tracing `path` when one was seen, else no motion.
+    pub fn answer(&self, label: Option<&str>, path: Option<&SeenPath>) -> RobotAnswer {
         let Some(label) = label else { return RobotAnswer::Still };
         if let Some(m) = self.cache.lock().unwrap_or_else(|e| e.into_inner()).get(label) {
             return RobotAnswer::Moves(m.clone());
         }
         let Some(g) = self.lexicon.get(label) else {
-            return RobotAnswer::NotInLexicon {
-                note: format!("{label} is not a lexicon sign, so the HOAP-2 has no motion for it"),
+            let Some(path) = path else {
+                return RobotAnswer::NotInLexicon {
+                    note: format!("{label} is not a lexicon sign, so the HOAP-2 has no motion for it"),
+                };
+            };
+            let im = imitate_traced(label, &path.points_f64(), path.fps, &Default::default());
+            return match played(im, label, Some(TRACES_NOTE)) {
+                Ok(m) => RobotAnswer::Traces(Arc::new(m)),
+                Err(e) => RobotAnswer::NotInLexicon {
+                    note: format!("{label} is not a lexicon sign and the HOAP-2 cannot trace its path: {e}"),
+                },
             };
         };
-        let step = PlaybackOptions::default().control_step_s;
-        let motion = imitate(g, &Default::default()).and_then(|im| simulate(&im.trajectory, step));
-        match motion {
-            Ok(sim) => {
-                let frames = sim
-                    .iter()
-                    .map(|f| {
-                        let fk = standing_fk(&f.angles);
-                        LANDMARKS
-                            .iter()
-                            .map(|&l| fk.point(l).map(|v| ((v * 1e4).round() / 1e4) as f32))
-                            .collect()
-                    })
-                    .collect();
-                let m = Arc::new(RobotMotion { gesture: label.to_string(), dt: step, frames });
+        match played(imitate(g, &Default::default()), label, None) {
+            Ok(m) => {
+                let m = Arc::new(m);
                 self.cache.lock().unwrap_or_else(|e| e.into_inner()).insert(label.to_string(), m.clone());
                 RobotAnswer::Moves(m)
             }
@@ -101,17 +126,43 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_lexicon_sign_moves_and_a_taught_one_does_not() {
+    fn a_lexicon_sign_moves_a_seen_path_is_traced_and_else_still() {
         let m = Motions::default();
         let name = m.lexicon.gestures.first().map(|g| g.name.clone()).unwrap();
-        match m.answer(Some(&name)) {
+        match m.answer(Some(&name), None) {
             RobotAnswer::Moves(r) => {
                 assert!(r.frames.len() > 5);
                 assert_eq!(r.frames[0].len(), LANDMARKS.len());
+                assert!(r.note.is_none());
             }
             other => panic!("{other:?}"),
         }
-        assert!(matches!(m.answer(Some("NOT-A-SIGN")), RobotAnswer::NotInLexicon { .. }));
-        assert!(matches!(m.answer(None), RobotAnswer::Still));
+        assert!(matches!(m.answer(Some("NOT-A-SIGN"), None), RobotAnswer::NotInLexicon { .. }));
+        assert!(matches!(m.answer(None, None), RobotAnswer::Still));
+
+        // A circle drawn with the fingertip: the right hand goes round, then back down.
+        let points = (0..=40)
+            .map(|k| {
+                let a = std::f32::consts::TAU * k as f32 / 40.0;
+                [0.5 + 0.2 * a.cos(), 0.5 - 0.2 * a.sin()]
+            })
+            .collect();
+        let path = SeenPath { fps: 30.0, points };
+        let RobotAnswer::Traces(r) = m.answer(Some("circlecc"), Some(&path)) else { panic!("no trace") };
+        assert_eq!(r.note.as_deref(), Some(TRACES_NOTE));
+        let hand = LANDMARKS.iter().position(|&l| l == Landmark::RightHand).unwrap();
+        let zs: Vec<f32> = r.frames.iter().map(|f| f[hand][2]).collect();
+        let (lo, hi) = zs.iter().fold((f32::MAX, f32::MIN), |(a, b), &z| (a.min(z), b.max(z)));
+        assert!(hi - lo > 0.1, "{lo} {hi}");
+        let v = serde_json::to_value(RobotAnswer::Traces(r)).unwrap();
+        assert_eq!((v["kind"].as_str(), v["note"].as_str()), (Some("traces"), Some(TRACES_NOTE)));
+        // Not kept: a label is traced afresh for every take.
+        assert!(m.cache.lock().unwrap().get("circlecc").is_none());
+        // A path too short to trace says so.
+        let one = SeenPath { fps: 30.0, points: vec![[0.5, 0.5]] };
+        let RobotAnswer::NotInLexicon { note } = m.answer(Some("circlecc"), Some(&one)) else { panic!() };
+        assert!(note.contains("cannot trace"), "{note}");
+        // A lexicon sign keeps its own motion even when a path was seen.
+        assert!(matches!(m.answer(Some(&name), Some(&path)), RobotAnswer::Moves(_)));
     }
 }

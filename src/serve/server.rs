@@ -233,9 +233,9 @@ async fn upload(
     let work = shared.clone();
     let result = tokio::task::spawn_blocking(move || {
         let upload = work.uploads.write(&body)?;
-        let mut v = recognise_upload(&upload, &model)?;
+        let (mut v, seen) = recognise_upload(&upload, &model)?;
         let label = v["label"].as_str().map(str::to_string);
-        v["robot"] = json!(work.motions.answer(label.as_deref()));
+        v["robot"] = json!(work.motions.answer(label.as_deref(), seen.as_ref()));
         v["rest_pose"] = json!(work.motions.rest_pose());
         v["lower_is_better"] = json!(model.classifier.kind().lower_is_better());
         Ok::<_, Error>(v)

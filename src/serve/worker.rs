@@ -181,7 +181,7 @@ impl Worker {
             return false;
         }
         for e in &events {
-            let robot = self.motions.answer(e.label.as_deref());
+            let robot = self.motions.answer(e.label.as_deref(), e.path.as_ref());
             if !self.send(&protocol::event(e, &model, &robot, stats)) {
                 return false;
             }

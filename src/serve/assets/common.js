@@ -169,10 +169,15 @@ Mudra.Robot = class {
   }
 };
 
-// Shows the robot's answer to an event: plays the motion, or says why it stays still.
+// Shows the robot's answer to an event: plays the motion (a lexicon sign, or the right hand
+// tracing the seen fingertip path of a gesture that is no sign), or says why it stays still.
 Mudra.answer = function (robot, noteEl, answer) {
   if (!answer) return;
   if (answer.kind === "moves") { robot.play(answer); noteEl.textContent = "HOAP-2 imitating " + answer.gesture; }
+  else if (answer.kind === "traces") {
+    robot.play(answer);
+    noteEl.textContent = answer.gesture + " is no lexicon sign: the HOAP-2 " + answer.note + " with its right hand";
+  }
   else if (answer.kind === "not_in_lexicon") noteEl.textContent = answer.note + " (the robot stays still).";
   else noteEl.textContent = "unknown gesture: the robot stays still";
 };

@@ -53,6 +53,7 @@
       $("last-reason").textContent = unknown ? m.reason : "";
       Mudra.drawBars($("bars"), m.scores, m.lower_is_better);
       if (m.robot && m.robot.kind === "not_in_lexicon") $("robot-note").textContent = m.robot.note + ": the robot does not move.";
+      else if (m.robot && m.robot.kind === "traces") $("robot-note").textContent = `${m.label} is no lexicon sign: the HOAP-2 ${m.robot.note} with its right hand.`;
     } else if (m.type === "error") {
       state.errors.push(m.message); $("error").textContent = m.message;
     }
