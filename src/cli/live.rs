@@ -169,7 +169,7 @@ fn report(
 ) -> anyhow::Result<()> {
     for e in found {
         let files = match (&e.label, mimic.as_mut()) {
-            (Some(l), Some(m)) => m.imitate(l),
+            (Some(l), Some(m)) => m.imitate(l, e.path.as_ref()),
             _ => None,
         };
         let line = if json { json_line(e, files.as_ref())? } else { text_line(e, files.as_ref()) };
@@ -198,7 +198,9 @@ fn text_line(e: &SpottedEvent, files: Option<&MimicFiles>) -> String {
         (None, Some(why)) => why.clone(),
         (None, None) => "unknown gesture".into(),
     };
-    let robot = files.map_or(String::new(), |f| format!("  -> {}", f.csv.display()));
+    let robot = files.map_or(String::new(), |f| {
+        format!("  -> {}{}", f.csv.display(), if f.traced { " (traces the seen fingertip path)" } else { "" })
+    });
     format!("{:8.2} - {:8.2} s  {what}  (latency {:.0} ms){robot}", e.start, e.end, e.latency_ms)
 }
 

@@ -1,15 +1,19 @@
 //! The HOAP-2 answering each recognised gesture as it happens: `DIR/<GESTURE>.csv` (the Webots
 //! motion file) and, if asked, `DIR/<GESTURE>.gif` (its playback), written atomically on a worker
-//! thread so that rendering never holds up the stream. A gesture recognised again overwrites its
-//! files with the same motion.
+//! thread so that rendering never holds up the stream. A lexicon sign is imitated with its
+//! lexicon motion; a gesture the lexicon lacks (a pointing model's `circlecc`, `up`) is traced
+//! with the right hand along its seen fingertip path ([`crate::robot::ik`]). A gesture
+//! recognised again overwrites its files: with the same motion for a sign, with the new take's
+//! path for a traced one.
 
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::thread::JoinHandle;
 
+use super::event::SeenPath;
 use crate::lexicon::Lexicon;
 use crate::robot::playback::write_gif;
-use crate::robot::{ImitateOptions, imitate};
+use crate::robot::{ImitateOptions, imitate, imitate_traced};
 use crate::{Error, Result};
 
 /// Gestures waiting to be written; beyond this the newest is skipped (and counted).
@@ -22,6 +26,8 @@ pub struct MimicFiles {
     pub csv: PathBuf,
     /// The playback, when asked for.
     pub gif: Option<PathBuf>,
+    /// True when the motion traces the seen fingertip path (the gesture is no lexicon sign).
+    pub traced: bool,
 }
 
 /// What the worker did, once it has finished.
@@ -35,12 +41,20 @@ pub struct MimicReport {
     pub errors: Vec<String>,
 }
 
+/// One imitation to write.
+enum Job {
+    /// A lexicon sign, by its lexicon name.
+    Sign(String),
+    /// A gesture traced along its seen path.
+    Trace(String, SeenPath),
+}
+
 /// A worker that writes imitations for recognised labels.
 pub struct MimicWorker {
     dir: PathBuf,
     gif: bool,
     lexicon: Lexicon,
-    tx: Option<SyncSender<String>>,
+    tx: Option<SyncSender<Job>>,
     thread: Option<JoinHandle<(usize, Vec<String>)>>,
     skipped: usize,
 }
@@ -49,7 +63,7 @@ impl MimicWorker {
     /// Creates `dir` if needed and starts the worker; `gif` also renders the playback.
     pub fn spawn(dir: &Path, gif: bool, lexicon: Lexicon) -> Result<MimicWorker> {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-        let (tx, rx) = sync_channel::<String>(QUEUE);
+        let (tx, rx) = sync_channel::<Job>(QUEUE);
         let (d, lex) = (dir.to_path_buf(), lexicon.clone());
         let thread = std::thread::Builder::new()
             .name("mudra-mimic".into())
@@ -65,20 +79,24 @@ impl MimicWorker {
         })
     }
 
-    /// Queues the imitation of `label` and says where it will be written; `None` when the label
-    /// names no gesture of the lexicon (a taught gesture the robot has no motion for) or is not
-    /// a usable file name.
-    pub fn imitate(&mut self, label: &str) -> Option<MimicFiles> {
-        let name = self.lexicon.get(label)?.name.clone();
-        if name.contains(['/', '\\']) || name.starts_with('.') {
+    /// Queues the imitation of `label` and says where it will be written: its lexicon motion,
+    /// or, for a label the lexicon lacks, the right hand tracing `path`. `None` when the label
+    /// is no sign and no path was seen, or is not a usable file name.
+    pub fn imitate(&mut self, label: &str, path: Option<&SeenPath>) -> Option<MimicFiles> {
+        let job = match self.lexicon.get(label) {
+            Some(g) => Job::Sign(g.name.clone()),
+            None => Job::Trace(label.to_string(), path?.clone()),
+        };
+        let (Job::Sign(name) | Job::Trace(name, _)) = &job;
+        if name.is_empty() || name.contains(['/', '\\']) || name.starts_with('.') {
             return None;
         }
-        let label = name.as_str();
         let files = MimicFiles {
-            csv: self.dir.join(format!("{label}.csv")),
-            gif: self.gif.then(|| self.dir.join(format!("{label}.gif"))),
+            csv: self.dir.join(format!("{name}.csv")),
+            gif: self.gif.then(|| self.dir.join(format!("{name}.gif"))),
+            traced: matches!(job, Job::Trace(..)),
         };
-        match self.tx.as_ref()?.try_send(label.to_string()) {
+        match self.tx.as_ref()?.try_send(job) {
             Ok(()) => Some(files),
             Err(TrySendError::Full(_)) => {
                 self.skipped += 1;
@@ -100,13 +118,18 @@ impl MimicWorker {
     }
 }
 
-fn work(rx: &Receiver<String>, dir: &Path, gif: bool, lexicon: &Lexicon) -> (usize, Vec<String>) {
+fn work(rx: &Receiver<Job>, dir: &Path, gif: bool, lexicon: &Lexicon) -> (usize, Vec<String>) {
     let (mut written, mut errors) = (0, Vec::new());
     let opts = ImitateOptions::default();
-    for label in rx {
-        let Some(g) = lexicon.get(&label) else { continue };
-        let name = &g.name;
-        let done = imitate(g, &opts).and_then(|im| {
+    for job in rx {
+        let (name, im) = match &job {
+            Job::Sign(name) => match lexicon.get(name) {
+                Some(g) => (name, imitate(g, &opts)),
+                None => continue,
+            },
+            Job::Trace(name, path) => (name, imitate_traced(name, &path.points_f64(), path.fps, &opts)),
+        };
+        let done = im.and_then(|im| {
             im.file.write(&dir.join(format!("{name}.csv")))?;
             if gif {
                 write_gif(&dir.join(format!("{name}.gif")), &im.trajectory, name, &opts.playback)?;
@@ -115,7 +138,7 @@ fn work(rx: &Receiver<String>, dir: &Path, gif: bool, lexicon: &Lexicon) -> (usi
         });
         match done {
             Ok(()) => written += 1,
-            Err(e) => errors.push(format!("{label}: {e}")),
+            Err(e) => errors.push(format!("{name}: {e}")),
         }
     }
     (written, errors)
@@ -126,18 +149,28 @@ mod tests {
     use super::*;
 
     #[test]
-    fn writes_lexicon_gestures_and_skips_others() {
+    fn writes_lexicon_gestures_traces_seen_paths_and_skips_others() {
         let tmp = tempfile::tempdir().unwrap();
         let dir = tmp.path().join("robot");
         let mut w = MimicWorker::spawn(&dir, false, Lexicon::builtin()).unwrap();
-        let files = w.imitate("ABOVE").unwrap();
-        assert_eq!(files, MimicFiles { csv: dir.join("ABOVE.csv"), gif: None });
-        assert!(w.imitate("HELLO").is_none());
-        assert!(w.imitate("../ABOVE").is_none());
+        let path = SeenPath { fps: 30.0, points: (0..20).map(|k| [0.5, 0.8 - 0.03 * k as f32]).collect() };
+        let files = w.imitate("ABOVE", Some(&path)).unwrap();
+        assert_eq!(files, MimicFiles { csv: dir.join("ABOVE.csv"), gif: None, traced: false });
+        assert!(w.imitate("HELLO", None).is_none());
+        assert!(w.imitate("../ABOVE", None).is_none());
+        assert!(w.imitate("../up", Some(&path)).is_none());
+        let up = w.imitate("up", Some(&path)).unwrap();
+        assert_eq!(up, MimicFiles { csv: dir.join("up.csv"), gif: None, traced: true });
+        // A path too short to trace is an error of the worker, not a panic.
+        let one = SeenPath { fps: 30.0, points: vec![[0.5, 0.5]] };
+        assert!(w.imitate("dot", Some(&one)).is_some());
         let r = w.finish();
-        assert_eq!((r.written, r.skipped, r.errors.len()), (1, 0, 0));
-        let text = std::fs::read_to_string(dir.join("ABOVE.csv")).unwrap();
-        assert!(text.lines().count() > 100);
-        assert!(!dir.join("ABOVE.gif").exists());
+        assert_eq!((r.written, r.skipped, r.errors.len()), (2, 0, 1), "{:?}", r.errors);
+        assert!(r.errors[0].starts_with("dot: "));
+        for f in ["ABOVE.csv", "up.csv"] {
+            let text = std::fs::read_to_string(dir.join(f)).unwrap();
+            assert!(text.lines().count() > 100);
+        }
+        assert!(!dir.join("ABOVE.gif").exists() && !dir.join("dot.csv").exists());
     }
 }
