@@ -13,7 +13,7 @@ pub struct SeenPath {
     pub fps: f64,
     /// One point a frame, `[x, y]` as a share of the frame's width and height (x right, y down;
     /// about 0..1, a stabilised path may stray a little outside), rounded to 1e-4.
-    pub points: Vec<[f32; 2]>,
+    pub points: Vec<[f64; 2]>,
 }
 
 impl SeenPath {
@@ -23,14 +23,9 @@ impl SeenPath {
         if track.path_points.is_empty() || w <= 0.0 || h <= 0.0 {
             return None;
         }
-        let norm = |v: f64, size: f64| ((v / size * 1e4).round() / 1e4) as f32;
+        let norm = |v: f64, size: f64| (v / size * 1e4).round() / 1e4;
         let points = track.path_points.iter().map(|p| [norm(p[0], w), norm(p[1], h)]).collect();
         Some(SeenPath { fps: track.fps, points })
-    }
-
-    /// The points as `f64`, as [`crate::robot::ik`] takes them.
-    pub fn points_f64(&self) -> Vec<[f64; 2]> {
-        self.points.iter().map(|p| [p[0] as f64, p[1] as f64]).collect()
     }
 }
 

@@ -127,7 +127,7 @@ fn work(rx: &Receiver<Job>, dir: &Path, gif: bool, lexicon: &Lexicon) -> (usize,
                 Some(g) => (name, imitate(g, &opts)),
                 None => continue,
             },
-            Job::Trace(name, path) => (name, imitate_traced(name, &path.points_f64(), path.fps, &opts)),
+            Job::Trace(name, path) => (name, imitate_traced(name, &path.points, path.fps, &opts)),
         };
         let done = im.and_then(|im| {
             im.file.write(&dir.join(format!("{name}.csv")))?;
@@ -153,7 +153,7 @@ mod tests {
         let tmp = tempfile::tempdir().unwrap();
         let dir = tmp.path().join("robot");
         let mut w = MimicWorker::spawn(&dir, false, Lexicon::builtin()).unwrap();
-        let path = SeenPath { fps: 30.0, points: (0..20).map(|k| [0.5, 0.8 - 0.03 * k as f32]).collect() };
+        let path = SeenPath { fps: 30.0, points: (0..20).map(|k| [0.5, 0.8 - 0.03 * k as f64]).collect() };
         let files = w.imitate("ABOVE", Some(&path)).unwrap();
         assert_eq!(files, MimicFiles { csv: dir.join("ABOVE.csv"), gif: None, traced: false });
         assert!(w.imitate("HELLO", None).is_none());

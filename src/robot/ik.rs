@@ -55,12 +55,13 @@ pub struct Workspace {
 }
 
 impl Default for Workspace {
-    /// 12 cm in front of the right shoulder and 3 cm below it, 12 x 12 cm: every point is
-    /// 0.12-0.17 m from the shoulder, well inside the arm's 0.108-0.201 m reach (elbow bent
-    /// 115 deg to straight), and every point is reached within the joint limits (tested).
+    /// 13 cm in front of the right shoulder and 2 cm below it, 16 x 16 cm: every point is
+    /// 0.13-0.18 m from the shoulder, inside the arm's 0.108-0.201 m reach (elbow bent 115 deg
+    /// to straight) with room to spare, and every point is reached within the joint limits
+    /// (tested).
     fn default() -> Self {
         let s = JOINTS[joint::RARM_SHOULDER_PITCH].origin;
-        Workspace { centre: [s[0] + 0.12, s[1], s[2] - 0.03], width_m: 0.12, height_m: 0.12 }
+        Workspace { centre: [s[0] + 0.13, s[1], s[2] - 0.02], width_m: 0.16, height_m: 0.16 }
     }
 }
 
@@ -469,14 +470,15 @@ mod tests {
         let hands = &traced.hands;
         assert!(hands.len() >= 40, "{}", hands.len());
         assert!(dist(hands[0], hands[hands.len() - 1]) < REACH_TOL);
-        // Every keyframe on the circle of radius 6 cm about the centre, and once round it,
-        // counter-clockwise as the front view shows it (y to the right, z up).
+        // Every keyframe on the circle filling the workspace, and once round it, counter-clockwise
+        // as the front view shows it (y to the right, z up).
+        let radius = ws.width_m / 2.0;
         let mut turned = 0.0;
         let mut prev: Option<f64> = None;
         for h in hands {
             let (dy, dz) = (h[1] - ws.centre[1], h[2] - ws.centre[2]);
             assert!(
-                ((dy * dy + dz * dz).sqrt() - 0.06).abs() < REACH_TOL
+                ((dy * dy + dz * dz).sqrt() - radius).abs() < REACH_TOL
                     && (h[0] - ws.centre[0]).abs() < REACH_TOL
             );
             let a = dz.atan2(dy);
@@ -504,7 +506,7 @@ mod tests {
             if t >= from && t <= to {
                 let h = forward_kinematics(q, &Pose::IDENTITY).point(Landmark::RightHand);
                 let (dy, dz) = (h[1] - ws.centre[1], h[2] - ws.centre[2]);
-                assert!(((dy * dy + dz * dz).sqrt() - 0.06).abs() < REACH_TOL, "row {r}");
+                assert!(((dy * dy + dz * dz).sqrt() - radius).abs() < REACH_TOL, "row {r}");
             }
         }
     }

@@ -96,7 +96,7 @@ impl Motions {
                     note: format!("{label} is not a lexicon sign, so the HOAP-2 has no motion for it"),
                 };
             };
-            let im = imitate_traced(label, &path.points_f64(), path.fps, &Default::default());
+            let im = imitate_traced(label, &path.points, path.fps, &Default::default());
             return match played(im, label, Some(TRACES_NOTE)) {
                 Ok(m) => RobotAnswer::Traces(Arc::new(m)),
                 Err(e) => RobotAnswer::NotInLexicon {
@@ -143,7 +143,7 @@ mod tests {
         // A circle drawn with the fingertip: the right hand goes round, then back down.
         let points = (0..=40)
             .map(|k| {
-                let a = std::f32::consts::TAU * k as f32 / 40.0;
+                let a = std::f64::consts::TAU * k as f64 / 40.0;
                 [0.5 + 0.2 * a.cos(), 0.5 - 0.2 * a.sin()]
             })
             .collect();
