@@ -166,6 +166,12 @@ pub fn solve(target: Vec3, start: &Angles, opts: &SolveOptions) -> Result<Solved
     if target.iter().any(|v| !v.is_finite()) || start.iter().any(|v| !v.is_finite()) {
         return Err(Error::data("inverse kinematics needs a finite target and start pose"));
     }
+    let o = opts;
+    if !(o.tolerance_m >= 0.0 && o.damping_m.is_finite() && o.damping_m >= 0.0 && o.max_step_rad > 0.0) {
+        return Err(Error::config(
+            "inverse kinematics needs tolerance_m >= 0, damping_m >= 0, max_step_rad > 0",
+        ));
+    }
     let mut q = *start;
     for &i in &ARM {
         q[i] = inside(i, q[i]);
@@ -205,6 +211,9 @@ pub fn solve(target: Vec3, start: &Angles, opts: &SolveOptions) -> Result<Solved
                 break;
             }
         }
+        if dq.iter().any(|d| !d.is_finite()) {
+            break; // a degenerate system: keep the last good angles
+        }
         let biggest = dq.iter().fold(0.0f64, |a, d| a.max(d.abs()));
         let shrink = if biggest > opts.max_step_rad { opts.max_step_rad / biggest } else { 1.0 };
         let mut moved = 0.0f64;
@@ -216,7 +225,7 @@ pub fn solve(target: Vec3, start: &Angles, opts: &SolveOptions) -> Result<Solved
         let (h, c) = hand_jacobian(&q);
         hand = h;
         cols = c;
-        if !moved.is_finite() || moved < 1e-10 {
+        if moved < 1e-10 {
             // Stuck against the limits or at the edge of the reach: this is as close as it gets.
             break;
         }
@@ -444,6 +453,16 @@ mod tests {
             }
         }
         assert!(solve([f64::NAN, 0.0, 0.0], &start, &SolveOptions::default()).is_err());
+        // Without damping at a straight arm the system is singular: still no NaN.
+        let mut straight = start;
+        straight[joint::RARM_SHOULDER_PITCH] = 0.0;
+        straight[joint::RARM_SHOULDER_ROLL] = 0.0;
+        straight[joint::RARM_ELBOW] = 0.0;
+        let undamped = SolveOptions { damping_m: 0.0, ..SolveOptions::default() };
+        let s = solve(far, &straight, &undamped).unwrap();
+        assert!(s.angles.iter().chain(&s.hand).all(|a| a.is_finite()) && s.error_m.is_finite());
+        let bad = SolveOptions { max_step_rad: f64::NAN, ..SolveOptions::default() };
+        assert!(solve(far, &start, &bad).is_err());
     }
 
     #[test]
