@@ -56,6 +56,12 @@ pub struct LiveConfig {
     pub preroll_s: f64,
     /// ... and this much after it (at most what has arrived when the end is decided: `quiet_s`).
     pub postroll_s: f64,
+    /// An event starts this much before the movement's first moving frame: a gesture's slow
+    /// first moment (a minimum-jerk start) changes too few pixels to pass `stop_motion`. Only
+    /// the reported start moves; the recogniser's frames are the pre-roll's.
+    pub lead_s: f64,
+    /// An event ends this much after the movement's last moving frame (its slow last moment).
+    pub lag_s: f64,
 }
 
 impl Default for LiveConfig {
@@ -65,9 +71,11 @@ impl Default for LiveConfig {
             motion_width: 40,
             motion_lag_s: 1.0 / 15.0,
             pixel_threshold: 25.0,
-            start_motion: 0.006,
+            // Chosen, with lead_s and lag_s, on a synthetic System A stream of unseen performers
+            // (seed 1): 0.006 / 0.003 missed small signs (AFRAID) entirely.
+            start_motion: 0.004,
             start_frames: 2,
-            stop_motion: 0.003,
+            stop_motion: 0.002,
             quiet_s: 0.15,
             rest_check: true,
             rest_share: 0.3,
@@ -79,6 +87,8 @@ impl Default for LiveConfig {
             refractory_s: 0.2,
             preroll_s: 0.25,
             postroll_s: 0.25,
+            lead_s: 0.2,
+            lag_s: 0.067,
         }
     }
 }
@@ -91,9 +101,15 @@ impl LiveConfig {
         match pipeline {
             PipelineConfig::Fingertip { .. } | PipelineConfig::HandRegion { .. } => LiveConfig {
                 rest_check: false,
+                // The levels the EgoGestAR figures were measured with (not re-tuned).
+                start_motion: 0.006,
+                stop_motion: 0.003,
                 quiet_s: 0.3,
                 preroll_s: 0.1,
                 postroll_s: 0.0,
+                // Not calibrated for tracked hands: the events are the moving stretch.
+                lead_s: 0.0,
+                lag_s: 0.0,
                 min_s: 0.5,
                 max_s: 10.0,
                 ..LiveConfig::default()
@@ -128,6 +144,8 @@ impl LiveConfig {
             ("refractory_s", self.refractory_s, 0.0, 600.0),
             ("preroll_s", self.preroll_s, 0.0, 10.0),
             ("postroll_s", self.postroll_s, 0.0, 10.0),
+            ("lead_s", self.lead_s, 0.0, 2.0),
+            ("lag_s", self.lag_s, 0.0, 2.0),
         ] {
             if !(v.is_finite() && v >= lo && v <= hi) {
                 return bad(name, &format!("a number in [{lo}, {hi}]"), v.to_string());

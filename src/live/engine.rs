@@ -277,6 +277,9 @@ impl Engine {
             }
         };
         self.stats.recognised += 1;
+        // The motion cue misses the slow first and last moments of a movement: the event says
+        // where the gesture itself began and ended, by the calibrated lead and lag.
+        let (start, end) = ((start - self.cfg.lead_s).max(0.0), end + self.cfg.lag_s);
         let mut event =
             SpottedEvent { start, end, label: None, reason: None, scores: Vec::new(), latency_ms: 0.0, path };
         match outcome {

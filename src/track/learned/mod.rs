@@ -27,6 +27,7 @@
 pub mod anchors;
 mod clip;
 pub mod crop;
+mod depthwise;
 mod engine;
 mod hybrid;
 pub mod landmarks;
