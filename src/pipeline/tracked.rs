@@ -130,8 +130,13 @@ impl TrackedClip {
     /// An error that names the clip and says what the tracker saw, unless a hand was followed
     /// long enough for a gesture.
     pub fn require_tracked(&self) -> Result<()> {
+        self.why_not_tracked().map_or(Ok(()), |why| Err(Error::input(&self.source, why)))
+    }
+
+    /// What the tracker saw when it followed no hand long enough for a gesture; `None` when it did.
+    pub fn why_not_tracked(&self) -> Option<String> {
         let track = &self.track;
-        let why = match track.status {
+        match track.status {
             TrackStatus::Tracked => None,
             TrackStatus::NoHand => {
                 Some("no moving hand was found in any frame (a still or black video?)".to_string())
@@ -144,8 +149,7 @@ impl TrackedClip {
                  moving in view?",
                 track.path_points.len()
             )),
-        };
-        why.map_or(Ok(()), |why| Err(Error::input(&self.source, why)))
+        }
     }
 }
 

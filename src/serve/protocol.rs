@@ -9,6 +9,7 @@ use serde::Deserialize;
 use serde_json::{Value, json};
 
 use super::robot::RobotAnswer;
+use super::teach::TeachKind;
 use crate::classify::Classifier;
 use crate::live::{LiveStats, Phase, SpottedEvent};
 use crate::model::Model;
@@ -21,6 +22,11 @@ pub enum Command {
     Model {
         /// A model name of the store.
         name: String,
+    },
+    /// Teach signs or pointing gestures from now on (refused once takes exist).
+    Teach {
+        /// What is taught.
+        kind: TeachKind,
     },
     /// Frames from now on are a take of `gesture` (teaching), not recognised.
     TakeStart {

@@ -1,18 +1,25 @@
 //! Teaching from the page: takes of named gestures recorded from the camera, each turned into
-//! the features of System A's pipeline (30 frames, orientation histograms) as it ends, then a
-//! model trained on them.
+//! features as it ends, then a model trained on them. What is taught is chosen before the first
+//! take ([`TeachKind`]): signs, as whole frames through System A's pipeline (30 frames,
+//! orientation histograms), or pointing gestures, whose frames the classical hand tracker follows
+//! and whose fingertip path is the feature (as `mudra train --features fingertip` trains on
+//! videos). A pointing model's live events carry the seen path, which the robot traces.
 
 use std::collections::BTreeMap;
 
+use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
 use crate::classify::Labelled;
 use crate::decision::DEFAULT_REJECTION_K;
 use crate::frame::{GrayFrame, RgbFrame};
 use crate::model::{Model, TrainedOn};
+use crate::pipeline::tracked::{self, TrackedClip};
 use crate::pipeline::{PipelineConfig, Planned};
 use crate::sequence::Sequence;
+use crate::source::resize::Resizer;
 use crate::source::rgb_to_gray;
+use crate::track::{TrackMethod, track_work_frames};
 use crate::{Error, Result};
 
 /// Longest take, frames (8 s at 30 frames a second).
@@ -22,26 +29,83 @@ pub const MIN_TAKE_FRAMES: usize = 8;
 /// Most takes of one gesture, and most gestures.
 pub const MAX_TAKES: usize = 20;
 
+/// What the page teaches: fixed while takes exist, since one model has one pipeline.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TeachKind {
+    /// Signs of the whole body: System A's whole-frame pipeline, the robot has no motion for them.
+    #[default]
+    Sign,
+    /// Pointing gestures: the fingertip's tracked path, which the robot traces.
+    Pointing,
+}
+
+impl TeachKind {
+    /// The pipeline a model of this kind is trained with.
+    pub fn pipeline(self) -> Result<PipelineConfig> {
+        match self {
+            TeachKind::Sign => crate::presets::pipeline("orientation", true),
+            TeachKind::Pointing => crate::presets::pipeline("fingertip", true),
+        }
+    }
+}
+
+/// The frames of the take under way.
+enum TakeFrames {
+    /// Gray at the camera's size (System A's pipeline reads them so).
+    Sign(Vec<GrayFrame>),
+    /// RGB at the tracker's working size, which bounds a take's memory whatever the camera sends.
+    Pointing {
+        frames: Vec<RgbFrame>,
+        /// The camera's frame size, which the track's coordinates refer to.
+        original: (usize, usize),
+        /// Stream times of the first and last frame kept, s (for the take's frame rate).
+        span: (f64, f64),
+        resizer: Resizer,
+    },
+}
+
+impl TakeFrames {
+    fn len(&self) -> usize {
+        match self {
+            TakeFrames::Sign(f) => f.len(),
+            TakeFrames::Pointing { frames, .. } => frames.len(),
+        }
+    }
+}
+
 /// The takes recorded so far and the model trained on them.
 #[derive(Default)]
 pub struct Teacher {
+    kind: TeachKind,
     takes: BTreeMap<String, Vec<Sequence>>,
-    current: Option<(String, Vec<GrayFrame>)>,
+    current: Option<(String, Option<TakeFrames>)>,
     trained: Option<Model>,
     planned: Option<Planned>,
-}
-
-fn pipeline() -> Result<PipelineConfig> {
-    Ok(PipelineConfig::Video {
-        preprocess: Default::default(),
-        features: crate::presets::video_feature("orientation")?,
-    })
 }
 
 impl Teacher {
     /// True while a take is recorded.
     pub fn recording(&self) -> bool {
         self.current.is_some()
+    }
+
+    /// What is taught.
+    pub fn kind(&self) -> TeachKind {
+        self.kind
+    }
+
+    /// Chooses what is taught; refused once takes exist or one is under way (unless unchanged).
+    pub fn set_kind(&mut self, kind: TeachKind) -> Result<Value> {
+        if kind != self.kind && (!self.takes.is_empty() || self.current.is_some()) {
+            return Err(Error::data(format!(
+                "takes of {} are kept: delete them all before teaching {} instead",
+                self.kind.plural(),
+                kind.plural()
+            )));
+        }
+        self.kind = kind;
+        Ok(self.summary("take", None))
     }
 
     /// Starts a take of `gesture` (a name of 1-32 letters, digits, `-`, `_`).
@@ -60,44 +124,85 @@ impl Teacher {
         if self.takes.get(gesture).is_some_and(|t| t.len() >= MAX_TAKES) {
             return Err(Error::data(format!("{gesture} has {MAX_TAKES} takes already: delete one first")));
         }
-        self.current = Some((gesture.to_string(), Vec::new()));
+        self.current = Some((gesture.to_string(), None));
         Ok(())
     }
 
-    /// Adds a frame to the take under way (kept gray; frames past the longest take are ignored).
-    pub fn push(&mut self, frame: RgbFrame, _t: f64) -> Result<()> {
-        let Some((_, frames)) = self.current.as_mut() else { return Ok(()) };
-        if let Some(first) = frames.first()
-            && (first.width, first.height) != (frame.width, frame.height)
-        {
+    /// Adds a frame, seen at stream time `t` s, to the take under way (kept gray for a sign,
+    /// shrunk to the tracker's working size for a pointing gesture; frames past the longest take
+    /// are ignored).
+    pub fn push(&mut self, frame: RgbFrame, t: f64) -> Result<()> {
+        let kind = self.kind;
+        let Some((_, take)) = self.current.as_mut() else { return Ok(()) };
+        let size = (frame.width, frame.height);
+        if size.0 == 0 || size.1 == 0 || frame.data.len() != 3 * size.0 * size.1 {
+            return Err(Error::data("an empty or malformed frame: the take ignores it"));
+        }
+        let take = match take {
+            Some(t) => t,
+            None => take.insert(match kind {
+                TeachKind::Sign => TakeFrames::Sign(Vec::new()),
+                TeachKind::Pointing => {
+                    let work = kind_tracker().work_size(size.0, size.1);
+                    let resizer = Resizer::new(size, work, 3);
+                    TakeFrames::Pointing { frames: Vec::new(), original: size, span: (t, t), resizer }
+                }
+            }),
+        };
+        let first = match take {
+            TakeFrames::Sign(f) => f.first().map(|g| (g.width, g.height)),
+            TakeFrames::Pointing { frames, original, .. } => (!frames.is_empty()).then_some(*original),
+        };
+        if first.is_some_and(|f| f != size) {
             return Err(Error::data("the camera's frame size changed during the take: record it again"));
         }
-        if frames.len() < MAX_TAKE_FRAMES {
-            let mut g = GrayFrame::new(frame.width, frame.height);
-            rgb_to_gray(&frame.data, &mut g.data);
-            frames.push(g);
+        if take.len() >= MAX_TAKE_FRAMES {
+            return Ok(());
+        }
+        match take {
+            TakeFrames::Sign(frames) => {
+                let mut g = GrayFrame::new(frame.width, frame.height);
+                rgb_to_gray(&frame.data, &mut g.data);
+                frames.push(g);
+            }
+            TakeFrames::Pointing { frames, span, resizer, .. } => {
+                let work = kind_tracker().work_size(size.0, size.1);
+                let mut small = RgbFrame::new(work.0, work.1);
+                resizer.resize(&frame.data, &mut small.data);
+                frames.push(small);
+                span.1 = t;
+            }
         }
         Ok(())
     }
 
     /// Ends the take under way and keeps its features; answers with every gesture's take count.
+    /// A pointing take in which the tracker followed no hand is refused, saying what it saw.
     pub fn end(&mut self) -> Result<Value> {
-        let Some((gesture, frames)) = self.current.take() else {
+        let Some((gesture, take)) = self.current.take() else {
             return Err(Error::data("no take is being recorded"));
         };
-        if frames.len() < MIN_TAKE_FRAMES {
+        let n = take.as_ref().map_or(0, TakeFrames::len);
+        if n < MIN_TAKE_FRAMES {
             return Err(Error::data(format!(
-                "the take of {gesture} has {} frames, fewer than {MIN_TAKE_FRAMES}: record it again",
-                frames.len()
+                "the take of {gesture} has {n} frames, fewer than {MIN_TAKE_FRAMES}: record it again"
             )));
         }
-        let planned = match self.planned.as_mut() {
-            Some(p) => p,
-            None => self.planned.insert(Planned::new(pipeline()?)?),
+        let seq = match take {
+            Some(TakeFrames::Sign(frames)) => {
+                let planned = match self.planned.as_mut() {
+                    Some(p) => p,
+                    None => self.planned.insert(Planned::new(TeachKind::Sign.pipeline()?)?),
+                };
+                planned.gray_frames(&frames, 0.0)?.sequence
+            }
+            Some(TakeFrames::Pointing { frames, original, span, .. }) => {
+                pointing_sequence(&gesture, frames, original, span)?
+            }
+            None => return Err(Error::data("internal: a take without frames")),
         };
-        let seq = planned.gray_frames(&frames, 0.0)?.sequence;
         self.takes.entry(gesture.clone()).or_default().push(seq);
-        Ok(self.summary("take", Some((&gesture, frames.len()))))
+        Ok(self.summary("take", Some((&gesture, n))))
     }
 
     /// Forgets take `index` of `gesture`.
@@ -114,8 +219,9 @@ impl Teacher {
         Ok(self.summary("take", None))
     }
 
-    /// Trains on the takes: 1-NN DTW on the orientation histograms, rejecting beyond the
-    /// takes' own spread where there are enough takes to measure it.
+    /// Trains on the takes: 1-NN DTW on the orientation histograms (signs) or on the fingertip
+    /// paths (pointing; the hand rule then also reviews decisions), rejecting beyond the takes'
+    /// own spread where there are enough takes to measure it.
     pub fn train(&mut self) -> Result<(Model, Value)> {
         if self.takes.len() < 2 {
             return Err(Error::data("teach at least two gestures (one take each or more) before training"));
@@ -132,7 +238,7 @@ impl Teacher {
         let trained_on = TrainedOn { dataset: "taught in the browser".into(), samples: sequences.len() };
         let enough = self.takes.values().all(|t| t.len() >= 3);
         let k = enough.then_some(DEFAULT_REJECTION_K);
-        let model = Model::fit(pipeline()?, &spec, k, &data, trained_on)?;
+        let model = Model::fit(self.kind.pipeline()?, &spec, k, &data, trained_on)?;
         self.trained = Some(model.clone());
         let mut v = self.summary("trained", None);
         v["rejects"] = json!(enough);
@@ -148,8 +254,158 @@ impl Teacher {
         let counts: BTreeMap<&str, usize> = self.takes.iter().map(|(g, t)| (g.as_str(), t.len())).collect();
         json!({
             "type": kind,
+            "kind": self.kind,
             "takes": counts,
             "last": last.map(|(g, n)| json!({"gesture": g, "frames": n})),
         })
+    }
+}
+
+impl TeachKind {
+    fn plural(self) -> &'static str {
+        match self {
+            TeachKind::Sign => "signs",
+            TeachKind::Pointing => "pointing gestures",
+        }
+    }
+}
+
+/// The classical tracker of the pointing pipeline: takes arrive as frames already, and the
+/// learned tracker would keep them at full size.
+fn kind_tracker() -> crate::track::TrackerConfig {
+    crate::track::TrackerConfig { method: TrackMethod::Classical, ..Default::default() }
+}
+
+/// A pointing take's fingertip features: its frames tracked at the working size, the path
+/// through the pointing pipeline's series feature.
+fn pointing_sequence(
+    gesture: &str,
+    frames: Vec<RgbFrame>,
+    original: (usize, usize),
+    span: (f64, f64),
+) -> Result<Sequence> {
+    let n = frames.len();
+    let secs = span.1 - span.0;
+    // The page's frame rate as the take saw it, within what a camera can give.
+    let fps = if n > 1 && secs > 0.0 { ((n - 1) as f64 / secs).clamp(1.0, 120.0) } else { 30.0 };
+    let tracker = kind_tracker();
+    let t = std::time::Instant::now();
+    let track = track_work_frames(&frames, original, fps, &tracker)?;
+    let track_ms = t.elapsed().as_secs_f64() * 1e3;
+    let clip = TrackedClip {
+        source: format!("take of {gesture}").into(),
+        frames,
+        track,
+        method: TrackMethod::Classical,
+        decode_ms: 0.0,
+        track_ms,
+    };
+    if let Some(why) = clip.why_not_tracked() {
+        return Err(Error::data(format!(
+            "the hand was not followed in this take: {why}; the take of {gesture} is not kept, record it again"
+        )));
+    }
+    let pipe = TeachKind::Pointing.pipeline()?;
+    Ok(tracked::extract(&pipe, &clip, None)?.sequence)
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::PathBuf;
+
+    use super::*;
+    use crate::live::{Engine, Spotter};
+    use crate::source::{Input, SourceOptions, decode_all};
+
+    /// `<shared>/data/egogestar/videos` with ffmpeg to decode it, else `None` (and a message).
+    fn egogestar() -> Option<PathBuf> {
+        let shared = std::env::var_os("MUDRA_SHARED_DIR")
+            .map(PathBuf::from)
+            .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared")));
+        let dir = shared.join("data/egogestar/videos");
+        let ffmpeg =
+            std::process::Command::new("ffmpeg").arg("-version").output().is_ok_and(|o| o.status.success());
+        if !dir.is_dir() || !ffmpeg {
+            eprintln!("skipping: {} or ffmpeg is missing", dir.display());
+            return None;
+        }
+        Some(dir)
+    }
+
+    /// A clip's frames at the page's camera size.
+    fn clip(dir: &std::path::Path, rel: &str) -> Vec<RgbFrame> {
+        let opts = SourceOptions { size: Some((320, 240)), ..Default::default() };
+        decode_all(&Input::File(dir.join(rel)), &opts).unwrap()
+    }
+
+    fn take(teacher: &mut Teacher, gesture: &str, frames: &[RgbFrame]) -> Result<Value> {
+        teacher.start(gesture)?;
+        for (k, f) in frames.iter().enumerate() {
+            teacher.push(f.clone(), k as f64 / 30.0)?;
+        }
+        teacher.end()
+    }
+
+    #[test]
+    fn a_pointing_gesture_is_taught_from_its_fingertip_path_and_recognised_with_it() {
+        let Some(dir) = egogestar() else { return };
+        let mut teacher = Teacher::default();
+        teacher.set_kind(TeachKind::Pointing).unwrap();
+        for (g, i) in [("up", 1), ("up", 2), ("down", 1), ("down", 2)] {
+            let v = take(&mut teacher, g, &clip(&dir, &format!("{g}/{i}.mp4"))).unwrap();
+            assert_eq!(v["kind"], "pointing");
+        }
+        // A take where no hand moves is refused, saying so, and not kept.
+        let black = vec![RgbFrame::new(320, 240); 20];
+        let e = take(&mut teacher, "up", &black).unwrap_err().to_string();
+        assert!(e.contains("the hand was not followed in this take"), "{e}");
+        // What is taught is fixed while takes exist.
+        assert!(teacher.set_kind(TeachKind::Sign).is_err());
+        let (model, v) = teacher.train().unwrap();
+        assert_eq!(v["takes"], json!({"down": 2, "up": 2}));
+        assert!(model.pipeline.is_fingertip(), "{}", model.pipeline.name());
+        // The usual model file.
+        let file = tempfile::NamedTempFile::new().unwrap();
+        model.save(file.path()).unwrap();
+        let model = Model::load(file.path()).unwrap();
+
+        // A third take of `up` through the live engine, still before and after: recognised, with
+        // the fingertip's path for the robot to trace.
+        let probe = clip(&dir, "up/3.mp4");
+        let (first, last) = (probe[0].clone(), probe[probe.len() - 1].clone());
+        let frames: Vec<RgbFrame> =
+            std::iter::repeat_n(first, 30).chain(probe).chain(std::iter::repeat_n(last, 45)).collect();
+        let mut engine = Engine::new(model).unwrap();
+        let mut events = Vec::new();
+        for (k, f) in frames.iter().enumerate() {
+            events.extend(engine.push(f, k as f64 / 30.0).unwrap());
+        }
+        events.extend(engine.finish().unwrap());
+        let labels: Vec<_> = events.iter().map(|e| e.label.clone()).collect();
+        let up =
+            events.iter().find(|e| e.label.as_deref() == Some("up")).unwrap_or_else(|| panic!("{labels:?}"));
+        assert!(up.path.as_ref().is_some_and(|p| p.points.len() > 5), "{labels:?}");
+    }
+
+    #[test]
+    fn takes_are_bounded_and_checked() {
+        let mut teacher = Teacher::default();
+        teacher.set_kind(TeachKind::Pointing).unwrap();
+        assert!(teacher.start("no spaces").is_err());
+        teacher.start("up").unwrap();
+        assert!(teacher.set_kind(TeachKind::Sign).is_err(), "not during a take");
+        for k in 0..MAX_TAKE_FRAMES + 10 {
+            teacher.push(RgbFrame::new(640, 480), k as f64 / 30.0).unwrap();
+        }
+        let Some((_, Some(TakeFrames::Pointing { frames, .. }))) = &teacher.current else { panic!() };
+        // At the tracker's working size, and no more than the longest take.
+        assert_eq!((frames.len(), frames[0].width, frames[0].height), (MAX_TAKE_FRAMES, 160, 120));
+        let e = teacher.push(RgbFrame::new(320, 240), 9.0).unwrap_err().to_string();
+        assert!(e.contains("frame size changed"), "{e}");
+        let e = teacher.end().unwrap_err().to_string();
+        assert!(e.contains("the hand was not followed"), "{e}");
+        // Nothing kept: the kind may change again.
+        teacher.set_kind(TeachKind::Sign).unwrap();
+        assert_eq!(teacher.kind(), TeachKind::Sign);
     }
 }

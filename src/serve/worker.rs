@@ -223,6 +223,10 @@ impl Worker {
                 }
                 None => self.error(&format!("there is no model called {name:?}: choose one of the list")),
             },
+            Command::Teach { kind } => match self.teacher.set_kind(kind) {
+                Ok(v) => self.send(&v),
+                Err(e) => self.error(&e.to_string()),
+            },
             Command::TakeStart { gesture } => match self.teacher.start(&gesture) {
                 Ok(()) => true,
                 Err(e) => self.error(&e.to_string()),
