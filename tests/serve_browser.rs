@@ -4,6 +4,7 @@
 //!
 //! Skips with a message when chromium or ffmpeg is missing, unless `MUDRA_REQUIRE_CHROMIUM=1`.
 
+mod common;
 mod serve_common;
 
 use std::path::{Path, PathBuf};
@@ -250,6 +251,115 @@ fn the_teach_page_learns_two_gestures_and_recognises_them() {
     assert!(server.models_dir.join("taught.json").exists(), "the model is saved in the models folder");
     let summary = br.eval("JSON.stringify(window.mudra.events)");
     eprintln!("teach page events: {summary}");
+}
+
+#[test]
+fn the_teach_page_learns_pointing_gestures_and_the_robot_traces_them() {
+    let Some(browser) = tools() else { return };
+    let Some(ego) = common::egogestar_with_ffmpeg() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // Two takes each of `up` and `down` drawn with a fingertip, then a third `up` to recognise,
+    // each with stillness around it, looped by the fake camera. A white square in a black corner
+    // marks the takes: top left `up`, top right `down`, none the third `up` (the corners are
+    // black in every clip, so the markers read alike on any background and stay still in a take).
+    let clips = [("up/1", 1), ("down/1", 2), ("up/2", 1), ("down/2", 2), ("up/3", 0)];
+    let mut args: Vec<String> = Vec::new();
+    let mut graph = String::new();
+    for (i, (clip, marker)) in clips.iter().enumerate() {
+        args.extend(["-i".into(), ego.join(format!("videos/{clip}.mp4")).to_string_lossy().into_owned()]);
+        // The third `up` stays still long enough for its event to arrive before the loop
+        // starts again.
+        let stop = if *marker == 0 { 3 } else { 1 };
+        let square = match marker {
+            1 => ",drawbox=x=7:y=7:w=14:h=14:color=white:t=fill",
+            2 => ",drawbox=x=iw-21:y=7:w=14:h=14:color=white:t=fill",
+            _ => "",
+        };
+        graph += &format!(
+            "[{i}:v]fps=30,scale=320:240,setsar=1,\
+             tpad=start_duration=1:start_mode=clone:stop_duration={stop}:stop_mode=clone,\
+             drawbox=x=0:y=0:w=28:h=28:color=black:t=fill,drawbox=x=iw-28:y=0:w=28:h=28:color=black:t=fill\
+             {square}[s{i}];"
+        );
+    }
+    graph += &(0..clips.len()).map(|i| format!("[s{i}]")).collect::<String>();
+    graph += &format!("concat=n={}:v=1[v]", clips.len());
+    let y4m = d.join("pointing.y4m");
+    args.extend(["-filter_complex".into(), graph, "-map".into(), "[v]".into()]);
+    args.extend(["-pix_fmt".into(), "yuv420p".into(), y4m.to_string_lossy().into_owned()]);
+    ffmpeg(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    let margs = demo_model_args(d);
+    let margs: Vec<&str> = margs.iter().map(String::as_str).collect();
+    let server = start(d, &margs);
+    let url = format!("{}/teach", server.base);
+    let mut br = Browser::start(&browser, &url, Some(&y4m), &d.join("profile"));
+    br.wait_for(
+        "window.mudra && window.mudra.record && document.getElementById('status').textContent === 'connected'",
+        Duration::from_secs(30),
+        "document.body.innerText",
+    );
+    // Pointing gestures are chosen as a user would, before the first take.
+    br.eval("const r = document.querySelector('input[name=kind][value=pointing]'); r.checked = true; r.onchange(); 1");
+    br.wait_for("window.mudra.kind === 'pointing'", Duration::from_secs(30), "JSON.stringify(window.mudra)");
+    // Which clip the camera shows (as in the sign test), and every event tagged with it and with
+    // what the page shows once it has taken the event in.
+    br.eval(
+        "window.marker = () => { const g = document.getElementById('camera').getContext('2d'); \
+         const l = g.getImageData(14, 14, 1, 1).data[1], r = g.getImageData(305, 14, 1, 1).data[1]; \
+         return l > 200 && r < 80 ? 1 : r > 200 && l < 80 ? 2 : l < 80 && r < 80 ? 0 : -1; }; \
+         const events = window.mudra.events, push = events.push.bind(events); \
+         events.push = (e) => { e.marker = window.marker(); setTimeout(() => { \
+           e.shown = document.getElementById('last-label').textContent; \
+           e.note = document.getElementById('robot-note').textContent; }, 0); return push(e); }; \
+         window.takeOf = (which, name) => new Promise((done) => { \
+           let phase = 0; const t = setInterval(() => { const m = window.marker(); \
+             if (phase === 0 && m !== which) phase = 1; \
+             else if (phase === 1 && m === which) { phase = 2; window.mudra.recording = true; \
+               window.mudraSend({cmd: 'take_start', gesture: name}); } \
+             else if (phase === 2 && m !== which) { clearInterval(t); window.mudra.recording = false; \
+               window.mudraSend({cmd: 'take_end'}); setTimeout(done, 300); } }, 20); }); 1",
+    );
+    for k in 0..2 {
+        br.eval("window.takeOf(1, 'up')");
+        br.eval("window.takeOf(2, 'down')");
+        br.wait_for(
+            &format!(
+                "((window.mudra.takes.up || 0) > {k} && (window.mudra.takes.down || 0) > {k}) || \
+                 window.mudra.errors.some(e => e.includes('take'))"
+            ),
+            Duration::from_secs(90),
+            "JSON.stringify(window.mudra)",
+        );
+        let errors = br.eval("JSON.stringify(window.mudra.errors.filter(e => e.includes('take')))");
+        assert_eq!(errors, "[]", "every take keeps a followed hand");
+    }
+    // Fixed once takes exist.
+    assert_eq!(br.eval("document.getElementById('kind').disabled"), true);
+    br.eval("document.getElementById('train').click()");
+    br.wait_for("window.mudra.trained", Duration::from_secs(30), "JSON.stringify(window.mudra)");
+    br.wait_for(
+        "window.mudra.events.some(e => e.marker === 0 && e.label === 'up' && e.robot === 'traces' && e.note)",
+        Duration::from_secs(120),
+        "JSON.stringify({events: window.mudra.events, errors: window.mudra.errors})",
+    );
+    let third = br.eval(
+        "JSON.stringify(window.mudra.events.find(e => e.marker === 0 && e.label === 'up' && e.robot === 'traces'))",
+    );
+    let third: serde_json::Value = serde_json::from_str(third.as_str().unwrap()).unwrap();
+    assert_eq!(third["shown"], "up", "the page shows the label: {third}");
+    assert!(third["note"].as_str().is_some_and(|n| n.contains("traces the seen fingertip path")), "{third}");
+    // The robot mid-trace.
+    std::thread::sleep(Duration::from_millis(1000));
+    let png = br.screenshot();
+    keep_screenshot(&png, d, "teach-pointing.png");
+    br.eval("document.getElementById('name').value = 'pointing'; document.getElementById('save').click()");
+    br.wait_for("window.mudra.saved", Duration::from_secs(30), "JSON.stringify(window.mudra)");
+    let model =
+        mudra::model::Model::load(&server.models_dir.join("pointing.json")).expect("the usual model file");
+    assert!(model.pipeline.is_fingertip(), "a fingertip model: {}", model.pipeline.name());
+    let summary = br.eval("JSON.stringify(window.mudra.events)");
+    eprintln!("teach page pointing events: {summary}");
 }
 
 /// One synthetic System A sample of each of `gestures` (comma-separated) as MP4, under

@@ -4,10 +4,17 @@
 
 (function () {
   const $ = (id) => document.getElementById(id);
-  const state = window.mudra = { takes: {}, trained: false, saved: null, events: [], errors: [], lastLabel: null, recording: false };
+  const state = window.mudra = { kind: "sign", takes: {}, trained: false, saved: null, events: [], errors: [], lastLabel: null, recording: false };
   const thumbs = {};  // gesture -> [data URL], in the server's order
+  let pendingThumb = null;  // the last take's picture, kept once the server keeps the take
+  const ROBOT_NOTE = {
+    sign: "A taught sign is not in the HOAP-2's lexicon, and a whole-frame model sees no fingertip path: " +
+      "the robot does not move for it.",
+    pointing: "A taught pointing gesture is not in the HOAP-2's lexicon: the robot traces the seen fingertip " +
+      "path with its right hand.",
+  };
   const camera = new Mudra.Camera($("video"), $("camera"), 320, 240);
-  let ws = null;
+  let ws = null, robot = null;
   camera.overlay = (g) => {
     if (!state.recording) return;
     g.strokeStyle = "#c23b3b"; g.lineWidth = 8; g.strokeRect(4, 4, 312, 232);
@@ -15,6 +22,21 @@
   const send = (o) => ws.send(JSON.stringify(o));
   // For scripted takes (the browser tests): the same socket.
   window.mudraSend = send;
+
+  // What is taught: chosen before the first take, fixed while the server keeps takes.
+  function drawKind() {
+    for (const r of document.querySelectorAll("input[name=kind]")) r.checked = r.value === state.kind;
+    const fixed = Object.keys(state.takes).length > 0 || state.recording;
+    $("kind").disabled = fixed;
+    $("kind-note").textContent = fixed
+      ? `Teaching ${state.kind === "pointing" ? "pointing gestures (the fingertip's path)" : "signs (whole body)"}: ` +
+        "delete every take to change it."
+      : "Choose before the first take; it is fixed once takes exist.";
+    if (!state.lastLabel) $("robot-note").textContent = ROBOT_NOTE[state.kind];
+  }
+  for (const r of document.querySelectorAll("input[name=kind]")) {
+    r.onchange = () => { if (r.checked && ws) send({ cmd: "teach", kind: r.value }); };
+  }
 
   function drawTakes() {
     const div = $("takes");
@@ -32,12 +54,20 @@
   }
 
   function onMessage(m) {
-    if (m.type === "frame") {
+    if (m.type === "hello") {
+      if (!robot) robot = new Mudra.Robot($("robot"), m.rest_pose);
+    } else if (m.type === "frame") {
       $("phase").textContent = m.recording ? "recording" : m.phase;
       $("phase").className = "phase " + (m.recording ? "moving" : m.phase);
       $("rates").textContent = `${m.dropped} dropped`;
     } else if (m.type === "take") {
-      state.takes = m.takes; drawTakes();
+      state.takes = m.takes; state.kind = m.kind;
+      if (m.last && pendingThumb && pendingThumb.gesture === m.last.gesture) {
+        (thumbs[m.last.gesture] = thumbs[m.last.gesture] || []).push(pendingThumb.src);
+      }
+      pendingThumb = null;
+      if (m.last) $("error").textContent = "";
+      drawTakes(); drawKind();
     } else if (m.type === "trained") {
       state.trained = true; state.takes = m.takes;
       $("trained").textContent = `trained on ${Object.keys(m.takes).join(", ")}` +
@@ -46,16 +76,18 @@
       state.saved = m.name;
       const a = $("download"); a.href = m.download; a.textContent = `download ${m.name}.json`; a.setAttribute("download", m.name + ".json");
     } else if (m.type === "event") {
-      state.events.push({ label: m.label, reason: m.reason }); state.lastLabel = m.label;
+      state.events.push({ label: m.label, reason: m.reason, robot: m.robot ? m.robot.kind : null }); state.lastLabel = m.label;
       const unknown = m.label === null;
       $("last-label").textContent = unknown ? "unknown gesture" : m.label;
       $("last-label").className = "label" + (unknown ? " unknown" : "");
       $("last-reason").textContent = unknown ? m.reason : "";
       Mudra.drawBars($("bars"), m.scores, m.lower_is_better);
-      if (m.robot && m.robot.kind === "not_in_lexicon") $("robot-note").textContent = m.robot.note + ": the robot does not move.";
-      else if (m.robot && m.robot.kind === "traces") $("robot-note").textContent = `${m.label} is no lexicon sign: the HOAP-2 ${m.robot.note} with its right hand.`;
+      if (robot) Mudra.answer(robot, $("robot-note"), m.robot);
     } else if (m.type === "error") {
       state.errors.push(m.message); $("error").textContent = m.message;
+      // A refused take (too short, no hand followed) has no picture to keep.
+      pendingThumb = null;
+      drawKind();
     }
   }
 
@@ -68,20 +100,25 @@
         $("countdown").textContent = "";
         state.recording = true;
         send({ cmd: "take_start", gesture });
-        setTimeout(() => {
-          (thumbs[gesture] = thumbs[gesture] || []).push($("camera").toDataURL("image/jpeg", 0.6));
-        }, seconds * 500);
+        drawKind();
+        setTimeout(() => { pendingThumb = { gesture, src: $("camera").toDataURL("image/jpeg", 0.6) }; }, seconds * 500);
         setTimeout(() => { state.recording = false; send({ cmd: "take_end" }); resolve(); }, seconds * 1000);
       };
       tick();
     });
   };
 
+  drawKind();
   $("record").onclick = () => state.record($("gesture").value.trim(), +$("seconds").value);
   $("train").onclick = () => send({ cmd: "train" });
   $("save").onclick = () => send({ cmd: "save", name: $("name").value.trim() });
   camera.start().then(() => {
     ws = Mudra.connect(null, onMessage, (s) => { $("status").textContent = s; });
+    // A reloaded page may keep its choice: the new connection's teacher is told it.
+    ws.addEventListener("open", () => {
+      const r = document.querySelector("input[name=kind]:checked");
+      if (r && r.value !== "sign") send({ cmd: "teach", kind: r.value });
+    });
     camera.send(ws, 30);
   }, (e) => { $("error").textContent = "no camera: " + e.message; state.errors.push(e.message); });
 })();
