@@ -188,3 +188,28 @@ fn frames_sent_faster_than_the_engine_are_dropped_and_counted() {
     assert!(reports < 50, "all 50 frames were processed");
     assert_eq!(reports as u64 + dropped, 50, "every frame is either answered or counted: {last}");
 }
+
+#[test]
+fn a_pointing_take_without_a_followed_hand_is_refused_for_that_tab() {
+    let (_d, s) = server();
+    let mut ws = connect_ok(&s);
+    next_of(&mut ws, "hello", T).unwrap();
+    ws.send(Message::text(r#"{"cmd":"teach","kind":"dance"}"#)).unwrap();
+    assert!(next_of(&mut ws, "error", T).is_some());
+    ws.send(Message::text(r#"{"cmd":"teach","kind":"pointing"}"#)).unwrap();
+    let v = next_of(&mut ws, "take", T).expect("the choice acknowledged");
+    assert_eq!(v["kind"], "pointing");
+    // A still gray picture: no hand to follow.
+    ws.send(Message::text(r#"{"cmd":"take_start","gesture":"up"}"#)).unwrap();
+    for _ in 0..12 {
+        ws.send(Message::binary(jpeg(320, 240, 60, 10))).unwrap();
+        next_of(&mut ws, "frame", T).expect("a frame report");
+    }
+    ws.send(Message::text(r#"{"cmd":"take_end"}"#)).unwrap();
+    let e = next_of(&mut ws, "error", T).expect("an error");
+    assert!(e["message"].as_str().unwrap().contains("the hand was not followed in this take"), "{e}");
+    // Nothing was kept, so the choice may change again; the tab goes on.
+    ws.send(Message::text(r#"{"cmd":"teach","kind":"sign"}"#)).unwrap();
+    assert_eq!(next_of(&mut ws, "take", T).expect("acknowledged")["takes"], serde_json::json!({}));
+    assert!(answers(&mut ws));
+}

@@ -61,7 +61,7 @@ enum TakeFrames {
         original: (usize, usize),
         /// Stream times of the first and last frame kept, s (for the take's frame rate).
         span: (f64, f64),
-        resizer: Resizer,
+        resizer: Box<Resizer>,
     },
 }
 
@@ -144,7 +144,7 @@ impl Teacher {
                 TeachKind::Sign => TakeFrames::Sign(Vec::new()),
                 TeachKind::Pointing => {
                     let work = kind_tracker().work_size(size.0, size.1);
-                    let resizer = Resizer::new(size, work, 3);
+                    let resizer = Box::new(Resizer::new(size, work, 3));
                     TakeFrames::Pointing { frames: Vec::new(), original: size, span: (t, t), resizer }
                 }
             }),
@@ -364,6 +364,8 @@ mod tests {
         let (model, v) = teacher.train().unwrap();
         assert_eq!(v["takes"], json!({"down": 2, "up": 2}));
         assert!(model.pipeline.is_fingertip(), "{}", model.pipeline.name());
+        // Live recognition tracks as the takes were tracked.
+        assert_eq!(model.pipeline.tracker(), Some(&kind_tracker()));
         // The usual model file.
         let file = tempfile::NamedTempFile::new().unwrap();
         model.save(file.path()).unwrap();
