@@ -30,13 +30,8 @@ impl Engine {
         let model =
             tract_onnx::onnx().model_for_path(path).map_err(|e| fail("cannot read the ONNX model", e))?;
         let fact = InferenceFact::dt_shape(f32::datum_type(), input_shape);
-        // tract's own depthwise convolution is slow on x86-64: ours replaces it before tract
-        // optimises the rest (see `depthwise`).
         let plan = model
             .with_input_fact(0, fact)
-            .and_then(|m| m.into_typed())
-            .and_then(|m| m.into_decluttered())
-            .and_then(|mut m| if std::env::var_os("MUDRA_NO_DW").is_some() { Ok(m) } else { super::depthwise::replace_depthwise(&mut m).map(|_| m) })
             .and_then(|m| m.into_optimized())
             .and_then(|m| m.into_runnable())
             .map_err(|e| fail("cannot plan the model", e))?;

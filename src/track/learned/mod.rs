@@ -27,7 +27,6 @@
 pub mod anchors;
 mod clip;
 pub mod crop;
-mod depthwise;
 mod engine;
 mod hybrid;
 pub mod landmarks;
