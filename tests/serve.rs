@@ -127,23 +127,30 @@ fn a_malformed_command_gets_an_error_for_that_tab() {
 
 #[test]
 fn an_upload_that_is_not_a_video_gets_a_clear_error() {
+    const NOT_A_VIDEO: &[u8] = b"this is not a video at all";
+    // This test's uploads in any server's upload folder. Other tests of this binary run servers
+    // and upload at the same time, and a killed earlier run may have left a folder: only files
+    // holding these bytes that were not there before count.
+    let ours = || -> Vec<PathBuf> {
+        std::fs::read_dir(std::env::temp_dir())
+            .unwrap()
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.file_name().is_some_and(|n| n.to_string_lossy().starts_with("mudra-serve-")))
+            .flat_map(|d| std::fs::read_dir(d).into_iter().flatten().filter_map(|e| e.ok().map(|e| e.path())))
+            .filter(|p| p.to_string_lossy().contains("upload-"))
+            .filter(|p| std::fs::read(p).is_ok_and(|b| b == NOT_A_VIDEO))
+            .collect()
+    };
+    let before = ours();
     let (_d, s) = server();
     let own = format!("http://{}", s.host);
-    let (status, body) =
-        http(&s, "POST", "/api/recognize", &[("Origin", &own)], b"this is not a video at all");
+    let (status, body) = http(&s, "POST", "/api/recognize", &[("Origin", &own)], NOT_A_VIDEO);
     assert_eq!(status, 422, "{body}");
     assert!(body.contains("not a video"), "{body}");
     let (status, body) = http(&s, "POST", "/api/recognize", &[("Origin", &own)], b"");
     assert_eq!(status, 400, "{body}");
-    // Nothing is left behind in the upload folder.
-    let leftovers: Vec<PathBuf> = std::fs::read_dir(std::env::temp_dir())
-        .unwrap()
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.file_name().is_some_and(|n| n.to_string_lossy().starts_with("mudra-serve-")))
-        .flat_map(|d| std::fs::read_dir(d).into_iter().flatten().filter_map(|e| e.ok().map(|e| e.path())))
-        .filter(|p| p.to_string_lossy().contains("upload-"))
-        .collect();
-    assert!(leftovers.is_empty(), "{leftovers:?}");
+    let left: Vec<PathBuf> = ours().into_iter().filter(|p| !before.contains(p)).collect();
+    assert!(left.is_empty(), "{left:?}");
 }
 
 #[test]
