@@ -20,8 +20,8 @@
 
 use super::kinematics::{Landmark, Pose, Vec3, forward_kinematics};
 use super::model::{Angles, JOINTS, MAX_VELOCITY, joint};
-use super::motion::{Clip, JointKeyframe, MINIMUM_JERK_PEAK};
-use super::retarget::{RetargetOptions, Retargeted, ceil_ms, neutral_pose};
+use super::motion::{JointKeyframe, MINIMUM_JERK_PEAK};
+use super::retarget::{RetargetOptions, Retargeted, ceil_ms, finish_clip, neutral_pose};
 use crate::{Error, Result};
 
 /// The joints the solver moves: right shoulder pitch, roll, yaw and elbow.
@@ -355,12 +355,7 @@ pub fn trace(
         actual += seg;
         keyframes.push(JointKeyframe { time_s: last.time_s + seg, angles: q });
     }
-    if o.hold_s > 0.0 {
-        let last = keyframes[keyframes.len() - 1].time_s;
-        keyframes.push(JointKeyframe { time_s: last + ceil_ms(o.hold_s), angles: neutral });
-    }
-    let clip = Clip::new(name, keyframes)?;
-    let time_scale = if planned > 0.0 { actual / planned } else { 1.0 };
+    let (clip, time_scale) = finish_clip(name.into(), keyframes, neutral, o, (planned, actual))?;
     Ok(Traced {
         retargeted: Retargeted { clip, clamped: Vec::new(), slowed_segments: slowed, time_scale },
         targets,

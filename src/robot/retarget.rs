@@ -188,6 +188,23 @@ fn max_delta(a: &Angles, b: &Angles) -> f64 {
     a.iter().zip(b.iter()).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
 }
 
+/// Ends a clip that has come back to `neutral`: holds it for `o.hold_s`, and gives the clip with
+/// its time scale (the segments' `actual` time over the `planned` one).
+pub(crate) fn finish_clip(
+    name: String,
+    mut keyframes: Vec<JointKeyframe>,
+    neutral: Angles,
+    o: &RetargetOptions,
+    (planned, actual): (f64, f64),
+) -> Result<(Clip, f64)> {
+    if o.hold_s > 0.0 {
+        let last = keyframes[keyframes.len() - 1].time_s;
+        keyframes.push(JointKeyframe { time_s: last + ceil_ms(o.hold_s), angles: neutral });
+    }
+    let time_scale = if planned > 0.0 { actual / planned } else { 1.0 };
+    Ok((Clip::new(name, keyframes)?, time_scale))
+}
+
 /// `t` rounded up to whole milliseconds, so keyframes fall on motion-file rows.
 pub(crate) fn ceil_ms(t: f64) -> f64 {
     (t * 1000.0 - 1e-6).ceil() / 1000.0
@@ -253,12 +270,7 @@ pub fn retarget(gesture: &Gesture, opts: &RetargetOptions) -> Result<Retargeted>
         actual += seg;
         keyframes.push(JointKeyframe { time_s: last.time_s + seg, angles: q });
     }
-    if o.hold_s > 0.0 {
-        let last = keyframes[keyframes.len() - 1].time_s;
-        keyframes.push(JointKeyframe { time_s: last + ceil_ms(o.hold_s), angles: neutral });
-    }
-    let time_scale = if planned > 0.0 { actual / planned } else { 1.0 };
-    let clip = Clip::new(gesture.name.clone(), keyframes)?;
+    let (clip, time_scale) = finish_clip(gesture.name.clone(), keyframes, neutral, o, (planned, actual))?;
     Ok(Retargeted { clip, clamped, slowed_segments: slowed, time_scale })
 }
 
