@@ -59,6 +59,16 @@ fn keep_screenshot(png: &[u8], dir: &Path, name: &str) {
     assert!(img.width() >= 800, "a real page screenshot");
 }
 
+/// `window.takeOf(which, name)`: records one take of `name` while the camera shows marker
+/// `which` (as `window.marker()` reads it), from its next appearance to its end.
+const TAKE_OF: &str = "window.takeOf = (which, name) => new Promise((done) => { \
+    let phase = 0; const t = setInterval(() => { const m = window.marker(); \
+      if (phase === 0 && m !== which) phase = 1; \
+      else if (phase === 1 && m === which) { phase = 2; window.mudra.recording = true; \
+        window.mudraSend({cmd: 'take_start', gesture: name}); } \
+      else if (phase === 2 && m !== which) { clearInterval(t); window.mudra.recording = false; \
+        window.mudraSend({cmd: 'take_end'}); setTimeout(done, 300); } }, 20); });";
+
 /// One browser test at a time: four Chromiums and servers at once on a small machine drop
 /// enough frames to turn close calls into failures.
 static ONE_BROWSER: std::sync::Mutex<()> = std::sync::Mutex::new(());
@@ -226,18 +236,11 @@ fn the_teach_page_learns_two_gestures_and_recognises_them() {
     br.wait_for("window.mudra && window.mudra.record", Duration::from_secs(30), "document.body.innerText");
     // Which gesture the camera shows now: 1 (top left square), 2 (top right) or 0 (read inside
     // the squares, clear of the red border the page draws while recording; green channel).
-    br.eval(
-        "window.marker = () => { const g = document.getElementById('camera').getContext('2d'); \
+    br.eval(&format!(
+        "window.marker = () => {{ const g = document.getElementById('camera').getContext('2d'); \
          const l = g.getImageData(11, 11, 1, 1).data[1], r = g.getImageData(308, 11, 1, 1).data[1]; \
-         return l > 200 && r < 150 ? 1 : r > 200 && l < 150 ? 2 : 0; }; \
-         window.takeOf = (which, name) => new Promise((done) => { \
-           let phase = 0; const t = setInterval(() => { const m = window.marker(); \
-             if (phase === 0 && m !== which) phase = 1; \
-             else if (phase === 1 && m === which) { phase = 2; window.mudra.recording = true; \
-               window.mudraSend({cmd: 'take_start', gesture: name}); } \
-             else if (phase === 2 && m !== which) { clearInterval(t); window.mudra.recording = false; \
-               window.mudraSend({cmd: 'take_end'}); setTimeout(done, 300); } }, 20); }); 1",
-    );
+         return l > 200 && r < 150 ? 1 : r > 200 && l < 150 ? 2 : 0; }}; {TAKE_OF} 1"
+    ));
     for k in 0..2 {
         br.eval("window.takeOf(1, 'HELLO')");
         br.eval("window.takeOf(2, 'THANKS')");
@@ -316,22 +319,16 @@ fn the_teach_page_learns_pointing_gestures_and_the_robot_traces_them() {
     br.wait_for("window.mudra.kind === 'pointing'", Duration::from_secs(30), "JSON.stringify(window.mudra)");
     // Which clip the camera shows (as in the sign test), and every event tagged with it and with
     // what the page shows once it has taken the event in.
-    br.eval(
-        "window.marker = () => { const g = document.getElementById('camera').getContext('2d'); \
+    br.eval(&format!(
+        "window.marker = () => {{ const g = document.getElementById('camera').getContext('2d'); \
          const l = g.getImageData(14, 14, 1, 1).data[1], r = g.getImageData(305, 14, 1, 1).data[1]; \
-         return l > 200 && r < 80 ? 1 : r > 200 && l < 80 ? 2 : l < 80 && r < 80 ? 0 : -1; }; \
+         return l > 200 && r < 80 ? 1 : r > 200 && l < 80 ? 2 : l < 80 && r < 80 ? 0 : -1; }}; \
          const events = window.mudra.events, push = events.push.bind(events); \
-         events.push = (e) => { e.marker = window.marker(); setTimeout(() => { \
+         events.push = (e) => {{ e.marker = window.marker(); setTimeout(() => {{ \
            e.shown = document.getElementById('last-label').textContent; \
-           e.note = document.getElementById('robot-note').textContent; }, 0); return push(e); }; \
-         window.takeOf = (which, name) => new Promise((done) => { \
-           let phase = 0; const t = setInterval(() => { const m = window.marker(); \
-             if (phase === 0 && m !== which) phase = 1; \
-             else if (phase === 1 && m === which) { phase = 2; window.mudra.recording = true; \
-               window.mudraSend({cmd: 'take_start', gesture: name}); } \
-             else if (phase === 2 && m !== which) { clearInterval(t); window.mudra.recording = false; \
-               window.mudraSend({cmd: 'take_end'}); setTimeout(done, 300); } }, 20); }); 1",
-    );
+           e.note = document.getElementById('robot-note').textContent; }}, 0); return push(e); }}; \
+         {TAKE_OF} 1"
+    ));
     for k in 0..2 {
         br.eval("window.takeOf(1, 'up')");
         br.eval("window.takeOf(2, 'down')");
