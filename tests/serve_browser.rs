@@ -127,11 +127,26 @@ fn the_live_page_shows_the_sign_the_camera_plays() {
         Duration::from_secs(120),
         "JSON.stringify({events: window.mudra.events, errors: window.mudra.errors, frames: window.mudra.frames})",
     );
-    // The robot mid-gesture: a moment into its motion.
+    // The robot mid-gesture, and the overlay on the next movement when it starts soon enough.
     std::thread::sleep(Duration::from_millis(1200));
+    let started = std::time::Instant::now();
+    while started.elapsed() < Duration::from_secs(3)
+        && b.eval("!!(window.mudra.seen && window.mudra.seen.region)") != true
+    {
+        std::thread::sleep(Duration::from_millis(50));
+    }
     let shown = b.eval("document.getElementById('last-label').textContent");
     let png = b.screenshot();
     keep_screenshot(&png, d, "live.png");
+    // The overlay had a moving region to draw while the signs were made (a whole-frame model
+    // has no fingertip).
+    let seen =
+        b.eval("JSON.stringify([window.mudra.regions || 0, window.mudra.tips || 0, window.mudra.frames])");
+    let seen: Vec<u64> = serde_json::from_str(seen.as_str().unwrap_or("[]")).unwrap_or_default();
+    assert!(
+        seen.len() == 3 && seen[0] > 5 && seen[0] < seen[2] && seen[1] == 0,
+        "regions, tips, frames: {seen:?}"
+    );
     let summary = b.eval("JSON.stringify({events: window.mudra.events, dropped: window.mudra.dropped, frames: window.mudra.frames})");
     eprintln!("live page: {summary}");
     assert!(

@@ -13,6 +13,7 @@ use std::time::Instant;
 use super::buffer::FrameBuffer;
 use super::config::LiveConfig;
 use super::event::{SeenPath, SpottedEvent, Spotter};
+use super::glimpse::{Glimpse, Seen};
 use super::intake::{Form, Intake};
 use super::motion::{Cue, MotionCue};
 use super::segmenter::{Phase, Rest, Segmenter, Step};
@@ -70,6 +71,7 @@ impl Store {
 struct Stream {
     intake: Intake,
     cue: MotionCue,
+    glimpse: Glimpse,
     store: Store,
     last_t: f64,
     last_dt: f64,
@@ -101,6 +103,7 @@ pub struct Engine {
     watch: PhaseWatch,
     stats: LiveStats,
     last_cue: Cue,
+    last_seen: Seen,
     // When the last frame that kept the movement going arrived: the latency's origin.
     active_at: Instant,
 }
@@ -137,6 +140,7 @@ impl Engine {
             watch: PhaseWatch::default(),
             stats: LiveStats::default(),
             last_cue: Cue::default(),
+            last_seen: Seen::default(),
             active_at: Instant::now(),
         })
     }
@@ -159,6 +163,12 @@ impl Engine {
     /// The motion cue of the last frame pushed (what the segmentation saw, for tuning).
     pub fn last_cue(&self) -> Cue {
         self.last_cue
+    }
+
+    /// What the last frame pushed showed: the region away from the rest background and, for
+    /// tracked models, its topmost point ([`Glimpse`]), for drawing on the picture.
+    pub fn last_seen(&self) -> Seen {
+        self.last_seen
     }
 
     /// A view of its phase and frame count for another thread.
@@ -223,7 +233,8 @@ impl Engine {
             Form::Rgb(_) => Store::Rgb(FrameBuffer::new(cap)),
         };
         let cue = MotionCue::new(intake.motion_size(), self.cfg.pixel_threshold, self.cfg.motion_lag_s);
-        Stream { intake, cue, store, last_t: t, last_dt: 1.0 / 30.0 }
+        let glimpse = Glimpse::new(intake.glimpse_size(), self.cfg.pixel_threshold);
+        Stream { intake, cue, glimpse, store, last_t: t, last_dt: 1.0 / 30.0 }
     }
 
     /// Shrinks `frame`, keeps it and measures its cue.
@@ -383,6 +394,8 @@ impl Spotter for Engine {
         let was_idle = self.segmenter.phase() == Phase::Idle;
         let cue = Self::take_in(stream, frame, t, &cfg);
         self.last_cue = cue;
+        let tracked = self.model.pipeline.tracker().is_some();
+        self.last_seen = stream.glimpse.see(stream.intake.glimpse(), tracked);
         let outcome = self.segmenter.step(t, cue);
         if outcome.cut && was_idle {
             // Frames before a cut show another scene: no pre-roll from them.
@@ -391,8 +404,15 @@ impl Spotter for Engine {
         let dt = stream.last_dt;
         match outcome.rest {
             Rest::Keep => {}
-            Rest::Learn => stream.cue.learn_rest(1.0 - (-dt / cfg.background_s.max(1e-6)).exp()),
-            Rest::Reset => stream.cue.reset_rest(),
+            Rest::Learn => {
+                let alpha = 1.0 - (-dt / cfg.background_s.max(1e-6)).exp();
+                stream.cue.learn_rest(alpha);
+                stream.glimpse.learn_rest(alpha);
+            }
+            Rest::Reset => {
+                stream.cue.reset_rest();
+                stream.glimpse.reset_rest();
+            }
         }
         // A movement that fills the buffer is as good as overlong.
         let full = stream.store.is_full() && self.segmenter.phase() == Phase::Moving;

@@ -1,8 +1,9 @@
 //! Each pushed frame, once: shrunk to the form the model's recogniser reads (gray at the model's
 //! preprocessing size for whole-frame models, colour at the tracker's working size for tracked
-//! ones) and, from that, to the small gray frame of the motion cue. Resizers and scratch buffers
+//! ones) and, from that, to the small gray frames of the motion cue and of the glimpse. Resizers and scratch buffers
 //! are made for the stream's frame size once.
 
+use super::glimpse::GLIMPSE_WIDTH;
 use crate::frame::{GrayFrame, RgbFrame};
 use crate::source::{Resizer, rgb_to_gray};
 
@@ -34,6 +35,8 @@ pub struct Intake {
     kept_gray: Vec<u8>,
     motion: Vec<u8>,
     motion_size: (usize, usize),
+    to_glimpse: Resizer,
+    glimpse: Vec<u8>,
 }
 
 impl Intake {
@@ -44,6 +47,8 @@ impl Intake {
         let mw = motion_width.clamp(1, kept.0.max(1));
         let mh = ((kept.1 as f64 * mw as f64 / kept.0.max(1) as f64).round() as usize).max(1);
         let channels = if matches!(form, Form::Rgb(_)) { 3 } else { 1 };
+        let gw = GLIMPSE_WIDTH.clamp(1, kept.0.max(1));
+        let gh = ((kept.1 as f64 * gw as f64 / kept.0.max(1) as f64).round() as usize).max(1);
         Intake {
             input,
             form,
@@ -53,6 +58,8 @@ impl Intake {
             kept_gray: vec![0; if channels == 3 { kept.0 * kept.1 } else { 0 }],
             motion: vec![0; mw * mh],
             motion_size: (mw, mh),
+            to_glimpse: Resizer::new(kept, (gw, gh), 1),
+            glimpse: vec![0; gw * gh],
         }
     }
 
@@ -71,12 +78,23 @@ impl Intake {
         &self.motion
     }
 
+    /// The glimpse frame's size ([`super::glimpse`]).
+    pub fn glimpse_size(&self) -> (usize, usize) {
+        self.to_glimpse.dst()
+    }
+
+    /// The glimpse frame of the last frame taken in.
+    pub fn glimpse(&self) -> &[u8] {
+        &self.glimpse
+    }
+
     /// A whole-frame model's frame: gray first at full size (cheaper than resizing three
     /// channels), then shrunk into `out`.
     pub fn gray(&mut self, frame: &RgbFrame, out: &mut GrayFrame) {
         rgb_to_gray(&frame.data, &mut self.full_gray);
         self.to_kept.resize(&self.full_gray, &mut out.data);
         self.to_motion.resize(&out.data, &mut self.motion);
+        self.to_glimpse.resize(&out.data, &mut self.glimpse);
     }
 
     /// A tracked model's frame: colour shrunk into `out`.
@@ -84,6 +102,7 @@ impl Intake {
         self.to_kept.resize(&frame.data, &mut out.data);
         rgb_to_gray(&out.data, &mut self.kept_gray);
         self.to_motion.resize(&self.kept_gray, &mut self.motion);
+        self.to_glimpse.resize(&self.kept_gray, &mut self.glimpse);
     }
 
     /// The form frames are kept in.

@@ -11,6 +11,8 @@
 //! - [`config`]: when movements start and end, durations, pre- and post-roll ([`LiveConfig`]);
 //! - [`intake`]: each frame shrunk once, for the recogniser and for the motion cue;
 //! - [`motion`]: the per-frame cue (frame difference, distance from a running rest background);
+//! - [`glimpse`]: what each frame shows, for drawing (the region away from the rest background
+//!   and its topmost point);
 //! - [`segmenter`]: the start/end state machine with hysteresis and a refractory time;
 //! - [`buffer`]: the bounded, recycling store of recent frames;
 //! - [`engine`]: all of it, and the model's pipeline and decision stage on each movement;
@@ -23,6 +25,7 @@ pub mod buffer;
 pub mod config;
 pub mod engine;
 pub mod event;
+pub mod glimpse;
 pub mod intake;
 pub mod joined;
 pub mod mimic;
@@ -35,6 +38,7 @@ pub mod watch;
 pub use config::LiveConfig;
 pub use engine::{Engine, LiveStats};
 pub use event::{Segment, SpottedEvent, Spotter};
+pub use glimpse::Seen;
 pub use joined::{JoinOptions, Joined};
 pub use reader::{LiveInput, Next, ReaderConfig, StampedFrame};
 pub use segmenter::Phase;

@@ -117,6 +117,15 @@ fn changed_share(a: &[f32], b: &[f32], t: f32) -> f64 {
     if a.is_empty() {
         return 0.0;
     }
+    let g = gain(a, b, t);
+    let changed = a.iter().zip(b).filter(|&(&x, &y)| (x - g * y).abs() > t).count();
+    changed as f64 / a.len() as f64
+}
+
+/// The overall brightness gain from `b` to `a`: the ratio of their sums over the pixels that do
+/// not differ by more than `t` after a first, global estimate (so that a moving arm does not bias
+/// it), within 0.67..=1.5.
+pub(super) fn gain(a: &[f32], b: &[f32], t: f32) -> f32 {
     let gain = |mask: Option<f32>| -> f32 {
         let (mut sa, mut sb) = (0.0f64, 0.0f64);
         for (&x, &y) in a.iter().zip(b) {
@@ -128,9 +137,7 @@ fn changed_share(a: &[f32], b: &[f32], t: f32) -> f64 {
         // Near-black images have no meaningful gain; exposure changes stay within 1.5x a frame.
         if sb < 1.0 || sa < 1.0 { 1.0 } else { ((sa / sb) as f32).clamp(0.67, 1.5) }
     };
-    let g = gain(Some(gain(None)));
-    let changed = a.iter().zip(b).filter(|&(&x, &y)| (x - g * y).abs() > t).count();
-    changed as f64 / a.len() as f64
+    gain(Some(gain(None)))
 }
 
 #[cfg(test)]

@@ -2,7 +2,7 @@
 //!
 //! The page sends frames as binary JPEG messages and commands as text (one JSON object each,
 //! tagged by `"cmd"`). The server answers with text messages tagged by `"type"`: `hello` once,
-//! `frame` per processed frame, `event` per spotted gesture, `take` / `trained` / `saved` for
+//! `frame` per processed frame (with the moving region's box and fingertip), `event` per spotted gesture, `take` / `trained` / `saved` for
 //! teaching, `error` for anything this tab did wrong.
 
 use serde::Deserialize;
@@ -11,7 +11,7 @@ use serde_json::{Value, json};
 use super::robot::RobotAnswer;
 use super::teach::TeachKind;
 use crate::classify::Classifier;
-use crate::live::{LiveStats, Phase, SpottedEvent};
+use crate::live::{LiveStats, Phase, Seen, SpottedEvent};
 use crate::model::Model;
 
 /// A command from the page.
@@ -80,6 +80,8 @@ pub struct FrameReport {
     pub cue: (f64, f64),
     /// Frame size.
     pub size: (usize, usize),
+    /// What the engine saw in it: the moving region's box and fingertip, 0..1 of the frame.
+    pub seen: Seen,
     /// Time from the frame's arrival to this report, ms.
     pub ms: f64,
     /// Frames dropped so far because the engine was busy.
@@ -102,6 +104,8 @@ impl FrameReport {
             "away": number(self.cue.1),
             "width": self.size.0,
             "height": self.size.1,
+            "region": self.seen.region,
+            "tip": self.seen.tip,
             "ms": number(self.ms),
             "dropped": self.dropped,
             "limited": self.limited,
@@ -122,6 +126,8 @@ pub fn event(e: &SpottedEvent, model: &Model, robot: &RobotAnswer, stats: LiveSt
         "scores": scores,
         "lower_is_better": model.classifier.kind().lower_is_better(),
         "latency_ms": number(e.latency_ms),
+        // The tracker's fingertip path over the gesture, 0..1 of the frame (tracked models).
+        "path": e.path.as_ref().map(|p| &p.points),
         "robot": robot,
         "stats": stats,
     })

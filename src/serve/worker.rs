@@ -19,7 +19,7 @@ use super::robot::Motions;
 use super::store::ModelStore;
 use super::teach::Teacher;
 use crate::frame::RgbFrame;
-use crate::live::{Engine, Phase, Spotter};
+use crate::live::{Engine, Phase, Seen, Spotter};
 use crate::model::Model;
 use crate::{Error, Result};
 
@@ -61,6 +61,14 @@ pub fn decode_jpeg(bytes: &[u8], limits: &Limits) -> Result<RgbFrame> {
     let rgb = img.into_rgb8();
     let (w, h) = (rgb.width() as usize, rgb.height() as usize);
     Ok(RgbFrame { width: w, height: h, data: rgb.into_raw() })
+}
+
+/// What the engine made of one frame, for its report.
+struct Sight {
+    phase: Phase,
+    cue: (f64, f64),
+    seen: Seen,
+    size: (usize, usize),
 }
 
 /// A connection's engine and everything it answers with.
@@ -153,7 +161,8 @@ impl Worker {
             if let Err(e) = self.teacher.push(frame, t) {
                 return self.error(&e.to_string());
             }
-            return self.send(&self.report(seq, t, Phase::Moving, (0.0, 0.0), size, arrived));
+            let sight = Sight { phase: Phase::Moving, cue: (0.0, 0.0), seen: Seen::default(), size };
+            return self.send(&self.report(seq, t, sight, arrived));
         }
         if self.size != Some(size) {
             // One engine stream has one frame size: a new size starts a new stream.
@@ -177,7 +186,9 @@ impl Worker {
         let cue = engine.last_cue();
         let phase = if events.is_empty() { engine.watch().phase() } else { Phase::Recognising };
         let stats = engine.stats();
-        if !self.send(&self.report(seq, t, phase, (cue.motion, cue.away), size, arrived)) {
+        let seen = engine.last_seen();
+        let sight = Sight { phase, cue: (cue.motion, cue.away), seen, size };
+        if !self.send(&self.report(seq, t, sight, arrived)) {
             return false;
         }
         for e in &events {
@@ -189,21 +200,15 @@ impl Worker {
         true
     }
 
-    fn report(
-        &self,
-        seq: u64,
-        t: f64,
-        phase: Phase,
-        cue: (f64, f64),
-        size: (usize, usize),
-        arrived: Instant,
-    ) -> Value {
+    fn report(&self, seq: u64, t: f64, sight: Sight, arrived: Instant) -> Value {
+        let Sight { phase, cue, seen, size } = sight;
         FrameReport {
             seq,
             t,
             phase,
             cue,
             size,
+            seen,
             ms: arrived.elapsed().as_secs_f64() * 1e3,
             dropped: self.counters.dropped.load(Ordering::Relaxed),
             limited: self.counters.limited.load(Ordering::Relaxed),

@@ -80,6 +80,42 @@ Mudra.Camera = class {
 };
 
 // Every class's score as bars, best first; the best class green.
+// What the engine saw, drawn on the camera picture: the last frame's moving region (a box) and
+// its topmost point (the fingertip, for tracked models), the fingertip's recent trail, and for
+// a few seconds the path the tracker followed over the last gesture.
+Mudra.Sight = class {
+  constructor() { this.region = null; this.tip = null; this.trail = []; this.path = null; }
+  // A frame message; counts what was seen in `state` (for the browser tests).
+  frame(m, state) {
+    this.region = m.region || null; this.tip = m.tip || null;
+    if (this.tip) { this.trail.push(this.tip); if (this.trail.length > 20) this.trail.shift(); }
+    else if (m.phase === "idle") this.trail = [];
+    state.seen = { region: this.region, tip: this.tip };
+    if (this.region) state.regions = (state.regions || 0) + 1;
+    if (this.tip) state.tips = (state.tips || 0) + 1;
+  }
+  event(m) { if (m.path && m.path.length > 1) this.path = { points: m.path, at: performance.now() }; }
+  draw(g, W, H) {
+    if (this.path && performance.now() - this.path.at < 4000) {
+      g.strokeStyle = "#3474d6"; g.lineWidth = 3; g.beginPath();
+      this.path.points.forEach(([x, y], i) => (i ? g.lineTo : g.moveTo).call(g, x * W, y * H));
+      g.stroke();
+    }
+    if (this.region) {
+      const [x0, y0, x1, y1] = this.region;
+      g.strokeStyle = "#2f9e44"; g.lineWidth = 2;
+      g.strokeRect(x0 * W, y0 * H, (x1 - x0) * W, (y1 - y0) * H);
+    }
+    this.trail.forEach(([x, y], i) => {
+      g.fillStyle = `rgba(214, 51, 108, ${(0.2 + 0.6 * i / this.trail.length).toFixed(2)})`;
+      g.beginPath(); g.arc(x * W, y * H, 2.5, 0, 2 * Math.PI); g.fill();
+    });
+    if (this.tip) {
+      g.fillStyle = "#d6336c"; g.beginPath(); g.arc(this.tip[0] * W, this.tip[1] * H, 5, 0, 2 * Math.PI); g.fill();
+    }
+  }
+};
+
 Mudra.drawBars = function (div, scores, lowerIsBetter) {
   div.replaceChildren();
   const vals = scores.map((s) => s[1]).filter((v) => v !== null && isFinite(v));

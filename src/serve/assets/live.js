@@ -10,7 +10,9 @@
   const state = window.mudra = { frames: 0, dropped: 0, limited: 0, events: [], errors: [], lastLabel: null, ms: [] };
   let robot = null, ws = null, phase = "idle", lastFps = { t: performance.now(), n: 0, fps: 0 };
   const camera = new Mudra.Camera($("video"), $("camera"), W, H);
+  const sight = new Mudra.Sight();
   camera.overlay = (g) => {
+    sight.draw(g, W, H);
     // The segmentation's state on the picture: a frame around it while a movement is under way.
     if (phase === "idle") return;
     g.strokeStyle = phase === "moving" ? "#e47628" : "#3474d6"; g.lineWidth = 6;
@@ -27,6 +29,7 @@
       state.frames += 1; state.dropped = m.dropped; state.limited = m.limited;
       state.ms.push(m.ms); if (state.ms.length > 100) state.ms.shift();
       phase = m.phase;
+      sight.frame(m, state);
       const sent = camera.sentAt.get(m.seq);
       if (sent !== undefined) { state.rtt = performance.now() - sent; camera.sentAt.delete(m.seq); }
       $("phase").textContent = m.phase; $("phase").className = "phase " + m.phase;
@@ -39,6 +42,7 @@
     } else if (m.type === "event") {
       state.events.push({ label: m.label, reason: m.reason, start: m.start, end: m.end });
       state.lastLabel = m.label;
+      sight.event(m);
       const unknown = m.label === null;
       $("last-label").textContent = unknown ? "unknown gesture" : m.label;
       $("last-label").className = "label" + (unknown ? " unknown" : "");

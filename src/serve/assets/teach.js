@@ -15,7 +15,9 @@
   };
   const camera = new Mudra.Camera($("video"), $("camera"), 320, 240);
   let ws = null, robot = null;
+  const sight = new Mudra.Sight();
   camera.overlay = (g) => {
+    sight.draw(g, 320, 240);
     if (!state.recording) return;
     g.strokeStyle = "#c23b3b"; g.lineWidth = 8; g.strokeRect(4, 4, 312, 232);
   };
@@ -60,6 +62,7 @@
       $("phase").textContent = m.recording ? "recording" : m.phase;
       $("phase").className = "phase " + (m.recording ? "moving" : m.phase);
       $("rates").textContent = `${m.dropped} dropped`;
+      sight.frame(m, state);
     } else if (m.type === "take") {
       state.takes = m.takes; state.kind = m.kind;
       if (m.last && pendingThumb && pendingThumb.gesture === m.last.gesture) {
@@ -77,6 +80,7 @@
       const a = $("download"); a.href = m.download; a.textContent = `download ${m.name}.json`; a.setAttribute("download", m.name + ".json");
     } else if (m.type === "event") {
       state.events.push({ label: m.label, reason: m.reason, robot: m.robot ? m.robot.kind : null }); state.lastLabel = m.label;
+      sight.event(m);
       const unknown = m.label === null;
       $("last-label").textContent = unknown ? "unknown gesture" : m.label;
       $("last-label").className = "label" + (unknown ? " unknown" : "");
