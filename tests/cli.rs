@@ -1,7 +1,7 @@
 //! The command line end to end: synth -> train -> recognize on frame folders and MP4 files, and
 //! every bad input giving a clear error and a non-zero exit, never a panic.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::Output;

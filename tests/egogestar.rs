@@ -3,7 +3,7 @@
 //! reason; the hand sheet shows what the hand features see; a missing ffprobe stops an
 //! evaluation instead of reporting 0%.
 
-mod common;
+use crate::common;
 
 use std::process::Command;
 

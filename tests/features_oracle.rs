@@ -3,7 +3,7 @@
 //! filtered image to 1e-4 of its largest absolute value and the angle histograms within one vote a
 //! bin.
 
-mod common;
+use crate::common;
 
 use mudra::GrayFrame;
 use mudra::features::{

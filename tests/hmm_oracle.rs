@@ -3,7 +3,7 @@
 //! log-probability, posteriors, and one Baum-Welch iteration over all sequences of a case, to 1e-9
 //! relative.
 
-mod common;
+use crate::common;
 
 use mudra::classify::hmm::discrete::DiscreteHmm;
 use serde_json::Value;

@@ -6,7 +6,7 @@
 //!
 //! Skips with a message without the cache, unless `MUDRA_REQUIRE_MODELS=1` (CI, after the script).
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

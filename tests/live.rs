@@ -3,9 +3,8 @@
 //! give nothing; the shared EgoGestAR videos joined by pauses come out as the offline recogniser
 //! reads each clip; bad frames are refused with a message.
 
-mod common;
-#[path = "live/streams.rs"]
-mod streams;
+use crate::common;
+use crate::streams;
 
 use mudra::live::{Engine, LiveConfig, SpottedEvent, Spotter};
 use mudra::model::Model;

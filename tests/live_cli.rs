@@ -3,9 +3,8 @@
 //! exit status: ffmpeg dying part-way, no camera, Ctrl-C, a consumer slower than the source, a
 //! corrupt stretch of video.
 
-mod common;
-#[path = "live/streams.rs"]
-mod streams;
+use crate::common;
+use crate::streams;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};

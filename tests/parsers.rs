@@ -9,7 +9,7 @@
 //! `mudra mimic`, models written by `mudra train`, and the built-in lexicon. The number of cases
 //! per property is `MUDRA_PARSER_CASES` (default 256).
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

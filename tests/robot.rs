@@ -2,7 +2,7 @@
 //! rows, retargeting signs checked with forward kinematics, and the five System A gestures played
 //! end to end.
 
-mod common;
+use crate::common;
 
 use common::shared;
 use mudra::lexicon::{ArmPose, Gesture, HandShape, Keyframe, Lexicon};

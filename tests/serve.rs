@@ -1,7 +1,7 @@
 //! `mudra serve` without a browser: bad input from one client gets that client an error, and the
 //! server keeps answering the others.
 
-mod serve_common;
+use crate::serve_common;
 
 use std::path::PathBuf;
 use std::sync::OnceLock;

@@ -376,6 +376,9 @@ fn the_teach_page_learns_pointing_gestures_and_the_robot_traces_them() {
     let third: serde_json::Value = serde_json::from_str(third.as_str().unwrap()).unwrap();
     assert_eq!(third["shown"], "up", "the page shows the label: {third}");
     assert!(third["note"].as_str().is_some_and(|n| n.contains("traces the seen fingertip path")), "{third}");
+    // Recognising with the fingertip model, the page drew a fingertip on the moving hand.
+    let tips = br.eval("window.mudra.tips || 0");
+    assert!(tips.as_u64().is_some_and(|n| n > 5), "frames with a fingertip drawn: {tips}");
     // The robot mid-trace.
     std::thread::sleep(Duration::from_millis(1000));
     let png = br.screenshot();

@@ -1,10 +1,10 @@
 //! A bounded load test of `mudra serve` on loopback (ignored by default; run with
-//! `cargo test --release --test serve_load -- --ignored --nocapture`): 8 clients streaming
+//! `cargo test --release --test integration serve_load -- --ignored --nocapture`): 8 clients streaming
 //! 320x240 JPEG at 30 frames a second for `MUDRA_LOAD_SECONDS` (60 by default). Prints the frames
 //! answered and dropped per client, the p95 time from a frame's arrival at the server to its
 //! result for one client, and the server's memory.
 
-mod serve_common;
+use crate::serve_common;
 
 use std::time::{Duration, Instant};
 

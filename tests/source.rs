@@ -2,7 +2,7 @@
 //! temporary folder (skipped when ffmpeg is absent, unless MUDRA_REQUIRE_FFMPEG=1), image
 //! folders, every error case, and background subtraction on a synthetic clip.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -287,7 +287,7 @@ fn missing_ffmpeg_child() {
 #[test]
 fn missing_ffmpeg_is_explained() {
     let out = Command::new(std::env::current_exe().unwrap())
-        .args(["--exact", "missing_ffmpeg_child", "--include-ignored", "--nocapture"])
+        .args(["--exact", "source::missing_ffmpeg_child", "--include-ignored", "--nocapture"])
         .env("MUDRA_TEST_CHILD", "1")
         .env("MUDRA_FFMPEG", "/nonexistent/ffmpeg")
         .env("MUDRA_FFPROBE", "/nonexistent/ffprobe")

@@ -1,7 +1,7 @@
 //! Continuous streams with truth (synthetic and joined clips), scored through `evaluate_stream`
 //! with spotters of the tests' own: one that sees motion, one that replays the truth.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

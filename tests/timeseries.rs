@@ -2,9 +2,9 @@
 //! small inline data and (when `../shared` is there) on the real UEA and EgoGestAR files.
 //!
 //! The accuracy and speed figures come from the ignored tests:
-//! `cargo test --release --test timeseries -- --ignored --nocapture`.
+//! `cargo test --release --test integration timeseries:: -- --ignored --nocapture`.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

@@ -1,7 +1,7 @@
 //! Tracker tests: synthetic clips with a drawn pointing hand, the degenerate inputs, an overlay,
 //! one real video, and (ignored) the EgoGestAR video evaluation.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 
@@ -291,7 +291,7 @@ fn decode_cached(input: &Input, cfg: &TrackerConfig) -> ((usize, usize), f64, Ve
 }
 
 /// The EgoGestAR evaluation: 1-NN DTW on the 2000 training trajectories, tested on the videos.
-/// Run: `cargo test --release --test track -- --ignored --nocapture egogestar`; a tracker config
+/// Run: `cargo test --release --test integration -- --ignored --nocapture track::egogestar`; a tracker config
 /// as JSON in `TRACK_CFG`, the DTW band in `TRACK_BAND` (steps, default 4); `TRACK_DUMP=dir` writes
 /// every track there as JSON.
 #[test]
@@ -470,7 +470,7 @@ fn egogestar_video_evaluation() {
 
 /// Tracking time alone on every EgoGestAR clip (decoded once, at the working size): each clip
 /// tracked `TRACK_RUNS` times (default 5), its median kept. Prints the median clip and the time
-/// per frame. Run: `TRACK_CACHE=/tmp/trackcache cargo test --release --test track -- --ignored
+/// per frame. Run: `TRACK_CACHE=/tmp/trackcache cargo test --release --test integration track:: -- --ignored
 /// --nocapture track_timing`.
 #[test]
 #[ignore]
