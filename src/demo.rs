@@ -61,6 +61,23 @@ pub fn render_protocol(
     pipelines: &[PipelineConfig],
     on_sample: &(dyn Fn() + Sync),
 ) -> Result<Rendered> {
+    let spec = DatasetSpec { seed, ..DatasetSpec::protocol(p) };
+    render_dataset(lexicon, p, &spec, false, pipelines, on_sample)
+}
+
+/// As [`render_protocol`], for any dataset `spec` of protocol `p`'s signs (more performers,
+/// more samples). With `camera`, frames are drawn at the spec's native render size and then
+/// shrunk to the preprocessing's, as a camera's are; a model that will watch a camera should
+/// learn from those (drawn at the small size directly, the edges differ enough to cost it signs).
+pub fn render_dataset(
+    lexicon: &Lexicon,
+    p: Protocol,
+    spec: &DatasetSpec,
+    camera: bool,
+    pipelines: &[PipelineConfig],
+    on_sample: &(dyn Fn() + Sync),
+) -> Result<Rendered> {
+    let seed = spec.seed;
     let preprocess = match pipelines.first() {
         Some(PipelineConfig::Video { preprocess, .. }) => preprocess.clone(),
         _ => return Err(Error::config("the demo needs video feature pipelines")),
@@ -69,10 +86,10 @@ pub fn render_protocol(
     {
         return Err(Error::config("the demo's pipelines must share one preprocessing"));
     }
-    let spec = DatasetSpec { seed, ..DatasetSpec::protocol(p) };
     let specs = spec.plan(lexicon)?;
     let t = Instant::now();
-    let (w, h) = (preprocess.width, preprocess.height);
+    let (w, h) =
+        if camera { (spec.render.width, spec.render.height) } else { (preprocess.width, preprocess.height) };
     let extracted = specs
         .par_iter()
         .map_init(

@@ -4,7 +4,6 @@
 use crate::serve_common;
 
 use std::path::PathBuf;
-use std::sync::OnceLock;
 use std::time::Duration;
 
 use serve_common::{Server, connect, connect_ok, demo_model_args, http, jpeg, next_of, start};
@@ -12,19 +11,10 @@ use tungstenite::Message;
 
 const T: Duration = Duration::from_secs(20);
 
-/// The demo models trained once for every test here.
-fn models() -> &'static (tempfile::TempDir, Vec<String>) {
-    static M: OnceLock<(tempfile::TempDir, Vec<String>)> = OnceLock::new();
-    M.get_or_init(|| {
-        let dir = tempfile::tempdir().expect("tempdir");
-        let args = demo_model_args(dir.path());
-        (dir, args)
-    })
-}
-
 fn server() -> (tempfile::TempDir, Server) {
     let dir = tempfile::tempdir().expect("tempdir");
-    let args: Vec<&str> = models().1.iter().map(String::as_str).collect();
+    let args = demo_model_args();
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let s = start(dir.path(), &args);
     (dir, s)
 }

@@ -80,9 +80,8 @@ fn the_live_page_shows_the_sign_the_camera_plays() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     // A stream of one System A sign, performers taking turns, rests between: the fake camera
-    // loops it. Its performers are the demo model's own (seed 1, as `demo_models`): this test
-    // checks the page, not how far three performers' model carries to others (it does not
-    // carry far: the README's spotting figures train on eight).
+    // loops it. Its performers are among the demo model's own eight (seed 1, as `demo_models`):
+    // this test checks the page, not how far the model carries to other people.
     let mp4 = d.join("signs.mp4");
     let mp4s = mp4.to_string_lossy();
     mudra(&[
@@ -112,7 +111,7 @@ fn the_live_page_shows_the_sign_the_camera_plays() {
     ]);
     let y4m = d.join("signs.y4m");
     ffmpeg(&["-i", &mp4s, "-pix_fmt", "yuv420p", &y4m.to_string_lossy()]);
-    let args = demo_model_args(d);
+    let args = demo_model_args();
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let server = start(d, &args);
     let url = format!("{}/", server.base);
@@ -169,7 +168,7 @@ fn the_files_page_recognises_an_uploaded_sign() {
     let set = d.join("set");
     synth_clips(&set, "ARISE", "7", &[]);
     let video = first_clip(&set, "ARISE");
-    let args = demo_model_args(d);
+    let args = demo_model_args();
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let server = start(d, &args);
     let url = format!("{}/files", server.base);
@@ -243,7 +242,7 @@ fn the_teach_page_learns_two_gestures_and_recognises_them() {
         "yuv420p",
         &y4m.to_string_lossy(),
     ]);
-    let args = demo_model_args(d);
+    let args = demo_model_args();
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let server = start(d, &args);
     let url = format!("{}/teach", server.base);
@@ -319,7 +318,7 @@ fn the_teach_page_learns_pointing_gestures_and_the_robot_traces_them() {
     args.extend(["-filter_complex".into(), graph, "-map".into(), "[v]".into()]);
     args.extend(["-pix_fmt".into(), "yuv420p".into(), y4m.to_string_lossy().into_owned()]);
     ffmpeg(&args.iter().map(String::as_str).collect::<Vec<_>>());
-    let margs = demo_model_args(d);
+    let margs = demo_model_args();
     let margs: Vec<&str> = margs.iter().map(String::as_str).collect();
     let server = start(d, &margs);
     let url = format!("{}/teach", server.base);

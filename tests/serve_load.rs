@@ -37,7 +37,7 @@ fn eight_clients_at_30_fps() {
     let seconds: f64 = std::env::var("MUDRA_LOAD_SECONDS").ok().and_then(|s| s.parse().ok()).unwrap_or(60.0);
     let clients: usize = std::env::var("MUDRA_LOAD_CLIENTS").ok().and_then(|s| s.parse().ok()).unwrap_or(8);
     let dir = tempfile::tempdir().unwrap();
-    let args = demo_model_args(dir.path());
+    let args = demo_model_args();
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let server = std::sync::Arc::new(start(dir.path(), &args));
     // A square sweeping across the picture and resting, 4 s a cycle.

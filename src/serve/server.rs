@@ -69,13 +69,13 @@ pub fn build_store(cfg: &ServeConfig, progress: &dyn Fn(&str)) -> Result<(ModelS
     }
     if cfg.models.is_empty() {
         progress(
-            "no --model given: training the demo's System A model on its synthetic signs (a few seconds)",
+            "no --model given: training System A's demo model on synthetic signs of 8 performers (about 10 s)",
         );
         for (name, model) in super::store::demo_models(1, Protocol::A)? {
             first.get_or_insert(name.clone());
             store.insert(&name, model)?;
         }
-        // System B's 560 signs take longer: its model joins the list when it is ready.
+        // System B's 640 signs take longer: its model joins the list when it is ready.
         let later = store.clone();
         let spawned = std::thread::Builder::new().name("mudra-demo-b".into()).spawn(move || {
             if let Ok(models) = super::store::demo_models(1, Protocol::B) {

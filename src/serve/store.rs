@@ -7,11 +7,11 @@ use std::sync::{Arc, RwLock};
 
 use crate::classify::Labelled;
 use crate::decision::DEFAULT_REJECTION_K;
-use crate::demo::{protocol_split, render_protocol};
+use crate::demo::render_dataset;
 use crate::lexicon::Lexicon;
 use crate::model::{Model, TrainedOn};
 use crate::pipeline::PipelineConfig;
-use crate::synth::Protocol;
+use crate::synth::{DatasetSpec, Protocol, RenderConfig};
 use crate::{Error, Result};
 
 /// Longest model name accepted.
@@ -136,9 +136,23 @@ impl ModelStore {
     }
 }
 
-/// Trains the demo's model of `protocol` on its synthetic signs (as `mudra demo` renders them):
-/// `system-a` (System A's 5 signs, orientation histograms, Bhattacharyya) or `system-b` (System
-/// B's 16 signs, Fourier angle histograms, nearest neighbour).
+/// The size the demo models' signs are drawn at: the pages' working size (the camera's picture
+/// scaled to 320x240 before it is sent).
+const CAMERA: (usize, usize) = (320, 240);
+
+/// Synthetic performers the page's demo models learn from.
+pub const PERFORMERS: usize = 8;
+/// Signs a gesture the page's demo models learn from (three a performer).
+pub const SAMPLES: usize = 24;
+
+/// Trains the page's model of `protocol` on synthetic signs: `system-a` (System A's 5 signs,
+/// orientation histograms, Bhattacharyya) or `system-b` (System B's 16 signs, Fourier angle
+/// histograms, nearest neighbour).
+///
+/// Unlike `mudra demo`, which keeps to the papers' protocols (3 or 5 performers), these models
+/// learn from [`PERFORMERS`] synthetic performers, [`SAMPLES`] signs a gesture, drawn at the
+/// pages' 320x240 and shrunk as the camera's frames are: a model of three performers does not
+/// carry to others (README, spotting), and the page is for new people.
 pub fn demo_models(seed: u64, protocol: Protocol) -> Result<Vec<(String, Model)>> {
     let lexicon = Lexicon::builtin();
     let plan = match protocol {
@@ -152,10 +166,16 @@ pub fn demo_models(seed: u64, protocol: Protocol) -> Result<Vec<(String, Model)>
             features: crate::presets::video_feature(features)?,
         };
         let pipelines = [pipeline.clone()];
-        let r = render_protocol(&lexicon, protocol, seed, &pipelines, &|| {})?;
-        let fold = protocol_split(protocol, seed).folds(&r.dataset, &[])?.remove(0);
-        let sequences: Vec<_> = fold.train.iter().map(|&i| r.extracted[i][0].sequence.clone()).collect();
-        let labels: Vec<usize> = fold.train.iter().map(|&i| r.dataset.samples[i].class).collect();
+        let spec = DatasetSpec {
+            seed,
+            performers: PERFORMERS,
+            samples: SAMPLES,
+            render: RenderConfig::new(CAMERA.0, CAMERA.1, 15.0),
+            ..DatasetSpec::protocol(protocol)
+        };
+        let r = render_dataset(&lexicon, protocol, &spec, true, &pipelines, &|| {})?;
+        let sequences: Vec<_> = r.extracted.iter().map(|e| e[0].sequence.clone()).collect();
+        let labels: Vec<usize> = r.dataset.samples.iter().map(|s| s.class).collect();
         let data = Labelled { classes: &r.dataset.classes, sequences: &sequences, labels: &labels };
         let spec = crate::presets::classifier(classifier)?;
         let trained_on = TrainedOn { dataset: r.dataset.describe(), samples: sequences.len() };

@@ -61,17 +61,22 @@ pub fn start(dir: &Path, args: &[&str]) -> Server {
     Server { child, base: url.to_string(), host, models_dir, pid }
 }
 
-/// Trains the demo's models once per test binary into `dir` and returns `--model` arguments
-/// for them (so every server of the binary starts at once).
-pub fn demo_model_args(dir: &Path) -> Vec<String> {
-    let a = dir.join("system-a.json");
-    if !a.exists() {
+/// Trains System A's demo model once per test binary and returns `--model` arguments for it,
+/// so that every server of the binary starts at once, on one model file (in Cargo's scratch
+/// folder for tests, written again by each test binary: the model follows the code under test).
+pub fn demo_model_args() -> Vec<String> {
+    static TRAINED: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    let a = TRAINED.get_or_init(|| {
         let models =
             mudra::serve::store::demo_models(1, mudra::synth::Protocol::A).expect("demo models train");
-        for (name, model) in models {
-            model.save(&dir.join(format!("{name}.json"))).expect("model saved");
-        }
-    }
+        let (_, model) = models.into_iter().find(|(n, _)| n == "system-a").expect("System A's model");
+        // The server names a model after its file.
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("serve-demo");
+        std::fs::create_dir_all(&dir).expect("scratch folder");
+        let path = dir.join("system-a.json");
+        model.save(&path).expect("model saved");
+        path
+    });
     vec!["--model".into(), a.to_string_lossy().into_owned()]
 }
 
