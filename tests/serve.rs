@@ -36,6 +36,16 @@ fn a_frame_is_answered_with_the_engines_state() {
     assert_eq!(f["seq"], 0);
     assert_eq!(f["width"], 320);
     assert_eq!(f["phase"], "idle");
+    // The first frame is the still scene: nothing differs from it.
+    assert!(f["region"].is_null() && f["tip"].is_null(), "{f}");
+    // The square moved: what differs (its old and new place) is boxed, within the frame; a
+    // whole-frame model has no fingertip.
+    ws.send(Message::binary(jpeg(320, 240, 60, 200))).unwrap();
+    let f = next_of(&mut ws, "frame", T).expect("a frame report");
+    let r: Vec<f64> = f["region"].as_array().expect("a box").iter().filter_map(|v| v.as_f64()).collect();
+    assert!(r.len() == 4 && r[0] < r[2] && r[1] < r[3] && r.iter().all(|v| (0.0..=1.0).contains(v)), "{f}");
+    assert!(r[0] < 0.1 && r[2] > 0.7 && r[1] > 0.25 && r[3] < 0.55, "both places of the square: {r:?}");
+    assert!(f["tip"].is_null(), "{f}");
 }
 
 #[test]
