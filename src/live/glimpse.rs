@@ -8,7 +8,7 @@
 //! whole movement. The rest background follows the engine's: learned while nothing moves, reset
 //! at a cut.
 
-use super::motion::gain;
+use super::motion::{Scene, gain};
 use crate::track::blob::{Labeller, choose_hand};
 use crate::track::fingertip::topmost;
 
@@ -36,8 +36,7 @@ pub struct Seen {
 pub struct Glimpse {
     size: (usize, usize),
     threshold: f32,
-    current: Vec<f32>,
-    rest: Vec<f32>,
+    scene: Scene,
     mask: Vec<u8>,
     labeller: Labeller,
     started: bool,
@@ -51,8 +50,7 @@ impl Glimpse {
         Glimpse {
             size,
             threshold: threshold as f32,
-            current: vec![0.0; n],
-            rest: vec![0.0; n],
+            scene: Scene::new(n),
             mask: vec![0; n],
             labeller: Labeller::default(),
             started: false,
@@ -64,17 +62,15 @@ impl Glimpse {
     pub fn see(&mut self, gray: &[u8], tip: bool) -> Seen {
         let (w, h) = self.size;
         debug_assert_eq!(gray.len(), w * h);
-        for (c, &g) in self.current.iter_mut().zip(gray) {
-            *c = g as f32;
-        }
+        self.scene.load(gray);
         if !self.started {
             self.started = true;
-            self.rest.copy_from_slice(&self.current);
+            self.scene.reset_rest();
             return Seen::default();
         }
-        let t = self.threshold;
-        let g = gain(&self.current, &self.rest, t);
-        for ((m, &c), &r) in self.mask.iter_mut().zip(&self.current).zip(&self.rest) {
+        let (t, Scene { current, rest }) = (self.threshold, &self.scene);
+        let g = gain(current, rest, t);
+        for ((m, &c), &r) in self.mask.iter_mut().zip(current).zip(rest) {
             *m = u8::from((c - g * r).abs() > t);
         }
         let min_area = (MIN_AREA * (w * h) as f64).ceil() as usize;
@@ -100,15 +96,12 @@ impl Glimpse {
 
     /// Moves the rest background towards the last frame seen by `alpha` (0..=1).
     pub fn learn_rest(&mut self, alpha: f64) {
-        let a = alpha.clamp(0.0, 1.0) as f32;
-        for (r, &c) in self.rest.iter_mut().zip(&self.current) {
-            *r += a * (c - *r);
-        }
+        self.scene.learn_rest(alpha);
     }
 
     /// Makes the last frame seen the rest background.
     pub fn reset_rest(&mut self) {
-        self.rest.copy_from_slice(&self.current);
+        self.scene.reset_rest();
     }
 }
 
@@ -168,6 +161,6 @@ mod tests {
         assert_eq!(g.see(&speck, true), Seen::default());
         // Learning moves the rest part of the way: no NaN, a bounded change.
         g.learn_rest(0.5);
-        assert!(g.rest.iter().all(|v| v.is_finite()));
+        assert!(g.scene.rest.iter().all(|v| v.is_finite()));
     }
 }

@@ -31,8 +31,7 @@ pub struct MotionCue {
     lag: f64,
     // Recent frames with their times, oldest first, spanning a little more than `lag`.
     past: VecDeque<(f64, Vec<f32>)>,
-    current: Vec<f32>,
-    rest: Vec<f32>,
+    scene: Scene,
     last_t: f64,
     started: bool,
 }
@@ -47,8 +46,7 @@ impl MotionCue {
             threshold: threshold as f32,
             lag: lag.max(0.0),
             past: VecDeque::new(),
-            current: vec![0.0; n],
-            rest: vec![0.0; n],
+            scene: Scene::new(n),
             last_t: 0.0,
             started: false,
         }
@@ -62,26 +60,24 @@ impl MotionCue {
     /// Measures the working frame taken at `t` seconds (`size.0 * size.1` gray bytes; times
     /// increase). The first frame moves nothing and becomes the rest background.
     pub fn measure(&mut self, gray: &[u8], t: f64) -> Cue {
-        debug_assert_eq!(gray.len(), self.current.len());
+        debug_assert_eq!(gray.len(), self.scene.current.len());
         if self.started {
             // Keep the frame just measured; reuse the storage of one that is no longer needed.
             let mut keep = match self.past.front() {
                 Some(&(t0, _)) if self.past.len() > 1 && t0 < t - 2.0 * self.lag => {
                     self.past.pop_front().map(|p| p.1).unwrap_or_default()
                 }
-                _ => Vec::with_capacity(self.current.len()),
+                _ => Vec::with_capacity(self.scene.current.len()),
             };
             keep.clear();
-            keep.extend_from_slice(&self.current);
+            keep.extend_from_slice(&self.scene.current);
             self.past.push_back((self.last_t, keep));
         }
-        for (c, &g) in self.current.iter_mut().zip(gray) {
-            *c = g as f32;
-        }
+        self.scene.load(gray);
         self.last_t = t;
         if !self.started {
             self.started = true;
-            self.rest.copy_from_slice(&self.current);
+            self.scene.reset_rest();
             return Cue::default();
         }
         // The kept frame nearest `lag` seconds back (the previous one at the least).
@@ -93,12 +89,46 @@ impl MotionCue {
             .map(|p| &p.1)
             .expect("a frame was kept above");
         Cue {
-            motion: changed_share(&self.current, reference, self.threshold),
-            away: changed_share(&self.current, &self.rest, self.threshold),
+            motion: changed_share(&self.scene.current, reference, self.threshold),
+            away: changed_share(&self.scene.current, &self.scene.rest, self.threshold),
         }
     }
 
     /// Moves the rest background towards the last measured frame by `alpha` (0..=1).
+    pub fn learn_rest(&mut self, alpha: f64) {
+        self.scene.learn_rest(alpha);
+    }
+
+    /// Makes the last measured frame the rest background.
+    pub fn reset_rest(&mut self) {
+        self.scene.reset_rest();
+    }
+}
+
+/// The last frame, as floats, and the running rest background it is compared with: the motion
+/// cue's and the glimpse's, each at its own size.
+#[derive(Clone, Debug)]
+pub(super) struct Scene {
+    /// The last frame loaded.
+    pub current: Vec<f32>,
+    /// The exponential running mean of the still frames.
+    pub rest: Vec<f32>,
+}
+
+impl Scene {
+    /// A scene of `n` pixels, all 0.
+    pub fn new(n: usize) -> Scene {
+        Scene { current: vec![0.0; n], rest: vec![0.0; n] }
+    }
+
+    /// Makes `gray` (as many bytes as pixels) the current frame.
+    pub fn load(&mut self, gray: &[u8]) {
+        for (c, &g) in self.current.iter_mut().zip(gray) {
+            *c = g as f32;
+        }
+    }
+
+    /// Moves the rest background towards the current frame by `alpha` (0..=1).
     pub fn learn_rest(&mut self, alpha: f64) {
         let a = alpha.clamp(0.0, 1.0) as f32;
         for (r, &c) in self.rest.iter_mut().zip(&self.current) {
@@ -106,7 +136,7 @@ impl MotionCue {
         }
     }
 
-    /// Makes the last measured frame the rest background.
+    /// Makes the current frame the rest background.
     pub fn reset_rest(&mut self) {
         self.rest.copy_from_slice(&self.current);
     }
@@ -195,6 +225,6 @@ mod tests {
         cue.measure(&[0, 0], 0.0);
         cue.measure(&[100, 100], 0.1);
         cue.learn_rest(0.5);
-        assert_eq!(cue.rest, vec![50.0, 50.0]);
+        assert_eq!(cue.scene.rest, vec![50.0, 50.0]);
     }
 }
