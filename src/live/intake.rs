@@ -1,11 +1,17 @@
 //! Each pushed frame, once: shrunk to the form the model's recogniser reads (gray at the model's
 //! preprocessing size for whole-frame models, colour at the tracker's working size for tracked
-//! ones) and, from that, to the small gray frames of the motion cue and of the glimpse. Resizers and scratch buffers
-//! are made for the stream's frame size once.
+//! ones) and, from that, to the small gray frames of the motion cue and of the glimpse. Resizers
+//! and scratch buffers are made for the stream's frame size once.
 
 use super::glimpse::GLIMPSE_WIDTH;
 use crate::frame::{GrayFrame, RgbFrame};
 use crate::source::{Resizer, rgb_to_gray};
+
+/// `size` shrunk to `width` (never wider than it), the height keeping the aspect; sides at least 1.
+fn narrowed(size: (usize, usize), width: usize) -> (usize, usize) {
+    let w = width.clamp(1, size.0.max(1));
+    (w, ((size.1 as f64 * w as f64 / size.0.max(1) as f64).round() as usize).max(1))
+}
 
 /// What the recogniser keeps of a frame.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -44,11 +50,9 @@ impl Intake {
     /// wider than the kept frame; sizes at least 1).
     pub fn new(input: (usize, usize), form: Form, motion_width: usize) -> Intake {
         let kept = form.size();
-        let mw = motion_width.clamp(1, kept.0.max(1));
-        let mh = ((kept.1 as f64 * mw as f64 / kept.0.max(1) as f64).round() as usize).max(1);
+        let (mw, mh) = narrowed(kept, motion_width);
         let channels = if matches!(form, Form::Rgb(_)) { 3 } else { 1 };
-        let gw = GLIMPSE_WIDTH.clamp(1, kept.0.max(1));
-        let gh = ((kept.1 as f64 * gw as f64 / kept.0.max(1) as f64).round() as usize).max(1);
+        let (gw, gh) = narrowed(kept, GLIMPSE_WIDTH);
         Intake {
             input,
             form,

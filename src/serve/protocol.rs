@@ -2,8 +2,9 @@
 //!
 //! The page sends frames as binary JPEG messages and commands as text (one JSON object each,
 //! tagged by `"cmd"`). The server answers with text messages tagged by `"type"`: `hello` once,
-//! `frame` per processed frame (with the moving region's box and fingertip), `event` per spotted gesture, `take` / `trained` / `saved` for
-//! teaching, `error` for anything this tab did wrong.
+//! `frame` per processed frame (with the moving region's box and fingertip), `event` per
+//! spotted gesture, `take` / `trained` / `saved` for teaching, `error` for anything this tab did
+//! wrong.
 
 use serde::Deserialize;
 use serde_json::{Value, json};
