@@ -76,7 +76,19 @@ fn converted_models_match_the_tflite_interpreter_to_1e_3() {
         let input = to_planar(&f32s(&refs.join(case["input_file"].as_str().expect("file"))), h, w);
         let mut engine =
             Engine::load(&dir.join(format!("{model}.onnx")), &[1, 3, h, w]).expect("model loads");
+        assert_eq!(engine.backend_name(), "mudra", "{model}: mudra's own engine runs it ({engine:?})");
         let outputs = engine.run(&input).expect("model runs");
+        // tract, on the same file: an independent engine.
+        let mut tract =
+            Engine::load_tract(&dir.join(format!("{model}.onnx")), &[1, 3, h, w]).expect("tract loads");
+        for (ours, theirs) in outputs.iter().zip(tract.run(&input).expect("tract runs")) {
+            let worst = ours
+                .iter()
+                .zip(&theirs)
+                .map(|(a, b)| (a - b).abs() / b.abs().max(1.0))
+                .fold(0.0f32, f32::max);
+            assert!(worst <= 1e-4, "{model}: mudra's engine differs from tract's by {worst}");
+        }
         let want = case["outputs"].as_array().expect("outputs");
         assert_eq!(outputs.len(), want.len(), "{model}: number of outputs");
         for (got, want) in outputs.iter().zip(want) {

@@ -30,6 +30,7 @@ pub mod crop;
 mod engine;
 mod hybrid;
 pub mod landmarks;
+mod net;
 pub mod palm;
 mod pool;
 pub mod rect;
