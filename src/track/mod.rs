@@ -75,6 +75,11 @@ pub struct FrameTrack {
     pub shift: [f64; 2],
     /// True when this frame's detection is part of the kept path.
     pub in_path: bool,
+    /// The 21 hand landmarks in MediaPipe's order (wrist, then each finger from its base to its
+    /// tip), image pixels, when a learned tracker ran the landmark model on this frame; empty
+    /// otherwise.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub landmarks: Vec<[f32; 2]>,
 }
 
 impl FrameTrack {
@@ -90,6 +95,7 @@ impl FrameTrack {
             tip_width: 0.0,
             shift: [0.0, 0.0],
             in_path: false,
+            landmarks: Vec::new(),
         }
     }
 }

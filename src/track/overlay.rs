@@ -1,6 +1,7 @@
 //! What the tracker saw, drawn over the frames and encoded as an animated GIF: the hand region's
 //! outline (green), the raw fingertip (yellow cross when it is part of the path, magenta when it
-//! was rejected) and the kept path so far (red).
+//! was rejected), the kept path so far (red), and, where a learned tracker ran the landmark
+//! model, the hand's 21 landmarks and their bones (cyan).
 //!
 //! Frames are quantised to a fixed 6x6x6 colour cube (fast, no palette learning; the overlay
 //! colours are exact palette entries so they stay crisp).
@@ -18,6 +19,33 @@ const GREEN: u8 = 216;
 const RED: u8 = 217;
 const YELLOW: u8 = 218;
 const MAGENTA: u8 = 219;
+const CYAN: u8 = 220;
+
+/// The bones between MediaPipe's 21 hand landmarks: the thumb and four fingers from the wrist
+/// (0), and the palm's knuckle line.
+const BONES: [(usize, usize); 21] = [
+    (0, 1),
+    (1, 2),
+    (2, 3),
+    (3, 4),
+    (0, 5),
+    (5, 6),
+    (6, 7),
+    (7, 8),
+    (5, 9),
+    (9, 10),
+    (10, 11),
+    (11, 12),
+    (9, 13),
+    (13, 14),
+    (14, 15),
+    (15, 16),
+    (13, 17),
+    (0, 17),
+    (17, 18),
+    (18, 19),
+    (19, 20),
+];
 
 /// How to draw an overlay.
 #[derive(Clone, Debug, PartialEq)]
@@ -55,7 +83,7 @@ fn palette() -> Vec<u8> {
             }
         }
     }
-    p.extend([0, 255, 0, 255, 0, 0, 255, 255, 0, 255, 0, 255]);
+    p.extend([0, 255, 0, 255, 0, 0, 255, 255, 0, 255, 0, 255, 0, 255, 255]);
     p.resize(256 * 3, 0);
     p
 }
@@ -107,6 +135,24 @@ pub fn render_overlay(
                         map([b[0] as f64, b[1] as f64]),
                         GREEN,
                     );
+                }
+                let lm = &ft.landmarks;
+                if lm.len() == 21 {
+                    for &(a, b) in &BONES {
+                        let (a, b) = (lm[a], lm[b]);
+                        line(
+                            &mut idx,
+                            w,
+                            h,
+                            map([a[0] as f64, a[1] as f64]),
+                            map([b[0] as f64, b[1] as f64]),
+                            CYAN,
+                        );
+                    }
+                    for p in lm {
+                        let c = map([p[0] as f64, p[1] as f64]);
+                        line(&mut idx, w, h, [c[0] - 1.5, c[1] - 1.5], [c[0] + 1.5, c[1] + 1.5], CYAN);
+                    }
                 }
                 // The path up to this frame.
                 let upto = track.path_frames.iter().take_while(|&&f| f <= i).count();
@@ -193,4 +239,43 @@ pub fn write_overlay(
     let bytes = render_overlay(frames, track, fps, opts)?;
     crate::util::atomic_write(path, &bytes)?;
     Ok(frames.len().div_ceil(opts.every))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::track::{FrameTrack, ShapeCue, TrackStatus};
+
+    /// Palette indices of the first GIF frame.
+    fn first_frame(gif_bytes: &[u8]) -> Vec<u8> {
+        let mut opts = gif::DecodeOptions::new();
+        opts.set_color_output(gif::ColorOutput::Indexed);
+        let mut dec = opts.read_info(gif_bytes).expect("a GIF");
+        dec.read_next_frame().expect("decodes").expect("a frame").buffer.to_vec()
+    }
+
+    #[test]
+    fn landmarks_are_drawn_only_where_the_model_ran() {
+        let mut ft = FrameTrack::none();
+        // A hand's 21 points spread over the frame's middle.
+        ft.landmarks = (0..21).map(|i| [10.0 + 2.0 * i as f32, 20.0 + (i % 5) as f32 * 4.0]).collect();
+        let track = |ft: FrameTrack| Track {
+            width: 64,
+            height: 48,
+            fps: 30.0,
+            work_size: (64, 48),
+            frames: vec![ft],
+            path_frames: Vec::new(),
+            path_points: Vec::new(),
+            status: TrackStatus::Tracked,
+            shape: ShapeCue::default(),
+        };
+        let frames = [RgbFrame::new(64, 48)];
+        let opts = OverlayOptions { width: 64, every: 1 };
+        let with = first_frame(&render_overlay(&frames, &track(ft), 30.0, &opts).expect("renders"));
+        let without =
+            first_frame(&render_overlay(&frames, &track(FrameTrack::none()), 30.0, &opts).expect("renders"));
+        assert!(with.iter().filter(|&&c| c == CYAN).count() > 40, "the bones are drawn");
+        assert!(!without.contains(&CYAN), "no landmarks, no bones");
+    }
 }

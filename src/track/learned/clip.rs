@@ -78,6 +78,7 @@ pub(super) fn frame_track(hand: &Hand, (w, h): (usize, usize), depth: f64) -> Fr
         outline: hull,
         shift: [0.0, 0.0],
         in_path: true,
+        landmarks: hand.points.to_vec(),
     }
 }
 

@@ -40,9 +40,10 @@ pub fn crop_into(frame: &RgbFrame, rect: &Rect, size: usize, border: Border, out
         for j in 0..size {
             let x = origin[0] + j as f32 * du[0] + i as f32 * dv[0];
             let y = origin[1] + j as f32 * du[1] + i as f32 * dv[1];
-            let (x0, y0) = (x.floor(), y.floor());
-            let (fx, fy) = (x - x0, y - y0);
-            let (x0, y0) = (x0 as isize, y0 as isize);
+            // `floor` and `round` by casts: without SSE4.1 in the baseline target they are
+            // library calls, a third of the crop's time.
+            let (x0, y0) = (floor(x), floor(y));
+            let (fx, fy) = (x - x0 as f32, y - y0 as f32);
             let taps = [
                 (pixel(x0, y0), (1.0 - fx) * (1.0 - fy)),
                 (pixel(x0 + 1, y0), fx * (1.0 - fy)),
@@ -53,10 +54,18 @@ pub fn crop_into(frame: &RgbFrame, rect: &Rect, size: usize, border: Border, out
                 let v: f32 =
                     taps.iter().map(|&(p, wt)| p.map_or(0.0, |p| frame.data[p + c] as f32 * wt)).sum();
                 // The warp's result is 8-bit before it becomes a float.
-                out[c * plane + i * size + j] = v.round().clamp(0.0, 255.0) / 255.0;
+                // The sum is of non-negative terms, so adding a half and truncating rounds it.
+                out[c * plane + i * size + j] = ((v + 0.5) as i32).clamp(0, 255) as f32 / 255.0;
             }
         }
     }
+}
+
+/// The largest integer at most `v` (`v` well inside `isize`'s range: a pixel coordinate).
+#[inline(always)]
+fn floor(v: f32) -> isize {
+    let t = v as isize;
+    if (t as f32) > v { t - 1 } else { t }
 }
 
 /// The whole frame, letterboxed into a square (MediaPipe's `keep_aspect_ratio` for the palm

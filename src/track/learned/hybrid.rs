@@ -91,7 +91,8 @@ fn fill_skipped(out: &mut [Option<FrameTrack>], ran: &[bool]) {
         for (k, slot) in out.iter_mut().enumerate().take(b).skip(a + 1) {
             let t = (k - a) as f64 / (b - a) as f64;
             let tip = [pa[0] + t * (pb[0] - pa[0]), pa[1] + t * (pb[1] - pa[1])];
-            *slot = Some(FrameTrack { fingertip: Some(tip), ..fa.clone() });
+            // No landmarks: the model did not run on this frame (the overlay shows where it did).
+            *slot = Some(FrameTrack { fingertip: Some(tip), landmarks: Vec::new(), ..fa.clone() });
         }
     }
 }

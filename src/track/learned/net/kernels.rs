@@ -430,6 +430,8 @@ mod tests {
         // Channel counts that take every block width (64, 32, 16, 8) and the one-channel rest.
         for c in [11, 24, 89] {
             check(ConvKind::Pointwise, 19, c, 1, 1, [0; 4]);
+            // More channels out than the 63 pixels: channel blocks outer.
+            check(ConvKind::Pointwise, 19, c + 64, 1, 1, [0; 4]);
             check(ConvKind::Depthwise, c, c, 3, 1, [1, 1, 1, 1]);
             check(ConvKind::Depthwise, c, c, 5, 2, [1, 1, 2, 2]);
             check(ConvKind::Dense, 3, c, 3, 2, [0, 0, 1, 1]);

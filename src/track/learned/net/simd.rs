@@ -449,20 +449,74 @@ unsafe fn pointwise_pixels<L: Lanes, const P: usize>(conv: &Conv, x: *const f32,
     }
 }
 
+/// Pointwise, output channels `co..co + R * N` of every pixel, six pixels at a time.
 #[inline(always)]
-unsafe fn pointwise<L: Lanes>(conv: &Conv, x: &[f32], out: &mut [f32]) {
+unsafe fn pointwise_column<L: Lanes, const R: usize>(conv: &Conv, x: *const f32, out: *mut f32, co: usize) {
     let m = conv.in_hw.0 * conv.in_hw.1;
-    let (x, out) = (x.as_ptr(), out.as_mut_ptr());
     let mut p = 0;
-    // SAFETY (caller): the feature is present and the buffers hold the conv's sizes.
+    // SAFETY (caller): as `pointwise_tile`; the tiles stay within `m` pixels.
     unsafe {
         while p + 6 <= m {
-            pointwise_pixels::<L, 6>(conv, x, out, p);
+            pointwise_tile::<L, R, 6>(conv, x, out, p, co);
             p += 6;
         }
         while p < m {
-            pointwise_pixels::<L, 1>(conv, x, out, p);
+            pointwise_tile::<L, R, 1>(conv, x, out, p, co);
             p += 1;
+        }
+    }
+}
+
+/// Pointwise: a product of the `pixels x cin` input and the `cin x cout` weights, in tiles of 6
+/// pixels by up to 64 channels. The larger of the two operands is read once: pixel tiles outer
+/// when the input is larger, channel blocks outer when the weights are (the 7 x 7 layers, whose
+/// weights exceed the second-level cache).
+#[inline(always)]
+unsafe fn pointwise<L: Lanes>(conv: &Conv, x: &[f32], out: &mut [f32]) {
+    let m = conv.in_hw.0 * conv.in_hw.1;
+    let cout = conv.cout;
+    let (x, out) = (x.as_ptr(), out.as_mut_ptr());
+    // SAFETY (caller): the feature is present and the buffers hold the conv's sizes.
+    unsafe {
+        if cout <= m {
+            let mut p = 0;
+            while p + 6 <= m {
+                pointwise_pixels::<L, 6>(conv, x, out, p);
+                p += 6;
+            }
+            while p < m {
+                pointwise_pixels::<L, 1>(conv, x, out, p);
+                p += 1;
+            }
+            return;
+        }
+        let mut co = 0;
+        while L::N == 16 && co + 4 * L::N <= cout {
+            pointwise_column::<L, 4>(conv, x, out, co);
+            co += 4 * L::N;
+        }
+        while co + 2 * L::N <= cout {
+            pointwise_column::<L, 2>(conv, x, out, co);
+            co += 2 * L::N;
+        }
+        while co + L::N <= cout {
+            pointwise_column::<L, 1>(conv, x, out, co);
+            co += L::N;
+        }
+        while co + 8 <= cout {
+            pointwise_column::<V8, 1>(conv, x, out, co);
+            co += 8;
+        }
+        // The last few channels one pixel at a time.
+        for p in 0..m {
+            let xp = x.add(p * conv.cin);
+            for c in co..cout {
+                let mut a = conv.bias[c];
+                for ci in 0..conv.cin {
+                    a = (*xp.add(ci)).mul_add(conv.weights[ci * cout + c], a);
+                }
+                *out.add(p * cout + c) = act1(&conv.act, a, c);
+            }
         }
     }
 }
