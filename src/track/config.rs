@@ -10,7 +10,7 @@ use crate::{Error, Result};
 #[serde(rename_all = "lowercase")]
 pub enum TrackMethod {
     /// Background difference, a per-clip colour model and the hand region's shape
-    /// ([`super::tracker`]): no model files, well under a millisecond a frame.
+    /// (`track::tracker`): no model files, well under a millisecond a frame.
     #[default]
     Classical,
     /// MediaPipe's palm detector and 21 hand landmarks ([`super::learned`]), on full-size frames;
