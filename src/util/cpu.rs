@@ -43,3 +43,33 @@ pub fn isa() -> Isa {
     }
     Isa::Portable
 }
+
+impl Isa {
+    /// The widest unit this CPU runs ([`isa`]).
+    pub fn widest() -> Isa {
+        isa()
+    }
+
+    /// `self`, narrowed to what `have` (the CPU's [`isa`]) allows: AVX-512 asked of an AVX2 CPU
+    /// runs as AVX2, either asked of a CPU without them runs portably.
+    pub fn within(self, have: Isa) -> Isa {
+        match (self, have) {
+            #[cfg(target_arch = "x86_64")]
+            (Isa::Avx512, Isa::Avx512) => Isa::Avx512,
+            #[cfg(target_arch = "x86_64")]
+            (Isa::Avx512 | Isa::Avx2, Isa::Avx512 | Isa::Avx2) => Isa::Avx2,
+            _ => Isa::Portable,
+        }
+    }
+
+    /// Every unit, widest first (for tests that run each kernel on all of them).
+    pub fn all() -> Vec<Isa> {
+        vec![
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512,
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2,
+            Isa::Portable,
+        ]
+    }
+}

@@ -4,8 +4,9 @@
 //! blocks of output channels in registers for a whole reduction; these loops are the portable
 //! definition they are tested against.
 
+use crate::util::cpu::Isa;
 #[cfg(target_arch = "x86_64")]
-use crate::util::cpu::{Isa, isa};
+use crate::util::cpu::isa;
 
 /// An activation applied to each pixel's channels.
 #[derive(Clone, Debug, PartialEq)]
@@ -79,6 +80,11 @@ impl Conv {
     /// Computes `out` (`out_hw x cout`) from `x` (`in_hw x cin`): with AVX2 and FMA where the
     /// CPU has them, else with portable loops.
     pub fn run(&self, x: &[f32], out: &mut [f32]) {
+        self.run_on(Isa::widest(), x, out)
+    }
+
+    /// [`Conv::run`] with vectors no wider than `want` (and than the CPU has).
+    fn run_on(&self, want: Isa, x: &[f32], out: &mut [f32]) {
         let (h, w) = self.in_hw;
         let (oh, ow) = self.out_hw;
         let weights = match self.kind {
@@ -99,13 +105,15 @@ impl Conv {
             assert_eq!(slope.len(), self.cout, "one PReLU slope per channel");
         }
         #[cfg(target_arch = "x86_64")]
-        match isa() {
-            // SAFETY: `isa` reported AVX-512F (which implies AVX2) with FMA; sizes checked above.
+        match want.within(isa()) {
+            // SAFETY: the CPU has AVX-512F (which implies AVX2) with FMA; sizes checked above.
             Isa::Avx512 => return unsafe { super::simd::run_avx512(self, x, out) },
-            // SAFETY: `isa` reported AVX2 with FMA; sizes checked above.
+            // SAFETY: the CPU has AVX2 with FMA; sizes checked above.
             Isa::Avx2 => return unsafe { super::simd::run_avx2(self, x, out) },
             Isa::Portable => {}
         }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = want;
         self.run_portable(x, out);
     }
 
@@ -188,6 +196,11 @@ impl Conv {
 
 /// `out = act(a + b)`, pixels of `c` channels.
 pub fn add(a: &[f32], b: &[f32], out: &mut [f32], act: &Act, c: usize) {
+    add_on(Isa::widest(), a, b, out, act, c)
+}
+
+/// [`add`] with vectors no wider than `want` (and than the CPU has).
+fn add_on(want: Isa, a: &[f32], b: &[f32], out: &mut [f32], act: &Act, c: usize) {
     let c = c.max(1);
     let whole = a.len() == out.len() && b.len() == out.len() && out.len().is_multiple_of(c);
     let slopes = match act {
@@ -196,14 +209,16 @@ pub fn add(a: &[f32], b: &[f32], out: &mut [f32], act: &Act, c: usize) {
     };
     #[cfg(target_arch = "x86_64")]
     if whole && slopes {
-        match isa() {
-            // SAFETY: `isa` reported AVX-512F with FMA; whole pixels and one slope per channel.
+        match want.within(isa()) {
+            // SAFETY: the CPU has AVX-512F with FMA; whole pixels and one slope per channel.
             Isa::Avx512 => return unsafe { super::simd::add_avx512(a, b, out, act, c) },
-            // SAFETY: `isa` reported AVX2 with FMA; as above.
+            // SAFETY: the CPU has AVX2 with FMA; as above.
             Isa::Avx2 => return unsafe { super::simd::add_avx2(a, b, out, act, c) },
             Isa::Portable => {}
         }
     }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (want, whole, slopes);
     for ((o, &x), &y) in out.iter_mut().zip(a).zip(b) {
         *o = x + y;
     }
@@ -411,16 +426,13 @@ mod tests {
             }
         }
         let want = naive(&conv, &xv, &wv);
-        // The vector kernels this CPU has, and the portable loops.
-        for portable in [false, true] {
+        // Every vector width this CPU has (a wider one asked for runs as the widest it has),
+        // and the portable loops.
+        for isa in Isa::all() {
             let mut out = vec![f32::NAN; out_hw.0 * out_hw.1 * cout];
-            if portable {
-                conv.run_portable(&x, &mut out);
-            } else {
-                conv.run(&x, &mut out);
-            }
+            conv.run_on(isa, &x, &mut out);
             for (i, (a, b)) in out.iter().zip(&want).enumerate() {
-                assert!((a - b).abs() < 1e-4, "{kind:?} (portable {portable}) value {i}: {a} against {b}");
+                assert!((a - b).abs() < 1e-4, "{kind:?} ({isa:?}) value {i}: {a} against {b}");
             }
         }
     }
@@ -437,6 +449,28 @@ mod tests {
             check(ConvKind::Dense, 3, c, 3, 2, [0, 0, 1, 1]);
         }
         check(ConvKind::Depthwise, 120, 120, 5, 1, [2, 2, 2, 2]);
+    }
+
+    #[test]
+    fn sums_with_prelu_match_on_every_vector_width() {
+        // 3 pixels of 27 channels: a 16-lane block, an 8-lane block (AVX2 only) and a rest.
+        let c = 27;
+        let a: Vec<f32> = (0..3 * c).map(|i| (i % 11) as f32 - 5.0).collect();
+        let b: Vec<f32> = (0..3 * c).map(|i| (i % 7) as f32 * 0.5 - 1.0).collect();
+        let act = Act::PRelu((0..c).map(|i| i as f32 * 0.1).collect());
+        let want: Vec<f32> = (0..3 * c)
+            .map(|i| {
+                let v = a[i] + b[i];
+                if v > 0.0 { v } else { v * (i % c) as f32 * 0.1 }
+            })
+            .collect();
+        for isa in Isa::all() {
+            let mut out = vec![f32::NAN; 3 * c];
+            add_on(isa, &a, &b, &mut out, &act, c);
+            for (i, (x, y)) in out.iter().zip(&want).enumerate() {
+                assert!((x - y).abs() < 1e-6, "{isa:?} value {i}: {x} against {y}");
+            }
+        }
     }
 
     #[test]
