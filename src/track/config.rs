@@ -136,6 +136,10 @@ pub struct TrackerConfig {
     /// as a fraction of the frame diagonal (0..=1); the skipped frames' fingertips are
     /// interpolated.
     pub hybrid_move: f64,
+    /// Learned and hybrid trackers: replace each point of the fingertip path by the median of it
+    /// and its two neighbours, removing one-frame jumps where the landmark model misplaced a
+    /// blurred fingertip.
+    pub despike_landmark_path: bool,
 }
 
 impl Default for TrackerConfig {
@@ -174,6 +178,7 @@ impl Default for TrackerConfig {
             colour_share_weight: 0.0,
             hybrid_max_stride: 3,
             hybrid_move: 0.03,
+            despike_landmark_path: true,
         }
     }
 }

@@ -107,9 +107,38 @@ pub fn smooth(points: &mut [[f64; 2]], window: usize) {
     }
 }
 
+/// Each interior point replaced by the median of itself and its two neighbours, per coordinate:
+/// a one-frame jump (a blurred fingertip the landmark model put elsewhere) is removed, while a
+/// stroke's corners, where the neighbours agree, stay. The end points are kept.
+pub fn despike(points: &mut [[f64; 2]]) {
+    if points.len() < 3 {
+        return;
+    }
+    let src = points.to_vec();
+    let med = |a: f64, b: f64, c: f64| a.max(b).min(a.min(b).max(c));
+    for i in 1..src.len() - 1 {
+        let (a, b, c) = (src[i - 1], src[i], src[i + 1]);
+        points[i] = [med(a[0], b[0], c[0]), med(a[1], b[1], c[1])];
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn despiking_removes_one_frame_jumps_and_keeps_corners() {
+        let mut pts: Vec<[f64; 2]> = (0..6).map(|i| [10.0 * i as f64, 0.0]).collect();
+        // A corner: the path turns down at x = 50.
+        pts.extend((1..4).map(|i| [50.0, 10.0 * i as f64]));
+        let corner = pts.clone();
+        despike(&mut pts);
+        assert_eq!(pts, corner, "a clean path with a corner is unchanged");
+        pts[2] = [20.0, 35.0];
+        despike(&mut pts);
+        assert_eq!(pts[2], [20.0, 0.0], "the spike is gone");
+        assert_eq!(pts, corner);
+    }
 
     #[test]
     fn a_spike_and_a_jump_to_clutter_are_dropped() {

@@ -12,8 +12,9 @@ use crate::{Error, Result};
 
 /// Tracks `frames` (full resolution, RGB) from a fresh start. The path is every frame's index
 /// fingertip where a hand was found, as MediaPipe's own paths are made (no jump rejection: the
-/// landmark model does not latch onto clutter the way a colour blob does). `cfg` gives
-/// `min_path_frames` and `tip_width_depth`.
+/// landmark model does not latch onto clutter the way a colour blob does), with one-frame
+/// spikes taken out by a median of three when `despike_landmark_path`. `cfg` gives
+/// `min_path_frames`, `tip_width_depth` and that switch.
 pub fn track_frames(
     tracker: &mut LearnedTracker,
     frames: &[RgbFrame],
@@ -47,7 +48,10 @@ pub(super) fn assemble(
     let path_frames: Vec<usize> =
         out.iter().enumerate().filter(|(_, f)| f.is_some()).map(|(i, _)| i).collect();
     let frames: Vec<FrameTrack> = out.into_iter().map(|f| f.unwrap_or_else(FrameTrack::none)).collect();
-    let path_points: Vec<[f64; 2]> = path_frames.iter().filter_map(|&i| frames[i].fingertip).collect();
+    let mut path_points: Vec<[f64; 2]> = path_frames.iter().filter_map(|&i| frames[i].fingertip).collect();
+    if cfg.despike_landmark_path {
+        crate::track::path::despike(&mut path_points);
+    }
     let status = match path_points.len() {
         0 => TrackStatus::NoHand,
         n if n < cfg.min_path_frames => TrackStatus::TooShort,
