@@ -136,9 +136,10 @@ pub struct TrackerConfig {
     /// as a fraction of the frame diagonal (0..=1); the skipped frames' fingertips are
     /// interpolated.
     pub hybrid_move: f64,
-    /// Learned and hybrid trackers: replace each point of the fingertip path by the median of it
-    /// and its two neighbours, removing one-frame jumps where the landmark model misplaced a
-    /// blurred fingertip.
+    /// Learned tracker: replace each point of the fingertip path by the median of it and its two
+    /// neighbours, removing one-frame jumps where the landmark model misplaced a blurred
+    /// fingertip. (Not the hybrid: its skipped frames are already interpolated, and there the
+    /// median cut real corners, on videos 1-5 of EgoGestAR where this was chosen.)
     pub despike_landmark_path: bool,
 }
 

@@ -34,7 +34,11 @@ pub fn track_frames(
         }
         out.push(tracker.process(f)?.map(|hand| frame_track(&hand, (w, h), cfg.tip_width_depth)));
     }
-    Ok(assemble(out, (w, h), fps, cfg))
+    let mut track = assemble(out, (w, h), fps, cfg);
+    if cfg.despike_landmark_path {
+        crate::track::path::despike(&mut track.path_points);
+    }
+    Ok(track)
 }
 
 /// The track of a clip from each frame's hand (`None`: none found): the path is every frame
@@ -48,10 +52,7 @@ pub(super) fn assemble(
     let path_frames: Vec<usize> =
         out.iter().enumerate().filter(|(_, f)| f.is_some()).map(|(i, _)| i).collect();
     let frames: Vec<FrameTrack> = out.into_iter().map(|f| f.unwrap_or_else(FrameTrack::none)).collect();
-    let mut path_points: Vec<[f64; 2]> = path_frames.iter().filter_map(|&i| frames[i].fingertip).collect();
-    if cfg.despike_landmark_path {
-        crate::track::path::despike(&mut path_points);
-    }
+    let path_points: Vec<[f64; 2]> = path_frames.iter().filter_map(|&i| frames[i].fingertip).collect();
     let status = match path_points.len() {
         0 => TrackStatus::NoHand,
         n if n < cfg.min_path_frames => TrackStatus::TooShort,
