@@ -92,27 +92,27 @@ impl Engine {
     /// Runs the model on `input` (row-major, of [`Engine::input_shape`]) and returns every output,
     /// flattened row-major, in the model's output order.
     pub fn run(&mut self, input: &[f32]) -> Result<Vec<Vec<f32>>> {
-        let state = match &mut self.backend {
-            Backend::Own(net) => return net.run(input),
-            Backend::Tract(state) => state,
-        };
-        let fail = |e: TractError| Error::Model {
-            path: self.path.clone(),
-            message: format!("inference failed: {e:#}"),
-        };
-        let tensor = Tensor::from_shape(&self.input_shape, input).map_err(fail)?;
-        let outputs = state.run(tvec!(tensor.into_tvalue())).map_err(fail)?;
-        let mut flat = Vec::with_capacity(outputs.len());
-        for out in &outputs {
-            let view = out.to_plain_array_view::<f32>().map_err(fail)?;
-            let values: Vec<f32> = view.iter().copied().collect();
-            if values.iter().any(|v| !v.is_finite()) {
-                return Err(Error::Model {
+        let flat = match &mut self.backend {
+            Backend::Own(net) => net.run(input)?,
+            Backend::Tract(state) => {
+                let fail = |e: TractError| Error::Model {
                     path: self.path.clone(),
-                    message: "the model produced NaN or infinity".into(),
-                });
+                    message: format!("inference failed: {e:#}"),
+                };
+                let tensor = Tensor::from_shape(&self.input_shape, input).map_err(fail)?;
+                let outputs = state.run(tvec!(tensor.into_tvalue())).map_err(fail)?;
+                let mut flat = Vec::with_capacity(outputs.len());
+                for out in &outputs {
+                    flat.push(out.to_plain_array_view::<f32>().map_err(fail)?.iter().copied().collect());
+                }
+                flat
             }
-            flat.push(values);
+        };
+        if flat.iter().flatten().any(|v: &f32| !v.is_finite()) {
+            return Err(Error::Model {
+                path: self.path.clone(),
+                message: "the model produced NaN or infinity".into(),
+            });
         }
         Ok(flat)
     }

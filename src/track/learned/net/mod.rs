@@ -138,7 +138,8 @@ impl Net {
     }
 
     /// Runs the network on `input` (`[1, c, h, w]` row-major, as ONNX has it) and returns every
-    /// output flattened row-major in ONNX's layout, in the model's output order.
+    /// output flattened row-major in ONNX's layout, in the model's output order (unchecked for
+    /// NaN: [`super::Engine::run`] checks either engine's outputs).
     pub fn run(&mut self, input: &[f32]) -> Result<Vec<Vec<f32>>> {
         let g = &self.graph;
         let Layout::Spatial { h, w, c } = g.values[g.input] else {
@@ -205,12 +206,6 @@ impl Net {
                 }
                 Layout::Plain(_) => data.to_vec(),
             };
-            if flat.iter().any(|v| !v.is_finite()) {
-                return Err(Error::Model {
-                    path: self.path.clone(),
-                    message: "the model produced NaN or infinity".into(),
-                });
-            }
             outputs.push(flat);
         }
         Ok(outputs)
