@@ -269,13 +269,12 @@ impl Builder {
                 let strides = ints(node, "strides").unwrap_or_else(|| vec![1, 1]);
                 let [kh, kw] = kernel[..] else { return unsupported("MaxPool not 2-D") };
                 let [sy, sx] = strides[..] else { return unsupported("MaxPool strides not 2-D") };
-                let pads = self.pads(node, (h, w), (kh, kw), (sy, sx))?;
                 if int(node, "ceil_mode", 0) != 0
                     || ints(node, "dilations").is_some_and(|d| d.iter().any(|&d| d != 1))
                 {
                     return unsupported("MaxPool with ceil_mode or dilations");
                 }
-                let out_hw = ((h + pads[0] + pads[2] - kh) / sy + 1, (w + pads[1] + pads[3] - kw) / sx + 1);
+                let (pads, out_hw) = self.window(node, (h, w), (kh, kw), (sy, sx))?;
                 let pool = Pool { c, in_hw: (h, w), kernel: (kh, kw), stride: (sy, sx), pad: pads, out_hw };
                 let layout = Layout::Spatial { h: out_hw.0, w: out_hw.1, c };
                 self.push(node, Op::MaxPool(pool), vec![x], layout)
@@ -384,6 +383,26 @@ impl Builder {
         }
     }
 
+    /// The pads and output size of a sliding window (a convolution's or a pooling's) over
+    /// `hw`; a zero stride or kernel, or a kernel larger than its padded input, is refused.
+    fn window(
+        &self,
+        node: &NodeProto,
+        hw: (usize, usize),
+        k: (usize, usize),
+        s: (usize, usize),
+    ) -> Parse<([usize; 4], (usize, usize))> {
+        if s.0 == 0 || s.1 == 0 || k.0 == 0 || k.1 == 0 {
+            return unsupported(format!("{} with a zero stride or kernel", node.op_type));
+        }
+        let p = self.pads(node, hw, k, s)?;
+        let (ph, pw) = (hw.0 + p[0] + p[2], hw.1 + p[1] + p[3]);
+        if ph < k.0 || pw < k.1 {
+            return unsupported(format!("{} kernel larger than its padded input", node.op_type));
+        }
+        Ok((p, ((ph - k.0) / s.0 + 1, (pw - k.1) / s.1 + 1)))
+    }
+
     /// Explicit pads `[top, left, bottom, right]`, from `pads` or `auto_pad`.
     fn pads(
         &self,
@@ -420,11 +439,7 @@ impl Builder {
         }
         let strides = ints(node, "strides").unwrap_or_else(|| vec![1, 1]);
         let [sy, sx] = strides[..] else { return unsupported("Conv strides not 2-D") };
-        let pad = self.pads(node, (h, w), (kh, kw), (sy, sx))?;
-        if h + pad[0] + pad[2] < kh || w + pad[1] + pad[3] < kw || sy == 0 || sx == 0 {
-            return unsupported("Conv kernel larger than its padded input");
-        }
-        let out_hw = ((h + pad[0] + pad[2] - kh) / sy + 1, (w + pad[1] + pad[3] - kw) / sx + 1);
+        let (pad, out_hw) = self.window(node, (h, w), (kh, kw), (sy, sx))?;
         let bias = match node.input.get(2).filter(|s| !s.is_empty()) {
             Some(name) => self.constant(name)?.values.clone(),
             None => vec![0.0; cout],

@@ -19,21 +19,25 @@ pub enum Act {
 }
 
 impl Act {
+    /// The activation of value `v` of channel `ch`.
+    #[inline(always)]
+    pub fn at(&self, v: f32, ch: usize) -> f32 {
+        match self {
+            Act::None => v,
+            Act::Clip(lo, hi) => v.max(*lo).min(*hi),
+            Act::PRelu(slope) if v <= 0.0 => v * slope[ch],
+            Act::PRelu(_) => v,
+        }
+    }
+
     /// Applies the activation to one pixel's channels.
     #[inline(always)]
     fn apply(&self, px: &mut [f32]) {
-        match self {
-            Act::None => {}
-            Act::Clip(lo, hi) => {
-                for v in px.iter_mut() {
-                    *v = v.max(*lo).min(*hi);
-                }
-            }
-            Act::PRelu(slope) => {
-                for (v, &s) in px.iter_mut().zip(slope) {
-                    *v = if *v > 0.0 { *v } else { *v * s };
-                }
-            }
+        if *self == Act::None {
+            return;
+        }
+        for (ch, v) in px.iter_mut().enumerate() {
+            *v = self.at(*v, ch);
         }
     }
 

@@ -112,17 +112,6 @@ impl Lanes for V16 {
     }
 }
 
-/// The activation of one channel.
-#[inline(always)]
-fn act1(act: &Act, v: f32, ch: usize) -> f32 {
-    match act {
-        Act::None => v,
-        Act::Clip(lo, hi) => v.max(*lo).min(*hi),
-        Act::PRelu(slope) if v <= 0.0 => v * slope[ch],
-        Act::PRelu(_) => v,
-    }
-}
-
 /// The kernel rows of output row `oy` that land in the input, and the input row of kernel row 0
 /// plus the top padding.
 #[inline(always)]
@@ -173,7 +162,7 @@ unsafe fn finish_row<L: Lanes>(conv: &Conv, o: *mut f32, c: usize) {
                 ch += 8;
             }
             for ch in ch..c {
-                *px.add(ch) = act1(&conv.act, *px.add(ch), ch);
+                *px.add(ch) = conv.act.at(*px.add(ch), ch);
             }
         }
     }
@@ -266,7 +255,7 @@ unsafe fn depthwise_pixels<L: Lanes, const P: usize>(
                         a = v.mul_add(conv.weights[(ky * kw + kx) * c + ch], a);
                     }
                 }
-                *o.add((ox + p) * c + ch) = act1(&conv.act, a, ch);
+                *o.add((ox + p) * c + ch) = conv.act.at(a, ch);
             }
         }
     }
@@ -443,7 +432,7 @@ unsafe fn pointwise_pixels<L: Lanes, const P: usize>(conv: &Conv, x: *const f32,
                 for ci in 0..cin {
                     a = (*xp.add(ci)).mul_add(conv.weights[ci * cout + co], a);
                 }
-                *out.add(q * cout + co) = act1(&conv.act, a, co);
+                *out.add(q * cout + co) = conv.act.at(a, co);
             }
         }
     }
@@ -515,7 +504,7 @@ unsafe fn pointwise<L: Lanes>(conv: &Conv, x: &[f32], out: &mut [f32]) {
                 for ci in 0..conv.cin {
                     a = (*xp.add(ci)).mul_add(conv.weights[ci * cout + c], a);
                 }
-                *out.add(p * cout + c) = act1(&conv.act, a, c);
+                *out.add(p * cout + c) = conv.act.at(a, c);
             }
         }
     }
@@ -569,7 +558,7 @@ unsafe fn add<L: Lanes>(a: &[f32], b: &[f32], out: &mut [f32], act: &Act, c: usi
                 ch += L::N;
             }
             for ch in ch..c {
-                *po.add(ch) = act1(act, *pa.add(ch) + *pb.add(ch), ch);
+                *po.add(ch) = act.at(*pa.add(ch) + *pb.add(ch), ch);
             }
         }
     }
