@@ -45,11 +45,6 @@ pub fn isa() -> Isa {
 }
 
 impl Isa {
-    /// The widest unit this CPU runs ([`isa`]).
-    pub fn widest() -> Isa {
-        isa()
-    }
-
     /// `self`, narrowed to what `have` (the CPU's [`isa`]) allows: AVX-512 asked of an AVX2 CPU
     /// runs as AVX2, either asked of a CPU without them runs portably.
     pub fn within(self, have: Isa) -> Isa {

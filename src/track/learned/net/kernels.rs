@@ -4,9 +4,7 @@
 //! blocks of output channels in registers for a whole reduction; these loops are the portable
 //! definition they are tested against.
 
-use crate::util::cpu::Isa;
-#[cfg(target_arch = "x86_64")]
-use crate::util::cpu::isa;
+use crate::util::cpu::{Isa, isa};
 
 /// An activation applied to each pixel's channels.
 #[derive(Clone, Debug, PartialEq)]
@@ -84,7 +82,7 @@ impl Conv {
     /// Computes `out` (`out_hw x cout`) from `x` (`in_hw x cin`): with AVX2 and FMA where the
     /// CPU has them, else with portable loops.
     pub fn run(&self, x: &[f32], out: &mut [f32]) {
-        self.run_on(Isa::widest(), x, out)
+        self.run_on(isa(), x, out)
     }
 
     /// [`Conv::run`] with vectors no wider than `want` (and than the CPU has).
@@ -200,7 +198,7 @@ impl Conv {
 
 /// `out = act(a + b)`, pixels of `c` channels.
 pub fn add(a: &[f32], b: &[f32], out: &mut [f32], act: &Act, c: usize) {
-    add_on(Isa::widest(), a, b, out, act, c)
+    add_on(isa(), a, b, out, act, c)
 }
 
 /// [`add`] with vectors no wider than `want` (and than the CPU has).
