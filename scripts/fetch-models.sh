@@ -8,7 +8,8 @@
 # The models come from the mediapipe==0.10.14 wheel on PyPI (Apache-2.0), taken with pip; a
 # virtualenv under the cache (never the system Python) converts them to ONNX with tflite2onnx and
 # runs the TFLite interpreter and MediaPipe's own Hands solution for the references (see
-# scripts/fetch_models.py). The wheel, the two .tflite files and the two .onnx files must match
+# scripts/fetch_models.py). Both sizes are kept: `full` (MediaPipe's model_complexity=1) and `lite`
+# (model_complexity=0, mudra's default). The wheel, the four .tflite files and the four .onnx files must match
 # the SHA-256 pinned below. The references are checked against the SHA256SUMS the run that made
 # them wrote: they are TFLite's float results on this CPU, which another instruction set may
 # round differently in the last bits, so they are not pinned. A second run with good files present
@@ -25,7 +26,11 @@ pinned="a807328339e7356fda0bb14df12fedbf1d33bdf81649c5f8666b0026b1cc30b4  wheel/
 1b14e9422c6ad006cde6581a46c8b90dd573c07ab7f3934b5589e7cea3f89a54  palm_detection_full.tflite
 11c272b891e1a99ab034208e23937a8008388cf11ed2a9d776ed3d01d0ba00e3  hand_landmark_full.tflite
 2dbb260e78327168546272db4792d1a5c57a5f9963a4d9d8b8b52a0b6fa12531  palm_detection_full.onnx
-d8b9ebfb2664ab3ff20049c5e29f092e00b81d2934fc45ecf80f794bafd2a650  hand_landmark_full.onnx"
+d8b9ebfb2664ab3ff20049c5e29f092e00b81d2934fc45ecf80f794bafd2a650  hand_landmark_full.onnx
+e9a4aaddf90dda56a87235303cf00e4c2d3fb28725f68fd88772997dac905c18  palm_detection_lite.tflite
+048edd3645c9bf7397d19a9f6e3a42957d6e414c9bea6598030a2e9b624156e6  hand_landmark_lite.tflite
+d39e89f7e26e8761e1425977b47c293285c367615e51d0ad93d02134eb8964e3  palm_detection_lite.onnx
+a5b815edd898a86c8e21d4ec299620554f763ee82ca7639d50035ad80236b4db  hand_landmark_lite.onnx"
 # The venv's packages, pinned so that the conversion is the same byte for byte.
 requirements=(numpy==1.26.4 protobuf==4.25.9 opencv-contrib-python==4.11.0.86 onnx==1.22.0
   tflite==2.18.0 tflite2onnx==0.4.1 tflite-runtime==2.14.0)

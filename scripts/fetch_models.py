@@ -4,14 +4,15 @@ the cache's own virtualenv; not meant to be run by hand).
 
 usage: fetch_models.py WHEEL CACHE VIDEOS_DIR
 
-1. extracts MediaPipe's palm-detection and hand-landmark models (`*_full.tflite`) from WHEEL;
+1. extracts MediaPipe's palm-detection and hand-landmark models from WHEEL, both sizes (`*_full`,
+   MediaPipe's model_complexity=1, and `*_lite`, model_complexity=0);
 2. converts each to ONNX with tflite2onnx (what mudra runs, with tract);
 3. records reference outputs of the TFLite interpreter on fixed inputs (a deterministic pattern
    and a real EgoGestAR frame), as raw little-endian f32 files listed in `reference/tensors.json`,
    so that mudra's tests can check the conversion and its own inference to 1e-3;
-4. records what MediaPipe's own Python solution (Hands, model_complexity=1, the legacy graph)
-   finds on a few EgoGestAR frames: the frames as PNG and the 21 landmarks in pixels, in
-   `reference/hands.json`.
+4. records what MediaPipe's own Python solution (Hands, the legacy graph) finds on a few EgoGestAR
+   frames with either size (model_complexity 1 and 0): the frames as PNG and the 21 landmarks in
+   pixels, in `reference/hands.json` (`landmarks` and `landmarks_lite`).
 
 Every file is written to a temporary name and renamed, so an interrupted run leaves no half file.
 """
@@ -22,6 +23,8 @@ import numpy as np
 MODELS = {
     "palm_detection_full": "mediapipe/modules/palm_detection/palm_detection_full.tflite",
     "hand_landmark_full": "mediapipe/modules/hand_landmark/hand_landmark_full.tflite",
+    "palm_detection_lite": "mediapipe/modules/palm_detection/palm_detection_lite.tflite",
+    "hand_landmark_lite": "mediapipe/modules/hand_landmark/hand_landmark_lite.tflite",
 }
 # (class, clip, frame index): frames where a pointing hand is in view, in several rooms.
 # The last one MediaPipe finds no hand in (the hand is entering): a check that nothing is made up.
@@ -157,22 +160,28 @@ def record_hands(cache, videos):
     import mediapipe as mp
     ref = os.path.join(cache, "reference")
     frames = []
-    with mp.solutions.hands.Hands(static_image_mode=True, max_num_hands=1, model_complexity=1,
-                                  min_detection_confidence=0.5) as hands:
-        for cls, clip, index in FRAMES:
-            rgb = read_frame(videos, cls, clip, index)
-            file = f"frame_{cls}_{clip}_{index}.png"
-            ok, png = cv2.imencode(".png", cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
-            if not ok:
-                raise SystemExit(f"cannot encode {file}")
-            write_atomic(os.path.join(ref, file), png.tobytes())
-            r = hands.process(rgb)
-            h, w, _ = rgb.shape
-            entry = {"file": file, "video": f"{cls}/{clip}.mp4", "frame": index, "width": w, "height": h,
-                     "landmarks": None}
-            if r.multi_hand_landmarks:
-                entry["landmarks"] = [[p.x * w, p.y * h] for p in r.multi_hand_landmarks[0].landmark]
-            frames.append(entry)
+    for cls, clip, index in FRAMES:
+        rgb = read_frame(videos, cls, clip, index)
+        file = f"frame_{cls}_{clip}_{index}.png"
+        ok, png = cv2.imencode(".png", cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
+        if not ok:
+            raise SystemExit(f"cannot encode {file}")
+        write_atomic(os.path.join(ref, file), png.tobytes())
+        h, w, _ = rgb.shape
+        frames.append({"file": file, "video": f"{cls}/{clip}.mp4", "frame": index, "width": w,
+                       "height": h, "rgb": rgb})
+    for key, complexity in (("landmarks", 1), ("landmarks_lite", 0)):
+        with mp.solutions.hands.Hands(static_image_mode=True, max_num_hands=1,
+                                      model_complexity=complexity,
+                                      min_detection_confidence=0.5) as hands:
+            for entry in frames:
+                r = hands.process(entry["rgb"])
+                w, h = entry["width"], entry["height"]
+                entry[key] = None
+                if r.multi_hand_landmarks:
+                    entry[key] = [[p.x * w, p.y * h] for p in r.multi_hand_landmarks[0].landmark]
+    for entry in frames:
+        del entry["rgb"]
     write_atomic(os.path.join(ref, "hands.json"), json.dumps({"frames": frames}, indent=1).encode())
 
 

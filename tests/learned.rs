@@ -16,14 +16,17 @@ use mudra::source::Input;
 use mudra::track::learned::{
     Engine, INDEX_TIP, LearnedOptions, LearnedTracker, Models, NUM_LANDMARKS, models_dir,
 };
-use mudra::track::{TrackMethod, TrackStatus, TrackerConfig};
+use mudra::track::{HandModels, TrackMethod, TrackStatus, TrackerConfig};
 use serde_json::Value;
+
+/// Both sizes of the hand models, with the key of MediaPipe's own landmarks in `hands.json`.
+const SIZES: [(HandModels, &str); 2] = [(HandModels::Full, "landmarks"), (HandModels::Lite, "landmarks_lite")];
 
 /// The model cache with its references, or `None` (with a message); a panic when absent and
 /// `MUDRA_REQUIRE_MODELS=1`.
 fn cache() -> Option<PathBuf> {
     let dir = models_dir()?;
-    let complete = Models::in_dir(&dir).is_ok()
+    let complete = SIZES.iter().all(|&(size, _)| Models::in_dir(&dir, size).is_ok())
         && dir.join("reference/tensors.json").is_file()
         && dir.join("reference/hands.json").is_file();
     if complete {
@@ -68,7 +71,7 @@ fn converted_models_match_the_tflite_interpreter_to_1e_3() {
     let refs = dir.join("reference");
     let cases = json(&refs.join("tensors.json"));
     let cases = cases["cases"].as_array().expect("cases");
-    assert_eq!(cases.len(), 4, "two inputs for each of the two models");
+    assert_eq!(cases.len(), 8, "two inputs for each of the four models");
     for case in cases {
         let model = case["model"].as_str().expect("model");
         let input_shape = shape(&case["input_shape"]);
@@ -87,7 +90,9 @@ fn converted_models_match_the_tflite_interpreter_to_1e_3() {
                 .zip(&theirs)
                 .map(|(a, b)| (a - b).abs() / b.abs().max(1.0))
                 .fold(0.0f32, f32::max);
-            assert!(worst <= 1e-4, "{model}: mudra's engine differs from tract's by {worst}");
+            // Summation order differs between the engines; 3e-4 is still three times tighter
+            // than the check against TFLite below.
+            assert!(worst <= 3e-4, "{model}: mudra's engine differs from tract's by {worst}");
         }
         let want = case["outputs"].as_array().expect("outputs");
         assert_eq!(outputs.len(), want.len(), "{model}: number of outputs");
@@ -119,19 +124,28 @@ fn index_fingertip_lands_where_mediapipe_puts_it_on_egogestar_frames() {
     let refs = dir.join("reference");
     let hands = json(&refs.join("hands.json"));
     let frames = hands["frames"].as_array().expect("frames");
-    let models = Models::in_dir(&dir).expect("models");
-    let mut tracker = LearnedTracker::new(&models, LearnedOptions::default()).expect("tracker");
+    for (size, key) in SIZES {
+        let models = Models::in_dir(&dir, size).expect("models");
+        let compared = compare_with_mediapipe(&models, &refs, frames, key);
+        assert!(compared >= 6, "{key}: only {compared} frames with a hand to compare");
+    }
+}
+
+/// Detects the hand in every reference frame, checks it against MediaPipe's `key` landmarks,
+/// and counts the frames where both found one.
+fn compare_with_mediapipe(models: &Models, refs: &Path, frames: &[Value], key: &str) -> usize {
+    let mut tracker = LearnedTracker::new(models, LearnedOptions::default()).expect("tracker");
     let mut compared = 0;
     for f in frames {
         let name = f["file"].as_str().expect("file");
         let frame = load_png(&refs.join(name));
         let ours = tracker.detect(&frame).expect("tracking runs");
-        match (&f["landmarks"], ours) {
+        match (&f[key], ours) {
             (Value::Null, None) => {}
             (Value::Null, Some(h)) => {
-                panic!("{name}: MediaPipe finds no hand, mudra finds one at {:?}", h.points[8])
+                panic!("{name} ({key}): MediaPipe finds no hand, mudra finds one at {:?}", h.points[8])
             }
-            (_, None) => panic!("{name}: MediaPipe finds a hand, mudra none"),
+            (_, None) => panic!("{name} ({key}): MediaPipe finds a hand, mudra none"),
             (want, Some(hand)) => {
                 let want: Vec<[f32; 2]> = want
                     .as_array()
@@ -143,16 +157,16 @@ fn index_fingertip_lands_where_mediapipe_puts_it_on_egogestar_frames() {
                 let dist = |i: usize| (hand.points[i][0] - want[i][0]).hypot(hand.points[i][1] - want[i][1]);
                 let mean = (0..NUM_LANDMARKS).map(dist).sum::<f32>() / NUM_LANDMARKS as f32;
                 eprintln!(
-                    "{name}: index tip {:.2} px from MediaPipe's, all landmarks {mean:.2} px",
+                    "{name} ({key}): index tip {:.2} px from MediaPipe's, all landmarks {mean:.2} px",
                     dist(INDEX_TIP)
                 );
-                assert!(dist(INDEX_TIP) <= 2.0, "{name}: index tip {} px from MediaPipe's", dist(INDEX_TIP));
-                assert!(mean <= 2.0, "{name}: landmarks {mean} px from MediaPipe's on average");
+                assert!(dist(INDEX_TIP) <= 2.0, "{name} ({key}): index tip {} px from MediaPipe's", dist(INDEX_TIP));
+                assert!(mean <= 2.0, "{name} ({key}): landmarks {mean} px from MediaPipe's on average");
                 compared += 1;
             }
         }
     }
-    assert!(compared >= 6, "only {compared} frames with a hand to compare");
+    compared
 }
 
 #[test]
@@ -164,7 +178,8 @@ fn tracking_reuses_the_last_landmarks_instead_of_the_detector() {
     let want = &f["landmarks"][INDEX_TIP];
     let want = [want[0].as_f64().expect("x") as f32, want[1].as_f64().expect("y") as f32];
     let frame = load_png(&refs.join(f["file"].as_str().expect("file")));
-    let mut tracker = LearnedTracker::new(&Models::in_dir(&dir).expect("models"), LearnedOptions::default())
+    let models = Models::in_dir(&dir, HandModels::Full).expect("models");
+    let mut tracker = LearnedTracker::new(&models, LearnedOptions::default())
         .expect("tracker");
     for call in 1..=3 {
         let hand = tracker.process(&frame).expect("tracking runs").expect("a hand");

@@ -3,6 +3,7 @@
 
 use crate::frame::RgbFrame;
 use crate::source::{self, Input, SourceOptions};
+use crate::track::HandModels;
 use crate::track::learned::{LearnedOptions, LearnedTracker, Models, track_frames, track_frames_hybrid};
 use crate::track::{TrackerConfig, to_work_size, track_work_frames};
 use crate::{Error, Result};
@@ -39,12 +40,12 @@ pub struct LearnedTiming {
 /// Times the learned tracker on the shared clip `circlecc/2.mp4` decoded at 640x480 (an error
 /// when it or ffmpeg is absent: the cost depends on finding a hand). `Ok(None)` without the
 /// model files.
-pub fn learned_timing() -> Result<Option<LearnedTiming>> {
-    let Ok(models) = Models::locate() else { return Ok(None) };
+pub fn learned_timing(size: HandModels) -> Result<Option<LearnedTiming>> {
+    let Ok(models) = Models::locate(size) else { return Ok(None) };
     let mut tracker = LearnedTracker::new(&models, LearnedOptions::default())?;
     let frames: Vec<RgbFrame> = source::decode_all(&Input::File(VIDEO.into()), &SourceOptions::default())?;
     let Some(first) = frames.first() else { return Err(Error::data(format!("{VIDEO} has no frames"))) };
-    let cfg = TrackerConfig::default();
+    let cfg = TrackerConfig { hand_models: size, ..TrackerConfig::default() };
     let mut failed = None;
     let mut detector_runs = 0;
     let us = super::median_us(1, RUNS, |_| {

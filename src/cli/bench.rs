@@ -7,6 +7,7 @@ use clap::Args;
 use mudra::bench;
 use mudra::pipeline::PipelineConfig;
 use mudra::presets;
+use mudra::track::HandModels;
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
@@ -31,7 +32,7 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<ExitCode> {
         if !a.json {
             // Shares and other small figures need more digits than microseconds do.
             let digits = if v.abs() < 1.0 { 4 } else { 2 };
-            eprintln!("{k:<22} {v:>10.digits$}");
+            eprintln!("{k:<27} {v:>10.digits$}");
         }
         out.insert(k.to_string(), serde_json::json!(v));
     };
@@ -45,15 +46,22 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<ExitCode> {
     put("track_frame_us", track.frame_us);
     put("track_gesture_ms", track.gesture_ms);
     put("track_core_share_30fps", track.core_share_30fps());
-    match bench::learned::learned_timing()? {
-        Some(l) => {
-            put("track_frame_us_learned", l.frame_us);
-            put("track_frame_us_hybrid", l.hybrid_frame_us);
-            put("hybrid_landmark_share", l.hybrid_landmark_runs as f64 / l.frames.max(1) as f64);
-            put("learned_detect_us", l.palm_us);
-            put("hand_landmark_us", l.landmark_us);
+    // The default (lite) hand models under the plain keys, the full ones with `_full`.
+    for (size, suffix) in [(HandModels::Lite, ""), (HandModels::Full, "_full")] {
+        match bench::learned::learned_timing(size)? {
+            Some(l) => {
+                put(&format!("track_frame_us_learned{suffix}"), l.frame_us);
+                put(&format!("track_frame_us_hybrid{suffix}"), l.hybrid_frame_us);
+                let share = l.hybrid_landmark_runs as f64 / l.frames.max(1) as f64;
+                put(&format!("hybrid_landmark_share{suffix}"), share);
+                put(&format!("learned_detect_us{suffix}"), l.palm_us);
+                put(&format!("hand_landmark_us{suffix}"), l.landmark_us);
+            }
+            None => eprintln!(
+                "track_frame_us_learned{suffix}: skipped, no {} model files (run scripts/fetch-models.sh)",
+                size.name()
+            ),
         }
-        None => eprintln!("track_frame_us_learned: skipped, no model files (run scripts/fetch-models.sh)"),
     }
     let live = bench::live::live_bench(a.live_seconds)?;
     put("live_frame_us", live.frame_us);

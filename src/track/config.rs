@@ -39,6 +39,29 @@ impl TrackMethod {
     }
 }
 
+/// Which size of MediaPipe's hand models the learned and hybrid trackers run
+/// ([`TrackerConfig::hand_models`]): MediaPipe's `model_complexity` 1 or 0.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum HandModels {
+    /// `palm_detection_full` and `hand_landmark_full` (MediaPipe Hands' default).
+    Full,
+    /// `palm_detection_lite` and `hand_landmark_lite`: under half the multiply-adds of the
+    /// landmark model, and as accurate on EgoGestAR videos 1-5, where it was chosen.
+    #[default]
+    Lite,
+}
+
+impl HandModels {
+    /// Its name in model files and file names (`full`, `lite`).
+    pub fn name(self) -> &'static str {
+        match self {
+            HandModels::Full => "full",
+            HandModels::Lite => "lite",
+        }
+    }
+}
+
 /// Parameters of the tracker. Every length is relative to the frame (a fraction of its width,
 /// height or diagonal), so a setting means the same at any resolution.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -132,15 +155,21 @@ pub struct TrackerConfig {
     /// Hybrid tracker: the most frames between two runs of the landmark model (1..=8; 1 runs
     /// it on every frame, as the learned tracker does).
     pub hybrid_max_stride: usize,
-    /// Hybrid tracker: how far the fingertip may move between two runs of the landmark model,
-    /// as a fraction of the frame diagonal (0..=1); the skipped frames' fingertips are
-    /// interpolated.
+    /// Hybrid tracker: how far the classical tracker's fingertip may stray from where the hand's
+    /// last velocity puts it before the landmark model runs at once (the hand stopped or
+    /// turned), as a fraction of the frame diagonal (0..=1).
     pub hybrid_move: f64,
+    /// Hybrid tracker: how far the skipped frames' fingertips, interpolated on the chord between
+    /// two runs of the landmark model, may stray from the hand's curving path, as a fraction of
+    /// the frame diagonal (0..=1); the stride follows from the hand's acceleration.
+    pub hybrid_bend: f64,
     /// Learned tracker: replace each point of the fingertip path by the median of it and its two
     /// neighbours, removing one-frame jumps where the landmark model misplaced a blurred
     /// fingertip. (Not the hybrid: its skipped frames are already interpolated, and there the
     /// median cut real corners, on videos 1-5 of EgoGestAR where this was chosen.)
     pub despike_landmark_path: bool,
+    /// Learned and hybrid trackers: which size of MediaPipe's hand models they run.
+    pub hand_models: HandModels,
 }
 
 impl Default for TrackerConfig {
@@ -179,7 +208,9 @@ impl Default for TrackerConfig {
             colour_share_weight: 0.0,
             hybrid_max_stride: 3,
             hybrid_move: 0.03,
+            hybrid_bend: 0.005,
             despike_landmark_path: true,
+            hand_models: HandModels::Lite,
         }
     }
 }
@@ -216,6 +247,7 @@ impl TrackerConfig {
             ("area_change_weight", self.area_change_weight, 0.0, 1e3),
             ("colour_share_weight", self.colour_share_weight, 0.0, 1e3),
             ("hybrid_move", self.hybrid_move, 0.0, 1.0),
+            ("hybrid_bend", self.hybrid_bend, 0.0, 1.0),
         ] {
             if !in_range(v, lo, hi) {
                 return bad(name, &format!("a number in [{lo}, {hi}]"), v.to_string());

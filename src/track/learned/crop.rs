@@ -30,35 +30,81 @@ pub fn crop_into(frame: &RgbFrame, rect: &Rect, size: usize, border: Border, out
     let right = rect.to_image(step, 0.0);
     let down = rect.to_image(0.0, step);
     let (du, dv) = ([right[0] - origin[0], right[1] - origin[1]], [down[0] - origin[0], down[1] - origin[1]]);
+    let data = &frame.data[..];
+    let row = 3 * w as usize;
+    let (red, rest) = out.split_at_mut(plane);
+    let (green, blue) = rest.split_at_mut(plane);
+    for i in 0..size {
+        for j in 0..size {
+            let x = origin[0] + j as f32 * du[0] + i as f32 * dv[0];
+            let y = origin[1] + j as f32 * du[1] + i as f32 * dv[1];
+            let (x0, y0) = (floor(x), floor(y));
+            let (fx, fy) = (x - x0 as f32, y - y0 as f32);
+            let weights = [(1.0 - fx) * (1.0 - fy), fx * (1.0 - fy), (1.0 - fx) * fy, fx * fy];
+            let v = if x0 >= 0 && y0 >= 0 && x0 + 1 < w && y0 + 1 < h {
+                // All four taps inside the frame (nearly every pixel of a hand crop): two runs
+                // of six bytes, no border logic.
+                let p = 3 * (y0 * w + x0) as usize;
+                let (top, bottom) = (&data[p..p + 6], &data[p + row..p + row + 6]);
+                let tap = |c: usize| {
+                    top[c] as f32 * weights[0]
+                        + top[c + 3] as f32 * weights[1]
+                        + bottom[c] as f32 * weights[2]
+                        + bottom[c + 3] as f32 * weights[3]
+                };
+                [tap(0), tap(1), tap(2)]
+            } else {
+                border_taps(data, (w, h), (x0, y0), weights, border)
+            };
+            let k = i * size + j;
+            red[k] = to_unit(v[0]);
+            green[k] = to_unit(v[1]);
+            blue[k] = to_unit(v[2]);
+        }
+    }
+}
+
+/// The bilinear sum of the taps at `(x0, y0)` to `(x0 + 1, y0 + 1)` where some lie outside the
+/// frame, which gives them `border`.
+fn border_taps(
+    data: &[u8],
+    (w, h): (isize, isize),
+    (x0, y0): (isize, isize),
+    weights: [f32; 4],
+    border: Border,
+) -> [f32; 3] {
     let pixel = |x: isize, y: isize| -> Option<usize> {
         match border {
             Border::Zero if x < 0 || y < 0 || x >= w || y >= h => None,
             _ => Some(3 * (y.clamp(0, h - 1) * w + x.clamp(0, w - 1)) as usize),
         }
     };
-    for i in 0..size {
-        for j in 0..size {
-            let x = origin[0] + j as f32 * du[0] + i as f32 * dv[0];
-            let y = origin[1] + j as f32 * du[1] + i as f32 * dv[1];
-            // `floor` and `round` by casts: without SSE4.1 in the baseline target they are
-            // library calls, a third of the crop's time.
-            let (x0, y0) = (floor(x), floor(y));
-            let (fx, fy) = (x - x0 as f32, y - y0 as f32);
-            let taps = [
-                (pixel(x0, y0), (1.0 - fx) * (1.0 - fy)),
-                (pixel(x0 + 1, y0), fx * (1.0 - fy)),
-                (pixel(x0, y0 + 1), (1.0 - fx) * fy),
-                (pixel(x0 + 1, y0 + 1), fx * fy),
-            ];
-            for c in 0..3 {
-                let v: f32 =
-                    taps.iter().map(|&(p, wt)| p.map_or(0.0, |p| frame.data[p + c] as f32 * wt)).sum();
-                // The warp's result is 8-bit before it becomes a float.
-                // The sum is of non-negative terms, so adding a half and truncating rounds it.
-                out[c * plane + i * size + j] = ((v + 0.5) as i32).clamp(0, 255) as f32 / 255.0;
-            }
+    let taps = [pixel(x0, y0), pixel(x0 + 1, y0), pixel(x0, y0 + 1), pixel(x0 + 1, y0 + 1)];
+    let mut v = [0.0f32; 3];
+    for (c, v) in v.iter_mut().enumerate() {
+        for (p, wt) in taps.iter().zip(weights) {
+            *v += p.map_or(0.0, |p| data[p + c] as f32 * wt);
         }
     }
+    v
+}
+
+/// `k / 255` for every 8-bit value: the division, done once.
+const UNIT: [f32; 256] = {
+    let mut t = [0.0f32; 256];
+    let mut k = 0;
+    while k < 256 {
+        t[k] = k as f32 / 255.0;
+        k += 1;
+    }
+    t
+};
+
+/// A bilinear sum as the warp's 8-bit result (rounded: the sum is of non-negative terms, so
+/// adding a half and truncating rounds it), then scaled to 0..1.
+#[inline(always)]
+fn to_unit(v: f32) -> f32 {
+    UNIT[((v + 0.5) as i32).clamp(0, 255) as usize]
 }
 
 /// The largest integer at most `v` (`v` well inside `isize`'s range: a pixel coordinate).
@@ -126,6 +172,49 @@ mod tests {
         // Output (0, 0) samples the rectangle's top-left, which the half turn puts at (8, 8).
         assert!((out[0] - 70.0 / 255.0).abs() < 1e-6, "{}", out[0] * 255.0);
         assert!((out[7] - 10.0 / 255.0).abs() < 1e-6, "{}", out[7] * 255.0);
+    }
+
+    /// The crop by its definition, every tap through the border rule.
+    fn crop_by_definition(frame: &RgbFrame, rect: &Rect, size: usize, border: Border) -> Vec<f32> {
+        let (w, h) = (frame.width as isize, frame.height as isize);
+        let origin = rect.to_image(0.0, 0.0);
+        let right = rect.to_image(1.0 / size as f32, 0.0);
+        let down = rect.to_image(0.0, 1.0 / size as f32);
+        let mut out = vec![0.0; 3 * size * size];
+        for i in 0..size {
+            for j in 0..size {
+                let x = origin[0] + j as f32 * (right[0] - origin[0]) + i as f32 * (down[0] - origin[0]);
+                let y = origin[1] + j as f32 * (right[1] - origin[1]) + i as f32 * (down[1] - origin[1]);
+                let (x0, y0) = (x.floor() as isize, y.floor() as isize);
+                let (fx, fy) = (x - x0 as f32, y - y0 as f32);
+                let weights = [(1.0 - fx) * (1.0 - fy), fx * (1.0 - fy), (1.0 - fx) * fy, fx * fy];
+                let v = border_taps(&frame.data, (w, h), (x0, y0), weights, border);
+                for c in 0..3 {
+                    out[c * size * size + i * size + j] = ((v[c] + 0.5).floor()).clamp(0.0, 255.0) / 255.0;
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_inside_fast_path_gives_the_definition_exactly() {
+        let mut f = RgbFrame::new(64, 48);
+        for (k, v) in f.data.iter_mut().enumerate() {
+            *v = ((k * 37) % 251) as u8;
+        }
+        let mut out = Vec::new();
+        for (k, &(cx, cy, side, rot)) in
+            [(32.0, 24.0, 30.0, 0.3), (5.0, 40.0, 50.0, -2.0), (60.0, 2.0, 20.0, 1.0), (32.0, 24.0, 90.0, 0.0)]
+                .iter()
+                .enumerate()
+        {
+            let r = Rect { centre: [cx, cy], width: side, height: side, rotation: rot };
+            for border in [Border::Zero, Border::Replicate] {
+                crop_into(&f, &r, 24, border, &mut out);
+                assert_eq!(out, crop_by_definition(&f, &r, 24, border), "case {k}, {border:?}");
+            }
+        }
     }
 
     #[test]

@@ -1,24 +1,26 @@
 //! The hybrid tracker: the learned tracker's landmarks, run only as often as the hand's motion
-//! needs, with the classical tracker (a fraction of a millisecond a frame) watching the frames
-//! in between.
+//! needs, with the classical tracker (about a millisecond a frame) watching the frames in
+//! between.
 //!
-//! While a hand is tracked, the landmark model runs again after `stride` frames, where the
-//! stride is the number of frames the fingertip needs, at its last measured speed, to move
-//! [`TrackerConfig::hybrid_move`] of the frame diagonal (1 for a fast hand, at most
-//! [`TrackerConfig::hybrid_max_stride`] for a still one). It runs at once when the classical
-//! tracker's fingertip has moved that far since the last run (the hand sped up), and on the last
-//! frame. The fingertip of a skipped frame is interpolated between the runs around it; the rest
-//! of its hand (outline, shape) is the earlier run's. Without a hand, the palm detector runs every
-//! `hybrid_max_stride` frames.
+//! The fingertip of a skipped frame is interpolated on the straight line between the runs around
+//! it, so what limits a skip is how far the hand bends away from that line: for a hand
+//! accelerating at `a` pixels a frame², `k` frames stray `a k² / 8` from the chord. The stride is
+//! the longest that keeps this under [`TrackerConfig::hybrid_bend`] of the frame diagonal, from
+//! the acceleration of the last three runs (1 until there are three; at most
+//! [`TrackerConfig::hybrid_max_stride`]). Before a run after skipped frames, the crop carried from
+//! the last run moves with the hand's last velocity. The model runs at once when the classical
+//! tracker's fingertip strays [`TrackerConfig::hybrid_move`] of the diagonal from where that
+//! velocity puts it (the hand stopped or turned), and on the last frame. A run after skipped
+//! frames that loses the hand is retraced frame by frame from the run before. The rest of a
+//! skipped frame's hand (outline, shape) is the earlier run's. Without a hand, the palm detector
+//! runs every `hybrid_max_stride` frames.
 
 use super::clip::{assemble, frame_track};
+use super::rect::Rect;
 use super::tracker::LearnedTracker;
 use crate::frame::RgbFrame;
 use crate::track::{FrameTrack, Track, TrackerConfig};
 use crate::{Error, Result};
-
-/// A run of the landmark model that found a hand: its frame and the fingertip.
-type Seen = (usize, [f64; 2]);
 
 /// Tracks `frames` (full resolution) with the landmark model run as often as needed;
 /// `classical` is the classical tracker's track of the same frames (in the same pixels).
@@ -37,46 +39,110 @@ pub fn track_frames_hybrid(
     let n = frames.len();
     let classical_tip =
         |i: usize| (classical.frames.len() == n).then(|| classical.frames[i].fingertip).flatten();
-    let reach = cfg.hybrid_move * (w as f64).hypot(h as f64);
+    let diagonal = (w as f64).hypot(h as f64);
+    let (reach, bend) = (cfg.hybrid_move * diagonal, cfg.hybrid_bend * diagonal);
     let max_stride = cfg.hybrid_max_stride.max(1);
     tracker.reset();
     let mut out: Vec<Option<FrameTrack>> = vec![None; n];
     let mut ran = vec![false; n];
-    // The last two runs that found a hand, as (frame, fingertip), for the speed.
-    let (mut last, mut before): (Option<Seen>, Option<Seen>) = (None, None);
-    let mut last_run: Option<usize> = None;
-    for i in 0..n {
-        let run = match last_run {
-            None => true,
-            Some(j) => {
-                let stride = match (tracker.is_tracking(), last, before) {
-                    (false, _, _) => max_stride,
-                    (true, Some((a, pa)), Some((b, pb))) if a == j => {
-                        let speed = dist(pa, pb) / (a - b) as f64;
-                        ((reach / speed.max(1e-9)).floor() as usize).clamp(1, max_stride)
-                    }
-                    _ => 1,
-                };
-                let sped_up = match (classical_tip(i), classical_tip(j)) {
-                    (Some(p), Some(q)) => dist(p, q) > reach,
-                    _ => false,
-                };
-                i + 1 == n || i - j >= stride || sped_up
+    let mut motion = Motion::default();
+    // The last run: its frame and the crop it left for the next one.
+    let mut last: Option<(usize, Option<Rect>)> = None;
+    let mut i = 0;
+    while i < n {
+        if let Some((j, _)) = last {
+            let stride = if tracker.is_tracking() { motion.stride(bend, max_stride) } else { max_stride };
+            let surprised = match (classical_tip(i), classical_tip(j), motion.velocity()) {
+                (Some(p), Some(q), v) => {
+                    let v = v.unwrap_or([0.0, 0.0]);
+                    let dt = (i - j) as f64;
+                    dist([p[0] - q[0], p[1] - q[1]], [v[0] * dt, v[1] * dt]) > reach
+                }
+                _ => false,
+            };
+            if i + 1 < n && i - j < stride && !surprised {
+                i += 1;
+                continue;
             }
-        };
-        if !run {
-            continue;
+        }
+        let skipped = last.map_or(0, |(j, _)| i - j - 1);
+        if skipped > 0 && tracker.is_tracking() {
+            if let (Some(rect), Some(shift)) = (tracker.carried(), motion.shift_to(i)) {
+                tracker.carry(Some(rect.moved(shift)));
+            }
         }
         ran[i] = true;
-        last_run = Some(i);
         out[i] = tracker.process(&frames[i])?.map(|hand| frame_track(&hand, (w, h), cfg.tip_width_depth));
-        if let Some(tip) = out[i].as_ref().and_then(|f| f.fingertip) {
-            before = last;
-            last = Some((i, tip));
+        match out[i].as_ref().and_then(|f| f.fingertip) {
+            Some(tip) => motion.push(i, tip),
+            None => {
+                motion = Motion::default();
+                // The hand was there at the last run: find where it went, frame by frame.
+                if let Some((j, carried @ Some(_))) = last.filter(|_| skipped > 0) {
+                    ran[i] = false;
+                    out[i] = None;
+                    tracker.carry(carried);
+                    last = Some((j, carried));
+                    i = j + 1;
+                    continue;
+                }
+            }
         }
+        last = Some((i, tracker.carried()));
+        i += 1;
     }
     fill_skipped(&mut out, &ran);
     Ok(assemble(out, (w, h), fps, cfg))
+}
+
+/// The fingertip at the last three runs of the landmark model that found the hand, oldest
+/// first, since it was last lost.
+#[derive(Debug, Default)]
+struct Motion {
+    seen: Vec<(usize, [f64; 2])>,
+}
+
+impl Motion {
+    fn push(&mut self, frame: usize, tip: [f64; 2]) {
+        if self.seen.len() == 3 {
+            self.seen.remove(0);
+        }
+        self.seen.push((frame, tip));
+    }
+
+    /// Pixels a frame between the last two runs.
+    fn velocity(&self) -> Option<[f64; 2]> {
+        let [.., (b, pb), (a, pa)] = self.seen[..] else { return None };
+        let dt = (a - b) as f64;
+        Some([(pa[0] - pb[0]) / dt, (pa[1] - pb[1]) / dt])
+    }
+
+    /// Pixels a frame², from the change of velocity over the last three runs.
+    fn acceleration(&self) -> Option<f64> {
+        let [(c, pc), (b, pb), (a, pa)] = self.seen[..] else { return None };
+        let (v1, v2) = ([(pb[0] - pc[0]), (pb[1] - pc[1])], [(pa[0] - pb[0]), (pa[1] - pb[1])]);
+        let (d1, d2) = ((b - c) as f64, (a - b) as f64);
+        let dv = [v2[0] / d2 - v1[0] / d1, v2[1] / d2 - v1[1] / d1];
+        Some(dv[0].hypot(dv[1]) / ((a - c) as f64 / 2.0))
+    }
+
+    /// The most frames from one run to the next that keeps the skipped fingertips within `bend`
+    /// pixels of the chord between the runs (1 while the acceleration is unknown).
+    fn stride(&self, bend: f64, max: usize) -> usize {
+        match self.acceleration() {
+            Some(a) if a > 0.0 => ((8.0 * bend / a).sqrt().floor().min(max as f64) as usize).max(1),
+            Some(_) => max,
+            None => 1,
+        }
+    }
+
+    /// How far the last velocity carries the hand from the last run to `frame`.
+    fn shift_to(&self, frame: usize) -> Option<[f32; 2]> {
+        let (a, _) = *self.seen.last()?;
+        let v = self.velocity()?;
+        let dt = frame.checked_sub(a)? as f64;
+        Some([(v[0] * dt) as f32, (v[1] * dt) as f32])
+    }
 }
 
 /// Gives every skipped frame between two consecutive runs that both found a hand the earlier
@@ -118,5 +184,32 @@ mod tests {
         assert_eq!(out[2].as_ref().unwrap().fingertip, Some([2.0, 4.0]));
         // Frame 5 ran and found nothing: frame 4 stays empty, and so does 6 after the last run.
         assert!(out[4].is_none() && out[5].is_none() && out[6].is_none());
+    }
+
+    #[test]
+    fn the_stride_follows_the_bend_of_the_path() {
+        let mut m = Motion::default();
+        assert_eq!(m.stride(4.0, 6), 1, "no runs yet");
+        // A straight line at constant speed: no bend, the longest stride.
+        for (f, x) in [(0, 0.0), (1, 10.0), (3, 30.0)] {
+            m.push(f, [x, 5.0]);
+        }
+        assert_eq!(m.stride(4.0, 6), 6);
+        assert_eq!(m.velocity(), Some([10.0, 0.0]));
+        assert_eq!(m.shift_to(5), Some([20.0, 0.0]));
+        // A circle of radius 150 px, 60 frames a turn: a = v^2 / r = 1.64 px/frame^2, and
+        // 8 * 4 / 1.64 = 19.5, so 4 frames keep within 4 px of the chord.
+        let mut c = Motion::default();
+        for f in [0, 1, 2] {
+            let t = f as f64 * std::f64::consts::TAU / 60.0;
+            c.push(f, [150.0 * t.cos(), 150.0 * t.sin()]);
+        }
+        let a = c.acceleration().unwrap();
+        assert!((a - 1.644).abs() < 0.01, "{a}");
+        assert_eq!(c.stride(4.0, 6), 4);
+        // Only three runs are kept: the oldest goes.
+        c.push(5, [0.0, 0.0]);
+        assert_eq!(c.seen.len(), 3);
+        assert_eq!(c.seen[0].0, 1);
     }
 }

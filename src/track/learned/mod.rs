@@ -40,6 +40,7 @@ mod tracker;
 
 use std::path::{Path, PathBuf};
 
+use crate::track::HandModels;
 use crate::{Error, Result};
 
 pub use clip::{extended_fingers, track_frames};
@@ -50,10 +51,14 @@ pub use palm::{Palm, PalmDetector, PalmOptions};
 pub use pool::with_pooled;
 pub use tracker::{LearnedOptions, LearnedTracker};
 
-/// File name of the converted palm-detection model in the cache.
-pub const PALM_MODEL: &str = "palm_detection_full.onnx";
-/// File name of the converted hand-landmark model in the cache.
-pub const LANDMARK_MODEL: &str = "hand_landmark_full.onnx";
+/// File name of the converted palm-detection model of each size in the cache.
+pub fn palm_model(size: HandModels) -> String {
+    format!("palm_detection_{}.onnx", size.name())
+}
+/// File name of the converted hand-landmark model of each size in the cache.
+pub fn landmark_model(size: HandModels) -> String {
+    format!("hand_landmark_{}.onnx", size.name())
+}
 /// The script that fills the cache.
 pub const FETCH_SCRIPT: &str = "scripts/fetch-models.sh";
 
@@ -65,19 +70,20 @@ pub fn models_dir() -> Option<PathBuf> {
     }
 }
 
-/// Where the two converted models are.
+/// Where the two converted models of one size are.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Models {
-    /// `palm_detection_full.onnx`.
+    /// `palm_detection_{full,lite}.onnx`.
     pub palm: PathBuf,
-    /// `hand_landmark_full.onnx`.
+    /// `hand_landmark_{full,lite}.onnx`.
     pub landmark: PathBuf,
 }
 
 impl Models {
-    /// The models in `dir`, or an error naming the missing file and the script that fetches it.
-    pub fn in_dir(dir: &Path) -> Result<Models> {
-        let models = Models { palm: dir.join(PALM_MODEL), landmark: dir.join(LANDMARK_MODEL) };
+    /// The models of `size` in `dir`, or an error naming the missing file and the script that
+    /// fetches it.
+    pub fn in_dir(dir: &Path, size: HandModels) -> Result<Models> {
+        let models = Models { palm: dir.join(palm_model(size)), landmark: dir.join(landmark_model(size)) };
         for path in [&models.palm, &models.landmark] {
             if !path.is_file() {
                 return Err(Error::input(
@@ -94,14 +100,14 @@ impl Models {
         Ok(models)
     }
 
-    /// The models in [`models_dir`].
-    pub fn locate() -> Result<Models> {
+    /// The models of `size` in [`models_dir`].
+    pub fn locate(size: HandModels) -> Result<Models> {
         let dir = models_dir().ok_or_else(|| {
             Error::config(format!(
                 "no model folder: set MUDRA_MODELS (or HOME) and run {FETCH_SCRIPT} to fill it"
             ))
         })?;
-        Models::in_dir(&dir)
+        Models::in_dir(&dir, size)
     }
 }
 
@@ -112,7 +118,7 @@ mod tests {
     #[test]
     fn missing_models_name_the_script_to_run() {
         let dir = tempfile::tempdir().unwrap();
-        let err = Models::in_dir(dir.path()).unwrap_err().to_string();
-        assert!(err.contains(FETCH_SCRIPT) && err.contains(PALM_MODEL), "{err}");
+        let err = Models::in_dir(dir.path(), HandModels::Lite).unwrap_err().to_string();
+        assert!(err.contains(FETCH_SCRIPT) && err.contains("palm_detection_lite.onnx"), "{err}");
     }
 }

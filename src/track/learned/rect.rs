@@ -106,6 +106,11 @@ impl Rect {
         }
     }
 
+    /// The same rectangle with its centre moved by `shift` pixels.
+    pub fn moved(&self, shift: [f32; 2]) -> Rect {
+        Rect { centre: [self.centre[0] + shift[0], self.centre[1] + shift[1]], ..*self }
+    }
+
     /// True when the rectangle has a usable, finite size.
     pub fn is_valid(&self) -> bool {
         let finite =

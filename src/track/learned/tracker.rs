@@ -93,6 +93,18 @@ impl LearnedTracker {
         self.next.is_some()
     }
 
+    /// The crop the next frame will be searched in, carried from the last hand found.
+    pub fn carried(&self) -> Option<Rect> {
+        self.next
+    }
+
+    /// Replaces the carried crop: `None` makes the next frame run the palm detector. The hybrid
+    /// tracker moves the crop to where the hand is predicted after frames it skipped, and puts
+    /// back an earlier crop when it retraces frames.
+    pub fn carry(&mut self, rect: Option<Rect>) {
+        self.next = rect.filter(Rect::is_valid);
+    }
+
     /// Forgets the tracked hand (a new video starts).
     pub fn reset(&mut self) {
         self.next = None;
