@@ -20,7 +20,8 @@ use mudra::track::{HandModels, TrackMethod, TrackStatus, TrackerConfig};
 use serde_json::Value;
 
 /// Both sizes of the hand models, with the key of MediaPipe's own landmarks in `hands.json`.
-const SIZES: [(HandModels, &str); 2] = [(HandModels::Full, "landmarks"), (HandModels::Lite, "landmarks_lite")];
+const SIZES: [(HandModels, &str); 2] =
+    [(HandModels::FULL, "landmarks"), (HandModels::LITE, "landmarks_lite")];
 
 /// The model cache with its references, or `None` (with a message); a panic when absent and
 /// `MUDRA_REQUIRE_MODELS=1`.
@@ -160,7 +161,11 @@ fn compare_with_mediapipe(models: &Models, refs: &Path, frames: &[Value], key: &
                     "{name} ({key}): index tip {:.2} px from MediaPipe's, all landmarks {mean:.2} px",
                     dist(INDEX_TIP)
                 );
-                assert!(dist(INDEX_TIP) <= 2.0, "{name} ({key}): index tip {} px from MediaPipe's", dist(INDEX_TIP));
+                assert!(
+                    dist(INDEX_TIP) <= 2.0,
+                    "{name} ({key}): index tip {} px from MediaPipe's",
+                    dist(INDEX_TIP)
+                );
                 assert!(mean <= 2.0, "{name} ({key}): landmarks {mean} px from MediaPipe's on average");
                 compared += 1;
             }
@@ -178,9 +183,8 @@ fn tracking_reuses_the_last_landmarks_instead_of_the_detector() {
     let want = &f["landmarks"][INDEX_TIP];
     let want = [want[0].as_f64().expect("x") as f32, want[1].as_f64().expect("y") as f32];
     let frame = load_png(&refs.join(f["file"].as_str().expect("file")));
-    let models = Models::in_dir(&dir, HandModels::Full).expect("models");
-    let mut tracker = LearnedTracker::new(&models, LearnedOptions::default())
-        .expect("tracker");
+    let models = Models::in_dir(&dir, HandModels::FULL).expect("models");
+    let mut tracker = LearnedTracker::new(&models, LearnedOptions::default()).expect("tracker");
     for call in 1..=3 {
         let hand = tracker.process(&frame).expect("tracking runs").expect("a hand");
         let d = (hand.points[INDEX_TIP][0] - want[0]).hypot(hand.points[INDEX_TIP][1] - want[1]);

@@ -40,12 +40,13 @@ pub struct LearnedTiming {
 /// Times the learned tracker on the shared clip `circlecc/2.mp4` decoded at 640x480 (an error
 /// when it or ffmpeg is absent: the cost depends on finding a hand). `Ok(None)` without the
 /// model files.
-pub fn learned_timing(size: HandModels) -> Result<Option<LearnedTiming>> {
-    let Ok(models) = Models::locate(size) else { return Ok(None) };
+pub fn learned_timing(sizes: HandModels) -> Result<Option<LearnedTiming>> {
+    let Ok(models) = Models::locate(sizes) else { return Ok(None) };
     let mut tracker = LearnedTracker::new(&models, LearnedOptions::default())?;
     let frames: Vec<RgbFrame> = source::decode_all(&Input::File(VIDEO.into()), &SourceOptions::default())?;
     let Some(first) = frames.first() else { return Err(Error::data(format!("{VIDEO} has no frames"))) };
-    let cfg = TrackerConfig { hand_models: size, ..TrackerConfig::default() };
+    let cfg =
+        TrackerConfig { palm_model: sizes.palm, landmark_model: sizes.landmark, ..TrackerConfig::default() };
     let mut failed = None;
     let mut detector_runs = 0;
     let us = super::median_us(1, RUNS, |_| {

@@ -7,7 +7,7 @@ use clap::Args;
 use mudra::bench;
 use mudra::pipeline::PipelineConfig;
 use mudra::presets;
-use mudra::track::HandModels;
+use mudra::track::{HandModels, TrackerConfig};
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
@@ -46,9 +46,11 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<ExitCode> {
     put("track_frame_us", track.frame_us);
     put("track_gesture_ms", track.gesture_ms);
     put("track_core_share_30fps", track.core_share_30fps());
-    // The default (lite) hand models under the plain keys, the full ones with `_full`.
-    for (size, suffix) in [(HandModels::Lite, ""), (HandModels::Full, "_full")] {
-        match bench::learned::learned_timing(size)? {
+    // The default hand models (the full palm detector, the lite landmark model) under the plain
+    // keys, both full (MediaPipe's default) with `_full`.
+    let default = TrackerConfig::default().hand_models();
+    for (sizes, suffix) in [(default, ""), (HandModels::FULL, "_full")] {
+        match bench::learned::learned_timing(sizes)? {
             Some(l) => {
                 put(&format!("track_frame_us_learned{suffix}"), l.frame_us);
                 put(&format!("track_frame_us_hybrid{suffix}"), l.hybrid_frame_us);
@@ -58,8 +60,7 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<ExitCode> {
                 put(&format!("hand_landmark_us{suffix}"), l.landmark_us);
             }
             None => eprintln!(
-                "track_frame_us_learned{suffix}: skipped, no {} model files (run scripts/fetch-models.sh)",
-                size.name()
+                "track_frame_us_learned{suffix}: skipped, no model files (run scripts/fetch-models.sh)"
             ),
         }
     }

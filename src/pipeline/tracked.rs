@@ -103,11 +103,17 @@ fn track_learned(
         TrackMethod::Hybrid => {
             let small = to_work_size(&frames, tracker);
             let watch = track_work_frames(&small, size, fps, tracker)?;
-            let track =
-                learned::with_pooled(tracker.hand_models, |lt| learned::track_frames_hybrid(lt, &frames, fps, tracker, &watch))?;
+            let track = learned::with_pooled(tracker.hand_models(), |lt| {
+                learned::track_frames_hybrid(lt, &frames, fps, tracker, &watch)
+            })?;
             (track, Some((small, watch)))
         }
-        _ => (learned::with_pooled(tracker.hand_models, |lt| learned::track_frames(lt, &frames, fps, tracker))?, None),
+        _ => (
+            learned::with_pooled(tracker.hand_models(), |lt| {
+                learned::track_frames(lt, &frames, fps, tracker)
+            })?,
+            None,
+        ),
     };
     if track.status == TrackStatus::Tracked {
         let method = tracker.method;

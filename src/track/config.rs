@@ -39,27 +39,42 @@ impl TrackMethod {
     }
 }
 
-/// Which size of MediaPipe's hand models the learned and hybrid trackers run
-/// ([`TrackerConfig::hand_models`]): MediaPipe's `model_complexity` 1 or 0.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+/// A size of MediaPipe's hand models: `full` is what MediaPipe's `model_complexity` 1 runs, `lite`
+/// what 0 runs ([`TrackerConfig::palm_model`], [`TrackerConfig::landmark_model`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
-pub enum HandModels {
-    /// `palm_detection_full` and `hand_landmark_full` (MediaPipe Hands' default).
+pub enum ModelSize {
+    /// `palm_detection_full`, `hand_landmark_full`.
     Full,
-    /// `palm_detection_lite` and `hand_landmark_lite`: under half the multiply-adds of the
-    /// landmark model, and as accurate on EgoGestAR videos 1-5, where it was chosen.
-    #[default]
+    /// `palm_detection_lite`, `hand_landmark_lite`: the landmark model has under half the
+    /// multiply-adds of the full one.
     Lite,
 }
 
-impl HandModels {
+impl ModelSize {
     /// Its name in model files and file names (`full`, `lite`).
     pub fn name(self) -> &'static str {
         match self {
-            HandModels::Full => "full",
-            HandModels::Lite => "lite",
+            ModelSize::Full => "full",
+            ModelSize::Lite => "lite",
         }
     }
+}
+
+/// The sizes of the two hand models a learned tracker runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct HandModels {
+    /// The palm detector's.
+    pub palm: ModelSize,
+    /// The landmark model's.
+    pub landmark: ModelSize,
+}
+
+impl HandModels {
+    /// MediaPipe Hands' `model_complexity` 1 (its default): both full.
+    pub const FULL: HandModels = HandModels { palm: ModelSize::Full, landmark: ModelSize::Full };
+    /// MediaPipe Hands' `model_complexity` 0: both lite.
+    pub const LITE: HandModels = HandModels { palm: ModelSize::Lite, landmark: ModelSize::Lite };
 }
 
 /// Parameters of the tracker. Every length is relative to the frame (a fraction of its width,
@@ -168,8 +183,12 @@ pub struct TrackerConfig {
     /// fingertip. (Not the hybrid: its skipped frames are already interpolated, and there the
     /// median cut real corners, on videos 1-5 of EgoGestAR where this was chosen.)
     pub despike_landmark_path: bool,
-    /// Learned and hybrid trackers: which size of MediaPipe's hand models they run.
-    pub hand_models: HandModels,
+    /// Learned and hybrid trackers: the palm detector's size. It runs only while no hand is
+    /// tracked, and the lite one missed hands that the full one finds (EgoGestAR videos 1-5).
+    pub palm_model: ModelSize,
+    /// Learned and hybrid trackers: the landmark model's size, which runs on every tracked frame.
+    /// The lite one, at half the cost, was as accurate as the full one on EgoGestAR videos 1-5.
+    pub landmark_model: ModelSize,
 }
 
 impl Default for TrackerConfig {
@@ -206,11 +225,12 @@ impl Default for TrackerConfig {
             jump_cap: 25.0,
             area_change_weight: 0.0,
             colour_share_weight: 0.0,
-            hybrid_max_stride: 3,
-            hybrid_move: 0.03,
-            hybrid_bend: 0.005,
+            hybrid_max_stride: 8,
+            hybrid_move: 0.06,
+            hybrid_bend: 0.01,
             despike_landmark_path: true,
-            hand_models: HandModels::Lite,
+            palm_model: ModelSize::Full,
+            landmark_model: ModelSize::Lite,
         }
     }
 }
@@ -272,12 +292,17 @@ impl TrackerConfig {
             return bad("hand_candidates", "1..=8 (3 is usual)", self.hand_candidates.to_string());
         }
         if !(1..=8).contains(&self.hybrid_max_stride) {
-            return bad("hybrid_max_stride", "1..=8 (3 is usual)", self.hybrid_max_stride.to_string());
+            return bad("hybrid_max_stride", "1..=8 (8 is usual)", self.hybrid_max_stride.to_string());
         }
         if self.min_path_frames < 2 {
             return bad("min_path_frames", "at least 2 (6 is usual)", self.min_path_frames.to_string());
         }
         ColourModel::new(self.luma_bins, self.chroma_bins).map(|_| ())
+    }
+
+    /// The sizes of the hand models the learned and hybrid trackers run.
+    pub fn hand_models(&self) -> HandModels {
+        HandModels { palm: self.palm_model, landmark: self.landmark_model }
     }
 
     /// The working size for frames of `width` x `height`: `work_width` wide (never wider than the

@@ -46,7 +46,7 @@ use crate::sequence::Sequence;
 use crate::source::{self, Input, Resizer, SourceOptions};
 use crate::{Error, Result};
 
-pub use config::{HandModels, TrackMethod, TrackerConfig};
+pub use config::{HandModels, ModelSize, TrackMethod, TrackerConfig};
 
 use tracker::Tracker;
 

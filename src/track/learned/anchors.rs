@@ -18,7 +18,8 @@ pub struct AnchorOptions {
 }
 
 impl AnchorOptions {
-    /// `palm_detection_full`: 192x192 input, strides 8, 16, 16, 16, 2016 anchors.
+    /// `palm_detection_full` (and `_lite`, whose head is the same): 192x192 input, strides 8, 16,
+    /// 16, 16, 2016 anchors.
     pub fn palm_full() -> AnchorOptions {
         AnchorOptions {
             input_size: (192, 192),

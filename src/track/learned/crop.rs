@@ -21,45 +21,76 @@ pub fn crop_into(frame: &RgbFrame, rect: &Rect, size: usize, border: Border, out
     let plane = size * size;
     out.clear();
     out.resize(3 * plane, 0.0);
-    let (w, h) = (frame.width as isize, frame.height as isize);
-    if w == 0 || h == 0 || size == 0 {
+    if frame.width == 0 || frame.height == 0 || size == 0 {
         return;
     }
     let origin = rect.to_image(0.0, 0.0);
     let step = 1.0 / size as f32;
     let right = rect.to_image(step, 0.0);
     let down = rect.to_image(0.0, step);
-    let (du, dv) = ([right[0] - origin[0], right[1] - origin[1]], [down[0] - origin[0], down[1] - origin[1]]);
-    let data = &frame.data[..];
-    let row = 3 * w as usize;
+    let sampler = Sampler {
+        data: &frame.data,
+        w: frame.width as isize,
+        h: frame.height as isize,
+        origin,
+        du: [right[0] - origin[0], right[1] - origin[1]],
+        dv: [down[0] - origin[0], down[1] - origin[1]],
+        border,
+    };
     let (red, rest) = out.split_at_mut(plane);
     let (green, blue) = rest.split_at_mut(plane);
-    for i in 0..size {
+    let rows = red.chunks_exact_mut(size).zip(green.chunks_exact_mut(size)).zip(blue.chunks_exact_mut(size));
+    #[cfg(target_arch = "x86_64")]
+    let vector = crate::util::cpu::has_avx2() && frame.data.len() < i32::MAX as usize;
+    for (i, ((r, g), b)) in rows.enumerate() {
+        #[cfg(target_arch = "x86_64")]
+        if vector {
+            // SAFETY: AVX2 is present (checked above) and every offset fits an i32.
+            unsafe { super::crop_avx2::row(&sampler, i, [r, g, b]) };
+            continue;
+        }
         for j in 0..size {
-            let x = origin[0] + j as f32 * du[0] + i as f32 * dv[0];
-            let y = origin[1] + j as f32 * du[1] + i as f32 * dv[1];
-            let (x0, y0) = (floor(x), floor(y));
-            let (fx, fy) = (x - x0 as f32, y - y0 as f32);
-            let weights = [(1.0 - fx) * (1.0 - fy), fx * (1.0 - fy), (1.0 - fx) * fy, fx * fy];
-            let v = if x0 >= 0 && y0 >= 0 && x0 + 1 < w && y0 + 1 < h {
-                // All four taps inside the frame (nearly every pixel of a hand crop): two runs
-                // of six bytes, no border logic.
-                let p = 3 * (y0 * w + x0) as usize;
-                let (top, bottom) = (&data[p..p + 6], &data[p + row..p + row + 6]);
-                let tap = |c: usize| {
-                    top[c] as f32 * weights[0]
-                        + top[c + 3] as f32 * weights[1]
-                        + bottom[c] as f32 * weights[2]
-                        + bottom[c + 3] as f32 * weights[3]
-                };
-                [tap(0), tap(1), tap(2)]
-            } else {
-                border_taps(data, (w, h), (x0, y0), weights, border)
+            let v = sampler.pixel(i, j);
+            (r[j], g[j], b[j]) = (to_unit(v[0]), to_unit(v[1]), to_unit(v[2]));
+        }
+    }
+}
+
+/// A frame and the affine map from output pixels to frame positions.
+pub(super) struct Sampler<'a> {
+    pub(super) data: &'a [u8],
+    pub(super) w: isize,
+    pub(super) h: isize,
+    /// Frame position of output pixel (0, 0), and the steps of one output column and row.
+    pub(super) origin: [f32; 2],
+    pub(super) du: [f32; 2],
+    pub(super) dv: [f32; 2],
+    pub(super) border: Border,
+}
+
+impl Sampler<'_> {
+    /// Output pixel `(j, i)` (column, row) before rounding: the bilinear sum of its four taps.
+    #[inline(always)]
+    pub(super) fn pixel(&self, i: usize, j: usize) -> [f32; 3] {
+        let (origin, du, dv, w, h) = (self.origin, self.du, self.dv, self.w, self.h);
+        let x = origin[0] + j as f32 * du[0] + i as f32 * dv[0];
+        let y = origin[1] + j as f32 * du[1] + i as f32 * dv[1];
+        let (x0, y0) = (floor(x), floor(y));
+        let (fx, fy) = (x - x0 as f32, y - y0 as f32);
+        let weights = [(1.0 - fx) * (1.0 - fy), fx * (1.0 - fy), (1.0 - fx) * fy, fx * fy];
+        if x0 >= 0 && y0 >= 0 && x0 + 1 < w && y0 + 1 < h {
+            // All four taps inside the frame: two runs of six bytes, no border logic.
+            let (p, row) = (3 * (y0 * w + x0) as usize, 3 * w as usize);
+            let (top, bottom) = (&self.data[p..p + 6], &self.data[p + row..p + row + 6]);
+            let tap = |c: usize| {
+                top[c] as f32 * weights[0]
+                    + top[c + 3] as f32 * weights[1]
+                    + bottom[c] as f32 * weights[2]
+                    + bottom[c + 3] as f32 * weights[3]
             };
-            let k = i * size + j;
-            red[k] = to_unit(v[0]);
-            green[k] = to_unit(v[1]);
-            blue[k] = to_unit(v[2]);
+            [tap(0), tap(1), tap(2)]
+        } else {
+            border_taps(self.data, (w, h), (x0, y0), weights, self.border)
         }
     }
 }
@@ -100,10 +131,10 @@ const UNIT: [f32; 256] = {
     t
 };
 
-/// A bilinear sum as the warp's 8-bit result (rounded: the sum is of non-negative terms, so
+/// A bilinear sum as the warp's 8-bit result (`crop_avx2` does the same eight at a time) (rounded: the sum is of non-negative terms, so
 /// adding a half and truncating rounds it), then scaled to 0..1.
 #[inline(always)]
-fn to_unit(v: f32) -> f32 {
+pub(super) fn to_unit(v: f32) -> f32 {
     UNIT[((v + 0.5) as i32).clamp(0, 255) as usize]
 }
 
@@ -204,15 +235,20 @@ mod tests {
             *v = ((k * 37) % 251) as u8;
         }
         let mut out = Vec::new();
-        for (k, &(cx, cy, side, rot)) in
-            [(32.0, 24.0, 30.0, 0.3), (5.0, 40.0, 50.0, -2.0), (60.0, 2.0, 20.0, 1.0), (32.0, 24.0, 90.0, 0.0)]
-                .iter()
-                .enumerate()
+        for (k, &(cx, cy, side, rot)) in [
+            (32.0, 24.0, 30.0, 0.3),
+            (5.0, 40.0, 50.0, -2.0),
+            (60.0, 2.0, 20.0, 1.0),
+            (32.0, 24.0, 90.0, 0.0),
+        ]
+        .iter()
+        .enumerate()
         {
             let r = Rect { centre: [cx, cy], width: side, height: side, rotation: rot };
-            for border in [Border::Zero, Border::Replicate] {
-                crop_into(&f, &r, 24, border, &mut out);
-                assert_eq!(out, crop_by_definition(&f, &r, 24, border), "case {k}, {border:?}");
+            // 24 is three groups of eight pixels a row; 21 leaves a tail of five.
+            for (border, size) in [(Border::Zero, 24), (Border::Replicate, 24), (Border::Replicate, 21)] {
+                crop_into(&f, &r, size, border, &mut out);
+                assert_eq!(out, crop_by_definition(&f, &r, size, border), "case {k}, {border:?}, {size}");
             }
         }
     }

@@ -9,9 +9,9 @@
 //! the acceleration of the last three runs (1 until there are three; at most
 //! [`TrackerConfig::hybrid_max_stride`]). Before a run after skipped frames, the crop carried from
 //! the last run moves with the hand's last velocity. The model runs at once when the classical
-//! tracker's fingertip strays [`TrackerConfig::hybrid_move`] of the diagonal from where that
+//! tracker's fingertip strays [`TrackerConfig::hybrid_move`] of the diagonal from where the last
 //! velocity puts it (the hand stopped or turned), and on the last frame. A run after skipped
-//! frames that loses the hand is retraced frame by frame from the run before. The rest of a
+//! frames that loses the hand is retried from the run before with half the stride. The rest of a
 //! skipped frame's hand (outline, shape) is the earlier run's. Without a hand, the palm detector
 //! runs every `hybrid_max_stride` frames.
 
@@ -46,12 +46,15 @@ pub fn track_frames_hybrid(
     let mut out: Vec<Option<FrameTrack>> = vec![None; n];
     let mut ran = vec![false; n];
     let mut motion = Motion::default();
+    // The longest stride until a run finds the hand again: halved by each run after skipped
+    // frames that lost it.
+    let mut cap = max_stride;
     // The last run: its frame and the crop it left for the next one.
     let mut last: Option<(usize, Option<Rect>)> = None;
     let mut i = 0;
     while i < n {
         if let Some((j, _)) = last {
-            let stride = if tracker.is_tracking() { motion.stride(bend, max_stride) } else { max_stride };
+            let stride = if tracker.is_tracking() { motion.stride(bend, cap) } else { max_stride };
             let surprised = match (classical_tip(i), classical_tip(j), motion.velocity()) {
                 (Some(p), Some(q), v) => {
                     let v = v.unwrap_or([0.0, 0.0]);
@@ -74,18 +77,22 @@ pub fn track_frames_hybrid(
         ran[i] = true;
         out[i] = tracker.process(&frames[i])?.map(|hand| frame_track(&hand, (w, h), cfg.tip_width_depth));
         match out[i].as_ref().and_then(|f| f.fingertip) {
-            Some(tip) => motion.push(i, tip),
+            Some(tip) => {
+                motion.push(i, tip);
+                cap = max_stride;
+            }
             None => {
-                motion = Motion::default();
-                // The hand was there at the last run: find where it went, frame by frame.
+                // The hand was there at the last run: look again from there, half as far.
                 if let Some((j, carried @ Some(_))) = last.filter(|_| skipped > 0) {
                     ran[i] = false;
                     out[i] = None;
                     tracker.carry(carried);
-                    last = Some((j, carried));
+                    cap = ((i - j) / 2).max(1);
                     i = j + 1;
                     continue;
                 }
+                motion = Motion::default();
+                cap = max_stride;
             }
         }
         last = Some((i, tracker.carried()));
@@ -120,10 +127,10 @@ impl Motion {
     /// Pixels a frame², from the change of velocity over the last three runs.
     fn acceleration(&self) -> Option<f64> {
         let [(c, pc), (b, pb), (a, pa)] = self.seen[..] else { return None };
-        let (v1, v2) = ([(pb[0] - pc[0]), (pb[1] - pc[1])], [(pa[0] - pb[0]), (pa[1] - pb[1])]);
         let (d1, d2) = ((b - c) as f64, (a - b) as f64);
-        let dv = [v2[0] / d2 - v1[0] / d1, v2[1] / d2 - v1[1] / d1];
-        Some(dv[0].hypot(dv[1]) / ((a - c) as f64 / 2.0))
+        let half = (a - c) as f64 / 2.0;
+        let dv = [0, 1].map(|k| ((pa[k] - pb[k]) / d2 - (pb[k] - pc[k]) / d1) / half);
+        Some(dv[0].hypot(dv[1]))
     }
 
     /// The most frames from one run to the next that keeps the skipped fingertips within `bend`
@@ -136,7 +143,9 @@ impl Motion {
         }
     }
 
-    /// How far the last velocity carries the hand from the last run to `frame`.
+    /// How far the last velocity carries the hand from the last run to `frame`. (A parabola
+    /// through the last three runs was tried: its acceleration, from runs a frame or two apart,
+    /// is too noisy, and it threw the crop off the hand.)
     fn shift_to(&self, frame: usize) -> Option<[f32; 2]> {
         let (a, _) = *self.seen.last()?;
         let v = self.velocity()?;

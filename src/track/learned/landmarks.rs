@@ -1,4 +1,4 @@
-//! The hand landmark model: MediaPipe's `hand_landmark_full` on the rotated hand crop, its 21
+//! The hand landmark model: MediaPipe's `hand_landmark_full` or `_lite` on the rotated hand crop, its 21
 //! landmarks mapped back to image pixels.
 
 use std::path::Path;
@@ -55,7 +55,7 @@ pub struct LandmarkModel {
 }
 
 impl LandmarkModel {
-    /// Loads `hand_landmark_full.onnx`.
+    /// Loads `hand_landmark_full.onnx` or `hand_landmark_lite.onnx` (the same input and outputs).
     pub fn load(path: &Path) -> Result<LandmarkModel> {
         Ok(LandmarkModel {
             engine: Engine::load(path, &[1, 3, LANDMARK_INPUT, LANDMARK_INPUT])?,

@@ -29,6 +29,8 @@
 pub mod anchors;
 mod clip;
 pub mod crop;
+#[cfg(target_arch = "x86_64")]
+mod crop_avx2;
 mod engine;
 mod hybrid;
 pub mod landmarks;
@@ -40,7 +42,7 @@ mod tracker;
 
 use std::path::{Path, PathBuf};
 
-use crate::track::HandModels;
+use crate::track::{HandModels, ModelSize};
 use crate::{Error, Result};
 
 pub use clip::{extended_fingers, track_frames};
@@ -52,11 +54,11 @@ pub use pool::with_pooled;
 pub use tracker::{LearnedOptions, LearnedTracker};
 
 /// File name of the converted palm-detection model of each size in the cache.
-pub fn palm_model(size: HandModels) -> String {
+pub fn palm_model(size: ModelSize) -> String {
     format!("palm_detection_{}.onnx", size.name())
 }
 /// File name of the converted hand-landmark model of each size in the cache.
-pub fn landmark_model(size: HandModels) -> String {
+pub fn landmark_model(size: ModelSize) -> String {
     format!("hand_landmark_{}.onnx", size.name())
 }
 /// The script that fills the cache.
@@ -70,7 +72,7 @@ pub fn models_dir() -> Option<PathBuf> {
     }
 }
 
-/// Where the two converted models of one size are.
+/// Where the two converted models are.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Models {
     /// `palm_detection_{full,lite}.onnx`.
@@ -80,10 +82,13 @@ pub struct Models {
 }
 
 impl Models {
-    /// The models of `size` in `dir`, or an error naming the missing file and the script that
+    /// The models of `sizes` in `dir`, or an error naming the missing file and the script that
     /// fetches it.
-    pub fn in_dir(dir: &Path, size: HandModels) -> Result<Models> {
-        let models = Models { palm: dir.join(palm_model(size)), landmark: dir.join(landmark_model(size)) };
+    pub fn in_dir(dir: &Path, sizes: HandModels) -> Result<Models> {
+        let models = Models {
+            palm: dir.join(palm_model(sizes.palm)),
+            landmark: dir.join(landmark_model(sizes.landmark)),
+        };
         for path in [&models.palm, &models.landmark] {
             if !path.is_file() {
                 return Err(Error::input(
@@ -100,14 +105,14 @@ impl Models {
         Ok(models)
     }
 
-    /// The models of `size` in [`models_dir`].
-    pub fn locate(size: HandModels) -> Result<Models> {
+    /// The models of `sizes` in [`models_dir`].
+    pub fn locate(sizes: HandModels) -> Result<Models> {
         let dir = models_dir().ok_or_else(|| {
             Error::config(format!(
                 "no model folder: set MUDRA_MODELS (or HOME) and run {FETCH_SCRIPT} to fill it"
             ))
         })?;
-        Models::in_dir(&dir, size)
+        Models::in_dir(&dir, sizes)
     }
 }
 
@@ -118,7 +123,7 @@ mod tests {
     #[test]
     fn missing_models_name_the_script_to_run() {
         let dir = tempfile::tempdir().unwrap();
-        let err = Models::in_dir(dir.path(), HandModels::Lite).unwrap_err().to_string();
+        let err = Models::in_dir(dir.path(), HandModels::LITE).unwrap_err().to_string();
         assert!(err.contains(FETCH_SCRIPT) && err.contains("palm_detection_lite.onnx"), "{err}");
     }
 }

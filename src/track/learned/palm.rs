@@ -1,4 +1,4 @@
-//! Palm detection: MediaPipe's `palm_detection_full` SSD on the letterboxed frame, its boxes
+//! Palm detection: MediaPipe's `palm_detection_full` or `_lite` SSD on the letterboxed frame, its boxes
 //! decoded against the anchors, weighted non-maximum suppression, and the palm's rotated hand
 //! rectangle.
 
@@ -71,7 +71,8 @@ pub struct PalmDetector {
 }
 
 impl PalmDetector {
-    /// Loads `palm_detection_full.onnx`.
+    /// Loads `palm_detection_full.onnx` or `palm_detection_lite.onnx` (the same input, outputs and
+    /// anchors).
     pub fn load(path: &Path, opts: PalmOptions) -> Result<PalmDetector> {
         let engine = Engine::load(path, &[1, 3, PALM_INPUT, PALM_INPUT])?;
         Ok(PalmDetector { engine, anchors: anchors(&AnchorOptions::palm_full()), opts, input: Vec::new() })

@@ -13,12 +13,12 @@ use crate::track::HandModels;
 
 static POOL: Mutex<Vec<(Models, LearnedTracker)>> = Mutex::new(Vec::new());
 
-/// Runs `f` with a learned tracker for the models of `size` in [`super::models_dir`], reset for
+/// Runs `f` with a learned tracker for the models of `sizes` in [`super::models_dir`], reset for
 /// a new clip:
 /// one taken from the pool, or planned now when every pooled one is in use. It goes back to the
 /// pool afterwards (also when `f` fails), so a batch plans at most one per thread.
-pub fn with_pooled<T>(size: HandModels, f: impl FnOnce(&mut LearnedTracker) -> Result<T>) -> Result<T> {
-    let models = Models::locate(size)?;
+pub fn with_pooled<T>(sizes: HandModels, f: impl FnOnce(&mut LearnedTracker) -> Result<T>) -> Result<T> {
+    let models = Models::locate(sizes)?;
     let taken = {
         let mut pool = POOL.lock().unwrap_or_else(|e| e.into_inner());
         pool.iter().position(|(m, _)| *m == models).map(|i| pool.swap_remove(i).1)
