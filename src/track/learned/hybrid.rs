@@ -69,10 +69,10 @@ pub fn track_frames_hybrid(
             }
         }
         let skipped = last.map_or(0, |(j, _)| i - j - 1);
-        if skipped > 0 && tracker.is_tracking() {
-            if let (Some(rect), Some(shift)) = (tracker.carried(), motion.shift_to(i)) {
-                tracker.carry(Some(rect.moved(shift)));
-            }
+        if skipped > 0
+            && let (Some(rect), Some(shift)) = (tracker.carried(), motion.shift_to(i))
+        {
+            tracker.carry(Some(rect.moved(shift)));
         }
         ran[i] = true;
         out[i] = tracker.process(&frames[i])?.map(|hand| frame_track(&hand, (w, h), cfg.tip_width_depth));
