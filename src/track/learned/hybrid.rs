@@ -8,7 +8,8 @@
 //! the longest that keeps this under [`TrackerConfig::hybrid_bend`] of the frame diagonal, from
 //! the acceleration of the last three runs (1 until there are three; at most
 //! [`TrackerConfig::hybrid_max_stride`]). Before a run after skipped frames, the crop carried from
-//! the last run moves with the hand's last velocity. The model runs at once when the classical
+//! the last run moves as far as the classical tracker saw the fingertip move (or, without its
+//! fingertip, as the hand's last velocity carries it). The model runs at once when the classical
 //! tracker's fingertip strays [`TrackerConfig::hybrid_move`] of the diagonal from where the last
 //! velocity puts it (the hand stopped or turned), and on the last frame. A run after skipped
 //! frames that loses the hand is retried from the run before with half the stride. The rest of a
@@ -69,10 +70,16 @@ pub fn track_frames_hybrid(
             }
         }
         let skipped = last.map_or(0, |(j, _)| i - j - 1);
-        if skipped > 0
-            && let (Some(rect), Some(shift)) = (tracker.carried(), motion.shift_to(i))
-        {
-            tracker.carry(Some(rect.moved(shift)));
+        // After skipped frames, the crop follows the hand: as far as the classical tracker saw
+        // its fingertip move, or else as far as the last velocity carries it.
+        if let (Some((j, _)), Some(rect)) = (last.filter(|_| skipped > 0), tracker.carried()) {
+            let seen = match (classical_tip(i), classical_tip(j)) {
+                (Some(p), Some(q)) => Some([(p[0] - q[0]) as f32, (p[1] - q[1]) as f32]),
+                _ => None,
+            };
+            if let Some(shift) = seen.or_else(|| motion.shift_to(i)) {
+                tracker.carry(Some(rect.moved(shift)));
+            }
         }
         ran[i] = true;
         out[i] = tracker.process(&frames[i])?.map(|hand| frame_track(&hand, (w, h), cfg.tip_width_depth));
