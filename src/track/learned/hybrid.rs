@@ -40,6 +40,11 @@ pub fn track_frames_hybrid(
     let n = frames.len();
     let classical_tip =
         |i: usize| (classical.frames.len() == n).then(|| classical.frames[i].fingertip).flatten();
+    // How far the classical tracker saw the fingertip move from frame `j` to frame `i`.
+    let classical_shift = |i: usize, j: usize| match (classical_tip(i), classical_tip(j)) {
+        (Some(p), Some(q)) => Some([p[0] - q[0], p[1] - q[1]]),
+        _ => None,
+    };
     let diagonal = (w as f64).hypot(h as f64);
     let (reach, bend) = (cfg.hybrid_move * diagonal, cfg.hybrid_bend * diagonal);
     let max_stride = cfg.hybrid_max_stride.max(1);
@@ -56,14 +61,8 @@ pub fn track_frames_hybrid(
     while i < n {
         if let Some((j, _)) = last {
             let stride = if tracker.is_tracking() { motion.stride(bend, cap) } else { max_stride };
-            let surprised = match (classical_tip(i), classical_tip(j), motion.velocity()) {
-                (Some(p), Some(q), v) => {
-                    let v = v.unwrap_or([0.0, 0.0]);
-                    let dt = (i - j) as f64;
-                    dist([p[0] - q[0], p[1] - q[1]], [v[0] * dt, v[1] * dt]) > reach
-                }
-                _ => false,
-            };
+            let predicted = motion.shift_to(i).unwrap_or([0.0, 0.0]);
+            let surprised = classical_shift(i, j).is_some_and(|seen| dist(seen, predicted) > reach);
             if i + 1 < n && i - j < stride && !surprised {
                 i += 1;
                 continue;
@@ -72,14 +71,10 @@ pub fn track_frames_hybrid(
         let skipped = last.map_or(0, |(j, _)| i - j - 1);
         // After skipped frames, the crop follows the hand: as far as the classical tracker saw
         // its fingertip move, or else as far as the last velocity carries it.
-        if let (Some((j, _)), Some(rect)) = (last.filter(|_| skipped > 0), tracker.carried()) {
-            let seen = match (classical_tip(i), classical_tip(j)) {
-                (Some(p), Some(q)) => Some([(p[0] - q[0]) as f32, (p[1] - q[1]) as f32]),
-                _ => None,
-            };
-            if let Some(shift) = seen.or_else(|| motion.shift_to(i)) {
-                tracker.carry(Some(rect.moved(shift)));
-            }
+        if let (Some((j, _)), Some(rect)) = (last.filter(|_| skipped > 0), tracker.carried())
+            && let Some(shift) = classical_shift(i, j).or_else(|| motion.shift_to(i))
+        {
+            tracker.carry(Some(rect.moved([shift[0] as f32, shift[1] as f32])));
         }
         ran[i] = true;
         out[i] = tracker.process(&frames[i])?.map(|hand| frame_track(&hand, (w, h), cfg.tip_width_depth));
@@ -150,14 +145,15 @@ impl Motion {
         }
     }
 
-    /// How far the last velocity carries the hand from the last run to `frame`. (A parabola
-    /// through the last three runs was tried: its acceleration, from runs a frame or two apart,
-    /// is too noisy, and it threw the crop off the hand.)
-    fn shift_to(&self, frame: usize) -> Option<[f32; 2]> {
+    /// How far the last velocity carries the hand from the last run that found it (the last
+    /// run, while it is tracked) to `frame`. (A parabola through the last three runs was tried:
+    /// its acceleration, from runs a frame or two apart, is too noisy, and it threw the crop off
+    /// the hand.)
+    fn shift_to(&self, frame: usize) -> Option<[f64; 2]> {
         let (a, _) = *self.seen.last()?;
         let v = self.velocity()?;
         let dt = frame.checked_sub(a)? as f64;
-        Some([(v[0] * dt) as f32, (v[1] * dt) as f32])
+        Some([v[0] * dt, v[1] * dt])
     }
 }
 
