@@ -41,6 +41,9 @@ pub struct StreamArgs {
     /// Also write each spotted event as it comes, one JSON object a line, to this file.
     #[arg(long, value_name = "FILE")]
     pub events: Option<PathBuf>,
+    /// With --stream-folder: also write the joined stream's truth (a `mudra-truth` file) here.
+    #[arg(long, value_name = "FILE", requires = "stream_folder")]
+    pub truth_out: Option<PathBuf>,
 }
 
 impl StreamArgs {
@@ -78,6 +81,9 @@ pub fn run(a: &StreamArgs, seed: u64, json: bool, quiet: bool) -> anyhow::Result
         let [lo, hi] = a.pause[..] else { bail!("--pause takes MIN,MAX") };
         let opts = JoinOptions { seed, pause_s: (lo, hi), fps: a.stream_fps, ..JoinOptions::default() };
         let joined = Joined::open(dir, &opts)?;
+        if let Some(path) = &a.truth_out {
+            joined.truth_file()?.save(path)?;
+        }
         let truth = joined.truth();
         let r =
             evaluate_stream_with(&mut engine, joined.frames(), &truth, Some(joined.fps()), &mut on_event)?;
@@ -143,7 +149,8 @@ pub fn print_text(what: &str, r: &SpottingReport) {
         r.per_class_jaccard.iter().map(|c| format!("{} {:.2}", c.class, c.jaccard)).collect();
     println!("Jaccard by class: {}", classes.join(", "));
     for s in &r.missed {
-        println!("  missed {:<12} {:>9.2}-{:.2}", s.label.as_deref().unwrap_or("-"), s.start, s.end);
+        let from = s.source.as_deref().map(|p| format!("  {p}")).unwrap_or_default();
+        println!("  missed {:<12} {:>9.2}-{:.2}{from}", s.label.as_deref().unwrap_or("-"), s.start, s.end);
     }
     for e in &r.wrong {
         println!("  wrong  {:<12} {:>9.2}-{:.2}", e.label.as_deref().unwrap_or("-"), e.start, e.end);

@@ -4,7 +4,7 @@ use super::*;
 use crate::RgbFrame;
 
 fn seg(start: f64, end: f64, label: Option<&str>) -> Segment {
-    Segment { start, end, label: label.map(str::to_string) }
+    Segment { start, end, label: label.map(str::to_string), source: None }
 }
 
 fn ev(start: f64, end: f64, label: Option<&str>, latency_ms: f64) -> SpottedEvent {

@@ -42,8 +42,9 @@ pub struct LiveConfig {
     pub hold_max_s: f64,
     /// The rest background follows the idle scene with this time constant (seconds).
     pub background_s: f64,
-    /// A frame where at least this share changed is a cut (another scene): the frames before it
-    /// are not shown to the recogniser and the rest background starts again from it.
+    /// A frame where at least this share changed since the previous frame is a cut (another
+    /// scene): it ends a movement under way, the frames before it are not shown to the
+    /// recogniser of the next one, and the rest background starts again from it.
     pub cut_motion: f64,
     /// Movements shorter than this are ignored (a twitch, a flicker).
     pub min_s: f64,
@@ -81,7 +82,10 @@ impl Default for LiveConfig {
             rest_share: 0.3,
             hold_max_s: 1.2,
             background_s: 0.3,
-            cut_motion: 0.1,
+            // Chosen on EgoGestAR videos 1-5 joined (seed 1): where one clip gave way to another
+            // 0.47 or more of the pixels changed in 52 of 54 cuts, a moving head-worn camera or
+            // hand at most 0.30.
+            cut_motion: 0.4,
             min_s: 0.4,
             max_s: 8.0,
             refractory_s: 0.2,
@@ -104,6 +108,10 @@ impl LiveConfig {
                 // The levels the EgoGestAR figures were measured with (not re-tuned).
                 start_motion: 0.006,
                 stop_motion: 0.003,
+                // A pointing hand drawing slowly moves a fraction of a working pixel a frame:
+                // measured over 0.2 s it shows. Chosen on EgoGestAR videos 1-5 joined (seed 1):
+                // event F1 0.59 at 1/15 s, 0.83 at 0.2 s, 0.80 at 0.33 s (classical tracker).
+                motion_lag_s: 0.2,
                 quiet_s: 0.3,
                 preroll_s: 0.1,
                 postroll_s: 0.0,

@@ -270,7 +270,7 @@ impl Engine {
         2.0 * self.cfg.preroll_s + (self.cfg.start_frames as f64 + 1.0) * dt
     }
 
-    /// Recognises the movement from `start` to `end`, decided at stream time `t`.
+    /// Recognises the movement from `start` to `end` on the frames up to stream time `t`.
     fn recognise(&mut self, start: f64, end: f64, t: f64) -> Result<SpottedEvent> {
         self.watch.set(Phase::Recognising);
         let (from, to) = (start - self.cfg.preroll_s, (end + self.cfg.postroll_s).min(t));
@@ -380,7 +380,7 @@ fn recognise_tracked(
 }
 
 /// Width at which a live engine keeps frames for the learned tracker.
-const LEARNED_LIVE_WIDTH: usize = 320;
+const LEARNED_LIVE_WIDTH: usize = 640;
 
 impl Spotter for Engine {
     fn push(&mut self, frame: &RgbFrame, t: f64) -> Result<Vec<SpottedEvent>> {
@@ -397,9 +397,12 @@ impl Spotter for Engine {
         let tracked = self.model.pipeline.tracker().is_some();
         self.last_seen = stream.glimpse.see(stream.intake.glimpse(), tracked);
         let outcome = self.segmenter.step(t, cue);
-        if outcome.cut && was_idle {
-            // Frames before a cut show another scene: no pre-roll from them.
-            stream.store.drop_before(t);
+        if outcome.cut {
+            stream.cue.cut();
+            if was_idle {
+                // Frames before a cut show another scene: no pre-roll from them.
+                stream.store.drop_before(t);
+            }
         }
         let dt = stream.last_dt;
         match outcome.rest {
@@ -424,9 +427,17 @@ impl Spotter for Engine {
         let mut events = Vec::new();
         match outcome.step {
             Step::Nothing | Step::Started { .. } => {}
-            Step::Ended { start, end } => events.push(self.recognise(start, end, t)?),
+            // A movement a cut ended sees none of the new scene's frames.
+            Step::Ended { start, end } => {
+                events.push(self.recognise(start, end, if outcome.cut { t - 0.5 * dt } else { t })?)
+            }
             Step::TooShort { .. } => self.stats.too_short += 1,
             Step::Overlong { start, now } => events.push(self.overlong(start, now)),
+        }
+        if outcome.cut
+            && let Some(s) = self.stream.as_mut()
+        {
+            s.store.drop_before(t);
         }
         if full && let Some((start, _)) = self.segmenter.moving_since() {
             self.segmenter.force_overlong();

@@ -60,6 +60,9 @@ pub struct Segment {
     pub end: f64,
     /// The class, or `None` for a movement that is no gesture.
     pub label: Option<String>,
+    /// Where it came from, when known (a joined stream's clip), so a miss can be looked at.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub source: Option<String>,
 }
 
 /// Anything that spots gestures in frames pushed one at a time.

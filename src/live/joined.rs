@@ -165,6 +165,7 @@ impl Joined {
                 start: c.start() as f64 / self.fps,
                 end: (c.start() + c.frames - 1) as f64 / self.fps,
                 label: c.label.clone(),
+                source: Some(c.input.to_string()),
             })
             .collect()
     }

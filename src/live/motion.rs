@@ -21,6 +21,9 @@ pub struct Cue {
     pub motion: f64,
     /// Share of the working pixels that differ from the rest background.
     pub away: f64,
+    /// Share of the working pixels that changed since the previous frame, whatever the lag: a
+    /// cut changes most of them at once, where a fast hand measured over the lag may too.
+    pub jump: f64,
 }
 
 /// The running frame difference and rest background of one stream.
@@ -88,10 +91,20 @@ impl MotionCue {
             .min_by(|a, b| (a.0 - target).abs().total_cmp(&(b.0 - target).abs()))
             .map(|p| &p.1)
             .expect("a frame was kept above");
-        Cue {
-            motion: changed_share(&self.scene.current, reference, self.threshold),
-            away: changed_share(&self.scene.current, &self.scene.rest, self.threshold),
-        }
+        let motion = changed_share(&self.scene.current, reference, self.threshold);
+        let previous = &self.past.back().expect("a frame was kept above").1;
+        let jump = if std::ptr::eq(previous, reference) {
+            motion
+        } else {
+            changed_share(&self.scene.current, previous, self.threshold)
+        };
+        Cue { motion, away: changed_share(&self.scene.current, &self.scene.rest, self.threshold), jump }
+    }
+
+    /// The last frame measured was a cut: forget the frames before it, so that the change over
+    /// the lag is not measured across the cut (it would read as motion for a lag longer).
+    pub fn cut(&mut self) {
+        self.past.clear();
     }
 
     /// Moves the rest background towards the last measured frame by `alpha` (0..=1).
@@ -208,6 +221,31 @@ mod tests {
         let c = cue.measure(&frame(20, 10, 40, Some((10, 2))), 0.1);
         assert!((c.motion - 16.0 / 200.0).abs() < 1e-9, "{c:?}");
         assert!(cue.past.len() <= 4);
+    }
+
+    #[test]
+    fn a_cut_jumps_once_and_is_not_motion_for_a_lag_after() {
+        let mut cue = MotionCue::new((20, 10), 12.0, 0.2);
+        for k in 0..10 {
+            cue.measure(&frame(20, 10, 40, None), k as f64 / 30.0);
+        }
+        // Another scene: everything changes at once ...
+        let c = cue.measure(&frame(20, 10, 160, Some((2, 2))), 10.0 / 30.0);
+        assert!(c.jump > 0.9 && c.motion > 0.9, "{c:?}");
+        cue.cut();
+        // ... and the still frames after it move nothing, though the lag reaches back past it.
+        for k in 11..16 {
+            let c = cue.measure(&frame(20, 10, 160, Some((2, 2))), k as f64 / 30.0);
+            assert_eq!((c.motion, c.jump), (0.0, 0.0), "{k}: {c:?}");
+        }
+        // Without the cut, the lag would still see the old scene.
+        let mut cue = MotionCue::new((20, 10), 12.0, 0.2);
+        for k in 0..10 {
+            cue.measure(&frame(20, 10, 40, None), k as f64 / 30.0);
+        }
+        cue.measure(&frame(20, 10, 160, Some((2, 2))), 10.0 / 30.0);
+        let c = cue.measure(&frame(20, 10, 160, Some((2, 2))), 11.0 / 30.0);
+        assert!(c.motion > 0.9 && c.jump == 0.0, "{c:?}");
     }
 
     #[test]

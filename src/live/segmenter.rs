@@ -71,6 +71,7 @@ pub struct Segmenter {
     cfg: LiveConfig,
     state: State,
     refractory_until: f64,
+    last_t: Option<f64>,
 }
 
 impl Segmenter {
@@ -80,6 +81,7 @@ impl Segmenter {
             cfg,
             state: State::Idle { run: 0, onset: 0.0, low_since: None },
             refractory_until: f64::NEG_INFINITY,
+            last_t: None,
         }
     }
 
@@ -110,11 +112,19 @@ impl Segmenter {
     /// Feeds the cue of the frame at time `t` (seconds, increasing).
     pub fn step(&mut self, t: f64, cue: Cue) -> Outcome {
         let c = &self.cfg;
-        let cut = cue.motion >= c.cut_motion;
+        let dt = self.last_t.map_or(0.0, |l| t - l);
+        self.last_t = Some(t);
+        let cut = cue.jump >= c.cut_motion;
         let active = cue.motion >= c.stop_motion;
         let mut out = Outcome { step: Step::Nothing, rest: Rest::Keep, active, cut };
         match &mut self.state {
             State::Idle { run, onset, low_since } => {
+                if cut {
+                    // A new scene is no movement's onset: learn it as the rest.
+                    (*run, *low_since) = (0, None);
+                    out.rest = Rest::Reset;
+                    return out;
+                }
                 let refractory = t < self.refractory_until;
                 *low_since = if active && !refractory { low_since.or(Some(t)) } else { None };
                 if cue.motion < c.start_motion || refractory {
@@ -134,6 +144,20 @@ impl Segmenter {
                 }
             }
             State::Moving { start, last_active, peak_away } => {
+                let (start0, last0) = (*start, *last_active);
+                if cut {
+                    // Another scene: the movement ended on the frame before it.
+                    self.state = State::Idle { run: 0, onset: t, low_since: None };
+                    out.rest = Rest::Reset;
+                    out.active = false;
+                    if last0 - start0 < c.min_s {
+                        out.step = Step::TooShort { start: start0, end: last0 };
+                    } else {
+                        self.refractory_until = t + c.refractory_s;
+                        out.step = Step::Ended { start: start0, end: last0 };
+                    }
+                    return out;
+                }
                 *peak_away = peak_away.max(cue.away);
                 if active {
                     *last_active = t;
@@ -149,6 +173,11 @@ impl Segmenter {
                 if (quiet >= c.quiet_s && at_rest) || quiet >= c.hold_max_s.max(c.quiet_s) {
                     self.state = State::Idle { run: 0, onset: t, low_since: None };
                     out.rest = if at_rest { Rest::Learn } else { Rest::Reset };
+                    // Change over a lag of several frames goes on for that long after the hand
+                    // stops: the movement ended that much (less one frame) before its last
+                    // active frame.
+                    let back = c.motion_lag_s - dt;
+                    let last = if back > 1e-6 { (last - back).max(start) } else { last };
                     if last - start < c.min_s {
                         out.step = Step::TooShort { start, end: last };
                     } else {
@@ -188,12 +217,17 @@ impl Segmenter {
 mod tests {
     use super::*;
 
-    /// Runs `cues` at 30 fps and returns the steps that are not `Nothing`, with their frame.
+    /// Runs `cues` at 30 fps and returns the steps that are not `Nothing`, with their frame. The
+    /// cues are frame to frame (a lag of one frame), unless `cfg` says otherwise.
     fn run(cfg: LiveConfig, cues: &[(f64, f64)]) -> Vec<(usize, Step)> {
+        run_lagged(LiveConfig { motion_lag_s: 1.0 / 30.0, ..cfg }, cues)
+    }
+
+    fn run_lagged(cfg: LiveConfig, cues: &[(f64, f64)]) -> Vec<(usize, Step)> {
         let mut s = Segmenter::new(cfg);
         let mut out = Vec::new();
         for (i, &(motion, away)) in cues.iter().enumerate() {
-            let o = s.step(i as f64 / 30.0, Cue { motion, away });
+            let o = s.step(i as f64 / 30.0, Cue { motion, away, jump: motion });
             if o.step != Step::Nothing {
                 out.push((i, o.step));
             }
@@ -219,6 +253,14 @@ mod tests {
         assert_eq!(steps[0], (11, Step::Started { start }));
         // Ended once quiet_s (0.15 s: 5 frames) of stillness has passed after the last moving frame.
         assert_eq!(steps[1], (44, Step::Ended { start, end }));
+    }
+
+    #[test]
+    fn change_over_a_lag_ends_the_movement_a_lag_earlier() {
+        // Measured over 0.2 s (6 frames), motion lasts 5 frames past the hand's last move.
+        let cfg = LiveConfig { motion_lag_s: 0.2, ..LiveConfig::default() };
+        let steps = run_lagged(cfg, &burst(10, 30, 0.0));
+        assert_eq!(steps[1].1, Step::Ended { start: 10.0 / 30.0, end: 34.0 / 30.0 }, "{steps:?}");
     }
 
     #[test]
@@ -274,6 +316,30 @@ mod tests {
         let steps = run(cfg, &burst(5, 100, 0.0));
         assert!(matches!(steps[1].1, Step::Overlong { .. }), "{steps:?}");
         assert_eq!(steps.len(), 2, "{steps:?}");
+    }
+
+    #[test]
+    fn a_cut_ends_a_movement_on_the_frame_before_it_and_starts_none() {
+        // Moving, then another scene at frame 40 (most pixels change at once), then still.
+        let mut cues = vec![(0.0, 0.0); 10];
+        cues.extend(vec![(0.05, 0.1); 30]);
+        cues.push((0.8, 0.8));
+        cues.extend(vec![(0.0, 0.0); 20]);
+        let steps = run(LiveConfig::default(), &cues);
+        assert_eq!(
+            steps,
+            vec![
+                (11, Step::Started { start: 10.0 / 30.0 }),
+                (40, Step::Ended { start: 10.0 / 30.0, end: 39.0 / 30.0 })
+            ]
+        );
+        // A cut while idle is no movement either.
+        let mut s = Segmenter::new(LiveConfig::default());
+        s.step(0.0, Cue::default());
+        let o = s.step(1.0 / 30.0, Cue { motion: 0.8, away: 0.8, jump: 0.8 });
+        assert!(o.cut && o.rest == Rest::Reset && o.step == Step::Nothing, "{o:?}");
+        let o = s.step(2.0 / 30.0, Cue { motion: 0.8, away: 0.0, jump: 0.0 });
+        assert!(!o.cut && s.phase() == Phase::Idle, "one frame over the lag is no start: {o:?}");
     }
 
     #[test]

@@ -151,7 +151,7 @@ mod tests {
     use super::*;
 
     fn seg(start: f64, end: f64, label: Option<&str>) -> Segment {
-        Segment { start, end, label: label.map(str::to_string) }
+        Segment { start, end, label: label.map(str::to_string), source: None }
     }
 
     #[test]

@@ -152,7 +152,7 @@ impl Continuous {
             let first = at + (lead_in * fps).round() as usize;
             let last = (at + ((lead_in + clip.motion_s) * fps + 1e-9).floor() as usize)
                 .min(at + clip.frame_count() - 1);
-            let segment = Segment { start: first as f64 / fps, end: last as f64 / fps, label };
+            let segment = Segment { start: first as f64 / fps, end: last as f64 / fps, label, source: None };
             pieces.push(Piece { start: at, segment, passing, clip });
             at = pieces[n].start + pieces[n].clip.frame_count();
         }

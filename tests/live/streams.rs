@@ -66,6 +66,7 @@ pub fn render_signs(
             start: t0 + v.lead_in_s,
             end: t0 + clip.duration_s() - v.lead_out_s,
             label: Some(s.gesture.clone()),
+            source: None,
         });
         let frames = clip.frame_count() + (pause_s * fps).round() as usize;
         for i in 0..frames {
