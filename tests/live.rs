@@ -185,3 +185,56 @@ fn egogestar_videos_joined_by_pauses_give_one_event_a_clip() {
     assert!(events[3].label.is_none(), "the open hand waving is rejected: {:?}", events[3]);
     assert!(right >= 6, "{right} of 7 gestures right");
 }
+
+/// With the learned tracker the engine follows a movement's frames as they arrive; its path must
+/// be the one the clip tracker gives on the same frames (the movement and its pre-roll).
+#[test]
+fn the_learned_tracker_follows_each_movement_as_the_clip_tracker_would() {
+    let Some(dir) = common::egogestar_with_ffmpeg() else { return };
+    let mut model = fingertip_model(&dir.join("trajectories/train"), 200);
+    let mudra::pipeline::PipelineConfig::Fingertip { tracker, .. } = &mut model.pipeline else {
+        unreachable!()
+    };
+    tracker.method = mudra::track::TrackMethod::Learned;
+    let tracker = tracker.clone();
+    if let Err(e) = mudra::track::learned::Models::locate(tracker.hand_models()) {
+        eprintln!("skipping: {e}");
+        return;
+    }
+    let mut engine = Engine::new(model.clone()).unwrap();
+    let (mut t, mut pushed, mut events) = (0.0, Vec::new(), Vec::new());
+    // Clips where the learned tracker finds the hand (on up/2 it finds none, and the clip tracker's
+    // classical fallback takes over).
+    let clips = ["circlecc/3", "left/5", "tick/6"];
+    for clip in clips {
+        let input = Input::File(dir.join("videos").join(format!("{clip}.mp4")));
+        let fps = source::probe(&input).unwrap().fps.unwrap_or(30.0);
+        let frames: Vec<RgbFrame> = source::decode_all(&input, &SourceOptions::default()).unwrap();
+        assert_eq!((frames[0].width, frames[0].height), (640, 480), "the engine keeps 640x480 as it is");
+        let held = frames[0].clone();
+        for f in std::iter::repeat_n(&held, 30).chain(&frames) {
+            events.extend(engine.push(f, t).unwrap());
+            pushed.push((t, f.clone()));
+            t += 1.0 / fps;
+        }
+    }
+    events.extend(engine.finish().unwrap());
+    assert_eq!(events.len(), clips.len(), "{events:#?}");
+    assert_eq!(engine.stats().followed, clips.len() as u64, "every path followed as it came");
+    let preroll = engine.config().preroll_s;
+    for (e, clip) in events.iter().zip(clips) {
+        let window: Vec<RgbFrame> = pushed
+            .iter()
+            .filter(|(ft, _)| *ft >= e.start - preroll && *ft <= e.end)
+            .map(|(_, f)| f.clone())
+            .collect();
+        let span = (pushed.iter().find(|(ft, _)| *ft >= e.start - preroll).unwrap().0, e.end);
+        let fps = (window.len() - 1) as f64 / (span.1 - span.0);
+        let clip_track =
+            mudra::pipeline::tracked::track_frames("w".into(), &window, fps, 0.0, &tracker).unwrap();
+        let expected = mudra::live::event::SeenPath::of(&clip_track.track).unwrap();
+        let got = e.path.as_ref().expect("a followed path");
+        assert_eq!(got.points, expected.points, "{clip}");
+        assert_eq!(e.label.as_deref(), clip.split('/').next(), "{clip}: {e:?}");
+    }
+}

@@ -69,6 +69,16 @@ impl<F: Frame> FrameBuffer<F> {
         self.times.push_back(t);
     }
 
+    /// The newest frame.
+    pub fn last(&self) -> Option<&F> {
+        self.frames.back()
+    }
+
+    /// The times of the frames taken in `[from, to]`, oldest first.
+    pub fn times_between(&self, from: f64, to: f64) -> Vec<f64> {
+        self.times.iter().copied().filter(|&t| t >= from && t <= to).collect()
+    }
+
     /// Drops the frames taken before `t`.
     pub fn drop_before(&mut self, t: f64) {
         while self.times.front().is_some_and(|&f| f < t) {
@@ -122,6 +132,8 @@ mod tests {
         let (frames, span) = b.copy_between(2.5, 10.0);
         assert_eq!(frames.iter().map(|f| f.data[0]).collect::<Vec<_>>(), vec![3, 4]);
         assert_eq!(span, Some((3.0, 4.0)));
+        assert_eq!(b.times_between(2.5, 10.0), vec![3.0, 4.0]);
+        assert_eq!(b.last().map(|f| f.data[0]), Some(4));
         assert_eq!(b.copy_between(7.0, 9.0).1, None);
         b.drop_before(4.0);
         assert_eq!(b.len(), 1);

@@ -13,6 +13,7 @@ use std::time::Instant;
 use super::buffer::FrameBuffer;
 use super::config::LiveConfig;
 use super::event::{SeenPath, SpottedEvent, Spotter};
+use super::follow::Follow;
 use super::glimpse::{Glimpse, Seen};
 use super::intake::{Form, Intake};
 use super::motion::{Cue, MotionCue};
@@ -39,6 +40,9 @@ pub struct LiveStats {
     pub too_short: u64,
     /// Movements longer than `max_s`, reported unknown.
     pub overlong: u64,
+    /// Movements whose path the learned tracker followed as their frames arrived (the others
+    /// were tracked when they ended).
+    pub followed: u64,
 }
 
 enum Store {
@@ -98,6 +102,7 @@ pub struct Engine {
     cfg: LiveConfig,
     planned: Planned,
     hand_features: Option<FrameFeatures>,
+    follow: Option<Follow>,
     segmenter: Segmenter,
     stream: Option<Stream>,
     watch: PhaseWatch,
@@ -130,7 +135,13 @@ impl Engine {
             PipelineConfig::HandRegion { features, .. } => Some(FrameFeatures::new(features.clone())),
             _ => None,
         };
+        // Fingertip paths from the learned tracker are followed as frames arrive.
+        let follow = match &model.pipeline {
+            PipelineConfig::Fingertip { tracker, .. } => Follow::for_tracker(tracker)?,
+            _ => None,
+        };
         Ok(Engine {
+            follow,
             segmenter: Segmenter::new(cfg.clone()),
             model,
             cfg,
@@ -284,7 +295,14 @@ impl Engine {
             }
             Store::Rgb(b) => {
                 let (frames, span) = b.copy_between(from, to);
-                recognise_tracked(&self.model, &mut self.hand_features, frames, span, size, &mut path)
+                let fps = clip_fps(frames.len(), span);
+                let followed = match (&mut self.follow, span) {
+                    (Some(f), Some((first, _))) => f.take(first, to, fps),
+                    _ => None,
+                };
+                self.stats.followed += u64::from(followed.is_some());
+                let tracked = Tracked { frames, fps, original: size, followed };
+                recognise_tracked(&self.model, &mut self.hand_features, tracked, &mut path)
             }
         };
         self.stats.recognised += 1;
@@ -329,36 +347,56 @@ impl Engine {
     }
 }
 
-/// Tracks a movement's frames (kept at the tracker's working size) and decides on the path.
+/// The frame rate of `n` frames spanning `span`.
+fn clip_fps(n: usize, span: Option<(f64, f64)>) -> f64 {
+    match span {
+        Some((a, b)) if n > 1 && b > a => (n - 1) as f64 / (b - a),
+        _ => 30.0,
+    }
+}
+
+/// A movement's frames for the recogniser.
+struct Tracked {
+    /// At the tracker's working size (the learned tracker's: the live width).
+    frames: Vec<RgbFrame>,
+    fps: f64,
+    /// The stream's frame size.
+    original: (usize, usize),
+    /// The learned tracker's track of these frames, made as they arrived ([`Follow`]).
+    followed: Option<crate::track::Track>,
+}
+
+/// Tracks a movement's frames (unless they were followed as they came) and decides on the path.
 /// `Ok(Err(why))` when no hand was followed long enough to be a gesture.
 fn recognise_tracked(
     model: &Model,
     hand_features: &mut Option<FrameFeatures>,
-    frames: Vec<RgbFrame>,
-    span: Option<(f64, f64)>,
-    original: (usize, usize),
+    Tracked { frames, fps, original, followed }: Tracked,
     path: &mut Option<SeenPath>, // the followed path, for the robot to trace
 ) -> Result<std::result::Result<Recognition, String>> {
     let Some(tracker) = model.pipeline.tracker() else {
         return Err(Error::config("internal: a colour store needs a tracking pipeline"));
     };
-    let n = frames.len();
-    let fps = match span {
-        Some((a, b)) if n > 1 && b > a => (n - 1) as f64 / (b - a),
-        _ => 30.0,
-    };
-    if n < 2 {
+    if frames.len() < 2 {
         return Ok(Err("a single frame: too little to track".into()));
     }
-    let clip = match tracker.method {
-        TrackMethod::Classical => {
+    let clip = match (tracker.method, followed) {
+        (TrackMethod::Learned, Some(track)) => TrackedClip {
+            source: "live".into(),
+            frames,
+            track,
+            method: TrackMethod::Learned,
+            decode_ms: 0.0,
+            track_ms: 0.0,
+        },
+        (TrackMethod::Classical, _) => {
             let t = Instant::now();
             let track = track_work_frames(&frames, original, fps, tracker)?;
             let track_ms = t.elapsed().as_secs_f64() * 1e3;
             let method = TrackMethod::Classical;
             TrackedClip { source: "live".into(), frames, track, method, decode_ms: 0.0, track_ms }
         }
-        TrackMethod::Learned | TrackMethod::Hybrid => {
+        (TrackMethod::Learned | TrackMethod::Hybrid, _) => {
             tracked::track_frames("live".into(), &frames, fps, 0.0, tracker)?
         }
     };
@@ -424,6 +462,21 @@ impl Spotter for Engine {
         }
         self.stats.frames += 1;
         self.watch.count_frame();
+        if let (Some(follow), Store::Rgb(b)) = (&mut self.follow, &mut stream.store) {
+            match outcome.step {
+                Step::Started { start } => {
+                    let from = start - cfg.preroll_s;
+                    let (frames, _) = b.copy_between(from, t);
+                    follow.start(&frames, &b.times_between(from, t));
+                }
+                Step::Nothing if self.segmenter.phase() == Phase::Moving => {
+                    if let Some(f) = b.last() {
+                        follow.push(f, t);
+                    }
+                }
+                _ => {}
+            }
+        }
         let mut events = Vec::new();
         match outcome.step {
             Step::Nothing | Step::Started { .. } => {}
@@ -434,6 +487,11 @@ impl Spotter for Engine {
             Step::TooShort { .. } => self.stats.too_short += 1,
             Step::Overlong { start, now } => events.push(self.overlong(start, now)),
         }
+        if !matches!(outcome.step, Step::Nothing | Step::Started { .. })
+            && let Some(f) = &mut self.follow
+        {
+            f.cancel();
+        }
         if outcome.cut
             && let Some(s) = self.stream.as_mut()
         {
@@ -441,6 +499,9 @@ impl Spotter for Engine {
         }
         if full && let Some((start, _)) = self.segmenter.moving_since() {
             self.segmenter.force_overlong();
+            if let Some(f) = &mut self.follow {
+                f.cancel();
+            }
             events.push(self.overlong(start, t));
         }
         if self.segmenter.phase() == Phase::Idle {

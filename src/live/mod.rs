@@ -15,6 +15,7 @@
 //!   and its topmost point);
 //! - [`segmenter`]: the start/end state machine with hysteresis and a refractory time;
 //! - [`buffer`]: the bounded, recycling store of recent frames;
+//! - [`follow`]: the learned tracker following a movement's frames as they arrive;
 //! - [`engine`]: all of it, and the model's pipeline and decision stage on each movement;
 //! - [`mimic`]: the HOAP-2 motion file (and playback) of each recognised gesture, on a worker;
 //! - [`reader`]: frames from a file, camera or stream on a thread, paced or as fast as they
@@ -25,6 +26,7 @@ pub mod buffer;
 pub mod config;
 pub mod engine;
 pub mod event;
+pub mod follow;
 pub mod glimpse;
 pub mod intake;
 pub mod joined;

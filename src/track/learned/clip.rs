@@ -21,24 +21,72 @@ pub fn track_frames(
     fps: f64,
     cfg: &TrackerConfig,
 ) -> Result<Track> {
-    let first = frames.first().ok_or_else(|| Error::data("learned tracker: no frames to track"))?;
-    let (w, h) = (first.width, first.height);
-    tracker.reset();
-    let mut out = Vec::with_capacity(frames.len());
-    for (i, f) in frames.iter().enumerate() {
-        if (f.width, f.height) != (w, h) {
+    if frames.is_empty() {
+        return Err(Error::data("learned tracker: no frames to track"));
+    }
+    let mut follower = Follower::new(tracker, cfg);
+    for f in frames {
+        follower.push(tracker, f)?;
+    }
+    follower.track(frames.len(), fps)
+}
+
+/// A clip tracked a frame at a time as its frames arrive (a live stream), so that its track is
+/// ready when it ends: [`Follower::track`] of all the frames pushed is what [`track_frames`]
+/// gives on them.
+#[derive(Clone, Debug)]
+pub struct Follower {
+    cfg: TrackerConfig,
+    size: Option<(usize, usize)>,
+    frames: Vec<Option<FrameTrack>>,
+}
+
+impl Follower {
+    /// A new clip: `tracker` forgets the hand it tracked.
+    pub fn new(tracker: &mut LearnedTracker, cfg: &TrackerConfig) -> Follower {
+        tracker.reset();
+        Follower { cfg: cfg.clone(), size: None, frames: Vec::new() }
+    }
+
+    /// Tracks the clip's next frame (all frames of one size).
+    pub fn push(&mut self, tracker: &mut LearnedTracker, frame: &RgbFrame) -> Result<()> {
+        let (w, h) = *self.size.get_or_insert((frame.width, frame.height));
+        if (frame.width, frame.height) != (w, h) {
             return Err(Error::data(format!(
-                "learned tracker: frame {i} is {}x{}, frame 0 {w}x{h}",
-                f.width, f.height
+                "learned tracker: frame {} is {}x{}, frame 0 {w}x{h}",
+                self.frames.len(),
+                frame.width,
+                frame.height
             )));
         }
-        out.push(tracker.process(f)?.map(|hand| frame_track(&hand, (w, h), cfg.tip_width_depth)));
+        let hand = tracker.process(frame)?;
+        self.frames.push(hand.map(|hand| frame_track(&hand, (w, h), self.cfg.tip_width_depth)));
+        Ok(())
     }
-    let mut track = assemble(out, (w, h), fps, cfg);
-    if cfg.despike_landmark_path {
-        crate::track::path::despike(&mut track.path_points);
+
+    /// Frames pushed so far.
+    pub fn len(&self) -> usize {
+        self.frames.len()
     }
-    Ok(track)
+
+    /// True before the first frame.
+    pub fn is_empty(&self) -> bool {
+        self.frames.is_empty()
+    }
+
+    /// The track of the first `n` frames pushed (fewer than all when a stream's movement ended
+    /// before the frames that followed it), `fps` frames a second.
+    pub fn track(&self, n: usize, fps: f64) -> Result<Track> {
+        let size = self.size.ok_or_else(|| Error::data("learned tracker: no frames to track"))?;
+        let out = self.frames.get(..n).ok_or_else(|| {
+            Error::data(format!("learned tracker: {n} frames asked for, {} pushed", self.frames.len()))
+        })?;
+        let mut track = assemble(out.to_vec(), size, fps, &self.cfg);
+        if self.cfg.despike_landmark_path {
+            crate::track::path::despike(&mut track.path_points);
+        }
+        Ok(track)
+    }
 }
 
 /// The track of a clip from each frame's hand (`None`: none found): the path is every frame

@@ -45,7 +45,7 @@ use std::path::{Path, PathBuf};
 use crate::track::{HandModels, ModelSize};
 use crate::{Error, Result};
 
-pub use clip::{extended_fingers, track_frames};
+pub use clip::{Follower, extended_fingers, track_frames};
 pub use engine::Engine;
 pub use hybrid::track_frames_hybrid;
 pub use landmarks::{Hand, INDEX_TIP, LandmarkModel, NUM_LANDMARKS};
