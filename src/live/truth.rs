@@ -17,7 +17,8 @@
 //!
 //! Times are seconds from the stream's first frame; `end` is the time of a segment's last frame.
 //! A `label` of `null` marks a movement that is no gesture (fidgeting, a hand passing, an
-//! `unclassified` clip); the gaps between segments are rests. Segments are sorted by start and do
+//! `unclassified` clip); the gaps between segments are rests. A segment may name its `source`
+//! (a joined stream's clip); readers that do not know it ignore it. Segments are sorted by start and do
 //! not overlap. `duration_s` is the stream's length (frames / fps), so that the rest after the
 //! last segment counts too.
 
