@@ -33,13 +33,10 @@ pub enum Error {
     #[error("{0}")]
     Data(String),
 
-    /// An operating-system I/O error on a named file.
-    #[error("{}: {source}", path.display())]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    /// An operating-system I/O error on a named file. The cause is in the message, not a
+    /// `source()` as well, so that a report of the error chain does not say it twice.
+    #[error("{}: {cause}", path.display())]
+    Io { path: PathBuf, cause: std::io::Error },
 }
 
 /// The library's result type.
@@ -53,7 +50,7 @@ impl Error {
 
     /// An I/O error on `path`.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        Error::Io { path: path.into(), source }
+        Error::Io { path: path.into(), cause: source }
     }
 
     /// A configuration error.
