@@ -12,19 +12,19 @@ use std::time::Instant;
 
 use super::buffer::FrameBuffer;
 use super::config::LiveConfig;
-use super::event::{SeenPath, SpottedEvent, Spotter};
+use super::event::{SpottedEvent, Spotter};
 use super::follow::Follow;
 use super::glimpse::{Glimpse, Seen};
 use super::intake::{Form, Intake};
 use super::motion::{Cue, MotionCue};
 use super::segmenter::{Phase, Rest, Segmenter, Step};
+use super::tracked::{Tracked, clip_fps, recognise_tracked};
 use super::watch::PhaseWatch;
 use crate::frame::{GrayFrame, RgbFrame};
 use crate::model::Model;
-use crate::pipeline::tracked::{self, TrackedClip};
 use crate::pipeline::{FrameFeatures, PipelineConfig, Planned};
 use crate::recognize::Recognition;
-use crate::track::{TrackMethod, TrackStatus, TrackerConfig, track_work_frames};
+use crate::track::{TrackMethod, TrackerConfig};
 use crate::{Error, Result};
 
 /// Counts of what the engine has seen, for a summary.
@@ -347,77 +347,8 @@ impl Engine {
     }
 }
 
-/// The frame rate of `n` frames spanning `span`.
-fn clip_fps(n: usize, span: Option<(f64, f64)>) -> f64 {
-    match span {
-        Some((a, b)) if n > 1 && b > a => (n - 1) as f64 / (b - a),
-        _ => 30.0,
-    }
-}
-
-/// A movement's frames for the recogniser.
-struct Tracked {
-    /// At the tracker's working size (the learned tracker's: the live width).
-    frames: Vec<RgbFrame>,
-    fps: f64,
-    /// The stream's frame size.
-    original: (usize, usize),
-    /// The learned tracker's track of these frames, made as they arrived ([`Follow`]).
-    followed: Option<crate::track::Track>,
-}
-
-/// Tracks a movement's frames (unless they were followed as they came) and decides on the path.
-/// `Ok(Err(why))` when no hand was followed long enough to be a gesture.
-fn recognise_tracked(
-    model: &Model,
-    hand_features: &mut Option<FrameFeatures>,
-    Tracked { frames, fps, original, followed }: Tracked,
-    path: &mut Option<SeenPath>, // the followed path, for the robot to trace
-) -> Result<std::result::Result<Recognition, String>> {
-    let Some(tracker) = model.pipeline.tracker() else {
-        return Err(Error::config("internal: a colour store needs a tracking pipeline"));
-    };
-    if frames.len() < 2 {
-        return Ok(Err("a single frame: too little to track".into()));
-    }
-    let clip = match (tracker.method, followed) {
-        (TrackMethod::Learned, Some(track)) => TrackedClip {
-            source: "live".into(),
-            frames,
-            track,
-            method: TrackMethod::Learned,
-            decode_ms: 0.0,
-            track_ms: 0.0,
-        },
-        (TrackMethod::Classical, _) => {
-            let t = Instant::now();
-            let track = track_work_frames(&frames, original, fps, tracker)?;
-            let track_ms = t.elapsed().as_secs_f64() * 1e3;
-            let method = TrackMethod::Classical;
-            TrackedClip { source: "live".into(), frames, track, method, decode_ms: 0.0, track_ms }
-        }
-        (TrackMethod::Learned | TrackMethod::Hybrid, _) => {
-            tracked::track_frames("live".into(), &frames, fps, 0.0, tracker)?
-        }
-    };
-    let track = &clip.track;
-    let why = match track.status {
-        TrackStatus::Tracked => None,
-        TrackStatus::NoHand => Some("no moving hand was found".to_string()),
-        TrackStatus::SingleFrame => Some("a single frame: too little to track".to_string()),
-        TrackStatus::TooShort => {
-            Some(format!("the hand was followed for only {} frames", track.path_points.len()))
-        }
-    };
-    if let Some(why) = why {
-        return Ok(Err(why));
-    }
-    *path = SeenPath::of(track);
-    let extracted = tracked::extract(&model.pipeline, &clip, hand_features.as_mut())?;
-    Recognition::of(model, extracted).map(Ok)
-}
-
-/// Width at which a live engine keeps frames for the learned tracker.
+/// Width at which a live engine keeps frames for the learned and hybrid trackers: the hand
+/// models lost the hand on EgoGestAR clips shrunk to 320 (`square/2` among them).
 const LEARNED_LIVE_WIDTH: usize = 640;
 
 impl Spotter for Engine {

@@ -16,7 +16,8 @@
 //! - [`segmenter`]: the start/end state machine with hysteresis and a refractory time;
 //! - [`buffer`]: the bounded, recycling store of recent frames;
 //! - [`follow`]: the learned tracker following a movement's frames as they arrive;
-//! - [`engine`]: all of it, and the model's pipeline and decision stage on each movement;
+//! - [`engine`]: all of it, and the model's pipeline and decision stage on each movement
+//!   (`tracked`: a tracked-hand model's path and decision);
 //! - [`mimic`]: the HOAP-2 motion file (and playback) of each recognised gesture, on a worker;
 //! - [`reader`]: frames from a file, camera or stream on a thread, paced or as fast as they
 //!   decode, dropped and counted when the consumer falls behind;
@@ -34,6 +35,7 @@ pub mod mimic;
 pub mod motion;
 pub mod reader;
 pub mod segmenter;
+mod tracked;
 pub mod truth;
 pub mod watch;
 

@@ -1,0 +1,84 @@
+//! A movement's frames recognised by a tracked-hand model: the path the learned tracker followed
+//! as they arrived, or the clip tracker (classical, learned or hybrid) on them now, then the
+//! model's features and decision stage.
+
+use std::time::Instant;
+
+use super::event::SeenPath;
+use crate::frame::RgbFrame;
+use crate::model::Model;
+use crate::pipeline::FrameFeatures;
+use crate::pipeline::tracked::{self, TrackedClip};
+use crate::recognize::Recognition;
+use crate::track::{Track, TrackMethod, TrackStatus, track_work_frames};
+use crate::{Error, Result};
+
+/// The frame rate of `n` frames spanning `span`.
+pub(super) fn clip_fps(n: usize, span: Option<(f64, f64)>) -> f64 {
+    match span {
+        Some((a, b)) if n > 1 && b > a => (n - 1) as f64 / (b - a),
+        _ => 30.0,
+    }
+}
+
+/// A movement's frames for the recogniser.
+pub(super) struct Tracked {
+    /// At the tracker's working size (the learned tracker's: the live width).
+    pub frames: Vec<RgbFrame>,
+    pub fps: f64,
+    /// The stream's frame size.
+    pub original: (usize, usize),
+    /// The learned tracker's track of these frames, made as they arrived ([`super::follow::Follow`]).
+    pub followed: Option<Track>,
+}
+
+/// Tracks a movement's frames (unless they were followed as they came) and decides on the path.
+/// `Ok(Err(why))` when no hand was followed long enough to be a gesture.
+pub(super) fn recognise_tracked(
+    model: &Model,
+    hand_features: &mut Option<FrameFeatures>,
+    Tracked { frames, fps, original, followed }: Tracked,
+    path: &mut Option<SeenPath>, // the followed path, for the robot to trace
+) -> Result<std::result::Result<Recognition, String>> {
+    let Some(tracker) = model.pipeline.tracker() else {
+        return Err(Error::config("internal: a colour store needs a tracking pipeline"));
+    };
+    if frames.len() < 2 {
+        return Ok(Err("a single frame: too little to track".into()));
+    }
+    let clip = match (tracker.method, followed) {
+        (TrackMethod::Learned, Some(track)) => TrackedClip {
+            source: "live".into(),
+            frames,
+            track,
+            method: TrackMethod::Learned,
+            decode_ms: 0.0,
+            track_ms: 0.0,
+        },
+        (TrackMethod::Classical, _) => {
+            let t = Instant::now();
+            let track = track_work_frames(&frames, original, fps, tracker)?;
+            let track_ms = t.elapsed().as_secs_f64() * 1e3;
+            let method = TrackMethod::Classical;
+            TrackedClip { source: "live".into(), frames, track, method, decode_ms: 0.0, track_ms }
+        }
+        (TrackMethod::Learned | TrackMethod::Hybrid, _) => {
+            tracked::track_frames("live".into(), &frames, fps, 0.0, tracker)?
+        }
+    };
+    let track = &clip.track;
+    let why = match track.status {
+        TrackStatus::Tracked => None,
+        TrackStatus::NoHand => Some("no moving hand was found".to_string()),
+        TrackStatus::SingleFrame => Some("a single frame: too little to track".to_string()),
+        TrackStatus::TooShort => {
+            Some(format!("the hand was followed for only {} frames", track.path_points.len()))
+        }
+    };
+    if let Some(why) = why {
+        return Ok(Err(why));
+    }
+    *path = SeenPath::of(track);
+    let extracted = tracked::extract(&model.pipeline, &clip, hand_features.as_mut())?;
+    Recognition::of(model, extracted).map(Ok)
+}
