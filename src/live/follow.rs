@@ -34,20 +34,14 @@ impl Follow {
 
     /// A movement starts: follows `frames` (taken at `times`, the pre-roll up to now).
     pub fn start(&mut self, frames: &[RgbFrame], times: &[f64]) {
-        let mut follower = Follower::new(&mut self.tracker, &self.cfg);
-        let mut kept = Vec::with_capacity(times.len());
+        self.clip = Some((Follower::new(&mut self.tracker, &self.cfg), Vec::with_capacity(times.len())));
         for (f, &t) in frames.iter().zip(times) {
-            if follower.push(&mut self.tracker, f).is_err() {
-                // The clip tracker will try these frames at the end.
-                self.clip = None;
-                return;
-            }
-            kept.push(t);
+            self.push(f, t);
         }
-        self.clip = Some((follower, kept));
     }
 
-    /// The movement goes on: follows its frame taken at `t`.
+    /// The movement goes on: follows its frame taken at `t`. A frame the tracker refuses ends
+    /// the following; the clip tracker will try the frames at the end.
     pub fn push(&mut self, frame: &RgbFrame, t: f64) {
         if let Some((follower, times)) = &mut self.clip {
             if follower.push(&mut self.tracker, frame).is_ok() {

@@ -144,18 +144,12 @@ impl Segmenter {
                 }
             }
             State::Moving { start, last_active, peak_away } => {
-                let (start0, last0) = (*start, *last_active);
                 if cut {
                     // Another scene: the movement ended on the frame before it.
-                    self.state = State::Idle { run: 0, onset: t, low_since: None };
+                    let (start, last) = (*start, *last_active);
                     out.rest = Rest::Reset;
                     out.active = false;
-                    if last0 - start0 < c.min_s {
-                        out.step = Step::TooShort { start: start0, end: last0 };
-                    } else {
-                        self.refractory_until = t + c.refractory_s;
-                        out.step = Step::Ended { start: start0, end: last0 };
-                    }
+                    out.step = self.end_movement(t, start, last);
                     return out;
                 }
                 *peak_away = peak_away.max(cue.away);
@@ -171,19 +165,13 @@ impl Segmenter {
                 let quiet = t - last;
                 let at_rest = !c.rest_check || cue.away <= c.rest_share * *peak_away;
                 if (quiet >= c.quiet_s && at_rest) || quiet >= c.hold_max_s.max(c.quiet_s) {
-                    self.state = State::Idle { run: 0, onset: t, low_since: None };
                     out.rest = if at_rest { Rest::Learn } else { Rest::Reset };
                     // Change over a lag of several frames goes on for that long after the hand
                     // stops: the movement ended that much (less one frame) before its last
                     // active frame.
                     let back = c.motion_lag_s - dt;
                     let last = if back > 1e-6 { (last - back).max(start) } else { last };
-                    if last - start < c.min_s {
-                        out.step = Step::TooShort { start, end: last };
-                    } else {
-                        self.refractory_until = t + c.refractory_s;
-                        out.step = Step::Ended { start, end: last };
-                    }
+                    out.step = self.end_movement(t, start, last);
                 }
             }
             State::Overlong { last_active } => {
@@ -197,6 +185,17 @@ impl Segmenter {
             }
         }
         out
+    }
+
+    /// The movement from `start` to `end` is over at `t`: idle again, and `Ended` (with the
+    /// refractory time) if it lasted long enough to be a gesture, `TooShort` if not.
+    fn end_movement(&mut self, t: f64, start: f64, end: f64) -> Step {
+        self.state = State::Idle { run: 0, onset: t, low_since: None };
+        if end - start < self.cfg.min_s {
+            return Step::TooShort { start, end };
+        }
+        self.refractory_until = t + self.cfg.refractory_s;
+        Step::Ended { start, end }
     }
 
     /// Ends the stream: the movement under way, if it is long enough, as `Ended`.
