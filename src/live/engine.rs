@@ -360,7 +360,6 @@ impl Spotter for Engine {
         }
         let cfg = self.cfg.clone();
         let stream = self.stream.as_mut().expect("started above");
-        let was_idle = self.segmenter.phase() == Phase::Idle;
         let cue = Self::take_in(stream, frame, t, &cfg);
         self.last_cue = cue;
         let tracked = self.model.pipeline.tracker().is_some();
@@ -368,10 +367,6 @@ impl Spotter for Engine {
         let outcome = self.segmenter.step(t, cue);
         if outcome.cut {
             stream.cue.cut();
-            if was_idle {
-                // Frames before a cut show another scene: no pre-roll from them.
-                stream.store.drop_before(t);
-            }
         }
         let dt = stream.last_dt;
         match outcome.rest {
@@ -423,6 +418,8 @@ impl Spotter for Engine {
         {
             f.cancel();
         }
+        // Frames before a cut show another scene: no pre-roll from them (once a movement the
+        // cut ended has been recognised on them).
         if outcome.cut
             && let Some(s) = self.stream.as_mut()
         {
