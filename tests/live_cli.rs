@@ -121,6 +121,23 @@ fn no_camera_says_what_to_pass_instead() {
     }
 }
 
+#[test]
+fn webots_that_cannot_be_driven_says_what_to_do_before_reading_anything() {
+    let tmp = tempfile::tempdir().unwrap();
+    let model = tmp.path().join("model.json");
+    std::fs::write(&model, &fixture().0).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_mudra"))
+        .args(["live", p(&model), "no-such-take.mp4", "--webots"])
+        .env_remove("WEBOTS_CONTROLLER_URL")
+        .output()
+        .unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    // A build without the feature says how to build one; a build with it, what to set.
+    let why = if cfg!(feature = "webots") { "WEBOTS_CONTROLLER_URL is not set" } else { "--features webots" };
+    assert!(err.contains(why) && !err.contains("no-such-take"), "{err}");
+}
+
 #[cfg(unix)]
 #[test]
 fn ctrl_c_stops_with_a_clean_summary() {

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use clap::Args;
 use mudra::lexicon::Lexicon;
-use mudra::live::mimic::{MimicFiles, MimicWorker};
+use mudra::live::mimic::{MimicFiles, MimicTargets, MimicWorker};
 use mudra::live::{Engine, LiveInput, Next, ReaderConfig, SpottedEvent, Spotter};
 use mudra::model::Model;
 use mudra::source::Input;
@@ -50,6 +50,12 @@ pub struct LiveArgs {
     /// With --mimic, also write DIR/<GESTURE>.gif (the robot's playback).
     #[arg(long, requires = "mimic")]
     pub gif: bool,
+    /// Make a running Webots HOAP-2 answer each recognised gesture: its controller field set to
+    /// `<extern>`, and WEBOTS_CONTROLLER_URL (`tcp://HOST:PORT/ROBOT_NAME`) saying where it is.
+    /// Motions play one after the other at the sample controller's 50 ms step. Needs a mudra
+    /// built with the `webots` feature.
+    #[arg(long)]
+    pub webots: bool,
     /// Frames held between the reader and the recogniser; when full, new frames of a live source
     /// are dropped and counted.
     #[arg(long, default_value_t = 8, value_name = "N")]
@@ -101,7 +107,13 @@ pub fn run(a: &LiveArgs) -> anyhow::Result<ExitCode> {
         drop_when_full: !(file && a.fast),
         ..ReaderConfig::default()
     };
-    let mut mimic = a.mimic.as_ref().map(|d| MimicWorker::spawn(d, a.gif, Lexicon::builtin())).transpose()?;
+    let robot = if a.webots { Some(webots_driver()?) } else { None };
+    let mut mimic = match (&a.mimic, robot) {
+        (None, None) => None,
+        (dir, robot) => {
+            Some(MimicWorker::to(MimicTargets { dir: dir.clone(), gif: a.gif, robot }, Lexicon::builtin())?)
+        }
+    };
     let mut live = LiveInput::open(&input, &cfg)?;
     install_interrupt_handler();
     let status = (std::io::stderr().is_terminal() && !a.no_status)
@@ -168,6 +180,14 @@ pub fn run(a: &LiveArgs) -> anyhow::Result<ExitCode> {
                 r.skipped
             );
         }
+        if let Some(d) = r.robot {
+            let lost = if d.lost { "; Webots went away before the end" } else { "" };
+            eprintln!(
+                "Webots HOAP-2: {} motions played, {} skipped (gestures came faster than it moves), \
+                 {} control steps{lost}",
+                d.played, d.skipped, d.steps
+            );
+        }
     }
     Ok(match end {
         End::Ended | End::Interrupted => ExitCode::SUCCESS,
@@ -214,9 +234,29 @@ fn text_line(e: &SpottedEvent, files: Option<&MimicFiles>) -> String {
         (None, None) => "unknown gesture".into(),
     };
     let robot = files.map_or(String::new(), |f| {
-        format!("  -> {}{}", f.csv.display(), if f.traced { " (traces the seen fingertip path)" } else { "" })
+        let to = match (&f.csv, f.robot) {
+            (Some(csv), true) => format!("{} and Webots", csv.display()),
+            (Some(csv), false) => csv.display().to_string(),
+            (None, _) => "Webots".into(),
+        };
+        format!("  -> {to}{}", if f.traced { " (traces the seen fingertip path)" } else { "" })
     });
     format!("{:8.2} - {:8.2} s  {what}  (latency {:.0} ms){robot}", e.start, e.end, e.latency_ms)
+}
+
+/// The running Webots HOAP-2, or why there is none.
+#[cfg(feature = "webots")]
+fn webots_driver() -> anyhow::Result<mudra::robot::driver::Driver> {
+    Ok(mudra::robot::live::drive_webots()?)
+}
+
+#[cfg(not(feature = "webots"))]
+fn webots_driver() -> anyhow::Result<mudra::robot::driver::Driver> {
+    anyhow::bail!(
+        "this mudra was built without the `webots` feature, so it cannot drive Webots; build it with \
+         `cargo install --path . --features webots` (needs libclang-dev, make and rsync), or use \
+         --mimic DIR to write the motion files that Webots' HOAP-2 controller plays"
+    )
 }
 
 #[cfg(unix)]

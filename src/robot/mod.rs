@@ -9,10 +9,12 @@
 //!   with no lexicon motion.
 //! - [`webots`]: the 27-field motion files the Webots HOAP-2 sample controller plays.
 //! - [`playback`]: the controller emulated on the kinematic model, rendered as GIF and PNG.
-//! - `live` (feature `webots`): the same rows sent to a running Webots HOAP-2.
+//! - [`driver`]: a robot driven live, step by step, motion after motion (the same rows).
+//! - `live` (feature `webots`): a running Webots HOAP-2 for the driver.
 //! - [`imitate`](mod@imitate): all of it for one gesture, and the step from a recognised label through the
 //!   lexicon to the robot ([`mimic_recognised`]), as `mudra mimic` and `recognize --mimic` use it.
 
+pub mod driver;
 pub mod ik;
 pub mod imitate;
 pub mod kinematics;
