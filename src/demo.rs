@@ -226,7 +226,7 @@ pub fn recognise_held_out(
                     &DatasetSpec::protocol(r.protocol).render,
                 )?;
                 let path = dir.join("videos").join(format!("{gesture}.mp4"));
-                crate::synth::dataset::write_mp4(&clip, &path, enc)?;
+                crate::synth::dataset::write_mp4(&clip, None, &path, enc)?;
                 let t = Instant::now();
                 let rec = recognizer.recognize(&path.to_string_lossy())?;
                 (rec.label, Some(path), t.elapsed().as_secs_f64() * 1e3)

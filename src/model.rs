@@ -189,7 +189,12 @@ impl Model {
                 ),
                 None => model.pipeline.is_fingertip().then(RejectionRule::default),
             };
-            model.decision = DecisionConfig { thresholds: fixed.or(thresholds), hand, ratio: None };
+            model.decision = DecisionConfig {
+                thresholds: fixed.or(thresholds),
+                hand,
+                ratio: None,
+                null_classes: Vec::new(),
+            };
             model.version = VERSION;
         }
         model.pipeline.validate().map_err(|e| bad(format!("holds an invalid pipeline: {e}")))?;

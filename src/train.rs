@@ -13,6 +13,7 @@
 //!     rejection_k: Some(mudra::decision::DEFAULT_REJECTION_K),
 //!     ratio_frr: None,
 //!     negatives: vec!["unclassified".into()],
+//!     null_class: false,
 //! };
 //! let trained = train(&ds, &cfg, &|| {})?;
 //! trained.model.save("gestures.json".as_ref())?;
@@ -44,6 +45,9 @@ pub struct TrainConfig {
     pub ratio_frr: Option<f64>,
     /// Classes left out of training (movements that should be rejected, e.g. `unclassified`).
     pub negatives: Vec<String>,
+    /// Train the negatives instead, as null classes: a gesture nearest to one of them is unknown
+    /// ([`crate::decision::DecisionConfig::null_classes`]). They must then have samples.
+    pub null_class: bool,
 }
 
 /// A trained model and what training cost.
@@ -55,10 +59,11 @@ pub struct Trained {
 }
 
 impl TrainConfig {
-    /// The samples of `ds` it trains on: all but the negatives and a given test split.
+    /// The samples of `ds` it trains on: all but a given test split and, without a null class,
+    /// the negatives.
     pub fn training_samples(&self, ds: &Dataset) -> Vec<usize> {
         (0..ds.samples.len())
-            .filter(|&i| !self.negatives.contains(&ds.classes[ds.samples[i].class]))
+            .filter(|&i| self.null_class || !self.negatives.contains(&ds.classes[ds.samples[i].class]))
             .filter(|&i| ds.given_test.as_ref().is_none_or(|t| !t[i]))
             .collect()
     }
@@ -93,10 +98,27 @@ pub fn train(ds: &Dataset, cfg: &TrainConfig, on_sample: &(dyn Fn() + Sync)) -> 
         .iter()
         .map(|&i| present.iter().position(|&c| c == ds.samples[i].class).expect("kept class is present"))
         .collect();
+    let null_classes: Vec<usize> = match cfg.null_class {
+        true => (0..classes.len()).filter(|&c| cfg.negatives.contains(&classes[c])).collect(),
+        false => Vec::new(),
+    };
+    if cfg.null_class && null_classes.is_empty() {
+        return Err(Error::input(
+            &ds.root,
+            format!(
+                "has no sample of the negative classes ({}) to train as movements that are no gesture; \
+                 add a folder of them (`mudra synth --non-signs N` renders some) or leave out the null class",
+                cfg.negatives.join(", ")
+            ),
+        ));
+    }
+    if null_classes.len() == classes.len() {
+        return Err(Error::input(&ds.root, "has only negative classes: add gesture folders"));
+    }
     let t = Instant::now();
     let data = Labelled { classes: &classes, sequences: &sequences, labels: &labels };
     let trained_on = TrainedOn { dataset: ds.describe(), samples: sequences.len() };
-    let model = Model::fit_with(
+    let mut model = Model::fit_with(
         cfg.pipeline.clone(),
         &cfg.classifier,
         cfg.rejection_k,
@@ -104,5 +126,6 @@ pub fn train(ds: &Dataset, cfg: &TrainConfig, on_sample: &(dyn Fn() + Sync)) -> 
         &data,
         trained_on,
     )?;
+    model.decision.null_classes = null_classes;
     Ok(Trained { model, fit_ms: t.elapsed().as_secs_f64() * 1e3 })
 }

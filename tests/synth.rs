@@ -223,6 +223,7 @@ fn small_spec(format: OutputFormat) -> DatasetSpec {
         gestures: vec!["ABOVE".into(), "FLAG".into()],
         performers: 2,
         samples: 3,
+        non_signs: 0,
         seed: 42,
         render: RenderConfig::new(64, 48, 8.0),
         format,
@@ -256,6 +257,47 @@ fn dataset_is_reproducible_and_not_overwritten() {
     let c = tmp.path().join("c");
     std::fs::create_dir(&c).unwrap();
     write_dataset(&lex, &one, &c, false, &|_, _| {}).unwrap();
+}
+
+#[test]
+fn non_signs_go_to_unclassified_a_passing_hand_among_them() {
+    let lex = Lexicon::builtin();
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("d");
+    let spec = DatasetSpec {
+        gestures: vec!["ABOVE".into()],
+        samples: 1,
+        non_signs: 3,
+        ..small_spec(OutputFormat::Frames)
+    };
+    let s = write_dataset(&lex, &spec, &out, false, &|_, _| {}).unwrap();
+    assert_eq!(s.samples, 4);
+    let tree = read_tree(&out);
+    let takes: std::collections::BTreeSet<&str> =
+        tree.iter().filter_map(|(n, _)| n.strip_prefix("unclassified/")?.split('/').next()).collect();
+    assert_eq!(takes.into_iter().collect::<Vec<_>>(), ["p1_01", "p1_02", "p2_01"]);
+    // The third kind is another person's hand crossing: a skin-coloured band over a resting
+    // performer, in some frame of its take.
+    let skin_rows = |name: &str| {
+        let img = image::open(out.join(name)).unwrap().to_rgb8();
+        (0..img.height())
+            .filter(|&y| {
+                (0..img.width())
+                    .filter(|&x| {
+                        let p = img.get_pixel(x, y);
+                        p[0] > p[2] + 40 && p[0] > 90
+                    })
+                    .count() as u32
+                    > img.width() / 2
+            })
+            .count()
+    };
+    let passing: Vec<&String> =
+        tree.iter().map(|(n, _)| n).filter(|n| n.starts_with("unclassified/p1_02/")).collect();
+    assert!(passing.iter().any(|n| skin_rows(n) > 0), "no frame of the passing hand's take shows it");
+    let fidget: Vec<&String> =
+        tree.iter().map(|(n, _)| n).filter(|n| n.starts_with("unclassified/p1_01/")).collect();
+    assert!(fidget.iter().all(|n| skin_rows(n) == 0));
 }
 
 #[test]

@@ -49,6 +49,11 @@ pub struct SynthArgs {
     /// Samples per gesture (default: the protocol's).
     #[arg(long, conflicts_with = "continuous")]
     pub samples: Option<usize>,
+    /// Also render this many movements that are no sign (fidgeting, scratching, a hand passing,
+    /// in turn) into `unclassified/`: examples for `mudra train --null-class`, or negatives that
+    /// `mudra evaluate` expects to be rejected.
+    #[arg(long, value_name = "N", default_value_t = 0, conflicts_with = "continuous")]
+    pub non_signs: usize,
     /// Number of performers (default: the protocol's; 3 with --continuous).
     #[arg(long)]
     pub performers: Option<usize>,
@@ -92,6 +97,7 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
     if let Some(p) = args.performers {
         spec.performers = p;
     }
+    spec.non_signs = args.non_signs;
     if let Some(g) = &args.gestures {
         spec.gestures = g.iter().map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
     }
@@ -114,8 +120,12 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
     bar.finish_and_clear();
     let summary = summary?;
     let how = summary.encoder.map(|e| format!("MP4 ({e})")).unwrap_or_else(|| "PNG frames".to_string());
+    let non_signs = match spec.non_signs {
+        0 => String::new(),
+        n => format!(" and {n} movements that are no sign"),
+    };
     eprintln!(
-        "wrote {} samples of {} gestures ({} frames, {how}) to {}",
+        "wrote {} samples of {} gestures{non_signs} ({} frames, {how}) to {}",
         summary.samples,
         spec.gestures.len(),
         summary.frames,

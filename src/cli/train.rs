@@ -34,6 +34,12 @@ pub struct TrainArgs {
     /// Classes to leave out of training (e.g. `unclassified`), comma-separated.
     #[arg(long, default_value = "unclassified")]
     pub negative: String,
+    /// Train the --negative classes as a null class instead of leaving them out: examples of
+    /// what people do between gestures (fidgeting, scratching, a hand passing), so that a
+    /// movement nearest to them is "unknown" (GRT's null class). `mudra synth --non-signs N`
+    /// renders such examples.
+    #[arg(long)]
+    pub null_class: bool,
     /// No progress bar.
     #[arg(short, long)]
     pub quiet: bool,
@@ -55,16 +61,19 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<ExitCode> {
         rejection_k: (!a.no_reject).then_some(a.reject_k),
         ratio_frr: if a.no_reject { None } else { presets::ratio_frr(&a.classifier) },
         negatives: a.negative.split(',').map(|n| n.trim().to_string()).collect(),
+        null_class: a.null_class,
     };
     let bar = progress::bar(cfg.training_samples(&ds).len(), "features", a.quiet);
     let trained = train(&ds, &cfg, &|| bar.inc(1))?;
     bar.finish_and_clear();
     trained.model.save(&a.output)?;
+    let nulls = trained.model.decision.null_classes.len();
     eprintln!(
-        "trained {} on {} gestures of {} classes with {} features in {:.1} ms; wrote {}",
+        "trained {} on {} gestures of {} classes{} with {} features in {:.1} ms; wrote {}",
         a.classifier,
         trained.model.trained_on.samples,
-        trained.model.classes.len(),
+        trained.model.classes.len() - nulls,
+        if nulls > 0 { format!(" and {nulls} null class") } else { String::new() },
         cfg.pipeline.name(),
         trained.fit_ms,
         a.output.display()

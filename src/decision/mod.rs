@@ -74,7 +74,14 @@ pub struct DecisionConfig {
     /// (Absent from older model files, which then decide as before.)
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ratio: Option<RatioRule>,
+    /// Classes trained on movements that are no gesture (a null class, as GRT has): a gesture
+    /// nearest to one of them is unknown. Empty in most models, and absent from their files.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub null_classes: Vec<usize>,
 }
+
+/// Why a gesture nearest to a null class is unknown.
+pub const NULL_CLASS_REASON: &str = "a class taught as no gesture";
 
 impl DecisionConfig {
     /// The decision of a fitted `classifier`: its fixed acceptance rule if it has one, else
@@ -92,7 +99,7 @@ impl DecisionConfig {
             (None, Some(k)) => Some(Rejection::learn(classifier.kind(), &classifier.own_scores(data)?, k)),
             (None, None) => None,
         };
-        Ok(DecisionConfig { thresholds, hand, ratio: None })
+        Ok(DecisionConfig { thresholds, hand, ratio: None, null_classes: Vec::new() })
     }
 
     /// The decision of a `classifier` fitted by `spec` on `data` that rejects by the
@@ -109,7 +116,7 @@ impl DecisionConfig {
         let thresholds =
             classifier.fixed_threshold().map(|t| Rejection::fixed(t, classifier.classes().len()));
         let ratio = Some(RatioRule::calibrate(spec, data, target_frr, ratio::DEFAULT_FOLDS)?);
-        Ok(DecisionConfig { thresholds, hand, ratio })
+        Ok(DecisionConfig { thresholds, hand, ratio, null_classes: Vec::new() })
     }
 
     /// Checks the stored state against a model of `classes` classes.
@@ -129,6 +136,16 @@ impl DecisionConfig {
         if let Some(r) = &self.ratio {
             r.validate()?;
         }
+        if let Some(c) = self.null_classes.iter().find(|&&c| c >= classes) {
+            return Err(Error::data(format!(
+                "the decision's null class {c} is not one of the {classes} classes"
+            )));
+        }
+        if self.null_classes.len() >= classes {
+            return Err(Error::data(
+                "every class of the decision is a null class: no gesture can be recognised",
+            ));
+        }
         Ok(())
     }
 
@@ -147,6 +164,11 @@ impl DecisionConfig {
             && !r.accepts(kind, &prediction.scores)
         {
             prediction.label = None;
+        }
+        // A null class is never the answer, whatever the rules above said.
+        if self.null_classes.contains(&prediction.best) {
+            prediction.label = None;
+            rejected_because = Some(NULL_CLASS_REASON.into());
         }
         Decision { prediction, rejected_because }
     }
@@ -210,5 +232,23 @@ mod tests {
         let old: DecisionConfig = serde_json::from_str(r#"{"thresholds":null,"hand":null}"#).unwrap();
         assert_eq!(old.ratio, None);
         assert!(!serde_json::to_string(&old).unwrap().contains("ratio"));
+    }
+
+    #[test]
+    fn a_gesture_nearest_to_a_null_class_is_unknown_with_the_reason() {
+        let d = DecisionConfig { null_classes: vec![2], ..DecisionConfig::default() };
+        let sign = d.decide(ScoreKind::Distance, vec![1.0, 4.0, 2.0], None);
+        assert_eq!((sign.prediction.label, sign.rejected_because), (Some(0), None));
+        let none = d.decide(ScoreKind::Distance, vec![3.0, 4.0, 2.0], None);
+        assert_eq!((none.prediction.label, none.prediction.best), (None, 2));
+        assert_eq!(none.rejected_because.as_deref(), Some(NULL_CLASS_REASON));
+        // Written only when there is one; checked against the classes when read.
+        assert!(!serde_json::to_string(&DecisionConfig::default()).unwrap().contains("null_classes"));
+        let back: DecisionConfig = serde_json::from_str(&serde_json::to_string(&d).unwrap()).unwrap();
+        assert_eq!(back, d);
+        assert!(d.validate(3).is_ok());
+        assert!(d.validate(2).unwrap_err().to_string().contains("null class 2"));
+        let all = DecisionConfig { null_classes: vec![0, 1], ..DecisionConfig::default() };
+        assert!(all.validate(2).is_err());
     }
 }

@@ -13,7 +13,7 @@ use std::path::Path;
 use rand::Rng;
 use rand::seq::SliceRandom;
 
-use super::distractors::{Distractor, PassingHand};
+use super::distractors::{Distractor, NonSign, PassingHand};
 use super::{Clip, FrameRenderer, Performer, RenderConfig, SampleVariation, render_clip, seeded_rng};
 use crate::lexicon::Lexicon;
 use crate::live::{Segment, Truth};
@@ -130,9 +130,8 @@ impl Continuous {
             let session = session_variation(spec.seed, performer);
             let (gesture, label, passing) = if rng.random_bool(spec.distractors) {
                 let d = Distractor::ALL[rng.random_range(0..Distractor::ALL.len())];
-                let duration = rng.random_range(1.2..=2.2);
-                let passing = (d == Distractor::Passing).then(|| PassingHand::random(&mut rng));
-                (d.gesture(duration, rng.random_bool(0.5), &mut rng), None, passing)
+                let m = NonSign::random(d, &mut rng);
+                (m.gesture, None, m.passing)
             } else {
                 if deck.is_empty() {
                     deck = (0..signs.len()).collect();
@@ -237,11 +236,7 @@ impl ContinuousFrames<'_> {
         let mut frame = RgbFrame::new(w, h);
         renderer.render_rgb(&piece.clip, self.local, &mut frame)?;
         if let Some(hand) = &piece.passing {
-            let v = piece.clip.variation();
-            let phase = (piece.clip.time_of(self.local) - v.lead_in_s) / piece.clip.motion_s;
-            if (0.0..=1.0).contains(&phase) {
-                hand.draw(&mut frame, phase);
-            }
+            hand.draw_over(&piece.clip, self.local, &mut frame);
         }
         Ok(frame)
     }

@@ -9,8 +9,9 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 
+use super::distractors::{Distractor, NON_SIGN_CLASS, NonSign, PassingHand};
 use super::mp4::{Mp4Writer, cannot_run_ffmpeg};
-use super::{FrameRenderer, Performer, RenderConfig, SampleVariation, render_clip};
+use super::{FrameRenderer, Performer, RenderConfig, SampleVariation, render_clip, seeded_rng};
 use crate::lexicon::{Lexicon, SYSTEM_A, SYSTEM_B};
 use crate::{Error, Result, RgbFrame};
 
@@ -41,6 +42,9 @@ pub struct DatasetSpec {
     pub performers: usize,
     /// Samples per gesture.
     pub samples: usize,
+    /// Samples of movements that are no sign (fidgeting, scratching, a hand passing, in turn),
+    /// in the class [`NON_SIGN_CLASS`]: examples for a null class or for measuring rejection.
+    pub non_signs: usize,
     /// The seed everything derives from.
     pub seed: u64,
     /// Native recording.
@@ -60,6 +64,7 @@ impl DatasetSpec {
             gestures: names.iter().map(|s| s.to_string()).collect(),
             performers,
             samples,
+            non_signs: 0,
             seed: 0,
             render: RenderConfig::default(),
             format: OutputFormat::Frames,
@@ -81,13 +86,18 @@ impl DatasetSpec {
         }
         // Zero-padded so that names sort naturally as plain strings.
         let pw = digits(self.performers);
-        let sw = digits(self.samples.div_ceil(self.performers)).max(2);
-        let mut out = Vec::with_capacity(gestures.len() * self.samples);
-        for g in gestures {
-            for k in 0..self.samples {
+        let mut out = Vec::with_capacity(gestures.len() * self.samples + self.non_signs);
+        let mut classes: Vec<(&str, usize)> =
+            gestures.iter().map(|g| (g.name.as_str(), self.samples)).collect();
+        if self.non_signs > 0 {
+            classes.push((NON_SIGN_CLASS, self.non_signs));
+        }
+        for (g, count) in classes {
+            let sw = digits(count.div_ceil(self.performers)).max(2);
+            for k in 0..count {
                 let (performer, sample) = (k % self.performers, k / self.performers);
                 out.push(SampleSpec {
-                    gesture: g.name.clone(),
+                    gesture: g.to_string(),
                     performer,
                     sample,
                     name: format!("p{:0pw$}_{:0sw$}", performer + 1, sample + 1),
@@ -192,22 +202,31 @@ fn write_into(
     encoder: Option<&str>,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<usize> {
-    for g in &spec.gestures {
-        let name = &lexicon.select(&[g])?[0].name;
+    let mut classes: Vec<&str> = plan.iter().map(|s| s.gesture.as_str()).collect();
+    classes.dedup();
+    for name in classes {
         let dir = root.join(name);
         std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
     }
     let done = AtomicUsize::new(0);
     let frames = AtomicUsize::new(0);
     plan.par_iter().try_for_each(|s| -> Result<()> {
-        let gesture = lexicon.select(&[&s.gesture])?[0];
         let performer = Performer::new(spec.seed, s.performer);
+        let (gesture, passing) = if s.gesture == NON_SIGN_CLASS {
+            // The kinds in turn, in the order the samples were dealt; each its own draw.
+            let k = s.sample * spec.performers + s.performer;
+            let kind = Distractor::ALL[k % Distractor::ALL.len()];
+            let m = NonSign::random(kind, &mut seeded_rng(spec.seed, &["non-sign"], &[k as u64]));
+            (m.gesture, m.passing)
+        } else {
+            (lexicon.select(&[&s.gesture])?[0].clone(), None)
+        };
         let variation = SampleVariation::new(spec.seed, &gesture.name, s.performer, s.sample);
-        let clip = render_clip(gesture, &performer, &variation, &spec.render)?;
-        let dir = root.join(&gesture.name);
+        let clip = render_clip(&gesture, &performer, &variation, &spec.render)?;
+        let dir = root.join(&s.gesture);
         match encoder {
-            None => write_frames(&clip, &dir.join(&s.name))?,
-            Some(enc) => write_mp4(&clip, &dir.join(format!("{}.mp4", s.name)), enc)?,
+            None => write_frames(&clip, passing.as_ref(), &dir.join(&s.name))?,
+            Some(enc) => write_mp4(&clip, passing.as_ref(), &dir.join(format!("{}.mp4", s.name)), enc)?,
         }
         frames.fetch_add(clip.frame_count(), Ordering::Relaxed);
         progress(done.fetch_add(1, Ordering::Relaxed) + 1, plan.len());
@@ -216,7 +235,7 @@ fn write_into(
     Ok(frames.into_inner())
 }
 
-fn write_frames(clip: &super::Clip, dir: &Path) -> Result<()> {
+fn write_frames(clip: &super::Clip, passing: Option<&PassingHand>, dir: &Path) -> Result<()> {
     use image::ImageEncoder;
     use image::codecs::png::{CompressionType, FilterType, PngEncoder};
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
@@ -225,6 +244,9 @@ fn write_frames(clip: &super::Clip, dir: &Path) -> Result<()> {
     let mut frame = RgbFrame::new(cfg.width, cfg.height);
     for i in 0..clip.frame_count() {
         r.render_rgb(clip, i, &mut frame)?;
+        if let Some(hand) = passing {
+            hand.draw_over(clip, i, &mut frame);
+        }
         let path = dir.join(format!("{:06}.png", i + 1));
         let file = std::fs::File::create(&path).map_err(|e| Error::io(&path, e))?;
         let enc = PngEncoder::new_with_quality(
@@ -259,14 +281,23 @@ pub fn find_encoder() -> Result<String> {
     }
 }
 
-/// Encodes every frame of `clip` into an MP4 file at `path` with `encoder` (see [`find_encoder`]).
-pub fn write_mp4(clip: &super::Clip, path: &Path, encoder: &str) -> Result<()> {
+/// Encodes every frame of `clip` (with `passing` crossing it, if given) into an MP4 file at
+/// `path` with `encoder` (see [`find_encoder`]).
+pub fn write_mp4(
+    clip: &super::Clip,
+    passing: Option<&PassingHand>,
+    path: &Path,
+    encoder: &str,
+) -> Result<()> {
     let cfg = clip.config();
     let mut out = Mp4Writer::create(path, cfg.width, cfg.height, cfg.fps, encoder)?;
     let mut r = FrameRenderer::new(cfg.width, cfg.height)?;
     let mut frame = RgbFrame::new(cfg.width, cfg.height);
     for i in 0..clip.frame_count() {
         r.render_rgb(clip, i, &mut frame)?;
+        if let Some(hand) = passing {
+            hand.draw_over(clip, i, &mut frame);
+        }
         out.write(&frame)?;
     }
     out.finish()?;
@@ -295,5 +326,11 @@ mod tests {
         assert!(bad.plan(&lex).is_err());
         let none = DatasetSpec { samples: 0, ..DatasetSpec::protocol(Protocol::A) };
         assert!(none.plan(&lex).is_err());
+        let with = DatasetSpec { samples: 2, non_signs: 7, ..DatasetSpec::protocol(Protocol::A) };
+        let plan = with.plan(&lex).unwrap();
+        let non: Vec<&str> =
+            plan.iter().filter(|s| s.gesture == NON_SIGN_CLASS).map(|s| s.name.as_str()).collect();
+        assert_eq!((plan.len(), non.len()), (5 * 2 + 7, 7));
+        assert_eq!((non[0], non[6]), ("p1_01", "p1_03"));
     }
 }

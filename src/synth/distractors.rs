@@ -5,8 +5,13 @@
 
 use rand::Rng;
 
+use super::Clip;
 use crate::RgbFrame;
 use crate::lexicon::{ArmPose, Gesture, HandShape, Keyframe};
+
+/// The class name of non-sign movements in a dataset: the name `mudra train` and `evaluate`
+/// treat as negatives by default.
+pub const NON_SIGN_CLASS: &str = "unclassified";
 
 /// A kind of non-sign movement.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -80,6 +85,26 @@ impl Distractor {
     }
 }
 
+/// A non-sign movement ready to render: its arm motion and, for a passing hand, the hand.
+#[derive(Clone, Debug)]
+pub struct NonSign {
+    pub kind: Distractor,
+    /// The performer's arm motion (both arms at rest for a passing hand).
+    pub gesture: Gesture,
+    /// The hand that crosses the frame, for [`Distractor::Passing`].
+    pub passing: Option<PassingHand>,
+}
+
+impl NonSign {
+    /// A random movement of `kind`, 1.2-2.2 s long, of a random arm.
+    pub fn random(kind: Distractor, rng: &mut impl Rng) -> NonSign {
+        let duration = rng.random_range(1.2..=2.2);
+        let passing = (kind == Distractor::Passing).then(|| PassingHand::random(rng));
+        let right = rng.random_bool(0.5);
+        NonSign { kind, gesture: kind.gesture(duration, right, rng), passing }
+    }
+}
+
 /// A hand and forearm entering from one side, crossing the frame at a height and leaving.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PassingHand {
@@ -117,6 +142,17 @@ impl PassingHand {
             let arm = dy.abs() <= 0.7 * r && (0.0..=arm_len).contains(&(dx * back));
             hand || arm
         });
+    }
+}
+
+impl PassingHand {
+    /// Draws the hand over frame `k` of `clip`, at its phase of the clip's movement (nothing
+    /// before or after it).
+    pub fn draw_over(&self, clip: &Clip, k: usize, frame: &mut RgbFrame) {
+        let phase = (clip.time_of(k) - clip.variation().lead_in_s) / clip.motion_s;
+        if (0.0..=1.0).contains(&phase) {
+            self.draw(frame, phase);
+        }
     }
 }
 
