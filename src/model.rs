@@ -19,7 +19,9 @@
 //! `pipeline.input` is `video`, `series`, `fingertip` (a tracker and a series feature) or
 //! `hand_region` (a tracker, the hand `window` and a frame feature). `decision` is the
 //! [`DecisionConfig`]: per-class `thresholds` (`null`: never unknown) and, for fingertip models,
-//! the `hand` rule that reviews tracked videos ([`crate::decision::RejectionRule`]).
+//! the `hand` rule that reviews tracked videos ([`crate::decision::RejectionRule`]), and, when
+//! present, `ratio` (the best/second-best rule) and `null_classes` (classes trained on movements
+//! that are no gesture, `mudra train --null-class`: a gesture nearest to one is unknown).
 //!
 //! Version 1 files (which kept the thresholds inside `classifier.rejection` and the hand rule in
 //! `pipeline.rejection`) are read and moved into `decision`. A file that is not JSON, lacks the

@@ -95,6 +95,37 @@ fn train_then_recognize_frame_folders() {
 }
 
 #[test]
+fn a_null_class_of_non_signs_makes_them_unknown() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    synth(&data, "frames");
+    let model = tmp.path().join("m.json");
+    // No non-signs yet: said, with how to make some.
+    fails_with(&train(&data, &model, &["--classifier", "dtw", "--null-class"]), "--non-signs");
+    let with = tmp.path().join("with");
+    let (w, d) = (with.to_str().unwrap(), data.to_str().unwrap());
+    let o = mudra(&[
+        "synth", "--out", w, "--gestures", "ABOVE", "--samples", "1", "--non-signs", "6", "--performers", "2",
+        "--width", "160", "--height", "120", "--no-noise", "--seed", "3",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::rename(with.join("unclassified"), data.join("unclassified")).unwrap();
+    let o = train(&data, &model, &["--classifier", "dtw", "--null-class"]);
+    assert!(o.status.success() && stderr(&o).contains("3 classes and 1 null class"), "{}", stderr(&o));
+    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    assert_eq!(m["decision"]["null_classes"], serde_json::json!([3]), "{}", m["classes"]);
+    let recognise = |take: &str| {
+        let o = mudra(&["recognize", model.to_str().unwrap(), &format!("{d}/{take}"), "--json"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+    };
+    let fidget = recognise("unclassified/p1_01");
+    assert!(fidget["label"].is_null() && fidget["best"] == "unclassified", "{fidget}");
+    assert!(fidget["rejected_because"].as_str().unwrap().contains("no gesture"), "{fidget}");
+    assert_eq!(recognise("ARISE/p1_02")["label"], "ARISE");
+}
+
+#[test]
 fn recognize_mp4_and_mimic() {
     if !have_ffmpeg() {
         return;
