@@ -105,8 +105,24 @@ fn a_null_class_of_non_signs_makes_them_unknown() {
     let with = tmp.path().join("with");
     let (w, d) = (with.to_str().unwrap(), data.to_str().unwrap());
     let o = mudra(&[
-        "synth", "--out", w, "--gestures", "ABOVE", "--samples", "1", "--non-signs", "6", "--performers", "2",
-        "--width", "160", "--height", "120", "--no-noise", "--seed", "3",
+        "synth",
+        "--out",
+        w,
+        "--gestures",
+        "ABOVE",
+        "--samples",
+        "1",
+        "--non-signs",
+        "6",
+        "--performers",
+        "2",
+        "--width",
+        "160",
+        "--height",
+        "120",
+        "--no-noise",
+        "--seed",
+        "3",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     std::fs::rename(with.join("unclassified"), data.join("unclassified")).unwrap();
