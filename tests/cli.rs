@@ -17,26 +17,17 @@ fn fails_with(o: &Output, needle: &str) {
 }
 
 fn synth(dir: &Path, format: &str) {
-    let o = mudra(&[
-        "synth",
-        "--out",
-        dir.to_str().unwrap(),
-        "--gestures",
-        "ABOVE,ACROSS,ARISE",
-        "--samples",
-        "4",
-        "--performers",
-        "2",
-        "--width",
-        "160",
-        "--height",
-        "120",
-        "--no-noise",
-        "--format",
-        format,
-        "--seed",
-        "3",
-    ]);
+    synth_of(dir, format, "ABOVE,ACROSS,ARISE", "4", &[]);
+}
+
+/// `mudra synth` of `gestures`, `samples` each, by the two small performers of seed 3, and `extra`.
+fn synth_of(dir: &Path, format: &str, gestures: &str, samples: &str, extra: &[&str]) {
+    let out = dir.to_str().unwrap();
+    let mut args =
+        vec!["synth", "--out", out, "--gestures", gestures, "--samples", samples, "--performers", "2"];
+    args.extend(["--width", "160", "--height", "120", "--no-noise", "--format", format, "--seed", "3"]);
+    args.extend_from_slice(extra);
+    let o = mudra(&args);
     assert!(o.status.success(), "synth failed: {}", stderr(&o));
 }
 
@@ -103,28 +94,8 @@ fn a_null_class_of_non_signs_makes_them_unknown() {
     // No non-signs yet: said, with how to make some.
     fails_with(&train(&data, &model, &["--classifier", "dtw", "--null-class"]), "--non-signs");
     let with = tmp.path().join("with");
-    let (w, d) = (with.to_str().unwrap(), data.to_str().unwrap());
-    let o = mudra(&[
-        "synth",
-        "--out",
-        w,
-        "--gestures",
-        "ABOVE",
-        "--samples",
-        "1",
-        "--non-signs",
-        "6",
-        "--performers",
-        "2",
-        "--width",
-        "160",
-        "--height",
-        "120",
-        "--no-noise",
-        "--seed",
-        "3",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let d = data.to_str().unwrap();
+    synth_of(&with, "frames", "ABOVE", "1", &["--non-signs", "6"]);
     std::fs::rename(with.join("unclassified"), data.join("unclassified")).unwrap();
     let o = train(&data, &model, &["--classifier", "dtw", "--null-class"]);
     assert!(o.status.success() && stderr(&o).contains("3 classes and 1 null class"), "{}", stderr(&o));

@@ -45,7 +45,7 @@ pub struct EvaluateArgs {
     pub seed: u64,
     /// Classes of negatives (never trained, should be rejected), comma-separated. A class named
     /// `unclassified` always is.
-    #[arg(long, default_value = "unclassified")]
+    #[arg(long, default_value = mudra::dataset::UNCLASSIFIED)]
     pub negative: String,
     /// Rejection coefficient k for "accuracy with rejection" (mean + k sd of training scores).
     #[arg(long, default_value_t = mudra::decision::DEFAULT_REJECTION_K, value_name = "K")]
@@ -85,8 +85,8 @@ pub fn run(a: &EvaluateArgs) -> anyhow::Result<ExitCode> {
     };
     let mut negatives: Vec<String> =
         a.negative.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
-    if !negatives.iter().any(|n| n == "unclassified") {
-        negatives.push("unclassified".into());
+    if !negatives.iter().any(|n| n == mudra::dataset::UNCLASSIFIED) {
+        negatives.push(mudra::dataset::UNCLASSIFIED.into());
     }
     let cfg = EvaluateConfig {
         // Trajectory files for training and videos for testing meet in the fingertip path.

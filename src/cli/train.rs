@@ -32,7 +32,7 @@ pub struct TrainArgs {
     #[arg(long)]
     pub no_reject: bool,
     /// Classes to leave out of training (e.g. `unclassified`), comma-separated.
-    #[arg(long, default_value = "unclassified")]
+    #[arg(long, default_value = mudra::dataset::UNCLASSIFIED)]
     pub negative: String,
     /// Train the --negative classes as a null class instead of leaving them out: examples of
     /// what people do between gestures (fidgeting, scratching, a hand passing), so that a

@@ -14,6 +14,10 @@ use crate::{Error, Result};
 pub use split::{Fold, SplitSpec};
 
 /// File extensions read as videos (through ffmpeg).
+/// The class of movements that are no gesture: a negative (never a label) wherever a dataset has
+/// it, as EgoGestAR's `unclassified` videos are, and what `mudra synth --non-signs` writes.
+pub const UNCLASSIFIED: &str = "unclassified";
+
 pub const VIDEO_EXTENSIONS: &[&str] =
     &["mp4", "avi", "mov", "mkv", "webm", "mpg", "mpeg", "m4v", "wmv", "flv", "ogv", "3gp", "y4m"];
 /// File extensions read as image frames inside a frame folder.

@@ -305,7 +305,7 @@ fn negative_indices(ds: &Dataset, cfg: &EvaluateConfig) -> Result<Vec<usize>> {
     for n in &cfg.negatives {
         match ds.class_index(n) {
             Some(i) => negatives.push(i),
-            None if n == "unclassified" => {}
+            None if n == crate::dataset::UNCLASSIFIED => {}
             None => {
                 return Err(Error::data(format!("--negative '{n}' is not a class of {}", ds.root.display())));
             }

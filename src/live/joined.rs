@@ -103,7 +103,7 @@ impl Joined {
                 _ => return Err(Error::input(dir, format!("{} is not a video or a frame folder", s.name))),
             };
             let class = &ds.classes[s.class];
-            let negative = class == "unclassified" || opts.negatives.iter().any(|n| n == class);
+            let negative = class == crate::dataset::UNCLASSIFIED || opts.negatives.iter().any(|n| n == class);
             listed.push((input, (!negative).then(|| class.clone())));
         }
         if listed.is_empty() {

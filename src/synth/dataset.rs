@@ -9,9 +9,10 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 
-use super::distractors::{Distractor, NON_SIGN_CLASS, NonSign, PassingHand};
+use super::distractors::{Distractor, NonSign, PassingHand};
 use super::mp4::{Mp4Writer, cannot_run_ffmpeg};
 use super::{FrameRenderer, Performer, RenderConfig, SampleVariation, render_clip, seeded_rng};
+use crate::dataset::UNCLASSIFIED;
 use crate::lexicon::{Lexicon, SYSTEM_A, SYSTEM_B};
 use crate::{Error, Result, RgbFrame};
 
@@ -43,7 +44,7 @@ pub struct DatasetSpec {
     /// Samples per gesture.
     pub samples: usize,
     /// Samples of movements that are no sign (fidgeting, scratching, a hand passing, in turn),
-    /// in the class [`NON_SIGN_CLASS`]: examples for a null class or for measuring rejection.
+    /// in the class [`UNCLASSIFIED`]: examples for a null class or for measuring rejection.
     pub non_signs: usize,
     /// The seed everything derives from.
     pub seed: u64,
@@ -90,7 +91,7 @@ impl DatasetSpec {
         let mut classes: Vec<(&str, usize)> =
             gestures.iter().map(|g| (g.name.as_str(), self.samples)).collect();
         if self.non_signs > 0 {
-            classes.push((NON_SIGN_CLASS, self.non_signs));
+            classes.push((UNCLASSIFIED, self.non_signs));
         }
         for (g, count) in classes {
             let sw = digits(count.div_ceil(self.performers)).max(2);
@@ -212,7 +213,7 @@ fn write_into(
     let frames = AtomicUsize::new(0);
     plan.par_iter().try_for_each(|s| -> Result<()> {
         let performer = Performer::new(spec.seed, s.performer);
-        let (gesture, passing) = if s.gesture == NON_SIGN_CLASS {
+        let (gesture, passing) = if s.gesture == UNCLASSIFIED {
             // The kinds in turn, in the order the samples were dealt; each its own draw.
             let k = s.sample * spec.performers + s.performer;
             let kind = Distractor::ALL[k % Distractor::ALL.len()];
@@ -329,7 +330,7 @@ mod tests {
         let with = DatasetSpec { samples: 2, non_signs: 7, ..DatasetSpec::protocol(Protocol::A) };
         let plan = with.plan(&lex).unwrap();
         let non: Vec<&str> =
-            plan.iter().filter(|s| s.gesture == NON_SIGN_CLASS).map(|s| s.name.as_str()).collect();
+            plan.iter().filter(|s| s.gesture == UNCLASSIFIED).map(|s| s.name.as_str()).collect();
         assert_eq!((plan.len(), non.len()), (5 * 2 + 7, 7));
         assert_eq!((non[0], non[6]), ("p1_01", "p1_03"));
     }

@@ -9,10 +9,6 @@ use super::Clip;
 use crate::RgbFrame;
 use crate::lexicon::{ArmPose, Gesture, HandShape, Keyframe};
 
-/// The class name of non-sign movements in a dataset: the name `mudra train` and `evaluate`
-/// treat as negatives by default.
-pub const NON_SIGN_CLASS: &str = "unclassified";
-
 /// A kind of non-sign movement.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Distractor {
