@@ -8,7 +8,7 @@
 //! `webots`) in use, a recorder in the tests.
 
 use std::collections::VecDeque;
-use std::sync::mpsc::{Receiver, RecvTimeoutError, SyncSender, TrySendError, sync_channel};
+use std::sync::mpsc::{Receiver, RecvTimeoutError, SyncSender, TryRecvError, TrySendError, sync_channel};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
@@ -19,7 +19,7 @@ use crate::{Error, Result};
 /// The control step of the HOAP-2 sample controller (ms).
 pub const CONTROL_STEP_MS: i32 = 50;
 
-/// Motions waiting to be played; beyond this the newest is skipped.
+/// Motions waiting behind the one under way; beyond this the newest is skipped.
 const QUEUE: usize = 4;
 
 /// A robot that takes position targets and advances in control steps.
@@ -64,11 +64,6 @@ impl Player {
     /// True while a motion plays or waits.
     pub fn busy(&self) -> bool {
         self.current.is_some() || !self.queue.is_empty()
-    }
-
-    /// Motions waiting behind the one under way.
-    pub fn waiting(&self) -> usize {
-        self.queue.len()
     }
 
     /// Motions played to their last row.
@@ -185,44 +180,39 @@ impl Driver {
 }
 
 /// The driver thread: one control step after the other until the offers end and the last
-/// motion is played, or the robot goes away.
+/// motion is played, or the robot goes away. Motions wait in the channel, whose capacity is the
+/// queue; the player takes the next one when the last has ended.
 fn drive<A: Actuators>(mut robot: A, rx: &Receiver<Trajectory>, step_ms: i32) -> DriveReport {
     let mut player = Player::new(step_ms);
-    let mut report = DriveReport::default();
-    let mut open = true;
-    loop {
-        // Take what was offered meanwhile; a motion beyond the queue waits in the channel.
-        while open && player.waiting() < QUEUE {
+    let (mut steps, mut open) = (0, true);
+    let lost = loop {
+        if open && !player.busy() {
             match rx.try_recv() {
                 Ok(t) => player.push(t),
-                Err(std::sync::mpsc::TryRecvError::Empty) => break,
-                Err(std::sync::mpsc::TryRecvError::Disconnected) => open = false,
+                Err(TryRecvError::Empty) => {}
+                Err(TryRecvError::Disconnected) => open = false,
             }
         }
         if !open && !player.busy() {
-            return report;
+            break false;
         }
         if let Some(row) = player.next_row() {
             robot.set_targets(&row);
         }
-        report.played = player.played();
         if !robot.step(step_ms) {
-            report.lost = true;
-            return report;
+            break true;
         }
-        report.steps += 1;
-        if !open && !player.busy() {
-            return report;
-        }
+        steps += 1;
         // A robot that steps at once would spin while idle; wait for an offer instead.
-        if !player.busy() && open && !robot.paces() {
+        if open && !player.busy() && !robot.paces() {
             match rx.recv_timeout(Duration::from_millis(step_ms as u64)) {
                 Ok(t) => player.push(t),
                 Err(RecvTimeoutError::Timeout) => {}
                 Err(RecvTimeoutError::Disconnected) => open = false,
             }
         }
-    }
+    };
+    DriveReport { played: player.played(), skipped: 0, steps, lost }
 }
 
 #[cfg(test)]
