@@ -4,7 +4,7 @@
 //! The filter matches ffmpeg's `flags=area` closely: when shrinking an axis, each output pixel is
 //! the mean of the source pixels its footprint covers, weighted by the covered fraction (a box
 //! filter, which does not alias the way point sampling does); when enlarging an axis it is linear
-//! interpolation between the two nearest source centres. Separable: rows first, then columns.
+//! interpolation between the two nearest source centres. Separable: columns first, then rows.
 
 /// Taps of one axis: for output `o`, source pixels `start[o] .. start[o] + len[o]` with weights
 /// `weights[offset[o] ..]`, which sum to 1.
@@ -66,9 +66,7 @@ pub struct Resizer {
     channels: usize,
     x: Axis,
     y: Axis,
-    // Rows of the source after the horizontal pass: src height x dst width x channels.
-    rows: Vec<f32>,
-    // One output row being accumulated by the vertical pass.
+    // One output row's column sums (source width x channels), before the horizontal pass.
     acc: Vec<f32>,
 }
 
@@ -86,8 +84,7 @@ impl Resizer {
             channels,
             x: Axis::new(src.0, dst.0),
             y: Axis::new(src.1, dst.1),
-            rows: vec![0.0; src.1 * dst.0 * channels],
-            acc: vec![0.0; dst.0 * channels],
+            acc: vec![0.0; src.0 * channels],
         }
     }
 
@@ -118,32 +115,57 @@ impl Resizer {
             dst.copy_from_slice(src);
             return;
         }
-        for (row, out) in src.chunks_exact(sw * c).zip(self.rows.chunks_exact_mut(dw * c)) {
-            for (o, px) in out.chunks_exact_mut(c).enumerate() {
-                let (s, n, off) = (self.x.start[o], self.x.len[o], self.x.offset[o]);
-                let taps = row[s * c..(s + n) * c].chunks_exact(c);
-                px.fill(0.0);
-                for (tap, &w) in taps.zip(&self.x.weights[off..off + n]) {
-                    for (acc, &v) in px.iter_mut().zip(tap) {
-                        *acc += v as f32 * w;
-                    }
-                }
-            }
-        }
-        // Whole rows at a time: the taps of one output row are contiguous source rows.
-        let stride = dw * c;
-        for (o, out) in dst.chunks_exact_mut(stride).enumerate() {
+        // Columns first, over whole source rows (contiguous, so the loop is vectorised), then
+        // the rows of the few output rows: a 640x480 frame shrunk to 160 wide took 4 ms the
+        // other way round.
+        let stride = sw * c;
+        for (o, out) in dst.chunks_exact_mut(dw * c).enumerate() {
             let (s, n, off) = (self.y.start[o], self.y.len[o], self.y.offset[o]);
             self.acc.fill(0.0);
             for (k, &w) in self.y.weights[off..off + n].iter().enumerate() {
-                let row = &self.rows[(s + k) * stride..(s + k + 1) * stride];
+                let row = &src[(s + k) * stride..(s + k + 1) * stride];
                 for (acc, &v) in self.acc.iter_mut().zip(row) {
-                    *acc += v * w;
+                    *acc += v as f32 * w;
                 }
             }
-            for (px, &acc) in out.iter_mut().zip(&self.acc) {
-                *px = (acc + 0.5).clamp(0.0, 255.0) as u8;
+            // The pixel size as a constant where it is a common one, so that the loop over a
+            // pixel's bytes unrolls.
+            match c {
+                1 => horizontal::<1>(&self.x, &self.acc, out),
+                3 => horizontal::<3>(&self.x, &self.acc, out),
+                4 => horizontal::<4>(&self.x, &self.acc, out),
+                _ => horizontal_any(&self.x, c, &self.acc, out),
             }
+        }
+    }
+}
+
+/// One output row of pixels of `C` bytes from a row of column sums, rounded to bytes.
+fn horizontal<const C: usize>(x: &Axis, row: &[f32], out: &mut [u8]) {
+    for (o, px) in out.chunks_exact_mut(C).enumerate() {
+        let (s, n, off) = (x.start[o], x.len[o], x.offset[o]);
+        let mut acc = [0.0f32; C];
+        for (tap, &w) in row[s * C..(s + n) * C].chunks_exact(C).zip(&x.weights[off..off + n]) {
+            for (a, &v) in acc.iter_mut().zip(tap) {
+                *a += v * w;
+            }
+        }
+        for (p, a) in px.iter_mut().zip(acc) {
+            *p = (a + 0.5).clamp(0.0, 255.0) as u8;
+        }
+    }
+}
+
+/// [`horizontal`] for pixels of any size `c`.
+fn horizontal_any(x: &Axis, c: usize, row: &[f32], out: &mut [u8]) {
+    for (o, px) in out.chunks_exact_mut(c).enumerate() {
+        let (s, n, off) = (x.start[o], x.len[o], x.offset[o]);
+        for (ch, p) in px.iter_mut().enumerate() {
+            let mut a = 0.0f32;
+            for (k, &w) in x.weights[off..off + n].iter().enumerate() {
+                a += row[(s + k) * c + ch] * w;
+            }
+            *p = (a + 0.5).clamp(0.0, 255.0) as u8;
         }
     }
 }

@@ -392,7 +392,18 @@ mod tests {
     }
 
     fn check(kind: ConvKind, cin: usize, cout: usize, k: usize, stride: usize, pad: [usize; 4]) {
-        let (h, w) = (9, 7);
+        check_on((9, 7), kind, cin, cout, k, stride, pad)
+    }
+
+    fn check_on(
+        (h, w): (usize, usize),
+        kind: ConvKind,
+        cin: usize,
+        cout: usize,
+        k: usize,
+        stride: usize,
+        pad: [usize; 4],
+    ) {
         let xv = |y: usize, x: usize, c: usize| ((y * 31 + x * 17 + c * 7) % 23) as f32 / 11.0 - 1.0;
         let wv =
             |o: usize, i: usize, y: usize, x: usize| ((o * 13 + i * 5 + y * 3 + x) % 19) as f32 / 9.0 - 1.0;
@@ -449,6 +460,10 @@ mod tests {
             check(ConvKind::Depthwise, c, c, 3, 1, [1, 1, 1, 1]);
             check(ConvKind::Depthwise, c, c, 5, 2, [1, 1, 2, 2]);
             check(ConvKind::Dense, 3, c, 3, 2, [0, 0, 1, 1]);
+            // Rows wide enough for tiles of eight and four columns.
+            check_on((11, 21), ConvKind::Dense, 3, c, 3, 2, [0, 0, 1, 1]);
+            check_on((5, 14), ConvKind::Depthwise, c, c, 3, 1, [1, 1, 1, 1]);
+            check_on((6, 29), ConvKind::Depthwise, c, c, 5, 2, [1, 1, 2, 2]);
         }
         check(ConvKind::Depthwise, 120, 120, 5, 1, [2, 2, 2, 2]);
     }

@@ -112,60 +112,53 @@ impl Lanes for V16 {
     }
 }
 
+/// Calls `$tile::<M, R, Q> $args` for every block of `R` vectors of `M` lanes that fits in the
+/// `$c` channels left from `$ch` (largest blocks first), over the `$p` pixels in groups of `Q`
+/// (`$g` the group's first pixel; `$args` may use `$g` and `$ch`).
+macro_rules! channel_blocks {
+    ($p:expr, $c:expr, $ch:ident, $g:ident, $tile:ident $args:tt, $( ($m:ty, $r:literal, $q:literal) ),+) => {{
+        $(
+            while $ch + $r * <$m>::N <= $c {
+                let mut $g = 0;
+                while $g < $p {
+                    $tile::<$m, $r, $q> $args;
+                    $g += $q;
+                }
+                $ch += $r * <$m>::N;
+            }
+        )+
+    }};
+}
+
+/// [`channel_blocks`] with the block shapes for `$P` pixels of lanes `L`, `(lanes, vectors,
+/// pixels)`. They keep about 16 independent sums in flight with AVX-512's 32 registers and 8
+/// with AVX2's 16: a multiply-add takes four cycles and two can start each cycle, so fewer
+/// sums leave the units idle (a depthwise row tile of 4 pixels by one vector ran at half the
+/// speed of 8 by one).
+macro_rules! blocks_for {
+    ($P:expr, $c:expr, $ch:ident, $g:ident, $tile:ident $args:tt) => {
+        match ($P, L::N == 16) {
+            (1, _) => channel_blocks!(1, $c, $ch, $g, $tile $args, (L, 8, 1), (L, 4, 1), (L, 2, 1), (L, 1, 1), (V8, 1, 1)),
+            (4, true) => channel_blocks!(4, $c, $ch, $g, $tile $args, (L, 4, 4), (L, 2, 4), (L, 1, 4), (V8, 1, 4)),
+            (4, false) => channel_blocks!(4, $c, $ch, $g, $tile $args, (L, 2, 4), (L, 1, 4)),
+            (6, true) => channel_blocks!(6, $c, $ch, $g, $tile $args, (L, 4, 6), (L, 2, 6), (L, 1, 6), (V8, 1, 6)),
+            (6, false) => channel_blocks!(6, $c, $ch, $g, $tile $args, (L, 2, 6), (L, 1, 6)),
+            (8, true) => channel_blocks!(8, $c, $ch, $g, $tile $args, (L, 4, 4), (L, 2, 8), (L, 1, 8), (V8, 1, 8)),
+            (8, false) => channel_blocks!(8, $c, $ch, $g, $tile $args, (L, 2, 4), (L, 1, 8)),
+            (12, true) => channel_blocks!(12, $c, $ch, $g, $tile $args, (L, 4, 6), (L, 2, 12), (L, 1, 12), (V8, 1, 12)),
+            (12, false) => channel_blocks!(12, $c, $ch, $g, $tile $args, (L, 2, 6), (L, 1, 12)),
+            _ => unreachable!("no block shapes for {} pixels", $P),
+        }
+    };
+}
+
 /// The kernel rows of output row `oy` that land in the input, and the input row of kernel row 0
 /// plus the top padding.
 #[inline(always)]
-fn rows(conv: &Conv, oy: usize) -> (std::ops::Range<usize>, usize) {
+fn taps_y(conv: &Conv, oy: usize) -> (std::ops::Range<usize>, usize) {
     let y0 = oy * conv.stride.0;
     let top = conv.pad[0];
     (top.saturating_sub(y0)..conv.kernel.0.min((conv.in_hw.0 + top).saturating_sub(y0)), y0)
-}
-
-/// The output columns whose tap `kx` lands in the input.
-#[inline(always)]
-fn columns(conv: &Conv, kx: usize) -> std::ops::Range<usize> {
-    let (w, sx, left, ow) = (conv.in_hw.1, conv.stride.1, conv.pad[1], conv.out_hw.1);
-    // Input column ox * sx + kx - left must lie in 0..w.
-    let lo = left.saturating_sub(kx).div_ceil(sx);
-    let hi = if w + left > kx { (w + left - kx).div_ceil(sx).min(ow) } else { 0 };
-    lo..hi.max(lo)
-}
-
-/// One output row of `c` channels: the bias in every pixel, then, after the sums, the
-/// activation.
-#[inline(always)]
-unsafe fn start_row(conv: &Conv, o: *mut f32, c: usize) {
-    // SAFETY (caller): the row of `out_hw.1 * c` values exists.
-    unsafe {
-        for ox in 0..conv.out_hw.1 {
-            std::ptr::copy_nonoverlapping(conv.bias.as_ptr(), o.add(ox * c), c);
-        }
-    }
-}
-
-#[inline(always)]
-unsafe fn finish_row<L: Lanes>(conv: &Conv, o: *mut f32, c: usize) {
-    if conv.act == Act::None {
-        return;
-    }
-    // SAFETY (caller): the feature is present and the row of `out_hw.1 * c` values exists.
-    unsafe {
-        for ox in 0..conv.out_hw.1 {
-            let px = o.add(ox * c);
-            let mut ch = 0;
-            while ch + L::N <= c {
-                L::load(px.add(ch)).act(&conv.act, ch).store(px.add(ch));
-                ch += L::N;
-            }
-            while ch + 8 <= c {
-                V8::load(px.add(ch)).act(&conv.act, ch).store(px.add(ch));
-                ch += 8;
-            }
-            for ch in ch..c {
-                *px.add(ch) = conv.act.at(*px.add(ch), ch);
-            }
-        }
-    }
 }
 
 /// Depthwise: `P` pixels from `(oy, ox)` by `R` vectors of channels from `ch`, summed over the
@@ -210,8 +203,8 @@ unsafe fn depthwise_tile<L: Lanes, const R: usize, const P: usize>(
     }
 }
 
-/// Depthwise, pixels `ox..ox + P` of row `oy`, every channel: wide channel blocks alone, narrow
-/// ones beside the next pixels' so that at least four sums are in flight.
+/// Depthwise, pixels `ox..ox + P` of row `oy`, every channel, in the blocks of
+/// [`blocks_for`].
 #[inline(always)]
 unsafe fn depthwise_pixels<L: Lanes, const P: usize>(
     conv: &Conv,
@@ -223,26 +216,9 @@ unsafe fn depthwise_pixels<L: Lanes, const P: usize>(
 ) {
     let c = conv.cin;
     let mut ch = 0;
-    // SAFETY (caller): as `depthwise_tile`; the blocks stay within `c`.
+    // SAFETY (caller): as `depthwise_tile`; the blocks stay within `c` and the `P` pixels.
     unsafe {
-        while ch + 4 * L::N <= c {
-            for p in 0..P {
-                depthwise_tile::<L, 4, 1>(conv, x, o, (oy, ox + p, ch), kys.clone(), kxs.clone());
-            }
-            ch += 4 * L::N;
-        }
-        while ch + 2 * L::N <= c {
-            depthwise_tile::<L, 2, P>(conv, x, o, (oy, ox, ch), kys.clone(), kxs.clone());
-            ch += 2 * L::N;
-        }
-        while ch + L::N <= c {
-            depthwise_tile::<L, 1, P>(conv, x, o, (oy, ox, ch), kys.clone(), kxs.clone());
-            ch += L::N;
-        }
-        while ch + 8 <= c {
-            depthwise_tile::<V8, 1, P>(conv, x, o, (oy, ox, ch), kys.clone(), kxs.clone());
-            ch += 8;
-        }
+        blocks_for!(P, c, ch, g, depthwise_tile(conv, x, o, (oy, ox + g, ch), kys.clone(), kxs.clone()));
         let (w, kw, sx) = (conv.in_hw.1, conv.kernel.1, conv.stride.1);
         let y0 = oy * conv.stride.0;
         for ch in ch..c {
@@ -277,16 +253,20 @@ unsafe fn depthwise<L: Lanes>(conv: &Conv, x: &[f32], out: &mut [f32]) {
     let (oh, ow) = conv.out_hw;
     let (x, out) = (x.as_ptr(), out.as_mut_ptr());
     let full = 0..conv.kernel.1;
-    // SAFETY (caller): the feature is present and the buffers hold the conv's sizes; `rows`
+    // SAFETY (caller): the feature is present and the buffers hold the conv's sizes; `taps_y`
     // and `taps_x` keep every tap inside the input.
     unsafe {
         for oy in 0..oh {
             let o = out.add(oy * ow * c);
-            let (kys, _) = rows(conv, oy);
+            let (kys, _) = taps_y(conv, oy);
             let mut ox = 0;
             while ox < ow {
                 let kxs = taps_x(conv, ox);
-                if kxs == full && ox + 4 <= ow && taps_x(conv, ox + 3) == full {
+                let inside = |n: usize| kxs == full && ox + n <= ow && taps_x(conv, ox + n - 1) == full;
+                if inside(8) {
+                    depthwise_pixels::<L, 8>(conv, x, o, (oy, ox), kys.clone(), kxs);
+                    ox += 8;
+                } else if inside(4) {
                     depthwise_pixels::<L, 4>(conv, x, o, (oy, ox), kys.clone(), kxs);
                     ox += 4;
                 } else {
@@ -298,69 +278,118 @@ unsafe fn depthwise<L: Lanes>(conv: &Conv, x: &[f32], out: &mut [f32]) {
     }
 }
 
-/// `o[ox] += splat(s[ox]) * wt` over channel block `co..co + M::N` of the columns `cols`.
+/// Dense: `P` pixels from `(oy, ox)` by `R` vectors of output channels from `co`, summed over
+/// the taps `kys` x `kxs` and every input channel in registers (all `P` pixels must have those
+/// taps inside the input). The sum runs in the order of the naive loop: bias, then row, column
+/// and input channel.
 #[inline(always)]
-unsafe fn splat_columns<M: Lanes>(
+unsafe fn dense_tile<L: Lanes, const R: usize, const P: usize>(
+    conv: &Conv,
+    x: *const f32,
     o: *mut f32,
-    os: usize,
-    s: *const f32,
-    ss: usize,
-    wt: M,
-    cols: std::ops::Range<usize>,
+    (oy, ox, co): (usize, usize, usize),
+    kys: std::ops::Range<usize>,
+    kxs: std::ops::Range<usize>,
 ) {
-    // SAFETY (caller): the feature is present and every column's values exist.
-    unsafe {
-        for ox in cols {
-            let po = o.add(ox * os);
-            M::fmadd(M::splat(*s.add(ox * ss)), wt, M::load(po)).store(po);
-        }
-    }
-}
-
-/// Dense (every input channel into every output channel), in the same order as [`depthwise`]
-/// with one more loop over the input channels.
-#[inline(always)]
-unsafe fn dense<L: Lanes>(conv: &Conv, x: &[f32], out: &mut [f32]) {
     let (cin, cout) = (conv.cin, conv.cout);
-    let ((w, kw), (oh, ow), sx) = ((conv.in_hw.1, conv.kernel.1), conv.out_hw, conv.stride.1);
-    let (x, out) = (x.as_ptr(), out.as_mut_ptr());
-    // SAFETY: as in `depthwise`.
+    let (w, kw, sx) = (conv.in_hw.1, conv.kernel.1, conv.stride.1);
+    let (y0, x0) = (oy * conv.stride.0, ox * sx);
+    // SAFETY (caller): the feature is present; pixels `ox..ox + P`, channels `co..co + R * N`
+    // and every tap of `kys` x `kxs` exist.
     unsafe {
-        for oy in 0..oh {
-            let o = out.add(oy * ow * cout);
-            start_row(conv, o, cout);
-            let (kys, y0) = rows(conv, oy);
-            for ky in kys {
-                let row = x.add((y0 + ky - conv.pad[0]) * w * cin);
-                for kx in 0..kw {
-                    let cols = columns(conv, kx);
-                    if cols.is_empty() {
-                        continue;
-                    }
-                    let s = row.offset((kx as isize - conv.pad[1] as isize) * cin as isize);
-                    for ci in 0..cin {
-                        let wt = conv.weights.as_ptr().add(((ky * kw + kx) * cin + ci) * cout);
-                        let si = s.add(ci);
-                        let mut co = 0;
-                        while co + L::N <= cout {
-                            splat_columns(o.add(co), cout, si, sx * cin, L::load(wt.add(co)), cols.clone());
-                            co += L::N;
-                        }
-                        while co + 8 <= cout {
-                            splat_columns(o.add(co), cout, si, sx * cin, V8::load(wt.add(co)), cols.clone());
-                            co += 8;
-                        }
-                        for co in co..cout {
-                            let wv = *wt.add(co);
-                            for ox in cols.clone() {
-                                let po = o.add(ox * cout + co);
-                                *po = (*si.add(ox * sx * cin)).mul_add(wv, *po);
-                            }
+        let bias: [L; R] = std::array::from_fn(|r| L::load(conv.bias.as_ptr().add(co + r * L::N)));
+        let mut acc = [bias; P];
+        for ky in kys {
+            let row = x.add((y0 + ky - conv.pad[0]) * w * cin);
+            for kx in kxs.clone() {
+                let s = row.add((x0 + kx - conv.pad[1]) * cin);
+                let wt = conv.weights.as_ptr().add((ky * kw + kx) * cin * cout + co);
+                for ci in 0..cin {
+                    let wv: [L; R] = std::array::from_fn(|r| L::load(wt.add(ci * cout + r * L::N)));
+                    for (p, a) in acc.iter_mut().enumerate() {
+                        let v = L::splat(*s.add(p * sx * cin + ci));
+                        for r in 0..R {
+                            a[r] = L::fmadd(v, wv[r], a[r]);
                         }
                     }
                 }
             }
-            finish_row::<L>(conv, o, cout);
+        }
+        for (p, a) in acc.iter().enumerate() {
+            let op = o.add((ox + p) * cout + co);
+            for (r, v) in a.iter().enumerate() {
+                v.act(&conv.act, co + r * L::N).store(op.add(r * L::N));
+            }
+        }
+    }
+}
+
+/// Dense, pixels `ox..ox + P` of row `oy`, every output channel.
+#[inline(always)]
+unsafe fn dense_pixels<L: Lanes, const P: usize>(
+    conv: &Conv,
+    x: *const f32,
+    o: *mut f32,
+    (oy, ox): (usize, usize),
+    kys: std::ops::Range<usize>,
+    kxs: std::ops::Range<usize>,
+) {
+    let (cin, cout) = (conv.cin, conv.cout);
+    let mut co = 0;
+    // SAFETY (caller): as `dense_tile`; the blocks stay within `cout` and the `P` pixels.
+    unsafe {
+        blocks_for!(P, cout, co, g, dense_tile(conv, x, o, (oy, ox + g, co), kys.clone(), kxs.clone()));
+        let (w, kw, sx) = (conv.in_hw.1, conv.kernel.1, conv.stride.1);
+        let y0 = oy * conv.stride.0;
+        for co in co..cout {
+            for p in 0..P {
+                let mut a = conv.bias[co];
+                for ky in kys.clone() {
+                    for kx in kxs.clone() {
+                        let ix = (ox + p) * sx + kx - conv.pad[1];
+                        let s = x.add(((y0 + ky - conv.pad[0]) * w + ix) * cin);
+                        for ci in 0..cin {
+                            a = (*s.add(ci))
+                                .mul_add(conv.weights[((ky * kw + kx) * cin + ci) * cout + co], a);
+                        }
+                    }
+                }
+                *o.add((ox + p) * cout + co) = conv.act.at(a, co);
+            }
+        }
+    }
+}
+
+/// Dense (every input channel into every output channel): each output pixel's channel blocks
+/// are summed over the taps and input channels in registers, as in [`depthwise`]. Columns
+/// whose taps all lie in the input go four at a time.
+#[inline(always)]
+unsafe fn dense<L: Lanes>(conv: &Conv, x: &[f32], out: &mut [f32]) {
+    let cout = conv.cout;
+    let (oh, ow) = conv.out_hw;
+    let (x, out) = (x.as_ptr(), out.as_mut_ptr());
+    let full = 0..conv.kernel.1;
+    // SAFETY (caller): the feature is present and the buffers hold the conv's sizes; `taps_y`
+    // and `taps_x` keep every tap inside the input.
+    unsafe {
+        for oy in 0..oh {
+            let o = out.add(oy * ow * cout);
+            let (kys, _) = taps_y(conv, oy);
+            let mut ox = 0;
+            while ox < ow {
+                let kxs = taps_x(conv, ox);
+                let inside = |n: usize| kxs == full && ox + n <= ow && taps_x(conv, ox + n - 1) == full;
+                if inside(8) {
+                    dense_pixels::<L, 8>(conv, x, o, (oy, ox), kys.clone(), kxs);
+                    ox += 8;
+                } else if inside(4) {
+                    dense_pixels::<L, 4>(conv, x, o, (oy, ox), kys.clone(), kxs);
+                    ox += 4;
+                } else {
+                    dense_pixels::<L, 1>(conv, x, o, (oy, ox), kys.clone(), kxs);
+                    ox += 1;
+                }
+            }
         }
     }
 }
@@ -401,39 +430,54 @@ unsafe fn pointwise_tile<L: Lanes, const R: usize, const P: usize>(
     }
 }
 
+/// Pointwise, pixels `p..p + P` by the last `cout - co` (1 to 7) output channels: one vector of
+/// 8 lanes, loaded and stored under a mask so that nothing past the channels is touched (the
+/// palm detector's heads have 6, 36 and 108 channels, whose rest took a tenth of its time one
+/// value at a time). The sums run in the same order as the full tiles'.
+#[inline(always)]
+unsafe fn pointwise_tail<const P: usize>(conv: &Conv, x: *const f32, out: *mut f32, p: usize, co: usize) {
+    let (cin, cout) = (conv.cin, conv.cout);
+    debug_assert!(co < cout && cout - co < 8);
+    // SAFETY (caller): AVX2 and FMA present; pixels `p..p + P` exist; every masked access stays
+    // within channels `co..cout` of a row.
+    unsafe {
+        let mask = _mm256_cmpgt_epi32(
+            _mm256_set1_epi32((cout - co) as i32),
+            _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
+        );
+        let masked = |ptr: *const f32| V8(_mm256_maskload_ps(ptr, mask));
+        let mut acc = [masked(conv.bias.as_ptr().add(co)); P];
+        let wp = conv.weights.as_ptr().add(co);
+        let xp = x.add(p * cin);
+        for ci in 0..cin {
+            let wt = masked(wp.add(ci * cout));
+            for (q, a) in acc.iter_mut().enumerate() {
+                *a = V8::fmadd(V8::splat(*xp.add(q * cin + ci)), wt, *a);
+            }
+        }
+        for (q, a) in acc.iter().enumerate() {
+            let v = match &conv.act {
+                Act::PRelu(slope) => {
+                    let zero = V8::splat(0.0);
+                    V8::fmadd(a.min(zero), masked(slope.as_ptr().add(co)), a.max(zero))
+                }
+                act => a.act(act, co),
+            };
+            _mm256_maskstore_ps(out.add((p + q) * cout + co), mask, v.0);
+        }
+    }
+}
+
 /// Pointwise, pixels `p..p + P`, every output channel.
 #[inline(always)]
 unsafe fn pointwise_pixels<L: Lanes, const P: usize>(conv: &Conv, x: *const f32, out: *mut f32, p: usize) {
-    let (cin, cout) = (conv.cin, conv.cout);
+    let cout = conv.cout;
     let mut co = 0;
-    // SAFETY (caller): as `pointwise_tile`; the blocks stay within `cout`.
+    // SAFETY (caller): as `pointwise_tile`; the blocks stay within `cout` and the `P` pixels.
     unsafe {
-        // AVX-512 has 32 registers: 6 x 4 sums fit beside the weights.
-        while L::N == 16 && co + 4 * L::N <= cout {
-            pointwise_tile::<L, 4, P>(conv, x, out, p, co);
-            co += 4 * L::N;
-        }
-        while co + 2 * L::N <= cout {
-            pointwise_tile::<L, 2, P>(conv, x, out, p, co);
-            co += 2 * L::N;
-        }
-        while co + L::N <= cout {
-            pointwise_tile::<L, 1, P>(conv, x, out, p, co);
-            co += L::N;
-        }
-        while co + 8 <= cout {
-            pointwise_tile::<V8, 1, P>(conv, x, out, p, co);
-            co += 8;
-        }
-        for co in co..cout {
-            for q in p..p + P {
-                let xp = x.add(q * cin);
-                let mut a = conv.bias[co];
-                for ci in 0..cin {
-                    a = (*xp.add(ci)).mul_add(conv.weights[ci * cout + co], a);
-                }
-                *out.add(q * cout + co) = conv.act.at(a, co);
-            }
+        blocks_for!(P, cout, co, g, pointwise_tile(conv, x, out, p + g, co));
+        if co < cout {
+            pointwise_tail::<P>(conv, x, out, p, co);
         }
     }
 }
@@ -469,6 +513,10 @@ unsafe fn pointwise<L: Lanes>(conv: &Conv, x: &[f32], out: &mut [f32]) {
     unsafe {
         if cout <= m {
             let mut p = 0;
+            while p + 12 <= m {
+                pointwise_pixels::<L, 12>(conv, x, out, p);
+                p += 12;
+            }
             while p + 6 <= m {
                 pointwise_pixels::<L, 6>(conv, x, out, p);
                 p += 6;
@@ -496,15 +544,16 @@ unsafe fn pointwise<L: Lanes>(conv: &Conv, x: &[f32], out: &mut [f32]) {
             pointwise_column::<V8, 1>(conv, x, out, co);
             co += 8;
         }
-        // The last few channels one pixel at a time.
-        for p in 0..m {
-            let xp = x.add(p * conv.cin);
-            for c in co..cout {
-                let mut a = conv.bias[c];
-                for ci in 0..conv.cin {
-                    a = (*xp.add(ci)).mul_add(conv.weights[ci * cout + c], a);
-                }
-                *out.add(p * cout + c) = conv.act.at(a, c);
+        // The last few channels, with masked vectors.
+        if co < cout {
+            let mut p = 0;
+            while p + 6 <= m {
+                pointwise_tail::<6>(conv, x, out, p, co);
+                p += 6;
+            }
+            while p < m {
+                pointwise_tail::<1>(conv, x, out, p, co);
+                p += 1;
             }
         }
     }
