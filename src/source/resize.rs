@@ -4,7 +4,8 @@
 //! The filter matches ffmpeg's `flags=area` closely: when shrinking an axis, each output pixel is
 //! the mean of the source pixels its footprint covers, weighted by the covered fraction (a box
 //! filter, which does not alias the way point sampling does); when enlarging an axis it is linear
-//! interpolation between the two nearest source centres. Separable: columns first, then rows.
+//! interpolation between the two nearest source centres. Separable: the vertical pass first, then
+//! the horizontal one.
 
 /// Taps of one axis: for output `o`, source pixels `start[o] .. start[o] + len[o]` with weights
 /// `weights[offset[o] ..]`, which sum to 1.
@@ -115,9 +116,9 @@ impl Resizer {
             dst.copy_from_slice(src);
             return;
         }
-        // Columns first, over whole source rows (contiguous, so the loop is vectorised), then
-        // the rows of the few output rows: a 640x480 frame shrunk to 160 wide took 4 ms the
-        // other way round.
+        // The vertical pass first, over whole source rows (contiguous, so the loop is
+        // vectorised), then the horizontal one over the few output rows only: a 640x480 frame
+        // shrunk to 160 wide took 3.5-5.5 ms the other way round, 1 ms this way.
         let stride = sw * c;
         for (o, out) in dst.chunks_exact_mut(dw * c).enumerate() {
             let (s, n, off) = (self.y.start[o], self.y.len[o], self.y.offset[o]);
