@@ -165,6 +165,10 @@ fn bad_inputs_are_errors_not_panics() {
     fails_with(&mudra(&["features", &p("nothing.mp4")]), "nothing.mp4");
     fails_with(&mudra(&["features", "x.mp4", "--bins", "0"]), "bins");
     fails_with(&mudra(&["features", "x.mp4", "--features", "fourier", "--cutoff", "0"]), "cutoff");
+    // A bench too short for the live figures fails before any timing runs.
+    let started = std::time::Instant::now();
+    fails_with(&mudra(&["bench", "--live-seconds", "5"]), "give at least 10");
+    assert!(started.elapsed().as_secs() < 5, "the bench timed stages before refusing its argument");
     fails_with(&mudra(&["train", &p("nowhere"), "-o", &p("m.json"), "--classifier", "nope"]), "not found");
     // A series class with a single sample cannot be cross-validated.
     for (c, n) in [("A", 2), ("B", 1)] {

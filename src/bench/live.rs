@@ -35,11 +35,18 @@ pub struct LiveBench {
     pub rss_mb_end: Option<f64>,
 }
 
-/// Pushes `stream_s` seconds of the generated stream (at least 10) and measures.
-pub fn live_bench(stream_s: f64) -> Result<LiveBench> {
+/// Checks a stream length for [`live_bench`] (callers check it before other timings, so that a
+/// wrong value fails at once).
+pub fn check_seconds(stream_s: f64) -> Result<()> {
     if !(stream_s.is_finite() && stream_s >= 10.0) {
         return Err(Error::config(format!("live bench: {stream_s} s of stream; give at least 10")));
     }
+    Ok(())
+}
+
+/// Pushes `stream_s` seconds of the generated stream (at least 10) and measures.
+pub fn live_bench(stream_s: f64) -> Result<LiveBench> {
+    check_seconds(stream_s)?;
     let (cycle, fps) = (cycle_frames()?, 30.0);
     let mut engine = Engine::new(fingertip_model()?)?;
     let total = (stream_s * fps) as u64;

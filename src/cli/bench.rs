@@ -27,6 +27,7 @@ pub struct BenchArgs {
 }
 
 pub fn run(a: &BenchArgs) -> anyhow::Result<ExitCode> {
+    bench::live::check_seconds(a.live_seconds)?;
     let mut out = serde_json::Map::new();
     let mut put = |k: &str, v: f64| {
         if !a.json {
