@@ -152,6 +152,38 @@ macro_rules! blocks_for {
     };
 }
 
+/// Walks a windowed convolution's output (`$c` channels a pixel) row by row: columns whose
+/// taps all lie in the input go eight or four at a time through `$pixels::<L, 8>` or
+/// `$pixels::<L, 4>`, the others one at a time; `taps_y` and `taps_x` keep every tap inside the
+/// input. Unsafe to expand: the caller vouches for the CPU feature and the buffers' sizes.
+macro_rules! by_column_groups {
+    ($conv:expr, $x:expr, $out:expr, $c:expr, $pixels:ident) => {{
+        let (conv, c): (&Conv, usize) = ($conv, $c);
+        let (oh, ow) = conv.out_hw;
+        let (x, out) = ($x.as_ptr(), $out.as_mut_ptr());
+        let full = 0..conv.kernel.1;
+        for oy in 0..oh {
+            let o = out.add(oy * ow * c);
+            let (kys, _) = taps_y(conv, oy);
+            let mut ox = 0;
+            while ox < ow {
+                let kxs = taps_x(conv, ox);
+                let inside = |n: usize| kxs == full && ox + n <= ow && taps_x(conv, ox + n - 1) == full;
+                if inside(8) {
+                    $pixels::<L, 8>(conv, x, o, (oy, ox), kys.clone(), kxs);
+                    ox += 8;
+                } else if inside(4) {
+                    $pixels::<L, 4>(conv, x, o, (oy, ox), kys.clone(), kxs);
+                    ox += 4;
+                } else {
+                    $pixels::<L, 1>(conv, x, o, (oy, ox), kys.clone(), kxs);
+                    ox += 1;
+                }
+            }
+        }
+    }};
+}
+
 /// The kernel rows of output row `oy` that land in the input, and the input row of kernel row 0
 /// plus the top padding.
 #[inline(always)]
@@ -159,6 +191,61 @@ fn taps_y(conv: &Conv, oy: usize) -> (std::ops::Range<usize>, usize) {
     let y0 = oy * conv.stride.0;
     let top = conv.pad[0];
     (top.saturating_sub(y0)..conv.kernel.0.min((conv.in_hw.0 + top).saturating_sub(y0)), y0)
+}
+
+/// A tile's sums, each started at the bias of channels `co..co + R * N`.
+#[inline(always)]
+unsafe fn bias_tile<L: Lanes, const R: usize, const P: usize>(conv: &Conv, co: usize) -> [[L; R]; P] {
+    // SAFETY (caller): the feature is present and channels `co..co + R * N` exist.
+    let bias: [L; R] = std::array::from_fn(|r| unsafe { L::load(conv.bias.as_ptr().add(co + r * L::N)) });
+    [bias; P]
+}
+
+/// `acc[p] += x[p * stride + ci] * w[ci * cout ..]` for the input channels `ci` in `0..n`, in
+/// that order; each row of weights is loaded once for the `P` pixels.
+#[inline(always)]
+unsafe fn sum_channels<L: Lanes, const R: usize, const P: usize>(
+    acc: &mut [[L; R]; P],
+    x: *const f32,
+    stride: usize,
+    w: *const f32,
+    cout: usize,
+    n: usize,
+) {
+    // SAFETY (caller): the feature is present; `P` pixels of `n` values `stride` apart from `x`
+    // and `n` rows of `R * N` weights `cout` apart from `w` exist.
+    unsafe {
+        for ci in 0..n {
+            let wt: [L; R] = std::array::from_fn(|r| L::load(w.add(ci * cout + r * L::N)));
+            for (q, a) in acc.iter_mut().enumerate() {
+                let v = L::splat(*x.add(q * stride + ci));
+                for r in 0..R {
+                    a[r] = L::fmadd(v, wt[r], a[r]);
+                }
+            }
+        }
+    }
+}
+
+/// Stores a tile's sums, activated, in the `P` pixels from `o` (`c` channels a pixel), channels
+/// from `co`.
+#[inline(always)]
+unsafe fn store_tile<L: Lanes, const R: usize, const P: usize>(
+    conv: &Conv,
+    acc: &[[L; R]; P],
+    o: *mut f32,
+    c: usize,
+    co: usize,
+) {
+    // SAFETY (caller): the feature is present and those pixels' channels exist.
+    unsafe {
+        for (p, a) in acc.iter().enumerate() {
+            let op = o.add(p * c + co);
+            for (r, v) in a.iter().enumerate() {
+                v.act(&conv.act, co + r * L::N).store(op.add(r * L::N));
+            }
+        }
+    }
 }
 
 /// Depthwise: `P` pixels from `(oy, ox)` by `R` vectors of channels from `ch`, summed over the
@@ -178,8 +265,7 @@ unsafe fn depthwise_tile<L: Lanes, const R: usize, const P: usize>(
     // SAFETY (caller): the feature is present; pixels `ox..ox + P`, channels `ch..ch + R * N`
     // and every tap of `kys` x `kxs` exist.
     unsafe {
-        let bias: [L; R] = std::array::from_fn(|r| L::load(conv.bias.as_ptr().add(ch + r * L::N)));
-        let mut acc = [bias; P];
+        let mut acc = bias_tile::<L, R, P>(conv, ch);
         for ky in kys {
             let row = x.add((y0 + ky - conv.pad[0]) * w * c + ch);
             let wrow = conv.weights.as_ptr().add(ky * kw * c + ch);
@@ -194,12 +280,7 @@ unsafe fn depthwise_tile<L: Lanes, const R: usize, const P: usize>(
                 }
             }
         }
-        for (p, a) in acc.iter().enumerate() {
-            let op = o.add((ox + p) * c + ch);
-            for (r, v) in a.iter().enumerate() {
-                v.act(&conv.act, ch + r * L::N).store(op.add(r * L::N));
-            }
-        }
+        store_tile(conv, &acc, o.add(ox * c), c, ch);
     }
 }
 
@@ -246,36 +327,11 @@ fn taps_x(conv: &Conv, ox: usize) -> std::ops::Range<usize> {
 }
 
 /// Depthwise, channels-last: each output pixel's channel blocks are summed over the taps in
-/// registers. Columns whose taps all lie in the input go four at a time.
+/// registers, columns in the groups of [`by_column_groups`].
 #[inline(always)]
 unsafe fn depthwise<L: Lanes>(conv: &Conv, x: &[f32], out: &mut [f32]) {
-    let c = conv.cin;
-    let (oh, ow) = conv.out_hw;
-    let (x, out) = (x.as_ptr(), out.as_mut_ptr());
-    let full = 0..conv.kernel.1;
-    // SAFETY (caller): the feature is present and the buffers hold the conv's sizes; `taps_y`
-    // and `taps_x` keep every tap inside the input.
-    unsafe {
-        for oy in 0..oh {
-            let o = out.add(oy * ow * c);
-            let (kys, _) = taps_y(conv, oy);
-            let mut ox = 0;
-            while ox < ow {
-                let kxs = taps_x(conv, ox);
-                let inside = |n: usize| kxs == full && ox + n <= ow && taps_x(conv, ox + n - 1) == full;
-                if inside(8) {
-                    depthwise_pixels::<L, 8>(conv, x, o, (oy, ox), kys.clone(), kxs);
-                    ox += 8;
-                } else if inside(4) {
-                    depthwise_pixels::<L, 4>(conv, x, o, (oy, ox), kys.clone(), kxs);
-                    ox += 4;
-                } else {
-                    depthwise_pixels::<L, 1>(conv, x, o, (oy, ox), kys.clone(), kxs);
-                    ox += 1;
-                }
-            }
-        }
-    }
+    // SAFETY (caller): the feature is present and the buffers hold the conv's sizes.
+    unsafe { by_column_groups!(conv, x, out, conv.cin, depthwise_pixels) }
 }
 
 /// Dense: `P` pixels from `(oy, ox)` by `R` vectors of output channels from `co`, summed over
@@ -297,30 +353,16 @@ unsafe fn dense_tile<L: Lanes, const R: usize, const P: usize>(
     // SAFETY (caller): the feature is present; pixels `ox..ox + P`, channels `co..co + R * N`
     // and every tap of `kys` x `kxs` exist.
     unsafe {
-        let bias: [L; R] = std::array::from_fn(|r| L::load(conv.bias.as_ptr().add(co + r * L::N)));
-        let mut acc = [bias; P];
+        let mut acc = bias_tile::<L, R, P>(conv, co);
         for ky in kys {
             let row = x.add((y0 + ky - conv.pad[0]) * w * cin);
             for kx in kxs.clone() {
                 let s = row.add((x0 + kx - conv.pad[1]) * cin);
                 let wt = conv.weights.as_ptr().add((ky * kw + kx) * cin * cout + co);
-                for ci in 0..cin {
-                    let wv: [L; R] = std::array::from_fn(|r| L::load(wt.add(ci * cout + r * L::N)));
-                    for (p, a) in acc.iter_mut().enumerate() {
-                        let v = L::splat(*s.add(p * sx * cin + ci));
-                        for r in 0..R {
-                            a[r] = L::fmadd(v, wv[r], a[r]);
-                        }
-                    }
-                }
+                sum_channels(&mut acc, s, sx * cin, wt, cout, cin);
             }
         }
-        for (p, a) in acc.iter().enumerate() {
-            let op = o.add((ox + p) * cout + co);
-            for (r, v) in a.iter().enumerate() {
-                v.act(&conv.act, co + r * L::N).store(op.add(r * L::N));
-            }
-        }
+        store_tile(conv, &acc, o.add(ox * cout), cout, co);
     }
 }
 
@@ -361,37 +403,11 @@ unsafe fn dense_pixels<L: Lanes, const P: usize>(
 }
 
 /// Dense (every input channel into every output channel): each output pixel's channel blocks
-/// are summed over the taps and input channels in registers, as in [`depthwise`]. Columns
-/// whose taps all lie in the input go four at a time.
+/// are summed over the taps and input channels in registers, as in [`depthwise`].
 #[inline(always)]
 unsafe fn dense<L: Lanes>(conv: &Conv, x: &[f32], out: &mut [f32]) {
-    let cout = conv.cout;
-    let (oh, ow) = conv.out_hw;
-    let (x, out) = (x.as_ptr(), out.as_mut_ptr());
-    let full = 0..conv.kernel.1;
-    // SAFETY (caller): the feature is present and the buffers hold the conv's sizes; `taps_y`
-    // and `taps_x` keep every tap inside the input.
-    unsafe {
-        for oy in 0..oh {
-            let o = out.add(oy * ow * cout);
-            let (kys, _) = taps_y(conv, oy);
-            let mut ox = 0;
-            while ox < ow {
-                let kxs = taps_x(conv, ox);
-                let inside = |n: usize| kxs == full && ox + n <= ow && taps_x(conv, ox + n - 1) == full;
-                if inside(8) {
-                    dense_pixels::<L, 8>(conv, x, o, (oy, ox), kys.clone(), kxs);
-                    ox += 8;
-                } else if inside(4) {
-                    dense_pixels::<L, 4>(conv, x, o, (oy, ox), kys.clone(), kxs);
-                    ox += 4;
-                } else {
-                    dense_pixels::<L, 1>(conv, x, o, (oy, ox), kys.clone(), kxs);
-                    ox += 1;
-                }
-            }
-        }
-    }
+    // SAFETY (caller): the feature is present and the buffers hold the conv's sizes.
+    unsafe { by_column_groups!(conv, x, out, conv.cout, dense_pixels) }
 }
 
 /// Pointwise: pixels `p..p + P` by `R` vectors of output channels from `co`; each weight
@@ -408,25 +424,9 @@ unsafe fn pointwise_tile<L: Lanes, const R: usize, const P: usize>(
     // SAFETY (caller): the feature is present, pixels `p..p + P` and channels `co..co + R * N`
     // exist.
     unsafe {
-        let bias: [L; R] = std::array::from_fn(|r| L::load(conv.bias.as_ptr().add(co + r * L::N)));
-        let mut acc = [bias; P];
-        let wp = conv.weights.as_ptr().add(co);
-        let xp = x.add(p * cin);
-        for ci in 0..cin {
-            let wt: [L; R] = std::array::from_fn(|r| L::load(wp.add(ci * cout + r * L::N)));
-            for (q, a) in acc.iter_mut().enumerate() {
-                let v = L::splat(*xp.add(q * cin + ci));
-                for r in 0..R {
-                    a[r] = L::fmadd(v, wt[r], a[r]);
-                }
-            }
-        }
-        for (q, a) in acc.iter().enumerate() {
-            let o = out.add((p + q) * cout + co);
-            for (r, v) in a.iter().enumerate() {
-                v.act(&conv.act, co + r * L::N).store(o.add(r * L::N));
-            }
-        }
+        let mut acc = bias_tile::<L, R, P>(conv, co);
+        sum_channels(&mut acc, x.add(p * cin), cin, conv.weights.as_ptr().add(co), cout, cin);
+        store_tile(conv, &acc, out.add(p * cout), cout, co);
     }
 }
 
