@@ -207,6 +207,24 @@ mod tests {
     }
 
     #[test]
+    fn every_pixel_size_resizes_each_channel_alike() {
+        // 1, 3 and 4 bytes a pixel take the unrolled loops, 2 and 5 the general one: each
+        // channel must come out as that channel resized alone.
+        let (src, dst) = ((13, 9), (5, 4));
+        let plane: Vec<u8> = (0..src.0 * src.1).map(|i| (i * 37 % 251) as u8).collect();
+        let mut alone = vec![0; dst.0 * dst.1];
+        Resizer::new(src, dst, 1).resize(&plane, &mut alone);
+        for c in 1..=5 {
+            let data: Vec<u8> = plane.iter().flat_map(|&v| std::iter::repeat_n(v, c)).collect();
+            let mut out = vec![0; dst.0 * dst.1 * c];
+            Resizer::new(src, dst, c).resize(&data, &mut out);
+            for (i, px) in out.chunks_exact(c).enumerate() {
+                assert!(px.iter().all(|&v| v == alone[i]), "{c} bytes a pixel, pixel {i}: {px:?}");
+            }
+        }
+    }
+
+    #[test]
     fn enlarging_interpolates_linearly() {
         let mut r = Resizer::new((2, 1), (4, 1), 1);
         let mut out = vec![0; 4];
