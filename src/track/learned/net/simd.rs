@@ -500,10 +500,10 @@ unsafe fn pointwise_column<L: Lanes, const R: usize>(conv: &Conv, x: *const f32,
     }
 }
 
-/// Pointwise: a product of the `pixels x cin` input and the `cin x cout` weights, in tiles of 6
-/// pixels by up to 64 channels. The larger of the two operands is read once: pixel tiles outer
-/// when the input is larger, channel blocks outer when the weights are (the 7 x 7 layers, whose
-/// weights exceed the second-level cache).
+/// Pointwise: a product of the `pixels x cin` input and the `cin x cout` weights. The larger of
+/// the two operands is read once: pixel groups of 12 (then 6, then 1) outer, in the tiles of
+/// [`blocks_for`], when the input is larger; channel blocks of up to 64 outer, 6 pixels a tile,
+/// when the weights are (the 7 x 7 layers, whose weights exceed the second-level cache).
 #[inline(always)]
 unsafe fn pointwise<L: Lanes>(conv: &Conv, x: &[f32], out: &mut [f32]) {
     let m = conv.in_hw.0 * conv.in_hw.1;
