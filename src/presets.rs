@@ -9,9 +9,11 @@ use crate::classify::dtw::{Band, DtwConfig};
 use crate::classify::hmm::{HmmConfig, HmmDecision};
 use crate::classify::nearest::{NearestConfig, NearestTarget};
 use crate::classify::{ClassifierSpec, NamedClassifier};
+use crate::features::handshape::HandShapeFeature;
 use crate::features::series::SeriesFeature;
 use crate::features::{FeatureConfig, FilterConfig, FilterShape, FourierConfig, OrientationConfig};
 use crate::pipeline::PipelineConfig;
+use crate::track::{TrackMethod, TrackerConfig};
 use crate::{Error, Result};
 
 /// Feature names for video data, with a one-line description each.
@@ -52,7 +54,17 @@ pub const HAND_FEATURES: &[(&str, &str)] = &[
     ("hand-fourier", "the Fourier angle histogram of the tracked hand, cut out onto black, per frame"),
 ];
 
-/// The tracking pipeline called `name` (a fingertip or hand feature), if it is one. A hand
+/// Feature names for videos that read the hand's shape from its 21 landmarks (the learned
+/// tracker by default; `--tracker hybrid` also gives them).
+pub const SHAPE_FEATURES: &[(&str, &str)] = &[
+    (
+        "handshape",
+        "the hand's shape from its 21 landmarks, 16 frames: each finger's extension, its joints' bends, the spread",
+    ),
+    ("handshape-pose", "the hand's shape plus the palm's orientation and its path in hand sizes (for signs)"),
+];
+
+/// The tracking pipeline called `name` (a fingertip, hand or hand-shape feature), if it is one. A hand
 /// feature's frame feature goes through `tune` (the command line's bin and filter options).
 pub fn tracking_pipeline(
     name: &str,
@@ -62,6 +74,11 @@ pub fn tracking_pipeline(
         "fingertip" => SeriesFeature::Path { points: 32 },
         "fingertip-motion" => SeriesFeature::PathMotion { points: 32 },
         "fingertip-trim" => series_feature("path-trim")?,
+        "handshape" | "handshape-pose" => {
+            let tracker = TrackerConfig { method: TrackMethod::Learned, ..TrackerConfig::default() };
+            let features = HandShapeFeature { pose: name == "handshape-pose", ..HandShapeFeature::default() };
+            return Ok(Some(PipelineConfig::HandShape { tracker, features }));
+        }
         _ => {
             let Some(frame) = name.strip_prefix("hand-") else { return Ok(None) };
             if !HAND_FEATURES.iter().any(|(n, _)| *n == name) {

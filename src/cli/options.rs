@@ -62,7 +62,7 @@ impl TrackerKind {
 /// Sets the tracker of a tracking pipeline (a model's, for `recognize` and `live`); other
 /// pipelines are left alone.
 pub fn set_tracker(pipeline: &mut PipelineConfig, kind: TrackerKind) {
-    if let PipelineConfig::Fingertip { tracker, .. } | PipelineConfig::HandRegion { tracker, .. } = pipeline {
+    if let Some(tracker) = pipeline.tracker_mut() {
         tracker.method = kind.method();
     }
 }
@@ -74,7 +74,9 @@ pub struct FeatureArgs {
     /// fourier36. Series: raw, znorm, derivative, path, path-trim, path-motion, chain. Both
     /// (videos tracked, trajectory files as they are): fingertip, fingertip-trim,
     /// fingertip-motion. Video, on the tracked hand
-    /// cut out of the frame: hand-orientation, hand-fourier. Default:
+    /// cut out of the frame: hand-orientation, hand-fourier. Video, the hand's shape from its 21
+    /// landmarks (the learned tracker unless --tracker hybrid; not in `all`): handshape,
+    /// handshape-pose (with the palm's orientation and path, for signs). Default:
     /// orientation,fourier for video, path,path-trim for 2-D series, raw,derivative otherwise.
     #[arg(long, value_name = "NAMES")]
     pub features: Option<String>,
@@ -165,6 +167,7 @@ impl FeatureArgs {
         let mut table = table.to_vec();
         table.extend_from_slice(presets::FINGERTIP_FEATURES);
         if video {
+            // Not the hand-shape features: `all` must not need the hand models.
             table.extend_from_slice(presets::HAND_FEATURES);
         }
         presets::expand(names, &table)
@@ -173,9 +176,7 @@ impl FeatureArgs {
                 if let Some(mut p) = presets::tracking_pipeline(n, |f| self.tune(f))? {
                     if let Some(file) = &self.tracker_config {
                         let cfg = read_tracker_config(file)?;
-                        if let PipelineConfig::Fingertip { tracker, .. }
-                        | PipelineConfig::HandRegion { tracker, .. } = &mut p
-                        {
+                        if let Some(tracker) = p.tracker_mut() {
                             *tracker = cfg;
                         }
                     }

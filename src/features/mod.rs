@@ -8,6 +8,7 @@
 
 pub mod bins;
 pub mod fourier;
+pub mod handshape;
 pub mod orientation;
 pub mod series;
 pub mod sobel;

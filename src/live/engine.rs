@@ -135,9 +135,11 @@ impl Engine {
             PipelineConfig::HandRegion { features, .. } => Some(FrameFeatures::new(features.clone())),
             _ => None,
         };
-        // Fingertip paths from the learned tracker are followed as frames arrive.
+        // Fingertip paths and hand shapes from the learned tracker are followed as frames arrive.
         let follow = match &model.pipeline {
-            PipelineConfig::Fingertip { tracker, .. } => Follow::for_tracker(tracker)?,
+            PipelineConfig::Fingertip { tracker, .. } | PipelineConfig::HandShape { tracker, .. } => {
+                Follow::for_tracker(tracker)?
+            }
             _ => None,
         };
         Ok(Engine {
@@ -191,17 +193,17 @@ impl Engine {
     fn form(&self, input: (usize, usize)) -> Form {
         match &self.model.pipeline {
             PipelineConfig::Video { preprocess, .. } => Form::Gray((preprocess.width, preprocess.height)),
-            PipelineConfig::Fingertip { tracker, .. } | PipelineConfig::HandRegion { tracker, .. } => {
-                match tracker.method {
-                    TrackMethod::Classical => Form::Rgb(tracker.work_size(input.0, input.1)),
-                    // The hand models resample a crop to 192 or 224 pixels: 320 wide is enough,
-                    // and keeps a gesture's frames in a few tens of megabytes.
-                    TrackMethod::Learned | TrackMethod::Hybrid => Form::Rgb(
-                        TrackerConfig { work_width: LEARNED_LIVE_WIDTH, ..TrackerConfig::default() }
-                            .work_size(input.0, input.1),
-                    ),
-                }
-            }
+            PipelineConfig::Fingertip { tracker, .. }
+            | PipelineConfig::HandRegion { tracker, .. }
+            | PipelineConfig::HandShape { tracker, .. } => match tracker.method {
+                TrackMethod::Classical => Form::Rgb(tracker.work_size(input.0, input.1)),
+                // The hand models resample a crop to 192 or 224 pixels: 320 wide is enough,
+                // and keeps a gesture's frames in a few tens of megabytes.
+                TrackMethod::Learned | TrackMethod::Hybrid => Form::Rgb(
+                    TrackerConfig { work_width: LEARNED_LIVE_WIDTH, ..TrackerConfig::default() }
+                        .work_size(input.0, input.1),
+                ),
+            },
             PipelineConfig::Series { .. } => unreachable!("refused by with_config"),
         }
     }

@@ -15,13 +15,14 @@ use serde::{Deserialize, Serialize};
 
 use crate::dataset::SampleData;
 use crate::dataset::timeseries::read_text_series;
+use crate::features::handshape::HandShapeFeature;
 use crate::features::series::SeriesFeature;
 use crate::features::{FeatureConfig, FrameFeature};
 use crate::frame::GrayFrame;
 use crate::preprocess::{PreprocessConfig, load_clip};
 use crate::sequence::Sequence;
 use crate::source::Input;
-use crate::track::{ShapeCue, Track, TrackerConfig};
+use crate::track::{ShapeCue, Track, TrackMethod, TrackerConfig};
 
 use crate::{Error, Result};
 pub use planned::Planned;
@@ -44,6 +45,11 @@ pub enum PipelineConfig {
     /// path a square window around the fingertip, with everything outside the hand region set
     /// to black (the papers' dark backdrop), gives one feature vector.
     HandRegion { tracker: TrackerConfig, window: HandWindow, features: FeatureConfig },
+    /// The hand's shape from its 21 landmarks (a learned or hybrid tracker), frame by frame:
+    /// which fingers are extended, each joint's bend, the fingers' spread, and optionally the
+    /// palm's orientation and path ([`crate::features::handshape`]). For signs, where the hand's
+    /// shape is half the meaning.
+    HandShape { tracker: TrackerConfig, features: HandShapeFeature },
 }
 
 /// A sample's sequence and what it cost.
@@ -86,6 +92,17 @@ impl PipelineConfig {
                 window.validate()?;
                 features.validate()
             }
+            PipelineConfig::HandShape { tracker, features } => {
+                tracker.validate()?;
+                if tracker.method == TrackMethod::Classical {
+                    return Err(Error::config(format!(
+                        "{} reads the hand's 21 landmarks, which only the hand models give: use \
+                         --tracker learned or hybrid (scripts/fetch-models.sh fetches the models)",
+                        features.name()
+                    )));
+                }
+                features.validate()
+            }
         }
     }
 
@@ -96,15 +113,26 @@ impl PipelineConfig {
             PipelineConfig::Series { features } => features.name().to_string(),
             PipelineConfig::Fingertip { features, .. } => format!("fingertip-{}", features.name()),
             PipelineConfig::HandRegion { features, .. } => format!("hand-{}", features.name()),
+            PipelineConfig::HandShape { features, .. } => features.name().to_string(),
         }
     }
 
     /// The tracker, for pipelines that track the hand.
     pub fn tracker(&self) -> Option<&TrackerConfig> {
         match self {
-            PipelineConfig::Fingertip { tracker, .. } | PipelineConfig::HandRegion { tracker, .. } => {
-                Some(tracker)
-            }
+            PipelineConfig::Fingertip { tracker, .. }
+            | PipelineConfig::HandRegion { tracker, .. }
+            | PipelineConfig::HandShape { tracker, .. } => Some(tracker),
+            _ => None,
+        }
+    }
+
+    /// The tracker, to change, for pipelines that track the hand.
+    pub fn tracker_mut(&mut self) -> Option<&mut TrackerConfig> {
+        match self {
+            PipelineConfig::Fingertip { tracker, .. }
+            | PipelineConfig::HandRegion { tracker, .. }
+            | PipelineConfig::HandShape { tracker, .. } => Some(tracker),
             _ => None,
         }
     }
@@ -128,7 +156,12 @@ impl PipelineConfig {
 
     /// True for the pipelines that read video only.
     pub fn is_video(&self) -> bool {
-        matches!(self, PipelineConfig::Video { .. } | PipelineConfig::HandRegion { .. })
+        matches!(
+            self,
+            PipelineConfig::Video { .. }
+                | PipelineConfig::HandRegion { .. }
+                | PipelineConfig::HandShape { .. }
+        )
     }
 
     /// Runs the pipeline on one dataset sample.

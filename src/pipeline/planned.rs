@@ -26,7 +26,9 @@ impl Planned {
             PipelineConfig::Video { features, .. } | PipelineConfig::HandRegion { features, .. } => {
                 Some(FrameFeatures::new(features.clone()))
             }
-            PipelineConfig::Series { .. } | PipelineConfig::Fingertip { .. } => None,
+            PipelineConfig::Series { .. }
+            | PipelineConfig::Fingertip { .. }
+            | PipelineConfig::HandShape { .. } => None,
         };
         Ok(Planned { pipeline, frames })
     }
@@ -52,6 +54,10 @@ impl Planned {
                 Ok(Extracted::new(sequence, decode_ms, ms(t)))
             }
             PipelineConfig::Series { .. } => self.pipeline.extract(&series_file()),
+            PipelineConfig::HandShape { tracker, .. } => {
+                let clip = tracked::track_input(&Input::parse(spec), tracker)?;
+                tracked::extract(&self.pipeline, &clip, None)
+            }
             PipelineConfig::Fingertip { tracker, .. } | PipelineConfig::HandRegion { tracker, .. } => {
                 if is_series_file(Path::new(spec)) {
                     return self.pipeline.extract(&series_file());
@@ -91,7 +97,9 @@ impl Planned {
             PipelineConfig::Series { .. } => {
                 return Err(Error::config("this model reads series files, not frames"));
             }
-            PipelineConfig::Fingertip { tracker, .. } | PipelineConfig::HandRegion { tracker, .. } => tracker,
+            PipelineConfig::Fingertip { tracker, .. }
+            | PipelineConfig::HandRegion { tracker, .. }
+            | PipelineConfig::HandShape { tracker, .. } => tracker,
         };
         let clip = tracked::track_frames("frames".into(), frames, fps, decode_ms, tracker)?;
         tracked::extract(&self.pipeline, &clip, self.frames.as_mut())

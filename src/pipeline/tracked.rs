@@ -172,6 +172,7 @@ pub fn extract(
     let t = Instant::now();
     let sequence = match pipe {
         PipelineConfig::Fingertip { features, .. } => features.apply(&track.path())?,
+        PipelineConfig::HandShape { features, .. } => features.apply(track)?,
         PipelineConfig::HandRegion { window, features, .. } => {
             let crops = window.cut(clip)?;
             match planned {

@@ -80,6 +80,11 @@ pub struct FrameTrack {
     /// otherwise.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub landmarks: Vec<[f32; 2]>,
+    /// The same landmarks in 3-D, metres about the hand's centre, in the image's axes (x right,
+    /// y down, z away from the camera): the landmark model's world landmarks, which
+    /// [`crate::features::handshape`] reads the hand's shape from. Empty where `landmarks` is.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub world: Vec<[f32; 3]>,
 }
 
 impl FrameTrack {
@@ -96,6 +101,7 @@ impl FrameTrack {
             shift: [0.0, 0.0],
             in_path: false,
             landmarks: Vec::new(),
+            world: Vec::new(),
         }
     }
 }

@@ -132,6 +132,7 @@ pub(super) fn frame_track(hand: &Hand, (w, h): (usize, usize), depth: f64) -> Fr
         shift: [0.0, 0.0],
         in_path: true,
         landmarks: hand.points.to_vec(),
+        world: hand.world.to_vec(),
     }
 }
 

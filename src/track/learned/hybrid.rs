@@ -170,7 +170,12 @@ fn fill_skipped(out: &mut [Option<FrameTrack>], ran: &[bool]) {
             let t = (k - a) as f64 / (b - a) as f64;
             let tip = [pa[0] + t * (pb[0] - pa[0]), pa[1] + t * (pb[1] - pa[1])];
             // No landmarks: the model did not run on this frame (the overlay shows where it did).
-            *slot = Some(FrameTrack { fingertip: Some(tip), landmarks: Vec::new(), ..fa.clone() });
+            *slot = Some(FrameTrack {
+                fingertip: Some(tip),
+                landmarks: Vec::new(),
+                world: Vec::new(),
+                ..fa.clone()
+            });
         }
     }
 }

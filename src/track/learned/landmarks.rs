@@ -26,6 +26,10 @@ pub struct Hand {
     /// Relative depth of each landmark, in the crop's width (smaller is nearer the camera; the wrist
     /// is near 0).
     pub depth: [f32; NUM_LANDMARKS],
+    /// The 21 world landmarks `[x, y, z]`: metres about the hand's centre, turned from the
+    /// crop's axes into the image's (x right, y down, z away from the camera), as MediaPipe's
+    /// `WorldLandmarkProjectionCalculator` turns them.
+    pub world: [[f32; 3]; NUM_LANDMARKS],
     /// The model's confidence that a hand is in the crop (0..1).
     pub presence: f32,
     /// The model's score that this is a right hand, as a mirrored (selfie) image shows it (0..1).
@@ -92,6 +96,44 @@ impl LandmarkModel {
             *p = rect.to_image(l[0] / size, l[1] / size);
             *z = l[2] / size / NORMALIZE_Z;
         }
-        Ok(Hand { points, depth, presence: raw.presence, right_handedness: raw.handedness, rect: *rect })
+        let world = world_in_image(&raw.world, rect.rotation);
+        Ok(Hand {
+            points,
+            depth,
+            world,
+            presence: raw.presence,
+            right_handedness: raw.handedness,
+            rect: *rect,
+        })
+    }
+}
+
+/// The model's world landmarks (`21 x (x, y, z)`, in the crop's axes) turned by the crop's
+/// `rotation` into the image's axes; depth is left as it is.
+pub fn world_in_image(raw: &[f32], rotation: f32) -> [[f32; 3]; NUM_LANDMARKS] {
+    let (sin, cos) = rotation.sin_cos();
+    let mut world = [[0.0; 3]; NUM_LANDMARKS];
+    for (w, l) in world.iter_mut().zip(raw.chunks_exact(3)) {
+        *w = [l[0] * cos - l[1] * sin, l[0] * sin + l[1] * cos, l[2]];
+    }
+    world
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn world_landmarks_turn_with_the_crop_as_its_pixels_do() {
+        // A crop turned a quarter turn: its x axis is the image's y axis, as in Rect::to_image.
+        let rect =
+            Rect { centre: [0.0, 0.0], width: 2.0, height: 2.0, rotation: std::f32::consts::FRAC_PI_2 };
+        let along_x = rect.to_image(1.0, 0.5);
+        let mut raw = vec![0.0f32; 63];
+        raw[0] = 0.05;
+        raw[5] = 0.02;
+        let w = world_in_image(&raw, rect.rotation);
+        assert!((w[0][0] / 0.05 - along_x[0]).abs() < 1e-6 && (w[0][1] / 0.05 - along_x[1]).abs() < 1e-6);
+        assert!(w[0][1] > 0.0499 && w[1][2] == 0.02);
     }
 }
