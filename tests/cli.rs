@@ -165,6 +165,11 @@ fn bad_inputs_are_errors_not_panics() {
     fails_with(&mudra(&["features", &p("nothing.mp4")]), "nothing.mp4");
     fails_with(&mudra(&["features", "x.mp4", "--bins", "0"]), "bins");
     fails_with(&mudra(&["features", "x.mp4", "--features", "fourier", "--cutoff", "0"]), "cutoff");
+    // Hand shapes need the hand models' landmarks, which the classical tracker has not.
+    fails_with(
+        &mudra(&["features", "x.mp4", "--features", "handshape", "--tracker", "classical"]),
+        "--tracker learned",
+    );
     // A bench too short for the live figures fails before any timing runs.
     let started = std::time::Instant::now();
     fails_with(&mudra(&["bench", "--live-seconds", "5"]), "give at least 10");

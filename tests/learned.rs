@@ -241,3 +241,44 @@ fn learned_and_hybrid_trackers_fall_back_to_the_classical_one() {
     );
     assert!(!none.track.shape.landmarks);
 }
+
+/// The hand's shape from the landmark model's world landmarks on real clips: EgoGestAR's pointing
+/// hands read as one pointing finger, the V of `unclassified/3` as two fingers out, and the
+/// hand-shape features put two pointing clips nearer each other than either to the V.
+#[test]
+fn hand_shape_reads_a_pointing_hand_and_a_v() {
+    use mudra::features::handshape::{HandShapeFeature, ShapeSummary};
+    let Some(_) = cache() else { return };
+    let Some(egogestar) = common::egogestar_with_ffmpeg() else { return };
+    let videos = egogestar.join("videos");
+    let cfg = TrackerConfig { method: TrackMethod::Learned, ..TrackerConfig::default() };
+    let track = |clip: &str| {
+        let t = track_input(&Input::File(videos.join(clip)), &cfg).unwrap_or_else(|e| panic!("{clip}: {e}"));
+        assert_eq!(t.method, TrackMethod::Learned, "{clip}: the models follow the hand");
+        t.track
+    };
+    let (left, star, v) = (track("left/1.mp4"), track("star/1.mp4"), track("unclassified/3.mp4"));
+    for (name, t) in [("left/1", &left), ("star/1", &star)] {
+        let s = ShapeSummary::of(t).expect("landmarks");
+        assert!(s.pointing >= 0.8 && s.extended[1] >= 0.8, "{name}: {s}");
+        assert!(s.extended[2..].iter().all(|&e| e <= 0.2), "{name}: {s}");
+    }
+    let s = ShapeSummary::of(&v).expect("landmarks");
+    assert!(s.pointing <= 0.2 && s.extended[1] >= 0.8 && s.extended[2] >= 0.8, "unclassified/3: {s}");
+    let feature = HandShapeFeature::default();
+    let [a, b, c] = [&left, &star, &v].map(|t| feature.apply(t).expect("a shape sequence"));
+    let dist = |x: &mudra::sequence::Sequence, y: &mudra::sequence::Sequence| -> f64 {
+        x.rows()
+            .zip(y.rows())
+            .map(|(p, q)| p.iter().zip(q).map(|(u, w)| (u - w).powi(2)).sum::<f64>().sqrt())
+            .sum()
+    };
+    assert!(a.rows().flatten().all(|v| v.is_finite()));
+    assert!(
+        dist(&a, &b) < dist(&a, &c) && dist(&a, &b) < dist(&b, &c),
+        "{} {} {}",
+        dist(&a, &b),
+        dist(&a, &c),
+        dist(&b, &c)
+    );
+}

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::Args;
+use mudra::features::handshape::ShapeSummary;
 use mudra::pipeline::tracked::{HandWindow, track_input, write_hand_sheet};
 use mudra::source::Input;
 use mudra::track::TrackerConfig;
@@ -96,6 +97,9 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
         track.shape.median_tip_width,
         if track.shape.is_pointing(0.5) { "pointing" } else { "not pointing" }
     );
+    if let Some(hand) = ShapeSummary::of(&track) {
+        println!("hand shape (21 landmarks): {hand}");
+    }
     for (f, p) in track.path_frames.iter().zip(&track.path_points) {
         println!("{f} {:.1} {:.1}", p[0], p[1]);
     }

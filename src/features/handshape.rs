@@ -115,6 +115,51 @@ pub fn palm_axes(world: &[[f32; 3]]) -> Option<([f64; 3], [f64; 3])> {
     Some((normal, direction))
 }
 
+/// How a tracked hand was held over a clip: the share of the frames with landmarks in which
+/// each finger was extended, and in which the hand pointed with one finger.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ShapeSummary {
+    /// Frames of the kept path whose shape could be read.
+    pub frames: usize,
+    /// Per finger (thumb first), the share (0..=1) of those frames in which it was extended.
+    pub extended: [f64; 5],
+    /// The share in which the index alone of the four fingers was extended.
+    pub pointing: f64,
+}
+
+impl ShapeSummary {
+    /// The summary of a track's kept path; `None` without landmarks (the classical tracker).
+    pub fn of(track: &Track) -> Option<ShapeSummary> {
+        let shapes: Vec<HandShape> =
+            track.frames.iter().filter(|f| f.in_path).filter_map(|f| HandShape::of(&f.world)).collect();
+        if shapes.is_empty() {
+            return None;
+        }
+        let n = shapes.len() as f64;
+        let share = |pick: &dyn Fn(&HandShape) -> bool| shapes.iter().filter(|s| pick(s)).count() as f64 / n;
+        Some(ShapeSummary {
+            frames: shapes.len(),
+            extended: [0, 1, 2, 3, 4].map(|f| share(&|s: &HandShape| s.extended()[f])),
+            pointing: share(&HandShape::is_pointing),
+        })
+    }
+}
+
+impl std::fmt::Display for ShapeSummary {
+    /// `extended: thumb 80%, index 97%, ... of 93 frames; one pointing finger in 95%`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let each: Vec<String> =
+            FINGER_NAMES.iter().zip(self.extended).map(|(n, s)| format!("{n} {:.0}%", 100.0 * s)).collect();
+        write!(
+            f,
+            "extended: {} of {} frames; one pointing finger in {:.0}%",
+            each.join(", "),
+            self.frames,
+            100.0 * self.pointing
+        )
+    }
+}
+
 /// The hand-shape feature stage of a tracked video: one row per sampled frame with landmarks.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -398,6 +443,22 @@ mod tests {
         assert!(x.windows(2).all(|w| w[1] >= w[0]), "{x:?}");
         assert!(x.iter().sum::<f64>().abs() < 1e-9);
         assert!(pose.rows().flatten().all(|v| v.is_finite()));
+    }
+
+    #[test]
+    fn a_summary_counts_the_frames_each_finger_is_out() {
+        let curl = [1.3, 0.6, 0.5];
+        let pointing = hand([[0.0; 3], [0.0; 3], curl, curl, curl]);
+        let open = hand([[0.0; 3]; 5]);
+        let mut frames: Vec<FrameTrack> = (0..3).map(|_| frame(pointing.clone(), [0.0, 0.0])).collect();
+        frames.push(frame(open, [0.0, 0.0]));
+        frames.push(FrameTrack { in_path: true, ..FrameTrack::none() });
+        let sum = ShapeSummary::of(&track_of(frames)).unwrap();
+        assert_eq!(sum.frames, 4);
+        assert_eq!(sum.extended, [1.0, 1.0, 0.25, 0.25, 0.25]);
+        assert_eq!(sum.pointing, 0.75);
+        assert!(sum.to_string().starts_with("extended: thumb 100%, index 100%, middle 25%"), "{sum}");
+        assert!(ShapeSummary::of(&track_of(vec![FrameTrack::none()])).is_none());
     }
 
     #[test]
