@@ -16,8 +16,10 @@
 //! }
 //! ```
 //!
-//! `pipeline.input` is `video`, `series`, `fingertip` (a tracker and a series feature) or
-//! `hand_region` (a tracker, the hand `window` and a frame feature). `decision` is the
+//! `pipeline.input` is `video`, `series`, `fingertip` (a tracker and a series feature),
+//! `hand_region` (a tracker, the hand `window` and a frame feature) or `hand_shape` (a learned
+//! or hybrid tracker and the hand-shape feature, `{"frames": 16, "pose": false}`; builds before
+//! it refuse such a file as an unknown variant). `decision` is the
 //! [`DecisionConfig`]: per-class `thresholds` (`null`: never unknown) and, for fingertip models,
 //! the `hand` rule that reviews tracked videos ([`crate::decision::RejectionRule`]), and, when
 //! present, `ratio` (the best/second-best rule) and `null_classes` (classes trained on movements
