@@ -282,3 +282,52 @@ fn hand_shape_reads_a_pointing_hand_and_a_v() {
         dist(&b, &c)
     );
 }
+
+/// The hybrid tracker fed a frame at a time (a live stream, where the classical tracker's hints
+/// are not there) tracks a clip as the whole-clip hybrid does without them; asked for a clip that
+/// ended before the newest frames, it stays within a few pixels of the hybrid on those frames.
+#[test]
+fn the_hybrid_followed_frame_by_frame_tracks_as_on_the_whole_clip() {
+    use mudra::source::{SourceOptions, decode_all};
+    use mudra::track::learned::{HybridRun, track_frames_hybrid};
+    let Some(dir) = cache() else { return };
+    let Some(egogestar) = common::egogestar_with_ffmpeg() else { return };
+    let input = Input::File(egogestar.join("videos/right/5.mp4"));
+    let frames: Vec<RgbFrame> = decode_all(&input, &SourceOptions::default()).expect("decodes");
+    let cfg = TrackerConfig { method: TrackMethod::Hybrid, ..TrackerConfig::default() };
+    let models = Models::in_dir(&dir, cfg.hand_models()).expect("models");
+    let mut tracker = LearnedTracker::new(&models, LearnedOptions::default()).expect("tracker");
+    let tips = |t: &mudra::track::Track| t.frames.iter().map(|f| f.fingertip).collect::<Vec<_>>();
+    let mut runs = |n: usize| {
+        let no_hints = mudra::track::Track {
+            frames: Vec::new(),
+            ..track_input(&input, &TrackerConfig::default()).expect("tracks").track
+        };
+        let whole =
+            track_frames_hybrid(&mut tracker, &frames[..n], 30.0, &cfg, &no_hints).expect("whole clip");
+        let before = tracker.runs().1;
+        let mut run = HybridRun::new(&mut tracker, &cfg);
+        for f in &frames {
+            run.push(&mut tracker, f, None).expect("pushed");
+        }
+        let followed = run.track(&mut tracker, n, 30.0).expect("followed");
+        (whole, followed, tracker.runs().1 - before)
+    };
+    let n = frames.len();
+    let (whole, followed, landmark_runs) = runs(n);
+    assert_eq!(whole.status, TrackStatus::Tracked);
+    assert_eq!(tips(&whole), tips(&followed), "the same decisions a frame at a time");
+    assert!(landmark_runs < n, "{landmark_runs} runs of the landmark model on {n} frames");
+    let (whole, followed, _) = runs(n / 2);
+    assert_eq!(followed.frames.len(), n / 2);
+    let mut d: Vec<f64> = tips(&whole)
+        .iter()
+        .zip(tips(&followed))
+        .filter_map(|(a, b)| Some(((*a)?, b?)))
+        .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+        .collect();
+    let found = tips(&whole).iter().filter(|t| t.is_some()).count();
+    assert!(found > n / 4 && d.len() == found, "{} of {found} fingertips in both", d.len());
+    d.sort_by(f64::total_cmp);
+    assert!(d[d.len() / 2] < 3.0 && d[d.len() - 1] < 20.0, "{d:?}");
+}

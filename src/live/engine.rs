@@ -40,7 +40,7 @@ pub struct LiveStats {
     pub too_short: u64,
     /// Movements longer than `max_s`, reported unknown.
     pub overlong: u64,
-    /// Movements whose path the learned tracker followed as their frames arrived (the others
+    /// Movements whose path the learned or hybrid tracker followed as their frames arrived (the others
     /// were tracked when they ended).
     pub followed: u64,
 }
@@ -135,7 +135,7 @@ impl Engine {
             PipelineConfig::HandRegion { features, .. } => Some(FrameFeatures::new(features.clone())),
             _ => None,
         };
-        // Fingertip paths and hand shapes from the learned tracker are followed as frames arrive.
+        // Fingertip paths and hand shapes from the learned and hybrid trackers are followed as frames arrive.
         let follow = match &model.pipeline {
             PipelineConfig::Fingertip { tracker, .. } | PipelineConfig::HandShape { tracker, .. } => {
                 Follow::for_tracker(tracker)?

@@ -1,31 +1,42 @@
-//! The learned tracker following a movement's frames as they arrive, so that a fingertip model's
-//! path is ready when the movement ends: the event then waits only for the classifier, not for
-//! the hand models to run over the whole gesture (about a second for a 3 s gesture).
+//! The learned or hybrid tracker following a movement's frames as they arrive, so that a
+//! tracked-hand model's path is ready when the movement ends: the event then waits only for the
+//! classifier (and, for the hybrid, the model's run on the movement's last frame), not for the
+//! hand models to run over the whole gesture (about a second for a 3 s gesture).
 //!
 //! The follower starts on the movement's pre-roll frames and takes every frame while it goes
-//! on; its track of the frames up to the movement's end is exactly what the clip tracker gives
-//! on those frames ([`crate::track::learned::track_frames`]). Where it followed no hand, the
-//! engine hands the frames to the clip tracker after all, whose classical fallback takes over.
+//! on. The learned tracker's track of the frames up to the movement's end is exactly what the
+//! clip tracker gives on those frames ([`crate::track::learned::track_frames`]); the hybrid's is
+//! what [`crate::track::learned::track_frames_hybrid`] gives without the classical tracker's
+//! hints (which need the whole movement): the landmark model runs as often as the hand's motion
+//! needs, a quarter to a half of the frames. Where it followed no hand, the engine hands the
+//! frames to the clip tracker after all, whose classical fallback takes over.
 
 use crate::Result;
 use crate::frame::RgbFrame;
-use crate::track::learned::{Follower, LearnedOptions, LearnedTracker, Models};
+use crate::track::learned::{Follower, HybridRun, LearnedOptions, LearnedTracker, Models};
 use crate::track::{Track, TrackMethod, TrackStatus, TrackerConfig};
 
-/// One stream's learned tracker and the movement it follows.
+/// One stream's learned or hybrid tracker and the movement it follows.
 #[derive(Debug)]
 pub struct Follow {
     tracker: LearnedTracker,
     cfg: TrackerConfig,
     // The movement under way: its follower and the time of each frame pushed.
-    clip: Option<(Follower, Vec<f64>)>,
+    clip: Option<(Following, Vec<f64>)>,
+}
+
+/// A movement followed frame by frame by one of the two trackers.
+#[derive(Debug)]
+enum Following {
+    Learned(Follower),
+    Hybrid(HybridRun<RgbFrame>),
 }
 
 impl Follow {
-    /// A follower for `cfg`'s learned tracker (its models planned now), or `None` for the other
-    /// methods: the classical and hybrid trackers take the whole movement at its end.
+    /// A follower for `cfg`'s learned or hybrid tracker (its models planned now), or `None` for
+    /// the classical tracker, which takes the whole movement at its end.
     pub fn for_tracker(cfg: &TrackerConfig) -> Result<Option<Follow>> {
-        if cfg.method != TrackMethod::Learned {
+        if cfg.method == TrackMethod::Classical {
             return Ok(None);
         }
         let tracker = LearnedTracker::new(&Models::locate(cfg.hand_models())?, LearnedOptions::default())?;
@@ -34,7 +45,11 @@ impl Follow {
 
     /// A movement starts: follows `frames` (taken at `times`, the pre-roll up to now).
     pub fn start(&mut self, frames: &[RgbFrame], times: &[f64]) {
-        self.clip = Some((Follower::new(&mut self.tracker, &self.cfg), Vec::with_capacity(times.len())));
+        let following = match self.cfg.method {
+            TrackMethod::Hybrid => Following::Hybrid(HybridRun::new(&mut self.tracker, &self.cfg)),
+            _ => Following::Learned(Follower::new(&mut self.tracker, &self.cfg)),
+        };
+        self.clip = Some((following, Vec::with_capacity(times.len())));
         for (f, &t) in frames.iter().zip(times) {
             self.push(f, t);
         }
@@ -43,8 +58,12 @@ impl Follow {
     /// The movement goes on: follows its frame taken at `t`. A frame the tracker refuses ends
     /// the following; the clip tracker will try the frames at the end.
     pub fn push(&mut self, frame: &RgbFrame, t: f64) {
-        if let Some((follower, times)) = &mut self.clip {
-            if follower.push(&mut self.tracker, frame).is_ok() {
+        if let Some((following, times)) = &mut self.clip {
+            let pushed = match following {
+                Following::Learned(f) => f.push(&mut self.tracker, frame),
+                Following::Hybrid(run) => run.push(&mut self.tracker, frame.clone(), None),
+            };
+            if pushed.is_ok() {
                 times.push(t);
             } else {
                 self.clip = None;
@@ -56,12 +75,16 @@ impl Follow {
     /// `fps`, if it was followed from that frame on and found a hand long enough. Forgets the
     /// movement either way.
     pub fn take(&mut self, first: f64, to: f64, fps: f64) -> Option<Track> {
-        let (follower, times) = self.clip.take()?;
+        let (following, times) = self.clip.take()?;
         if times.first() != Some(&first) {
             return None;
         }
         let n = times.partition_point(|&t| t <= to);
-        let track = follower.track(n, fps).ok()?;
+        let track = match following {
+            Following::Learned(f) => f.track(n, fps),
+            Following::Hybrid(run) => run.track(&mut self.tracker, n, fps),
+        }
+        .ok()?;
         (track.status == TrackStatus::Tracked).then_some(track)
     }
 

@@ -15,7 +15,7 @@
 //!   and its topmost point);
 //! - [`segmenter`]: the start/end state machine with hysteresis and a refractory time;
 //! - [`buffer`]: the bounded, recycling store of recent frames;
-//! - [`follow`]: the learned tracker following a movement's frames as they arrive;
+//! - [`follow`]: the learned or hybrid tracker following a movement's frames as they arrive;
 //! - [`engine`]: all of it, and the model's pipeline and decision stage on each movement
 //!   (`tracked`: a tracked-hand model's path and decision);
 //! - [`mimic`]: the HOAP-2 motion file (and playback) of each recognised gesture, on a worker;

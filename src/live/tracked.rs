@@ -1,5 +1,5 @@
-//! A movement's frames recognised by a tracked-hand model: the path the learned tracker followed
-//! as they arrived, or the clip tracker (classical, learned or hybrid) on them now, then the
+//! A movement's frames recognised by a tracked-hand model: the path the learned or hybrid tracker
+//! followed as they arrived, or the clip tracker (classical, learned or hybrid) on them now, then the
 //! model's features and decision stage.
 
 use std::time::Instant;
@@ -28,7 +28,8 @@ pub(super) struct Tracked {
     pub fps: f64,
     /// The stream's frame size.
     pub original: (usize, usize),
-    /// The learned tracker's track of these frames, made as they arrived ([`super::follow::Follow`]).
+    /// The learned or hybrid tracker's track of these frames, made as they arrived
+    /// ([`super::follow::Follow`]).
     pub followed: Option<Track>,
 }
 
@@ -47,14 +48,9 @@ pub(super) fn recognise_tracked(
         return Ok(Err("a single frame: too little to track".into()));
     }
     let clip = match (tracker.method, followed) {
-        (TrackMethod::Learned, Some(track)) => TrackedClip {
-            source: "live".into(),
-            frames,
-            track,
-            method: TrackMethod::Learned,
-            decode_ms: 0.0,
-            track_ms: 0.0,
-        },
+        (method @ (TrackMethod::Learned | TrackMethod::Hybrid), Some(track)) => {
+            TrackedClip { source: "live".into(), frames, track, method, decode_ms: 0.0, track_ms: 0.0 }
+        }
         (TrackMethod::Classical, _) => {
             let t = Instant::now();
             let track = track_work_frames(&frames, original, fps, tracker)?;

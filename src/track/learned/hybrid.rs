@@ -16,6 +16,8 @@
 //! skipped frame's hand (outline, shape) is the earlier run's. Without a hand, the palm detector
 //! runs every `hybrid_max_stride` frames.
 
+use std::borrow::Borrow;
+
 use super::clip::{assemble, frame_track};
 use super::rect::Rect;
 use super::tracker::LearnedTracker;
@@ -32,76 +34,185 @@ pub fn track_frames_hybrid(
     cfg: &TrackerConfig,
     classical: &Track,
 ) -> Result<Track> {
-    let first = frames.first().ok_or_else(|| Error::data("hybrid tracker: no frames to track"))?;
-    let (w, h) = (first.width, first.height);
-    if let Some(i) = frames.iter().position(|f| (f.width, f.height) != (w, h)) {
-        return Err(Error::data(format!("hybrid tracker: frame {i} is not {w}x{h} like frame 0")));
-    }
     let n = frames.len();
-    let classical_tip =
-        |i: usize| (classical.frames.len() == n).then(|| classical.frames[i].fingertip).flatten();
-    // How far the classical tracker saw the fingertip move from frame `j` to frame `i`.
-    let classical_shift = |i: usize, j: usize| match (classical_tip(i), classical_tip(j)) {
-        (Some(p), Some(q)) => Some([p[0] - q[0], p[1] - q[1]]),
-        _ => None,
-    };
-    let diagonal = (w as f64).hypot(h as f64);
-    let (reach, bend) = (cfg.hybrid_move * diagonal, cfg.hybrid_bend * diagonal);
-    let max_stride = cfg.hybrid_max_stride.max(1);
-    tracker.reset();
-    let mut out: Vec<Option<FrameTrack>> = vec![None; n];
-    let mut ran = vec![false; n];
-    let mut motion = Motion::default();
-    // The longest stride until a run finds the hand again: halved by each run after skipped
-    // frames that lost it.
-    let mut cap = max_stride;
-    // The last run: its frame and the crop it left for the next one.
-    let mut last: Option<(usize, Option<Rect>)> = None;
-    let mut i = 0;
-    while i < n {
-        if let Some((j, _)) = last {
-            let stride = if tracker.is_tracking() { motion.stride(bend, cap) } else { max_stride };
-            let predicted = motion.shift_to(i).unwrap_or([0.0, 0.0]);
-            let surprised = classical_shift(i, j).is_some_and(|seen| dist(seen, predicted) > reach);
-            if i + 1 < n && i - j < stride && !surprised {
-                i += 1;
-                continue;
-            }
+    let mut run = HybridRun::new(tracker, cfg);
+    for (i, frame) in frames.iter().enumerate() {
+        let tip = (classical.frames.len() == n).then(|| classical.frames[i].fingertip).flatten();
+        run.push(tracker, frame, tip)?;
+    }
+    run.track(tracker, n, fps)
+}
+
+/// The hybrid tracker on a clip whose frames arrive one at a time (a live stream), or all at once
+/// ([`track_frames_hybrid`]): the decisions are the same either way, since each depends only on
+/// the frames up to it. Frames the model skipped are kept (`F` is a frame or a reference to one)
+/// until a later run finds the hand, so that a run that loses it can look again between.
+#[derive(Debug)]
+pub struct HybridRun<F> {
+    cfg: TrackerConfig,
+    size: Option<(usize, usize)>,
+    out: Vec<Option<FrameTrack>>,
+    ran: Vec<bool>,
+    /// The classical tracker's fingertip in each frame pushed (`None` live, where it does not
+    /// run, or where it saw none).
+    classical: Vec<Option<[f64; 2]>>,
+    /// The frames from just after the last run that found the hand (or from the first frame) to
+    /// the newest, with the index of the first.
+    kept: Vec<F>,
+    kept_from: usize,
+    /// The next frame to decide on.
+    next: usize,
+    motion: Motion,
+    /// The longest stride until a run finds the hand again: halved by each run after skipped
+    /// frames that lost it.
+    cap: usize,
+    /// The last run: its frame and the crop it left for the next one.
+    last: Option<(usize, Option<Rect>)>,
+}
+
+impl<F: Borrow<RgbFrame>> HybridRun<F> {
+    /// A new clip: `tracker` forgets the hand it tracked.
+    pub fn new(tracker: &mut LearnedTracker, cfg: &TrackerConfig) -> HybridRun<F> {
+        tracker.reset();
+        HybridRun {
+            cfg: cfg.clone(),
+            size: None,
+            out: Vec::new(),
+            ran: Vec::new(),
+            classical: Vec::new(),
+            kept: Vec::new(),
+            kept_from: 0,
+            next: 0,
+            motion: Motion::default(),
+            cap: cfg.hybrid_max_stride.max(1),
+            last: None,
         }
-        let skipped = last.map_or(0, |(j, _)| i - j - 1);
-        // After skipped frames, the crop follows the hand: as far as the classical tracker saw
-        // its fingertip move, or else as far as the last velocity carries it.
-        if let (Some((j, _)), Some(rect)) = (last.filter(|_| skipped > 0), tracker.carried())
-            && let Some(shift) = classical_shift(i, j).or_else(|| motion.shift_to(i))
-        {
-            tracker.carry(Some(rect.moved([shift[0] as f32, shift[1] as f32])));
+    }
+
+    /// Frames pushed so far.
+    pub fn len(&self) -> usize {
+        self.out.len()
+    }
+
+    /// True before the first frame.
+    pub fn is_empty(&self) -> bool {
+        self.out.is_empty()
+    }
+
+    /// Takes the clip's next frame (all of one size), with the classical tracker's fingertip in
+    /// it if one was seen; runs the model on it (or on kept frames before it) when the hand's
+    /// motion asks for it.
+    pub fn push(
+        &mut self,
+        tracker: &mut LearnedTracker,
+        frame: F,
+        classical: Option<[f64; 2]>,
+    ) -> Result<()> {
+        let f = frame.borrow();
+        let (w, h) = *self.size.get_or_insert((f.width, f.height));
+        if (f.width, f.height) != (w, h) {
+            return Err(Error::data(format!(
+                "hybrid tracker: frame {} is {}x{}, frame 0 {w}x{h}",
+                self.out.len(),
+                f.width,
+                f.height
+            )));
         }
-        ran[i] = true;
-        out[i] = tracker.process(&frames[i])?.map(|hand| frame_track(&hand, (w, h), cfg.tip_width_depth));
-        match out[i].as_ref().and_then(|f| f.fingertip) {
-            Some(tip) => {
-                motion.push(i, tip);
-                cap = max_stride;
-            }
-            None => {
-                // The hand was there at the last run: look again from there, half as far.
-                if let Some((j, carried @ Some(_))) = last.filter(|_| skipped > 0) {
-                    ran[i] = false;
-                    out[i] = None;
-                    tracker.carry(carried);
-                    cap = ((i - j) / 2).max(1);
-                    i = j + 1;
+        self.out.push(None);
+        self.ran.push(false);
+        self.classical.push(classical);
+        self.kept.push(frame);
+        self.decide(tracker, self.out.len(), false)
+    }
+
+    /// The track of the first `n` frames pushed, the last of them run (unless a later run
+    /// already brackets it), at `fps`. Ends the clip: frames pushed after `n` are not tracked.
+    pub fn track(mut self, tracker: &mut LearnedTracker, n: usize, fps: f64) -> Result<Track> {
+        let size = self.size.ok_or_else(|| Error::data("hybrid tracker: no frames to track"))?;
+        if n == 0 || n > self.out.len() {
+            return Err(Error::data(format!(
+                "hybrid tracker: {n} frames asked for, {} pushed",
+                self.out.len()
+            )));
+        }
+        if !self.ran[n - 1] && !self.ran[n..].contains(&true) {
+            // No run at or after frame n - 1 brackets it: decide on it again, as the clip's end.
+            self.next = n - 1;
+            self.decide(tracker, n, true)?;
+        }
+        fill_skipped(&mut self.out, &self.ran);
+        self.out.truncate(n);
+        Ok(assemble(self.out, size, fps, &self.cfg))
+    }
+
+    /// Decides on frames from `self.next` up to `end` (exclusive); the frame at `end - 1` is run
+    /// when it `closes` the clip, skipped or run as the motion says otherwise.
+    fn decide(&mut self, tracker: &mut LearnedTracker, end: usize, closes: bool) -> Result<()> {
+        let (w, h) = self.size.expect("a frame was pushed");
+        let diagonal = (w as f64).hypot(h as f64);
+        let (reach, bend) = (self.cfg.hybrid_move * diagonal, self.cfg.hybrid_bend * diagonal);
+        let max_stride = self.cfg.hybrid_max_stride.max(1);
+        while self.next < end {
+            let i = self.next;
+            let is_end = closes && i + 1 == end;
+            if let Some((j, _)) = self.last {
+                let stride =
+                    if tracker.is_tracking() { self.motion.stride(bend, self.cap) } else { max_stride };
+                let predicted = self.motion.shift_to(i).unwrap_or([0.0, 0.0]);
+                let surprised = self.classical_shift(i, j).is_some_and(|seen| dist(seen, predicted) > reach);
+                if !is_end && i - j < stride && !surprised {
+                    self.next += 1;
                     continue;
                 }
-                motion = Motion::default();
-                cap = max_stride;
             }
+            let skipped = self.last.map_or(0, |(j, _)| i - j - 1);
+            // After skipped frames, the crop follows the hand: as far as the classical tracker saw
+            // its fingertip move, or else as far as the last velocity carries it.
+            if let (Some((j, _)), Some(rect)) = (self.last.filter(|_| skipped > 0), tracker.carried())
+                && let Some(shift) = self.classical_shift(i, j).or_else(|| self.motion.shift_to(i))
+            {
+                tracker.carry(Some(rect.moved([shift[0] as f32, shift[1] as f32])));
+            }
+            self.ran[i] = true;
+            let hand = tracker.process(self.kept[i - self.kept_from].borrow())?;
+            self.out[i] = hand.map(|hand| frame_track(&hand, (w, h), self.cfg.tip_width_depth));
+            match self.out[i].as_ref().and_then(|f| f.fingertip) {
+                Some(tip) => {
+                    self.motion.push(i, tip);
+                    self.cap = max_stride;
+                    // Frames up to this run are decided for good.
+                    self.kept.drain(..i + 1 - self.kept_from);
+                    self.kept_from = i + 1;
+                }
+                None => {
+                    // The hand was there at the last run: look again from there, half as far.
+                    if let Some((j, carried @ Some(_))) = self.last.filter(|_| skipped > 0) {
+                        self.ran[i] = false;
+                        self.out[i] = None;
+                        tracker.carry(carried);
+                        self.cap = ((i - j) / 2).max(1);
+                        self.next = j + 1;
+                        continue;
+                    }
+                    self.motion = Motion::default();
+                    self.cap = max_stride;
+                    self.kept.drain(..i + 1 - self.kept_from);
+                    self.kept_from = i + 1;
+                }
+            }
+            self.last = Some((i, tracker.carried()));
+            self.next += 1;
         }
-        last = Some((i, tracker.carried()));
-        i += 1;
+        Ok(())
     }
-    fill_skipped(&mut out, &ran);
-    Ok(assemble(out, (w, h), fps, cfg))
+
+    /// How far the classical tracker saw the fingertip move from frame `j` to frame `i`.
+    fn classical_shift(&self, i: usize, j: usize) -> Option<[f64; 2]> {
+        match (self.classical[i], self.classical[j]) {
+            (Some(p), Some(q)) => Some([p[0] - q[0], p[1] - q[1]]),
+            _ => None,
+        }
+    }
 }
 
 /// The fingertip at the last three runs of the landmark model that found the hand, oldest

@@ -47,7 +47,7 @@ use crate::{Error, Result};
 
 pub use clip::{Follower, extended_fingers, track_frames};
 pub use engine::Engine;
-pub use hybrid::track_frames_hybrid;
+pub use hybrid::{HybridRun, track_frames_hybrid};
 pub use landmarks::{Hand, INDEX_TIP, LandmarkModel, NUM_LANDMARKS};
 pub use palm::{Palm, PalmDetector, PalmOptions};
 pub use pool::with_pooled;
