@@ -63,21 +63,19 @@ impl HandShape {
         let p = |i: usize| world[i].map(f64::from);
         let bone = |f: usize, k: usize| sub(p(FINGERS[f][k + 1]), p(FINGERS[f][k]));
         let mut shape = HandShape { extension: [0.0; 5], flexion: [[0.0; 3]; 5], spread: [0.0; 4] };
-        for f in 0..5 {
+        for (f, chain) in FINGERS.iter().enumerate() {
             let bones = [0, 1, 2, 3].map(|k| bone(f, k));
             if bones.iter().any(|b| norm(*b) < 1e-9) {
                 return None;
             }
             // The thumb's palm bone is its second segment (CMC to MCP); a finger's its first.
             let knuckle = if f == 0 { 2 } else { 1 };
-            let chord = sub(p(FINGERS[f][4]), p(FINGERS[f][knuckle]));
+            let chord = sub(p(chain[4]), p(chain[knuckle]));
             if norm(chord) < 1e-9 {
                 return None;
             }
             shape.extension[f] = 1.0 - angle(bones[knuckle - 1], chord) / PI;
-            for k in 0..3 {
-                shape.flexion[f][k] = angle(bones[k], bones[k + 1]) / PI;
-            }
+            shape.flexion[f] = [0, 1, 2].map(|k| angle(bones[k], bones[k + 1]) / PI);
         }
         for f in 0..4 {
             shape.spread[f] = angle(bone(f, 1), bone(f + 1, 1)) / PI;
