@@ -50,15 +50,7 @@ impl Follower {
 
     /// Tracks the clip's next frame (all frames of one size).
     pub fn push(&mut self, tracker: &mut LearnedTracker, frame: &RgbFrame) -> Result<()> {
-        let (w, h) = *self.size.get_or_insert((frame.width, frame.height));
-        if (frame.width, frame.height) != (w, h) {
-            return Err(Error::data(format!(
-                "learned tracker: frame {} is {}x{}, frame 0 {w}x{h}",
-                self.frames.len(),
-                frame.width,
-                frame.height
-            )));
-        }
+        let (w, h) = same_size(&mut self.size, frame, self.frames.len(), "learned")?;
         let hand = tracker.process(frame)?;
         self.frames.push(hand.map(|hand| frame_track(&hand, (w, h), self.cfg.tip_width_depth)));
         Ok(())
@@ -87,6 +79,24 @@ impl Follower {
         }
         Ok(track)
     }
+}
+
+/// The size of a clip's frames, `size` (set by its first frame): an error naming `tracker` when
+/// frame `index` has another.
+pub(super) fn same_size(
+    size: &mut Option<(usize, usize)>,
+    frame: &RgbFrame,
+    index: usize,
+    tracker: &str,
+) -> Result<(usize, usize)> {
+    let (w, h) = *size.get_or_insert((frame.width, frame.height));
+    if (frame.width, frame.height) != (w, h) {
+        return Err(Error::data(format!(
+            "{tracker} tracker: frame {index} is {}x{}, frame 0 {w}x{h}",
+            frame.width, frame.height
+        )));
+    }
+    Ok((w, h))
 }
 
 /// The track of a clip from each frame's hand (`None`: none found): the path is every frame

@@ -18,7 +18,7 @@
 
 use std::borrow::Borrow;
 
-use super::clip::{assemble, frame_track};
+use super::clip::{assemble, frame_track, same_size};
 use super::rect::Rect;
 use super::tracker::LearnedTracker;
 use crate::frame::RgbFrame;
@@ -108,16 +108,7 @@ impl<F: Borrow<RgbFrame>> HybridRun<F> {
         frame: F,
         classical: Option<[f64; 2]>,
     ) -> Result<()> {
-        let f = frame.borrow();
-        let (w, h) = *self.size.get_or_insert((f.width, f.height));
-        if (f.width, f.height) != (w, h) {
-            return Err(Error::data(format!(
-                "hybrid tracker: frame {} is {}x{}, frame 0 {w}x{h}",
-                self.out.len(),
-                f.width,
-                f.height
-            )));
-        }
+        same_size(&mut self.size, frame.borrow(), self.out.len(), "hybrid")?;
         self.out.push(None);
         self.ran.push(false);
         self.classical.push(classical);
