@@ -240,6 +240,16 @@ fn learned_and_hybrid_trackers_fall_back_to_the_classical_one() {
         "no hand for the models: the classical tracker takes over"
     );
     assert!(!none.track.shape.landmarks);
+    // The hybrid without the classical tracker watching: the hand followed by its own motion,
+    // and the classical tracker still taking over where the models find none.
+    let unwatched = |clip: &str| {
+        let cfg =
+            TrackerConfig { method: TrackMethod::Hybrid, hybrid_watch: false, ..TrackerConfig::default() };
+        track_input(&Input::File(videos.join(clip)), &cfg).unwrap_or_else(|e| panic!("{clip}: {e}"))
+    };
+    let alone = unwatched("right/5.mp4");
+    assert_eq!((alone.method, alone.track.status), (TrackMethod::Hybrid, TrackStatus::Tracked));
+    assert_eq!(unwatched("carret/2.mp4").method, TrackMethod::Classical);
 }
 
 /// The hand's shape from the landmark model's world landmarks on real clips: EgoGestAR's pointing
@@ -299,12 +309,7 @@ fn the_hybrid_followed_frame_by_frame_tracks_as_on_the_whole_clip() {
     let mut tracker = LearnedTracker::new(&models, LearnedOptions::default()).expect("tracker");
     let tips = |t: &mudra::track::Track| t.frames.iter().map(|f| f.fingertip).collect::<Vec<_>>();
     let mut runs = |n: usize| {
-        let no_hints = mudra::track::Track {
-            frames: Vec::new(),
-            ..track_input(&input, &TrackerConfig::default()).expect("tracks").track
-        };
-        let whole =
-            track_frames_hybrid(&mut tracker, &frames[..n], 30.0, &cfg, &no_hints).expect("whole clip");
+        let whole = track_frames_hybrid(&mut tracker, &frames[..n], 30.0, &cfg, None).expect("whole clip");
         let before = tracker.runs().1;
         let mut run = HybridRun::new(&mut tracker, &cfg);
         for f in &frames {

@@ -65,7 +65,7 @@ pub fn learned_timing(sizes: HandModels) -> Result<Option<LearnedTiming>> {
         let before = tracker.runs().1;
         let small = to_work_size(&frames, &cfg);
         let run = track_work_frames(&small, (first.width, first.height), 30.0, &cfg)
-            .and_then(|watch| track_frames_hybrid(&mut tracker, &frames, 30.0, &cfg, &watch));
+            .and_then(|watch| track_frames_hybrid(&mut tracker, &frames, 30.0, &cfg, Some(&watch)));
         if let Err(e) = run {
             failed = Some(e);
         }

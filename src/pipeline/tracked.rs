@@ -100,14 +100,20 @@ fn track_learned(
     let first = frames.first().ok_or_else(|| Error::data("no frames: a gesture needs at least one"))?;
     let size = (first.width, first.height);
     let (track, watched) = match tracker.method {
-        TrackMethod::Hybrid => {
+        TrackMethod::Hybrid if tracker.hybrid_watch => {
             let small = to_work_size(&frames, tracker);
             let watch = track_work_frames(&small, size, fps, tracker)?;
             let track = learned::with_pooled(tracker.hand_models(), |lt| {
-                learned::track_frames_hybrid(lt, &frames, fps, tracker, &watch)
+                learned::track_frames_hybrid(lt, &frames, fps, tracker, Some(&watch))
             })?;
             (track, Some((small, watch)))
         }
+        TrackMethod::Hybrid => (
+            learned::with_pooled(tracker.hand_models(), |lt| {
+                learned::track_frames_hybrid(lt, &frames, fps, tracker, None)
+            })?,
+            None,
+        ),
         _ => (
             learned::with_pooled(tracker.hand_models(), |lt| {
                 learned::track_frames(lt, &frames, fps, tracker)

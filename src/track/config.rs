@@ -178,6 +178,11 @@ pub struct TrackerConfig {
     /// two runs of the landmark model, may stray from the hand's curving path, as a fraction of
     /// the frame diagonal (0..=1); the stride follows from the hand's acceleration.
     pub hybrid_bend: f64,
+    /// Hybrid tracker: the classical tracker watches the frames between the landmark model's
+    /// runs (its fingertip moves the crop and makes the model run at once when the hand turns);
+    /// off, the runs follow the hand's own motion alone, as a live stream's do, and the
+    /// classical tracker runs only on a clip where the models find no hand.
+    pub hybrid_watch: bool,
     /// Learned tracker: replace each point of the fingertip path by the median of it and its two
     /// neighbours, removing one-frame jumps where the landmark model misplaced a blurred
     /// fingertip. (Not the hybrid: its skipped frames are already interpolated, and there the
@@ -228,6 +233,7 @@ impl Default for TrackerConfig {
             hybrid_max_stride: 8,
             hybrid_move: 0.06,
             hybrid_bend: 0.01,
+            hybrid_watch: true,
             despike_landmark_path: true,
             palm_model: ModelSize::Full,
             landmark_model: ModelSize::Lite,

@@ -26,18 +26,19 @@ use crate::track::{FrameTrack, Track, TrackerConfig};
 use crate::{Error, Result};
 
 /// Tracks `frames` (full resolution) with the landmark model run as often as needed;
-/// `classical` is the classical tracker's track of the same frames (in the same pixels).
+/// `classical` is the classical tracker's track of the same frames (in the same pixels), if it
+/// watched them.
 pub fn track_frames_hybrid(
     tracker: &mut LearnedTracker,
     frames: &[RgbFrame],
     fps: f64,
     cfg: &TrackerConfig,
-    classical: &Track,
+    classical: Option<&Track>,
 ) -> Result<Track> {
     let n = frames.len();
     let mut run = HybridRun::new(tracker, cfg);
     for (i, frame) in frames.iter().enumerate() {
-        let tip = (classical.frames.len() == n).then(|| classical.frames[i].fingertip).flatten();
+        let tip = classical.filter(|c| c.frames.len() == n).and_then(|c| c.frames[i].fingertip);
         run.push(tracker, frame, tip)?;
     }
     run.track(tracker, n, fps)
