@@ -4,6 +4,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
+use mudra::features::handshape::ShapeSummary;
 use mudra::lexicon::Lexicon;
 use mudra::model::Model;
 use mudra::recognize::Recognizer;
@@ -54,6 +55,7 @@ pub fn run(a: &RecognizeArgs) -> anyhow::Result<ExitCode> {
     if a.json {
         let mut out = r.to_json(model);
         out["input"] = serde_json::json!(a.input);
+        out["hand_shape"] = serde_json::json!(r.track.as_ref().and_then(ShapeSummary::of));
         out["mimic"] =
             serde_json::json!(moved.map(|m| serde_json::json!({"csv": m.csv, "gif": m.gif, "rows": m.rows})));
         println!("{}", serde_json::to_string_pretty(&out)?);
@@ -77,6 +79,9 @@ pub fn run(a: &RecognizeArgs) -> anyhow::Result<ExitCode> {
             100.0 * h.pointing_share,
             h.median_tip_width
         );
+    }
+    if let Some(shape) = r.track.as_ref().and_then(ShapeSummary::of) {
+        println!("hand shape (21 landmarks): {shape}");
     }
     if let Some(m) = moved {
         println!("HOAP-2 imitation: {} ({} rows), {}", m.csv.display(), m.rows, m.gif.display());
