@@ -44,7 +44,7 @@ pub enum TrackerKind {
     /// where they find no hand (needs scripts/fetch-models.sh once).
     Learned,
     /// The learned landmarks only as often as the hand's motion needs, the classical tracker
-    /// watching in between (needs scripts/fetch-models.sh once).
+    /// watching in between (live: the hand's motion alone; needs scripts/fetch-models.sh once).
     Hybrid,
 }
 
