@@ -57,8 +57,9 @@ pub struct HybridRun<F> {
     /// The classical tracker's fingertip in each frame pushed (`None` live, where it does not
     /// run, or where it saw none).
     classical: Vec<Option<[f64; 2]>>,
-    /// The frames from just after the last run that found the hand (or from the first frame) to
-    /// the newest, with the index of the first.
+    /// The frames not yet settled, with the index of the first: from just after the last run
+    /// that found the hand, or lost it with no earlier hand to look back to (or from the first
+    /// frame), to the newest. At most `hybrid_max_stride` frames or so.
     kept: Vec<F>,
     kept_from: usize,
     /// The next frame to decide on.
