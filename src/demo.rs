@@ -12,15 +12,16 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use crate::classify::{Labelled, NamedClassifier};
-use crate::dataset::{Dataset, Sample, SampleData, SplitSpec};
+use crate::dataset::{Dataset, Sample, SampleData, SplitSpec, UNCLASSIFIED};
 use crate::decision::DEFAULT_REJECTION_K;
 use crate::evaluate::{EvalReport, EvaluateConfig, evaluate_extracted};
-use crate::frame::GrayFrame;
+use crate::frame::{GrayFrame, RgbFrame};
 use crate::lexicon::Lexicon;
 use crate::model::{Model, TrainedOn};
 use crate::pipeline::{Extracted, FrameFeatures, PipelineConfig};
 use crate::preprocess::preprocess_frames;
 use crate::recognize::Recognizer;
+use crate::source::rgb_to_gray;
 use crate::synth::{DatasetSpec, FrameRenderer, Performer, Protocol, SampleVariation, render_clip};
 use crate::{Error, Result};
 
@@ -106,20 +107,27 @@ pub fn render_dataset(
             },
             |(renderer, planned), s| {
                 let renderer = renderer.as_mut().map_err(|e| Error::config(e.to_string()))?;
-                let g = lexicon
-                    .get(&s.gesture)
-                    .ok_or_else(|| Error::data(format!("no gesture {}", s.gesture)))?;
+                let (g, passing) = spec.movement(lexicon, s)?;
                 let t = Instant::now();
                 let clip = render_clip(
-                    g,
+                    &g,
                     &Performer::new(seed, s.performer),
-                    &SampleVariation::new(seed, &s.gesture, s.performer, s.sample),
+                    &SampleVariation::new(seed, &g.name, s.performer, s.sample),
                     &spec.render,
                 )?;
                 let mut frames = Vec::with_capacity(preprocess.frames);
                 for i in clip.sample_indices(preprocess.frames) {
                     let mut f = GrayFrame::new(w, h);
-                    renderer.render_gray(&clip, i, &mut f)?;
+                    match &passing {
+                        None => renderer.render_gray(&clip, i, &mut f)?,
+                        // A hand passing over a non-sign is drawn in colour, then made gray.
+                        Some(hand) => {
+                            let mut rgb = RgbFrame::new(w, h);
+                            renderer.render_rgb(&clip, i, &mut rgb)?;
+                            hand.draw_over(&clip, i, &mut rgb);
+                            rgb_to_gray(&rgb.data, &mut f.data);
+                        }
+                    }
                     frames.push(f);
                 }
                 let frames = preprocess_frames(&frames, &preprocess)?.frames;
@@ -137,7 +145,10 @@ pub fn render_dataset(
             },
         )
         .collect::<Result<Vec<_>>>()?;
-    let classes: Vec<String> = spec.gestures.clone();
+    let mut classes: Vec<String> = spec.gestures.clone();
+    if spec.non_signs > 0 {
+        classes.push(UNCLASSIFIED.to_string());
+    }
     let samples = specs
         .iter()
         .map(|s| Sample {
@@ -279,4 +290,40 @@ pub fn write_index(dir: &Path, reports: &[(&str, EvalReport)]) -> Result<()> {
     html.push_str("</body></html>\n");
     crate::util::atomic_write(&dir.join("index.html"), html.as_bytes())?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synth::RenderConfig;
+
+    #[test]
+    fn rendered_datasets_keep_their_non_signs_as_a_class() {
+        let lexicon = Lexicon::builtin();
+        let pipeline = crate::presets::pipeline("orientation", true).unwrap();
+        let spec = DatasetSpec {
+            performers: 1,
+            samples: 1,
+            non_signs: 3,
+            render: RenderConfig::new(160, 120, 15.0),
+            ..DatasetSpec::protocol(Protocol::A)
+        };
+        let r = render_dataset(&lexicon, Protocol::A, &spec, true, &[pipeline], &|| {}).unwrap();
+        let null = r.dataset.classes.iter().position(|c| c == UNCLASSIFIED).expect("a class of non-signs");
+        assert_eq!(null, r.dataset.classes.len() - 1);
+        let seqs: Vec<&crate::Sequence> = r.extracted.iter().map(|e| &e[0].sequence).collect();
+        let non: Vec<usize> = (0..seqs.len()).filter(|&i| r.dataset.samples[i].class == null).collect();
+        assert_eq!((seqs.len(), non.len()), (5 + 3, 3));
+        assert!(seqs.iter().all(|s| s.rows().flatten().all(|v| v.is_finite())));
+        // A fidget, a scratch and a passing hand: three different movements, none a sign.
+        for (k, &i) in non.iter().enumerate() {
+            for &j in non[k + 1..].iter().chain(&(0..5).collect::<Vec<_>>()) {
+                assert_ne!(
+                    seqs[i], seqs[j],
+                    "{} and {}",
+                    r.dataset.samples[i].name, r.dataset.samples[j].name
+                );
+            }
+        }
+    }
 }

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, RwLock};
 
 use crate::classify::Labelled;
+use crate::dataset::UNCLASSIFIED;
 use crate::decision::DEFAULT_REJECTION_K;
 use crate::demo::render_dataset;
 use crate::lexicon::Lexicon;
@@ -144,10 +145,14 @@ const CAMERA: (usize, usize) = (320, 240);
 pub const PERFORMERS: usize = 8;
 /// Signs a gesture the page's demo models learn from (three a performer).
 pub const SAMPLES: usize = 24;
+/// Movements that are no sign in System B's null class: 3 for every 16 signs, as the README's
+/// model of unseen performers has (120 to 640).
+pub const NON_SIGNS: usize = 72;
 
 /// Trains the page's model of `protocol` on synthetic signs: `system-a` (System A's 5 signs,
-/// orientation histograms, Bhattacharyya) or `system-b` (System B's 16 signs, Fourier angle
-/// histograms, nearest neighbour).
+/// orientation histograms, Bhattacharyya) or `system-b` (System B's 16 signs: DTW on the
+/// orientation histograms' sequence, with a null class of movements that are no sign, which is
+/// what carried to unseen performers in a stream; README, "Scoring spotting").
 ///
 /// Unlike `mudra demo`, which keeps to the papers' protocols (3 or 5 performers), these models
 /// learn from [`PERFORMERS`] synthetic performers, [`SAMPLES`] signs a gesture, drawn at the
@@ -156,11 +161,11 @@ pub const SAMPLES: usize = 24;
 pub fn demo_models(seed: u64, protocol: Protocol) -> Result<Vec<(String, Model)>> {
     let lexicon = Lexicon::builtin();
     let plan = match protocol {
-        Protocol::A => [(Protocol::A, "orientation", "bhattacharyya", "system-a")],
-        Protocol::B => [(Protocol::B, "fourier", "nn-euclidean", "system-b")],
+        Protocol::A => [(Protocol::A, "orientation", "bhattacharyya", "system-a", 0)],
+        Protocol::B => [(Protocol::B, "orientation", "dtw", "system-b", NON_SIGNS)],
     };
     let mut out = Vec::new();
-    for (protocol, features, classifier, name) in plan {
+    for (protocol, features, classifier, name, non_signs) in plan {
         let pipeline = PipelineConfig::Video {
             preprocess: Default::default(),
             features: crate::presets::video_feature(features)?,
@@ -171,6 +176,7 @@ pub fn demo_models(seed: u64, protocol: Protocol) -> Result<Vec<(String, Model)>
             performers: PERFORMERS,
             samples: SAMPLES,
             render: RenderConfig::new(CAMERA.0, CAMERA.1, 15.0),
+            non_signs,
             ..DatasetSpec::protocol(protocol)
         };
         let r = render_dataset(&lexicon, protocol, &spec, true, &pipelines, &|| {})?;
@@ -179,7 +185,9 @@ pub fn demo_models(seed: u64, protocol: Protocol) -> Result<Vec<(String, Model)>
         let data = Labelled { classes: &r.dataset.classes, sequences: &sequences, labels: &labels };
         let spec = crate::presets::classifier(classifier)?;
         let trained_on = TrainedOn { dataset: r.dataset.describe(), samples: sequences.len() };
-        let model = Model::fit(pipeline, &spec, Some(DEFAULT_REJECTION_K), &data, trained_on)?;
+        let mut model = Model::fit(pipeline, &spec, Some(DEFAULT_REJECTION_K), &data, trained_on)?;
+        model.decision.null_classes =
+            r.dataset.classes.iter().position(|c| c == UNCLASSIFIED).into_iter().collect();
         out.push((name.to_string(), model));
     }
     Ok(out)

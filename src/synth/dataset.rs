@@ -13,7 +13,7 @@ use super::distractors::{Distractor, NonSign, PassingHand};
 use super::mp4::{Mp4Writer, cannot_run_ffmpeg};
 use super::{FrameRenderer, Performer, RenderConfig, SampleVariation, render_clip, seeded_rng};
 use crate::dataset::UNCLASSIFIED;
-use crate::lexicon::{Lexicon, SYSTEM_A, SYSTEM_B};
+use crate::lexicon::{Gesture, Lexicon, SYSTEM_A, SYSTEM_B};
 use crate::{Error, Result, RgbFrame};
 
 /// How each sample is stored.
@@ -126,6 +126,21 @@ pub struct SampleSpec {
     pub name: String,
 }
 
+impl DatasetSpec {
+    /// What sample `s` of the plan shows: its lexicon gesture, or for an [`UNCLASSIFIED`] sample a
+    /// movement that is no sign (the kinds in turn, in the order the samples were dealt, each its
+    /// own draw) and the hand that passes over it, if one does.
+    pub fn movement(&self, lexicon: &Lexicon, s: &SampleSpec) -> Result<(Gesture, Option<PassingHand>)> {
+        if s.gesture == UNCLASSIFIED {
+            let k = s.sample * self.performers + s.performer;
+            let kind = Distractor::ALL[k % Distractor::ALL.len()];
+            let m = NonSign::random(kind, &mut seeded_rng(self.seed, &["non-sign"], &[k as u64]));
+            return Ok((m.gesture, m.passing));
+        }
+        Ok((lexicon.select(&[&s.gesture])?[0].clone(), None))
+    }
+}
+
 /// What [`write_dataset`] wrote.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct DatasetSummary {
@@ -213,15 +228,7 @@ fn write_into(
     let frames = AtomicUsize::new(0);
     plan.par_iter().try_for_each(|s| -> Result<()> {
         let performer = Performer::new(spec.seed, s.performer);
-        let (gesture, passing) = if s.gesture == UNCLASSIFIED {
-            // The kinds in turn, in the order the samples were dealt; each its own draw.
-            let k = s.sample * spec.performers + s.performer;
-            let kind = Distractor::ALL[k % Distractor::ALL.len()];
-            let m = NonSign::random(kind, &mut seeded_rng(spec.seed, &["non-sign"], &[k as u64]));
-            (m.gesture, m.passing)
-        } else {
-            (lexicon.select(&[&s.gesture])?[0].clone(), None)
-        };
+        let (gesture, passing) = spec.movement(lexicon, s)?;
         let variation = SampleVariation::new(spec.seed, &gesture.name, s.performer, s.sample);
         let clip = render_clip(&gesture, &performer, &variation, &spec.render)?;
         let dir = root.join(&s.gesture);
