@@ -25,9 +25,10 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use crate::classify::{ClassifierSpec, Labelled};
-use crate::dataset::Dataset;
+use crate::dataset::{Dataset, unusable_samples};
 use crate::model::{Model, TrainedOn};
 use crate::pipeline::PipelineConfig;
+use crate::sequence::Sequence;
 use crate::{Error, Result};
 
 /// What to train.
@@ -82,14 +83,25 @@ pub fn train(ds: &Dataset, cfg: &TrainConfig, on_sample: &(dyn Fn() + Sync)) -> 
             "has no training sample once the negative classes are left out: add gesture folders",
         ));
     }
-    let sequences = keep
+    let results: Vec<Result<Sequence>> = keep
         .par_iter()
         .map(|&i| {
             let r = cfg.pipeline.extract(&ds.samples[i].data).map(|e| e.sequence);
             on_sample();
             r
         })
-        .collect::<Result<Vec<_>>>()?;
+        .collect();
+    let mut sequences = Vec::with_capacity(results.len());
+    let mut failed = Vec::new();
+    for (&i, r) in keep.iter().zip(results) {
+        match r {
+            Ok(s) => sequences.push(s),
+            Err(e) => failed.push((ds.samples[i].name.clone(), e)),
+        }
+    }
+    if !failed.is_empty() {
+        return Err(unusable_samples(failed, keep.len()));
+    }
     // The trained classes, in dataset order.
     let present: Vec<usize> =
         (0..ds.classes.len()).filter(|&c| keep.iter().any(|&i| ds.samples[i].class == c)).collect();

@@ -278,10 +278,73 @@ fn file_name(p: &Path) -> String {
 }
 
 /// True when `p` names a text series file (by its extension, [`SERIES_EXTENSIONS`]).
+/// One error for the training samples that could not be read or tracked, naming each with its
+/// reason (samples with the same reason together), so that one run shows every sample to mend or
+/// remove. A missing program fails every sample alike and is returned as it is.
+pub fn unusable_samples(failed: Vec<(String, Error)>, total: usize) -> Error {
+    if let Some(i) = failed.iter().position(|(_, e)| matches!(e, Error::MissingProgram(_))) {
+        return failed.into_iter().nth(i).expect("found above").1;
+    }
+    let count = failed.len();
+    // (who, why): the file an input error names, else the sample, and the reason without it.
+    let mut reasons: Vec<(String, Vec<String>)> = Vec::new();
+    for (name, e) in failed {
+        let (who, why) = match e {
+            Error::Input { path, message } => (path.display().to_string(), message),
+            Error::Io { path, cause } => (path.display().to_string(), cause.to_string()),
+            other => {
+                let text = other.to_string();
+                let why = text.strip_prefix(&format!("{name}: ")).map_or(text.clone(), str::to_string);
+                (name, why)
+            }
+        };
+        match reasons.iter_mut().find(|(r, _)| *r == why) {
+            Some((_, who_all)) => who_all.push(who),
+            None => reasons.push((why, vec![who])),
+        }
+    }
+    let listed: Vec<String> = reasons
+        .iter()
+        .map(|(why, who)| {
+            let shown = who.iter().take(8).cloned().collect::<Vec<_>>().join(", ");
+            let more = if who.len() > 8 { format!(" and {} more", who.len() - 8) } else { String::new() };
+            format!("{shown}{more}: {why}")
+        })
+        .collect();
+    Error::data(format!(
+        "{count} of {total} training samples could not be used (mend or remove them): {}",
+        listed.join("; ")
+    ))
+}
+
 pub fn is_series_file(p: &Path) -> bool {
     SERIES_EXTENSIONS.contains(&extension(p).as_str())
 }
 
 fn extension(p: &Path) -> String {
     p.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unusable_training_samples_are_named_together_by_reason() {
+        let no_hand = || Error::data("no hand here");
+        let failed = vec![
+            ("a/1.mp4".to_string(), Error::data("a/1.mp4: no hand here")),
+            ("b/2.mp4".to_string(), no_hand()),
+            ("c/3.mp4".to_string(), Error::input("c/3.mp4", "is not a video")),
+        ];
+        let text = unusable_samples(failed, 10).to_string();
+        assert_eq!(
+            text,
+            "3 of 10 training samples could not be used (mend or remove them): a/1.mp4, b/2.mp4: no hand \
+             here; c/3.mp4: is not a video"
+        );
+        let missing =
+            vec![("a".to_string(), no_hand()), ("b".to_string(), Error::MissingProgram("no ffmpeg".into()))];
+        assert!(matches!(unusable_samples(missing, 2), Error::MissingProgram(_)));
+    }
 }

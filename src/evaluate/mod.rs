@@ -165,8 +165,9 @@ pub fn evaluate(ds: &Dataset, cfg: &EvaluateConfig, on_sample: &(dyn Fn() + Sync
             r
         })
         .collect();
-    // A test sample that cannot be read or tracked is answered "unknown" (and listed); a training
-    // sample that cannot be read stops the evaluation, since every classifier depends on it.
+    // A test sample that cannot be read or tracked is answered "unknown" (and listed); training
+    // samples that cannot be read stop the evaluation, since every classifier depends on them,
+    // all of them named in one error.
     let negatives = negative_indices(ds, cfg)?;
     let folds = cfg.split.folds(ds, &negatives)?;
     // A missing program fails every sample alike, and so does a test set none of which could be
@@ -174,11 +175,17 @@ pub fn evaluate(ds: &Dataset, cfg: &EvaluateConfig, on_sample: &(dyn Fn() + Sync
     let mut failed = Vec::new();
     let mut extracted = Vec::with_capacity(results.len());
     let mut first_error = None;
+    let trained: std::collections::BTreeSet<usize> =
+        folds.iter().flat_map(|f| f.train.iter().copied()).collect();
+    let mut failed_training = Vec::new();
     for (i, r) in results.into_iter().enumerate() {
         match r {
             Ok(e) => extracted.push(e),
             Err(e @ Error::MissingProgram(_)) => return Err(e),
-            Err(e) if folds.iter().any(|f| f.train.contains(&i)) => return Err(e),
+            Err(e) if trained.contains(&i) => {
+                failed_training.push((ds.samples[i].name.clone(), e));
+                extracted.push(Vec::new());
+            }
             Err(e) => {
                 failed.push((ds.samples[i].name.clone(), e.to_string()));
                 first_error.get_or_insert(e);
@@ -186,6 +193,9 @@ pub fn evaluate(ds: &Dataset, cfg: &EvaluateConfig, on_sample: &(dyn Fn() + Sync
                 extracted.push(vec![empty; cfg.pipelines.len()]);
             }
         }
+    }
+    if !failed_training.is_empty() {
+        return Err(crate::dataset::unusable_samples(failed_training, trained.len()));
     }
     let tested: std::collections::BTreeSet<usize> =
         folds.iter().flat_map(|f| f.test.iter().copied()).collect();

@@ -220,7 +220,8 @@ impl HandShapeFeature {
             .collect();
         if read.is_empty() {
             return Err(Error::data(
-                "no frame of the tracked hand has its 21 landmarks: hand-shape features need the \
+                "no frame of the tracked hand has its 21 landmarks (the hand models found no hand \
+                 long enough here, or the classical tracker ran): hand-shape features need the \
                  learned or hybrid tracker (--tracker learned) and a hand the palm detector finds",
             ));
         }
