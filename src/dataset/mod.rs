@@ -277,7 +277,6 @@ fn file_name(p: &Path) -> String {
     p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
 }
 
-/// True when `p` names a text series file (by its extension, [`SERIES_EXTENSIONS`]).
 /// One error for the training samples that could not be read or tracked, naming each with its
 /// reason (samples with the same reason together), so that one run shows every sample to mend or
 /// remove. A missing program fails every sample alike and is returned as it is.
@@ -294,7 +293,10 @@ pub fn unusable_samples(failed: Vec<(String, Error)>, total: usize) -> Error {
             Error::Io { path, cause } => (path.display().to_string(), cause.to_string()),
             other => {
                 let text = other.to_string();
-                let why = text.strip_prefix(&format!("{name}: ")).map_or(text.clone(), str::to_string);
+                let why = match text.strip_prefix(&format!("{name}: ")) {
+                    Some(rest) => rest.to_string(),
+                    None => text,
+                };
                 (name, why)
             }
         };
@@ -317,6 +319,7 @@ pub fn unusable_samples(failed: Vec<(String, Error)>, total: usize) -> Error {
     ))
 }
 
+/// True when `p` names a text series file (by its extension, [`SERIES_EXTENSIONS`]).
 pub fn is_series_file(p: &Path) -> bool {
     SERIES_EXTENSIONS.contains(&extension(p).as_str())
 }

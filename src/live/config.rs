@@ -99,34 +99,30 @@ impl Default for LiveConfig {
 
 impl LiveConfig {
     /// The defaults for a model's pipeline: whole-frame models end movements in the rest pose;
-    /// tracked-hand models (fingertip paths, hand histograms) end them when the hand has been
+    /// tracked-hand models (fingertip paths, hand histograms, hand shapes) end them when the hand has been
     /// still or gone a little longer, and show the tracker the movement itself.
     pub fn for_pipeline(pipeline: &PipelineConfig) -> LiveConfig {
-        match pipeline {
-            PipelineConfig::Fingertip { .. }
-            | PipelineConfig::HandRegion { .. }
-            | PipelineConfig::HandShape { .. } => {
-                LiveConfig {
-                    rest_check: false,
-                    // The levels the EgoGestAR figures were measured with (not re-tuned).
-                    start_motion: 0.006,
-                    stop_motion: 0.003,
-                    // A pointing hand drawing slowly moves a fraction of a working pixel a frame:
-                    // measured over 0.2 s it shows. Chosen on EgoGestAR videos 1-5 joined (seed 1):
-                    // event F1 0.59 at 1/15 s, 0.83 at 0.2 s, 0.80 at 0.33 s (classical tracker).
-                    motion_lag_s: 0.2,
-                    quiet_s: 0.3,
-                    preroll_s: 0.1,
-                    postroll_s: 0.0,
-                    // Not calibrated for tracked hands: the events are the moving stretch.
-                    lead_s: 0.0,
-                    lag_s: 0.0,
-                    min_s: 0.5,
-                    max_s: 10.0,
-                    ..LiveConfig::default()
-                }
-            }
-            _ => LiveConfig::default(),
+        if pipeline.tracker().is_none() {
+            return LiveConfig::default();
+        }
+        LiveConfig {
+            rest_check: false,
+            // The levels the EgoGestAR figures were measured with (not re-tuned).
+            start_motion: 0.006,
+            stop_motion: 0.003,
+            // A pointing hand drawing slowly moves a fraction of a working pixel a frame:
+            // measured over 0.2 s it shows. Chosen on EgoGestAR videos 1-5 joined (seed 1):
+            // event F1 0.59 at 1/15 s, 0.83 at 0.2 s, 0.80 at 0.33 s (classical tracker).
+            motion_lag_s: 0.2,
+            quiet_s: 0.3,
+            preroll_s: 0.1,
+            postroll_s: 0.0,
+            // Not calibrated for tracked hands: the events are the moving stretch.
+            lead_s: 0.0,
+            lag_s: 0.0,
+            min_s: 0.5,
+            max_s: 10.0,
+            ..LiveConfig::default()
         }
     }
 

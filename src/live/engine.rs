@@ -191,11 +191,12 @@ impl Engine {
 
     /// The form frames are kept in for the recogniser.
     fn form(&self, input: (usize, usize)) -> Form {
-        match &self.model.pipeline {
-            PipelineConfig::Video { preprocess, .. } => Form::Gray((preprocess.width, preprocess.height)),
-            PipelineConfig::Fingertip { tracker, .. }
-            | PipelineConfig::HandRegion { tracker, .. }
-            | PipelineConfig::HandShape { tracker, .. } => match tracker.method {
+        let pipeline = &self.model.pipeline;
+        match (pipeline, pipeline.tracker()) {
+            (PipelineConfig::Video { preprocess, .. }, _) => {
+                Form::Gray((preprocess.width, preprocess.height))
+            }
+            (_, Some(tracker)) => match tracker.method {
                 TrackMethod::Classical => Form::Rgb(tracker.work_size(input.0, input.1)),
                 // The hand models resample a crop to 192 or 224 pixels: 320 wide is enough,
                 // and keeps a gesture's frames in a few tens of megabytes.
@@ -204,7 +205,7 @@ impl Engine {
                         .work_size(input.0, input.1),
                 ),
             },
-            PipelineConfig::Series { .. } => unreachable!("refused by with_config"),
+            (_, None) => unreachable!("series models are refused by with_config"),
         }
     }
 

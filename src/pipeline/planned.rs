@@ -94,12 +94,10 @@ impl Planned {
                     .collect();
                 return self.gray_frames(&gray, decode_ms);
             }
-            PipelineConfig::Series { .. } => {
-                return Err(Error::config("this model reads series files, not frames"));
-            }
-            PipelineConfig::Fingertip { tracker, .. }
-            | PipelineConfig::HandRegion { tracker, .. }
-            | PipelineConfig::HandShape { tracker, .. } => tracker,
+            pipeline => match pipeline.tracker() {
+                Some(tracker) => tracker,
+                None => return Err(Error::config("this model reads series files, not frames")),
+            },
         };
         let clip = tracked::track_frames("frames".into(), frames, fps, decode_ms, tracker)?;
         tracked::extract(&self.pipeline, &clip, self.frames.as_mut())

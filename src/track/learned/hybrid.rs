@@ -170,13 +170,7 @@ impl<F: Borrow<RgbFrame>> HybridRun<F> {
             let hand = tracker.process(self.kept[i - self.kept_from].borrow())?;
             self.out[i] = hand.map(|hand| frame_track(&hand, (w, h), self.cfg.tip_width_depth));
             match self.out[i].as_ref().and_then(|f| f.fingertip) {
-                Some(tip) => {
-                    self.motion.push(i, tip);
-                    self.cap = max_stride;
-                    // Frames up to this run are decided for good.
-                    self.kept.drain(..i + 1 - self.kept_from);
-                    self.kept_from = i + 1;
-                }
+                Some(tip) => self.motion.push(i, tip),
                 None => {
                     // The hand was there at the last run: look again from there, half as far.
                     if let Some((j, carried @ Some(_))) = self.last.filter(|_| skipped > 0) {
@@ -188,11 +182,12 @@ impl<F: Borrow<RgbFrame>> HybridRun<F> {
                         continue;
                     }
                     self.motion = Motion::default();
-                    self.cap = max_stride;
-                    self.kept.drain(..i + 1 - self.kept_from);
-                    self.kept_from = i + 1;
                 }
             }
+            self.cap = max_stride;
+            // Frames up to this run are decided for good.
+            self.kept.drain(..i + 1 - self.kept_from);
+            self.kept_from = i + 1;
             self.last = Some((i, tracker.carried()));
             self.next += 1;
         }
