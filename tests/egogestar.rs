@@ -26,6 +26,8 @@ fn trained_on_trajectories_recognises_and_rejects_videos() {
         "fingertip",
         "--classifier",
         "dtw",
+        "--tracker",
+        "classical",
         "-o",
         model.to_str().unwrap(),
     ]);
@@ -78,7 +80,14 @@ fn hand_sheet_is_a_png_of_the_path_frames() {
     let tmp = tempfile::tempdir().unwrap();
     let sheet = tmp.path().join("hand.png");
     let v = dir.join("videos/circlecc/2.mp4");
-    let o = mudra(&["track", v.to_str().unwrap(), "--hand-sheet", sheet.to_str().unwrap()]);
+    let o = mudra(&[
+        "track",
+        v.to_str().unwrap(),
+        "--tracker",
+        "classical",
+        "--hand-sheet",
+        sheet.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "track: {}", text(&o.stderr));
     let img = image::open(&sheet).unwrap().to_luma8();
     // Windows of 48 pixels (0.4 of 120 rows) plus a 2-pixel gutter, 10 to a row.

@@ -336,3 +336,41 @@ fn the_hybrid_followed_frame_by_frame_tracks_as_on_the_whole_clip() {
     d.sort_by(f64::total_cmp);
     assert!(d[d.len() / 2] < 3.0 && d[d.len() - 1] < 20.0, "{d:?}");
 }
+
+/// With the hand models installed, the fingertip features track with the hybrid when no tracker
+/// is named (stored in the model, so `recognize` uses it too), and the landmarks' hand shape
+/// rejects an open hand waving; with the models missing, the classical tracker runs, with a note
+/// saying how to get them.
+#[test]
+fn the_fingertip_features_default_to_the_hybrid_where_the_models_are() {
+    let Some(_) = cache() else { return };
+    let Some(egogestar) = common::egogestar_with_ffmpeg() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let model = tmp.path().join("point.json");
+    let train = egogestar.join("trajectories/train");
+    let args = ["train", train.to_str().unwrap(), "--features", "fingertip", "--classifier", "dtw"];
+    let o = common::mudra(&[&args[..], &["-o", model.to_str().unwrap()]].concat());
+    assert!(o.status.success(), "train: {}", common::stderr(&o));
+    let saved: Value = serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    assert_eq!(saved["pipeline"]["tracker"]["method"], "hybrid", "{}", saved["pipeline"]);
+
+    let wave = egogestar.join("videos/unclassified/5.mp4");
+    let o = common::mudra(&["recognize", model.to_str().unwrap(), wave.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "recognize: {}", common::stderr(&o));
+    let out: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(out["label"].is_null(), "{out}");
+    assert!(out["rejected_because"].as_str().is_some_and(|r| r.contains("pointing finger")), "{out}");
+
+    let up = egogestar.join("videos/up/2.mp4");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_mudra"))
+        .args(["track", up.to_str().unwrap()])
+        .env("MUDRA_MODELS", tmp.path().join("none"))
+        .output()
+        .unwrap();
+    let (out, err) = (common::stdout(&o), common::stderr(&o));
+    assert!(o.status.success(), "track without models: {err}");
+    assert!(
+        out.contains("by the classical tracker") && err.contains("scripts/fetch-models.sh"),
+        "{out}\n{err}"
+    );
+}

@@ -1,12 +1,14 @@
 //! Options shared by several subcommands: the feature pipeline and its parameters.
 
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 use clap::{Args, ValueEnum};
 use mudra::features::{FeatureConfig, FilterConfig, FilterShape};
 use mudra::pipeline::PipelineConfig;
 use mudra::preprocess::{BackgroundMode, PreprocessConfig};
 use mudra::presets;
+use mudra::track::learned::Models;
 use mudra::track::{TrackMethod, TrackerConfig};
 
 /// Background subtraction choices.
@@ -49,6 +51,27 @@ pub enum TrackerKind {
 }
 
 impl TrackerKind {
+    /// The tracker of the fingertip features when no `--tracker` or tracker config is given:
+    /// the hybrid where the hand models are installed (it kept 100% of EgoGestAR videos 1-5 and
+    /// 6-10, where the classical tracker lost the hand before windows and same-coloured doors),
+    /// else the classical one, with a note (once) saying how to get the models.
+    pub fn default_here() -> TrackerKind {
+        static CHOICE: OnceLock<TrackerKind> = OnceLock::new();
+        *CHOICE.get_or_init(|| {
+            let sizes = TrackerConfig::default().hand_models();
+            if Models::locate(sizes).is_ok() {
+                TrackerKind::Hybrid
+            } else {
+                eprintln!(
+                    "note: tracking with the classical tracker: the hand models are not installed; \
+                     run scripts/fetch-models.sh once for the hybrid tracker, which holds up in more \
+                     rooms (--tracker classical silences this)"
+                );
+                TrackerKind::Classical
+            }
+        })
+    }
+
     /// The library's name for it.
     pub fn method(self) -> TrackMethod {
         match self {
@@ -84,7 +107,10 @@ pub struct FeatureArgs {
     /// `mudra track --config` reads it (missing fields take their defaults).
     #[arg(long, value_name = "FILE.json")]
     pub tracker_config: Option<PathBuf>,
-    /// The hand tracker of the tracked features (overrides the config file's `method`).
+    /// The hand tracker of the tracked features (overrides the config file's `method`). Without
+    /// it or a config file, the fingertip features use the hybrid where the hand models are
+    /// installed (scripts/fetch-models.sh), else the classical tracker; the hand-* features use
+    /// the classical one and the hand-shape ones the learned one.
     #[arg(long, value_enum)]
     pub tracker: Option<TrackerKind>,
     /// Frames kept per gesture, equally spaced in time (round(i(F-1)/(N-1))).
@@ -182,6 +208,8 @@ impl FeatureArgs {
                     }
                     if let Some(kind) = self.tracker {
                         set_tracker(&mut p, kind);
+                    } else if self.tracker_config.is_none() && p.is_fingertip() {
+                        set_tracker(&mut p, TrackerKind::default_here());
                     }
                     return Ok(p);
                 }

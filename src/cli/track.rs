@@ -38,6 +38,8 @@ pub struct TrackArgs {
     pub json: bool,
     /// The tracker: `learned` runs MediaPipe's hand models (see scripts/fetch-models.sh), the
     /// classical tracker taking over where they find no hand (overrides the config's `method`).
+    /// Without it or a config file: the hybrid where the hand models are installed, else the
+    /// classical tracker.
     #[arg(long, value_enum)]
     pub tracker: Option<TrackerKind>,
 }
@@ -54,6 +56,8 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
     let input = Input::parse(&a.video);
     if let Some(kind) = a.tracker {
         cfg.method = kind.method();
+    } else if a.config.is_none() {
+        cfg.method = TrackerKind::default_here().method();
     }
     let clip = track_input(&input, &cfg)?;
     if let Some(path) = &a.hand_sheet {
