@@ -69,6 +69,9 @@ pub struct Resizer {
     y: Axis,
     // One output row's column sums (source width x channels), before the horizontal pass.
     acc: Vec<f32>,
+    // Both axes shrink by this power of two exactly: the mean of each block, in integers.
+    block: Option<usize>,
+    block_acc: Vec<u16>,
 }
 
 impl Resizer {
@@ -86,6 +89,8 @@ impl Resizer {
             x: Axis::new(src.0, dst.0),
             y: Axis::new(src.1, dst.1),
             acc: vec![0.0; src.0 * channels],
+            block: block_factor(src, dst),
+            block_acc: Vec::new(),
         }
     }
 
@@ -116,6 +121,10 @@ impl Resizer {
             dst.copy_from_slice(src);
             return;
         }
+        if let Some(k) = self.block {
+            self.blocks(k, src, dst);
+            return;
+        }
         // The vertical pass first, over whole source rows (contiguous, so the loop is
         // vectorised), then the horizontal one over the few output rows only: a 640x480 frame
         // shrunk to 160 wide took 3.5-5.5 ms the other way round, 1 ms this way.
@@ -139,6 +148,68 @@ impl Resizer {
             }
         }
     }
+}
+
+impl Resizer {
+    /// Shrinks by `k` (a power of two, dividing both sides) on both axes: each output byte is
+    /// its k x k block's sum, rounded, over k², in integers (the weights, 1/k, are exact in
+    /// `f32`, so the general path gives the same bytes at a quarter of the speed: 0.47 ms for a
+    /// 640x480 frame shrunk to 160x120).
+    fn blocks(&mut self, k: usize, src: &[u8], dst: &mut [u8]) {
+        let c = self.channels;
+        let stride = self.src.0 * c;
+        let shift = 2 * k.trailing_zeros();
+        let half = 1u32 << (shift - 1);
+        self.block_acc.resize(stride, 0);
+        for (o, out) in dst.chunks_exact_mut(self.dst.0 * c).enumerate() {
+            let rows = &src[o * k * stride..(o + 1) * k * stride];
+            for (a, &v) in self.block_acc.iter_mut().zip(&rows[..stride]) {
+                *a = u16::from(v);
+            }
+            for row in rows.chunks_exact(stride).skip(1) {
+                for (a, &v) in self.block_acc.iter_mut().zip(row) {
+                    *a += u16::from(v);
+                }
+            }
+            // The common pixel size and factor as constants, so that the sums unroll.
+            match (c, k) {
+                (3, 4) => block_row::<3, 4>(&self.block_acc, out, half, shift),
+                (3, 2) => block_row::<3, 2>(&self.block_acc, out, half, shift),
+                _ => {
+                    for (px, cols) in out.chunks_exact_mut(c).zip(self.block_acc.chunks_exact(k * c)) {
+                        for (ch, p) in px.iter_mut().enumerate() {
+                            let sum: u32 = cols[ch..].iter().step_by(c).map(|&v| u32::from(v)).sum();
+                            *p = ((sum + half) >> shift) as u8;
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// One output row of [`Resizer::blocks`] from its column sums, for pixels of `C` bytes and
+/// blocks of `K`.
+fn block_row<const C: usize, const K: usize>(sums: &[u16], out: &mut [u8], half: u32, shift: u32) {
+    for (px, cols) in out.chunks_exact_mut(C).zip(sums.chunks_exact(K * C)) {
+        let mut acc = [0u32; C];
+        for tap in cols.chunks_exact(C) {
+            for (a, &v) in acc.iter_mut().zip(tap) {
+                *a += u32::from(v);
+            }
+        }
+        for (p, a) in px.iter_mut().zip(acc) {
+            *p = ((a + half) >> shift) as u8;
+        }
+    }
+}
+
+/// The power of two (2 to 16, so that a block's sum fits in `u16`) by which `src` shrinks to
+/// `dst` exactly on both axes, if there is one.
+fn block_factor(src: (usize, usize), dst: (usize, usize)) -> Option<usize> {
+    let k = src.0 / dst.0.max(1);
+    let exact = dst.0 * k == src.0 && dst.1 * k == src.1;
+    (exact && k.is_power_of_two() && (2..=16).contains(&k)).then_some(k)
 }
 
 /// One output row of pixels of `C` bytes from a row of column sums, rounded to bytes.
@@ -222,6 +293,26 @@ mod tests {
                 assert!(px.iter().all(|&v| v == alone[i]), "{c} bytes a pixel, pixel {i}: {px:?}");
             }
         }
+    }
+
+    #[test]
+    fn shrinking_by_a_power_of_two_gives_the_general_paths_bytes() {
+        // The block path against the weighted one (forced by clearing `block`), on noise.
+        for (src, dst, c) in [((640, 480), (160, 120), 3), ((16, 8), (8, 4), 1), ((64, 32), (4, 2), 4)] {
+            let data: Vec<u8> = (0..src.0 * src.1 * c).map(|i| (i * 7919 % 256) as u8).collect();
+            let mut fast = Resizer::new(src, dst, c);
+            assert!(fast.block.is_some(), "{src:?} -> {dst:?}");
+            let mut slow = fast.clone();
+            slow.block = None;
+            let (mut a, mut b) = (vec![0; dst.0 * dst.1 * c], vec![0; dst.0 * dst.1 * c]);
+            fast.resize(&data, &mut a);
+            slow.resize(&data, &mut b);
+            assert_eq!(a, b, "{src:?} -> {dst:?}");
+        }
+        assert_eq!(block_factor((640, 480), (320, 240)), Some(2));
+        assert_eq!(block_factor((640, 480), (213, 160)), None, "3 is no power of two");
+        assert_eq!(block_factor((640, 480), (160, 121)), None, "not the same factor");
+        assert_eq!(block_factor((640, 480), (20, 15)), None, "32x32 blocks overflow u16");
     }
 
     #[test]
