@@ -63,7 +63,7 @@ impl TrackerKind {
                 TrackerKind::Hybrid
             } else {
                 eprintln!(
-                    "note: tracking with the classical tracker: the hand models are not installed; \
+                    "note: videos are tracked with the classical tracker: the hand models are not installed; \
                      run scripts/fetch-models.sh once for the hybrid tracker, which holds up in more \
                      rooms (--tracker classical silences this)"
                 );

@@ -94,9 +94,9 @@ impl Models {
                 return Err(Error::input(
                     path,
                     format!(
-                        "the learned tracker's model is missing; run {FETCH_SCRIPT} (it takes MediaPipe's \
-                         hand models from PyPI into {}; MUDRA_MODELS chooses another folder), or use the \
-                         classical tracker",
+                        "the learned and hybrid trackers' model is missing; run {FETCH_SCRIPT} (it takes \
+                         MediaPipe's hand models from PyPI into {}; MUDRA_MODELS chooses another folder), \
+                         or use the classical tracker (--tracker classical)",
                         dir.display()
                     ),
                 ));
