@@ -2,6 +2,7 @@
 //! ffmpeg delivers when asked to scale while decoding), per clip and per frame.
 
 use crate::frame::RgbFrame;
+use crate::source::resize::Resizer;
 use crate::source::{self, Input, SourceOptions};
 use crate::track::{TrackerConfig, track_work_frames};
 
@@ -45,6 +46,23 @@ pub fn track_timing() -> TrackTiming {
     });
     let n = frames.len().max(1);
     TrackTiming { frames: n, gesture_ms: us / 1e3, frame_us: us / n as f64 }
+}
+
+/// Median microseconds to shrink one 640x480 frame to the tracker's working size (the hybrid
+/// does this on every frame for its classical watch; ffmpeg does it while decoding for the
+/// classical tracker alone).
+pub fn resize_frame_us() -> f64 {
+    let original = (640, 480);
+    let work = TrackerConfig::default().work_size(original.0, original.1);
+    let frame: Vec<u8> = (0..3 * original.0 * original.1).map(|i| (i * 7919 % 256) as u8).collect();
+    let mut out = vec![0; 3 * work.0 * work.1];
+    let mut resizer = Resizer::new(original, work, 3);
+    super::median_us(3, 15, |_| {
+        for _ in 0..20 {
+            resizer.resize(&frame, &mut out);
+        }
+        std::hint::black_box(&out);
+    }) / 20.0
 }
 
 /// Median microseconds per frame of [`track_work_frames`] (see [`track_timing`]).

@@ -47,6 +47,7 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<ExitCode> {
     put("track_frame_us", track.frame_us);
     put("track_gesture_ms", track.gesture_ms);
     put("track_core_share_30fps", track.core_share_30fps());
+    put("resize_frame_us", bench::track::resize_frame_us());
     // The default hand models (the full palm detector, the lite landmark model) under the plain
     // keys, both full (MediaPipe's default) with `_full`.
     let default = TrackerConfig::default().hand_models();
@@ -55,6 +56,7 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<ExitCode> {
             Some(l) => {
                 put(&format!("track_frame_us_learned{suffix}"), l.frame_us);
                 put(&format!("track_frame_us_hybrid{suffix}"), l.hybrid_frame_us);
+                put(&format!("track_gesture_ms_hybrid{suffix}"), l.hybrid_frame_us * l.frames as f64 / 1e3);
                 let share = l.hybrid_landmark_runs as f64 / l.frames.max(1) as f64;
                 put(&format!("hybrid_landmark_share{suffix}"), share);
                 put(&format!("learned_detect_us{suffix}"), l.palm_us);
