@@ -90,7 +90,7 @@ impl Resizer {
             y: Axis::new(src.1, dst.1),
             acc: vec![0.0; src.0 * channels],
             block: block_factor(src, dst),
-            block_acc: Vec::new(),
+            block_acc: vec![0; src.0 * channels],
         }
     }
 
@@ -153,14 +153,13 @@ impl Resizer {
 impl Resizer {
     /// Shrinks by `k` (a power of two, dividing both sides) on both axes: each output byte is
     /// its k x k block's sum, rounded, over k², in integers (the weights, 1/k, are exact in
-    /// `f32`, so the general path gives the same bytes at a quarter of the speed: 0.47 ms for a
-    /// 640x480 frame shrunk to 160x120).
+    /// `f32`, so the general path gives the same bytes, at 0.38-0.40 ms for a 640x480 frame
+    /// shrunk to 160x120 against 0.15-0.18).
     fn blocks(&mut self, k: usize, src: &[u8], dst: &mut [u8]) {
         let c = self.channels;
         let stride = self.src.0 * c;
         let shift = 2 * k.trailing_zeros();
         let half = 1u32 << (shift - 1);
-        self.block_acc.resize(stride, 0);
         for (o, out) in dst.chunks_exact_mut(self.dst.0 * c).enumerate() {
             let rows = &src[o * k * stride..(o + 1) * k * stride];
             for (a, &v) in self.block_acc.iter_mut().zip(&rows[..stride]) {
