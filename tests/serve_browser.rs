@@ -359,6 +359,15 @@ fn the_teach_page_learns_pointing_gestures_and_the_robot_traces_them() {
     }
     // Fixed once takes exist.
     assert_eq!(br.eval("document.getElementById('kind').disabled"), true);
+    // Followed by the server's default tracker, which the page names.
+    let sizes = mudra::track::TrackerConfig::default().hand_models();
+    let tracker = if mudra::track::learned::Models::locate(sizes).is_ok() { "hybrid" } else { "classical" };
+    assert_eq!(br.eval("window.mudra.tracker"), tracker);
+    let note = br.eval("document.getElementById('kind-note').textContent");
+    assert!(
+        note.as_str().is_some_and(|n| n.contains(&format!("The {tracker} tracker follows the hand"))),
+        "{note}"
+    );
     br.eval("document.getElementById('train').click()");
     br.wait_for("window.mudra.trained", Duration::from_secs(30), "JSON.stringify(window.mudra)");
     // The camera then loops the takes and up/3. With two takes a gesture, up/3 is often refused

@@ -6,6 +6,9 @@ use std::process::ExitCode;
 
 use clap::Args;
 use mudra::serve::{Limits, ServeConfig};
+use mudra::track::TrackerConfig;
+
+use super::options::TrackerKind;
 
 #[derive(Args, Debug)]
 pub struct ServeArgs {
@@ -26,6 +29,11 @@ pub struct ServeArgs {
     /// Largest upload, in megabytes.
     #[arg(long, default_value_t = 64)]
     pub max_upload_mb: usize,
+    /// The tracker that follows the Teach page's pointing takes, kept by the model taught there.
+    /// Default: the hybrid where the hand models are installed (scripts/fetch-models.sh), else
+    /// the classical one.
+    #[arg(long, value_enum)]
+    pub tracker: Option<TrackerKind>,
 }
 
 pub fn run(a: &ServeArgs) -> anyhow::Result<ExitCode> {
@@ -44,6 +52,10 @@ pub fn run(a: &ServeArgs) -> anyhow::Result<ExitCode> {
         models: a.models.clone(),
         models_dir: a.models_dir.clone(),
         limits,
+        pointing_tracker: TrackerConfig {
+            method: a.tracker.unwrap_or_else(TrackerKind::default_here).method(),
+            ..TrackerConfig::default()
+        },
     };
     mudra::serve::run(cfg, &|m| eprintln!("{m}"), &|url| {
         println!("mudra serve: open {url} (Ctrl-C stops)");

@@ -23,6 +23,7 @@ use super::robot::Motions;
 use super::store::{ModelStore, check_name};
 use crate::classify::Classifier;
 use crate::synth::Protocol;
+use crate::track::TrackerConfig;
 use crate::{Error, Result};
 
 /// How to start a server.
@@ -38,6 +39,8 @@ pub struct ServeConfig {
     pub models_dir: PathBuf,
     /// Sizes and rates.
     pub limits: Limits,
+    /// The tracker that follows the Teach page's pointing takes, and so the taught model's.
+    pub pointing_tracker: TrackerConfig,
 }
 
 /// What every connection shares.
@@ -50,6 +53,8 @@ pub struct Shared {
     pub limits: Limits,
     /// The model a new tab starts with.
     pub default_model: String,
+    /// The tracker of the Teach page's pointing takes.
+    pub pointing_tracker: TrackerConfig,
     /// Tabs connected.
     pub connections: AtomicUsize,
     /// Uploads under way.
@@ -258,6 +263,7 @@ pub fn run(cfg: ServeConfig, progress: &dyn Fn(&str), ready: &dyn Fn(&str)) -> R
         motions: Motions::default(),
         limits: cfg.limits,
         default_model,
+        pointing_tracker: cfg.pointing_tracker,
         connections: AtomicUsize::new(0),
         uploads_running: AtomicUsize::new(0),
         uploads: UploadDir::create()?,

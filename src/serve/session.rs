@@ -32,6 +32,7 @@ pub async fn serve(socket: WebSocket, shared: Arc<Shared>, model: String) {
         counters.clone(),
         out_tx.clone(),
         &model,
+        shared.pointing_tracker.clone(),
     );
     let spawned =
         std::thread::Builder::new().name("mudra-serve-tab".into()).spawn(move || worker.run(job_rx));

@@ -1,9 +1,12 @@
 //! Teaching from the page: takes of named gestures recorded from the camera, each turned into
 //! features as it ends, then a model trained on them. What is taught is chosen before the first
 //! take ([`TeachKind`]): signs, as whole frames through System A's pipeline (30 frames,
-//! orientation histograms), or pointing gestures, whose frames the classical hand tracker follows
-//! and whose fingertip path is the feature (as `mudra train --features fingertip` trains on
-//! videos). A pointing model's live events carry the seen path, which the robot traces.
+//! orientation histograms), or pointing gestures, whose frames a hand tracker follows and whose
+//! fingertip path is the feature (as `mudra train --features fingertip` trains on videos). The
+//! tracker is the server's choice ([`Teacher::new`]; `mudra serve` picks the hybrid where the hand
+//! models are installed, as the command line does) and the taught model keeps it, so that live
+//! recognition follows the hand as the takes were followed. A pointing model's live events carry
+//! the seen path, which the robot traces.
 
 use std::collections::BTreeMap;
 
@@ -19,7 +22,7 @@ use crate::pipeline::{PipelineConfig, Planned};
 use crate::sequence::Sequence;
 use crate::source::resize::Resizer;
 use crate::source::rgb_to_gray;
-use crate::track::{TrackMethod, track_work_frames};
+use crate::track::{TrackMethod, TrackerConfig, track_work_frames};
 use crate::{Error, Result};
 
 /// Longest take, frames (8 s at 30 frames a second).
@@ -28,6 +31,10 @@ pub const MAX_TAKE_FRAMES: usize = 240;
 pub const MIN_TAKE_FRAMES: usize = 8;
 /// Most takes of one gesture, and most gestures.
 pub const MAX_TAKES: usize = 20;
+/// The width a take's frames are kept at for the learned and hybrid trackers: their hand models
+/// resample a crop to 192 or 224 pixels, and at 320 wide the longest take holds 55 MB (the
+/// classical tracker's working size, 160 wide, holds a quarter of that).
+pub const LEARNED_TAKE_WIDTH: usize = 320;
 
 /// What the page teaches: fixed while takes exist, since one model has one pipeline.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -54,7 +61,8 @@ impl TeachKind {
 enum TakeFrames {
     /// Gray at the camera's size (System A's pipeline reads them so).
     Sign(Vec<GrayFrame>),
-    /// RGB at the tracker's working size, which bounds a take's memory whatever the camera sends.
+    /// RGB at the tracker's working size ([`take_size`]), which bounds a take's memory whatever
+    /// the camera sends.
     Pointing {
         frames: Vec<RgbFrame>,
         /// The camera's frame size, which the track's coordinates refer to.
@@ -78,6 +86,8 @@ impl TakeFrames {
 #[derive(Default)]
 pub struct Teacher {
     kind: TeachKind,
+    /// The tracker of pointing takes (the classical one by default, which needs no files).
+    pointing: TrackerConfig,
     takes: BTreeMap<String, Vec<Sequence>>,
     current: Option<(String, Option<TakeFrames>)>,
     trained: Option<Model>,
@@ -85,6 +95,25 @@ pub struct Teacher {
 }
 
 impl Teacher {
+    /// A teacher whose pointing takes are followed by `pointing` (its method and settings).
+    pub fn new(pointing: TrackerConfig) -> Teacher {
+        Teacher { pointing, ..Teacher::default() }
+    }
+
+    /// The tracker that follows pointing takes, and that a pointing model taught here keeps.
+    pub fn pointing_tracker(&self) -> &TrackerConfig {
+        &self.pointing
+    }
+
+    /// The pipeline the model taught is trained with.
+    fn pipeline(&self) -> Result<PipelineConfig> {
+        let mut pipe = self.kind.pipeline()?;
+        if let Some(tracker) = pipe.tracker_mut() {
+            *tracker = self.pointing.clone();
+        }
+        Ok(pipe)
+    }
+
     /// True while a take is recorded.
     pub fn recording(&self) -> bool {
         self.current.is_some()
@@ -143,7 +172,7 @@ impl Teacher {
             None => take.insert(match kind {
                 TeachKind::Sign => TakeFrames::Sign(Vec::new()),
                 TeachKind::Pointing => {
-                    let work = kind_tracker().work_size(size.0, size.1);
+                    let work = take_size(&self.pointing, size);
                     let resizer = Box::new(Resizer::new(size, work, 3));
                     TakeFrames::Pointing { frames: Vec::new(), original: size, span: (t, t), resizer }
                 }
@@ -166,7 +195,7 @@ impl Teacher {
                 frames.push(g);
             }
             TakeFrames::Pointing { frames, span, resizer, .. } => {
-                let work = kind_tracker().work_size(size.0, size.1);
+                let work = take_size(&self.pointing, size);
                 let mut small = RgbFrame::new(work.0, work.1);
                 resizer.resize(&frame.data, &mut small.data);
                 frames.push(small);
@@ -197,7 +226,7 @@ impl Teacher {
                 planned.gray_frames(&frames, 0.0)?.sequence
             }
             Some(TakeFrames::Pointing { frames, original, span, .. }) => {
-                pointing_sequence(&gesture, frames, original, span)?
+                pointing_sequence(&gesture, frames, original, span, &self.pipeline()?)?
             }
             None => return Err(Error::data("internal: a take without frames")),
         };
@@ -238,7 +267,7 @@ impl Teacher {
         let trained_on = TrainedOn { dataset: "taught in the browser".into(), samples: sequences.len() };
         let enough = self.takes.values().all(|t| t.len() >= 3);
         let k = enough.then_some(DEFAULT_REJECTION_K);
-        let model = Model::fit(self.kind.pipeline()?, &spec, k, &data, trained_on)?;
+        let model = Model::fit(self.pipeline()?, &spec, k, &data, trained_on)?;
         self.trained = Some(model.clone());
         let mut v = self.summary("trained", None);
         v["rejects"] = json!(enough);
@@ -256,6 +285,8 @@ impl Teacher {
             "type": kind,
             "kind": self.kind,
             "takes": counts,
+            // What follows the hand in pointing takes (the page says so).
+            "tracker": (self.kind == TeachKind::Pointing).then_some(self.pointing.method),
             "last": last.map(|(g, n)| json!({"gesture": g, "frames": n})),
         })
     }
@@ -270,43 +301,53 @@ impl TeachKind {
     }
 }
 
-/// The classical tracker of the pointing pipeline: takes arrive as frames already, and the
-/// learned tracker would keep them at full size.
-fn kind_tracker() -> crate::track::TrackerConfig {
-    crate::track::TrackerConfig { method: TrackMethod::Classical, ..Default::default() }
+/// The size a take's frames are kept at for `tracker`: its working size (classical), or
+/// [`LEARNED_TAKE_WIDTH`] wide for the hand models (never larger than the camera's).
+fn take_size(tracker: &TrackerConfig, (w, h): (usize, usize)) -> (usize, usize) {
+    match tracker.method {
+        TrackMethod::Classical => tracker.work_size(w, h),
+        TrackMethod::Learned | TrackMethod::Hybrid => {
+            TrackerConfig { work_width: LEARNED_TAKE_WIDTH, ..TrackerConfig::default() }.work_size(w, h)
+        }
+    }
 }
 
-/// A pointing take's fingertip features: its frames tracked at the working size, the path
-/// through the pointing pipeline's series feature.
+/// A pointing take's fingertip features: its frames (at [`take_size`]) tracked by `pipe`'s
+/// tracker, the path through the pointing pipeline's series feature.
 fn pointing_sequence(
     gesture: &str,
     frames: Vec<RgbFrame>,
     original: (usize, usize),
     span: (f64, f64),
+    pipe: &PipelineConfig,
 ) -> Result<Sequence> {
     let n = frames.len();
     let secs = span.1 - span.0;
     // The page's frame rate as the take saw it, within what a camera can give.
     let fps = if n > 1 && secs > 0.0 { ((n - 1) as f64 / secs).clamp(1.0, 120.0) } else { 30.0 };
-    let tracker = kind_tracker();
-    let t = std::time::Instant::now();
-    let track = track_work_frames(&frames, original, fps, &tracker)?;
-    let track_ms = t.elapsed().as_secs_f64() * 1e3;
-    let clip = TrackedClip {
-        source: format!("take of {gesture}").into(),
-        frames,
-        track,
-        method: TrackMethod::Classical,
-        decode_ms: 0.0,
-        track_ms,
+    let tracker =
+        pipe.tracker().ok_or_else(|| Error::config("internal: a pointing pipeline without a tracker"))?;
+    let source = std::path::PathBuf::from(format!("take of {gesture}"));
+    let clip = match tracker.method {
+        TrackMethod::Classical => {
+            let t = std::time::Instant::now();
+            let track = track_work_frames(&frames, original, fps, tracker)?;
+            let track_ms = t.elapsed().as_secs_f64() * 1e3;
+            let method = TrackMethod::Classical;
+            TrackedClip { source, frames, track, method, decode_ms: 0.0, track_ms }
+        }
+        // As a video is tracked: the hand models, with the classical tracker watching the frames
+        // between their runs, and taking over where they find no hand.
+        TrackMethod::Learned | TrackMethod::Hybrid => {
+            tracked::track_frames(source, &frames, fps, 0.0, tracker)?
+        }
     };
     if let Some(why) = clip.why_not_tracked() {
         return Err(Error::data(format!(
             "the hand was not followed in this take: {why}; the take of {gesture} is not kept, record it again"
         )));
     }
-    let pipe = TeachKind::Pointing.pipeline()?;
-    Ok(tracked::extract(&pipe, &clip, None)?.sequence)
+    Ok(tracked::extract(pipe, &clip, None)?.sequence)
 }
 
 #[cfg(test)]
@@ -349,11 +390,40 @@ mod tests {
     #[test]
     fn a_pointing_gesture_is_taught_from_its_fingertip_path_and_recognised_with_it() {
         let Some(dir) = egogestar() else { return };
-        let mut teacher = Teacher::default();
+        let teacher = Teacher::default();
+        assert_eq!(teacher.pointing_tracker().method, TrackMethod::Classical, "the library's default");
+        teach_up_and_down_then_recognise(&dir, teacher);
+    }
+
+    #[test]
+    fn the_hybrid_tracker_follows_pointing_takes_where_the_hand_models_are() {
+        let Some(dir) = egogestar() else { return };
+        let hybrid = TrackerConfig { method: TrackMethod::Hybrid, ..TrackerConfig::default() };
+        if let Err(e) = crate::track::learned::Models::locate(hybrid.hand_models()) {
+            assert_ne!(std::env::var("MUDRA_REQUIRE_MODELS").as_deref(), Ok("1"), "{e}");
+            eprintln!("skipping: {e}");
+            return;
+        }
+        let mut teacher = Teacher::new(hybrid);
         teacher.set_kind(TeachKind::Pointing).unwrap();
+        teacher.start("up").unwrap();
+        teacher.push(RgbFrame::new(640, 480), 0.0).unwrap();
+        let Some((_, Some(TakeFrames::Pointing { frames, .. }))) = &teacher.current else { panic!() };
+        // Kept at the hand models' take width, not the classical tracker's 160.
+        assert_eq!((frames[0].width, frames[0].height), (LEARNED_TAKE_WIDTH, 240));
+        teacher.current = None;
+        teach_up_and_down_then_recognise(&dir, teacher);
+    }
+
+    /// Two takes each of `up` and `down`, a refused take, training, and `up/3` through the live
+    /// engine with the model taught.
+    fn teach_up_and_down_then_recognise(dir: &std::path::Path, mut teacher: Teacher) {
+        teacher.set_kind(TeachKind::Pointing).unwrap();
+        let method = teacher.pointing_tracker().method;
         for (g, i) in [("up", 1), ("up", 2), ("down", 1), ("down", 2)] {
-            let v = take(&mut teacher, g, &clip(&dir, &format!("{g}/{i}.mp4"))).unwrap();
+            let v = take(&mut teacher, g, &clip(dir, &format!("{g}/{i}.mp4"))).unwrap();
             assert_eq!(v["kind"], "pointing");
+            assert_eq!(v["tracker"], json!(method), "the page is told which tracker follows the hand");
         }
         // A take where no hand moves is refused, saying so, and not kept.
         let black = vec![RgbFrame::new(320, 240); 20];
@@ -365,7 +435,7 @@ mod tests {
         assert_eq!(v["takes"], json!({"down": 2, "up": 2}));
         assert!(model.pipeline.is_fingertip(), "{}", model.pipeline.name());
         // Live recognition tracks as the takes were tracked.
-        assert_eq!(model.pipeline.tracker(), Some(&kind_tracker()));
+        assert_eq!(model.pipeline.tracker(), Some(teacher.pointing_tracker()));
         // The usual model file.
         let file = tempfile::NamedTempFile::new().unwrap();
         model.save(file.path()).unwrap();
@@ -373,7 +443,7 @@ mod tests {
 
         // A third take of `up` through the live engine, still before and after: recognised, with
         // the fingertip's path for the robot to trace.
-        let probe = clip(&dir, "up/3.mp4");
+        let probe = clip(dir, "up/3.mp4");
         let (first, last) = (probe[0].clone(), probe[probe.len() - 1].clone());
         let frames: Vec<RgbFrame> =
             std::iter::repeat_n(first, 30).chain(probe).chain(std::iter::repeat_n(last, 45)).collect();

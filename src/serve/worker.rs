@@ -21,6 +21,7 @@ use super::teach::Teacher;
 use crate::frame::RgbFrame;
 use crate::live::{Engine, Phase, Seen, Spotter};
 use crate::model::Model;
+use crate::track::TrackerConfig;
 use crate::{Error, Result};
 
 /// Work for a connection's engine.
@@ -96,6 +97,7 @@ impl Worker {
         counters: Arc<Counters>,
         out: Sender<String>,
         name: &str,
+        pointing_tracker: TrackerConfig,
     ) -> Worker {
         let model = store.get(name);
         Worker {
@@ -110,7 +112,7 @@ impl Worker {
             size: None,
             started: Instant::now(),
             last_t: -1.0,
-            teacher: Teacher::default(),
+            teacher: Teacher::new(pointing_tracker),
         }
     }
 

@@ -4,7 +4,7 @@
 
 (function () {
   const $ = (id) => document.getElementById(id);
-  const state = window.mudra = { kind: "sign", takes: {}, trained: false, saved: null, events: [], errors: [], lastLabel: null, recording: false };
+  const state = window.mudra = { kind: "sign", tracker: null, takes: {}, trained: false, saved: null, events: [], errors: [], lastLabel: null, recording: false };
   const thumbs = {};  // gesture -> [data URL], in the server's order
   let pendingThumb = null;  // the last take's picture, kept once the server keeps the take
   const ROBOT_NOTE = {
@@ -30,10 +30,12 @@
     for (const r of document.querySelectorAll("input[name=kind]")) r.checked = r.value === state.kind;
     const fixed = Object.keys(state.takes).length > 0 || state.recording;
     $("kind").disabled = fixed;
-    $("kind-note").textContent = fixed
+    // Which tracker follows a pointing take: the hybrid (hand landmarks) or the classical one.
+    const followed = state.kind === "pointing" && state.tracker ? ` The ${state.tracker} tracker follows the hand.` : "";
+    $("kind-note").textContent = (fixed
       ? `Teaching ${state.kind === "pointing" ? "pointing gestures (the fingertip's path)" : "signs (whole body)"}: ` +
         "delete every take to change it."
-      : "Choose before the first take; it is fixed once takes exist.";
+      : "Choose before the first take; it is fixed once takes exist.") + followed;
     if (!state.lastLabel) $("robot-note").textContent = ROBOT_NOTE[state.kind];
   }
   for (const r of document.querySelectorAll("input[name=kind]")) {
@@ -64,7 +66,7 @@
       $("rates").textContent = `${m.dropped} dropped`;
       sight.frame(m, state);
     } else if (m.type === "take") {
-      state.takes = m.takes; state.kind = m.kind;
+      state.takes = m.takes; state.kind = m.kind; state.tracker = m.tracker || null;
       if (m.last && pendingThumb && pendingThumb.gesture === m.last.gesture) {
         (thumbs[m.last.gesture] = thumbs[m.last.gesture] || []).push(pendingThumb.src);
       }
