@@ -190,7 +190,7 @@ fn overlay_gif_is_written_and_decodes() {
     let t = track::track_frames(&frames, 30.0, &TrackerConfig::default()).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("o.gif");
-    let opts = track::overlay::OverlayOptions { width: 160, every: 2 };
+    let opts = track::overlay::OverlayOptions { width: 160, every: 2, captions: true };
     let n = track::overlay::write_overlay(&path, &frames, &t, 30.0, &opts).unwrap();
     assert_eq!(n, 6);
     let file = std::fs::File::open(&path).unwrap();

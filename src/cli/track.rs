@@ -73,7 +73,7 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
     }
     let (track, decode_ms, ms) = (clip.track, clip.decode_ms, clip.track_ms);
     if let Some(path) = &a.overlay {
-        let opts = OverlayOptions { width: a.overlay_width, every: 1 };
+        let opts = OverlayOptions { width: a.overlay_width, ..OverlayOptions::default() };
         write_overlay_video(&input, &track, path, &opts)?;
     }
     if a.json {

@@ -1,17 +1,23 @@
 //! What the tracker saw, drawn over the frames and encoded as an animated GIF: the hand region's
 //! outline (green), the raw fingertip (yellow cross when it is part of the path, magenta when it
 //! was rejected), the kept path so far (red), and, where a learned tracker ran the landmark
-//! model, the hand's 21 landmarks and their bones (cyan).
+//! model, the hand's 21 landmarks and their bones (cyan). A caption on a dark band says what
+//! the tracker read in the frame (the fingers the landmarks show extended, a frame between the
+//! landmark model's runs, the classical tracker's fingertip candidates), and the last line the
+//! clip's shape verdict, which the hand rule decides on (the share of frames with one pointing
+//! finger).
 //!
 //! Frames are quantised to a fixed 6x6x6 colour cube (fast, no palette learning; the overlay
 //! colours are exact palette entries so they stay crisp).
 
 use std::path::Path;
 
-use super::Track;
+use super::{FrameTrack, Track};
+use crate::features::handshape::HandShape;
 use crate::frame::PixelFormat;
 use crate::frame::RgbFrame;
 use crate::source::{self, Input, SourceOptions};
+use crate::util::text;
 use crate::{Error, Result};
 
 /// Palette indices of the drawing colours, after the 216 of the cube.
@@ -20,6 +26,14 @@ const RED: u8 = 217;
 const YELLOW: u8 = 218;
 const MAGENTA: u8 = 219;
 const CYAN: u8 = 220;
+/// The cube's white and black, for captions.
+const WHITE: u8 = 215;
+const BLACK: u8 = 0;
+/// Caption text size, pixels per em, and the band's height.
+const CAPTION_PX: f32 = 11.0;
+const CAPTION_BAND: usize = 14;
+/// The fingers' names, thumb first, for captions.
+const FINGERS: [&str; 5] = ["thumb", "index", "middle", "ring", "little"];
 
 /// The bones between MediaPipe's 21 hand landmarks: the thumb and four fingers from the wrist
 /// (0), and the palm's knuckle line.
@@ -54,11 +68,13 @@ pub struct OverlayOptions {
     pub width: usize,
     /// Draw every `every`-th frame (>= 1).
     pub every: usize,
+    /// Caption each frame with what the tracker read in it, and the clip's shape verdict.
+    pub captions: bool,
 }
 
 impl Default for OverlayOptions {
     fn default() -> Self {
-        OverlayOptions { width: 320, every: 1 }
+        OverlayOptions { width: 320, every: 1, captions: true }
     }
 }
 
@@ -166,6 +182,17 @@ pub fn render_overlay(
                     line(&mut idx, w, h, [c[0], c[1] - 4.0], [c[0], c[1] + 4.0], colour);
                 }
             }
+            if opts.captions {
+                let landmarks = track.shape.landmarks;
+                let read = track
+                    .frames
+                    .get(i)
+                    .map_or_else(|| "no hand".to_string(), |f| frame_caption(f, landmarks));
+                caption(&mut idx, w, h, 0, &read)?;
+                if h >= 3 * CAPTION_BAND {
+                    caption(&mut idx, w, h, h - CAPTION_BAND, &shape_caption(track))?;
+                }
+            }
             let frame = gif::Frame {
                 width: w as u16,
                 height: h as u16,
@@ -177,6 +204,55 @@ pub fn render_overlay(
         }
     }
     Ok(out)
+}
+
+/// What the tracker read in one frame, in words; `landmarks` when the clip's hand was followed by
+/// the landmark model (a frame with a fingertip but no landmarks then lies between its runs).
+fn frame_caption(ft: &FrameTrack, landmarks: bool) -> String {
+    if let Some(shape) = HandShape::of(&ft.world) {
+        let up: Vec<&str> =
+            FINGERS.iter().zip(shape.extended()).filter(|(_, e)| *e).map(|(n, _)| *n).collect();
+        let list = if up.is_empty() { "no finger out".to_string() } else { up.join(" ") };
+        let verdict = if shape.is_pointing() { "pointing" } else { "not pointing" };
+        return format!("{verdict}: {list}");
+    }
+    match ft.fingertip {
+        None => "no hand".to_string(),
+        // A hybrid frame between the landmark model's runs: its fingertip interpolated.
+        Some(_) if landmarks => "between landmark runs".to_string(),
+        Some(_) => format!(
+            "{} tip candidate{}, width {:.2}{}",
+            ft.candidates,
+            if ft.candidates == 1 { "" } else { "s" },
+            ft.tip_width,
+            if ft.in_path { "" } else { " (not in the path)" }
+        ),
+    }
+}
+
+/// The clip's hand-shape verdict, which the hand rule reviews decisions with.
+fn shape_caption(track: &Track) -> String {
+    let s = &track.shape;
+    if s.frames == 0 {
+        return "no hand followed".to_string();
+    }
+    let what = if s.landmarks { "pointing" } else { "one tip candidate" };
+    format!("{what} in {:.0}% of {} frames", 100.0 * s.pointing_share, s.frames)
+}
+
+/// Writes `text` in white on a black band of [`CAPTION_BAND`] rows from row `top`.
+fn caption(img: &mut [u8], w: usize, h: usize, top: usize, text: &str) -> Result<()> {
+    let rows = top..(top + CAPTION_BAND).min(h);
+    img[rows.start * w..rows.end * w].fill(BLACK);
+    let font = text::font()?;
+    let baseline = top as f32 + CAPTION_BAND as f32 - 3.5;
+    text::rasterise(font, text, CAPTION_PX, (3.0, baseline), |x, y, cov| {
+        let (x, y) = (x as usize, y as usize);
+        if cov >= 0.3 && x < w && rows.contains(&y) {
+            img[y * w + x] = WHITE;
+        }
+    });
+    Ok(())
 }
 
 /// A 2-pixel-wide line from `a` to `b` in the index image, clipped to it.
@@ -271,11 +347,67 @@ mod tests {
             shape: ShapeCue::default(),
         };
         let frames = [RgbFrame::new(64, 48)];
-        let opts = OverlayOptions { width: 64, every: 1 };
+        let opts = OverlayOptions { width: 64, every: 1, captions: true };
         let with = first_frame(&render_overlay(&frames, &track(ft), 30.0, &opts).expect("renders"));
         let without =
             first_frame(&render_overlay(&frames, &track(FrameTrack::none()), 30.0, &opts).expect("renders"));
         assert!(with.iter().filter(|&&c| c == CYAN).count() > 40, "the bones are drawn");
         assert!(!without.contains(&CYAN), "no landmarks, no bones");
+    }
+
+    #[test]
+    fn captions_say_what_the_tracker_read_in_words() {
+        let mut ft = FrameTrack::none();
+        assert_eq!(frame_caption(&ft, false), "no hand");
+        ft.fingertip = Some([5.0, 5.0]);
+        ft.candidates = 3;
+        ft.tip_width = 0.12;
+        assert_eq!(frame_caption(&ft, false), "3 tip candidates, width 0.12 (not in the path)");
+        assert_eq!(frame_caption(&ft, true), "between landmark runs", "a hybrid frame the model skipped");
+        // A pointing hand's world landmarks: the index straight on from its knuckle, the other
+        // fingers folded back towards the wrist, the thumb tucked.
+        let mut world = vec![[0.0f32; 3]; 21];
+        let finger = |base: usize, x: f32, straight: bool, w: &mut Vec<[f32; 3]>| {
+            w[base] = [x, -0.05, 0.0];
+            for k in 1..4 {
+                let kf = k as f32;
+                w[base + k] =
+                    if straight { [x, -0.05 - 0.02 * kf, 0.0] } else { [x, -0.05 + 0.01 * kf, -0.01 * kf] };
+            }
+        };
+        world[0] = [0.0, 0.0, 0.0];
+        world[1] = [-0.02, -0.01, 0.0];
+        world[2] = [-0.025, -0.02, 0.0];
+        world[3] = [-0.02, -0.03, -0.01];
+        world[4] = [-0.01, -0.03, -0.02];
+        finger(5, -0.015, true, &mut world);
+        for (b, x) in [(9, -0.005), (13, 0.005), (17, 0.015)] {
+            finger(b, x, false, &mut world);
+        }
+        ft.world = world;
+        let shape = HandShape::of(&ft.world).expect("a shape");
+        assert!(shape.is_pointing(), "{:?}", shape.extended());
+        assert_eq!(frame_caption(&ft, true), "pointing: index");
+
+        // Drawn white on a black band at the top, and only when asked for.
+        let track = Track {
+            width: 160,
+            height: 120,
+            fps: 30.0,
+            work_size: (160, 120),
+            frames: vec![FrameTrack::none()],
+            path_frames: Vec::new(),
+            path_points: Vec::new(),
+            status: TrackStatus::NoHand,
+            shape: ShapeCue::default(),
+        };
+        let frames = [RgbFrame { width: 160, height: 120, data: vec![128; 160 * 120 * 3] }];
+        let opts = OverlayOptions { width: 160, every: 1, captions: true };
+        let with = first_frame(&render_overlay(&frames, &track, 30.0, &opts).expect("renders"));
+        let band = &with[..160 * CAPTION_BAND];
+        assert!(band.contains(&WHITE) && band.contains(&BLACK), "a caption on the band");
+        let opts = OverlayOptions { captions: false, ..opts };
+        let without = first_frame(&render_overlay(&frames, &track, 30.0, &opts).expect("renders"));
+        assert!(!without.contains(&WHITE) && !without.contains(&BLACK), "no caption");
     }
 }
