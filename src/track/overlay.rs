@@ -13,7 +13,7 @@
 use std::path::Path;
 
 use super::{FrameTrack, Track};
-use crate::features::handshape::HandShape;
+use crate::features::handshape::{FINGER_NAMES, HandShape};
 use crate::frame::PixelFormat;
 use crate::frame::RgbFrame;
 use crate::source::{self, Input, SourceOptions};
@@ -32,8 +32,6 @@ const BLACK: u8 = 0;
 /// Caption text size, pixels per em, and the band's height.
 const CAPTION_PX: f32 = 11.0;
 const CAPTION_BAND: usize = 14;
-/// The fingers' names, thumb first, for captions.
-const FINGERS: [&str; 5] = ["thumb", "index", "middle", "ring", "little"];
 
 /// The bones between MediaPipe's 21 hand landmarks: the thumb and four fingers from the wrist
 /// (0), and the palm's knuckle line.
@@ -211,7 +209,7 @@ pub fn render_overlay(
 fn frame_caption(ft: &FrameTrack, landmarks: bool) -> String {
     if let Some(shape) = HandShape::of(&ft.world) {
         let up: Vec<&str> =
-            FINGERS.iter().zip(shape.extended()).filter(|(_, e)| *e).map(|(n, _)| *n).collect();
+            FINGER_NAMES.iter().zip(shape.extended()).filter(|(_, e)| *e).map(|(n, _)| *n).collect();
         let list = if up.is_empty() { "no finger out".to_string() } else { up.join(" ") };
         let verdict = if shape.is_pointing() { "pointing" } else { "not pointing" };
         return format!("{verdict}: {list}");
