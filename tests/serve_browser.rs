@@ -387,6 +387,13 @@ fn the_teach_page_learns_pointing_gestures_and_the_robot_traces_them() {
     // Recognising with the fingertip model, the page drew a fingertip on the moving hand.
     let tips = br.eval("window.mudra.tips || 0");
     assert!(tips.as_u64().is_some_and(|n| n > 5), "frames with a fingertip drawn: {tips}");
+    // With the hybrid, the fingertip drawn during a gesture is the followed landmarks'.
+    let followed = br.eval("window.mudra.followedTips || 0");
+    if tracker == "hybrid" {
+        assert!(followed.as_u64().is_some_and(|n| n > 5), "frames with the landmarks' fingertip: {followed}");
+    } else {
+        assert_eq!(followed, 0);
+    }
     // The robot mid-trace.
     std::thread::sleep(Duration::from_millis(1000));
     let png = br.screenshot();

@@ -405,6 +405,11 @@ impl Spotter for Engine {
                 }
                 _ => {}
             }
+            // While the landmarks follow the hand, the fingertip shown is theirs.
+            if let Some(tip) = follow.fingertip() {
+                self.last_seen.tip = Some(tip);
+                self.last_seen.followed = true;
+            }
         }
         let mut events = Vec::new();
         match outcome.step {

@@ -71,6 +71,15 @@ impl Follow {
         }
     }
 
+    /// The fingertip the tracker last found in the movement under way, 0..1 of the frame's width
+    /// and height (the hybrid's latest landmark run; none when it lost the hand).
+    pub fn fingertip(&self) -> Option<[f64; 2]> {
+        match &self.clip.as_ref()?.0 {
+            Following::Learned(f) => f.latest_tip(),
+            Following::Hybrid(run) => run.latest_tip(),
+        }
+    }
+
     /// The movement is over: the track of its frames from the one taken at `first` to `to`, at
     /// `fps`, if it was followed from that frame on and found a hand long enough. Forgets the
     /// movement either way.

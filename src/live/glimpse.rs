@@ -1,7 +1,8 @@
 //! What the engine sees in each frame, for a person to look at while it runs: the region that
 //! differs from the rest background, as a box (for a sign, every such region: both hands), and
 //! for fingertip models that region's topmost point, the fingertip as the classical tracker also
-//! takes it.
+//! takes it (during a movement that the learned or hybrid tracker follows, the engine shows its
+//! landmarks' fingertip instead).
 //!
 //! It is causal and cheap (a small gray frame, one labelling a frame), so it can be drawn on every
 //! frame; the path a gesture is recognised on still comes from the model's own tracker over the
@@ -27,8 +28,12 @@ pub struct Seen {
     /// The box `[x0, y0, x1, y1]` of the largest region away from the rest background (an
     /// edge-touching one counting double), or for a whole-frame model of all regions.
     pub region: Option<[f64; 4]>,
-    /// The region's topmost point `[x, y]` (fingertip models only).
+    /// The region's topmost point `[x, y]` (fingertip models only), or, during a movement the
+    /// learned or hybrid tracker follows, the fingertip its hand landmarks found (`followed`).
     pub tip: Option<[f64; 2]>,
+    /// True when `tip` is the followed landmarks' fingertip, the one the gesture's path is made
+    /// of, rather than the glimpse's topmost point.
+    pub followed: bool,
 }
 
 /// The running rest background and scratch buffers of one stream's glimpses.
@@ -91,7 +96,7 @@ impl Glimpse {
             let [x, y] = topmost(self.labeller.labels(), w, &hand, 2);
             [(x + 0.5) / fw, (y + 0.5) / fh]
         });
-        Seen { region, tip }
+        Seen { region, tip, followed: false }
     }
 
     /// Moves the rest background towards the last frame seen by `alpha` (0..=1).
@@ -139,7 +144,7 @@ mod tests {
         }
         assert_eq!(
             g.see(&two, false),
-            Seen { region: Some([2.0 / 40.0, 10.0 / 30.0, 22.0 / 40.0, 1.0]), tip: None }
+            Seen { region: Some([2.0 / 40.0, 10.0 / 30.0, 22.0 / 40.0, 1.0]), tip: None, followed: false }
         );
         assert_eq!(g.see(&two, true).region, Some(r));
         // Once the arm is the rest background, nothing is away.

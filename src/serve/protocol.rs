@@ -107,6 +107,7 @@ impl FrameReport {
             "height": self.size.1,
             "region": self.seen.region,
             "tip": self.seen.tip,
+            "tip_followed": self.seen.followed,
             "ms": number(self.ms),
             "dropped": self.dropped,
             "limited": self.limited,

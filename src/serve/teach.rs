@@ -449,10 +449,22 @@ mod tests {
             std::iter::repeat_n(first, 30).chain(probe).chain(std::iter::repeat_n(last, 45)).collect();
         let mut engine = Engine::new(model).unwrap();
         let mut events = Vec::new();
+        let mut followed = 0;
         for (k, f) in frames.iter().enumerate() {
             events.extend(engine.push(f, k as f64 / 30.0).unwrap());
+            let seen = engine.last_seen();
+            if seen.followed {
+                followed += 1;
+                assert!(seen.tip.is_some_and(|p| p.iter().all(|v| (0.0..=1.0).contains(v))), "{seen:?}");
+            }
         }
         events.extend(engine.finish().unwrap());
+        // The fingertip shown while the gesture goes on: the followed landmarks' with the hand
+        // models, the glimpse's topmost point with the classical tracker.
+        match method {
+            TrackMethod::Classical => assert_eq!(followed, 0),
+            _ => assert!(followed > 20, "the landmarks' fingertip shown on {followed} frames"),
+        }
         let labels: Vec<_> = events.iter().map(|e| e.label.clone()).collect();
         let up =
             events.iter().find(|e| e.label.as_deref() == Some("up")).unwrap_or_else(|| panic!("{labels:?}"));

@@ -81,13 +81,15 @@ Mudra.Camera = class {
 
 // Every class's score as bars, best first; the best class green.
 // What the engine saw, drawn on the camera picture: the last frame's moving region (a box) and
-// its topmost point (the fingertip, for tracked models), the fingertip's recent trail, and for
-// a few seconds the path the tracker followed over the last gesture.
+// its topmost point (the fingertip, for tracked models; blue where it is the fingertip of the
+// hand landmarks the model's tracker follows), the fingertip's recent trail, and for a few
+// seconds the path the tracker followed over the last gesture.
 Mudra.Sight = class {
-  constructor() { this.region = null; this.tip = null; this.trail = []; this.path = null; }
+  constructor() { this.region = null; this.tip = null; this.followed = false; this.trail = []; this.path = null; }
   // A frame message; counts what was seen in `state` (for the browser tests).
   frame(m, state) {
-    this.region = m.region || null; this.tip = m.tip || null;
+    this.region = m.region || null; this.tip = m.tip || null; this.followed = !!m.tip_followed;
+    if (this.followed) state.followedTips = (state.followedTips || 0) + 1;
     if (this.tip) { this.trail.push(this.tip); if (this.trail.length > 20) this.trail.shift(); }
     else if (m.phase === "idle") this.trail = [];
     state.seen = { region: this.region, tip: this.tip };
@@ -111,7 +113,8 @@ Mudra.Sight = class {
       g.beginPath(); g.arc(x * W, y * H, 2.5, 0, 2 * Math.PI); g.fill();
     });
     if (this.tip) {
-      g.fillStyle = "#d6336c"; g.beginPath(); g.arc(this.tip[0] * W, this.tip[1] * H, 5, 0, 2 * Math.PI); g.fill();
+      g.fillStyle = this.followed ? "#1c7ed6" : "#d6336c";
+      g.beginPath(); g.arc(this.tip[0] * W, this.tip[1] * H, 5, 0, 2 * Math.PI); g.fill();
     }
   }
 };

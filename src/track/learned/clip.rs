@@ -66,6 +66,14 @@ impl Follower {
         self.frames.is_empty()
     }
 
+    /// The fingertip in the last frame pushed, 0..1 of the frame's width and height, if the
+    /// landmark model found the hand there.
+    pub fn latest_tip(&self) -> Option<[f64; 2]> {
+        let (w, h) = self.size?;
+        let tip = self.frames.last()?.as_ref()?.fingertip?;
+        Some([tip[0] / w as f64, tip[1] / h as f64])
+    }
+
     /// The track of the first `n` frames pushed (fewer than all when a stream's movement ended
     /// before the frames that followed it), `fps` frames a second.
     pub fn track(&self, n: usize, fps: f64) -> Result<Track> {

@@ -101,6 +101,14 @@ impl<F: Borrow<RgbFrame>> HybridRun<F> {
         self.out.is_empty()
     }
 
+    /// The fingertip at the landmark model's latest run while the hand is followed (it skips
+    /// frames in between), 0..1 of the frame's width and height.
+    pub fn latest_tip(&self) -> Option<[f64; 2]> {
+        let (w, h) = self.size?;
+        let &(_, tip) = self.motion.seen.last()?;
+        Some([tip[0] / w as f64, tip[1] / h as f64])
+    }
+
     /// Takes the clip's next frame (all of one size), with the classical tracker's fingertip in
     /// it if one was seen; runs the model on it (or on kept frames before it) when the hand's
     /// motion asks for it.
