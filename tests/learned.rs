@@ -311,7 +311,7 @@ fn the_hybrid_followed_frame_by_frame_tracks_as_on_the_whole_clip() {
     let mut runs = |n: usize| {
         let whole = track_frames_hybrid(&mut tracker, &frames[..n], 30.0, &cfg, None).expect("whole clip");
         let before = tracker.runs().1;
-        let mut run = HybridRun::new(&mut tracker, &cfg);
+        let mut run = HybridRun::new(&mut tracker, &cfg, false);
         for f in &frames {
             run.push(&mut tracker, f, None).expect("pushed");
         }

@@ -46,7 +46,7 @@ impl Follow {
     /// A movement starts: follows `frames` (taken at `times`, the pre-roll up to now).
     pub fn start(&mut self, frames: &[RgbFrame], times: &[f64]) {
         let following = match self.cfg.method {
-            TrackMethod::Hybrid => Following::Hybrid(HybridRun::new(&mut self.tracker, &self.cfg)),
+            TrackMethod::Hybrid => Following::Hybrid(HybridRun::new(&mut self.tracker, &self.cfg, false)),
             _ => Following::Learned(Follower::new(&mut self.tracker, &self.cfg)),
         };
         self.clip = Some((following, Vec::with_capacity(times.len())));

@@ -183,6 +183,11 @@ pub struct TrackerConfig {
     /// off, the runs follow the hand's own motion alone, as a live stream's do, and the
     /// classical tracker runs only on a clip where the models find no hand.
     pub hybrid_watch: bool,
+    /// Hybrid tracker without the classical watch (a live stream's movements, or `hybrid_watch`
+    /// off): the frames from one palm-detector run to the next while no hand is followed
+    /// (1..=8). With the watch, the detector waits `hybrid_max_stride` frames, or runs at once
+    /// when the watch sees the hand move.
+    pub hybrid_search_stride: usize,
     /// Learned tracker: replace each point of the fingertip path by the median of it and its two
     /// neighbours, removing one-frame jumps where the landmark model misplaced a blurred
     /// fingertip. (Not the hybrid: its skipped frames are already interpolated, and there the
@@ -234,6 +239,10 @@ impl Default for TrackerConfig {
             hybrid_move: 0.06,
             hybrid_bend: 0.01,
             hybrid_watch: true,
+            // Chosen on EgoGestAR videos 1-5 joined (seed 1), followed as a live stream: 8 gave
+            // event F1 0.920 (hands found late: down/4 taken for tick, circlecc/4 for left), 2,
+            // 4 and 6 all 0.959.
+            hybrid_search_stride: 4,
             despike_landmark_path: true,
             palm_model: ModelSize::Full,
             landmark_model: ModelSize::Lite,
@@ -296,6 +305,9 @@ impl TrackerConfig {
         }
         if !(1..=8).contains(&self.hand_candidates) {
             return bad("hand_candidates", "1..=8 (3 is usual)", self.hand_candidates.to_string());
+        }
+        if !(1..=8).contains(&self.hybrid_search_stride) {
+            return bad("hybrid_search_stride", "1..=8 (4 is usual)", self.hybrid_search_stride.to_string());
         }
         if !(1..=8).contains(&self.hybrid_max_stride) {
             return bad("hybrid_max_stride", "1..=8 (8 is usual)", self.hybrid_max_stride.to_string());

@@ -14,7 +14,8 @@
 //! velocity puts it (the hand stopped or turned), and on the last frame. A run after skipped
 //! frames that loses the hand is retried from the run before with half the stride. The rest of a
 //! skipped frame's hand (outline, shape) is the earlier run's. Without a hand, the palm detector
-//! runs every `hybrid_max_stride` frames.
+//! runs every `hybrid_max_stride` frames (and when the classical tracker sees the hand move), or,
+//! without the classical tracker watching, every [`TrackerConfig::hybrid_search_stride`].
 
 use std::borrow::Borrow;
 
@@ -36,7 +37,7 @@ pub fn track_frames_hybrid(
     classical: Option<&Track>,
 ) -> Result<Track> {
     let n = frames.len();
-    let mut run = HybridRun::new(tracker, cfg);
+    let mut run = HybridRun::new(tracker, cfg, classical.is_some());
     for (i, frame) in frames.iter().enumerate() {
         let tip = classical.filter(|c| c.frames.len() == n).and_then(|c| c.frames[i].fingertip);
         run.push(tracker, frame, tip)?;
@@ -70,12 +71,17 @@ pub struct HybridRun<F> {
     cap: usize,
     /// The last run: its frame and the crop it left for the next one.
     last: Option<(usize, Option<Rect>)>,
+    /// Frames from one palm-detector run to the next while no hand is followed.
+    search_stride: usize,
 }
 
 impl<F: Borrow<RgbFrame>> HybridRun<F> {
-    /// A new clip: `tracker` forgets the hand it tracked.
-    pub fn new(tracker: &mut LearnedTracker, cfg: &TrackerConfig) -> HybridRun<F> {
+    /// A new clip: `tracker` forgets the hand it tracked. `watched` when the classical tracker's
+    /// fingertips will come with the frames (they make the palm detector run when the hand moves,
+    /// so that it can wait longer in between).
+    pub fn new(tracker: &mut LearnedTracker, cfg: &TrackerConfig, watched: bool) -> HybridRun<F> {
         tracker.reset();
+        let search_stride = if watched { cfg.hybrid_max_stride } else { cfg.hybrid_search_stride };
         HybridRun {
             cfg: cfg.clone(),
             size: None,
@@ -88,6 +94,7 @@ impl<F: Borrow<RgbFrame>> HybridRun<F> {
             motion: Motion::default(),
             cap: cfg.hybrid_max_stride.max(1),
             last: None,
+            search_stride: search_stride.max(1),
         }
     }
 
@@ -157,8 +164,11 @@ impl<F: Borrow<RgbFrame>> HybridRun<F> {
             let i = self.next;
             let is_end = closes && i + 1 == end;
             if let Some((j, _)) = self.last {
-                let stride =
-                    if tracker.is_tracking() { self.motion.stride(bend, self.cap) } else { max_stride };
+                let stride = if tracker.is_tracking() {
+                    self.motion.stride(bend, self.cap)
+                } else {
+                    self.search_stride
+                };
                 let predicted = self.motion.shift_to(i).unwrap_or([0.0, 0.0]);
                 let surprised = self.classical_shift(i, j).is_some_and(|seen| dist(seen, predicted) > reach);
                 if !is_end && i - j < stride && !surprised {
