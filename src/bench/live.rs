@@ -1,6 +1,9 @@
 //! The live engine's cost beyond decoding, and its memory over a long stream: a generated
 //! 640x480, 30 fps stream (synthetic signs between still rests, cycled) pushed at full speed into
-//! an [`Engine`] with a fingertip model, so that every movement is tracked and recognised.
+//! an [`Engine`] with a fingertip model, so that every movement is tracked and recognised: by
+//! the classical tracker (no model files), or by the hybrid, which follows each movement with
+//! the hand models as its frames arrive (searching for the hand with the palm detector while it
+//! finds none: the synthetic signer's hand is a drawn one).
 //!
 //! The time is the pushing thread's CPU time (the engine runs on that thread), so that other
 //! work on the machine does not inflate it; memory is the process's resident set at the start
@@ -14,6 +17,7 @@ use crate::live::{Engine, Spotter};
 use crate::model::{Model, TrainedOn};
 use crate::sequence::Sequence;
 use crate::synth::{FrameRenderer, Performer, RenderConfig, SampleVariation, render_clip};
+use crate::track::TrackMethod;
 use crate::{Error, Result};
 
 /// The live figures.
@@ -44,11 +48,12 @@ pub fn check_seconds(stream_s: f64) -> Result<()> {
     Ok(())
 }
 
-/// Pushes `stream_s` seconds of the generated stream (at least 10) and measures.
-pub fn live_bench(stream_s: f64) -> Result<LiveBench> {
+/// Pushes `stream_s` seconds of the generated stream (at least 10) into an engine whose
+/// fingertip model tracks with `method`, and measures.
+pub fn live_bench(stream_s: f64, method: TrackMethod) -> Result<LiveBench> {
     check_seconds(stream_s)?;
     let (cycle, fps) = (cycle_frames()?, 30.0);
-    let mut engine = Engine::new(fingertip_model()?)?;
+    let mut engine = Engine::new(fingertip_model(method)?)?;
     let total = (stream_s * fps) as u64;
     let mut frame = RgbFrame::new(640, 480);
     let (mut cpu_s, mut events, mut rss_start) = (0.0, 0u64, None);
@@ -97,10 +102,13 @@ fn cycle_frames() -> Result<Vec<RgbFrame>> {
     Ok(cycle)
 }
 
-/// A fingertip model of three made-up paths (a line up, a line right, a circle): its cost, not
-/// its answers, is what is measured.
-fn fingertip_model() -> Result<Model> {
-    let pipe = crate::presets::pipeline("fingertip", true)?;
+/// A fingertip model of three made-up paths (a line up, a line right, a circle), tracking with
+/// `method`: its cost, not its answers, is what is measured.
+fn fingertip_model(method: TrackMethod) -> Result<Model> {
+    let mut pipe = crate::presets::pipeline("fingertip", true)?;
+    if let Some(t) = pipe.tracker_mut() {
+        t.method = method;
+    }
     let crate::pipeline::PipelineConfig::Fingertip { features, .. } = &pipe else {
         return Err(Error::config("the fingertip preset is not a fingertip pipeline"));
     };

@@ -7,7 +7,8 @@ use clap::Args;
 use mudra::bench;
 use mudra::pipeline::PipelineConfig;
 use mudra::presets;
-use mudra::track::{HandModels, TrackerConfig};
+use mudra::track::learned::Models;
+use mudra::track::{HandModels, TrackMethod, TrackerConfig};
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
@@ -67,7 +68,7 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<ExitCode> {
             ),
         }
     }
-    let live = bench::live::live_bench(a.live_seconds)?;
+    let live = bench::live::live_bench(a.live_seconds, TrackMethod::Classical)?;
     put("live_frame_us", live.frame_us);
     put("live_core_share_30fps", live.core_share_30fps);
     // JSON has no NaN: a missing figure (no /proc) is left out.
@@ -78,6 +79,14 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<ExitCode> {
         put("live_rss_mb_end", v);
     }
     put("live_stream_s", live.stream_s);
+    // The same stream with the fingertip model's hybrid tracker, where the hand models are.
+    if Models::locate(default).is_ok() {
+        let hybrid = bench::live::live_bench(a.live_seconds, TrackMethod::Hybrid)?;
+        put("live_frame_us_hybrid", hybrid.frame_us);
+        put("live_core_share_30fps_hybrid", hybrid.core_share_30fps);
+    } else {
+        eprintln!("live_frame_us_hybrid: skipped, no model files (run scripts/fetch-models.sh)");
+    }
     let mut videos = Vec::new();
     for v in &a.videos {
         for name in ["orientation", "fourier"] {
