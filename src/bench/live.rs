@@ -2,8 +2,8 @@
 //! 640x480, 30 fps stream (synthetic signs between still rests, cycled) pushed at full speed into
 //! an [`Engine`] with a fingertip model, so that every movement is tracked and recognised: by
 //! the classical tracker (no model files), or by the hybrid, which follows each movement with
-//! the hand models as its frames arrive (searching for the hand with the palm detector while it
-//! finds none: the synthetic signer's hand is a drawn one).
+//! the hand models as its frames arrive (they find the drawn signer's hand in about half of a
+//! sign's frames and search for it with the palm detector in the others).
 //!
 //! The time is the pushing thread's CPU time (the engine runs on that thread), so that other
 //! work on the machine does not inflate it; memory is the process's resident set at the start
