@@ -374,3 +374,25 @@ fn the_fingertip_features_default_to_the_hybrid_where_the_models_are() {
         "{out}\n{err}"
     );
 }
+
+/// `mudra bench` times MediaPipe Hands itself, with the Python that `scripts/fetch-models.sh` set
+/// up, on the clip its trackers are timed on, so that the shares it prints come from one run.
+#[test]
+fn the_bench_times_mediapipe_on_the_trackers_clip() {
+    let Some(_) = cache() else { return };
+    let Some(_) = common::egogestar_with_ffmpeg() else { return };
+    if mudra::bench::peer::mediapipe_python().is_none() {
+        assert_ne!(
+            std::env::var("MUDRA_REQUIRE_MODELS").as_deref(),
+            Ok("1"),
+            "no MediaPipe Python in the model cache and MUDRA_REQUIRE_MODELS=1"
+        );
+        eprintln!("skipping: no MediaPipe Python in the model cache (run scripts/fetch-models.sh)");
+        return;
+    }
+    let t =
+        mudra::bench::peer::mediapipe_timing().expect("MediaPipe runs").expect("the tool and clip are there");
+    assert_eq!(t.frames, 43, "circlecc/2 has 43 frames");
+    // MediaPipe's landmark model alone is several milliseconds a frame on any CPU of today.
+    assert!((500.0..1e6).contains(&t.frame_us), "{} us a frame", t.frame_us);
+}

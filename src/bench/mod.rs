@@ -10,6 +10,7 @@ pub mod features;
 pub mod hmm;
 pub mod learned;
 pub mod live;
+pub mod peer;
 pub mod synth;
 pub mod track;
 pub mod video;

@@ -25,6 +25,11 @@ pub struct BenchArgs {
     /// speed; 3600 (an hour) is the documented figure for memory staying flat.
     #[arg(long, default_value_t = 60.0, value_name = "S")]
     pub live_seconds: f64,
+    /// Leave out MediaPipe Hands. By default it is timed on the trackers' clip in the same run
+    /// where scripts/fetch-models.sh installed it (or under $MUDRA_MEDIAPIPE_PYTHON), and each
+    /// tracker's time is also given as a share of its time (`*_share_mediapipe`).
+    #[arg(long)]
+    pub no_peer: bool,
 }
 
 pub fn run(a: &BenchArgs) -> anyhow::Result<ExitCode> {
@@ -34,7 +39,7 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<ExitCode> {
         if !a.json {
             // Shares and other small figures need more digits than microseconds do.
             let digits = if v.abs() < 1.0 { 4 } else { 2 };
-            eprintln!("{k:<27} {v:>10.digits$}");
+            eprintln!("{k:<42} {v:>10.digits$}");
         }
         out.insert(k.to_string(), serde_json::json!(v));
     };
@@ -51,10 +56,24 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<ExitCode> {
     put("resize_frame_us", bench::track::resize_frame_us());
     // The default hand models (the full palm detector, the lite landmark model) under the plain
     // keys, both full (MediaPipe's default) with `_full`.
+    // MediaPipe on the same clip, next to the trackers' timings: machines drift by a third from
+    // hour to hour, so a share is only meaningful within one run.
+    let peer = if a.no_peer { None } else { bench::peer::mediapipe_timing()? };
+    if let Some(p) = peer {
+        put("mediapipe_frame_us", p.frame_us);
+        put("track_frame_share_mediapipe", track.frame_us / p.frame_us);
+    }
     let default = TrackerConfig::default().hand_models();
     for (sizes, suffix) in [(default, ""), (HandModels::FULL, "_full")] {
         match bench::learned::learned_timing(sizes)? {
             Some(l) => {
+                if let Some(p) = peer {
+                    put(&format!("track_frame_share_mediapipe_learned{suffix}"), l.frame_us / p.frame_us);
+                    put(
+                        &format!("track_frame_share_mediapipe_hybrid{suffix}"),
+                        l.hybrid_frame_us / p.frame_us,
+                    );
+                }
                 put(&format!("track_frame_us_learned{suffix}"), l.frame_us);
                 put(&format!("track_frame_us_hybrid{suffix}"), l.hybrid_frame_us);
                 put(&format!("track_gesture_ms_hybrid{suffix}"), l.hybrid_frame_us * l.frames as f64 / 1e3);
