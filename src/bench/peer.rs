@@ -74,10 +74,12 @@ fn time_in(python: &Path, dir: &Path) -> Result<PeerTiming> {
         let out = Command::new(python).arg(TOOL).arg(dir.join("videos")).arg(dir.join("paths")).output();
         let out = out.map_err(|e| Error::io(python, e))?;
         if !out.status.success() {
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            let last = stderr.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("no message");
             return Err(Error::data(format!(
-                "{TOOL} failed ({}): {}",
-                out.status,
-                String::from_utf8_lossy(&out.stderr).lines().last().unwrap_or("")
+                "{TOOL} under {} failed ({}): {last}",
+                python.display(),
+                out.status
             )));
         }
         runs.push(parse_report(&String::from_utf8_lossy(&out.stdout))?);

@@ -58,7 +58,15 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<ExitCode> {
     // keys, both full (MediaPipe's default) with `_full`.
     // MediaPipe on the same clip, next to the trackers' timings: machines drift by a third from
     // hour to hour, so a share is only meaningful within one run.
-    let peer = if a.no_peer { None } else { bench::peer::mediapipe_timing()? };
+    // The peer is optional: a broken MediaPipe install costs its keys, not the bench.
+    let peer = if a.no_peer {
+        None
+    } else {
+        bench::peer::mediapipe_timing().unwrap_or_else(|e| {
+            eprintln!("mediapipe_frame_us: skipped, {e} (--no-peer leaves it out)");
+            None
+        })
+    };
     if let Some(p) = peer {
         put("mediapipe_frame_us", p.frame_us);
         put("track_frame_share_mediapipe", track.frame_us / p.frame_us);
