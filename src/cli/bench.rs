@@ -27,7 +27,7 @@ pub struct BenchArgs {
     pub live_seconds: f64,
     /// Leave out MediaPipe Hands. By default it is timed on the trackers' clip in the same run
     /// where scripts/fetch-models.sh installed it (or under $MUDRA_MEDIAPIPE_PYTHON), and each
-    /// tracker's time is also given as a share of its time (`*_share_mediapipe`).
+    /// tracker's time is also given as a share of MediaPipe's (`track_frame_share_mediapipe*`).
     #[arg(long)]
     pub no_peer: bool,
 }
