@@ -1,15 +1,13 @@
 //! The learned tracker's cost per 640x480 frame beyond decoding: the whole tracker on a clip (the
 //! palm detector runs only when the hand is lost), the hybrid, and each model alone.
 
+use super::CLIP;
 use crate::frame::RgbFrame;
 use crate::source::{self, Input, SourceOptions};
 use crate::track::HandModels;
 use crate::track::learned::{LearnedOptions, LearnedTracker, Models, track_frames, track_frames_hybrid};
 use crate::track::{TrackerConfig, to_work_size, track_work_frames};
 use crate::{Error, Result};
-
-/// The shared EgoGestAR video the benchmark tracks (the classical tracker's benchmark clip).
-const VIDEO: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/egogestar/videos/circlecc/2.mp4");
 
 /// Runs per figure (median reported).
 const RUNS: usize = 3;
@@ -43,8 +41,8 @@ pub struct LearnedTiming {
 pub fn learned_timing(sizes: HandModels) -> Result<Option<LearnedTiming>> {
     let Ok(models) = Models::locate(sizes) else { return Ok(None) };
     let mut tracker = LearnedTracker::new(&models, LearnedOptions::default())?;
-    let frames: Vec<RgbFrame> = source::decode_all(&Input::File(VIDEO.into()), &SourceOptions::default())?;
-    let Some(first) = frames.first() else { return Err(Error::data(format!("{VIDEO} has no frames"))) };
+    let frames: Vec<RgbFrame> = source::decode_all(&Input::File(CLIP.into()), &SourceOptions::default())?;
+    let Some(first) = frames.first() else { return Err(Error::data(format!("{CLIP} has no frames"))) };
     let cfg =
         TrackerConfig { palm_model: sizes.palm, landmark_model: sizes.landmark, ..TrackerConfig::default() };
     let mut failed = None;
@@ -93,7 +91,7 @@ pub fn learned_timing(sizes: HandModels) -> Result<Option<LearnedTiming>> {
     }
     if !found {
         return Err(Error::data(format!(
-            "{VIDEO}: no hand in frame {}; the landmark timing needs one",
+            "{CLIP}: no hand in frame {}; the landmark timing needs one",
             frames.len() / 2
         )));
     }

@@ -24,6 +24,10 @@ use crate::sequence::Sequence;
 
 use crate::util::stats::median;
 
+/// The shared EgoGestAR clip every tracker's benchmark (and MediaPipe's, [`peer`]) runs on: a
+/// fast circle that never stops, the hybrid's worst case.
+pub const CLIP: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/egogestar/videos/circlecc/2.mp4");
+
 /// Median wall time of `f` in microseconds over `repeat` passes of `calls` calls each, after one
 /// untimed warm-up call. `f` receives the call index.
 pub fn median_us(calls: usize, repeat: usize, mut f: impl FnMut(usize)) -> f64 {

@@ -9,15 +9,13 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use super::CLIP;
 use crate::track::learned::models_dir;
 use crate::util::stats::median;
 use crate::{Error, Result};
 
 /// The peer tool, beside the repository.
 const TOOL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/tools/mediapipe_paths.py");
-
-/// The clip the trackers' benchmarks use.
-const VIDEO: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/egogestar/videos/circlecc/2.mp4");
 
 /// Runs of the tool per figure (median reported); each starts Python and MediaPipe anew, about
 /// two seconds.
@@ -50,7 +48,7 @@ pub fn mediapipe_timing() -> Result<Option<PeerTiming>> {
         eprintln!("mediapipe_frame_us: skipped, no MediaPipe (run scripts/fetch-models.sh)");
         return Ok(None);
     };
-    for needed in [TOOL, VIDEO] {
+    for needed in [TOOL, CLIP] {
         if !Path::new(needed).is_file() {
             eprintln!("mediapipe_frame_us: skipped, {needed} is absent");
             return Ok(None);
@@ -68,7 +66,7 @@ fn time_in(python: &Path, dir: &Path) -> Result<PeerTiming> {
     let clips = dir.join("videos/clip");
     std::fs::create_dir_all(&clips).map_err(|e| Error::io(&clips, e))?;
     let copy = clips.join("2.mp4");
-    std::fs::copy(VIDEO, &copy).map_err(|e| Error::io(&copy, e))?;
+    std::fs::copy(CLIP, &copy).map_err(|e| Error::io(&copy, e))?;
     let mut runs = Vec::with_capacity(RUNS);
     for _ in 0..RUNS {
         let out = Command::new(python).arg(TOOL).arg(dir.join("videos")).arg(dir.join("paths")).output();

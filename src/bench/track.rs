@@ -1,13 +1,11 @@
 //! The tracker's cost beyond decoding: tracking a clip of frames already at the working size (what
 //! ffmpeg delivers when asked to scale while decoding), per clip and per frame.
 
+use super::CLIP;
 use crate::frame::RgbFrame;
 use crate::source::resize::Resizer;
 use crate::source::{self, Input, SourceOptions};
 use crate::track::{TrackerConfig, track_work_frames};
-
-/// The shared EgoGestAR video the benchmark tracks when it is present.
-const VIDEO: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/egogestar/videos/circlecc/2.mp4");
 
 /// Runs per figure (median reported).
 const RUNS: usize = 7;
@@ -71,8 +69,8 @@ pub fn track_frame_us() -> f64 {
 }
 
 fn decoded(work: (usize, usize)) -> Option<Vec<RgbFrame>> {
-    let input = Input::File(VIDEO.into());
-    if !std::path::Path::new(VIDEO).is_file() {
+    let input = Input::File(CLIP.into());
+    if !std::path::Path::new(CLIP).is_file() {
         return None;
     }
     let frames: Vec<RgbFrame> =

@@ -54,11 +54,9 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<ExitCode> {
     put("track_gesture_ms", track.gesture_ms);
     put("track_core_share_30fps", track.core_share_30fps());
     put("resize_frame_us", bench::track::resize_frame_us());
-    // The default hand models (the full palm detector, the lite landmark model) under the plain
-    // keys, both full (MediaPipe's default) with `_full`.
     // MediaPipe on the same clip, next to the trackers' timings: machines drift by a third from
-    // hour to hour, so a share is only meaningful within one run.
-    // The peer is optional: a broken MediaPipe install costs its keys, not the bench.
+    // hour to hour, so a share is only meaningful within one run. It is optional: a broken
+    // MediaPipe install costs its keys, not the bench.
     let peer = if a.no_peer {
         None
     } else {
@@ -71,6 +69,8 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<ExitCode> {
         put("mediapipe_frame_us", p.frame_us);
         put("track_frame_share_mediapipe", track.frame_us / p.frame_us);
     }
+    // The default hand models (the full palm detector, the lite landmark model) under the plain
+    // keys, both full (MediaPipe's default) with `_full`.
     let default = TrackerConfig::default().hand_models();
     for (sizes, suffix) in [(default, ""), (HandModels::FULL, "_full")] {
         match bench::learned::learned_timing(sizes)? {
