@@ -390,8 +390,7 @@ fn the_bench_times_mediapipe_on_the_trackers_clip() {
         eprintln!("skipping: no MediaPipe Python in the model cache (run scripts/fetch-models.sh)");
         return;
     }
-    let t =
-        mudra::bench::peer::mediapipe_timing().expect("MediaPipe runs").expect("the tool and clip are there");
+    let t = mudra::bench::peer::mediapipe_timing().expect("MediaPipe runs on the tool and clip");
     assert_eq!(t.frames, 43, "circlecc/2 has 43 frames");
     // MediaPipe's landmark model alone is several milliseconds a frame on any CPU of today.
     assert!((500.0..1e6).contains(&t.frame_us), "{} us a frame", t.frame_us);

@@ -41,24 +41,21 @@ pub fn mediapipe_python() -> Option<PathBuf> {
     venv.is_file().then_some(venv)
 }
 
-/// Times MediaPipe Hands on the bench clip. `Ok(None)` without its Python, the peer tool or the
-/// clip (the message says which); an error when the tool fails or prints no timing.
-pub fn mediapipe_timing() -> Result<Option<PeerTiming>> {
-    let Some(python) = mediapipe_python() else {
-        eprintln!("mediapipe_frame_us: skipped, no MediaPipe (run scripts/fetch-models.sh)");
-        return Ok(None);
-    };
+/// Times MediaPipe Hands on the bench clip. An error says what is missing (its Python, the peer
+/// tool, the clip) or how the tool failed; the bench then goes on without it.
+pub fn mediapipe_timing() -> Result<PeerTiming> {
+    let python = mediapipe_python()
+        .ok_or_else(|| Error::MissingProgram("no MediaPipe (run scripts/fetch-models.sh)".into()))?;
     for needed in [TOOL, CLIP] {
         if !Path::new(needed).is_file() {
-            eprintln!("mediapipe_frame_us: skipped, {needed} is absent");
-            return Ok(None);
+            return Err(Error::input(needed, "is absent"));
         }
     }
     let dir = std::env::temp_dir().join(format!("mudra-peer-{}", std::process::id()));
     let result = time_in(&python, &dir);
     // The clip's copy and the paths written; nothing else is in the folder.
     let _ = std::fs::remove_dir_all(&dir);
-    result.map(Some)
+    result
 }
 
 /// [`mediapipe_timing`] with a scratch folder `dir`: the clip copied into a one-class tree.

@@ -60,10 +60,9 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<ExitCode> {
     let peer = if a.no_peer {
         None
     } else {
-        bench::peer::mediapipe_timing().unwrap_or_else(|e| {
-            eprintln!("mediapipe_frame_us: skipped, {e} (--no-peer leaves it out)");
-            None
-        })
+        bench::peer::mediapipe_timing()
+            .inspect_err(|e| eprintln!("mediapipe_frame_us: skipped, {e} (--no-peer leaves it out)"))
+            .ok()
     };
     if let Some(p) = peer {
         put("mediapipe_frame_us", p.frame_us);
