@@ -57,6 +57,9 @@ pub struct Trained {
     pub model: Model,
     /// Fitting the classifier and learning the decision, ms (features not included).
     pub fit_ms: f64,
+    /// What a user should know about the model before trusting it (one sentence each): a class
+    /// with too few samples to learn its rejection threshold, which is then never "unknown".
+    pub notes: Vec<String>,
 }
 
 impl TrainConfig {
@@ -139,5 +142,27 @@ pub fn train(ds: &Dataset, cfg: &TrainConfig, on_sample: &(dyn Fn() + Sync)) -> 
         trained_on,
     )?;
     model.decision.null_classes = null_classes;
-    Ok(Trained { model, fit_ms: t.elapsed().as_secs_f64() * 1e3 })
+    let fit_ms = t.elapsed().as_secs_f64() * 1e3;
+    let notes = unthresholded_classes(&model, &labels);
+    Ok(Trained { model, fit_ms, notes })
+}
+
+/// A note for each gesture class whose rejection threshold could not be learned (fewer than two
+/// of its samples scored, as with a class of one sample): the best class is the answer there.
+fn unthresholded_classes(model: &Model, labels: &[usize]) -> Vec<String> {
+    let Some(r) = model.decision.thresholds.as_ref().filter(|r| r.k.is_some()) else {
+        return Vec::new();
+    };
+    (0..model.classes.len())
+        .filter(|&c| r.thresholds.get(c).is_some_and(Option::is_none) && !model.decision.null_classes.contains(&c))
+        .map(|c| {
+            let n = labels.iter().filter(|&&l| l == c).count();
+            let class = &model.classes[c];
+            let why = match n {
+                1 => format!("class `{class}` has 1 training sample, too few to learn its rejection threshold"),
+                n => format!("class `{class}`'s {n} training samples give fewer than 2 scores to learn its rejection threshold from"),
+            };
+            format!("{why}, so a gesture nearest to it is never called unknown: add samples to it")
+        })
+        .collect()
 }

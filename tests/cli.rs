@@ -223,3 +223,28 @@ fn evaluate_refuses_a_single_class_unless_negatives_are_tested() {
     let o = mudra(&["evaluate", &dir, "--classifier", "dtw", "-q"]);
     assert!(o.status.success(), "two classes: {}", stderr(&o));
 }
+
+#[test]
+fn a_class_of_one_sample_trains_with_a_note_or_a_clear_refusal() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (class, n) in [("WAVE", 1), ("CIRCLE", 3)] {
+        std::fs::create_dir_all(tmp.path().join("d").join(class)).unwrap();
+        for i in 0..n {
+            let rows: String = (0..8).map(|t| format!("{} {}\n", t * (i + 1), (t * t) % 5 + i)).collect();
+            std::fs::write(tmp.path().join(format!("d/{class}/{i}.txt")), rows).unwrap();
+        }
+    }
+    let (dir, model) = (tmp.path().join("d"), tmp.path().join("m.json"));
+    let (dir, model) = (dir.to_str().unwrap(), model.to_str().unwrap());
+    // Per-class thresholds: the model is written, and the class that has none is named.
+    let o = mudra(&["train", dir, "-o", model, "--classifier", "dtw"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("note: class `WAVE` has 1 training sample") && !e.contains("`CIRCLE`"), "{e}");
+    // Without rejection there is nothing to note.
+    let o = mudra(&["train", dir, "-o", model, "--classifier", "dtw", "--no-reject"]);
+    assert!(o.status.success() && !stderr(&o).contains("note:"), "{}", stderr(&o));
+    // The cross-validated ratio rule cannot be calibrated: refused, with the class and the way out.
+    let o = mudra(&["train", dir, "-o", model, "--classifier", "dtw-ratio"]);
+    fails_with(&o, "class `WAVE` has 1): add samples to it, or train without rejection (`--no-reject`)");
+}

@@ -78,5 +78,8 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<ExitCode> {
         trained.fit_ms,
         a.output.display()
     );
+    for note in &trained.notes {
+        eprintln!("note: {note}");
+    }
     Ok(ExitCode::SUCCESS)
 }

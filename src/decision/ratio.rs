@@ -68,12 +68,14 @@ impl RatioRule {
         for (i, &l) in data.labels.iter().enumerate() {
             members[l].push(i);
         }
-        let smallest = members.iter().map(Vec::len).min().unwrap_or(0);
+        let (small, smallest) =
+            members.iter().map(Vec::len).enumerate().min_by_key(|&(_, n)| n).unwrap_or((0, 0));
         let folds = folds.min(smallest);
         if folds < 2 {
+            let name = data.classes.get(small).map_or("?", String::as_str);
             return Err(Error::data(format!(
                 "the ratio rule is calibrated by cross-validation and needs at least 2 samples of every class \
-                 (the smallest class has {smallest})"
+                 (class `{name}` has {smallest}): add samples to it, or train without rejection (`--no-reject`)"
             )));
         }
         let mut fold_of = vec![0usize; data.labels.len()];
