@@ -110,7 +110,8 @@ impl SplitSpec {
                 for (c, idx) in by_class(&mut rng).into_iter().enumerate() {
                     if !negatives.contains(&c) && idx.len() < 2 {
                         return Err(Error::data(format!(
-                            "class '{}' has {} sample(s): cross-validation needs at least 2 per class",
+                            "class '{}' has {} sample(s): cross-validation needs at least 2 per class \
+                             (add samples to it, or test on samples of your own with --train DIR --test DIR)",
                             ds.classes[c],
                             idx.len()
                         )));
