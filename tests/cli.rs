@@ -247,4 +247,12 @@ fn a_class_of_one_sample_trains_with_a_note_or_a_clear_refusal() {
     // The cross-validated ratio rule cannot be calibrated: refused, with the class and the way out.
     let o = mudra(&["train", dir, "-o", model, "--classifier", "dtw-ratio"]);
     fails_with(&o, "class `WAVE` has 1): add samples to it, or train without rejection (`--no-reject`)");
+    // Cross-validation cannot test it either, and says what to do instead.
+    fails_with(&mudra(&["evaluate", dir, "--classifier", "dtw", "-q"]), "add samples to it, or test on");
+    // With a second sample it can: the best pair is the best a trained model (with its rejection) does.
+    std::fs::copy(tmp.path().join("d/CIRCLE/1.txt"), tmp.path().join("d/WAVE/1.txt")).unwrap();
+    let o = mudra(&["evaluate", dir, "--classifier", "nn-euclidean,dtw", "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let best = stdout(&o).lines().find(|l| l.starts_with("best: ")).map(str::to_owned);
+    assert!(best.as_ref().is_some_and(|l| l.contains("% with rejection, ")), "{}", stdout(&o));
 }

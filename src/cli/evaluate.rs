@@ -146,24 +146,35 @@ pub fn print_text(r: &EvalReport) {
             x.timing.recognition_ms_p95
         );
     }
-    // Ties in accuracy go to the better accuracy with rejection.
-    let Some(best) = r.results.iter().filter(|x| x.error.is_none()).max_by(|a, b| {
-        a.accuracy
-            .total_cmp(&b.accuracy)
-            .then(a.accuracy_with_rejection.total_cmp(&b.accuracy_with_rejection))
-    }) else {
-        return;
-    };
+    // The best is what a trained model would do: with its rejection (ties to the accuracy
+    // without); the best without rejection is named too when it is another pair.
+    let Some(best) = r.best() else { return };
     println!();
     println!(
-        "best: {} + {} ({:.1}%); decode {:.1} ms, features {:.2} ms, classify {:.3} ms per gesture (medians)",
+        "best: {} + {} ({:.1}% with rejection, {:.1}% without); decode {:.1} ms, features {:.2} ms, \
+         classify {:.3} ms per gesture (medians)",
         best.features,
         best.classifier,
+        100.0 * best.accuracy_with_rejection,
         100.0 * best.accuracy,
         best.timing.decode_ms_median,
         best.timing.feature_ms_median,
         best.timing.classify_ms_median
     );
+    let unrejected = r.results.iter().filter(|x| x.error.is_none()).max_by(|a, b| {
+        a.accuracy
+            .total_cmp(&b.accuracy)
+            .then(a.accuracy_with_rejection.total_cmp(&b.accuracy_with_rejection))
+    });
+    if let Some(u) = unrejected.filter(|u| u.accuracy > best.accuracy) {
+        println!(
+            "best without rejection: {} + {} ({:.1}%; {:.1}% with rejection: train it with --no-reject)",
+            u.features,
+            u.classifier,
+            100.0 * u.accuracy,
+            100.0 * u.accuracy_with_rejection
+        );
+    }
     println!("{:<16} {:>9} {:>7} {:>7} {:>8}", "class", "precision", "recall", "f1", "support");
     for m in &best.per_class {
         println!("{:<16} {:>9.3} {:>7.3} {:>7.3} {:>8}", m.class, m.precision, m.recall, m.f1, m.support);
