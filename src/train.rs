@@ -58,7 +58,8 @@ pub struct Trained {
     /// Fitting the classifier and learning the decision, ms (features not included).
     pub fit_ms: f64,
     /// What a user should know about the model before trusting it (one sentence each): a class
-    /// with too few samples to learn its rejection threshold, which is then never "unknown".
+    /// with too few samples to learn its rejection threshold, so that no gesture is "unknown" for
+    /// being too far from it.
     pub notes: Vec<String>,
 }
 
@@ -162,7 +163,7 @@ fn unthresholded_classes(model: &Model, labels: &[usize]) -> Vec<String> {
                 1 => format!("class `{class}` has 1 training sample, too few to learn its rejection threshold"),
                 n => format!("class `{class}`'s {n} training samples give fewer than 2 scores to learn its rejection threshold from"),
             };
-            format!("{why}, so a gesture nearest to it is never called unknown: add samples to it")
+            format!("{why}, so a gesture nearest to it is never called unknown for being too far from it: add samples to it")
         })
         .collect()
 }
