@@ -1,31 +1,26 @@
 #!/usr/bin/env python3
-"""Builds mudra's learned-tracker model cache from the mediapipe wheel (run by fetch-models.sh, in
-the cache's own virtualenv; not meant to be run by hand).
+"""Records the test references in mudra's model cache, beside the four .tflite models
+fetch-models.sh took from the mediapipe wheel (run by fetch-models.sh, in the cache's own Python 3.11
+virtualenv; not meant to be run by hand).
 
-usage: fetch_models.py WHEEL CACHE VIDEOS_DIR
+usage: fetch_models.py CACHE VIDEOS_DIR
 
-1. extracts MediaPipe's palm-detection and hand-landmark models from WHEEL, both sizes (`*_full`,
-   MediaPipe's model_complexity=1, and `*_lite`, model_complexity=0);
-2. converts each to ONNX with tflite2onnx (what mudra runs, with tract);
-3. records reference outputs of the TFLite interpreter on fixed inputs (a deterministic pattern
+1. converts each model to ONNX with tflite2onnx (what the `tract` feature's tests compare
+   mudra's .tflite reader and engine against, with tract);
+2. records reference outputs of the TFLite interpreter on fixed inputs (a deterministic pattern
    and a real EgoGestAR frame), as raw little-endian f32 files listed in `reference/tensors.json`,
    so that mudra's tests can check the conversion and its own inference to 1e-3;
-4. records what MediaPipe's own Python solution (Hands, the legacy graph) finds on a few EgoGestAR
+3. records what MediaPipe's own Python solution (Hands, the legacy graph) finds on a few EgoGestAR
    frames with either size (model_complexity 1 and 0): the frames as PNG and the 21 landmarks in
    pixels, in `reference/hands.json` (`landmarks` and `landmarks_lite`).
 
 Every file is written to a temporary name and renamed, so an interrupted run leaves no half file.
 """
-import hashlib, json, os, sys, zipfile
+import json, os, sys
 
 import numpy as np
 
-MODELS = {
-    "palm_detection_full": "mediapipe/modules/palm_detection/palm_detection_full.tflite",
-    "hand_landmark_full": "mediapipe/modules/hand_landmark/hand_landmark_full.tflite",
-    "palm_detection_lite": "mediapipe/modules/palm_detection/palm_detection_lite.tflite",
-    "hand_landmark_lite": "mediapipe/modules/hand_landmark/hand_landmark_lite.tflite",
-}
+MODELS = ["palm_detection_full", "hand_landmark_full", "palm_detection_lite", "hand_landmark_lite"]
 # (class, clip, frame index): frames where a pointing hand is in view, in several rooms.
 # The last one MediaPipe finds no hand in (the hand is entering): a check that nothing is made up.
 FRAMES = [("tick", "1", 20), ("circlecc", "2", 30), ("star", "3", 25), ("left", "4", 25),
@@ -33,25 +28,11 @@ FRAMES = [("tick", "1", 20), ("circlecc", "2", 30), ("star", "3", 25), ("left", 
           ("left", "4", 15)]
 
 
-def sha256(path):
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
 def write_atomic(path, data):
     tmp = path + ".tmp"
     with open(tmp, "wb") as f:
         f.write(data)
     os.replace(tmp, path)
-
-
-def extract(wheel, cache):
-    with zipfile.ZipFile(wheel) as z:
-        for name, member in MODELS.items():
-            write_atomic(os.path.join(cache, name + ".tflite"), z.read(member))
 
 
 def patch_tflite2onnx():
@@ -186,8 +167,7 @@ def record_hands(cache, videos):
 
 
 def main():
-    wheel, cache, videos = sys.argv[1:4]
-    extract(wheel, cache)
+    cache, videos = sys.argv[1:3]
     convert(cache)
     record_tensors(cache, videos)
     record_hands(cache, videos)

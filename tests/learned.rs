@@ -1,6 +1,6 @@
 //! The learned tracker against MediaPipe itself, on the references `scripts/fetch-models.sh`
-//! recorded in the model cache: the converted models' outputs against the TFLite interpreter's on
-//! the same input tensors (a wrong conversion cannot pass), and the whole pipeline (letterbox,
+//! recorded in the model cache: the models' outputs, read from their `.tflite` files by mudra, against
+//! the TFLite interpreter's on the same input tensors (a wrong reading cannot pass), and the whole pipeline (letterbox,
 //! anchors, rotated crop, landmarks back in the image) against MediaPipe's Python Hands solution
 //! on real EgoGestAR frames (wrong preprocessing cannot pass).
 //!
@@ -67,7 +67,7 @@ fn to_planar(nhwc: &[f32], h: usize, w: usize) -> Vec<f32> {
 }
 
 #[test]
-fn converted_models_match_the_tflite_interpreter_to_1e_3() {
+fn the_models_match_the_tflite_interpreter_to_1e_3() {
     let Some(dir) = cache() else { return };
     let refs = dir.join("reference");
     let cases = json(&refs.join("tensors.json"));
@@ -78,23 +78,12 @@ fn converted_models_match_the_tflite_interpreter_to_1e_3() {
         let input_shape = shape(&case["input_shape"]);
         let [1, h, w, 3] = input_shape[..] else { panic!("{model}: input shape {input_shape:?}") };
         let input = to_planar(&f32s(&refs.join(case["input_file"].as_str().expect("file"))), h, w);
+        // The .tflite file itself, read and run by mudra's own engine (tract, the independent
+        // engine, is compared in the `tract` feature's tests of `track::learned::net`).
         let mut engine =
-            Engine::load(&dir.join(format!("{model}.onnx")), &[1, 3, h, w]).expect("model loads");
+            Engine::load(&dir.join(format!("{model}.tflite")), &[1, 3, h, w]).expect("model loads");
         assert_eq!(engine.backend_name(), "mudra", "{model}: mudra's own engine runs it ({engine:?})");
         let outputs = engine.run(&input).expect("model runs");
-        // tract, on the same file: an independent engine.
-        let mut tract =
-            Engine::load_tract(&dir.join(format!("{model}.onnx")), &[1, 3, h, w]).expect("tract loads");
-        for (ours, theirs) in outputs.iter().zip(tract.run(&input).expect("tract runs")) {
-            let worst = ours
-                .iter()
-                .zip(&theirs)
-                .map(|(a, b)| (a - b).abs() / b.abs().max(1.0))
-                .fold(0.0f32, f32::max);
-            // Summation order differs between the engines; 3e-4 is still three times tighter
-            // than the check against TFLite below.
-            assert!(worst <= 3e-4, "{model}: mudra's engine differs from tract's by {worst}");
-        }
         let want = case["outputs"].as_array().expect("outputs");
         assert_eq!(outputs.len(), want.len(), "{model}: number of outputs");
         for (got, want) in outputs.iter().zip(want) {

@@ -1,8 +1,11 @@
-//! One ONNX model, loaded and planned once, run on `f32` tensors: by mudra's own channels-last
-//! [`Net`] where it computes every operator of the graph, else by tract.
+//! One hand model, loaded and planned once, run on `f32` tensors by mudra's own channels-last
+//! [`Net`], from the `.tflite` file MediaPipe ships. With the `tract` feature, tract runs an
+//! ONNX conversion too: the independent engine the tests compare against, and the fallback for
+//! a graph mudra's kernels do not compute.
 
 use std::path::{Path, PathBuf};
 
+#[cfg(feature = "tract")]
 use tract_onnx::prelude::*;
 
 use super::net::Net;
@@ -11,49 +14,74 @@ use crate::{Error, Result};
 /// Which engine runs a model.
 enum Backend {
     Own(Net),
+    #[cfg(feature = "tract")]
     Tract(TypedSimpleState),
 }
 
-/// A planned ONNX model of fixed input shape, run on one thread, with its state kept between runs
-/// so that a call allocates little but its outputs.
+/// A planned model of fixed input shape, run on one thread, with its state kept between runs so
+/// that a call allocates little but its outputs.
 pub struct Engine {
     path: PathBuf,
     input_shape: Vec<usize>,
     backend: Backend,
-    /// Why mudra's own engine does not run this model, when it does not.
+    /// Why mudra's own engine does not run this model, when tract does.
+    #[cfg(feature = "tract")]
     not_own: Option<String>,
 }
 
 impl std::fmt::Debug for Engine {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Engine")
-            .field("path", &self.path)
-            .field("input_shape", &self.input_shape)
-            .field("backend", &self.backend_name())
-            .field("not_own", &self.not_own)
-            .finish()
+        let mut d = f.debug_struct("Engine");
+        d.field("path", &self.path).field("input_shape", &self.input_shape).field("backend", &self.backend_name());
+        #[cfg(feature = "tract")]
+        d.field("not_own", &self.not_own);
+        d.finish()
     }
 }
 
 impl Engine {
-    /// Loads `path` for its one fixed-shape input `input_shape` and plans it: with mudra's own
-    /// engine when it computes the whole graph, unless `MUDRA_ENGINE=tract`, else with tract.
+    /// Loads `path` (a `.tflite` model; an `.onnx` one too with the `tract` feature) for its one
+    /// fixed-shape input `input_shape` (`[1, c, h, w]`) and plans it with mudra's own engine.
+    ///
+    /// With the `tract` feature: tract runs it instead when `MUDRA_ENGINE=tract`, or when
+    /// mudra's kernels do not compute the graph (on the `.onnx` file itself or, for a `.tflite`
+    /// file, the conversion beside it).
     pub fn load(path: &Path, input_shape: &[usize]) -> Result<Engine> {
+        #[cfg(feature = "tract")]
         if std::env::var("MUDRA_ENGINE").is_ok_and(|v| v == "tract") {
-            return Engine::load_tract(path, input_shape);
+            return Engine::load_tract(&path.with_extension("onnx"), input_shape);
         }
         match Net::load(path, input_shape)? {
             Ok(net) => Ok(Engine {
                 path: path.to_path_buf(),
                 input_shape: input_shape.to_vec(),
                 backend: Backend::Own(net),
+                #[cfg(feature = "tract")]
                 not_own: None,
             }),
-            Err(why) => Ok(Engine { not_own: Some(why.0), ..Engine::load_tract(path, input_shape)? }),
+            #[cfg(feature = "tract")]
+            Err(why) if path.with_extension("onnx").is_file() => Ok(Engine {
+                not_own: Some(why.0),
+                ..Engine::load_tract(&path.with_extension("onnx"), input_shape)?
+            }),
+            Err(why) => Err(Error::Model {
+                path: path.to_path_buf(),
+                message: format!(
+                    "mudra's engine does not compute this model: {}{}",
+                    why.0,
+                    if cfg!(feature = "tract") {
+                        " (and no .onnx conversion beside it for tract)"
+                    } else {
+                        " (a build with the tract feature runs its ONNX conversion with tract)"
+                    }
+                ),
+            }),
         }
     }
 
-    /// Loads `path` with tract alone (the reference the own engine is checked against).
+    /// Loads the ONNX model `path` with tract alone (the reference the own engine is checked
+    /// against).
+    #[cfg(feature = "tract")]
     pub fn load_tract(path: &Path, input_shape: &[usize]) -> Result<Engine> {
         let fail = |what: &str, e: TractError| Error::Model {
             path: path.to_path_buf(),
@@ -80,6 +108,7 @@ impl Engine {
     pub fn backend_name(&self) -> &'static str {
         match self.backend {
             Backend::Own(_) => "mudra",
+            #[cfg(feature = "tract")]
             Backend::Tract(_) => "tract",
         }
     }
@@ -94,6 +123,7 @@ impl Engine {
     pub fn run(&mut self, input: &[f32]) -> Result<Vec<Vec<f32>>> {
         let flat = match &mut self.backend {
             Backend::Own(net) => net.run(input)?,
+            #[cfg(feature = "tract")]
             Backend::Tract(state) => {
                 let fail = |e: TractError| Error::Model {
                     path: self.path.clone(),

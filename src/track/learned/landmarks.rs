@@ -59,7 +59,7 @@ pub struct LandmarkModel {
 }
 
 impl LandmarkModel {
-    /// Loads `hand_landmark_full.onnx` or `hand_landmark_lite.onnx` (the same input and outputs).
+    /// Loads `hand_landmark_full.tflite` or `hand_landmark_lite.tflite` (the same input and outputs).
     pub fn load(path: &Path) -> Result<LandmarkModel> {
         Ok(LandmarkModel {
             engine: Engine::load(path, &[1, 3, LANDMARK_INPUT, LANDMARK_INPUT])?,

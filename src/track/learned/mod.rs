@@ -1,11 +1,11 @@
 //! A learned hand tracker: MediaPipe's hand models (palm detection and 21 hand landmarks, from the
-//! `mediapipe` 0.10.14 wheel, Apache-2.0) run in Rust: by mudra's own channels-last inference
-//! (`net`: vectorised convolutions, five times faster here than tract), with tract for any graph
-//! it does not compute ([`Engine`]).
+//! `mediapipe` 0.10.14 wheel, Apache-2.0) run in Rust: their `.tflite` files read and run by
+//! mudra's own channels-last inference (`net`: vectorised convolutions, five times faster here
+//! than tract; tract itself only with the `tract` feature, [`Engine`]).
 //!
 //! The models are not part of mudra and nothing downloads them at run time:
-//! `scripts/fetch-models.sh` takes them from the wheel on PyPI, converts them to ONNX, checks their
-//! SHA-256 and stores them in a cache folder ([`models_dir`]: `MUDRA_MODELS`, or
+//! `scripts/fetch-models.sh` takes them from the wheel on PyPI, checks their SHA-256 and stores
+//! them in a cache folder ([`models_dir`]: `MUDRA_MODELS`, or
 //! `~/.cache/mudra/models`). Without them, [`Models::locate`] says how to get them.
 //!
 //! Per frame, as MediaPipe's hand-tracking graph does for one hand ([`LearnedTracker`]):
@@ -53,13 +53,13 @@ pub use palm::{Palm, PalmDetector, PalmOptions};
 pub use pool::with_pooled;
 pub use tracker::{LearnedOptions, LearnedTracker};
 
-/// File name of the converted palm-detection model of each size in the cache.
+/// File name of the palm-detection model of each size in the cache.
 pub fn palm_model(size: ModelSize) -> String {
-    format!("palm_detection_{}.onnx", size.name())
+    format!("palm_detection_{}.tflite", size.name())
 }
-/// File name of the converted hand-landmark model of each size in the cache.
+/// File name of the hand-landmark model of each size in the cache.
 pub fn landmark_model(size: ModelSize) -> String {
-    format!("hand_landmark_{}.onnx", size.name())
+    format!("hand_landmark_{}.tflite", size.name())
 }
 /// The script that fills the cache.
 pub const FETCH_SCRIPT: &str = "scripts/fetch-models.sh";
@@ -72,12 +72,12 @@ pub fn models_dir() -> Option<PathBuf> {
     }
 }
 
-/// Where the two converted models are.
+/// Where the two models are.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Models {
-    /// `palm_detection_{full,lite}.onnx`.
+    /// `palm_detection_{full,lite}.tflite`.
     pub palm: PathBuf,
-    /// `hand_landmark_{full,lite}.onnx`.
+    /// `hand_landmark_{full,lite}.tflite`.
     pub landmark: PathBuf,
 }
 
@@ -124,6 +124,6 @@ mod tests {
     fn missing_models_name_the_script_to_run() {
         let dir = tempfile::tempdir().unwrap();
         let err = Models::in_dir(dir.path(), HandModels::LITE).unwrap_err().to_string();
-        assert!(err.contains(FETCH_SCRIPT) && err.contains("palm_detection_lite.onnx"), "{err}");
+        assert!(err.contains(FETCH_SCRIPT) && err.contains("palm_detection_lite.tflite"), "{err}");
     }
 }

@@ -71,7 +71,7 @@ pub struct PalmDetector {
 }
 
 impl PalmDetector {
-    /// Loads `palm_detection_full.onnx` or `palm_detection_lite.onnx` (the same input, outputs and
+    /// Loads `palm_detection_full.tflite` or `palm_detection_lite.tflite` (the same input, outputs and
     /// anchors).
     pub fn load(path: &Path, opts: PalmOptions) -> Result<PalmDetector> {
         let engine = Engine::load(path, &[1, 3, PALM_INPUT, PALM_INPUT])?;

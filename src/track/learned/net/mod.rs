@@ -1,20 +1,24 @@
-//! mudra's own inference for MediaPipe's hand models: the ONNX graph read into channels-last
-//! steps ([`graph`]) and run by vectorised kernels ([`kernels`]).
+//! mudra's own inference for MediaPipe's hand models: the `.tflite` file read into channels-last
+//! steps ([`tflite`] over [`flatbuffer`], into a [`graph::Graph`]) and run by vectorised kernels
+//! ([`kernels`]). With the `tract` feature, an ONNX conversion is read into the same graph too
+//! ([`onnx`]), the path the tests compare the `.tflite` reader against.
 //!
-//! Why not tract alone: tract 0.23 vectorises depthwise convolutions for WebAssembly only, and
-//! on x86-64 they took 57% of the landmark model's time though they hold a tenth of its
+//! Why not tract: tract 0.23 vectorises depthwise convolutions for WebAssembly only, and on
+//! x86-64 they took 57% of the landmark model's time though they hold a tenth of its
 //! multiply-adds (`tract --profile`). Channels-last, a depthwise tap is a multiply-add over a
 //! pixel's contiguous channels, and a pointwise convolution is one matrix product. The models'
 //! tests against the TFLite interpreter's outputs check the result; a graph with anything else
-//! in it is left to tract ([`graph::Unsupported`]).
+//! in it is [`graph::Unsupported`].
 
+mod flatbuffer;
 mod graph;
 mod kernels;
+#[cfg(feature = "tract")]
+mod onnx;
 mod simd;
+mod tflite;
 
 use std::path::{Path, PathBuf};
-
-use tract_onnx::prelude::Framework;
 
 pub use graph::Unsupported;
 use graph::{Graph, Layout, Op};
@@ -79,17 +83,38 @@ impl std::fmt::Debug for Net {
 }
 
 impl Net {
-    /// Reads the ONNX model at `path` for an input of shape `[1, c, h, w]`. The outer error is
-    /// a file that cannot be read; the inner one, a graph this engine does not compute.
+    /// Reads the model at `path` (`.tflite`; `.onnx` too with the `tract` feature) for an input
+    /// of shape `[1, c, h, w]`. The outer error is a file that cannot be read or is malformed;
+    /// the inner one, a graph this engine does not compute.
     pub fn load(path: &Path, input_shape: &[usize]) -> Result<std::result::Result<Net, Unsupported>> {
-        let proto = tract_onnx::onnx().proto_model_for_path(path).map_err(|e| Error::Model {
-            path: path.to_path_buf(),
-            message: format!("cannot read the ONNX model: {e:#}"),
-        })?;
-        let Some(g) = proto.graph.as_ref() else {
-            return Ok(Err(Unsupported("the model has no graph".into())));
-        };
-        Ok(graph::parse(g, input_shape).map(|graph| Net::plan(path, graph)))
+        let fail = |message: String| Error::Model { path: path.to_path_buf(), message };
+        match path.extension().and_then(|e| e.to_str()) {
+            Some("tflite") => {
+                let bytes = std::fs::read(path).map_err(|e| fail(format!("cannot read the model: {e}")))?;
+                match tflite::parse(&bytes, input_shape) {
+                    Ok(graph) => Ok(Ok(Net::plan(path, graph))),
+                    Err(tflite::Fail::Unsupported(why)) => Ok(Err(why)),
+                    Err(tflite::Fail::Malformed(why)) => {
+                        Err(fail(format!("not a model mudra can read ({why}); run scripts/fetch-models.sh again")))
+                    }
+                }
+            }
+            #[cfg(feature = "tract")]
+            Some("onnx") => {
+                use tract_onnx::prelude::Framework;
+                let proto = tract_onnx::onnx()
+                    .proto_model_for_path(path)
+                    .map_err(|e| fail(format!("cannot read the ONNX model: {e:#}")))?;
+                let Some(g) = proto.graph.as_ref() else {
+                    return Ok(Err(Unsupported("the model has no graph".into())));
+                };
+                Ok(onnx::parse(g, input_shape).map(|graph| Net::plan(path, graph)))
+            }
+            _ => Err(fail(format!(
+                "a model must be a .tflite file{}",
+                if cfg!(feature = "tract") { " or an .onnx one" } else { " (.onnx needs the tract feature)" }
+            ))),
+        }
     }
 
     /// Gives each value a buffer, reusing the buffers of values no later step reads.
@@ -209,5 +234,123 @@ impl Net {
             outputs.push(flat);
         }
         Ok(outputs)
+    }
+}
+
+/// With the `tract` feature, on the references `scripts/fetch-models.sh` records (with Python
+/// 3.11, where it also writes each model's ONNX conversion): the `.tflite` reader builds the graph
+/// the ONNX path builds, step for step and weight for weight, the two give the same outputs, and
+/// tract, an independent engine, agrees with them.
+#[cfg(all(test, feature = "tract"))]
+mod tract_oracle {
+    use super::*;
+    use crate::track::learned::{Engine, models_dir};
+    use tract_onnx::prelude::Framework;
+
+    const MODELS: [&str; 4] =
+        ["palm_detection_full", "palm_detection_lite", "hand_landmark_full", "hand_landmark_lite"];
+
+    /// The cache with both files of every model and the references, or `None` (a panic under
+    /// `MUDRA_REQUIRE_MODELS=1`).
+    fn cache() -> Option<PathBuf> {
+        let dir = models_dir().expect("MUDRA_MODELS or HOME");
+        let complete = dir.join("reference/tensors.json").is_file()
+            && MODELS.iter().all(|m| {
+                dir.join(format!("{m}.tflite")).is_file() && dir.join(format!("{m}.onnx")).is_file()
+            });
+        if complete {
+            return Some(dir);
+        }
+        assert_ne!(
+            std::env::var("MUDRA_REQUIRE_MODELS").as_deref(),
+            Ok("1"),
+            "{}: the models, their ONNX conversions or the references are missing and \
+             MUDRA_REQUIRE_MODELS=1 (run scripts/fetch-models.sh with Python 3.11 and the EgoGestAR clips)",
+            dir.display()
+        );
+        eprintln!("skipping: no model cache with ONNX conversions at {}", dir.display());
+        None
+    }
+
+    /// The steps that compute, in order, each as its operation and output layout (the ONNX path
+    /// has a transpose the `.tflite` file does not need: copies are left out).
+    fn computing(g: &Graph) -> Vec<String> {
+        g.steps
+            .iter()
+            .filter(|s| !matches!(s.op, Op::Copy))
+            .map(|s| format!("{:?} -> {:?}", s.op, g.values[s.output]))
+            .collect()
+    }
+
+    #[test]
+    fn the_tflite_reader_builds_the_onnx_paths_graph() {
+        let Some(dir) = cache() else { return };
+        for model in MODELS {
+            let shape = if model.starts_with("palm") { [1, 3, 192, 192] } else { [1, 3, 224, 224] };
+            let bytes = std::fs::read(dir.join(format!("{model}.tflite"))).expect("tflite");
+            let Ok(from_tflite) = tflite::parse(&bytes, &shape) else { panic!("{model}: .tflite not read") };
+            let proto = tract_onnx::onnx().proto_model_for_path(dir.join(format!("{model}.onnx"))).expect("onnx");
+            let from_onnx = onnx::parse(proto.graph.as_ref().expect("a graph"), &shape).expect("onnx read");
+            let (a, b) = (computing(&from_tflite), computing(&from_onnx));
+            assert_eq!(a.len(), b.len(), "{model}: computing steps");
+            for (i, (a, b)) in a.iter().zip(&b).enumerate() {
+                assert!(a == b, "{model}: step {i} differs:\n{:.300}\n{:.300}", a, b);
+            }
+            assert_eq!(from_tflite.outputs.len(), from_onnx.outputs.len());
+        }
+    }
+
+    #[test]
+    fn the_tflite_reader_gives_the_onnx_paths_outputs_and_tracts() {
+        let Some(dir) = cache() else { return };
+        let refs = dir.join("reference");
+        let cases: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(refs.join("tensors.json")).expect("tensors.json"))
+                .expect("json");
+        let f32s = |name: &str| -> Vec<f32> {
+            let b = std::fs::read(refs.join(name)).expect("reference");
+            b.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect()
+        };
+        let worst = |a: &[Vec<f32>], b: &[Vec<f32>]| -> f32 {
+            assert_eq!(a.len(), b.len());
+            a.iter()
+                .zip(b)
+                .flat_map(|(a, b)| {
+                    assert_eq!(a.len(), b.len());
+                    a.iter().zip(b).map(|(x, y)| (x - y).abs() / y.abs().max(1.0))
+                })
+                .fold(0.0, f32::max)
+        };
+        let cases = cases["cases"].as_array().expect("cases");
+        assert_eq!(cases.len(), 8);
+        for case in cases {
+            let model = case["model"].as_str().expect("model");
+            let nhwc = f32s(case["input_file"].as_str().expect("input"));
+            let side = if model.starts_with("palm") { 192 } else { 224 };
+            let mut input = vec![0.0; nhwc.len()];
+            for (p, px) in nhwc.chunks_exact(3).enumerate() {
+                for (c, &v) in px.iter().enumerate() {
+                    input[c * side * side + p] = v;
+                }
+            }
+            let shape = [1, 3, side, side];
+            let run = |path: PathBuf, tract: bool| {
+                let mut e = if tract { Engine::load_tract(&path, &shape) } else { Engine::load(&path, &shape) }
+                    .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                assert_eq!(e.backend_name(), if tract { "tract" } else { "mudra" });
+                e.run(&input).expect("runs")
+            };
+            let from_tflite = run(dir.join(format!("{model}.tflite")), false);
+            let from_onnx = run(dir.join(format!("{model}.onnx")), false);
+            let by_tract = run(dir.join(format!("{model}.onnx")), true);
+            let same = worst(&from_tflite, &from_onnx);
+            let tract = worst(&from_tflite, &by_tract);
+            eprintln!("{model} {}: .tflite vs .onnx path {same:.1e}, vs tract {tract:.1e}", case["input"]);
+            // The same steps and weights: the same sums in the same order.
+            assert_eq!(same, 0.0, "{model}: the .tflite reader's outputs differ from the ONNX path's");
+            // Summation order differs between the engines; 3e-4 is still three times tighter
+            // than the check against TFLite in tests/learned.rs.
+            assert!(tract <= 3e-4, "{model}: mudra's engine differs from tract's by {tract}");
+        }
     }
 }
