@@ -257,7 +257,8 @@ fn learned_and_hybrid_trackers_fall_back_to_the_classical_one() {
 /// hand-shape features put two pointing clips nearer each other than either to the V.
 #[test]
 fn hand_shape_reads_a_pointing_hand_and_a_v() {
-    use mudra::features::handshape::{HandShapeFeature, ShapeSummary};
+    use mudra::features::handshape::HandShapeFeature;
+    use mudra::track::hand_shape::ShapeSummary;
     let Some(_) = cache() else { return };
     let Some(egogestar) = common::egogestar_with_ffmpeg() else { return };
     let videos = egogestar.join("videos");

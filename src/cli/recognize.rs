@@ -4,11 +4,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
-use mudra::features::handshape::ShapeSummary;
 use mudra::lexicon::Lexicon;
 use mudra::model::Model;
 use mudra::recognize::Recognizer;
 use mudra::robot::{Mimicked, mimic_recognised};
+use mudra::track::hand_shape::ShapeSummary;
 
 #[derive(Args, Debug)]
 pub struct RecognizeArgs {

@@ -5,10 +5,10 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::Args;
-use mudra::features::handshape::ShapeSummary;
 use mudra::pipeline::tracked::{HandWindow, track_input, write_hand_sheet};
 use mudra::source::Input;
 use mudra::track::TrackerConfig;
+use mudra::track::hand_shape::ShapeSummary;
 
 use super::options::TrackerKind;
 use mudra::track::overlay::{OverlayOptions, write_overlay_video};

@@ -240,11 +240,6 @@ impl PhaseCorrelator {
         std::mem::swap(&mut self.reference, &mut self.spec);
     }
 
-    /// Sets the reference from a spectrum made by [`PhaseCorrelator::spectrum`].
-    pub fn set_reference_spectrum(&mut self, spectrum: &[Complex32]) {
-        self.reference.copy_from_slice(spectrum);
-    }
-
     /// The windowed spectrum of `gray` (`w * h` bytes), [`PhaseCorrelator::spectrum_len`] values:
     /// an image's spectrum does not depend on the reference, so it can be kept for several
     /// references.

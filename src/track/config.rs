@@ -32,11 +32,6 @@ impl TrackMethod {
             TrackMethod::Hybrid => "hybrid",
         }
     }
-
-    /// True for the trackers that run MediaPipe's hand models.
-    pub fn is_learned(self) -> bool {
-        self != TrackMethod::Classical
-    }
 }
 
 /// A size of MediaPipe's hand models: `full` is what MediaPipe's `model_complexity` 1 runs, `lite`

@@ -34,6 +34,7 @@ pub mod candidates;
 pub mod colour;
 mod config;
 pub mod fingertip;
+pub mod hand_shape;
 pub mod learned;
 pub mod overlay;
 pub mod path;
@@ -82,7 +83,7 @@ pub struct FrameTrack {
     pub landmarks: Vec<[f32; 2]>,
     /// The same landmarks in 3-D, metres about the hand's centre, in the image's axes (x right,
     /// y down, z away from the camera): the landmark model's world landmarks, which
-    /// [`crate::features::handshape`] reads the hand's shape from. Empty where `landmarks` is.
+    /// [`hand_shape`] reads the hand's shape from. Empty where `landmarks` is.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub world: Vec<[f32; 3]>,
 }

@@ -12,8 +12,8 @@
 
 use std::path::Path;
 
+use super::hand_shape::{FINGER_NAMES, HandShape};
 use super::{FrameTrack, Track};
-use crate::features::handshape::{FINGER_NAMES, HandShape};
 use crate::frame::PixelFormat;
 use crate::frame::RgbFrame;
 use crate::source::{self, Input, SourceOptions};
