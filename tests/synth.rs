@@ -1,7 +1,7 @@
 //! Synthetic sign videos: determinism, variation, geometry, sizes, and the dataset writer.
 
 use mudra::lexicon::{ArmPose, Gesture, HandShape, Keyframe, Lexicon};
-use mudra::synth::skeleton::{Side, Vec3, solve_arm};
+use mudra::synth::skeleton::{Side, solve_arm};
 use mudra::synth::*;
 
 fn clip(g: &str, perf: usize, sample: usize, cfg: &RenderConfig) -> Clip {
@@ -176,9 +176,9 @@ fn trajectory(g: &Gesture) -> Vec<[f64; 8]> {
     (0..40)
         .map(|k| {
             let kf = g.pose_at(k as f64 / 39.0);
-            let l = solve_arm(Side::Left, &kf.left, Vec3::new(sw, 0.0, 0.0), &p.arm);
-            let r = solve_arm(Side::Right, &kf.right, Vec3::new(-sw, 0.0, 0.0), &p.arm);
-            [l.elbow.x, l.elbow.y, l.wrist.x, l.wrist.y, r.elbow.x, r.elbow.y, r.wrist.x, r.wrist.y]
+            let l = solve_arm(Side::Left, &kf.left, [sw, 0.0, 0.0], &p.arm);
+            let r = solve_arm(Side::Right, &kf.right, [-sw, 0.0, 0.0], &p.arm);
+            [l.elbow[0], l.elbow[1], l.wrist[0], l.wrist[1], r.elbow[0], r.elbow[1], r.wrist[0], r.wrist[1]]
         })
         .collect()
 }

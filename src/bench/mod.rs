@@ -11,7 +11,6 @@ pub mod hmm;
 pub mod learned;
 pub mod live;
 pub mod peer;
-pub mod synth;
 pub mod track;
 pub mod video;
 

@@ -4,6 +4,7 @@
 
 pub mod split;
 pub mod timeseries;
+pub mod truth;
 
 use std::path::{Path, PathBuf};
 

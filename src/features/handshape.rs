@@ -15,6 +15,7 @@ use serde::{Deserialize, Serialize};
 use crate::preprocess::temporal::sample_indices;
 use crate::sequence::Sequence;
 use crate::track::{FrameTrack, Track};
+use crate::util::vec3::{angle, cross, norm, sub, unit};
 use crate::{Error, Result};
 
 /// The landmarks of each finger from the wrist to its tip: thumb, index, middle, ring, little.
@@ -265,33 +266,6 @@ fn palm_size(points: &[[f32; 2]]) -> f64 {
         return 0.0;
     }
     ((points[9][0] - points[0][0]) as f64).hypot((points[9][1] - points[0][1]) as f64)
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
-
-fn norm(a: [f64; 3]) -> f64 {
-    dot(a, a).sqrt()
-}
-
-fn unit(a: [f64; 3]) -> Option<[f64; 3]> {
-    let n = norm(a);
-    (n > 1e-12 && n.is_finite()).then(|| a.map(|v| v / n))
-}
-
-/// The angle between two nonzero vectors, radians in [0, pi] (atan2 of the cross and dot
-/// products: accurate near 0 and pi, where acos is not).
-fn angle(a: [f64; 3], b: [f64; 3]) -> f64 {
-    norm(cross(a, b)).atan2(dot(a, b))
 }
 
 #[cfg(test)]

@@ -160,17 +160,6 @@ impl SeriesFeature {
         }
     }
 
-    /// Size of the vectors `apply` returns for input vectors of size `input_dim`.
-    pub fn output_dim(&self, input_dim: usize) -> usize {
-        match self {
-            SeriesFeature::Raw | SeriesFeature::ZNormalised => input_dim,
-            SeriesFeature::WithDerivative => 2 * input_dim,
-            SeriesFeature::Path { .. } | SeriesFeature::PathTrimmed { .. } => 2,
-            SeriesFeature::PathMotion { .. } => 5,
-            SeriesFeature::ChainCode { .. } => 1,
-        }
-    }
-
     /// Computes the feature of `seq`. Errors on invalid parameters, an empty sequence, non-finite
     /// values, or (for the path kinds) a sequence that is not 2 columns wide.
     pub fn apply(&self, seq: &Sequence) -> Result<Sequence> {

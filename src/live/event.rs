@@ -1,7 +1,9 @@
-//! The events a live engine emits and the truth segments they are scored against.
+//! The events a live engine emits; the truth segments they are scored against are
+//! [`crate::dataset::truth::Segment`] (re-exported here).
 
 use serde::{Deserialize, Serialize};
 
+pub use crate::dataset::truth::Segment;
 use crate::track::Track;
 use crate::{Result, RgbFrame};
 
@@ -48,21 +50,6 @@ pub struct SpottedEvent {
     /// models and when no hand was followed).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub path: Option<SeenPath>,
-}
-
-/// One stretch of a stream's truth: a gesture of a class, or a non-gesture movement
-/// (`label: None`: fidgeting, a hand passing, an `unclassified` clip). Rests are the gaps.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Segment {
-    /// Start time in seconds from the stream's start.
-    pub start: f64,
-    /// End time in seconds.
-    pub end: f64,
-    /// The class, or `None` for a movement that is no gesture.
-    pub label: Option<String>,
-    /// Where it came from, when known (a joined stream's clip), so a miss can be looked at.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub source: Option<String>,
 }
 
 /// Anything that spots gestures in frames pushed one at a time.

@@ -1,9 +1,10 @@
 //! Live recognition: gestures spotted in an unsegmented stream of frames as they happen.
 //!
-//! [`event`] holds what the stream engine emits and what a stream's truth file holds, so that the
-//! engine, the command line and the spotting metrics agree on one shape. [`truth`] reads and
-//! writes a stream's truth file; [`joined`] plays a folder of clips as one stream with its truth
-//! (synthetic continuous streams are in [`crate::synth::continuous`]).
+//! [`event`] holds what the stream engine emits. A stream's truth (its [`Segment`]s and the
+//! [`Truth`] file that holds them) lives below every stage in [`crate::dataset::truth`], so that
+//! the engine, the synthetic streams, the command line and the spotting metrics agree on one
+//! shape; it is re-exported here as [`truth`]. [`joined`] plays a folder of clips as one stream
+//! with its truth (synthetic continuous streams are in [`crate::synth::continuous`]).
 //!
 //! [`Engine`] is the streaming engine: push frames one at a time ([`Spotter::push`]), get a
 //! [`SpottedEvent`] for every gesture once it has ended. Inside, one idea a file:
@@ -36,9 +37,10 @@ pub mod motion;
 pub mod reader;
 pub mod segmenter;
 mod tracked;
-pub mod truth;
+pub use crate::dataset::truth;
 pub mod watch;
 
+pub use crate::dataset::truth::Truth;
 pub use config::LiveConfig;
 pub use engine::{Engine, LiveStats};
 pub use event::{Segment, SpottedEvent, Spotter};
@@ -46,5 +48,4 @@ pub use glimpse::Seen;
 pub use joined::{JoinOptions, Joined};
 pub use reader::{LiveInput, Next, ReaderConfig, StampedFrame};
 pub use segmenter::Phase;
-pub use truth::Truth;
 pub use watch::PhaseWatch;

@@ -6,10 +6,11 @@
 //! and `|frame - background|` keeps only what moved. A pixel covered by the moving part in more
 //! than half of the frames is absorbed into the background: the method assumes motion.
 //!
-//! For an even number of frames the median is the mean of the two middle values, rounded up. RGB
-//! frames are treated channel by channel.
+//! The median is [`crate::util::median`]'s, the tracker's too: for an even number of frames the
+//! upper of the two middle values. RGB frames are treated channel by channel.
 
 use crate::frame::Frame;
+use crate::util::median::median_background as byte_median;
 use crate::{Error, Result};
 
 /// The per-pixel (per-byte) median of `frames`, all of one size. Errors on an empty list or
@@ -23,20 +24,10 @@ pub fn median_background<F: Frame>(frames: &[F]) -> Result<F> {
         return Err(Error::data("background subtraction needs frames of one size"));
     }
     let mut bg = F::blank(w, h);
-    let n = frames.len();
-    let mut column = vec![0u8; n];
-    for (p, out) in bg.bytes_mut().iter_mut().enumerate() {
-        for (c, f) in column.iter_mut().zip(frames) {
-            *c = f.bytes()[p];
-        }
-        let (lower, &mut hi, _) = column.select_nth_unstable(n / 2);
-        *out = if n % 2 == 1 {
-            hi
-        } else {
-            let lo = lower.iter().copied().max().unwrap_or(hi);
-            (lo as u16 + hi as u16).div_ceil(2) as u8
-        };
-    }
+    let bytes: Vec<&[u8]> = frames.iter().map(|f| f.bytes()).collect();
+    // A still camera: no frame is shifted. One byte a "channel" covers gray and RGB alike.
+    let len = bg.bytes_mut().len();
+    bg.bytes_mut().copy_from_slice(&byte_median(&bytes, &vec![(0, 0); frames.len()], len, 1, 1));
     Ok(bg)
 }
 
@@ -61,7 +52,8 @@ mod tests {
     fn median_of_odd_and_even_counts() {
         let f = |v: u8| GrayFrame::from_vec(1, 1, vec![v]);
         assert_eq!(median_background(&[f(9), f(1), f(5)]).unwrap().data, vec![5]);
-        assert_eq!(median_background(&[f(9), f(1), f(4), f(200)]).unwrap().data, vec![7]);
+        // Even counts take the upper middle value (of 1, 4, 9, 200: 9), a value some frame showed.
+        assert_eq!(median_background(&[f(9), f(1), f(4), f(200)]).unwrap().data, vec![9]);
         assert!(median_background::<GrayFrame>(&[]).is_err());
         assert!(median_background(&[f(1), GrayFrame::new(2, 1)]).is_err());
     }

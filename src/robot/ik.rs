@@ -22,6 +22,7 @@ use super::kinematics::{Landmark, Pose, Vec3, forward_kinematics};
 use super::model::{Angles, JOINTS, MAX_VELOCITY, joint};
 use super::motion::{JointKeyframe, MINIMUM_JERK_PEAK};
 use super::retarget::{RetargetOptions, Retargeted, ceil_ms, finish_clip, neutral_pose};
+use crate::util::vec3::{cross, dot, norm, sub};
 use crate::{Error, Result};
 
 /// The joints the solver moves: right shoulder pitch, roll, yaw and elbow.
@@ -120,18 +121,6 @@ pub struct Solved {
     pub error_m: f64,
 }
 
-fn sub(a: Vec3, b: Vec3) -> Vec3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn dot(a: Vec3, b: Vec3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn cross(a: Vec3, b: Vec3) -> Vec3 {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
-
 /// `a` with every angle inside its limits, by [`LIMIT_MARGIN`].
 fn inside(i: usize, a: f64) -> f64 {
     let jt = &JOINTS[i];
@@ -180,7 +169,7 @@ pub fn solve(target: Vec3, start: &Angles, opts: &SolveOptions) -> Result<Solved
     let (mut hand, mut cols) = hand_jacobian(&q);
     for _ in 0..opts.max_iterations {
         let e = sub(target, hand);
-        if dot(e, e).sqrt() < opts.tolerance_m {
+        if norm(e) < opts.tolerance_m {
             break;
         }
         // Damped least squares over the joints that are free to move: dq = J^T (J J^T + l^2 I)^-1 e.
@@ -231,7 +220,7 @@ pub fn solve(target: Vec3, start: &Angles, opts: &SolveOptions) -> Result<Solved
         }
     }
     let e = sub(target, hand);
-    Ok(Solved { angles: q, hand, error_m: dot(e, e).sqrt() })
+    Ok(Solved { angles: q, hand, error_m: norm(e) })
 }
 
 /// Settings for [`trace`].
@@ -377,7 +366,7 @@ mod tests {
 
     fn dist(a: Vec3, b: Vec3) -> f64 {
         let d = sub(a, b);
-        dot(d, d).sqrt()
+        norm(d)
     }
 
     fn circle(n: usize) -> Vec<[f64; 2]> {

@@ -7,7 +7,7 @@
 use super::model::{Angles, JOINT_COUNT, JOINTS, LINK_COUNT, PARENT_LINK, SOLE_DEPTH, link_index};
 
 /// A 3-vector (m).
-pub type Vec3 = [f64; 3];
+pub use crate::util::vec3::Vec3;
 /// A rotation matrix, row-major: `r[i][j]`; column `j` is the link's axis `j` in world coordinates.
 pub type Mat3 = [[f64; 3]; 3];
 

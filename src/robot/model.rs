@@ -287,7 +287,7 @@ mod tests {
             assert_eq!(joint_index(a.name), Some(i));
             assert_eq!(link_index(a.child_link), Some(i + 1));
             assert_eq!(link_name(i + 1), Some(a.child_link));
-            let n = (a.axis[0].powi(2) + a.axis[1].powi(2) + a.axis[2].powi(2)).sqrt();
+            let n = crate::util::vec3::norm(a.axis);
             assert!((n - 1.0).abs() < 1e-12 && a.min < a.max);
         }
     }

@@ -23,7 +23,7 @@
 
 use super::model::{Angles, JOINT_COUNT, JOINTS, MAX_VELOCITY, joint};
 use super::motion::{Clip, JointKeyframe, MINIMUM_JERK_PEAK};
-use crate::lexicon::{ArmPose, Gesture, Lexicon};
+use crate::lexicon::{ArmPose, Gesture};
 use crate::{Error, Result};
 use serde::Serialize;
 
@@ -272,16 +272,4 @@ pub fn retarget(gesture: &Gesture, opts: &RetargetOptions) -> Result<Retargeted>
     }
     let (clip, time_scale) = finish_clip(gesture.name.clone(), keyframes, neutral, o, (planned, actual))?;
     Ok(Retargeted { clip, clamped, slowed_segments: slowed, time_scale })
-}
-
-/// [`retarget`] for the gesture called `name` in `lexicon` (case-insensitive).
-pub fn retarget_named(lexicon: &Lexicon, name: &str, opts: &RetargetOptions) -> Result<Retargeted> {
-    let Some(g) = lexicon.get(name) else {
-        let names: Vec<&str> = lexicon.gestures.iter().map(|g| g.name.as_str()).collect();
-        return Err(Error::data(format!(
-            "gesture {name:?} is not in the lexicon; known gestures: {}",
-            names.join(", ")
-        )));
-    };
-    retarget(g, opts)
 }

@@ -15,8 +15,8 @@ use rand::seq::SliceRandom;
 
 use super::distractors::{Distractor, NonSign, PassingHand};
 use super::{Clip, FrameRenderer, Performer, RenderConfig, SampleVariation, render_clip, seeded_rng};
+use crate::dataset::truth::{Segment, Truth};
 use crate::lexicon::Lexicon;
-use crate::live::{Segment, Truth};
 use crate::{Error, Result, RgbFrame};
 
 /// What to render.
@@ -277,7 +277,7 @@ pub struct ContinuousSummary {
 }
 
 /// Renders the stream of `spec` into the MP4 file `video` (through ffmpeg, frame by frame) and
-/// its truth into `truth` (see [`crate::live::truth`]). The video is encoded into a temporary
+/// its truth into `truth` (see [`crate::dataset::truth`]). The video is encoded into a temporary
 /// file beside it and renamed when complete; an existing `video` is refused unless `force`.
 /// `progress(done, total)` is called every second of stream.
 pub fn write_continuous(

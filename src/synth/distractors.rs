@@ -4,10 +4,12 @@
 //! rest and draws someone else's hand crossing the frame.
 
 use rand::Rng;
+use tiny_skia::{PathBuilder, Rect};
 
 use super::Clip;
 use crate::RgbFrame;
 use crate::lexicon::{ArmPose, Gesture, HandShape, Keyframe};
+use crate::util::raster;
 
 /// A kind of non-sign movement.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -131,13 +133,13 @@ impl PassingHand {
         let cx = if self.left_to_right { travel } else { w - travel };
         let cy = self.y * h;
         let back = if self.left_to_right { -1.0 } else { 1.0 };
-        fill(frame, self.skin, |x, y| {
-            let (dx, dy) = (x - cx, y - cy);
-            let hand = (dx / (1.2 * r)).powi(2) + (dy / r).powi(2) <= 1.0;
-            // The forearm: a band of 0.7 r either side of the hand's row, behind the hand.
-            let arm = dy.abs() <= 0.7 * r && (0.0..=arm_len).contains(&(dx * back));
-            hand || arm
-        });
+        let rect = |l: f64, t: f64, r: f64, b: f64| Rect::from_ltrb(l as f32, t as f32, r as f32, b as f32);
+        let hand = rect(cx - 1.2 * r, cy - r, cx + 1.2 * r, cy + r).and_then(PathBuilder::from_oval);
+        // The forearm: a band of 0.7 r either side of the hand's row, behind the hand.
+        let (x0, x1) = if back < 0.0 { (cx - arm_len, cx) } else { (cx, cx + arm_len) };
+        let arm = rect(x0, cy - 0.7 * r, x1, cy + 0.7 * r).map(PathBuilder::from_rect);
+        let w = frame.width;
+        raster::stamp(&mut frame.data, w, hand.iter().chain(arm.iter()), &self.skin);
     }
 }
 
@@ -148,17 +150,6 @@ impl PassingHand {
         let phase = (clip.time_of(k) - clip.variation().lead_in_s) / clip.motion_s;
         if (0.0..=1.0).contains(&phase) {
             self.draw(frame, phase);
-        }
-    }
-}
-
-/// Paints every pixel of `frame` whose centre `inside` accepts.
-fn fill(frame: &mut RgbFrame, colour: [u8; 3], inside: impl Fn(f64, f64) -> bool) {
-    let w = frame.width;
-    for (i, px) in frame.data.chunks_exact_mut(3).enumerate() {
-        let (x, y) = ((i % w) as f64 + 0.5, (i / w) as f64 + 0.5);
-        if inside(x, y) {
-            px.copy_from_slice(&colour);
         }
     }
 }

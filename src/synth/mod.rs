@@ -245,9 +245,9 @@ impl Clip {
             distance: 3.0,
         };
         let sw = p.shoulder_half_width;
-        let left = skeleton::solve_arm(Side::Left, &k.left, Vec3::new(sw, 0.0, 0.0), &p.arm);
-        let right = skeleton::solve_arm(Side::Right, &k.right, Vec3::new(-sw, 0.0, 0.0), &p.arm);
-        let head = Vec3::new(0.0, p.neck + 0.5 * p.head_size.1 - 0.02, 0.0);
+        let left = skeleton::solve_arm(Side::Left, &k.left, [sw, 0.0, 0.0], &p.arm);
+        let right = skeleton::solve_arm(Side::Right, &k.right, [-sw, 0.0, 0.0], &p.arm);
+        let head = [0.0, p.neck + 0.5 * p.head_size.1 - 0.02, 0.0];
         Body { left, right, head, hands: [k.left.hand, k.right.hand], camera }
     }
 

@@ -6,12 +6,13 @@
 //! is the 640x480 scene squeezed, as a resize of a recorded video would be.
 
 use rand::Rng;
-use tiny_skia::{FillRule, LineCap, LineJoin, Paint, Path, PathBuilder, Pixmap, Rect, Stroke, Transform};
+use tiny_skia::{PathBuilder, Pixmap, Transform};
 
 use super::performer::Rgb;
 use super::skeleton::{ArmPoints, Camera, Vec3};
 use super::{Body, Clip, check_size, seeded_rng};
 use crate::lexicon::HandShape;
+use crate::util::raster::{Canvas, polyline};
 use crate::{Error, GrayFrame, Result, RgbFrame};
 
 /// Draws frames of one output size; holds its canvas so that rendering many frames allocates
@@ -76,11 +77,8 @@ impl FrameRenderer {
         let perf = clip.performer();
         let sx = self.width as f32 / cfg.width as f32;
         let sy = self.height as f32 / cfg.height as f32;
-        let mut pen =
-            Pen { pm: &mut self.pixmap, ts: Transform::from_scale(sx, sy), paint: Paint::default() };
-        pen.paint.anti_alias = true;
-        let bg = perf.background;
-        pen.pm.fill(tiny_skia::Color::from_rgba8(bg[0], bg[1], bg[2], 255));
+        let mut pen = Canvas::new(&mut self.pixmap, Transform::from_scale(sx, sy));
+        pen.clear(perf.background);
         let style = Style::new(perf, body.camera.px_per_m);
 
         // Painter's algorithm over the torso group and the six arm parts, far to near. The
@@ -93,15 +91,15 @@ impl FrameRenderer {
             Hand(usize),
         }
         let arms = [&body.left, &body.right];
-        let mid = |a: Vec3, b: Vec3| 0.5 * (a.z + b.z);
+        let mid = |a: Vec3, b: Vec3| 0.5 * (a[2] + b[2]);
         let mut parts: [(f64, Part); 7] = [
             (-0.02, Part::Torso),
             (mid(arms[0].shoulder, arms[0].elbow), Part::Upper(0)),
             (mid(arms[0].elbow, arms[0].wrist) + 0.001, Part::Fore(0)),
-            (arms[0].wrist.z + 0.002, Part::Hand(0)),
+            (arms[0].wrist[2] + 0.002, Part::Hand(0)),
             (mid(arms[1].shoulder, arms[1].elbow), Part::Upper(1)),
             (mid(arms[1].elbow, arms[1].wrist) + 0.001, Part::Fore(1)),
-            (arms[1].wrist.z + 0.002, Part::Hand(1)),
+            (arms[1].wrist[2] + 0.002, Part::Hand(1)),
         ];
         parts.sort_by(|a, b| a.0.total_cmp(&b.0));
         for (_, part) in parts {
@@ -109,11 +107,18 @@ impl FrameRenderer {
                 Part::Torso => draw_torso(&mut pen, &body, perf, &style),
                 Part::Upper(k) => {
                     let (a, b) = (cam(&body.camera, arms[k].shoulder), cam(&body.camera, arms[k].elbow));
-                    pen.limb(&[a, b], style.upper_w, style.outline_w, perf.clothing, style.clothing_dark);
+                    limb(
+                        &mut pen,
+                        &[a, b],
+                        style.upper_w,
+                        style.outline_w,
+                        perf.clothing,
+                        style.clothing_dark,
+                    );
                 }
                 Part::Fore(k) => {
                     let (a, b) = (cam(&body.camera, arms[k].elbow), cam(&body.camera, arms[k].wrist));
-                    pen.limb(&[a, b], style.fore_w, style.outline_w, perf.skin, style.skin_dark);
+                    limb(&mut pen, &[a, b], style.fore_w, style.outline_w, perf.skin, style.skin_dark);
                 }
                 Part::Hand(k) => draw_hand(&mut pen, &body.camera, arms[k], body.hands[k], perf, &style),
             }
@@ -157,66 +162,18 @@ fn shade(c: Rgb, k: f32) -> Rgb {
     [(c[0] as f32 * k) as u8, (c[1] as f32 * k) as u8, (c[2] as f32 * k) as u8]
 }
 
-/// The canvas, the output transform and a reusable paint.
-struct Pen<'a> {
-    pm: &'a mut Pixmap,
-    ts: Transform,
-    paint: Paint<'static>,
-}
-
-impl Pen<'_> {
-    fn color(&mut self, c: Rgb) {
-        self.paint.set_color_rgba8(c[0], c[1], c[2], 255);
-    }
-
-    fn fill(&mut self, path: Option<Path>, c: Rgb) {
-        if let Some(p) = path {
-            self.color(c);
-            self.pm.fill_path(&p, &self.paint, FillRule::Winding, self.ts, None);
-        }
-    }
-
-    fn stroke(&mut self, path: &Path, width: f32, c: Rgb) {
-        self.color(c);
-        let s = Stroke { width, line_cap: LineCap::Round, line_join: LineJoin::Round, ..Stroke::default() };
-        self.pm.stroke_path(path, &self.paint, &s, self.ts, None);
-    }
-
-    /// A round-capped polyline with a darker outline: one limb or finger.
-    fn limb(&mut self, pts: &[(f32, f32)], width: f32, outline: f32, c: Rgb, dark: Rgb) {
-        if let Some(path) = polyline(pts, false) {
-            self.stroke(&path, width + 2.0 * outline, dark);
-            self.stroke(&path, width, c);
-        }
-    }
-
-    fn oval(&mut self, cx: f32, cy: f32, rx: f32, ry: f32, c: Rgb) {
-        let path = Rect::from_ltrb(cx - rx, cy - ry, cx + rx, cy + ry).and_then(PathBuilder::from_oval);
-        self.fill(path, c);
+/// A round-capped polyline with a darker outline: one limb or finger.
+fn limb(pen: &mut Canvas<'_>, pts: &[(f32, f32)], width: f32, outline: f32, c: Rgb, dark: Rgb) {
+    if let Some(path) = polyline(pts, false) {
+        pen.stroke(&path, width + 2.0 * outline, dark);
+        pen.stroke(&path, width, c);
     }
 }
 
-fn polyline(pts: &[(f32, f32)], close: bool) -> Option<Path> {
-    let mut pb = PathBuilder::new();
-    let (x0, y0) = *pts.first()?;
-    pb.move_to(x0, y0);
-    for &(x, y) in &pts[1..] {
-        pb.line_to(x, y);
-    }
-    if pts.len() == 1 {
-        // A zero-length segment still draws a round dot with a round cap.
-        pb.line_to(x0 + 0.01, y0);
-    }
-    if close {
-        pb.close();
-    }
-    pb.finish()
-}
-
-fn draw_torso(pen: &mut Pen, body: &Body, p: &super::Performer, st: &Style) {
+fn draw_torso(pen: &mut Canvas<'_>, body: &Body, p: &super::Performer, st: &Style) {
     let c = &body.camera;
     let sw = p.shoulder_half_width;
-    let pt = |x: f64, y: f64| cam(c, Vec3::new(x, y, 0.0));
+    let pt = |x: f64, y: f64| cam(c, [x, y, 0.0]);
     // Neck first, so that the shirt's round collar leaves a patch of it showing.
     let neck_w = 0.055;
     let neck = [pt(-neck_w, -0.03), pt(neck_w, -0.03), pt(neck_w, p.neck + 0.03), pt(-neck_w, p.neck + 0.03)];
@@ -255,7 +212,7 @@ fn draw_torso(pen: &mut Pen, body: &Body, p: &super::Performer, st: &Style) {
     draw_head(pen, body, p, st);
 }
 
-fn draw_head(pen: &mut Pen, body: &Body, p: &super::Performer, st: &Style) {
+fn draw_head(pen: &mut Canvas<'_>, body: &Body, p: &super::Performer, st: &Style) {
     let m = st.px_per_m as f32;
     let (hx, hy) = cam(&body.camera, body.head);
     let (hw, hh) = (p.head_size.0 as f32 * m, p.head_size.1 as f32 * m);
@@ -293,16 +250,21 @@ fn draw_head(pen: &mut Pen, body: &Body, p: &super::Performer, st: &Style) {
     }
 }
 
-fn draw_hand(pen: &mut Pen, c: &Camera, arm: &ArmPoints, shape: HandShape, p: &super::Performer, st: &Style) {
+fn draw_hand(
+    pen: &mut Canvas<'_>,
+    c: &Camera,
+    arm: &ArmPoints,
+    shape: HandShape,
+    p: &super::Performer,
+    st: &Style,
+) {
     let len = p.arm.hand;
     let across = 0.24 * len; // half the palm's width
     let w = arm.wrist;
     let at = |along: f64, side: f64| {
-        let q = Vec3::new(
-            w.x + arm.hand_axis.x * along * len + arm.thumb_side.x * side * across,
-            w.y + arm.hand_axis.y * along * len + arm.thumb_side.y * side * across,
-            w.z + arm.hand_axis.z * along * len + arm.thumb_side.z * side * across,
-        );
+        let q: Vec3 = std::array::from_fn(|i| {
+            w[i] + arm.hand_axis[i] * along * len + arm.thumb_side[i] * side * across
+        });
         cam(c, q)
     };
     let ow = st.outline_w;

@@ -8,31 +8,10 @@
 
 use crate::lexicon::ArmPose;
 
-/// A point or direction in the world frame (metres).
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct Vec3 {
-    /// Toward the image's right (the performer's left).
-    pub x: f64,
-    /// Up.
-    pub y: f64,
-    /// Toward the camera.
-    pub z: f64,
-}
-
-impl Vec3 {
-    /// A vector from its components.
-    pub const fn new(x: f64, y: f64, z: f64) -> Vec3 {
-        Vec3 { x, y, z }
-    }
-
-    fn add(self, o: Vec3) -> Vec3 {
-        Vec3::new(self.x + o.x, self.y + o.y, self.z + o.z)
-    }
-
-    fn scale(self, k: f64) -> Vec3 {
-        Vec3::new(self.x * k, self.y * k, self.z * k)
-    }
-}
+/// A point or direction in the world frame (metres): `[x, y, z]`, `x` toward the image's right
+/// (the performer's left), `y` up, `z` toward the camera.
+pub use crate::util::vec3::Vec3;
+use crate::util::vec3::{add, cross, scale};
 
 /// Which arm.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -82,7 +61,7 @@ pub struct ArmPoints {
 // Rotations in the arm's mirrored frame (l = outward, u = up, f = forward), chained as the joints
 // are: pitch about the lateral axis (fixed to the torso), then roll (abduction), then yaw about
 // the upper arm, then the elbow. At zero angles the arm points forward and the elbow bends upward.
-type Local = [f64; 3];
+type Local = Vec3;
 
 fn rot_yaw(v: Local, (s, c): (f64, f64)) -> Local {
     // About the upper arm (forward): up turns toward -lateral, i.e. inward for positive yaw.
@@ -99,10 +78,6 @@ fn rot_pitch(v: Local, (s, c): (f64, f64)) -> Local {
     [v[0], v[1] * c - v[2] * s, v[2] * c + v[1] * s]
 }
 
-fn cross(a: Local, b: Local) -> Local {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
-
 /// Solves one arm: the shoulder joint at `shoulder`, angles from `pose` (lexicon convention).
 pub fn solve_arm(side: Side, pose: &ArmPose, shoulder: Vec3, len: &ArmLengths) -> ArmPoints {
     let sc = |deg: f64| deg.to_radians().sin_cos();
@@ -117,9 +92,9 @@ pub fn solve_arm(side: Side, pose: &ArmPose, shoulder: Vec3, len: &ArmLengths) -
     let palm = chain([0.0, ch, -sh]);
     let thumb = cross(palm, hand);
     let s = side.outward();
-    let world = |v: Local| Vec3::new(s * v[0], v[1], v[2]);
-    let elbow = shoulder.add(world(upper).scale(len.upper));
-    let wrist = elbow.add(world(fore).scale(len.forearm));
+    let world = |v: Local| [s * v[0], v[1], v[2]];
+    let elbow = add(shoulder, scale(world(upper), len.upper));
+    let wrist = add(elbow, scale(world(fore), len.forearm));
     ArmPoints { shoulder, elbow, wrist, hand_axis: world(hand), thumb_side: world(thumb) }
 }
 
@@ -141,9 +116,9 @@ impl Camera {
     /// Image position (x right, y down, pixels) of a world point.
     pub fn project(&self, p: Vec3) -> (f64, f64) {
         // Never divide by ~0 or flip: a point at or behind the camera is held at 1/20 distance.
-        let depth = (self.distance - p.z).max(0.05 * self.distance);
+        let depth = (self.distance - p[2]).max(0.05 * self.distance);
         let k = self.px_per_m * self.distance / depth;
-        (self.cx + p.x * k, self.cy - p.y * k)
+        (self.cx + p[0] * k, self.cy - p[1] * k)
     }
 }
 
@@ -166,47 +141,47 @@ mod tests {
     }
 
     fn close(a: Vec3, b: Vec3) -> bool {
-        (a.x - b.x).abs() < 1e-9 && (a.y - b.y).abs() < 1e-9 && (a.z - b.z).abs() < 1e-9
+        (0..3).all(|i| (a[i] - b[i]).abs() < 1e-9)
     }
 
     #[test]
     fn closed_form_poses() {
-        let o = Vec3::default();
+        let o = [0.0; 3];
         // Hanging, straight.
         let a = solve_arm(Side::Left, &pose(90.0, 0.0, 0.0, 0.0), o, &LEN);
-        assert!(close(a.wrist, Vec3::new(0.0, -0.55, 0.0)));
+        assert!(close(a.wrist, [0.0, -0.55, 0.0]));
         // Straight up.
         let a = solve_arm(Side::Right, &pose(-90.0, 0.0, 0.0, 0.0), o, &LEN);
-        assert!(close(a.wrist, Vec3::new(0.0, 0.55, 0.0)));
+        assert!(close(a.wrist, [0.0, 0.55, 0.0]));
         // Forward, straight: toward the camera.
         let a = solve_arm(Side::Left, &pose(0.0, 0.0, 0.0, 0.0), o, &LEN);
-        assert!(close(a.wrist, Vec3::new(0.0, 0.0, 0.55)));
+        assert!(close(a.wrist, [0.0, 0.0, 0.55]));
         // Abducted 90 from hanging: sideways, outward (left arm to +x, right arm to -x).
         let a = solve_arm(Side::Left, &pose(90.0, 90.0, 0.0, 0.0), o, &LEN);
-        assert!(close(a.wrist, Vec3::new(0.55, 0.0, 0.0)));
+        assert!(close(a.wrist, [0.55, 0.0, 0.0]));
         let a = solve_arm(Side::Right, &pose(90.0, 90.0, 0.0, 0.0), o, &LEN);
-        assert!(close(a.wrist, Vec3::new(-0.55, 0.0, 0.0)));
+        assert!(close(a.wrist, [-0.55, 0.0, 0.0]));
         // Hanging with the elbow at 90: forearm forward; with yaw 90 inward: across the body.
         let a = solve_arm(Side::Left, &pose(90.0, 0.0, 0.0, 90.0), o, &LEN);
-        assert!(close(a.wrist, Vec3::new(0.0, -0.3, 0.25)));
+        assert!(close(a.wrist, [0.0, -0.3, 0.25]));
         let a = solve_arm(Side::Left, &pose(90.0, 0.0, 90.0, 90.0), o, &LEN);
-        assert!(close(a.wrist, Vec3::new(-0.25, -0.3, 0.0)));
+        assert!(close(a.wrist, [-0.25, -0.3, 0.0]));
         let a = solve_arm(Side::Right, &pose(90.0, 0.0, 90.0, 90.0), o, &LEN);
-        assert!(close(a.wrist, Vec3::new(0.25, -0.3, 0.0)));
+        assert!(close(a.wrist, [0.25, -0.3, 0.0]));
         // Forward with the palm up: the thumb points outward.
         let a = solve_arm(Side::Left, &pose(0.0, 0.0, 0.0, 0.0), o, &LEN);
-        assert!(close(a.thumb_side, Vec3::new(1.0, 0.0, 0.0)));
-        assert!(close(a.hand_axis, Vec3::new(0.0, 0.0, 1.0)));
+        assert!(close(a.thumb_side, [1.0, 0.0, 0.0]));
+        assert!(close(a.hand_axis, [0.0, 0.0, 1.0]));
     }
 
     #[test]
     fn projection_foreshortens_toward_camera() {
         let cam = Camera { cx: 100.0, cy: 50.0, px_per_m: 200.0, distance: 3.0 };
-        assert_eq!(cam.project(Vec3::new(0.0, 0.0, 0.0)), (100.0, 50.0));
-        assert_eq!(cam.project(Vec3::new(0.5, 0.5, 0.0)), (200.0, -50.0));
-        let (x, _) = cam.project(Vec3::new(0.5, 0.0, 1.0));
+        assert_eq!(cam.project([0.0, 0.0, 0.0]), (100.0, 50.0));
+        assert_eq!(cam.project([0.5, 0.5, 0.0]), (200.0, -50.0));
+        let (x, _) = cam.project([0.5, 0.0, 1.0]);
         assert!((x - (100.0 + 0.5 * 200.0 * 1.5)).abs() < 1e-9);
-        let (x, y) = cam.project(Vec3::new(1.0, 1.0, 10.0));
+        let (x, y) = cam.project([1.0, 1.0, 10.0]);
         assert!(x.is_finite() && y.is_finite());
     }
 }

@@ -8,7 +8,8 @@
 //! finger).
 //!
 //! Frames are quantised to a fixed 6x6x6 colour cube (fast, no palette learning; the overlay
-//! colours are exact palette entries so they stay crisp).
+//! colours are exact palette entries, drawn hard-edged by [`raster::stamp`], so they stay crisp)
+//! and written by the one GIF writer ([`GifWriter`]).
 
 use std::path::Path;
 
@@ -17,6 +18,8 @@ use crate::features::handshape::{FINGER_NAMES, HandShape};
 use crate::frame::PixelFormat;
 use crate::frame::RgbFrame;
 use crate::source::{self, Input, SourceOptions};
+use crate::util::animation::GifWriter;
+use crate::util::raster;
 use crate::util::text;
 use crate::{Error, Result};
 
@@ -116,92 +119,57 @@ pub fn render_overlay(
         return Err(Error::data("overlay: no frames to draw on"));
     };
     let (w, h) = (first.width, first.height);
-    if w == 0 || h == 0 || w > u16::MAX as usize || h > u16::MAX as usize {
-        return Err(Error::data(format!("overlay: frames of {w}x{h} cannot be a GIF")));
-    }
     let (kx, ky) = (w as f64 / track.width.max(1) as f64, h as f64 / track.height.max(1) as f64);
     let map = |p: [f64; 2]| [(p[0] + 0.5) * kx - 0.5, (p[1] + 0.5) * ky - 0.5];
     let fps = if fps.is_finite() && fps > 0.0 { fps } else { 30.0 };
     let delay = ((100.0 * opts.every as f64 / fps).round() as u16).max(2);
-    let gif_err = |e: gif::EncodingError| Error::data(format!("overlay: GIF encoding failed: {e}"));
-    let mut out = Vec::new();
-    {
-        let mut enc = gif::Encoder::new(&mut out, w as u16, h as u16, &palette()).map_err(gif_err)?;
-        enc.set_repeat(gif::Repeat::Infinite).map_err(gif_err)?;
-        let mut idx = vec![0u8; w * h];
-        for (i, f) in frames.iter().enumerate().step_by(opts.every) {
-            if f.width != w || f.height != h || f.data.len() != 3 * w * h {
-                return Err(Error::data(format!("overlay: frame {i} differs in size from frame 0")));
-            }
-            for (d, p) in idx.iter_mut().zip(f.data.chunks_exact(3)) {
-                let q = |v: u8| (v as u32 * 5 + 127) / 255;
-                *d = (q(p[0]) * 36 + q(p[1]) * 6 + q(p[2])) as u8;
-            }
-            if let Some(ft) = track.frames.get(i) {
-                let o = &ft.outline;
-                for k in 0..o.len() {
-                    let (a, b) = (o[k], o[(k + 1) % o.len()]);
-                    line(
-                        &mut idx,
-                        w,
-                        h,
-                        map([a[0] as f64, a[1] as f64]),
-                        map([b[0] as f64, b[1] as f64]),
-                        GREEN,
-                    );
-                }
-                let lm = &ft.landmarks;
-                if lm.len() == 21 {
-                    for &(a, b) in &BONES {
-                        let (a, b) = (lm[a], lm[b]);
-                        line(
-                            &mut idx,
-                            w,
-                            h,
-                            map([a[0] as f64, a[1] as f64]),
-                            map([b[0] as f64, b[1] as f64]),
-                            CYAN,
-                        );
-                    }
-                    for p in lm {
-                        let c = map([p[0] as f64, p[1] as f64]);
-                        line(&mut idx, w, h, [c[0] - 1.5, c[1] - 1.5], [c[0] + 1.5, c[1] + 1.5], CYAN);
-                    }
-                }
-                // The path up to this frame.
-                let upto = track.path_frames.iter().take_while(|&&f| f <= i).count();
-                for p in track.path_points[..upto].windows(2) {
-                    line(&mut idx, w, h, map(p[0]), map(p[1]), RED);
-                }
-                if let Some(t) = ft.fingertip {
-                    let c = map(t);
-                    let colour = if ft.in_path { YELLOW } else { MAGENTA };
-                    line(&mut idx, w, h, [c[0] - 4.0, c[1]], [c[0] + 4.0, c[1]], colour);
-                    line(&mut idx, w, h, [c[0], c[1] - 4.0], [c[0], c[1] + 4.0], colour);
-                }
-            }
-            if opts.captions {
-                let landmarks = track.shape.landmarks;
-                let read = track
-                    .frames
-                    .get(i)
-                    .map_or_else(|| "no hand".to_string(), |f| frame_caption(f, landmarks));
-                caption(&mut idx, w, h, 0, &read)?;
-                if h >= 3 * CAPTION_BAND {
-                    caption(&mut idx, w, h, h - CAPTION_BAND, &shape_caption(track))?;
-                }
-            }
-            let frame = gif::Frame {
-                width: w as u16,
-                height: h as u16,
-                delay,
-                buffer: std::borrow::Cow::Borrowed(&idx),
-                ..gif::Frame::default()
-            };
-            enc.write_frame(&frame).map_err(gif_err)?;
+    let mut gif = GifWriter::new("overlay", w, h, &palette(), delay)?;
+    let mut idx = vec![0u8; w * h];
+    for (i, f) in frames.iter().enumerate().step_by(opts.every) {
+        if f.width != w || f.height != h || f.data.len() != 3 * w * h {
+            return Err(Error::data(format!("overlay: frame {i} differs in size from frame 0")));
         }
+        for (d, p) in idx.iter_mut().zip(f.data.chunks_exact(3)) {
+            let q = |v: u8| (v as u32 * 5 + 127) / 255;
+            *d = (q(p[0]) * 36 + q(p[1]) * 6 + q(p[2])) as u8;
+        }
+        if let Some(ft) = track.frames.get(i) {
+            let at = |p: [f32; 2]| map([p[0] as f64, p[1] as f64]);
+            let o = &ft.outline;
+            let outline = (0..o.len()).map(|k| (at(o[k]), at(o[(k + 1) % o.len()])));
+            lines(&mut idx, w, outline, GREEN);
+            let lm = &ft.landmarks;
+            if lm.len() == 21 {
+                let bones = BONES.iter().map(|&(a, b)| (at(lm[a]), at(lm[b])));
+                let marks = lm.iter().map(|&p| {
+                    let c = at(p);
+                    ([c[0] - 1.5, c[1] - 1.5], [c[0] + 1.5, c[1] + 1.5])
+                });
+                lines(&mut idx, w, bones.chain(marks), CYAN);
+            }
+            // The path up to this frame.
+            let upto = track.path_frames.iter().take_while(|&&f| f <= i).count();
+            lines(&mut idx, w, track.path_points[..upto].windows(2).map(|p| (map(p[0]), map(p[1]))), RED);
+            if let Some(t) = ft.fingertip {
+                let c = map(t);
+                let colour = if ft.in_path { YELLOW } else { MAGENTA };
+                let cross =
+                    [([c[0] - 4.0, c[1]], [c[0] + 4.0, c[1]]), ([c[0], c[1] - 4.0], [c[0], c[1] + 4.0])];
+                lines(&mut idx, w, cross, colour);
+            }
+        }
+        if opts.captions {
+            let landmarks = track.shape.landmarks;
+            let read =
+                track.frames.get(i).map_or_else(|| "no hand".to_string(), |f| frame_caption(f, landmarks));
+            caption(&mut idx, w, h, 0, &read)?;
+            if h >= 3 * CAPTION_BAND {
+                caption(&mut idx, w, h, h - CAPTION_BAND, &shape_caption(track))?;
+            }
+        }
+        gif.frame(&idx)?;
     }
-    Ok(out)
+    gif.finish()
 }
 
 /// What the tracker read in one frame, in words; `landmarks` when the clip's hand was followed by
@@ -253,22 +221,22 @@ fn caption(img: &mut [u8], w: usize, h: usize, top: usize, text: &str) -> Result
     Ok(())
 }
 
-/// A 2-pixel-wide line from `a` to `b` in the index image, clipped to it.
-fn line(img: &mut [u8], w: usize, h: usize, a: [f64; 2], b: [f64; 2], colour: u8) {
-    if !(a.iter().chain(&b).all(|v| v.is_finite())) {
-        return;
-    }
-    let steps = ((b[0] - a[0]).abs().max((b[1] - a[1]).abs()).ceil() as usize).clamp(1, 4 * (w + h));
-    for s in 0..=steps {
-        let t = s as f64 / steps as f64;
-        let (x, y) = (a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]));
-        for (ox, oy) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)] {
-            let (px, py) = ((x + ox - 0.5).round(), (y + oy - 0.5).round());
-            if px >= 0.0 && py >= 0.0 && (px as usize) < w && (py as usize) < h {
-                img[py as usize * w + px as usize] = colour;
-            }
-        }
-    }
+/// The segments `(a, b)` drawn 2 pixels wide (square ends) in `colour` into the index image,
+/// clipped to it; segments with a non-finite end are left out.
+fn lines(img: &mut [u8], w: usize, segments: impl IntoIterator<Item = ([f64; 2], [f64; 2])>, colour: u8) {
+    // The track's coordinates put a pixel's centre on whole numbers, the rasteriser's at + 0.5.
+    let pt = |p: [f64; 2]| ((p[0] + 0.5) as f32, (p[1] + 0.5) as f32);
+    let strokes: Vec<tiny_skia::Path> = segments
+        .into_iter()
+        .filter(|(a, b)| a.iter().chain(b).all(|v| v.is_finite()))
+        .filter_map(|(a, b)| {
+            let (a, b) = (pt(a), pt(b));
+            let pts = [a, b];
+            raster::polyline(if a == b { &pts[..1] } else { &pts }, false)
+        })
+        .filter_map(|p| raster::stroked(&p, 2.0))
+        .collect();
+    raster::stamp(img, w, &strokes, &[colour]);
 }
 
 /// Decodes `input` again at `opts.width` and writes the overlay of `track` to `path` (atomically).

@@ -1,14 +1,14 @@
-//! The robot drawn with tiny-skia: front and side views of the standing kinematic model on its
+//! The robot drawn with [`crate::util::raster`]'s canvas (tiny-skia): front and side views of the standing kinematic model on its
 //! floor, with the title and the time.
 
 use crate::robot::kinematics::{Landmark, LinkPoses, Pose, Vec3, forward_kinematics};
 use crate::robot::model::{Angles, link_index};
+use crate::util::raster::{self, Canvas, Rgb};
 use crate::util::text;
 use crate::{Error, Result};
 use ab_glyph::FontRef;
-use tiny_skia::{Color, FillRule, LineCap, Paint, PathBuilder, Pixmap, Rect, Stroke, Transform};
+use tiny_skia::{Pixmap, Transform};
 
-type Rgb = [u8; 3];
 const BACKGROUND: Rgb = [236, 240, 244];
 const FLOOR: Rgb = [196, 202, 210];
 const FLOOR_EDGE: Rgb = [150, 158, 170];
@@ -94,16 +94,17 @@ impl Renderer {
     /// frame as RGBA bytes (opaque, row-major).
     pub fn render(&mut self, q: &Angles, title: &str, time_s: f64) -> &[u8] {
         let (w, h) = (self.pixmap.width() as f32, self.pixmap.height() as f32);
-        self.pixmap.fill(color(BACKGROUND));
-        let floor_y = h - 22.0;
-        fill_rect(&mut self.pixmap, 0.0, floor_y, w, h - floor_y, FLOOR);
-        fill_rect(&mut self.pixmap, 0.0, floor_y - 1.0, w, 2.0, FLOOR_EDGE);
-        fill_rect(&mut self.pixmap, w / 2.0 - 0.5, 26.0, 1.0, floor_y - 30.0, FLOOR);
-
         // A non-finite angle would poison every pose below it; draw it as 0 instead.
         let q: Angles = std::array::from_fn(|i| if q[i].is_finite() { q[i] } else { 0.0 });
         let fk = standing_fk(&q);
         self.collect_shapes(&fk);
+        let mut pen = Canvas::new(&mut self.pixmap, Transform::identity());
+        pen.clear(BACKGROUND);
+        let floor_y = h - 22.0;
+        pen.rect(0.0, floor_y, w, h - floor_y, FLOOR);
+        pen.rect(0.0, floor_y - 1.0, w, 2.0, FLOOR_EDGE);
+        pen.rect(w / 2.0 - 0.5, 26.0, 1.0, floor_y - 30.0, FLOOR);
+
         for (panel, view) in [(0usize, View::Front), (1, View::Side)] {
             let cx = w as f64 * (0.25 + 0.5 * panel as f64);
             let centre = match view {
@@ -121,7 +122,7 @@ impl Renderer {
             let feet = mid(fk.point(Landmark::LeftSole), fk.point(Landmark::RightSole));
             let (sx, sy) = proj(feet);
             let sw = (self.scale * 0.13) as f32;
-            fill_ellipse(&mut self.pixmap, sx, sy + 3.0, sw, 4.0, shade(FLOOR, 0.85));
+            pen.oval(sx, sy + 3.0, sw, 4.0, shade(FLOOR, 0.85));
 
             self.order.clear();
             for (k, s) in self.shapes.iter().enumerate() {
@@ -139,18 +140,18 @@ impl Renderer {
                     Shape::Bar { a, b, width, color } => {
                         let (p, q) = (proj(*a), proj(*b));
                         let wpx = (self.scale * width) as f32;
-                        stroke_line(&mut self.pixmap, p, q, wpx + 2.0, shade(*color, 0.55));
-                        stroke_line(&mut self.pixmap, p, q, wpx, *color);
+                        pen.line(p, q, wpx + 2.0, shade(*color, 0.55));
+                        pen.line(p, q, wpx, *color);
                     }
                     Shape::Ball { c, r, color } => {
                         let (x, y) = proj(*c);
                         let rpx = (self.scale * r) as f32;
-                        fill_circle(&mut self.pixmap, x, y, rpx + 1.0, shade(*color, 0.55));
-                        fill_circle(&mut self.pixmap, x, y, rpx, *color);
+                        pen.disc(x, y, rpx + 1.0, shade(*color, 0.55));
+                        pen.disc(x, y, rpx, *color);
                     }
                     Shape::Block { corners, color } => {
                         let pts: Vec<(f32, f32)> = corners.iter().map(|c| proj(*c)).collect();
-                        fill_hull(&mut self.pixmap, &pts, *color, shade(*color, 0.55));
+                        fill_hull(&mut pen, &pts, *color, shade(*color, 0.55));
                     }
                 }
             }
@@ -159,12 +160,12 @@ impl Renderer {
                 View::Side => "side",
             };
             let lx = w * (0.5 * panel as f32) + 6.0;
-            draw_text(&mut self.pixmap, self.font, label, lx, h - 6.0, 12.0, TEXT);
+            pen.text(self.font, label, (lx, h - 6.0), 12.0, TEXT);
         }
-        draw_text(&mut self.pixmap, self.font, title, 6.0, 19.0, 17.0, TEXT);
+        pen.text(self.font, title, (6.0, 19.0), 17.0, TEXT);
         let t = format!("t = {time_s:.2} s");
         let tw = text::width(&t, 14.0);
-        draw_text(&mut self.pixmap, self.font, &t, w - tw - 6.0, 18.0, 14.0, TEXT);
+        pen.text(self.font, &t, (w - tw - 6.0, 18.0), 14.0, TEXT);
         self.pixmap.data()
     }
 
@@ -239,87 +240,16 @@ pub fn standing_fk(q: &Angles) -> LinkPoses {
     forward_kinematics(q, &base)
 }
 
-fn color(c: Rgb) -> Color {
-    Color::from_rgba8(c[0], c[1], c[2], 255)
-}
-
-fn paint(c: Rgb) -> Paint<'static> {
-    let mut p = Paint::default();
-    p.set_color(color(c));
-    p.anti_alias = true;
-    p
-}
-
-/// Axis-aligned rectangles snap to whole pixels and skip anti-aliasing (tiny-skia 0.11's AA rect
-/// filler trips a debug assertion on one-pixel-wide rectangles at half-pixel offsets).
-fn fill_rect(pm: &mut Pixmap, x: f32, y: f32, w: f32, h: f32, c: Rgb) {
-    let (x0, y0) = (x.round(), y.round());
-    let (x1, y1) = ((x + w).round().max(x0 + 1.0), (y + h).round().max(y0 + 1.0));
-    if let Some(r) = Rect::from_ltrb(x0, y0, x1, y1) {
-        let mut p = paint(c);
-        p.anti_alias = false;
-        pm.fill_rect(r, &p, Transform::identity(), None);
-    }
-}
-
-fn fill_circle(pm: &mut Pixmap, x: f32, y: f32, r: f32, c: Rgb) {
-    if let Some(path) = PathBuilder::from_circle(x, y, r.max(0.5)) {
-        pm.fill_path(&path, &paint(c), FillRule::Winding, Transform::identity(), None);
-    }
-}
-
-fn fill_ellipse(pm: &mut Pixmap, x: f32, y: f32, rx: f32, ry: f32, c: Rgb) {
-    if let Some(r) = Rect::from_xywh(x - rx, y - ry, 2.0 * rx, 2.0 * ry)
-        && let Some(path) = PathBuilder::from_oval(r)
-    {
-        pm.fill_path(&path, &paint(c), FillRule::Winding, Transform::identity(), None);
-    }
-}
-
-fn stroke_line(pm: &mut Pixmap, a: (f32, f32), b: (f32, f32), width: f32, c: Rgb) {
-    let mut pb = PathBuilder::new();
-    pb.move_to(a.0, a.1);
-    // A zero-length segment would draw nothing; nudge it so the round caps show a dot.
-    pb.line_to(b.0 + if a == b { 0.01 } else { 0.0 }, b.1);
-    if let Some(path) = pb.finish() {
-        let stroke = Stroke { width, line_cap: LineCap::Round, ..Stroke::default() };
-        pm.stroke_path(&path, &paint(c), &stroke, Transform::identity(), None);
-    }
-}
-
 /// Fills the convex hull of `pts` and outlines it.
-fn fill_hull(pm: &mut Pixmap, pts: &[(f32, f32)], fill: Rgb, edge: Rgb) {
+fn fill_hull(pen: &mut Canvas<'_>, pts: &[(f32, f32)], fill: Rgb, edge: Rgb) {
     let pts: Vec<[f32; 2]> = pts.iter().map(|&(x, y)| [x, y]).collect();
-    let hull = crate::util::geometry::convex_hull(&pts);
+    let hull: Vec<(f32, f32)> =
+        crate::util::geometry::convex_hull(&pts).into_iter().map(|q| (q[0], q[1])).collect();
     if hull.len() < 3 {
         return;
     }
-    let mut pb = PathBuilder::new();
-    pb.move_to(hull[0][0], hull[0][1]);
-    for q in &hull[1..] {
-        pb.line_to(q[0], q[1]);
+    if let Some(path) = raster::polyline(&hull, true) {
+        pen.fill(Some(path.clone()), fill);
+        pen.outline(&path, 1.2, edge);
     }
-    pb.close();
-    if let Some(path) = pb.finish() {
-        pm.fill_path(&path, &paint(fill), FillRule::Winding, Transform::identity(), None);
-        let stroke = Stroke { width: 1.2, ..Stroke::default() };
-        pm.stroke_path(&path, &paint(edge), &stroke, Transform::identity(), None);
-    }
-}
-
-/// Draws `text` with its baseline at `y`, blending glyph coverage into the opaque frame.
-fn draw_text(pm: &mut Pixmap, font: &FontRef<'_>, s: &str, x: f32, y: f32, px: f32, c: Rgb) {
-    let (w, h) = (pm.width() as i32, pm.height() as i32);
-    let data = pm.data_mut();
-    text::rasterise(font, s, px, (x, y), |px_, py_, cov| {
-        if px_ < 0 || py_ < 0 || px_ >= w || py_ >= h {
-            return;
-        }
-        let k = (py_ * w + px_) as usize * 4;
-        let a = cov.clamp(0.0, 1.0);
-        for ch in 0..3 {
-            let d = data[k + ch] as f32;
-            data[k + ch] = (c[ch] as f32 * a + d * (1.0 - a)).round() as u8;
-        }
-    });
 }

@@ -10,6 +10,7 @@
 
 use super::model::{Angles, JOINTS, MAX_VELOCITY};
 use super::motion::Trajectory;
+use crate::util::animation::{GifWriter, TRANSPARENT};
 use crate::util::atomic_write;
 use crate::{Error, Result};
 
@@ -124,10 +125,8 @@ pub struct GifSummary {
     pub height: u32,
 }
 
-/// Index reserved for "unchanged since the previous frame".
-const TRANSPARENT: u8 = 255;
-
-/// A 255-colour palette learned (NeuQuant) from a few frames, with a cache from colour to index.
+/// A 255-colour palette learned (NeuQuant) from a few frames (the 256th index is the writer's
+/// [`TRANSPARENT`]), with a cache from colour to index.
 struct Palette {
     nq: color_quant::NeuQuant,
     rgb: Vec<u8>,
@@ -145,7 +144,10 @@ impl Palette {
     fn index(&mut self, px: &[u8]) -> u8 {
         let key = u32::from_le_bytes([px[0], px[1], px[2], 0]);
         let nq = &self.nq;
-        *self.cache.entry(key).or_insert_with(|| nq.index_of(&[px[0], px[1], px[2], 255]).min(254) as u8)
+        *self
+            .cache
+            .entry(key)
+            .or_insert_with(|| nq.index_of(&[px[0], px[1], px[2], 255]).min(TRANSPARENT as usize - 1) as u8)
     }
 }
 
@@ -158,8 +160,7 @@ fn frames_for(sim: &[SimFrame], every: usize) -> Vec<usize> {
 }
 
 /// Plays `traj` (emulated controller, see [`simulate`]) and encodes it as a looping GIF titled
-/// `title`. Frames after the first store only the rectangle that changed, the rest transparent,
-/// which keeps files small.
+/// `title` (by [`GifWriter`]: frames after the first store only the rectangle that changed).
 pub fn render_gif(traj: &Trajectory, title: &str, opts: &PlaybackOptions) -> Result<(Vec<u8>, GifSummary)> {
     opts.check()?;
     let sim = simulate(traj, opts.control_step_s)?;
@@ -177,60 +178,18 @@ pub fn render_gif(traj: &Trajectory, title: &str, opts: &PlaybackOptions) -> Res
     let mut pal = Palette::learn(&samples);
     drop(samples);
 
-    let gif_err = |e: gif::EncodingError| Error::data(format!("GIF encoding failed: {e}"));
-    let mut out = Vec::new();
-    {
-        let mut enc =
-            gif::Encoder::new(&mut out, opts.width as u16, opts.height as u16, &pal.rgb).map_err(gif_err)?;
-        enc.set_repeat(gif::Repeat::Infinite).map_err(gif_err)?;
-        let mut prev = vec![TRANSPARENT; w * h];
-        let mut cur = vec![0u8; w * h];
-        let mut patch = Vec::with_capacity(w * h);
-        let delay = (opts.control_step_s * opts.steps_per_frame as f64 * 100.0).round().max(1.0) as u16;
-        for (n, &fi) in idx.iter().enumerate() {
-            let f = &sim[fi];
-            let rgba = r.render(&f.angles, title, f.time_s);
-            for (c, px) in cur.iter_mut().zip(rgba.chunks_exact(4)) {
-                *c = pal.index(px);
-            }
-            // Bounding box of the pixels that changed.
-            let (mut x0, mut y0, mut x1, mut y1) = (w, h, 0, 0);
-            for y in 0..h {
-                let row = y * w;
-                for x in 0..w {
-                    if cur[row + x] != prev[row + x] {
-                        x0 = x0.min(x);
-                        x1 = x1.max(x);
-                        y0 = y0.min(y);
-                        y1 = y1.max(y);
-                    }
-                }
-            }
-            if x0 > x1 {
-                (x0, y0, x1, y1) = (0, 0, 0, 0);
-            }
-            patch.clear();
-            for y in y0..=y1 {
-                for x in x0..=x1 {
-                    let k = y * w + x;
-                    patch.push(if n > 0 && cur[k] == prev[k] { TRANSPARENT } else { cur[k] });
-                }
-            }
-            let frame = gif::Frame {
-                width: (x1 - x0 + 1) as u16,
-                height: (y1 - y0 + 1) as u16,
-                left: x0 as u16,
-                top: y0 as u16,
-                delay,
-                dispose: gif::DisposalMethod::Keep,
-                transparent: Some(TRANSPARENT),
-                buffer: std::borrow::Cow::Borrowed(&patch),
-                ..gif::Frame::default()
-            };
-            enc.write_frame(&frame).map_err(gif_err)?;
-            std::mem::swap(&mut prev, &mut cur);
+    let delay = (opts.control_step_s * opts.steps_per_frame as f64 * 100.0).round().max(1.0) as u16;
+    let mut gif = GifWriter::new("playback", w, h, &pal.rgb, delay)?;
+    let mut cur = vec![0u8; w * h];
+    for &fi in &idx {
+        let f = &sim[fi];
+        let rgba = r.render(&f.angles, title, f.time_s);
+        for (c, px) in cur.iter_mut().zip(rgba.chunks_exact(4)) {
+            *c = pal.index(px);
         }
+        gif.frame(&cur)?;
     }
+    let out = gif.finish()?;
     let summary = GifSummary { frames: idx.len(), bytes: out.len(), width: opts.width, height: opts.height };
     Ok((out, summary))
 }

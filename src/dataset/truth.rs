@@ -1,4 +1,6 @@
 //! The truth file of a continuous stream: where each gesture and each non-gesture movement lies.
+//! Below both the stream's makers (`synth::continuous`, `live::joined`) and its readers (`live`,
+//! `evaluate::spotting`), which is why it is a dataset's part and not the live engine's.
 //!
 //! One versioned JSON document, written beside the video as `VIDEO.truth.json`:
 //!
@@ -26,8 +28,22 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::Segment;
 use crate::{Error, Result};
+
+/// One stretch of a stream's truth: a gesture of a class, or a non-gesture movement
+/// (`label: None`: fidgeting, a hand passing, an `unclassified` clip). Rests are the gaps.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Segment {
+    /// Start time in seconds from the stream's start.
+    pub start: f64,
+    /// End time in seconds.
+    pub end: f64,
+    /// The class, or `None` for a movement that is no gesture.
+    pub label: Option<String>,
+    /// Where it came from, when known (a joined stream's clip), so a miss can be looked at.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub source: Option<String>,
+}
 
 /// The `format` field of every truth file.
 pub const TRUTH_FORMAT: &str = "mudra-truth";
