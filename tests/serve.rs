@@ -118,10 +118,21 @@ fn a_model_name_with_dotdot_is_refused() {
 fn a_malformed_command_gets_an_error_for_that_tab() {
     let (_d, s) = server();
     let mut ws = connect_ok(&s);
-    ws.send(Message::text("{not json")).unwrap();
-    assert!(next_of(&mut ws, "error", T).is_some());
-    ws.send(Message::text(r#"{"cmd":"launch_missiles"}"#)).unwrap();
-    assert!(next_of(&mut ws, "error", T).is_some());
+    // Each refusal says what is wrong: not JSON, an unknown command (naming the known ones), a
+    // known one with a field missing or too many.
+    let said = |ws: &mut serve_common::Ws, text: &str| -> String {
+        ws.send(Message::text(text)).unwrap();
+        let e = next_of(ws, "error", T).unwrap_or_else(|| panic!("no error for {text}"));
+        e["message"].as_str().expect("a message").to_string()
+    };
+    let e = said(&mut ws, "{not json");
+    assert!(e.contains("one JSON object"), "{e}");
+    let e = said(&mut ws, r#"{"cmd":"launch_missiles"}"#);
+    assert!(e.contains("launch_missiles") && e.contains("take_start"), "{e}");
+    let e = said(&mut ws, r#"{"cmd":"take_delete","gesture":"up"}"#);
+    assert!(e.contains("take_delete command is malformed") && e.contains("index"), "{e}");
+    let e = said(&mut ws, r#"{"cmd":"train","now":true}"#);
+    assert!(e.contains("train command is malformed") && e.contains("now"), "{e}");
     assert!(answers(&mut ws));
 }
 

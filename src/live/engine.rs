@@ -28,7 +28,7 @@ use crate::track::{TrackMethod, TrackerConfig};
 use crate::{Error, Result};
 
 /// Counts of what the engine has seen, for a summary.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct LiveStats {
     /// Frames pushed.
     pub frames: u64,

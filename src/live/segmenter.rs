@@ -7,7 +7,7 @@ use super::config::LiveConfig;
 use super::motion::Cue;
 
 /// What the engine is doing, for a status line.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Phase {
     /// Nothing moves.

@@ -4,8 +4,12 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use serde_json::{Value, json};
+use base64::Engine as _;
+use base64::engine::general_purpose::STANDARD as BASE64;
 
+use super::protocol::{Recognised, TrackView, TrackedFrame, finite};
+use super::robot::{Motions, RobotAnswer};
+use crate::classify::Classifier;
 use crate::live::event::SeenPath;
 use crate::model::Model;
 use crate::recognize::Recognizer;
@@ -75,20 +79,32 @@ impl Drop for Upload {
 }
 
 /// Recognises the uploaded video with `model` and tracks the hand through it for the overlay:
-/// the recognition (as `mudra recognize --json` prints it), the tracker's per-frame boxes and
-/// fingertips, and the overlay animation as a base64 GIF; with the fingertip path when the hand
-/// was followed (what the robot traces for a gesture the lexicon lacks).
-pub fn recognise_upload(upload: &Upload, model: &Model) -> Result<(Value, Option<SeenPath>)> {
+/// the recognition, the tracker's per-frame boxes and fingertips, the overlay animation as a
+/// base64 GIF, and the robot's answer from `motions` (tracing the fingertip path, when the hand was
+/// followed, for a gesture the lexicon lacks).
+pub fn recognise_upload(upload: &Upload, model: &Model, motions: &Motions) -> Result<Recognised> {
     let spec = upload.path().to_string_lossy().into_owned();
     let mut recognizer = Recognizer::new(model.clone())?;
     let rec = recognizer.recognize(&spec).map_err(|e| {
         Error::data(format!("the upload is not a video mudra can read (ffmpeg could not decode it): {e}"))
     })?;
-    let mut answer = rec.to_json(model);
-    answer["verdict"] = json!(rec.verdict(model));
-    answer["ranked"] =
-        rec.ranked(model).into_iter().map(|(c, s)| json!([c, super::protocol::number(s)])).collect();
     let input = Input::File(upload.path().to_path_buf());
+    let mut answer = Recognised {
+        label: rec.label.clone(),
+        verdict: rec.verdict(model),
+        ranked: rec.ranked(model).into_iter().map(|(c, s)| (c.to_string(), finite(s))).collect(),
+        lower_is_better: model.classifier.kind().lower_is_better(),
+        features: model.pipeline.name(),
+        decode_ms: rec.decode_ms,
+        feature_ms: rec.feature_ms,
+        classify_ms: rec.classify_ms,
+        track: None,
+        track_error: None,
+        overlay_gif: None,
+        overlay_error: None,
+        robot: RobotAnswer::Still,
+        rest_pose: motions.rest_pose(),
+    };
     // A tracking model's recogniser has tracked the video already, with the model's own tracker
     // (possibly the learned one): draw that track. A whole-frame model's overlay shows the
     // classical tracker's view.
@@ -105,47 +121,25 @@ pub fn recognise_upload(upload: &Upload, model: &Model) -> Result<(Value, Option
             let gif = upload.path().with_extension("gif");
             let overlay = write_overlay_video(&input, &track, &gif, &OverlayOptions::default())
                 .and_then(|_| std::fs::read(&gif).map_err(|e| Error::io(&gif, e)));
-            answer["track"] = json!({
-                "status": track.status,
-                "width": track.width,
-                "height": track.height,
-                "fps": track.fps,
-                "frames": track.frames.iter().map(|f| json!({"tip": f.fingertip, "box": f.bbox, "in_path": f.in_path})).collect::<Vec<_>>(),
-                "path": track.path_points,
+            answer.track = Some(TrackView {
+                status: track.status,
+                width: track.width,
+                height: track.height,
+                fps: track.fps,
+                frames: track
+                    .frames
+                    .iter()
+                    .map(|f| TrackedFrame { tip: f.fingertip, bbox: f.bbox, in_path: f.in_path })
+                    .collect(),
+                path: track.path_points,
             });
             match overlay {
-                Ok(bytes) => answer["overlay_gif"] = json!(base64(&bytes)),
-                Err(e) => answer["overlay_error"] = json!(e.to_string()),
+                Ok(bytes) => answer.overlay_gif = Some(BASE64.encode(bytes)),
+                Err(e) => answer.overlay_error = Some(e.to_string()),
             }
         }
-        Err(e) => answer["track_error"] = json!(e.to_string()),
+        Err(e) => answer.track_error = Some(e.to_string()),
     }
-    Ok((answer, seen))
-}
-
-/// Standard base64 with padding.
-fn base64(bytes: &[u8]) -> String {
-    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut s = String::with_capacity(bytes.len().div_ceil(3) * 4);
-    for c in bytes.chunks(3) {
-        let n = (c[0] as u32) << 16 | (*c.get(1).unwrap_or(&0) as u32) << 8 | *c.get(2).unwrap_or(&0) as u32;
-        for k in 0..4 {
-            if k <= c.len() {
-                s.push(A[(n >> (18 - 6 * k) & 63) as usize] as char);
-            } else {
-                s.push('=');
-            }
-        }
-    }
-    s
-}
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn base64_matches_the_rfc_examples() {
-        for (raw, enc) in [("", ""), ("f", "Zg=="), ("fo", "Zm8="), ("foo", "Zm9v"), ("foobar", "Zm9vYmFy")] {
-            assert_eq!(super::base64(raw.as_bytes()), enc);
-        }
-    }
+    answer.robot = motions.answer(answer.label.as_deref(), seen.as_ref());
+    Ok(answer)
 }

@@ -5,9 +5,10 @@
 //!
 //! - [`server`]: the routes, start-up and shutdown (axum on tokio);
 //! - [`session`]: one WebSocket per tab, its messages checked and handed on;
+//! - [`state`]: what every connection shares (below both `server` and `session`);
 //! - [`worker`]: the tab's live [`crate::live::Engine`] on a thread of its own, fed JPEG frames
 //!   over a bounded channel (frames it cannot keep up with are dropped and counted);
-//! - [`protocol`]: the JSON messages both ways;
+//! - [`protocol`]: the JSON messages both ways, one typed enum each way, and the HTTP answers;
 //! - [`limits`]: the Origin check, sizes, rates;
 //! - [`store`]: the models offered, the demo's by default, saved by safe names;
 //! - [`robot`]: a recognised label's HOAP-2 motion as points for the page to draw;
@@ -22,6 +23,7 @@ pub mod protocol;
 pub mod robot;
 pub mod server;
 pub mod session;
+pub mod state;
 pub mod store;
 pub mod teach;
 pub mod worker;

@@ -7,7 +7,7 @@
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::lexicon::Lexicon;
 use crate::live::event::SeenPath;
@@ -22,7 +22,7 @@ pub const LANDMARKS: [Landmark; 16] = Landmark::ALL;
 pub const TRACES_NOTE: &str = "traces the seen fingertip path";
 
 /// The robot's motion for one gesture.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RobotMotion {
     /// The gesture.
     pub gesture: String,
@@ -37,7 +37,7 @@ pub struct RobotMotion {
 }
 
 /// What the robot does with a recognised label.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum RobotAnswer {
     /// It plays the gesture's lexicon motion.

@@ -14,14 +14,14 @@ use axum::http::{HeaderMap, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use serde::Deserialize;
-use serde_json::json;
 
 use super::assets;
 use super::files::{UploadDir, recognise_upload};
 use super::limits::{Limits, origin_allowed};
+use super::protocol::{HttpError, ModelEntry, ModelList};
 use super::robot::Motions;
+use super::state::Shared;
 use super::store::{ModelStore, check_name};
-use crate::classify::Classifier;
 use crate::synth::Protocol;
 use crate::track::TrackerConfig;
 use crate::{Error, Result};
@@ -41,26 +41,6 @@ pub struct ServeConfig {
     pub limits: Limits,
     /// The tracker that follows the Teach page's pointing takes, and so the taught model's.
     pub pointing_tracker: TrackerConfig,
-}
-
-/// What every connection shares.
-pub struct Shared {
-    /// The models.
-    pub store: ModelStore,
-    /// The robot's motions, computed once per gesture.
-    pub motions: Motions,
-    /// Sizes and rates.
-    pub limits: Limits,
-    /// The model a new tab starts with.
-    pub default_model: String,
-    /// The tracker of the Teach page's pointing takes.
-    pub pointing_tracker: TrackerConfig,
-    /// Tabs connected.
-    pub connections: AtomicUsize,
-    /// Uploads under way.
-    pub uploads_running: AtomicUsize,
-    /// Where uploads are written.
-    pub uploads: UploadDir,
 }
 
 /// Builds the store: the given model files, those in the models folder, and the demo's models
@@ -134,9 +114,17 @@ async fn asset(Path(file): Path<String>) -> Response {
     }
 }
 
+/// `body` as a JSON answer.
+fn json_answer(status: StatusCode, body: &impl serde::Serialize) -> Response {
+    match serde_json::to_string(body) {
+        Ok(text) => (status, [(header::CONTENT_TYPE, "application/json")], text).into_response(),
+        Err(e) => (StatusCode::INTERNAL_SERVER_ERROR, format!("the server could not write its answer: {e}"))
+            .into_response(),
+    }
+}
+
 fn error(status: StatusCode, message: &str) -> Response {
-    (status, [(header::CONTENT_TYPE, "application/json")], json!({"error": message}).to_string())
-        .into_response()
+    json_answer(status, &HttpError { error: message.to_string() })
 }
 
 /// True when the request comes from one of the server's own pages (or from no page at all, for
@@ -181,14 +169,13 @@ async fn websocket(
 }
 
 async fn models(State(shared): State<Arc<Shared>>) -> Response {
-    let list: Vec<_> = shared
+    let models = shared
         .store
         .names()
         .into_iter()
-        .filter_map(|n| shared.store.get(&n).map(|m| json!({"name": n, "classes": m.classes})))
+        .filter_map(|name| shared.store.get(&name).map(|m| ModelEntry { name, classes: m.classes.clone() }))
         .collect();
-    let body = json!({"models": list, "default": shared.default_model});
-    ([(header::CONTENT_TYPE, "application/json")], body.to_string()).into_response()
+    json_answer(StatusCode::OK, &ModelList { models, default: shared.default_model.clone() })
 }
 
 async fn download(Path(name): Path<String>, State(shared): State<Arc<Shared>>) -> Response {
@@ -238,17 +225,12 @@ async fn upload(
     let work = shared.clone();
     let result = tokio::task::spawn_blocking(move || {
         let upload = work.uploads.write(&body)?;
-        let (mut v, seen) = recognise_upload(&upload, &model)?;
-        let label = v["label"].as_str().map(str::to_string);
-        v["robot"] = json!(work.motions.answer(label.as_deref(), seen.as_ref()));
-        v["rest_pose"] = json!(work.motions.rest_pose());
-        v["lower_is_better"] = json!(model.classifier.kind().lower_is_better());
-        Ok::<_, Error>(v)
+        recognise_upload(&upload, &model, &work.motions)
     })
     .await;
     shared.uploads_running.fetch_sub(1, Ordering::AcqRel);
     match result {
-        Ok(Ok(v)) => ([(header::CONTENT_TYPE, "application/json")], v.to_string()).into_response(),
+        Ok(Ok(answer)) => json_answer(StatusCode::OK, &answer),
         Ok(Err(e)) => error(StatusCode::UNPROCESSABLE_ENTITY, &e.to_string()),
         Err(_) => error(StatusCode::INTERNAL_SERVER_ERROR, "recognising the upload failed inside the server"),
     }

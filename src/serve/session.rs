@@ -10,8 +10,8 @@ use axum::extract::ws::{CloseFrame, Message, WebSocket};
 use futures_util::{SinkExt, StreamExt};
 
 use super::limits::RateLimit;
-use super::protocol::{self, Command};
-use super::server::Shared;
+use super::protocol::{FromPage, ToPage};
+use super::state::Shared;
 use super::worker::{Counters, Job, Worker};
 
 /// Answers queued for the socket; the worker waits when the page reads slower than that.
@@ -38,8 +38,8 @@ pub async fn serve(socket: WebSocket, shared: Arc<Shared>, model: String) {
         std::thread::Builder::new().name("mudra-serve-tab".into()).spawn(move || worker.run(job_rx));
     let (mut sink, mut stream) = socket.split();
     if spawned.is_err() {
-        let msg = protocol::error("the server cannot start an engine for this tab: try again later");
-        let _ = sink.send(Message::Text(msg.to_string().into())).await;
+        let msg = ToPage::error("the server cannot start an engine for this tab: try again later");
+        let _ = sink.send(Message::Text(msg.to_text().into())).await;
         return;
     }
     let writer = tokio::spawn(async move {
@@ -54,9 +54,9 @@ pub async fn serve(socket: WebSocket, shared: Arc<Shared>, model: String) {
     let mut seq = 0u64;
     let mut told_limited = false;
     let mut closing: Option<CloseFrame> = None;
-    let reply = |text: String| {
+    let reply = |message: String| {
         // The page is told of its mistakes unless it is not reading its answers either.
-        let _ = out_tx.try_send(text);
+        let _ = out_tx.try_send(ToPage::error(message).to_text());
     };
     while let Some(msg) = stream.next().await {
         let msg = match msg {
@@ -65,7 +65,7 @@ pub async fn serve(socket: WebSocket, shared: Arc<Shared>, model: String) {
                 // Oversize messages end here (the socket refuses them before buffering them).
                 let text =
                     format!("message refused: {e} (a frame may be at most {} bytes)", limits.max_message);
-                reply(protocol::error(&text).to_string());
+                reply(text);
                 closing = Some(CloseFrame { code: 1009, reason: "message too big or malformed".into() });
                 break;
             }
@@ -78,7 +78,7 @@ pub async fn serve(socket: WebSocket, shared: Arc<Shared>, model: String) {
                     "too many messages: at most {} a second; the rest are dropped",
                     limits.messages_per_s
                 );
-                reply(protocol::error(&text).to_string());
+                reply(text);
             }
             continue;
         }
@@ -100,17 +100,15 @@ pub async fn serve(socket: WebSocket, shared: Arc<Shared>, model: String) {
                     Err(TrySendError::Disconnected(_)) => break,
                 }
             }
-            Message::Text(text) => match serde_json::from_str::<Command>(&text) {
+            Message::Text(text) => match FromPage::parse(&text) {
                 Ok(c) => match jobs.try_send(Job::Command(c)) {
                     Ok(()) => {}
-                    Err(TrySendError::Full(_)) => reply(
-                        protocol::error("the engine is busy: send the command again in a moment").to_string(),
-                    ),
+                    Err(TrySendError::Full(_)) => {
+                        reply("the engine is busy: send the command again in a moment".into())
+                    }
                     Err(TrySendError::Disconnected(_)) => break,
                 },
-                Err(e) => {
-                    reply(protocol::error(&format!("not a command this server knows: {e}")).to_string())
-                }
+                Err(e) => reply(e),
             },
             Message::Close(_) => break,
             Message::Ping(_) | Message::Pong(_) => {}

@@ -11,7 +11,8 @@
 use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
-use serde_json::{Value, json};
+
+use super::protocol::{TakeKept, Takes, Trained};
 
 use crate::classify::Labelled;
 use crate::decision::DEFAULT_REJECTION_K;
@@ -125,7 +126,7 @@ impl Teacher {
     }
 
     /// Chooses what is taught; refused once takes exist or one is under way (unless unchanged).
-    pub fn set_kind(&mut self, kind: TeachKind) -> Result<Value> {
+    pub fn set_kind(&mut self, kind: TeachKind) -> Result<Takes> {
         if kind != self.kind && (!self.takes.is_empty() || self.current.is_some()) {
             return Err(Error::data(format!(
                 "takes of {} are kept: delete them all before teaching {} instead",
@@ -134,7 +135,7 @@ impl Teacher {
             )));
         }
         self.kind = kind;
-        Ok(self.summary("take", None))
+        Ok(self.summary(None))
     }
 
     /// Starts a take of `gesture` (a name of 1-32 letters, digits, `-`, `_`).
@@ -207,7 +208,7 @@ impl Teacher {
 
     /// Ends the take under way and keeps its features; answers with every gesture's take count.
     /// A pointing take in which the tracker followed no hand is refused, saying what it saw.
-    pub fn end(&mut self) -> Result<Value> {
+    pub fn end(&mut self) -> Result<Takes> {
         let Some((gesture, take)) = self.current.take() else {
             return Err(Error::data("no take is being recorded"));
         };
@@ -231,11 +232,11 @@ impl Teacher {
             None => return Err(Error::data("internal: a take without frames")),
         };
         self.takes.entry(gesture.clone()).or_default().push(seq);
-        Ok(self.summary("take", Some((&gesture, n))))
+        Ok(self.summary(Some(TakeKept { gesture, frames: n })))
     }
 
     /// Forgets take `index` of `gesture`.
-    pub fn delete(&mut self, gesture: &str, index: usize) -> Result<Value> {
+    pub fn delete(&mut self, gesture: &str, index: usize) -> Result<Takes> {
         let takes = self
             .takes
             .get_mut(gesture)
@@ -245,13 +246,13 @@ impl Teacher {
         if takes.is_empty() {
             self.takes.remove(gesture);
         }
-        Ok(self.summary("take", None))
+        Ok(self.summary(None))
     }
 
     /// Trains on the takes: 1-NN DTW on the orientation histograms (signs) or on the fingertip
     /// paths (pointing; the hand rule then also reviews decisions), rejecting beyond the takes'
     /// own spread where there are enough takes to measure it.
-    pub fn train(&mut self) -> Result<(Model, Value)> {
+    pub fn train(&mut self) -> Result<(Model, Trained)> {
         if self.takes.len() < 2 {
             return Err(Error::data("teach at least two gestures (one take each or more) before training"));
         }
@@ -269,9 +270,7 @@ impl Teacher {
         let k = enough.then_some(DEFAULT_REJECTION_K);
         let model = Model::fit(self.pipeline()?, &spec, k, &data, trained_on)?;
         self.trained = Some(model.clone());
-        let mut v = self.summary("trained", None);
-        v["rejects"] = json!(enough);
-        Ok((model, v))
+        Ok((model, Trained { takes: self.summary(None).takes, rejects: enough }))
     }
 
     /// The last model trained.
@@ -279,16 +278,15 @@ impl Teacher {
         self.trained.as_ref()
     }
 
-    fn summary(&self, kind: &str, last: Option<(&str, usize)>) -> Value {
-        let counts: BTreeMap<&str, usize> = self.takes.iter().map(|(g, t)| (g.as_str(), t.len())).collect();
-        json!({
-            "type": kind,
-            "kind": self.kind,
-            "takes": counts,
+    /// The takes kept, with `last` just kept.
+    fn summary(&self, last: Option<TakeKept>) -> Takes {
+        Takes {
+            kind: self.kind,
+            takes: self.takes.iter().map(|(g, t)| (g.clone(), t.len())).collect(),
             // What follows the hand in pointing takes (the page says so).
-            "tracker": (self.kind == TeachKind::Pointing).then_some(self.pointing.method),
-            "last": last.map(|(g, n)| json!({"gesture": g, "frames": n})),
-        })
+            tracker: (self.kind == TeachKind::Pointing).then_some(self.pointing.method),
+            last,
+        }
     }
 }
 
@@ -354,6 +352,8 @@ fn pointing_sequence(
 mod tests {
     use std::path::PathBuf;
 
+    use serde_json::{Value, json};
+
     use super::*;
     use crate::live::{Engine, Spotter};
     use crate::source::{Input, SourceOptions, decode_all};
@@ -384,7 +384,7 @@ mod tests {
         for (k, f) in frames.iter().enumerate() {
             teacher.push(f.clone(), k as f64 / 30.0)?;
         }
-        teacher.end()
+        Ok(json!(teacher.end()?))
     }
 
     #[test]
@@ -432,7 +432,7 @@ mod tests {
         // What is taught is fixed while takes exist.
         assert!(teacher.set_kind(TeachKind::Sign).is_err());
         let (model, v) = teacher.train().unwrap();
-        assert_eq!(v["takes"], json!({"down": 2, "up": 2}));
+        assert_eq!(json!(v.takes), json!({"down": 2, "up": 2}));
         assert!(model.pipeline.is_fingertip(), "{}", model.pipeline.name());
         // Live recognition tracks as the takes were tracked.
         assert_eq!(model.pipeline.tracker(), Some(teacher.pointing_tracker()));

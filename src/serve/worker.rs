@@ -1,5 +1,5 @@
 //! One connection's engine, on a thread of its own: JPEG frames decoded and pushed to a live
-//! [`Engine`], commands carried out, every answer sent back as a JSON text.
+//! [`Engine`], commands carried out, every answer sent back as a [`ToPage`] message.
 //!
 //! The connection hands jobs over a bounded channel and counts what it could not hand over, so a
 //! page that sends faster than the engine keeps up loses frames, never memory.
@@ -10,14 +10,14 @@ use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::Receiver;
 use std::time::Instant;
 
-use serde_json::Value;
 use tokio::sync::mpsc::Sender;
 
 use super::limits::Limits;
-use super::protocol::{self, Command, FrameReport};
+use super::protocol::{EventReport, FrameReport, FromPage, Hello, ToPage};
 use super::robot::Motions;
 use super::store::ModelStore;
 use super::teach::Teacher;
+use crate::classify::Classifier;
 use crate::frame::RgbFrame;
 use crate::live::{Engine, Phase, Seen, Spotter};
 use crate::model::Model;
@@ -29,7 +29,7 @@ pub enum Job {
     /// A binary message: a JPEG frame, numbered among those received, and when it arrived.
     Frame { seq: u64, bytes: axum::body::Bytes, arrived: Instant },
     /// A command from the page.
-    Command(Command),
+    Command(FromPage),
 }
 
 /// Counters the connection and its worker share.
@@ -134,18 +134,24 @@ impl Worker {
         // The page has gone: a gesture under way has nobody to be told to.
     }
 
-    /// Sends `v`; false when the connection has gone.
-    fn send(&self, v: &Value) -> bool {
-        self.out.blocking_send(v.to_string()).is_ok()
+    /// Sends `m`; false when the connection has gone.
+    fn send(&self, m: ToPage) -> bool {
+        self.out.blocking_send(m.to_text()).is_ok()
     }
 
     fn error(&self, message: &str) -> bool {
-        self.send(&protocol::error(message))
+        self.send(ToPage::error(message))
     }
 
     fn hello(&self) -> bool {
-        let names = self.store.names();
-        self.send(&protocol::hello(&names, &self.name, self.model.as_deref(), &self.motions.rest_pose()))
+        let model = self.model.as_deref();
+        self.send(ToPage::Hello(Hello {
+            models: self.store.names(),
+            model: self.name.clone(),
+            classes: model.map(|m| m.classes.clone()).unwrap_or_default(),
+            tracks_hand: model.is_some_and(|m| m.pipeline.tracker().is_some()),
+            rest_pose: self.motions.rest_pose(),
+        }))
     }
 
     fn frame(&mut self, seq: u64, bytes: &[u8], arrived: Instant) -> bool {
@@ -164,7 +170,7 @@ impl Worker {
                 return self.error(&e.to_string());
             }
             let sight = Sight { phase: Phase::Moving, cue: (0.0, 0.0), seen: Seen::default(), size };
-            return self.send(&self.report(seq, t, sight, arrived));
+            return self.send(self.report(seq, t, sight, arrived));
         }
         if self.size != Some(size) {
             // One engine stream has one frame size: a new size starts a new stream.
@@ -190,38 +196,42 @@ impl Worker {
         let stats = engine.stats();
         let seen = engine.last_seen();
         let sight = Sight { phase, cue: (cue.motion, cue.away), seen, size };
-        if !self.send(&self.report(seq, t, sight, arrived)) {
+        if !self.send(self.report(seq, t, sight, arrived)) {
             return false;
         }
         for e in &events {
             let robot = self.motions.answer(e.label.as_deref(), e.path.as_ref());
-            if !self.send(&protocol::event(e, &model, &robot, stats)) {
+            let lower = model.classifier.kind().lower_is_better();
+            if !self.send(ToPage::Event(EventReport::new(e, lower, robot, stats))) {
                 return false;
             }
         }
         true
     }
 
-    fn report(&self, seq: u64, t: f64, sight: Sight, arrived: Instant) -> Value {
+    fn report(&self, seq: u64, t: f64, sight: Sight, arrived: Instant) -> ToPage {
         let Sight { phase, cue, seen, size } = sight;
-        FrameReport {
+        ToPage::Frame(FrameReport {
             seq,
             t,
             phase,
-            cue,
-            size,
-            seen,
+            motion: cue.0,
+            away: cue.1,
+            width: size.0,
+            height: size.1,
+            region: seen.region,
+            tip: seen.tip,
+            tip_followed: seen.followed,
             ms: arrived.elapsed().as_secs_f64() * 1e3,
             dropped: self.counters.dropped.load(Ordering::Relaxed),
             limited: self.counters.limited.load(Ordering::Relaxed),
             recording: self.teacher.recording(),
-        }
-        .to_json()
+        })
     }
 
-    fn command(&mut self, c: Command) -> bool {
+    fn command(&mut self, c: FromPage) -> bool {
         match c {
-            Command::Model { name } => match self.store.get(&name) {
+            FromPage::Model { name } => match self.store.get(&name) {
                 Some(m) => {
                     self.model = Some(m);
                     self.name = name;
@@ -230,33 +240,33 @@ impl Worker {
                 }
                 None => self.error(&format!("there is no model called {name:?}: choose one of the list")),
             },
-            Command::Teach { kind } => match self.teacher.set_kind(kind) {
-                Ok(v) => self.send(&v),
+            FromPage::Teach { kind } => match self.teacher.set_kind(kind) {
+                Ok(v) => self.send(ToPage::Take(v)),
                 Err(e) => self.error(&e.to_string()),
             },
-            Command::TakeStart { gesture } => match self.teacher.start(&gesture) {
+            FromPage::TakeStart { gesture } => match self.teacher.start(&gesture) {
                 Ok(()) => true,
                 Err(e) => self.error(&e.to_string()),
             },
-            Command::TakeEnd => match self.teacher.end() {
-                Ok(v) => self.send(&v),
+            FromPage::TakeEnd => match self.teacher.end() {
+                Ok(v) => self.send(ToPage::Take(v)),
                 Err(e) => self.error(&e.to_string()),
             },
-            Command::TakeDelete { gesture, index } => match self.teacher.delete(&gesture, index) {
-                Ok(v) => self.send(&v),
+            FromPage::TakeDelete { gesture, index } => match self.teacher.delete(&gesture, index) {
+                Ok(v) => self.send(ToPage::Take(v)),
                 Err(e) => self.error(&e.to_string()),
             },
-            Command::Train => match self.teacher.train() {
+            FromPage::Train => match self.teacher.train() {
                 Ok((model, v)) => {
                     let model = Arc::new(model);
                     self.model = Some(model);
                     self.name = "taught (unsaved)".into();
                     self.engine = None;
-                    self.send(&v)
+                    self.send(ToPage::Trained(v))
                 }
                 Err(e) => self.error(&e.to_string()),
             },
-            Command::Save { name } => {
+            FromPage::Save { name } => {
                 if let Err(e) = super::store::check_name(&name) {
                     return self.error(&e.to_string());
                 }
@@ -266,9 +276,8 @@ impl Worker {
                 match self.store.save(&name, model.clone()) {
                     Ok(_) => {
                         self.name = name.clone();
-                        self.send(&serde_json::json!({
-                            "type": "saved", "name": name, "download": format!("/api/models/{name}"),
-                        })) && self.hello()
+                        let download = format!("/api/models/{name}");
+                        self.send(ToPage::Saved { name, download }) && self.hello()
                     }
                     Err(e) => self.error(&e.to_string()),
                 }

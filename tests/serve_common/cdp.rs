@@ -131,7 +131,9 @@ impl Browser {
     /// A PNG screenshot of the page.
     pub fn screenshot(&mut self) -> Vec<u8> {
         let r = self.call("Page.captureScreenshot", json!({"format": "png", "captureBeyondViewport": true}));
-        decode_base64(r["data"].as_str().expect("screenshot data"))
+        use base64::Engine as _;
+        let data = r["data"].as_str().expect("screenshot data");
+        base64::engine::general_purpose::STANDARD.decode(data).expect("a base64 screenshot")
     }
 }
 
@@ -147,27 +149,4 @@ fn http_get(port: u16, path: &str) -> String {
     let _ = s.read_to_end(&mut bytes);
     let raw = String::from_utf8_lossy(&bytes).into_owned();
     raw.split_once("\r\n\r\n").map(|(_, b)| b.to_string()).unwrap_or_default()
-}
-
-fn decode_base64(s: &str) -> Vec<u8> {
-    let val = |c: u8| match c {
-        b'A'..=b'Z' => Some(c - b'A'),
-        b'a'..=b'z' => Some(c - b'a' + 26),
-        b'0'..=b'9' => Some(c - b'0' + 52),
-        b'+' => Some(62),
-        b'/' => Some(63),
-        _ => None,
-    };
-    let mut out = Vec::with_capacity(s.len() * 3 / 4);
-    let mut acc = 0u32;
-    let mut bits = 0;
-    for v in s.bytes().filter_map(val) {
-        acc = acc << 6 | v as u32;
-        bits += 6;
-        if bits >= 8 {
-            bits -= 8;
-            out.push((acc >> bits) as u8);
-        }
-    }
-    out
 }

@@ -87,16 +87,17 @@ Mudra.Camera = class {
 Mudra.Sight = class {
   constructor() { this.region = null; this.tip = null; this.followed = false; this.trail = []; this.path = null; }
   // A frame message; counts what was seen in `state` (for the browser tests).
-  frame(m, state) {
-    this.region = m.region || null; this.tip = m.tip || null; this.followed = !!m.tip_followed;
+  frame(frame, state) {
+    this.region = frame.region || null; this.tip = frame.tip || null; this.followed = !!frame.tip_followed;
     if (this.followed) state.followedTips = (state.followedTips || 0) + 1;
     if (this.tip) { this.trail.push(this.tip); if (this.trail.length > 20) this.trail.shift(); }
-    else if (m.phase === "idle") this.trail = [];
+    else if (frame.phase === "idle") this.trail = [];
     state.seen = { region: this.region, tip: this.tip };
     if (this.region) state.regions = (state.regions || 0) + 1;
     if (this.tip) state.tips = (state.tips || 0) + 1;
   }
-  event(m) { if (m.path && m.path.length > 1) this.path = { points: m.path, at: performance.now() }; }
+  // An event message: its fingertip path, drawn for a few seconds.
+  event(event) { if (event.path && event.path.length > 1) this.path = { points: event.path, at: performance.now() }; }
   draw(g, W, H) {
     if (this.path && performance.now() - this.path.at < 4000) {
       g.strokeStyle = "#3474d6"; g.lineWidth = 3; g.beginPath();

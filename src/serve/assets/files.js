@@ -6,8 +6,9 @@
   const state = window.mudra = { result: null, error: null, busy: false };
   let robot = null;
 
-  fetch("/api/models").then((r) => r.json()).then((m) => {
-    Mudra.fillModels($("model"), m.models.map((x) => x.name), m.default);
+  // The models offered (protocol::ModelList).
+  fetch("/api/models").then((r) => r.json()).then((list) => {
+    Mudra.fillModels($("model"), list.models.map((entry) => entry.name), list.default);
   });
 
   async function recognise() {
@@ -19,9 +20,14 @@
     try {
       const r = await fetch("/api/recognize?model=" + encodeURIComponent($("model").value), { method: "POST", body: file });
       const text = await r.text();
-      let body;
-      try { body = JSON.parse(text); } catch (_) { body = { error: text || r.statusText }; }
-      if (!r.ok) throw new Error(body.error || r.statusText);
+      let body = null;
+      try { body = JSON.parse(text); } catch (_) { /* not JSON: said below */ }
+      if (!r.ok) {
+        // A refusal (protocol::HttpError), or a proxy's page that is not JSON.
+        const failure = body || { error: text };
+        throw new Error(failure.error || r.statusText);
+      }
+      if (!body) throw new Error("the server's answer is not JSON: " + text.slice(0, 200));
       show(body);
       state.result = body;
       $("status").textContent = "done";
@@ -33,19 +39,20 @@
     state.busy = false;
   }
 
-  function show(b) {
-    const unknown = b.label === null;
-    $("label").textContent = unknown ? "unknown gesture" : b.label;
+  // The upload's recognition (protocol::Recognised).
+  function show(body) {
+    const unknown = body.label === null;
+    $("label").textContent = unknown ? "unknown gesture" : body.label;
     $("label").className = "label" + (unknown ? " unknown" : "");
-    $("reason").textContent = unknown ? b.verdict : "";
-    Mudra.drawBars($("bars"), b.ranked, b.lower_is_better);
-    $("timing").textContent = `decoding ${b.decode_ms.toFixed(0)} ms, features ${b.feature_ms.toFixed(0)} ms, classification ${b.classify_ms.toFixed(2)} ms (${b.features})`;
-    if (b.overlay_gif) $("overlay").src = "data:image/gif;base64," + b.overlay_gif;
-    const t = b.track;
-    $("track-note").textContent = t ? `tracker: ${t.status.replace("_", " ")}, ${t.frames.length} frames at ${t.fps.toFixed(1)} fps, path of ${t.path.length} points` +
-      (b.overlay_error ? "; " + b.overlay_error : "") : (b.track_error || "");
-    if (!robot) robot = new Mudra.Robot($("robot"), b.rest_pose);
-    Mudra.answer(robot, $("robot-note"), b.robot);
+    $("reason").textContent = unknown ? body.verdict : "";
+    Mudra.drawBars($("bars"), body.ranked, body.lower_is_better);
+    $("timing").textContent = `decoding ${body.decode_ms.toFixed(0)} ms, features ${body.feature_ms.toFixed(0)} ms, classification ${body.classify_ms.toFixed(2)} ms (${body.features})`;
+    if (body.overlay_gif) $("overlay").src = "data:image/gif;base64," + body.overlay_gif;
+    const track = body.track;
+    $("track-note").textContent = track ? `tracker: ${track.status.replace("_", " ")}, ${track.frames.length} frames at ${track.fps.toFixed(1)} fps, path of ${track.path.length} points` +
+      (body.overlay_error ? "; " + body.overlay_error : "") : (body.track_error || "");
+    if (!robot) robot = new Mudra.Robot($("robot"), body.rest_pose);
+    Mudra.answer(robot, $("robot-note"), body.robot);
   }
 
   $("go").onclick = recognise;

@@ -19,42 +19,42 @@
     g.strokeRect(3, 3, W - 6, H - 6);
   };
 
-  function onMessage(m) {
-    if (m.type === "hello") {
-      Mudra.fillModels($("model"), m.models, m.model);
-      $("classes").textContent = "classes of " + m.model + ": " + m.classes.join(", ");
-      if (!robot) robot = new Mudra.Robot($("robot"), m.rest_pose);
-      state.model = m.model;
-    } else if (m.type === "frame") {
-      state.frames += 1; state.dropped = m.dropped; state.limited = m.limited;
-      state.ms.push(m.ms); if (state.ms.length > 100) state.ms.shift();
-      phase = m.phase;
-      sight.frame(m, state);
-      const sent = camera.sentAt.get(m.seq);
-      if (sent !== undefined) { state.rtt = performance.now() - sent; camera.sentAt.delete(m.seq); }
-      $("phase").textContent = m.phase; $("phase").className = "phase " + m.phase;
-      $("motion").style.width = Math.min(100, 400 * (m.motion || 0)).toFixed(0) + "%";
+  function onMessage(msg) {
+    if (msg.type === "hello") {
+      Mudra.fillModels($("model"), msg.models, msg.model);
+      $("classes").textContent = "classes of " + msg.model + ": " + msg.classes.join(", ");
+      if (!robot) robot = new Mudra.Robot($("robot"), msg.rest_pose);
+      state.model = msg.model;
+    } else if (msg.type === "frame") {
+      state.frames += 1; state.dropped = msg.dropped; state.limited = msg.limited;
+      state.ms.push(msg.ms); if (state.ms.length > 100) state.ms.shift();
+      phase = msg.phase;
+      sight.frame(msg, state);
+      const sent = camera.sentAt.get(msg.seq);
+      if (sent !== undefined) { state.rtt = performance.now() - sent; camera.sentAt.delete(msg.seq); }
+      $("phase").textContent = msg.phase; $("phase").className = "phase " + msg.phase;
+      $("motion").style.width = Math.min(100, 400 * (msg.motion || 0)).toFixed(0) + "%";
       lastFps.n += 1;
       const now = performance.now();
       if (now - lastFps.t > 1000) { lastFps.fps = lastFps.n * 1000 / (now - lastFps.t); lastFps = { t: now, n: 0, fps: lastFps.fps }; }
-      $("rates").textContent = `${lastFps.fps.toFixed(0)} frames/s processed, ${m.dropped} dropped by the server, ` +
-        `${m.ms.toFixed(1)} ms a frame` + (state.rtt ? `, ${state.rtt.toFixed(0)} ms round trip` : "");
-    } else if (m.type === "event") {
-      state.events.push({ label: m.label, reason: m.reason, start: m.start, end: m.end });
-      state.lastLabel = m.label;
-      sight.event(m);
-      const unknown = m.label === null;
-      $("last-label").textContent = unknown ? "unknown gesture" : m.label;
+      $("rates").textContent = `${lastFps.fps.toFixed(0)} frames/s processed, ${msg.dropped} dropped by the server, ` +
+        `${msg.ms.toFixed(1)} ms a frame` + (state.rtt ? `, ${state.rtt.toFixed(0)} ms round trip` : "");
+    } else if (msg.type === "event") {
+      state.events.push({ label: msg.label, reason: msg.reason, start: msg.start, end: msg.end });
+      state.lastLabel = msg.label;
+      sight.event(msg);
+      const unknown = msg.label === null;
+      $("last-label").textContent = unknown ? "unknown gesture" : msg.label;
       $("last-label").className = "label" + (unknown ? " unknown" : "");
-      $("last-reason").textContent = unknown ? m.reason : `${m.start.toFixed(2)}-${m.end.toFixed(2)} s, answered ${m.latency_ms.toFixed(0)} ms after the hand stopped`;
-      Mudra.drawBars($("bars"), m.scores, m.lower_is_better);
-      const li = Mudra.el("li", {}, Mudra.el("b", { class: unknown ? "unknown" : "", text: unknown ? "unknown" : m.label }),
-        `${m.start.toFixed(1)}-${m.end.toFixed(1)} s` + (unknown ? ": " + m.reason : ""));
+      $("last-reason").textContent = unknown ? msg.reason : `${msg.start.toFixed(2)}-${msg.end.toFixed(2)} s, answered ${msg.latency_ms.toFixed(0)} ms after the hand stopped`;
+      Mudra.drawBars($("bars"), msg.scores, msg.lower_is_better);
+      const li = Mudra.el("li", {}, Mudra.el("b", { class: unknown ? "unknown" : "", text: unknown ? "unknown" : msg.label }),
+        `${msg.start.toFixed(1)}-${msg.end.toFixed(1)} s` + (unknown ? ": " + msg.reason : ""));
       $("events").prepend(li);
-      if (robot) Mudra.answer(robot, $("robot-note"), m.robot);
-    } else if (m.type === "error") {
-      state.errors.push(m.message);
-      $("error").textContent = m.message;
+      if (robot) Mudra.answer(robot, $("robot-note"), msg.robot);
+    } else if (msg.type === "error") {
+      state.errors.push(msg.message);
+      $("error").textContent = msg.message;
     }
   }
 

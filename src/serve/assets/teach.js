@@ -57,40 +57,40 @@
     }
   }
 
-  function onMessage(m) {
-    if (m.type === "hello") {
-      if (!robot) robot = new Mudra.Robot($("robot"), m.rest_pose);
-    } else if (m.type === "frame") {
-      $("phase").textContent = m.recording ? "recording" : m.phase;
-      $("phase").className = "phase " + (m.recording ? "moving" : m.phase);
-      $("rates").textContent = `${m.dropped} dropped`;
-      sight.frame(m, state);
-    } else if (m.type === "take") {
-      state.takes = m.takes; state.kind = m.kind; state.tracker = m.tracker || null;
-      if (m.last && pendingThumb && pendingThumb.gesture === m.last.gesture) {
-        (thumbs[m.last.gesture] = thumbs[m.last.gesture] || []).push(pendingThumb.src);
+  function onMessage(msg) {
+    if (msg.type === "hello") {
+      if (!robot) robot = new Mudra.Robot($("robot"), msg.rest_pose);
+    } else if (msg.type === "frame") {
+      $("phase").textContent = msg.recording ? "recording" : msg.phase;
+      $("phase").className = "phase " + (msg.recording ? "moving" : msg.phase);
+      $("rates").textContent = `${msg.dropped} dropped`;
+      sight.frame(msg, state);
+    } else if (msg.type === "take") {
+      state.takes = msg.takes; state.kind = msg.kind; state.tracker = msg.tracker || null;
+      if (msg.last && pendingThumb && pendingThumb.gesture === msg.last.gesture) {
+        (thumbs[msg.last.gesture] = thumbs[msg.last.gesture] || []).push(pendingThumb.src);
       }
       pendingThumb = null;
-      if (m.last) $("error").textContent = "";
+      if (msg.last) $("error").textContent = "";
       drawTakes(); drawKind();
-    } else if (m.type === "trained") {
-      state.trained = true; state.takes = m.takes;
-      $("trained").textContent = `trained on ${Object.keys(m.takes).join(", ")}` +
-        (m.rejects ? "" : " (fewer than three takes a gesture: it will not say unknown)") + ". Make a gesture now.";
-    } else if (m.type === "saved") {
-      state.saved = m.name;
-      const a = $("download"); a.href = m.download; a.textContent = `download ${m.name}.json`; a.setAttribute("download", m.name + ".json");
-    } else if (m.type === "event") {
-      state.events.push({ label: m.label, reason: m.reason, robot: m.robot ? m.robot.kind : null }); state.lastLabel = m.label;
-      sight.event(m);
-      const unknown = m.label === null;
-      $("last-label").textContent = unknown ? "unknown gesture" : m.label;
+    } else if (msg.type === "trained") {
+      state.trained = true; state.takes = msg.takes;
+      $("trained").textContent = `trained on ${Object.keys(msg.takes).join(", ")}` +
+        (msg.rejects ? "" : " (fewer than three takes a gesture: it will not say unknown)") + ". Make a gesture now.";
+    } else if (msg.type === "saved") {
+      state.saved = msg.name;
+      const a = $("download"); a.href = msg.download; a.textContent = `download ${msg.name}.json`; a.setAttribute("download", msg.name + ".json");
+    } else if (msg.type === "event") {
+      state.events.push({ label: msg.label, reason: msg.reason, robot: msg.robot ? msg.robot.kind : null }); state.lastLabel = msg.label;
+      sight.event(msg);
+      const unknown = msg.label === null;
+      $("last-label").textContent = unknown ? "unknown gesture" : msg.label;
       $("last-label").className = "label" + (unknown ? " unknown" : "");
-      $("last-reason").textContent = unknown ? m.reason : "";
-      Mudra.drawBars($("bars"), m.scores, m.lower_is_better);
-      if (robot) Mudra.answer(robot, $("robot-note"), m.robot);
-    } else if (m.type === "error") {
-      state.errors.push(m.message); $("error").textContent = m.message;
+      $("last-reason").textContent = unknown ? msg.reason : "";
+      Mudra.drawBars($("bars"), msg.scores, msg.lower_is_better);
+      if (robot) Mudra.answer(robot, $("robot-note"), msg.robot);
+    } else if (msg.type === "error") {
+      state.errors.push(msg.message); $("error").textContent = msg.message;
       // A refused take (too short, no hand followed) has no picture to keep.
       pendingThumb = null;
       drawKind();
