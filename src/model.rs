@@ -12,7 +12,9 @@
 //!   "pipeline": { "input": "video", "preprocess": {...}, "features": {"kind": "orientation", ...} },
 //!   "classifier": { "classifier": "bhattacharyya", ... fitted state ... },
 //!   "decision": { "thresholds": {"k": 3.0, "thresholds": [...]}, "hand": null },
-//!   "trained_on": { "dataset": "...", "samples": 35 }
+//!   "trained_on": { "dataset": "...", "samples": 35 },
+//!   "chosen": { "classifier": "dtw", "by": "...", "candidates": [...] },
+//!   "left_out": [{ "sample": "up/7.txt", "reason": "..." }]
 //! }
 //! ```
 //!
@@ -24,6 +26,9 @@
 //! the `hand` rule that reviews tracked videos ([`crate::decision::RejectionRule`]), and, when
 //! present, `ratio` (the best/second-best rule) and `null_classes` (classes trained on movements
 //! that are no gesture, `mudra train --null-class`: a gesture nearest to one is unknown).
+//! `chosen` (optional) says how training chose the classifier when none was named: every
+//! candidate's cross-validated accuracies ([`Chosen`]); `left_out` (optional) names the training
+//! samples that could not be used. Files without them read as before.
 //!
 //! Version 1 files (which kept the thresholds inside `classifier.rejection` and the hand rule in
 //! `pipeline.rejection`) are read and moved into `decision`. A file that is not JSON, lacks the
@@ -35,6 +40,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::classify::{Classifier, ClassifierSpec, Labelled, TrainedClassifier};
+use crate::dataset::LeftOut;
 use crate::decision::{Decision, DecisionConfig, Rejection, RejectionRule};
 use crate::pipeline::PipelineConfig;
 use crate::track::ShapeCue;
@@ -67,6 +73,37 @@ pub struct Model {
     pub classifier: TrainedClassifier,
     pub decision: DecisionConfig,
     pub trained_on: TrainedOn,
+    /// How the classifier was chosen when none was named (`mudra train` without `--classifier`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub chosen: Option<Chosen>,
+    /// Training samples that could not be used and were left out, with the reason.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub left_out: Vec<LeftOut>,
+}
+
+/// Why the classifier is the one it is, when training chose it: the candidates ranked by
+/// cross-validation on the training samples, as `mudra evaluate` ranks them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Chosen {
+    /// The chosen classifier's name (a `--classifier` name).
+    pub classifier: String,
+    /// How the candidates were compared (split, samples, rejection), in one sentence.
+    pub by: String,
+    /// Every candidate's cross-validated figures, in the order tried.
+    pub candidates: Vec<CandidateScore>,
+}
+
+/// One candidate classifier's cross-validated figures.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CandidateScore {
+    pub classifier: String,
+    /// Share of the held-out samples right, unknown answers counting as wrong.
+    pub accuracy_with_rejection: f64,
+    /// Share of the held-out samples whose best class is right.
+    pub accuracy: f64,
+    /// Set when the candidate could not be fitted or run on these features.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
 }
 
 impl Model {
@@ -86,6 +123,8 @@ impl Model {
             classifier,
             decision,
             trained_on,
+            chosen: None,
+            left_out: Vec::new(),
         }
     }
 

@@ -1,6 +1,9 @@
 //! Training: a dataset becomes a [`Model`]. Negative classes and a given test split are left out,
 //! the remaining classes indexed in dataset order, every sample's features extracted (in
-//! parallel), the classifier fitted and the decision learned.
+//! parallel), the classifier fitted (or first chosen by cross-validation,
+//! [`crate::evaluate::choose`]) and the decision learned. A sample that cannot be used (a file
+//! that cannot be decoded, an empty series, a clip in which no hand is found) is left out and
+//! named in [`Model::left_out`], unless [`TrainConfig::strict`] refuses it.
 //!
 //! ```no_run
 //! use mudra::dataset::Dataset;
@@ -14,6 +17,8 @@
 //!     ratio_frr: None,
 //!     negatives: vec!["unclassified".into()],
 //!     null_class: false,
+//!     choose: None,
+//!     strict: false,
 //! };
 //! let trained = train(&ds, &cfg, &|| {})?;
 //! trained.model.save("gestures.json".as_ref())?;
@@ -25,7 +30,8 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use crate::classify::{ClassifierSpec, Labelled};
-use crate::dataset::{Dataset, unusable_samples};
+use crate::dataset::{Dataset, check_left_classes, leave_out};
+use crate::evaluate::choose::{ChooseConfig, choose};
 use crate::model::{Model, TrainedOn};
 use crate::pipeline::PipelineConfig;
 use crate::sequence::Sequence;
@@ -49,6 +55,13 @@ pub struct TrainConfig {
     /// Train the negatives instead, as null classes: a gesture nearest to one of them is unknown
     /// ([`crate::decision::DecisionConfig::null_classes`]). They must then have samples.
     pub null_class: bool,
+    /// Choose the classifier by cross-validation on the training samples instead of fitting
+    /// `classifier` (then `classifier` and `ratio_frr` are not used): the choice and every
+    /// candidate's figures go into [`Model::chosen`].
+    pub choose: Option<ChooseConfig>,
+    /// Refuse a sample that cannot be used (an error naming every such sample) instead of
+    /// leaving it out.
+    pub strict: bool,
 }
 
 /// A trained model and what training cost.
@@ -61,6 +74,8 @@ pub struct Trained {
     /// with too few samples to learn its rejection threshold, so that no gesture is "unknown" for
     /// being too far from it.
     pub notes: Vec<String>,
+    /// Choosing the classifier by cross-validation, ms (0 when it was given).
+    pub choose_ms: f64,
 }
 
 impl TrainConfig {
@@ -96,16 +111,24 @@ pub fn train(ds: &Dataset, cfg: &TrainConfig, on_sample: &(dyn Fn() + Sync)) -> 
         })
         .collect();
     let mut sequences = Vec::with_capacity(results.len());
+    let mut used = Vec::with_capacity(results.len());
     let mut failed = Vec::new();
     for (&i, r) in keep.iter().zip(results) {
         match r {
-            Ok(s) => sequences.push(s),
+            Ok(s) => {
+                sequences.push(s);
+                used.push(i);
+            }
             Err(e) => failed.push((ds.samples[i].name.clone(), e)),
         }
     }
-    if !failed.is_empty() {
-        return Err(unusable_samples(failed, keep.len()));
+    let left_out = leave_out(failed, keep.len(), "training", cfg.strict)?;
+    if !left_out.is_empty() {
+        let mut counts = vec![0; ds.classes.len()];
+        used.iter().for_each(|&i| counts[ds.samples[i].class] += 1);
+        check_left_classes(ds, &counts, &left_out, 1)?;
     }
+    let keep = used;
     // The trained classes, in dataset order.
     let present: Vec<usize> =
         (0..ds.classes.len()).filter(|&c| keep.iter().any(|&i| ds.samples[i].class == c)).collect();
@@ -131,21 +154,27 @@ pub fn train(ds: &Dataset, cfg: &TrainConfig, on_sample: &(dyn Fn() + Sync)) -> 
     if null_classes.len() == classes.len() {
         return Err(Error::input(&ds.root, "has only negative classes: add gesture folders"));
     }
-    let t = Instant::now();
     let data = Labelled { classes: &classes, sequences: &sequences, labels: &labels };
+    let t = Instant::now();
+    let (spec, ratio_frr, chosen) = match &cfg.choose {
+        Some(choose_cfg) => {
+            let (i, chosen) = choose(&cfg.pipeline, &data, cfg.rejection_k, choose_cfg)?;
+            let c = &choose_cfg.candidates[i];
+            (c.spec.clone(), c.ratio_frr.filter(|_| cfg.rejection_k.is_some()), Some(chosen))
+        }
+        None => (cfg.classifier.clone(), cfg.ratio_frr, None),
+    };
+    let choose_ms = t.elapsed().as_secs_f64() * 1e3;
+    let t = Instant::now();
     let trained_on = TrainedOn { dataset: ds.describe(), samples: sequences.len() };
-    let mut model = Model::fit_with(
-        cfg.pipeline.clone(),
-        &cfg.classifier,
-        cfg.rejection_k,
-        cfg.ratio_frr,
-        &data,
-        trained_on,
-    )?;
+    let mut model =
+        Model::fit_with(cfg.pipeline.clone(), &spec, cfg.rejection_k, ratio_frr, &data, trained_on)?;
     model.decision.null_classes = null_classes;
+    model.chosen = chosen;
+    model.left_out = left_out;
     let fit_ms = t.elapsed().as_secs_f64() * 1e3;
     let notes = unthresholded_classes(&model, &labels);
-    Ok(Trained { model, fit_ms, notes })
+    Ok(Trained { model, fit_ms, notes, choose_ms })
 }
 
 /// A note for each gesture class whose rejection threshold could not be learned (fewer than two

@@ -256,3 +256,94 @@ fn a_class_of_one_sample_trains_with_a_note_or_a_clear_refusal() {
     let best = stdout(&o).lines().find(|l| l.starts_with("best: ")).map(str::to_owned);
     assert!(best.as_ref().is_some_and(|l| l.contains("% with rejection, ")), "{}", stdout(&o));
 }
+
+/// A series dataset of `UP` and `DOWN` strokes (`n` of each, 2-D points), in `dir`.
+fn strokes(dir: &Path, n: usize) {
+    for (class, sign) in [("UP", 1.0), ("DOWN", -1.0)] {
+        std::fs::create_dir_all(dir.join(class)).unwrap();
+        for i in 0..n {
+            let wobble = 0.02 * i as f64;
+            let rows: String =
+                (0..20).map(|t| format!("{:.3} {:.3}\n", wobble * (t % 3) as f64, sign * t as f64)).collect();
+            std::fs::write(dir.join(format!("{class}/{i}.txt")), rows).unwrap();
+        }
+    }
+}
+
+#[test]
+fn unusable_series_are_left_out_by_name_or_refused_with_strict() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("d");
+    strokes(&data, 4);
+    // The first sample of UP is unreadable (bytes that are no numbers), one of DOWN empty.
+    std::fs::write(data.join("UP/0-corrupt.txt"), [0xff, 0xfe, 0x00, 0x12, b'\n', 0x80]).unwrap();
+    std::fs::write(data.join("DOWN/empty.txt"), "").unwrap();
+    let (dir, model) = (data.to_str().unwrap(), tmp.path().join("m.json"));
+    let model = model.to_str().unwrap();
+    let o = mudra(&["train", dir, "-o", model, "--features", "path", "-q"]);
+    let e = stderr(&o);
+    assert!(o.status.success(), "{e}");
+    assert!(e.contains("warning: 2 of 10 training samples could not be used and were left out"), "{e}");
+    assert!(e.contains("left out UP/0-corrupt.txt: ") && e.contains("left out DOWN/empty.txt: "), "{e}");
+    // No --classifier: the choice is printed with the candidates' figures and kept in the model,
+    // and it is one that tells an upward stroke from a downward one.
+    assert!(e.contains("chose ") && e.contains("bhattacharyya"), "{e}");
+    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(model).unwrap()).unwrap();
+    assert_eq!(m["left_out"].as_array().map(Vec::len), Some(2), "{}", m["left_out"]);
+    assert_eq!(m["trained_on"]["samples"], 8);
+    let chosen = m["chosen"]["classifier"].as_str().unwrap();
+    let figures = m["chosen"]["candidates"].as_array().unwrap();
+    let of = |name: &str| figures.iter().find(|c| c["classifier"] == name).unwrap()["accuracy"].as_f64();
+    assert_eq!(of(chosen), Some(1.0), "{figures:?}");
+    assert!(of("bhattacharyya").unwrap() < 1.0, "the Gaussian of the points cannot tell up from down");
+    let o = mudra(&["recognize", model, data.join("DOWN/2.txt").to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["best"], "DOWN", "{v}");
+    // --strict refuses, naming both.
+    let o = mudra(&["train", dir, "-o", model, "--features", "path", "--classifier", "dtw", "--strict"]);
+    fails_with(&o, "2 of 10 training samples could not be used (mend or remove them)");
+    assert!(
+        stderr(&o).contains("UP/0-corrupt.txt") && stderr(&o).contains("DOWN/empty.txt"),
+        "{}",
+        stderr(&o)
+    );
+    // evaluate leaves them out too, and its JSON lists them.
+    let o = mudra(&["evaluate", dir, "--features", "path", "--classifier", "dtw", "--json", "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("left out UP/0-corrupt.txt"), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let names: Vec<&str> =
+        r["left_out"].as_array().unwrap().iter().map(|l| l["sample"].as_str().unwrap()).collect();
+    assert_eq!(names, ["DOWN/empty.txt", "UP/0-corrupt.txt"]);
+    assert_eq!(r["results"][0]["accuracy"], 1.0, "{}", r["results"][0]);
+    let o = mudra(&["evaluate", dir, "--features", "path", "--classifier", "dtw", "--strict", "-q"]);
+    fails_with(&o, "2 of 10 dataset samples could not be used");
+    // A class left with no usable sample is named, with what to do.
+    std::fs::create_dir_all(data.join("FLAT")).unwrap();
+    std::fs::write(data.join("FLAT/0.txt"), "").unwrap();
+    let o = mudra(&["train", dir, "-o", model, "--features", "path", "--classifier", "dtw"]);
+    fails_with(&o, "`FLAT` has 0 usable of 1; mend the samples named above, add samples to the class");
+}
+
+#[test]
+fn unusable_videos_are_left_out_by_name_or_refused_with_strict() {
+    if !have_ffmpeg() {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    synth_of(&data, "mp4", "ABOVE,ACROSS", "2", &[]);
+    // A file that is no video, and an empty one.
+    std::fs::write(data.join("ABOVE/corrupt.mp4"), b"this is not an mp4 file at all").unwrap();
+    std::fs::write(data.join("ACROSS/empty.mp4"), b"").unwrap();
+    let model = tmp.path().join("m.json");
+    let o = train(&data, &model, &["--classifier", "nn-euclidean"]);
+    let e = stderr(&o);
+    assert!(o.status.success(), "{e}");
+    assert!(e.contains("warning: 2 of 10 training samples could not be used and were left out"), "{e}");
+    assert!(e.contains("left out ABOVE/corrupt.mp4: ") && e.contains("left out ACROSS/empty.mp4: "), "{e}");
+    let o = train(&data, &model, &["--classifier", "nn-euclidean", "--strict"]);
+    fails_with(&o, "2 of 10 training samples could not be used (mend or remove them)");
+    assert!(stderr(&o).contains("corrupt.mp4") && stderr(&o).contains("empty.mp4"), "{}", stderr(&o));
+}

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use anyhow::bail;
 use clap::Args;
 use mudra::dataset::{Dataset, SplitSpec};
-use mudra::evaluate::{EvalReport, EvaluateConfig, evaluate};
+use mudra::evaluate::{EvalReport, EvaluateConfig, evaluate_with};
 use mudra::presets;
 
 use super::options::FeatureArgs;
@@ -56,6 +56,12 @@ pub struct EvaluateArgs {
     /// Also write an HTML report with figures into this folder.
     #[arg(long, value_name = "DIR")]
     pub report: Option<PathBuf>,
+    /// Refuse a sample that cannot be used (a file that cannot be decoded, an empty series, a
+    /// clip in which no hand is found), naming every such sample, instead of leaving it out with
+    /// a warning (a test clip that is read but in which no hand is followed otherwise counts as
+    /// "unknown").
+    #[arg(long)]
+    pub strict: bool,
     /// No progress bar (with a stream: no line per event either).
     #[arg(short, long)]
     pub quiet: bool,
@@ -101,8 +107,11 @@ pub fn run(a: &EvaluateArgs) -> anyhow::Result<ExitCode> {
         rejection_k: a.reject_k,
     };
     let bar = progress::bar(ds.samples.len(), "features", a.quiet);
-    let report = evaluate(&ds, &cfg, &|| bar.inc(1))?;
+    let report = evaluate_with(&ds, &cfg, a.strict, &|| bar.inc(1))?;
     bar.finish_and_clear();
+    if !report.left_out.is_empty() {
+        eprintln!("{}", mudra::dataset::left_out_warning(&report.left_out, ds.samples.len(), "dataset"));
+    }
     if let Some(dir) = &a.report {
         super::report::write(dir, &report, &cfg)?;
         eprintln!("report: {}", dir.join("index.html").display());
@@ -218,7 +227,14 @@ pub fn print_text(r: &EvalReport) {
         }
     }
     for (name, why) in &r.failed_samples {
-        println!("  not read: {name}: {why}");
+        println!("  not tracked (counted unknown): {name}: {why}");
+    }
+    if !r.left_out.is_empty() {
+        println!();
+        println!("left out, could not be used ({}):", r.left_out.len());
+        for l in &r.left_out {
+            println!("  {}: {}", l.sample, l.reason);
+        }
     }
 }
 

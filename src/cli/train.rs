@@ -6,6 +6,8 @@ use std::process::ExitCode;
 use anyhow::bail;
 use clap::Args;
 use mudra::dataset::Dataset;
+use mudra::evaluate::choose::{self, ChooseConfig};
+use mudra::model::Chosen;
 use mudra::presets;
 use mudra::train::{TrainConfig, train};
 
@@ -22,9 +24,12 @@ pub struct TrainArgs {
     pub output: PathBuf,
     #[command(flatten)]
     pub pipeline: FeatureArgs,
-    /// The classifier (see `mudra evaluate --help` for the list).
-    #[arg(long, default_value = "bhattacharyya")]
-    pub classifier: String,
+    /// The classifier (see `mudra evaluate --help` for the list). Without it, every classifier
+    /// is cross-validated on the training samples (3 folds, at most 30 samples a class) with the
+    /// model's rejection, ranked as `mudra evaluate` ranks them, and the best is trained; the
+    /// figures are printed and kept in the model's `chosen`.
+    #[arg(long)]
+    pub classifier: Option<String>,
     /// Rejection: a gesture beyond its class's training mean + K standard deviations is unknown.
     #[arg(long, default_value_t = mudra::decision::DEFAULT_REJECTION_K, value_name = "K")]
     pub reject_k: f64,
@@ -40,6 +45,11 @@ pub struct TrainArgs {
     /// renders such examples.
     #[arg(long)]
     pub null_class: bool,
+    /// Refuse a sample that cannot be used (a file that cannot be decoded, an empty series, a
+    /// clip in which no hand is found), naming every such sample, instead of leaving it out with
+    /// a warning.
+    #[arg(long)]
+    pub strict: bool,
     /// No progress bar.
     #[arg(short, long)]
     pub quiet: bool,
@@ -55,24 +65,42 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<ExitCode> {
     }
     // Without --features, the first default stage (orientation for video, path for 2-D series).
     let pipeline = pipes.into_iter().next().ok_or_else(|| anyhow::anyhow!("no feature stage given"))?;
+    let (classifier, ratio_frr, choose) = match &a.classifier {
+        Some(name) => (presets::classifier(name)?, presets::ratio_frr(name), None),
+        None => (presets::classifier(choose::FALLBACK)?, None, Some(ChooseConfig::standard()?)),
+    };
     let cfg = TrainConfig {
         pipeline,
-        classifier: presets::classifier(&a.classifier)?,
+        classifier,
         rejection_k: (!a.no_reject).then_some(a.reject_k),
-        ratio_frr: if a.no_reject { None } else { presets::ratio_frr(&a.classifier) },
+        ratio_frr: if a.no_reject { None } else { ratio_frr },
         negatives: a.negative.split(',').map(|n| n.trim().to_string()).collect(),
         null_class: a.null_class,
+        choose,
+        strict: a.strict,
     };
     let bar = progress::bar(cfg.training_samples(&ds).len(), "features", a.quiet);
     let trained = train(&ds, &cfg, &|| bar.inc(1))?;
     bar.finish_and_clear();
-    trained.model.save(&a.output)?;
-    let nulls = trained.model.decision.null_classes.len();
+    let model = &trained.model;
+    if !model.left_out.is_empty() {
+        let tried = model.trained_on.samples + model.left_out.len();
+        eprintln!("{}", mudra::dataset::left_out_warning(&model.left_out, tried, "training"));
+    }
+    if let Some(chosen) = &model.chosen {
+        print_choice(chosen, trained.choose_ms);
+    }
+    model.save(&a.output)?;
+    let nulls = model.decision.null_classes.len();
+    let name = match (&a.classifier, &model.chosen) {
+        (Some(name), _) => name.as_str(),
+        (None, Some(chosen)) => chosen.classifier.as_str(),
+        (None, None) => choose::FALLBACK,
+    };
     eprintln!(
-        "trained {} on {} gestures of {} classes{} with {} features in {:.1} ms; wrote {}",
-        a.classifier,
-        trained.model.trained_on.samples,
-        trained.model.classes.len() - nulls,
+        "trained {name} on {} gestures of {} classes{} with {} features in {:.1} ms; wrote {}",
+        model.trained_on.samples,
+        model.classes.len() - nulls,
         if nulls > 0 { format!(" and {nulls} null class") } else { String::new() },
         cfg.pipeline.name(),
         trained.fit_ms,
@@ -82,4 +110,29 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<ExitCode> {
         eprintln!("note: {note}");
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// What was chosen and why: every candidate's cross-validated figures, best first.
+fn print_choice(chosen: &Chosen, ms: f64) {
+    eprintln!("chose {} (--classifier NAME forces one): {}; {:.1} s", chosen.classifier, chosen.by, ms / 1e3);
+    let mut ranked: Vec<&mudra::model::CandidateScore> = chosen.candidates.iter().collect();
+    ranked.sort_by(|x, y| {
+        (y.error.is_none(), y.accuracy_with_rejection, y.accuracy)
+            .partial_cmp(&(x.error.is_none(), x.accuracy_with_rejection, x.accuracy))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    if !ranked.is_empty() {
+        eprintln!("  {:<16} {:>9} {:>8}", "classifier", "with-rej", "accuracy");
+    }
+    for c in ranked {
+        match &c.error {
+            Some(e) => eprintln!("  {:<16} failed: {e}", c.classifier),
+            None => eprintln!(
+                "  {:<16} {:>8.1}% {:>7.1}%",
+                c.classifier,
+                100.0 * c.accuracy_with_rejection,
+                100.0 * c.accuracy
+            ),
+        }
+    }
 }

@@ -7,6 +7,8 @@ pub mod timeseries;
 
 use std::path::{Path, PathBuf};
 
+use serde::{Deserialize, Serialize};
+
 use crate::sequence::Sequence;
 use crate::util::natural_cmp;
 use crate::{Error, Result};
@@ -219,13 +221,23 @@ impl Dataset {
         self.samples.first().is_some_and(|s| s.data.is_video())
     }
 
-    /// The vector width of a series dataset (read from its first sample), `None` for video.
+    /// The vector width of a series dataset (read from its first readable sample: an unusable
+    /// one is left out later, by name), `None` for video.
     pub fn series_dim(&self) -> Result<Option<usize>> {
-        Ok(match self.samples.first().map(|s| &s.data) {
-            Some(SampleData::SeriesFile(p)) => Some(timeseries::read_text_series(p)?.dim()),
-            Some(SampleData::Series(s)) => Some(s.dim()),
-            _ => None,
-        })
+        let mut first_error = None;
+        for s in &self.samples {
+            match &s.data {
+                SampleData::SeriesFile(p) => match timeseries::read_text_series(p) {
+                    Ok(seq) => return Ok(Some(seq.dim())),
+                    Err(e) => {
+                        first_error.get_or_insert(e);
+                    }
+                },
+                SampleData::Series(seq) => return Ok(Some(seq.dim())),
+                _ => return Ok(None),
+            }
+        }
+        first_error.map_or(Ok(None), Err)
     }
 
     /// True when the dataset mixes videos and series files (trajectory files for training,
@@ -277,29 +289,106 @@ fn file_name(p: &Path) -> String {
     p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
 }
 
-/// One error for the training samples that could not be read or tracked, naming each with its
+/// A sample left out of a run because it could not be used (a file that cannot be decoded or
+/// read, an empty series, a clip in which no hand was found), with the reason.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LeftOut {
+    /// The sample's name (`class/file`).
+    pub sample: String,
+    /// Why it could not be used.
+    pub reason: String,
+}
+
+/// Sorts out the samples that failed: without `strict`, each is named and left out (the list
+/// returned); with it, or when a program is missing (every sample would fail alike), one error
+/// names them all ([`unusable_samples`]). `total` is how many samples were tried.
+pub fn leave_out(
+    failed: Vec<(String, Error)>,
+    total: usize,
+    what: &str,
+    strict: bool,
+) -> Result<Vec<LeftOut>> {
+    if failed.is_empty() {
+        return Ok(Vec::new());
+    }
+    if strict || failed.len() >= total || failed.iter().any(|(_, e)| matches!(e, Error::MissingProgram(_))) {
+        return Err(unusable_samples(failed, total, what));
+    }
+    Ok(failed
+        .into_iter()
+        .map(|(sample, e)| {
+            let (_, reason) = who_and_why(&sample, e);
+            LeftOut { sample, reason }
+        })
+        .collect())
+}
+
+/// The warning for samples left out: how many, then one line each.
+pub fn left_out_warning(left_out: &[LeftOut], total: usize, what: &str) -> String {
+    let mut text = format!(
+        "warning: {} of {total} {what} samples could not be used and were left out (--strict refuses them):",
+        left_out.len()
+    );
+    for l in left_out {
+        text.push_str(&format!("\n  left out {}: {}", l.sample, l.reason));
+    }
+    text
+}
+
+/// The classes that `left_out` leaves with fewer than `min` samples (of `counts`, the samples
+/// of each class of `ds` still used), as one error saying what to do; `Ok` when none.
+pub fn check_left_classes(ds: &Dataset, counts: &[usize], left_out: &[LeftOut], min: usize) -> Result<()> {
+    let hit: Vec<String> = (0..ds.classes.len())
+        .filter(|&c| counts[c] < min)
+        .filter_map(|c| {
+            let lost = left_out.iter().filter(|l| class_of(&l.sample) == ds.classes[c]).count();
+            (lost > 0)
+                .then(|| format!("`{}` has {} usable of {}", ds.classes[c], counts[c], counts[c] + lost))
+        })
+        .collect();
+    if hit.is_empty() {
+        return Ok(());
+    }
+    Err(Error::data(format!(
+        "once the unusable samples are left out, too few remain (at least {min} a class are needed): {}; \
+         mend the samples named above, add samples to the class or remove its folder",
+        hit.join(", ")
+    )))
+}
+
+/// The class part of a sample name (`class/file`).
+fn class_of(sample: &str) -> &str {
+    sample.split('/').next().unwrap_or(sample)
+}
+
+/// The file an input error names (else the sample) and the reason without it.
+fn who_and_why(name: &str, e: Error) -> (String, String) {
+    match e {
+        Error::Input { path, message } => (path.display().to_string(), message),
+        Error::Io { path, cause } => (path.display().to_string(), cause.to_string()),
+        other => {
+            let text = other.to_string();
+            let why = match text.strip_prefix(&format!("{name}: ")) {
+                Some(rest) => rest.to_string(),
+                None => text,
+            };
+            (name.to_string(), why)
+        }
+    }
+}
+
+/// One error for the `what` (training, test) samples that could not be read or tracked, naming each with its
 /// reason (samples with the same reason together), so that one run shows every sample to mend or
 /// remove. A missing program fails every sample alike and is returned as it is.
-pub fn unusable_samples(failed: Vec<(String, Error)>, total: usize) -> Error {
+pub fn unusable_samples(failed: Vec<(String, Error)>, total: usize, what: &str) -> Error {
     if let Some(i) = failed.iter().position(|(_, e)| matches!(e, Error::MissingProgram(_))) {
         return failed.into_iter().nth(i).expect("found above").1;
     }
     let count = failed.len();
-    // (who, why): the file an input error names, else the sample, and the reason without it.
+    // (why, who): samples with the same reason together.
     let mut reasons: Vec<(String, Vec<String>)> = Vec::new();
     for (name, e) in failed {
-        let (who, why) = match e {
-            Error::Input { path, message } => (path.display().to_string(), message),
-            Error::Io { path, cause } => (path.display().to_string(), cause.to_string()),
-            other => {
-                let text = other.to_string();
-                let why = match text.strip_prefix(&format!("{name}: ")) {
-                    Some(rest) => rest.to_string(),
-                    None => text,
-                };
-                (name, why)
-            }
-        };
+        let (who, why) = who_and_why(&name, e);
         match reasons.iter_mut().find(|(r, _)| *r == why) {
             Some((_, who_all)) => who_all.push(who),
             None => reasons.push((why, vec![who])),
@@ -314,7 +403,7 @@ pub fn unusable_samples(failed: Vec<(String, Error)>, total: usize) -> Error {
         })
         .collect();
     Error::data(format!(
-        "{count} of {total} training samples could not be used (mend or remove them): {}",
+        "{count} of {total} {what} samples could not be used (mend or remove them): {}",
         listed.join("; ")
     ))
 }
@@ -340,7 +429,7 @@ mod tests {
             ("b/2.mp4".to_string(), no_hand()),
             ("c/3.mp4".to_string(), Error::input("c/3.mp4", "is not a video")),
         ];
-        let text = unusable_samples(failed, 10).to_string();
+        let text = unusable_samples(failed, 10, "training").to_string();
         assert_eq!(
             text,
             "3 of 10 training samples could not be used (mend or remove them): a/1.mp4, b/2.mp4: no hand \
@@ -348,6 +437,6 @@ mod tests {
         );
         let missing =
             vec![("a".to_string(), no_hand()), ("b".to_string(), Error::MissingProgram("no ffmpeg".into()))];
-        assert!(matches!(unusable_samples(missing, 2), Error::MissingProgram(_)));
+        assert!(matches!(unusable_samples(missing, 2, "training"), Error::MissingProgram(_)));
     }
 }

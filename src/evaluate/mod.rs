@@ -6,11 +6,14 @@
 //! over samples); then every classifier is trained and tested on every fold (in parallel over
 //! feature x classifier).
 
+pub mod choose;
 pub mod metrics;
 pub mod spans;
 pub mod spotting;
 mod stream;
 pub mod to_report;
+
+use std::collections::BTreeSet;
 
 use rayon::prelude::*;
 use serde::Serialize;
@@ -127,14 +130,26 @@ pub struct EvalReport {
     /// Per feature stage, the mean feature vector of every class (frame means averaged over the
     /// class's samples), for the report's polar plots.
     pub class_means: Vec<ClassMeans>,
-    /// Test samples that could not be read or tracked, with the reason; they count as "unknown".
+    /// Test samples that were read but could not be tracked, with the reason; they count as
+    /// "unknown".
     pub failed_samples: Vec<(String, String)>,
+    /// Samples that could not be used and were left out, with the reason ([`evaluate_with`]).
+    pub left_out: Vec<crate::dataset::LeftOut>,
 }
 
 impl EvalReport {
     /// The best result that ran: by accuracy with rejection, then without; the first of equals.
     pub fn best(&self) -> Option<&EvalResult> {
-        let key = |x: &EvalResult| (x.accuracy_with_rejection, x.accuracy);
+        self.best_by(|x| (x.accuracy_with_rejection, x.accuracy))
+    }
+
+    /// The best result that ran without rejection (for a model trained with `--no-reject`): by
+    /// accuracy, then accuracy with rejection; the first of equals.
+    pub fn best_unrejected(&self) -> Option<&EvalResult> {
+        self.best_by(|x| (x.accuracy, x.accuracy_with_rejection))
+    }
+
+    fn best_by(&self, key: impl Fn(&EvalResult) -> (f64, f64)) -> Option<&EvalResult> {
         self.results.iter().filter(|x| x.error.is_none()).fold(None, |b, x| match b {
             Some(b) if key(b) >= key(x) => Some(b),
             _ => Some(x),
@@ -142,15 +157,36 @@ impl EvalReport {
     }
 }
 
-/// Runs the evaluation. `on_sample` is called once per sample extracted (for progress bars).
+/// Runs the evaluation, leaving out (by name, in [`EvalReport::left_out`]) the samples that
+/// cannot be used. `on_sample` is called once per sample extracted (for progress bars).
 pub fn evaluate(ds: &Dataset, cfg: &EvaluateConfig, on_sample: &(dyn Fn() + Sync)) -> Result<EvalReport> {
+    evaluate_with(ds, cfg, false, on_sample)
+}
+
+/// [`evaluate`]; with `strict`, a sample that cannot be used is an error naming it (every such
+/// sample named at once) instead of being left out.
+///
+/// Without `strict`: a training sample that cannot be decoded, read or tracked is left out
+/// (every classifier would depend on it); so is a test sample that cannot be decoded or read (a
+/// defect of the dataset, not of the recogniser). A test sample that is read but in which the
+/// pipeline follows no hand is answered "unknown", as the recogniser would answer it, and listed
+/// in [`EvalReport::failed_samples`].
+pub fn evaluate_with(
+    ds: &Dataset,
+    cfg: &EvaluateConfig,
+    strict: bool,
+    on_sample: &(dyn Fn() + Sync),
+) -> Result<EvalReport> {
     if cfg.pipelines.is_empty() || cfg.classifiers.is_empty() {
         return Err(Error::config("nothing to evaluate: give at least one feature stage and one classifier"));
     }
     for p in &cfg.pipelines {
         p.validate()?;
     }
-    check_classes(ds, &negative_indices(ds, cfg)?)?;
+    let negatives = negative_indices(ds, cfg)?;
+    check_classes(ds, &negatives)?;
+    // The folds of the whole dataset say which samples train (all positives, under k-fold).
+    let folds = cfg.split.folds(ds, &negatives)?;
     // Decode each sample once, all feature stages at a time.
     let results: Vec<Result<Vec<Extracted>>> = ds
         .samples
@@ -165,25 +201,19 @@ pub fn evaluate(ds: &Dataset, cfg: &EvaluateConfig, on_sample: &(dyn Fn() + Sync
             r
         })
         .collect();
-    // A test sample that cannot be read or tracked is answered "unknown" (and listed); training
-    // samples that cannot be read stop the evaluation, since every classifier depends on them,
-    // all of them named in one error.
-    let negatives = negative_indices(ds, cfg)?;
-    let folds = cfg.split.folds(ds, &negatives)?;
-    // A missing program fails every sample alike, and so does a test set none of which could be
-    // read: both stop the evaluation rather than report 0%.
+    let trained: BTreeSet<usize> = folds.iter().flat_map(|f| f.train.iter().copied()).collect();
+    let mut unusable = Vec::new();
+    let mut dropped = BTreeSet::new();
     let mut failed = Vec::new();
-    let mut extracted = Vec::with_capacity(results.len());
     let mut first_error = None;
-    let trained: std::collections::BTreeSet<usize> =
-        folds.iter().flat_map(|f| f.train.iter().copied()).collect();
-    let mut failed_training = Vec::new();
+    let mut extracted = Vec::with_capacity(results.len());
     for (i, r) in results.into_iter().enumerate() {
         match r {
             Ok(e) => extracted.push(e),
             Err(e @ Error::MissingProgram(_)) => return Err(e),
-            Err(e) if trained.contains(&i) => {
-                failed_training.push((ds.samples[i].name.clone(), e));
+            Err(e) if strict || trained.contains(&i) || unreadable(&e) => {
+                unusable.push((ds.samples[i].name.clone(), e));
+                dropped.insert(i);
                 extracted.push(Vec::new());
             }
             Err(e) => {
@@ -194,19 +224,71 @@ pub fn evaluate(ds: &Dataset, cfg: &EvaluateConfig, on_sample: &(dyn Fn() + Sync
             }
         }
     }
-    if !failed_training.is_empty() {
-        return Err(crate::dataset::unusable_samples(failed_training, trained.len()));
-    }
-    let tested: std::collections::BTreeSet<usize> =
-        folds.iter().flat_map(|f| f.test.iter().copied()).collect();
+    let left_out = crate::dataset::leave_out(unusable, ds.samples.len(), "dataset", strict)?;
+    // A test set none of which could be read stops the evaluation rather than report 0%.
+    let tested: BTreeSet<usize> =
+        folds.iter().flat_map(|f| f.test.iter().copied()).filter(|i| !dropped.contains(i)).collect();
     if let Some(e) = first_error
         && failed.len() >= tested.len()
     {
         return Err(Error::data(format!("no test sample could be read or tracked; the first: {e}")));
     }
-    let mut report = evaluate_extracted(ds, &extracted, cfg)?;
+    let (kept, kept_extracted) = without(ds, extracted, &dropped);
+    if !left_out.is_empty() {
+        check_left_classes(&kept, &cfg.split, &negatives, &left_out)?;
+    }
+    let mut report = evaluate_extracted(&kept, &kept_extracted, cfg)?;
+    report.dataset = ds.describe();
     report.failed_samples = failed;
+    report.left_out = left_out;
     Ok(report)
+}
+
+/// True for an error that says the sample's data cannot be read at all (a file that is not a
+/// video, an empty or malformed series), rather than that a stage found nothing in it.
+fn unreadable(e: &Error) -> bool {
+    matches!(e, Error::Input { .. } | Error::Io { .. } | Error::Ffmpeg(_))
+}
+
+/// `ds` and its extracted sequences without the samples `dropped`.
+fn without(
+    ds: &Dataset,
+    extracted: Vec<Vec<Extracted>>,
+    dropped: &BTreeSet<usize>,
+) -> (Dataset, Vec<Vec<Extracted>>) {
+    if dropped.is_empty() {
+        return (ds.clone(), extracted);
+    }
+    let keep = |i: &usize| !dropped.contains(i);
+    let samples = (0..ds.samples.len()).filter(keep).map(|i| ds.samples[i].clone()).collect();
+    let given_test = ds.given_test.as_ref().map(|g| (0..g.len()).filter(keep).map(|i| g[i]).collect());
+    let extracted = extracted.into_iter().enumerate().filter(|(i, _)| keep(i)).map(|(_, e)| e).collect();
+    (Dataset { root: ds.root.clone(), classes: ds.classes.clone(), samples, given_test }, extracted)
+}
+
+/// The split's needs per trained class, checked on the samples that remain once the unusable
+/// ones are left out, so that a class they empty is named with what to do.
+fn check_left_classes(
+    kept: &Dataset,
+    split: &SplitSpec,
+    negatives: &[usize],
+    left_out: &[crate::dataset::LeftOut],
+) -> Result<()> {
+    let min = match split {
+        SplitSpec::KFold { .. } => 2,
+        SplitSpec::Count { train, test, .. } => train + test.unwrap_or(1),
+        SplitSpec::Given => 1,
+    };
+    let mut counts = vec![0usize; kept.classes.len()];
+    for (i, s) in kept.samples.iter().enumerate() {
+        // Under the dataset's own split only its training part trains.
+        let trains = !matches!(split, SplitSpec::Given) || kept.given_test.as_ref().is_none_or(|g| !g[i]);
+        counts[s.class] += usize::from(trains);
+    }
+    for &c in negatives {
+        counts[c] = usize::MAX;
+    }
+    crate::dataset::check_left_classes(kept, &counts, left_out, min)
 }
 
 /// Runs the evaluation on sequences already extracted: `extracted[sample][pipeline]`, one entry
@@ -286,6 +368,7 @@ pub fn evaluate_extracted(
         results,
         class_means,
         failed_samples: Vec::new(),
+        left_out: Vec::new(),
     })
 }
 

@@ -1,0 +1,75 @@
+#!/usr/bin/env bash
+# Joins EgoGestAR clips into one continuous video for `mudra live`, with its truth file:
+#
+#   scripts/joined-stream.sh OUT.mp4 [CLASS/N ...]
+#
+# Each clip is converted to 30 fps and 640x480 and preceded by a pause of 2 s holding its first
+# frame (the scene changes at the pause, the hand is still when the gesture begins); a last pause
+# of 2 s holds the final frame. Without clips, twelve are joined: clip 1 of each of the ten
+# gestures and unclassified clips 1 and 2 (movements that are no gesture), in a fixed order.
+# OUT.truth.json (a `mudra-truth` file) says where each clip lies, so that
+# `mudra evaluate --model MODEL --stream OUT.mp4` scores the stream with the shipped scorer, and
+# OUT.labels lists the gestures in order (one a line, `unclassified` for the non-gestures).
+# Reads only ../shared/data/egogestar/videos (MUDRA_SHARED_DIR overrides ../shared); needs ffmpeg.
+set -euo pipefail
+
+out=${1:?usage: scripts/joined-stream.sh OUT.mp4 [CLASS/N ...]}
+shift
+here=$(cd "$(dirname "$0")/.." && pwd)
+videos=${MUDRA_SHARED_DIR:-$here/../shared}/data/egogestar/videos
+[ -d "$videos" ] || { echo "joined-stream: $videos not found (set MUDRA_SHARED_DIR)" >&2; exit 1; }
+command -v ffmpeg >/dev/null && command -v ffprobe >/dev/null ||
+  { echo "joined-stream: ffmpeg and ffprobe are needed" >&2; exit 1; }
+clips=("$@")
+[ ${#clips[@]} -gt 0 ] || clips=(up/1 left/1 unclassified/1 right/1 down/1 circlecc/1 square/1
+  unclassified/2 star/1 tick/1 carret/1 del/1)
+
+fps=30
+pause=$((2 * fps))
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+: >"$work/list"
+segments=()
+labels=()
+at=0
+last=$((${#clips[@]} - 1))
+for i in "${!clips[@]}"; do
+  clip=${clips[$i]}
+  src=$videos/$clip.mp4
+  [ -f "$src" ] || { echo "joined-stream: $src not found" >&2; exit 1; }
+  tail=""
+  [ "$i" -eq "$last" ] && tail=":stop_mode=clone:stop_duration=2"
+  ffmpeg -nostdin -v error -i "$src" -an \
+    -vf "fps=$fps,scale=640:480,setsar=1,tpad=start_mode=clone:start_duration=2$tail" \
+    -c:v libx264 -preset veryfast -crf 18 -pix_fmt yuv420p -r $fps "$work/$i.mp4"
+  frames=$(ffprobe -v error -count_frames -select_streams v:0 -show_entries stream=nb_read_frames \
+    -of csv=p=0 "$work/$i.mp4")
+  played=$((frames - pause))
+  [ "$i" -eq "$last" ] && played=$((played - pause))
+  class=${clip%%/*}
+  label="\"$class\""
+  [ "$class" = unclassified ] && label=null
+  start=$(awk -v f=$((at + pause)) -v r=$fps 'BEGIN { printf "%.4f", f / r }')
+  end=$(awk -v f=$((at + pause + played - 1)) -v r=$fps 'BEGIN { printf "%.4f", f / r }')
+  segments+=("{\"start\": $start, \"end\": $end, \"label\": $label, \"source\": \"$clip.mp4\"}")
+  labels+=("$class")
+  at=$((at + frames))
+  echo "file '$work/$i.mp4'" >>"$work/list"
+done
+ffmpeg -nostdin -v error -y -f concat -safe 0 -i "$work/list" -c copy "$work/joined.mp4"
+mv "$work/joined.mp4" "$out"
+duration=$(awk -v f=$at -v r=$fps 'BEGIN { printf "%.4f", f / r }')
+{
+  printf '{\n  "format": "mudra-truth",\n  "version": 1,\n  "fps": %s,\n  "duration_s": %s,\n  "segments": [\n' \
+    "$fps" "$duration"
+  for k in "${!segments[@]}"; do
+    sep=","
+    [ "$k" -eq $((${#segments[@]} - 1)) ] && sep=""
+    printf '    %s%s\n' "${segments[$k]}" "$sep"
+  done
+  printf '  ]\n}\n'
+} >"$out.truth.json.tmp"
+mv "$out.truth.json.tmp" "$out.truth.json"
+printf '%s\n' "${labels[@]}" >"$out.labels.tmp"
+mv "$out.labels.tmp" "$out.labels"
+echo "joined-stream: ${#clips[@]} clips, $duration s at $fps fps: $out, $out.truth.json, $out.labels"
