@@ -53,6 +53,12 @@ pub mod track;
 pub mod train;
 pub mod util;
 
+// The tests' one way to require ffmpeg, the shared data, the models or chromium (shared with
+// `tests/`).
+#[cfg(test)]
+#[path = "../tests/common/require.rs"]
+mod require;
+
 pub use error::{Error, Result};
 pub use frame::{GrayFrame, RgbFrame};
 pub use sequence::Sequence;

@@ -4,9 +4,10 @@
 //! anchors, rotated crop, landmarks back in the image) against MediaPipe's Python Hands solution
 //! on real EgoGestAR frames (wrong preprocessing cannot pass).
 //!
-//! Skips with a message without the cache, unless `MUDRA_REQUIRE_MODELS=1` (CI, after the script).
+//! Skips without the cache, or fails under CI (`MUDRA_REQUIRE_MODELS=1`, after the script): see
+//! [`common::require`].
 
-use crate::common;
+use crate::common::{self, Need};
 
 use std::path::{Path, PathBuf};
 
@@ -23,20 +24,20 @@ use serde_json::Value;
 const SIZES: [(HandModels, &str); 2] =
     [(HandModels::FULL, "landmarks"), (HandModels::LITE, "landmarks_lite")];
 
-/// The model cache with its references, or `None` (with a message); a panic when absent and
-/// `MUDRA_REQUIRE_MODELS=1`.
+/// The model cache with its references, or `None` (a skip, or a failure under CI:
+/// [`common::require`]).
 fn cache() -> Option<PathBuf> {
-    let dir = models_dir()?;
+    let Some(dir) = models_dir() else {
+        common::require::missing(Need::Models, "no model cache folder: neither MUDRA_MODELS nor HOME is set");
+        return None;
+    };
     let complete = SIZES.iter().all(|&(size, _)| Models::in_dir(&dir, size).is_ok())
         && dir.join("reference/tensors.json").is_file()
         && dir.join("reference/hands.json").is_file();
     if complete {
         return Some(dir);
     }
-    if std::env::var("MUDRA_REQUIRE_MODELS").as_deref() == Ok("1") {
-        panic!("the model cache {} is incomplete and MUDRA_REQUIRE_MODELS=1", dir.display());
-    }
-    eprintln!("skipping: no model cache at {} (run scripts/fetch-models.sh)", dir.display());
+    common::require::missing(Need::Models, format_args!("the model cache {} is incomplete", dir.display()));
     None
 }
 
@@ -382,12 +383,7 @@ fn the_bench_times_mediapipe_on_the_trackers_clip() {
     let Some(_) = cache() else { return };
     let Some(_) = common::egogestar_with_ffmpeg() else { return };
     if mudra::bench::peer::mediapipe_python().is_none() {
-        assert_ne!(
-            std::env::var("MUDRA_REQUIRE_MODELS").as_deref(),
-            Ok("1"),
-            "no MediaPipe Python in the model cache and MUDRA_REQUIRE_MODELS=1"
-        );
-        eprintln!("skipping: no MediaPipe Python in the model cache (run scripts/fetch-models.sh)");
+        common::require::missing(Need::Models, "no MediaPipe Python in the model cache");
         return;
     }
     let t = mudra::bench::peer::mediapipe_timing().expect("MediaPipe runs on the tool and clip");

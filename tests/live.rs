@@ -1,18 +1,21 @@
 //! The live engine on streams built here: held-out synthetic System A signs joined by still
 //! pauses must come out one event each, in order, with their labels; still, flickering scenes
 //! give nothing; the shared EgoGestAR videos joined by pauses come out as the offline recogniser
-//! reads each clip; bad frames are refused with a message.
+//! reads each clip; bad frames are refused with a message. Streams are scored by the shipped
+//! scorer (`mudra::evaluate::spotting`), as `mudra evaluate` scores them.
 
-use crate::common;
+use crate::common::{self, Need};
 use crate::streams;
 
-use mudra::live::{Engine, LiveConfig, SpottedEvent, Spotter};
+use mudra::evaluate::spans::Span;
+use mudra::evaluate::spotting::{ScoreOptions, score};
+use mudra::live::{Engine, LiveConfig, Segment, SpottedEvent, Spotter};
 use mudra::model::Model;
 use mudra::recognize::Recognizer;
 use mudra::source::{self, Input, SourceOptions};
 use mudra::{Error, RgbFrame};
 
-use streams::{median, render_signs, score, system_a};
+use streams::{render_signs, summary, system_a};
 
 fn spot(engine: &mut Engine, frames: impl FnOnce(&mut dyn FnMut(&RgbFrame, f64))) -> Vec<SpottedEvent> {
     let mut events = Vec::new();
@@ -21,30 +24,26 @@ fn spot(engine: &mut Engine, frames: impl FnOnce(&mut dyn FnMut(&RgbFrame, f64))
     events
 }
 
+/// The frame IoU of an event and a truth segment, as the scorer counts frames.
+fn iou(e: &SpottedEvent, t: &Segment, fps: f64) -> f64 {
+    Span::from_times(e.start, e.end, fps).iou(&Span::from_times(t.start, t.end, fps))
+}
+
 #[test]
 fn held_out_signs_come_out_one_event_each_in_order() {
     let (model, held) = system_a();
     for fps in [15.0, 30.0] {
         let mut engine = Engine::new(model.clone()).unwrap();
-        let mut truth = Vec::new();
-        let events = spot(&mut engine, |each| truth = render_signs(held, (320, 240), fps, 1.0, each));
-        let s = score(&events, &truth);
-        eprintln!(
-            "{fps} fps: {} signs, {} events: {} right, {} wrong, {} unknown, {} false alarms; \
-             mean IoU {:.3}, median latency {:.1} ms",
-            truth.len(),
-            events.len(),
-            s.right,
-            s.wrong,
-            s.unknown,
-            s.false_alarms,
-            s.ious.iter().sum::<f64>() / s.ious.len().max(1) as f64,
-            median(&s.latencies)
-        );
+        let mut truth = None;
+        let events = spot(&mut engine, |each| truth = Some(render_signs(held, (320, 240), fps, 1.0, each)));
+        let truth = truth.unwrap();
+        let r = streams::score(&events, &truth);
+        eprintln!("{fps} fps: {}", summary(&r));
+        let truth = truth.segments;
         // One event per sign, none in the pauses, in the stream's order.
         assert_eq!(events.len(), truth.len(), "{events:#?}");
         for (e, t) in events.iter().zip(&truth) {
-            assert!(streams::iou((e.start, e.end), (t.start, t.end)) >= 0.5, "{e:?} against {t:?}");
+            assert!(iou(e, t, fps) >= 0.5, "{e:?} against {t:?}");
             if let Some(l) = &e.label {
                 assert_eq!(Some(l), t.label.as_ref(), "{e:?}");
                 assert_eq!(e.scores.len(), 5);
@@ -54,8 +53,10 @@ fn held_out_signs_come_out_one_event_each_in_order() {
             }
             assert!(e.latency_ms.is_finite() && e.latency_ms >= 0.0);
         }
-        assert!(s.right >= 13, "{s:?}");
-        assert!(s.ious.iter().sum::<f64>() / s.ious.len() as f64 >= 0.8, "{s:?}");
+        // Of the 15 held-out signs, at most two refused as unknown, none wrong, none in a pause.
+        assert!(r.matched >= 13 && r.wrong.is_empty() && r.false_alarms == 0, "{}", summary(&r));
+        assert_eq!(r.matched + r.unknown_events, r.truth_gestures, "{}", summary(&r));
+        assert!(r.mean_jaccard >= 0.8, "{}", summary(&r));
         let stats = engine.stats();
         assert_eq!(stats.recognised as usize, events.len());
         assert_eq!(stats.frames as usize, engine.watch().frames() as usize);
@@ -141,10 +142,11 @@ fn egogestar_videos_joined_by_pauses_give_one_event_a_clip() {
     let clips = ["up/2", "circlecc/3", "left/5", "unclassified/5", "star/4", "tick/6", "right/7", "square/8"];
     let mut recognizer = Recognizer::new(model.clone()).unwrap();
     let mut engine = Engine::new(model.clone()).unwrap();
-    let (mut t, mut events, mut truth) = (0.0, Vec::new(), Vec::new());
+    let (mut t, mut events, mut truth, mut offline) = (0.0, Vec::new(), Vec::new(), Vec::new());
     for (k, clip) in clips.iter().enumerate() {
         let path = dir.join("videos").join(format!("{clip}.mp4"));
-        let offline = recognizer.recognize(&path.to_string_lossy()).ok().and_then(|r| r.label);
+        let alone = recognizer.recognize(&path.to_string_lossy()).unwrap_or_else(|e| panic!("{clip}: {e}"));
+        offline.push(alone.label);
         let input = Input::File(path);
         let fps = source::probe(&input).unwrap().fps.unwrap_or(30.0);
         // Decoded at the tracker's working size, as the offline tracker decodes.
@@ -156,7 +158,10 @@ fn egogestar_videos_joined_by_pauses_give_one_event_a_clip() {
             events.extend(engine.push(f, t).unwrap());
             t += 1.0 / fps;
         }
-        truth.push((start, t - 1.0 / fps, clip.split('/').next().unwrap(), offline));
+        // The whole clip is the truth (an `unclassified` one a movement that is no gesture).
+        let class = clip.split('/').next().unwrap();
+        let label = (class != "unclassified").then(|| class.to_string());
+        truth.push(Segment { start, end: t - 1.0 / fps, label, source: Some(clip.to_string()) });
         // A pause of 1-3 s: the last frame held.
         let pause = 1.0 + (k % 3) as f64;
         for _ in 0..(pause * 30.0) as usize {
@@ -165,25 +170,31 @@ fn egogestar_videos_joined_by_pauses_give_one_event_a_clip() {
         }
     }
     events.extend(engine.finish().unwrap());
-    let right = events.iter().zip(&truth).filter(|(e, t)| e.label.as_deref() == Some(t.2)).count();
+    let live: Vec<Option<String>> = events.iter().map(|e| e.label.clone()).collect();
     eprintln!(
-        "{} clips, {} events, {right} right; events {:?}",
+        "{} clips, {} events {:?}",
         clips.len(),
         events.len(),
         events.iter().map(|e| (e.start, e.end, e.label.clone(), e.reason.clone())).collect::<Vec<_>>()
     );
-    eprintln!("offline, each clip alone: {:?}", truth.iter().map(|t| t.3.clone()).collect::<Vec<_>>());
     // One event per clip, inside it: the gesture is the part of the clip that moves (a clip
     // whose hand stops early ends early).
     assert_eq!(events.len(), clips.len(), "one event per clip: {events:#?}");
-    for (e, (start, end, class, _)) in events.iter().zip(&truth) {
+    for (e, s) in events.iter().zip(&truth) {
         assert!(
-            e.start >= start - 0.15 && e.end <= end + 0.05 && e.end - e.start >= 0.5,
-            "{e:?} in {start}-{end} {class}"
+            e.start >= s.start - 0.15 && e.end <= s.end + 0.05 && e.end - e.start >= 0.5,
+            "{e:?} in {s:?}"
         );
     }
+    // Each movement read live as the offline recogniser reads its clip alone.
+    assert_eq!(live, offline, "live (left) and offline (right), clip by clip: {clips:?}");
     assert!(events[3].label.is_none(), "the open hand waving is rejected: {:?}", events[3]);
-    assert!(right >= 6, "{right} of 7 gestures right");
+    // Scored as `mudra evaluate` scores a joined stream; a clip holds still before and after
+    // its gesture, so an event covers a part of its clip's frames.
+    let opts = ScoreOptions { iou: 0.3, ..ScoreOptions::new(30.0, t) };
+    let r = score(&events, &truth, &opts).unwrap();
+    eprintln!("{}", summary(&r));
+    assert!(r.matched >= 6 && r.false_alarms == 0, "{} of 7 gestures right: {}", r.matched, summary(&r));
 }
 
 /// With the learned tracker the engine follows a movement's frames as they arrive; its path must
@@ -197,10 +208,8 @@ fn the_learned_tracker_follows_each_movement_as_the_clip_tracker_would() {
     };
     tracker.method = mudra::track::TrackMethod::Learned;
     let tracker = tracker.clone();
-    if let Err(e) = mudra::track::learned::Models::locate(tracker.hand_models()) {
-        eprintln!("skipping: {e}");
-        return;
-    }
+    let models = mudra::track::learned::Models::locate(tracker.hand_models());
+    let Some(_) = common::require::found(Need::Models, models) else { return };
     let mut engine = Engine::new(model.clone()).unwrap();
     let (mut t, mut pushed, mut events) = (0.0, Vec::new(), Vec::new());
     // Clips where the learned tracker finds the hand (on up/2 it finds none, and the clip tracker's

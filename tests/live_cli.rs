@@ -11,7 +11,7 @@ use std::process::{Command, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
-use mudra::live::{Segment, SpottedEvent};
+use mudra::live::{SpottedEvent, Truth};
 
 use common::{have_ffmpeg, mudra, stderr, stdout};
 
@@ -19,8 +19,8 @@ const SIZE: (usize, usize) = (320, 240);
 const FPS: f64 = 15.0;
 
 /// The model file and the stream's MP4 bytes with its truth, made once.
-fn fixture() -> &'static (String, Vec<u8>, Vec<Segment>) {
-    static F: OnceLock<(String, Vec<u8>, Vec<Segment>)> = OnceLock::new();
+fn fixture() -> &'static (String, Vec<u8>, Truth) {
+    static F: OnceLock<(String, Vec<u8>, Truth)> = OnceLock::new();
     F.get_or_init(|| {
         let (model, held) = streams::system_a();
         let tmp = tempfile::tempdir().unwrap();
@@ -31,7 +31,7 @@ fn fixture() -> &'static (String, Vec<u8>, Vec<Segment>) {
 }
 
 /// Writes the model and the stream into `dir`.
-fn files(dir: &Path) -> (PathBuf, PathBuf, &'static [Segment]) {
+fn files(dir: &Path) -> (PathBuf, PathBuf, &'static Truth) {
     let (model, mp4, truth) = fixture();
     let (m, s) = (dir.join("model.json"), dir.join("stream.mp4"));
     std::fs::write(&m, model).unwrap();
@@ -58,9 +58,9 @@ fn one_json_line_a_gesture_and_the_robot_answers() {
     let o = mudra(&["live", p(&model), p(&stream), "--fast", "--json", "--mimic", p(&robot)]);
     assert!(o.status.success(), "{}", stderr(&o));
     let found = events(&stdout(&o));
-    assert_eq!(found.len(), truth.len(), "{found:#?}");
-    let s = streams::score(&found, truth);
-    assert!(s.right >= 4 && s.wrong == 0 && s.false_alarms == 0, "{s:?}");
+    assert_eq!(found.len(), truth.segments.len(), "{found:#?}");
+    let r = streams::score(&found, truth);
+    assert!(r.matched >= 4 && r.wrong.is_empty() && r.false_alarms == 0, "{}", streams::summary(&r));
     for e in found.iter().filter(|e| e.label.is_some()) {
         assert!(robot.join(format!("{}.csv", e.label.as_ref().unwrap())).is_file(), "{e:?}");
     }
@@ -69,8 +69,8 @@ fn one_json_line_a_gesture_and_the_robot_answers() {
     // In text, one line a gesture.
     let o = mudra(&["live", p(&model), p(&stream), "--fast"]);
     let out = stdout(&o);
-    assert_eq!(out.lines().count(), truth.len(), "{out}");
-    assert!(out.contains(truth[0].label.as_deref().unwrap()), "{out}");
+    assert_eq!(out.lines().count(), truth.segments.len(), "{out}");
+    assert!(out.contains(truth.segments[0].label.as_deref().unwrap()), "{out}");
 }
 
 #[test]
@@ -81,7 +81,7 @@ fn ffmpeg_dying_part_way_keeps_the_events_and_exits_3() {
     let tmp = tempfile::tempdir().unwrap();
     let (model, stream, truth) = files(tmp.path());
     // ffmpeg's output cut off in the middle of a frame, 60% into the stream.
-    let frames = (truth.last().unwrap().end * FPS) as usize;
+    let frames = (truth.segments.last().unwrap().end * FPS) as usize;
     let bytes = frames * 6 / 10 * SIZE.0 * SIZE.1 * 3 + 1000;
     let wrapper = tmp.path().join("ffmpeg");
     std::fs::write(&wrapper, format!("#!/bin/sh\nffmpeg \"$@\" | head -c {bytes}\n")).unwrap();
@@ -95,7 +95,7 @@ fn ffmpeg_dying_part_way_keeps_the_events_and_exits_3() {
     assert_eq!(o.status.code(), Some(3), "{err}");
     assert!(err.contains("input failed") && err.contains("middle of a frame"), "{err}");
     let found = events(&stdout(&o));
-    assert!(!found.is_empty() && found.len() < truth.len(), "{found:#?}");
+    assert!(!found.is_empty() && found.len() < truth.segments.len(), "{found:#?}");
     assert!(!err.contains("panicked"), "{err}");
 }
 
@@ -153,7 +153,7 @@ fn ctrl_c_stops_with_a_clean_summary() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_secs_f64(truth[0].end + 1.2));
+    std::thread::sleep(Duration::from_secs_f64(truth.segments[0].end + 1.2));
     // SAFETY: signalling a child process this test started and has not reaped.
     unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
     let t = Instant::now();
@@ -163,7 +163,7 @@ fn ctrl_c_stops_with_a_clean_summary() {
     assert!(o.status.success(), "{err}");
     assert!(err.contains("stopped (Ctrl-C)") && err.contains("frames"), "{err}");
     let found = events(&stdout(&o));
-    assert!(!found.is_empty() && found.len() < truth.len(), "{found:#?}");
+    assert!(!found.is_empty() && found.len() < truth.segments.len(), "{found:#?}");
     // Played in real time, the latency counts the wait for the end: still well under a second.
     assert!(found.iter().all(|e| e.latency_ms < 1000.0), "{found:#?}");
 }
@@ -208,10 +208,10 @@ fn a_corrupt_stretch_is_passed_over() {
     assert!(matches!(o.status.code(), Some(0 | 3)), "{err}");
     assert!(err.contains("frames in") && !err.contains("panicked"), "{err}");
     let found = events(&stdout(&o));
-    let s = streams::score(&found, truth);
+    let r = streams::score(&found, truth);
     // The signs before and after the damage are still found (those in it may come out wrong).
-    let first = &truth[0];
+    let first = &truth.segments[0];
     assert!(found.iter().any(|e| e.label == first.label && e.end <= first.end + 0.5), "{found:#?}");
-    assert!(found.iter().any(|e| e.start > truth[3].start - 0.5), "{found:#?}");
-    assert!(s.right >= 2 && s.false_alarms == 0, "{s:?}");
+    assert!(found.iter().any(|e| e.start > truth.segments[3].start - 0.5), "{found:#?}");
+    assert!(r.matched >= 2 && r.false_alarms == 0, "{}", streams::summary(&r));
 }

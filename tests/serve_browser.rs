@@ -2,7 +2,8 @@
 //! page must show its label; a sign's video uploaded on the Files page must be recognised.
 //! Each saves a screenshot (in the test's folder, and in `MUDRA_SCREENSHOTS=DIR` when set).
 //!
-//! Skips with a message when chromium or ffmpeg is missing, unless `MUDRA_REQUIRE_CHROMIUM=1`.
+//! Skips when chromium or ffmpeg is missing, or fails under CI (`MUDRA_REQUIRE_CHROMIUM=1`,
+//! `MUDRA_REQUIRE_FFMPEG=1`): see [`common::require`].
 
 mod common;
 mod serve_common;
@@ -11,26 +12,14 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Duration;
 
-use serve_common::cdp::{Browser, chromium};
+use serve_common::cdp::Browser;
 use serve_common::{demo_model_args, start};
 
-/// Chromium and ffmpeg, or `None` (and a message) when the test must skip.
+/// Chromium and ffmpeg, or `None` when the test must skip (under CI it fails instead:
+/// [`common::require`]).
 fn tools() -> Option<PathBuf> {
-    let ffmpeg = Command::new("ffmpeg").arg("-version").output().is_ok_and(|o| o.status.success());
-    let browser = chromium();
-    match (browser, ffmpeg) {
-        (Some(b), true) => Some(b),
-        (b, f) => {
-            let missing = if b.is_none() { "chromium" } else { "" };
-            let missing = format!("{missing}{}", if f { "" } else { " ffmpeg" });
-            assert!(
-                std::env::var_os("MUDRA_REQUIRE_CHROMIUM").is_none_or(|v| v != "1"),
-                "MUDRA_REQUIRE_CHROMIUM=1 but {missing} is not installed (apt-get install chromium ffmpeg)"
-            );
-            eprintln!("skipping the browser test: {missing} not installed (apt-get install chromium ffmpeg)");
-            None
-        }
-    }
+    let browser = common::require::chromium()?;
+    common::have_ffmpeg().then_some(browser)
 }
 
 fn mudra(args: &[&str]) {

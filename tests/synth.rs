@@ -302,13 +302,8 @@ fn non_signs_go_to_unclassified_a_passing_hand_among_them() {
 
 #[test]
 fn dataset_as_mp4() {
-    if mudra::synth::dataset::find_encoder().is_err() {
-        if std::env::var("MUDRA_REQUIRE_FFMPEG").as_deref() == Ok("1") {
-            panic!("ffmpeg is required (MUDRA_REQUIRE_FFMPEG=1) but not usable");
-        }
-        eprintln!("ffmpeg not found: skipping the MP4 dataset test");
-        return;
-    }
+    let encoder = mudra::synth::dataset::find_encoder();
+    let Some(_) = crate::common::require::found(crate::common::Need::Ffmpeg, encoder) else { return };
     let lex = Lexicon::builtin();
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("v");

@@ -212,7 +212,6 @@ fn overlay_gif_is_written_and_decodes() {
 fn a_real_video_gives_a_plausible_path() {
     let Some(dir) = common::shared("data/egogestar") else { return };
     if !have_ffmpeg() {
-        eprintln!("skipping: no ffmpeg");
         return;
     }
     let video = dir.join("videos/up/1.mp4");

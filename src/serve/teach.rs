@@ -356,21 +356,14 @@ mod tests {
 
     use super::*;
     use crate::live::{Engine, Spotter};
+    use crate::require::{self, Need};
     use crate::source::{Input, SourceOptions, decode_all};
 
-    /// `<shared>/data/egogestar/videos` with ffmpeg to decode it, else `None` (and a message).
+    /// `<shared>/data/egogestar/videos` with ffmpeg to decode it, else `None` (a skip, or a
+    /// failure under CI: [`crate::require`]).
     fn egogestar() -> Option<PathBuf> {
-        let shared = std::env::var_os("MUDRA_SHARED_DIR")
-            .map(PathBuf::from)
-            .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared")));
-        let dir = shared.join("data/egogestar/videos");
-        let ffmpeg =
-            std::process::Command::new("ffmpeg").arg("-version").output().is_ok_and(|o| o.status.success());
-        if !dir.is_dir() || !ffmpeg {
-            eprintln!("skipping: {} or ffmpeg is missing", dir.display());
-            return None;
-        }
-        Some(dir)
+        let dir = require::shared("data/egogestar/videos")?;
+        require::ffmpeg().then_some(dir)
     }
 
     /// A clip's frames at the page's camera size.
@@ -399,11 +392,8 @@ mod tests {
     fn the_hybrid_tracker_follows_pointing_takes_where_the_hand_models_are() {
         let Some(dir) = egogestar() else { return };
         let hybrid = TrackerConfig { method: TrackMethod::Hybrid, ..TrackerConfig::default() };
-        if let Err(e) = crate::track::learned::Models::locate(hybrid.hand_models()) {
-            assert_ne!(std::env::var("MUDRA_REQUIRE_MODELS").as_deref(), Ok("1"), "{e}");
-            eprintln!("skipping: {e}");
-            return;
-        }
+        let models = crate::track::learned::Models::locate(hybrid.hand_models());
+        let Some(_) = require::found(Need::Models, models) else { return };
         let mut teacher = Teacher::new(hybrid);
         teacher.set_kind(TeachKind::Pointing).unwrap();
         teacher.start("up").unwrap();

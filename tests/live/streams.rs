@@ -1,6 +1,6 @@
 //! Test streams for the live engine, built in the test: held-out synthetic signs of System A
 //! joined by still pauses (the last frame held), rendered frame by frame so that memory stays
-//! small, with their truth segments; and the scoring of spotted events against the truth.
+//! small, with their truth; and their scoring by the shipped scorer.
 
 // Each test file that includes this module uses only some of it.
 #![allow(dead_code)]
@@ -14,7 +14,8 @@ use mudra::RgbFrame;
 use mudra::classify::Labelled;
 use mudra::demo::{protocol_split, render_protocol};
 use mudra::lexicon::Lexicon;
-use mudra::live::{Segment, SpottedEvent};
+use mudra::evaluate::spotting::{self, ScoreOptions, SpottingReport};
+use mudra::live::{Segment, SpottedEvent, Truth};
 use mudra::model::{Model, TrainedOn};
 use mudra::synth::{
     FrameRenderer, Performer, Protocol, RenderConfig, SampleSpec, SampleVariation, render_clip,
@@ -43,15 +44,15 @@ pub fn system_a() -> &'static (Model, Vec<SampleSpec>) {
 }
 
 /// Renders `specs` at `size` and `fps`, each clip followed by `pause_s` of its last frame held,
-/// calling `each(frame, t)` for every frame; returns the truth: each sign's movement (the clip
-/// without its rest lead-in and lead-out).
+/// calling `each(frame, t)` for every frame; returns the truth: the stream's rate and length, and
+/// each sign's movement (the clip without its rest lead-in and lead-out).
 pub fn render_signs(
     specs: &[SampleSpec],
     size: (usize, usize),
     fps: f64,
     pause_s: f64,
     mut each: impl FnMut(&RgbFrame, f64),
-) -> Vec<Segment> {
+) -> Truth {
     let lex = Lexicon::builtin();
     let mut renderer = FrameRenderer::new(size.0, size.1).unwrap();
     let mut frame = RgbFrame::new(size.0, size.1);
@@ -77,7 +78,7 @@ pub fn render_signs(
             n += 1;
         }
     }
-    truth
+    Truth::new(fps, n as f64 / fps, truth).expect("a valid truth")
 }
 
 /// Encodes the stream of [`render_signs`] as an MP4 file (libx264 or mpeg4) through ffmpeg.
@@ -87,7 +88,7 @@ pub fn write_signs_mp4(
     size: (usize, usize),
     fps: f64,
     pause_s: f64,
-) -> Vec<Segment> {
+) -> Truth {
     let encoder = mudra::synth::dataset::find_encoder().unwrap();
     let mut child = Command::new("ffmpeg")
         .args(["-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s"])
@@ -104,58 +105,25 @@ pub fn write_signs_mp4(
     truth
 }
 
-/// Intersection over union of two time spans.
-pub fn iou(a: (f64, f64), b: (f64, f64)) -> f64 {
-    let inter = (a.1.min(b.1) - a.0.max(b.0)).max(0.0);
-    let union = a.1.max(b.1) - a.0.min(b.0);
-    if union > 0.0 { inter / union } else { 0.0 }
+/// `events` scored against `truth` by the shipped scorer, as `mudra evaluate` scores a stream.
+pub fn score(events: &[SpottedEvent], truth: &Truth) -> SpottingReport {
+    spotting::score(events, &truth.segments, &ScoreOptions::new(truth.fps, truth.duration_s))
+        .expect("a stream built here scores")
 }
 
-/// How events compare with the truth.
-#[derive(Debug, Default)]
-pub struct Score {
-    /// Labelled events with the right label overlapping their truth segment (IoU >= 0.5).
-    pub right: usize,
-    /// Labelled events with another label than the segment they overlap.
-    pub wrong: usize,
-    /// Labelled events overlapping no truth segment.
-    pub false_alarms: usize,
-    /// Unknown events.
-    pub unknown: usize,
-    /// IoU of every right event with its segment.
-    pub ious: Vec<f64>,
-    /// Latency of every labelled event, ms.
-    pub latencies: Vec<f64>,
-}
-
-/// Scores `events` against `truth`: each event goes to the truth segment it overlaps most.
-pub fn score(events: &[SpottedEvent], truth: &[Segment]) -> Score {
-    let mut s = Score::default();
-    for e in events {
-        let Some(label) = &e.label else {
-            s.unknown += 1;
-            continue;
-        };
-        s.latencies.push(e.latency_ms);
-        let best = truth
-            .iter()
-            .map(|t| (iou((e.start, e.end), (t.start, t.end)), t))
-            .max_by(|a, b| a.0.total_cmp(&b.0));
-        match best {
-            Some((u, t)) if u >= 0.5 && t.label.as_ref() == Some(label) => {
-                s.right += 1;
-                s.ious.push(u);
-            }
-            Some((u, _)) if u > 0.0 => s.wrong += 1,
-            _ => s.false_alarms += 1,
-        }
-    }
-    s
-}
-
-/// The median of `v` (0 when empty).
-pub fn median(v: &[f64]) -> f64 {
-    let mut v = v.to_vec();
-    v.sort_by(|a, b| a.total_cmp(b));
-    if v.is_empty() { 0.0 } else { v[v.len() / 2] }
+/// A report's counts in one line, for an assertion's message.
+pub fn summary(r: &SpottingReport) -> String {
+    format!(
+        "{} true gestures, {} events: {} matched, {} unknown, {} unmatched detections ({} false alarms); \
+         F1 {:.3}, mean Jaccard {:.3}, median latency {:?} ms",
+        r.truth_gestures,
+        r.events,
+        r.matched,
+        r.unknown_events,
+        r.wrong.len(),
+        r.false_alarms,
+        r.f1,
+        r.mean_jaccard,
+        r.latency_ms_median.map(f64::round)
+    )
 }
