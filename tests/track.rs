@@ -465,7 +465,10 @@ fn egogestar_video_evaluation() {
         trk_ms.iter().sum::<f64>() / nframes as f64,
         nframes
     );
-    println!("bench track_frame_us: {:.0} us", mudra::bench::track::track_frame_us());
+    match mudra::bench::track::track_frame_us() {
+        Ok(us) => println!("bench track_frame_us: {us:.0} us"),
+        Err(e) => println!("bench track_frame_us: {e}"),
+    }
 }
 
 /// Tracking time alone on every EgoGestAR clip (decoded once, at the working size): each clip

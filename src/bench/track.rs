@@ -6,6 +6,7 @@ use crate::frame::RgbFrame;
 use crate::source::resize::Resizer;
 use crate::source::{self, Input, SourceOptions};
 use crate::track::{TrackerConfig, track_work_frames};
+use crate::{Error, Result};
 
 /// Runs per figure (median reported).
 const RUNS: usize = 7;
@@ -29,17 +30,28 @@ impl TrackTiming {
     }
 }
 
-/// Times [`track_work_frames`] with the default config on a 640x480 video's frames decoded at the
-/// working size (the decoding is not timed): the shared EgoGestAR clip `circlecc/2.mp4` when it
-/// and ffmpeg are present, otherwise 90 synthetic frames (a textured background, a moving
-/// skin-coloured blob). Median of 7 runs, after one warm-up.
-pub fn track_timing() -> TrackTiming {
+/// Times [`track_work_frames`] with the default config on the bench clip [`CLIP`]
+/// (`circlecc/2.mp4`, 640x480) decoded at the working size (the decoding is not timed). Median
+/// of 7 runs, after one warm-up. An error says why the clip could not be had (absent, or ffmpeg
+/// missing or failing): the clip's figures are then left out, never replaced by others.
+pub fn track_timing() -> Result<TrackTiming> {
     let cfg = TrackerConfig::default();
     let original = (640, 480);
-    let work = cfg.work_size(original.0, original.1);
-    let frames = decoded(work).unwrap_or_else(|| synthetic(work, 90));
+    Ok(time_frames(&decoded(cfg.work_size(original.0, original.1))?, original, &cfg))
+}
+
+/// The same timing on 90 synthetic frames at the working size (a textured background, a moving
+/// skin-coloured blob), for a machine without the bench clip. Its figures are not the clip's:
+/// `mudra bench` names them `*_synthetic`.
+pub fn synthetic_track_timing() -> TrackTiming {
+    let cfg = TrackerConfig::default();
+    let original = (640, 480);
+    time_frames(&synthetic(cfg.work_size(original.0, original.1), 90), original, &cfg)
+}
+
+fn time_frames(frames: &[RgbFrame], original: (usize, usize), cfg: &TrackerConfig) -> TrackTiming {
     let us = super::median_us(1, RUNS, |_| {
-        let t = track_work_frames(&frames, original, 30.0, &cfg);
+        let t = track_work_frames(frames, original, 30.0, cfg);
         std::hint::black_box(&t);
     });
     let n = frames.len().max(1);
@@ -63,19 +75,24 @@ pub fn resize_frame_us() -> f64 {
     }) / 20.0
 }
 
-/// Median microseconds per frame of [`track_work_frames`] (see [`track_timing`]).
-pub fn track_frame_us() -> f64 {
-    track_timing().frame_us
+/// Median microseconds per frame of [`track_work_frames`] on the bench clip (see
+/// [`track_timing`]).
+pub fn track_frame_us() -> Result<f64> {
+    Ok(track_timing()?.frame_us)
 }
 
-fn decoded(work: (usize, usize)) -> Option<Vec<RgbFrame>> {
-    let input = Input::File(CLIP.into());
+fn decoded(work: (usize, usize)) -> Result<Vec<RgbFrame>> {
     if !std::path::Path::new(CLIP).is_file() {
-        return None;
+        return Err(Error::input(CLIP, "is absent (the shared EgoGestAR videos beside the repository)"));
     }
-    let frames: Vec<RgbFrame> =
-        source::decode_all(&input, &SourceOptions { size: Some(work), ..Default::default() }).ok()?;
-    (frames.len() > 1).then_some(frames)
+    let frames: Vec<RgbFrame> = source::decode_all(
+        &Input::File(CLIP.into()),
+        &SourceOptions { size: Some(work), ..Default::default() },
+    )?;
+    if frames.len() < 2 {
+        return Err(Error::input(CLIP, "decoded to fewer than two frames: give the shared clip back"));
+    }
+    Ok(frames)
 }
 
 fn synthetic((w, h): (usize, usize), n: usize) -> Vec<RgbFrame> {

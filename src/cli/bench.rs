@@ -11,6 +11,14 @@ use mudra::track::learned::Models;
 use mudra::track::{HandModels, TrackMethod, TrackerConfig};
 
 #[derive(Args, Debug)]
+#[command(after_help = "\
+Every stage is timed on one thread (the calling one); \"threads\" in the JSON is rayon's pool in \
+the run (RAYON_NUM_THREADS=1 for the documented figures). The trackers' keys (track_*, \
+mediapipe_frame_us, hand_landmark_us, learned_detect_us and their shares) are timed on the \
+shared clip ../shared/data/egogestar/videos/circlecc/2.mp4; without it (or without ffmpeg) they \
+are left out with a note on stderr, and track_frame_us_synthetic / track_gesture_ms_synthetic \
+time 90 synthetic frames instead. The learned and hybrid keys need scripts/fetch-models.sh. \
+docs/MEASUREMENTS.md has the figures and scripts/measure.sh bench the command that stamps them.")]
 pub struct BenchArgs {
     /// Print one JSON object (the peer's key names) instead of a table.
     #[arg(long)]
@@ -49,11 +57,77 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<ExitCode> {
     put("hmm_score_us", bench::hmm::hmm_score_us());
     put("hmm_fit_ms", bench::hmm::hmm_fit_ms());
     put("dtw_us", bench::dtw::dtw_us());
-    let track = bench::track::track_timing();
+    put("resize_frame_us", bench::track::resize_frame_us());
+    // The trackers' figures are the bench clip's. Without it they are left out, never filled
+    // with other frames' figures under the same keys: the synthetic frames' cost is named so.
+    match bench::track::track_timing() {
+        Ok(track) => clip_timings(a, track, &mut put)?,
+        Err(e) => {
+            eprintln!(
+                "track_*, mediapipe_*, hand_landmark_*, learned_detect_*: left out, {e}; \
+                 track_frame_us_synthetic times 90 synthetic frames instead"
+            );
+            let s = bench::track::synthetic_track_timing();
+            put("track_frame_us_synthetic", s.frame_us);
+            put("track_gesture_ms_synthetic", s.gesture_ms);
+        }
+    }
+    let live = bench::live::live_bench(a.live_seconds, TrackMethod::Classical)?;
+    put("live_frame_us", live.frame_us);
+    put("live_core_share_30fps", live.core_share_30fps);
+    // JSON has no NaN: a missing figure (no /proc) is left out.
+    if let Some(v) = live.rss_mb_start {
+        put("live_rss_mb_start", v);
+    }
+    if let Some(v) = live.rss_mb_end {
+        put("live_rss_mb_end", v);
+    }
+    put("live_stream_s", live.stream_s);
+    // The same stream with the fingertip model's hybrid tracker, where the hand models are.
+    if Models::locate(TrackerConfig::default().hand_models()).is_ok() {
+        let hybrid = bench::live::live_bench(a.live_seconds, TrackMethod::Hybrid)?;
+        put("live_frame_us_hybrid", hybrid.frame_us);
+        put("live_core_share_30fps_hybrid", hybrid.core_share_30fps);
+    } else {
+        eprintln!("live_frame_us_hybrid: skipped, no model files (run scripts/fetch-models.sh)");
+    }
+    let mut videos = Vec::new();
+    for v in &a.videos {
+        for name in ["orientation", "fourier"] {
+            let pipe = PipelineConfig::Video {
+                preprocess: Default::default(),
+                features: presets::video_feature(name)?,
+            };
+            let r = bench::video::video_end_to_end(v, &pipe, a.runs)?;
+            if !a.json {
+                eprintln!(
+                    "video {} ({}): mudra {:.1} ms, ffmpeg decode {:.1} ms, ratio {:.2}",
+                    r.file, r.features, r.mudra_ms, r.ffmpeg_ms, r.ratio
+                );
+            }
+            videos.push(r);
+        }
+    }
+    out.insert("video_end_to_end".into(), serde_json::to_value(&videos)?);
+    // Every stage is timed on the calling thread; this is rayon's pool in this run
+    // (RAYON_NUM_THREADS), which any stage that parallelises would use.
+    out.insert("threads".into(), serde_json::json!(rayon::current_num_threads()));
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&serde_json::Value::Object(out))?);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The keys timed on the bench clip: the classical tracker, MediaPipe Hands (unless
+/// `--no-peer`) and the hand models where they are installed.
+fn clip_timings(
+    a: &BenchArgs,
+    track: bench::track::TrackTiming,
+    put: &mut impl FnMut(&str, f64),
+) -> anyhow::Result<()> {
     put("track_frame_us", track.frame_us);
     put("track_gesture_ms", track.gesture_ms);
     put("track_core_share_30fps", track.core_share_30fps());
-    put("resize_frame_us", bench::track::resize_frame_us());
     // MediaPipe on the same clip, next to the trackers' timings: machines drift by a third from
     // hour to hour, so a share is only meaningful within one run. It is optional: a broken
     // MediaPipe install costs its keys, not the bench.
@@ -94,46 +168,5 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<ExitCode> {
             ),
         }
     }
-    let live = bench::live::live_bench(a.live_seconds, TrackMethod::Classical)?;
-    put("live_frame_us", live.frame_us);
-    put("live_core_share_30fps", live.core_share_30fps);
-    // JSON has no NaN: a missing figure (no /proc) is left out.
-    if let Some(v) = live.rss_mb_start {
-        put("live_rss_mb_start", v);
-    }
-    if let Some(v) = live.rss_mb_end {
-        put("live_rss_mb_end", v);
-    }
-    put("live_stream_s", live.stream_s);
-    // The same stream with the fingertip model's hybrid tracker, where the hand models are.
-    if Models::locate(default).is_ok() {
-        let hybrid = bench::live::live_bench(a.live_seconds, TrackMethod::Hybrid)?;
-        put("live_frame_us_hybrid", hybrid.frame_us);
-        put("live_core_share_30fps_hybrid", hybrid.core_share_30fps);
-    } else {
-        eprintln!("live_frame_us_hybrid: skipped, no model files (run scripts/fetch-models.sh)");
-    }
-    let mut videos = Vec::new();
-    for v in &a.videos {
-        for name in ["orientation", "fourier"] {
-            let pipe = PipelineConfig::Video {
-                preprocess: Default::default(),
-                features: presets::video_feature(name)?,
-            };
-            let r = bench::video::video_end_to_end(v, &pipe, a.runs)?;
-            if !a.json {
-                eprintln!(
-                    "video {} ({}): mudra {:.1} ms, ffmpeg decode {:.1} ms, ratio {:.2}",
-                    r.file, r.features, r.mudra_ms, r.ffmpeg_ms, r.ratio
-                );
-            }
-            videos.push(r);
-        }
-    }
-    out.insert("video_end_to_end".into(), serde_json::to_value(&videos)?);
-    out.insert("threads".into(), serde_json::json!(1));
-    if a.json {
-        println!("{}", serde_json::to_string_pretty(&serde_json::Value::Object(out))?);
-    }
-    Ok(ExitCode::SUCCESS)
+    Ok(())
 }
