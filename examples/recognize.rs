@@ -25,7 +25,9 @@ fn main() -> anyhow::Result<()> {
         println!("  {class:<16} {score:.4}");
     }
     match mimic_recognised(r.label.as_deref(), &Lexicon::builtin(), robot.as_ref(), &Default::default())? {
-        Mimicked::Moved(out) => println!("the HOAP-2 imitates it: {} and {}", out.csv.display(), out.gif.display()),
+        Mimicked::Moved(out) => {
+            println!("the HOAP-2 imitates it: {} and {}", out.csv.display(), out.gif.display())
+        }
         Mimicked::NotInLexicon(label) => println!("{label} is no lexicon sign: the robot stays still"),
         Mimicked::Unknown => println!("unknown gesture: the robot stays still"),
     }
