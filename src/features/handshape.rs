@@ -8,7 +8,6 @@ use crate::preprocess::temporal::sample_indices;
 use crate::sequence::Sequence;
 use crate::track::hand_shape::{HandShape, palm_axes};
 use crate::track::{FrameTrack, Track};
-use crate::util::vec3::{angle, cross, norm, sub, unit};
 use crate::{Error, Result};
 
 /// Values per frame of the shape alone: 5 extensions, 15 joint bends, 4 spreads.

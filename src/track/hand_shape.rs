@@ -15,6 +15,7 @@ use std::f64::consts::PI;
 use serde::{Deserialize, Serialize};
 
 use super::Track;
+use crate::util::vec3::{angle, cross, norm, sub, unit};
 
 /// The landmarks of each finger from the wrist to its tip: thumb, index, middle, ring, little.
 pub const FINGERS: [[usize; 5]; 5] =
@@ -150,32 +151,6 @@ impl std::fmt::Display for ShapeSummary {
     }
 }
 
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
-
-fn norm(a: [f64; 3]) -> f64 {
-    dot(a, a).sqrt()
-}
-
-fn unit(a: [f64; 3]) -> Option<[f64; 3]> {
-    let n = norm(a);
-    (n > 1e-12 && n.is_finite()).then(|| a.map(|v| v / n))
-}
-
-/// The angle between two nonzero vectors, radians in [0, pi] (atan2 of the cross and dot
-/// products: accurate near 0 and pi, where acos is not).
-fn angle(a: [f64; 3], b: [f64; 3]) -> f64 {
-    norm(cross(a, b)).atan2(dot(a, b))
-}
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;

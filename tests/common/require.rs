@@ -59,7 +59,9 @@ impl Need {
     fn how(self) -> &'static str {
         match self {
             Need::Ffmpeg => "install ffmpeg (apt-get install ffmpeg), which brings ffprobe",
-            Need::Shared => "put the shared folder beside the crate as ../shared, or name it in MUDRA_SHARED_DIR",
+            Need::Shared => {
+                "put the shared folder beside the crate as ../shared, or name it in MUDRA_SHARED_DIR"
+            }
             Need::Models => "run scripts/fetch-models.sh (MUDRA_MODELS chooses the cache folder)",
             Need::Chromium => "install chromium (apt-get install chromium)",
         }

@@ -13,8 +13,8 @@ use std::sync::OnceLock;
 use mudra::RgbFrame;
 use mudra::classify::Labelled;
 use mudra::demo::{protocol_split, render_protocol};
-use mudra::lexicon::Lexicon;
 use mudra::evaluate::spotting::{self, ScoreOptions, SpottingReport};
+use mudra::lexicon::Lexicon;
 use mudra::live::{Segment, SpottedEvent, Truth};
 use mudra::model::{Model, TrainedOn};
 use mudra::synth::{

@@ -32,7 +32,9 @@ pub struct Engine {
 impl std::fmt::Debug for Engine {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let mut d = f.debug_struct("Engine");
-        d.field("path", &self.path).field("input_shape", &self.input_shape).field("backend", &self.backend_name());
+        d.field("path", &self.path)
+            .field("input_shape", &self.input_shape)
+            .field("backend", &self.backend_name());
         #[cfg(feature = "tract")]
         d.field("not_own", &self.not_own);
         d.finish()

@@ -133,7 +133,9 @@ impl<'a> Vector<'a> {
             .checked_mul(size)
             .and_then(|n| self.start.checked_add(n))
             .and_then(|end| self.buf.get(self.start..end))
-            .ok_or_else(|| format!("a vector of {} elements at byte {} runs past the end", self.len, self.start))
+            .ok_or_else(|| {
+                format!("a vector of {} elements at byte {} runs past the end", self.len, self.start)
+            })
     }
 
     pub fn i32s(&self) -> Read<Vec<i32>> {

@@ -122,7 +122,6 @@ pub fn window_out(
     Ok(((ph - k.0) / s.0 + 1, (pw - k.1) / s.1 + 1))
 }
 
-
 /// Folds an activation into the convolution or sum before it when nothing else reads that
 /// step's result: one pass over the memory instead of two.
 pub fn fuse_activations(g: &mut Graph) {

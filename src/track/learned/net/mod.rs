@@ -94,9 +94,9 @@ impl Net {
                 match tflite::parse(&bytes, input_shape) {
                     Ok(graph) => Ok(Ok(Net::plan(path, graph))),
                     Err(tflite::Fail::Unsupported(why)) => Ok(Err(why)),
-                    Err(tflite::Fail::Malformed(why)) => {
-                        Err(fail(format!("not a model mudra can read ({why}); run scripts/fetch-models.sh again")))
-                    }
+                    Err(tflite::Fail::Malformed(why)) => Err(fail(format!(
+                        "not a model mudra can read ({why}); run scripts/fetch-models.sh again"
+                    ))),
                 }
             }
             #[cfg(feature = "tract")]
@@ -250,8 +250,8 @@ mod tract_oracle {
     const MODELS: [&str; 4] =
         ["palm_detection_full", "palm_detection_lite", "hand_landmark_full", "hand_landmark_lite"];
 
-    /// The cache with both files of every model and the references, or `None` (a panic under
-    /// `MUDRA_REQUIRE_MODELS=1`).
+    /// The cache with both files of every model and the references, or `None` after
+    /// [`crate::require::missing`] (a failure under CI).
     fn cache() -> Option<PathBuf> {
         let dir = models_dir().expect("MUDRA_MODELS or HOME");
         let complete = dir.join("reference/tensors.json").is_file()
@@ -261,14 +261,14 @@ mod tract_oracle {
         if complete {
             return Some(dir);
         }
-        assert_ne!(
-            std::env::var("MUDRA_REQUIRE_MODELS").as_deref(),
-            Ok("1"),
-            "{}: the models, their ONNX conversions or the references are missing and \
-             MUDRA_REQUIRE_MODELS=1 (run scripts/fetch-models.sh with Python 3.11 and the EgoGestAR clips)",
-            dir.display()
+        crate::require::missing(
+            crate::require::Need::Models,
+            format_args!(
+                "no model cache with the ONNX conversions and references at {} (they need Python 3.11 \
+                 and the EgoGestAR clips)",
+                dir.display()
+            ),
         );
-        eprintln!("skipping: no model cache with ONNX conversions at {}", dir.display());
         None
     }
 
@@ -289,7 +289,8 @@ mod tract_oracle {
             let shape = if model.starts_with("palm") { [1, 3, 192, 192] } else { [1, 3, 224, 224] };
             let bytes = std::fs::read(dir.join(format!("{model}.tflite"))).expect("tflite");
             let Ok(from_tflite) = tflite::parse(&bytes, &shape) else { panic!("{model}: .tflite not read") };
-            let proto = tract_onnx::onnx().proto_model_for_path(dir.join(format!("{model}.onnx"))).expect("onnx");
+            let proto =
+                tract_onnx::onnx().proto_model_for_path(dir.join(format!("{model}.onnx"))).expect("onnx");
             let from_onnx = onnx::parse(proto.graph.as_ref().expect("a graph"), &shape).expect("onnx read");
             let (a, b) = (computing(&from_tflite), computing(&from_onnx));
             assert_eq!(a.len(), b.len(), "{model}: computing steps");
@@ -335,8 +336,9 @@ mod tract_oracle {
             }
             let shape = [1, 3, side, side];
             let run = |path: PathBuf, tract: bool| {
-                let mut e = if tract { Engine::load_tract(&path, &shape) } else { Engine::load(&path, &shape) }
-                    .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                let mut e =
+                    if tract { Engine::load_tract(&path, &shape) } else { Engine::load(&path, &shape) }
+                        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
                 assert_eq!(e.backend_name(), if tract { "tract" } else { "mudra" });
                 e.run(&input).expect("runs")
             };

@@ -160,7 +160,12 @@ impl<'a> Model<'a> {
                 return malformed(format!("operator {i} names operator code {index} of {}", op_codes.len()));
             };
             let options = Options(if op.u8(3, 0)? == 0 { None } else { op.table(4)? });
-            operators.push(Operator { code, inputs: op.vector(1)?.i32s()?, outputs: op.vector(2)?.i32s()?, options });
+            operators.push(Operator {
+                code,
+                inputs: op.vector(1)?.i32s()?,
+                outputs: op.vector(2)?.i32s()?,
+                options,
+            });
         }
         let list = model.vector(4)?;
         let mut buffers = Vec::with_capacity(list.len());
@@ -260,11 +265,16 @@ impl Builder<'_> {
             }
             let n: usize = t.shape.iter().product();
             let values: Vec<f32> = match t.kind {
-                FLOAT32 => data.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect(),
-                FLOAT16 => data.chunks_exact(2).map(|b| f16_to_f32(u16::from_le_bytes([b[0], b[1]]))).collect(),
-                INT32 => {
-                    data.chunks_exact(4).map(|b| i32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f32).collect()
+                FLOAT32 => {
+                    data.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect()
                 }
+                FLOAT16 => {
+                    data.chunks_exact(2).map(|b| f16_to_f32(u16::from_le_bytes([b[0], b[1]]))).collect()
+                }
+                INT32 => data
+                    .chunks_exact(4)
+                    .map(|b| i32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f32)
+                    .collect(),
                 INT64 => data
                     .chunks_exact(8)
                     .map(|b| i64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]]) as f32)
@@ -272,7 +282,12 @@ impl Builder<'_> {
                 other => return unsupported(format!("constant {:?} of tensor type {other}", t.name)),
             };
             if values.len() != n {
-                return malformed(format!("constant {:?}: {} values for shape {:?}", t.name, values.len(), t.shape));
+                return malformed(format!(
+                    "constant {:?}: {} values for shape {:?}",
+                    t.name,
+                    values.len(),
+                    t.shape
+                ));
             }
             self.constants.insert(i, Constant { dims: t.shape.clone(), values });
         }
@@ -283,7 +298,9 @@ impl Builder<'_> {
     fn value(&self, index: i32) -> Read<usize> {
         match usize::try_from(index).ok().and_then(|i| self.ids.get(&i)) {
             Some(&id) => Ok(id),
-            None => unsupported(format!("tensor {:?} is read before it is computed", self.tensor(index)?.name)),
+            None => {
+                unsupported(format!("tensor {:?} is read before it is computed", self.tensor(index)?.name))
+            }
         }
     }
 
@@ -298,7 +315,10 @@ impl Builder<'_> {
     fn push(&mut self, output: i32, op: Op, inputs: Vec<usize>, layout: Layout) -> Read<usize> {
         let t = self.tensor(output)?;
         if !t.shape.is_empty() && t.shape != dims_of(&layout) {
-            return malformed(format!("tensor {:?} is {:?} in the file, {:?} computed", t.name, t.shape, layout));
+            return malformed(format!(
+                "tensor {:?} is {:?} in the file, {:?} computed",
+                t.name, t.shape, layout
+            ));
         }
         self.values.push(layout);
         let id = self.values.len() - 1;
@@ -382,7 +402,9 @@ impl Builder<'_> {
                 let (sx, sy) = (o.i32(1, 0)?.max(0) as usize, o.i32(2, 0)?.max(0) as usize);
                 let filter = self.constant(need(1)?)?;
                 // CONV_2D filters are [cout, kh, kw, cin]; DEPTHWISE_CONV_2D's [1, kh, kw, cout].
-                let [a, kh, kw, d] = filter.dims[..] else { return unsupported(format!("{name} filter not 4-D")) };
+                let [a, kh, kw, d] = filter.dims[..] else {
+                    return unsupported(format!("{name} filter not 4-D"));
+                };
                 let wv = filter.values.clone();
                 let cout = if depthwise { d } else { a };
                 if depthwise && (a != 1 || d != cin) {
@@ -484,8 +506,11 @@ impl Builder<'_> {
                     return unsupported(format!("MEAN over axes {axes:?}, not the plane"));
                 }
                 // ReducerOptions: 0 keep_dims.
-                let layout =
-                    if o.bool(0, false)? { Layout::Spatial { h: 1, w: 1, c } } else { Layout::Plain(vec![1, c]) };
+                let layout = if o.bool(0, false)? {
+                    Layout::Spatial { h: 1, w: 1, c }
+                } else {
+                    Layout::Plain(vec![1, c])
+                };
                 self.push(output, Op::MeanPlane { hw: h * w, c }, vec![x], layout).map(drop)
             }
             code::FULLY_CONNECTED => {
@@ -626,8 +651,13 @@ impl Builder<'_> {
 pub fn parse(buf: &[u8], input_shape: &[usize]) -> Read<Graph> {
     let model = Model::decode(buf)?;
     let [1, c, h, w] = input_shape[..] else { return unsupported("an input other than [1, c, h, w]") };
-    let mut b =
-        Builder { model: &model, constants: HashMap::new(), ids: HashMap::new(), values: Vec::new(), steps: Vec::new() };
+    let mut b = Builder {
+        model: &model,
+        constants: HashMap::new(),
+        ids: HashMap::new(),
+        values: Vec::new(),
+        steps: Vec::new(),
+    };
     let [input] = model.inputs[..] else { return unsupported(format!("{} inputs", model.inputs.len())) };
     let t = b.tensor(input)?;
     if t.kind != FLOAT32 || t.shape != [1, h, w, c] {
