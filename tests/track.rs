@@ -197,10 +197,15 @@ fn overlay_gif_is_written_and_decodes() {
     let mut dec = gif::DecodeOptions::new();
     dec.set_color_output(gif::ColorOutput::RGBA);
     let mut dec = dec.read_info(file).unwrap();
+    assert_eq!((dec.width(), dec.height()), (160, 120));
     let mut count = 0;
     let mut red = 0;
     while let Some(f) = dec.read_next_frame().unwrap() {
-        assert_eq!((f.width, f.height), (160, 120));
+        // The first frame is whole; each later one only the rectangle that changed.
+        assert!(f.left + f.width <= 160 && f.top + f.height <= 120, "{}x{}", f.width, f.height);
+        if count == 0 {
+            assert_eq!((f.width, f.height), (160, 120));
+        }
         red += f.buffer.chunks_exact(4).filter(|p| p[..3] == [255, 0, 0]).count();
         count += 1;
     }

@@ -164,14 +164,15 @@ mod tests {
     use super::*;
     use crate::Sequence;
 
-    /// `n` strokes a class, upward and downward: the same points, in opposite orders.
+    /// `n` strokes a class, upward and downward: the same points, in opposite orders (the sideways
+    /// wobble is symmetric in time, so each downward stroke is its upward one reversed).
     fn strokes(n: usize) -> (Vec<String>, Vec<Sequence>, Vec<usize>) {
         let mut sequences = Vec::new();
         let mut labels = Vec::new();
         for (label, sign) in [(0, 1.0), (1, -1.0)] {
             for i in 0..n {
-                let pts: Vec<f64> =
-                    (0..16).flat_map(|t| [0.01 * ((t + i) % 3) as f64, sign * (t as f64 - 7.5)]).collect();
+                let wobble = |t: usize| 0.01 * ((t.min(15 - t) + i) % 3) as f64;
+                let pts: Vec<f64> = (0..16).flat_map(|t| [wobble(t), sign * (t as f64 - 7.5)]).collect();
                 sequences.push(Sequence::from_vec(2, pts).unwrap());
                 labels.push(label);
             }
