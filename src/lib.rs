@@ -32,7 +32,7 @@ pub mod classify;
 pub mod dataset;
 pub mod decision;
 pub mod demo;
-pub mod error;
+pub(crate) mod error;
 pub mod evaluate;
 pub mod features;
 pub mod frame;

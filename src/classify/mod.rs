@@ -11,8 +11,8 @@ pub mod dtw;
 pub mod gaussian;
 pub mod hmm;
 pub mod nearest;
-pub mod spec;
-pub mod vq;
+pub(crate) mod spec;
+pub(crate) mod vq;
 
 use serde::{Deserialize, Serialize};
 

@@ -2,7 +2,7 @@
 //! numbered image files, or a text file of vectors (series data); or a UEA/UCR `NAME_TRAIN.ts` /
 //! `NAME_TEST.ts` pair. A root holding `train/` and `test/` class folders carries its own split.
 
-pub mod split;
+pub(crate) mod split;
 pub mod timeseries;
 pub mod truth;
 

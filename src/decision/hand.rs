@@ -186,6 +186,7 @@ fn best_two(scores: &[f64]) -> (f64, f64) {
     (a, b)
 }
 
+#[cfg(test)]
 /// [`RejectionRule::rejects`] with the default rule.
 pub fn reject(track: &Track, best: f64, second: f64) -> bool {
     RejectionRule::default().rejects(track, best, second)

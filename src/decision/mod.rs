@@ -9,9 +9,9 @@
 //! 2. [`hand`]: for tracked videos, a review of that answer with the tracked hand's shape (an
 //!    ambiguous match of an open hand is no pointing gesture).
 
-pub mod hand;
-pub mod ratio;
-pub mod threshold;
+pub(crate) mod hand;
+pub(crate) mod ratio;
+pub(crate) mod threshold;
 
 use serde::{Deserialize, Serialize};
 

@@ -7,7 +7,7 @@
 //! feature x classifier).
 
 pub mod choose;
-pub mod metrics;
+pub(crate) mod metrics;
 pub mod spans;
 pub mod spotting;
 mod stream;

@@ -78,7 +78,6 @@ impl AngleRange {
 /// `p`, each holding at most one boundary, makes that one lookup and one comparison.
 #[derive(Clone, Debug)]
 pub struct AngleBins {
-    bins: usize,
     range: AngleRange,
     lo: f32,
     scale: f32,
@@ -126,7 +125,6 @@ impl AngleBins {
         loop {
             if let Some((base, thr64)) = build_cells(&bounds, plo, pwidth, cells) {
                 return Ok(AngleBins {
-                    bins,
                     range,
                     lo: plo as f32,
                     scale: (cells as f64 / pwidth) as f32,
@@ -146,16 +144,7 @@ impl AngleBins {
         }
     }
 
-    /// Number of bins.
-    pub fn bins(&self) -> usize {
-        self.bins
-    }
-
-    /// The range the bins cover.
-    pub fn range(&self) -> AngleRange {
-        self.range
-    }
-
+    #[cfg(test)]
     /// The bin of direction (gx, gy); (0, 0) gives some bin, so test the magnitude first.
     #[inline]
     pub fn bin(&self, gx: f32, gy: f32) -> usize {
@@ -163,6 +152,7 @@ impl AngleBins {
         self.bin_of_cell(self.cell(p), p, gx, gy)
     }
 
+    #[cfg(test)]
     /// The pseudo-angle of (gx, gy), monotone in theta over the range; finite for every input
     /// that is finite (0 for (0, 0)).
     #[inline]
@@ -173,6 +163,7 @@ impl AngleBins {
         }
     }
 
+    #[cfg(test)]
     /// The table cell of pseudo-angle `p` (in `0..cells`).
     #[inline(always)]
     pub fn cell(&self, p: f32) -> u32 {
@@ -192,15 +183,9 @@ impl AngleBins {
         &self.lut
     }
 
-    /// The cell that counts nowhere: [`bin_of_cell`](Self::bin_of_cell) gives `bins` for it, one
-    /// past the last bin, so a histogram with one spare slot can take non-voting pixels unbranched.
-    #[inline]
-    pub fn no_vote_cell(&self) -> u32 {
-        self.cells as u32
-    }
-
+    #[cfg(test)]
     /// The bin of direction (gx, gy) with pseudo-angle `p` in table cell `cell` (from
-    /// [`cell`](Self::cell) or [`no_vote_cell`](Self::no_vote_cell)).
+    /// [`cell`](Self::cell), or the no-vote cell `cells`, for which it gives `bins`).
     #[inline(always)]
     pub fn bin_of_cell(&self, cell: u32, p: f32, gx: f32, gy: f32) -> usize {
         let c = (cell as usize).min(self.cells);

@@ -6,13 +6,13 @@
 //! description; [`FeatureConfig::build`] plans an extractor for one frame size (FFT plans and
 //! scratch buffers are made there, once, never per frame).
 
-pub mod bins;
-pub mod fourier;
+pub(crate) mod bins;
+pub(crate) mod fourier;
 pub mod handshape;
-pub mod orientation;
+pub(crate) mod orientation;
 pub mod series;
-pub mod sobel;
-pub mod transit;
+pub(crate) mod sobel;
+pub(crate) mod transit;
 
 use serde::{Deserialize, Serialize};
 

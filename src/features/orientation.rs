@@ -122,11 +122,13 @@ impl CrossBins {
         Ok(CrossBins { coef })
     }
 
+    #[cfg(test)]
     /// Number of bins.
     pub fn bins(&self) -> usize {
         self.coef.len() + 1
     }
 
+    #[cfg(test)]
     /// The bin of an integer gradient (gx, gy) (not both 0), by the same sign tests as the kernel.
     pub fn bin(&self, gx: i16, gy: i16) -> usize {
         let w = fold_half_plane(gx, gy);
@@ -144,6 +146,7 @@ pub(crate) fn fold_half_plane(gx: i16, gy: i16) -> u32 {
     (v as u16 as u32) | ((u as u16 as u32) << 16)
 }
 
+#[cfg(test)]
 /// The pairwise multiply-add of two packed i16 pairs, as `_mm256_madd_epi16` does per lane.
 #[inline(always)]
 fn madd(a: u32, b: u32) -> i32 {

@@ -12,6 +12,7 @@
 //! into the hot loops (written so the compiler vectorises them); the row and whole-image
 //! functions, generic over [`SobelPixel`], are for tests and reports.
 
+#[cfg(test)]
 use crate::{Error, Result};
 
 /// Sobel gx, gy of the interior pixel at column `i + 1` of the row between `above` and `below`
@@ -65,6 +66,7 @@ impl SobelPixel for f32 {
     }
 }
 
+#[cfg(test)]
 /// Sobel gx, gy of one interior row.
 ///
 /// `above`, `row` and `below` are three consecutive rows of equal width `w >= 3`; writes the
@@ -80,9 +82,11 @@ pub fn sobel_row<T: SobelPixel>(above: &[T], row: &[T], below: &[T], gx: &mut [T
     }
 }
 
+#[cfg(test)]
 /// The gx and gy of every interior pixel of an image, row-major.
 pub type Gradients<T> = (Vec<<T as SobelPixel>::Grad>, Vec<<T as SobelPixel>::Grad>);
 
+#[cfg(test)]
 /// Interior gradients of a whole image, row-major `(width-2) x (height-2)`.
 ///
 /// Returns empty vectors for images smaller than 3x3 (no interior pixel), and an error when
@@ -103,6 +107,7 @@ pub fn sobel<T: SobelPixel>(data: &[T], width: usize, height: usize) -> Result<G
     Ok((gx, gy))
 }
 
+#[cfg(test)]
 fn check_len(len: usize, width: usize, height: usize) -> Result<()> {
     if width.checked_mul(height) != Some(len) {
         return Err(Error::data(format!(

@@ -26,11 +26,13 @@ impl<F: Frame> FrameBuffer<F> {
         }
     }
 
+    #[cfg(test)]
     /// Frames held.
     pub fn len(&self) -> usize {
         self.frames.len()
     }
 
+    #[cfg(test)]
     /// True when no frame is held.
     pub fn is_empty(&self) -> bool {
         self.frames.is_empty()
@@ -41,6 +43,7 @@ impl<F: Frame> FrameBuffer<F> {
         self.frames.len() >= self.capacity
     }
 
+    #[cfg(test)]
     /// The most frames it holds.
     pub fn capacity(&self) -> usize {
         self.capacity

@@ -24,21 +24,21 @@
 //!   decode, dropped and counted when the consumer falls behind;
 //! - [`watch`]: the engine's phase for a status line on another thread.
 
-pub mod buffer;
-pub mod config;
-pub mod engine;
+pub(crate) mod buffer;
+pub(crate) mod config;
+pub(crate) mod engine;
 pub mod event;
-pub mod follow;
-pub mod glimpse;
-pub mod intake;
-pub mod joined;
+pub(crate) mod follow;
+pub(crate) mod glimpse;
+pub(crate) mod intake;
+pub(crate) mod joined;
 pub mod mimic;
-pub mod motion;
-pub mod reader;
-pub mod segmenter;
+pub(crate) mod motion;
+pub(crate) mod reader;
+pub(crate) mod segmenter;
 mod tracked;
 pub use crate::dataset::truth;
-pub mod watch;
+pub(crate) mod watch;
 
 pub use crate::dataset::truth::Truth;
 pub use config::LiveConfig;

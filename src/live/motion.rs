@@ -29,7 +29,6 @@ pub struct Cue {
 /// The running frame difference and rest background of one stream.
 #[derive(Clone, Debug)]
 pub struct MotionCue {
-    size: (usize, usize),
     threshold: f32,
     lag: f64,
     // Recent frames with their times, oldest first, spanning a little more than `lag`.
@@ -45,7 +44,6 @@ impl MotionCue {
     pub fn new(size: (usize, usize), threshold: f64, lag: f64) -> MotionCue {
         let n = size.0 * size.1;
         MotionCue {
-            size,
             threshold: threshold as f32,
             lag: lag.max(0.0),
             past: VecDeque::new(),
@@ -53,11 +51,6 @@ impl MotionCue {
             last_t: 0.0,
             started: false,
         }
-    }
-
-    /// The working frame size.
-    pub fn size(&self) -> (usize, usize) {
-        self.size
     }
 
     /// Measures the working frame taken at `t` seconds (`size.0 * size.1` gray bytes; times

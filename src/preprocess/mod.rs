@@ -11,7 +11,7 @@
 //! there. A stream too long for its frame buffer is sampled only approximately uniformly
 //! ([`Clip::exact`] is `false`).
 
-pub mod background;
+pub(crate) mod background;
 pub mod temporal;
 
 use serde::{Deserialize, Serialize};

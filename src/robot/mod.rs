@@ -15,7 +15,7 @@
 //!   lexicon to the robot ([`mimic_recognised`]), as `mudra mimic` and `recognize --mimic` use it.
 
 pub mod driver;
-pub mod ik;
+pub(crate) mod ik;
 pub mod imitate;
 pub mod kinematics;
 #[cfg(feature = "webots")]

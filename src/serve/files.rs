@@ -39,11 +39,6 @@ impl UploadDir {
         Err(Error::config("cannot create a folder for uploads in the temporary folder"))
     }
 
-    /// The folder.
-    pub fn path(&self) -> &Path {
-        &self.dir
-    }
-
     /// Writes `bytes` as a new upload (atomically); the file is removed when the guard drops.
     pub fn write(&self, bytes: &[u8]) -> Result<Upload> {
         let n = self.next.fetch_add(1, Ordering::Relaxed);

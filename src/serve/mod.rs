@@ -16,17 +16,17 @@
 //! - [`files`]: uploads written atomically, recognised, tracked, removed;
 //! - [`assets`]: the pages (HTML, CSS, plain JavaScript) built into the binary.
 
-pub mod assets;
-pub mod files;
-pub mod limits;
-pub mod protocol;
-pub mod robot;
-pub mod server;
-pub mod session;
-pub mod state;
+pub(crate) mod assets;
+pub(crate) mod files;
+pub(crate) mod limits;
+pub(crate) mod protocol;
+pub(crate) mod robot;
+pub(crate) mod server;
+pub(crate) mod session;
+pub(crate) mod state;
 pub mod store;
-pub mod teach;
-pub mod worker;
+pub(crate) mod teach;
+pub(crate) mod worker;
 
 pub use limits::Limits;
 pub use server::{ServeConfig, run};

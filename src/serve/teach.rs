@@ -101,6 +101,7 @@ impl Teacher {
         Teacher { pointing, ..Teacher::default() }
     }
 
+    #[cfg(test)]
     /// The tracker that follows pointing takes, and that a pointing model taught here keeps.
     pub fn pointing_tracker(&self) -> &TrackerConfig {
         &self.pointing
@@ -120,6 +121,7 @@ impl Teacher {
         self.current.is_some()
     }
 
+    #[cfg(test)]
     /// What is taught.
     pub fn kind(&self) -> TeachKind {
         self.kind

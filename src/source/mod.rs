@@ -15,10 +15,10 @@
 //! at given numbers ([`sampled`] explains the strategies). Grayscale conversion uses the BT.601 weights everywhere (what ffmpeg's
 //! `gray` format uses), so a video and the same frames saved as images give the same pixels.
 
-pub mod ffmpeg;
-pub mod images;
-pub mod resize;
-pub mod sampled;
+pub(crate) mod ffmpeg;
+pub(crate) mod images;
+pub(crate) mod resize;
+pub(crate) mod sampled;
 
 use std::fmt;
 use std::path::{Path, PathBuf};

@@ -86,7 +86,6 @@ impl Distractor {
 /// A non-sign movement ready to render: its arm motion and, for a passing hand, the hand.
 #[derive(Clone, Debug)]
 pub struct NonSign {
-    pub kind: Distractor,
     /// The performer's arm motion (both arms at rest for a passing hand).
     pub gesture: Gesture,
     /// The hand that crosses the frame, for [`Distractor::Passing`].
@@ -99,7 +98,7 @@ impl NonSign {
         let duration = rng.random_range(1.2..=2.2);
         let passing = (kind == Distractor::Passing).then(|| PassingHand::random(rng));
         let right = rng.random_bool(0.5);
-        NonSign { kind, gesture: kind.gesture(duration, right, rng), passing }
+        NonSign { gesture: kind.gesture(duration, right, rng), passing }
     }
 }
 

@@ -30,12 +30,12 @@
 
 pub mod continuous;
 pub mod dataset;
-pub mod distractors;
-pub mod mp4;
-pub mod performer;
-pub mod render;
+pub(crate) mod distractors;
+pub(crate) mod mp4;
+pub(crate) mod performer;
+pub(crate) mod render;
 pub mod skeleton;
-pub mod variation;
+pub(crate) mod variation;
 
 pub use dataset::{DatasetSpec, DatasetSummary, OutputFormat, Protocol, SampleSpec, write_dataset};
 pub use performer::Performer;

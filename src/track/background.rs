@@ -100,6 +100,7 @@ impl PhaseCorrelator {
         &self.spec
     }
 
+    #[cfg(test)]
     /// The shift `(dx, dy)` of `gray` against the reference (the image shows the reference moved
     /// by `dx` right and `dy` down), limited to `max` pixels per axis, and the height of the
     /// correlation peak (1 for a pure translation, near 0 when nothing matches).

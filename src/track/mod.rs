@@ -28,16 +28,16 @@
 //! the whole clip: this is an offline tracker of recorded gestures; live use would need a running
 //! background model.
 
-pub mod background;
-pub mod blob;
-pub mod candidates;
-pub mod colour;
+pub(crate) mod background;
+pub(crate) mod blob;
+pub(crate) mod candidates;
+pub(crate) mod colour;
 mod config;
-pub mod fingertip;
+pub(crate) mod fingertip;
 pub mod hand_shape;
 pub mod learned;
 pub mod overlay;
-pub mod path;
+pub(crate) mod path;
 mod tracker;
 
 use serde::{Deserialize, Serialize};

@@ -57,6 +57,7 @@ impl Isa {
         }
     }
 
+    #[cfg(test)]
     /// Every unit, widest first (for tests that run each kernel on all of them).
     pub fn all() -> Vec<Isa> {
         vec![

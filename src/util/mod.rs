@@ -15,16 +15,16 @@
 //! - [`vec3`]: 3-vectors as arrays, their sums, products, lengths and angles;
 //! - natural ordering of file names ([`natural_cmp`]), here.
 
-pub mod animation;
+pub(crate) mod animation;
 pub mod atomic;
-pub mod cpu;
-pub mod fft2d;
-pub mod geometry;
-pub mod median;
-pub mod raster;
+pub(crate) mod cpu;
+pub(crate) mod fft2d;
+pub(crate) mod geometry;
+pub(crate) mod median;
+pub(crate) mod raster;
 pub mod stats;
-pub mod text;
-pub mod vec3;
+pub(crate) mod text;
+pub(crate) mod vec3;
 
 use std::cmp::Ordering;
 

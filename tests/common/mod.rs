@@ -3,7 +3,7 @@
 //! and running the `mudra` binary of this build.
 
 // Every test file includes this module and uses only some of it.
-#![allow(dead_code)]
+#![allow(dead_code, unused_imports)]
 
 pub mod require;
 

@@ -26,18 +26,18 @@
 //!
 //! Coordinates are image pixels, pixel centres at integers, y growing downward.
 
-pub mod anchors;
+pub(crate) mod anchors;
 mod clip;
-pub mod crop;
+pub(crate) mod crop;
 #[cfg(target_arch = "x86_64")]
 mod crop_avx2;
 mod engine;
 mod hybrid;
-pub mod landmarks;
+pub(crate) mod landmarks;
 mod net;
-pub mod palm;
+pub(crate) mod palm;
 mod pool;
-pub mod rect;
+pub(crate) mod rect;
 mod tracker;
 
 use std::path::{Path, PathBuf};

@@ -56,7 +56,7 @@ pub fn upright_rotation(from: [f32; 2], to: [f32; 2]) -> f32 {
 impl Rect {
     /// The rectangle's point at `(u, v)` of its own extent (0..1 from its top-left corner to its
     /// bottom-right, before rotation), in image pixels.
-    pub fn to_image(&self, u: f32, v: f32) -> [f32; 2] {
+    pub fn to_image(self, u: f32, v: f32) -> [f32; 2] {
         let (sin, cos) = self.rotation.sin_cos();
         let (a, b) = ((u - 0.5) * self.width, (v - 0.5) * self.height);
         [self.centre[0] + a * cos - b * sin, self.centre[1] + a * sin + b * cos]
