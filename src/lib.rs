@@ -10,7 +10,7 @@
 //! Each stage is a module, and no stage imports a later one:
 //!
 //! - [`source`] decodes (through the `ffmpeg` program, or a folder of images) and decides which
-//!   frames to decode ([`source::sampled`]); [`frame`] holds the frame types;
+//!   frames to decode (`source::sampled`); [`frame`] holds the frame types;
 //! - [`preprocess`] resamples in time, resizes and subtracts the background;
 //! - [`features`] computes one vector per frame (orientation and Fourier histograms) or transforms a
 //!   series ([`features::series`]); [`track`] follows the hand and fingertip in cluttered rooms;

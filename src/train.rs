@@ -48,7 +48,7 @@ pub struct TrainConfig {
     /// `None` never answers "unknown".
     pub rejection_k: Option<f64>,
     /// Reject by the best/second-best ratio instead, calibrated by cross-validation on the
-    /// training data to this false-rejection rate ([`crate::decision::ratio`]).
+    /// training data to this false-rejection rate (`crate::decision::ratio`).
     pub ratio_frr: Option<f64>,
     /// Classes left out of training (movements that should be rejected, e.g. `unclassified`).
     pub negatives: Vec<String>,

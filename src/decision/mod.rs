@@ -3,10 +3,10 @@
 //! Classifiers only score ([`Classifier::score`]); this stage turns the scores into a
 //! [`Prediction`], in up to two steps that a model stores in its [`DecisionConfig`]:
 //!
-//! 1. [`threshold`]: the best class by the scores' kind, rejected when it lies beyond its class's
+//! 1. `threshold`: the best class by the scores' kind, rejected when it lies beyond its class's
 //!    threshold, learned at training from the classifier's own training scores (GRT's null
 //!    rejection) or fixed by the classifier's own rule (System A's Viterbi agreement share).
-//! 2. [`hand`]: for tracked videos, a review of that answer with the tracked hand's shape (an
+//! 2. `hand`: for tracked videos, a review of that answer with the tracked hand's shape (an
 //!    ambiguous match of an open hand is no pointing gesture).
 
 pub(crate) mod hand;
@@ -103,7 +103,7 @@ impl DecisionConfig {
     }
 
     /// The decision of a `classifier` fitted by `spec` on `data` that rejects by the
-    /// best/second-best ratio ([`ratio`]) calibrated by cross-validation on `data` to
+    /// best/second-best ratio (`ratio`) calibrated by cross-validation on `data` to
     /// `target_frr`, instead of thresholds on its own training scores (a classifier's fixed rule
     /// still applies); `hand` reviews tracked videos.
     pub fn learn_ratio(

@@ -1,8 +1,8 @@
 //! The feature stage: one vector per frame.
 //!
 //! Two published features live here, one file each: the orientation histogram of System A
-//! ([`orientation`]) and the Fourier-filtered angle histogram of System B ([`fourier`]), both built
-//! on the 3x3 Sobel gradients of [`sobel`] and the binning machinery of [`bins`]. A [`FeatureConfig`] is the validated, serialisable
+//! (`orientation`) and the Fourier-filtered angle histogram of System B (`fourier`), both built
+//! on the 3x3 Sobel gradients of `sobel` and the binning machinery of `bins`. A [`FeatureConfig`] is the validated, serialisable
 //! description; [`FeatureConfig::build`] plans an extractor for one frame size (FFT plans and
 //! scratch buffers are made there, once, never per frame).
 

@@ -75,7 +75,7 @@ pub enum SeriesFeature {
     /// split at steps longer than `jump` times its median step (a hand moving into place, a
     /// return to the start, a take recorded twice) and only the longest piece is kept; a path
     /// whose second part retraces its first within `retrace` of its size is cut to its first
-    /// take before that ([`super::transit`]). Output: `points` rows of `x y`.
+    /// take before that (`super::transit`). Output: `points` rows of `x y`.
     PathTrimmed {
         /// Number of resampled points (default 32).
         #[serde(default = "default_points")]

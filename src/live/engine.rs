@@ -179,7 +179,7 @@ impl Engine {
     }
 
     /// What the last frame pushed showed: the region away from the rest background and, for
-    /// tracked models, its topmost point ([`Glimpse`]), for drawing on the picture.
+    /// tracked models, its topmost point (`Glimpse`), for drawing on the picture.
     pub fn last_seen(&self) -> Seen {
         self.last_seen
     }

@@ -3,7 +3,7 @@
 //! motion played on a live robot ([`Driver`]) if one is given, all on a worker thread so that
 //! rendering never holds up the stream. A lexicon sign is imitated with its
 //! lexicon motion; a gesture the lexicon lacks (a pointing model's `circlecc`, `up`) is traced
-//! with the right hand along its seen fingertip path ([`crate::robot::ik`]). A gesture
+//! with the right hand along its seen fingertip path (`crate::robot::ik`). A gesture
 //! recognised again overwrites its files: with the same motion for a sign, with the new take's
 //! path for a traced one.
 

@@ -138,7 +138,7 @@ impl PipelineConfig {
     }
 
     /// True for the fingertip-path pipelines, whose decisions on tracked videos the hand rule
-    /// reviews ([`crate::decision::hand`]).
+    /// reviews (`crate::decision::hand`).
     pub fn is_fingertip(&self) -> bool {
         matches!(self, PipelineConfig::Fingertip { .. })
     }

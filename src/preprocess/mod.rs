@@ -2,8 +2,8 @@
 //!
 //! Three steps, always in this order: temporal resampling to N frames ([`temporal`], the
 //! `round(i * (F - 1) / (N - 1))` convention), resizing to `width` x `height` (by the decoder for
-//! videos, with the area filter of [`crate::source::resize`] otherwise), and optionally the
-//! static-background subtraction of [`background`].
+//! videos, with the area filter of `crate::source::resize` otherwise), and optionally the
+//! static-background subtraction of `background`.
 //!
 //! [`load_clip`] only says which frames it wants: [`temporal::sample_indices`] of however many
 //! the source turns out to have. [`source::read_sampled`] reads the source once and keeps only
@@ -23,7 +23,7 @@ use crate::{Error, Result};
 use temporal::sample_indices;
 
 /// Most frames a clip may keep: as many as one read of a source takes
-/// ([`source::sampled::MAX_INDICES`]).
+/// (`source::sampled::MAX_INDICES`).
 pub const MAX_FRAMES: usize = source::sampled::MAX_INDICES;
 
 /// How to subtract a background.
@@ -33,7 +33,7 @@ pub enum BackgroundMode {
     /// Frames are used as they are.
     #[default]
     None,
-    /// `|frame - median|`, the median per pixel over the sampled frames (see [`background`]).
+    /// `|frame - median|`, the median per pixel over the sampled frames (see `background`).
     Median,
 }
 

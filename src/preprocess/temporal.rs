@@ -7,7 +7,7 @@
 //!
 //! A live stream has no F until it ends; the source stage then keeps an evenly strided subset
 //! while the stream runs and these indices are taken among it
-//! ([`crate::source::sampled::DecimatingBuffer`]), uniform over the stream to within one stride.
+//! (`crate::source::sampled::DecimatingBuffer`), uniform over the stream to within one stride.
 
 /// The N frame indices sampled from F decoded frames: `round(i * (F - 1) / (N - 1))`.
 ///

@@ -52,7 +52,7 @@ pub fn imitate(gesture: &Gesture, opts: &ImitateOptions) -> Result<Imitation> {
     imitate_retargeted(&gesture.name, rt, opts)
 }
 
-/// The right hand tracing a seen fingertip path ([`super::ik::trace`]: normalised image points,
+/// The right hand tracing a seen fingertip path (`super::ik::trace`: normalised image points,
 /// x right, y down, one every `1 / fps` s), sampled, validated and encoded as [`imitate`] does
 /// for a lexicon gesture. Errors on a path too short or broken to trace.
 pub fn imitate_traced(name: &str, points: &[[f64; 2]], fps: f64, opts: &ImitateOptions) -> Result<Imitation> {

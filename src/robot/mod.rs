@@ -5,7 +5,7 @@
 //! - [`kinematics`]: forward kinematics, every link's pose for a joint-angle vector.
 //! - [`motion`]: keyframed clips with minimum-jerk interpolation, 1 ms rows, limit validation.
 //! - [`retarget`]: lexicon gestures (degrees, human conventions) to HOAP-2 joint angles.
-//! - [`ik`]: a seen fingertip path traced by the right hand (inverse kinematics), for gestures
+//! - `ik`: a seen fingertip path traced by the right hand (inverse kinematics), for gestures
 //!   with no lexicon motion.
 //! - [`webots`]: the 27-field motion files the Webots HOAP-2 sample controller plays.
 //! - [`playback`]: the controller emulated on the kinematic model, rendered as GIF and PNG.

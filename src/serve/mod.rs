@@ -3,18 +3,18 @@
 //!
 //! One idea a file:
 //!
-//! - [`server`]: the routes, start-up and shutdown (axum on tokio);
-//! - [`session`]: one WebSocket per tab, its messages checked and handed on;
-//! - [`state`]: what every connection shares (below both `server` and `session`);
-//! - [`worker`]: the tab's live [`crate::live::Engine`] on a thread of its own, fed JPEG frames
+//! - `server`: the routes, start-up and shutdown (axum on tokio);
+//! - `session`: one WebSocket per tab, its messages checked and handed on;
+//! - `state`: what every connection shares (below both `server` and `session`);
+//! - `worker`: the tab's live [`crate::live::Engine`] on a thread of its own, fed JPEG frames
 //!   over a bounded channel (frames it cannot keep up with are dropped and counted);
-//! - [`protocol`]: the JSON messages both ways, one typed enum each way, and the HTTP answers;
-//! - [`limits`]: the Origin check, sizes, rates;
+//! - `protocol`: the JSON messages both ways, one typed enum each way, and the HTTP answers;
+//! - `limits`: the Origin check, sizes, rates;
 //! - [`store`]: the models offered, the demo's by default, saved by safe names;
-//! - [`robot`]: a recognised label's HOAP-2 motion as points for the page to draw;
-//! - [`teach`]: takes recorded from the camera and a model trained on them;
-//! - [`files`]: uploads written atomically, recognised, tracked, removed;
-//! - [`assets`]: the pages (HTML, CSS, plain JavaScript) built into the binary.
+//! - `robot`: a recognised label's HOAP-2 motion as points for the page to draw;
+//! - `teach`: takes recorded from the camera and a model trained on them;
+//! - `files`: uploads written atomically, recognised, tracked, removed;
+//! - `assets`: the pages (HTML, CSS, plain JavaScript) built into the binary.
 
 pub(crate) mod assets;
 pub(crate) mod files;

@@ -12,7 +12,7 @@
 //! An [`Input`] says which one; [`open`] opens it and [`probe`] reads its size, rate and frame
 //! count without decoding. [`decode_all`] reads every frame; [`read_sampled`] keeps only the
 //! frames a sampling rule names, whatever the source's length, and [`decode_indices`] the frames
-//! at given numbers ([`sampled`] explains the strategies). Grayscale conversion uses the BT.601 weights everywhere (what ffmpeg's
+//! at given numbers (`sampled` explains the strategies). Grayscale conversion uses the BT.601 weights everywhere (what ffmpeg's
 //! `gray` format uses), so a video and the same frames saved as images give the same pixels.
 
 pub(crate) mod ffmpeg;

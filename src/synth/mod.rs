@@ -2,14 +2,14 @@
 //! gesture's keyframes from the [lexicon](crate::lexicon), with per-performer, per-sample,
 //! lighting and noise variation, all deterministic from one seed.
 //!
-//! - [`performer`]: body proportions, framing and tones ([`Performer::new`]).
-//! - [`variation`]: timing, amplitude, tremor, lighting and noise of one sample
+//! - `performer`: body proportions, framing and tones ([`Performer::new`]).
+//! - `variation`: timing, amplitude, tremor, lighting and noise of one sample
 //!   ([`SampleVariation::new`]).
 //! - [`skeleton`]: arm forward kinematics and the camera.
-//! - [`render`]: anti-aliased drawing (tiny-skia) into RGB or gray frames ([`FrameRenderer`]).
+//! - `render`: anti-aliased drawing (tiny-skia) into RGB or gray frames ([`FrameRenderer`]).
 //! - [`dataset`]: writing a class-per-folder dataset of PNG frame folders or MP4 files.
-//! - [`continuous`]: long streams of signs, rests and non-sign movements ([`distractors`]) with
-//!   their truth, written frame by frame ([`mp4`]).
+//! - [`continuous`]: long streams of signs, rests and non-sign movements (`distractors`) with
+//!   their truth, written frame by frame (`mp4`).
 //!
 //! A [`Clip`] is one sample as a function of the frame index: [`render_clip`] builds it without
 //! drawing anything, and any single frame can then be rendered at any size, so that a caller that

@@ -146,7 +146,7 @@ pub struct TrackerConfig {
     /// coordinates.
     pub stabilise_path: bool,
     /// Hand candidates kept per frame (1..=8): the best-scoring regions, among which the path
-    /// over the whole clip chooses ([`super::candidates`]); 1 takes each frame's best alone.
+    /// over the whole clip chooses (`super::candidates`); 1 takes each frame's best alone.
     pub hand_candidates: usize,
     /// A pixel's difference is from the nearest-coloured background pixel within this many
     /// working pixels (0: the registered pixel alone; 1..=3). 1 forgives background edges that

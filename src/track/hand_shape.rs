@@ -87,7 +87,7 @@ impl HandShape {
         self.extended()[1..] == [true, false, false, false]
     }
 
-    /// The [`SHAPE_DIM`] values of the feature vector: extensions, bends, spreads.
+    /// The `SHAPE_DIM` values of the feature vector: extensions, bends, spreads.
     pub fn values(&self) -> impl Iterator<Item = f64> + '_ {
         self.extension.iter().chain(self.flexion.iter().flatten()).chain(&self.spread).copied()
     }

@@ -3,25 +3,25 @@
 //!
 //! The tracker works on a whole clip at a reduced resolution ([`TrackerConfig::work_width`]):
 //!
-//! 1. **Background** ([`background`]): each frame is registered to the clip's background by a
+//! 1. **Background** (`background`): each frame is registered to the clip's background by a
 //!    translation (phase correlation, for a moving camera); the background is the per-pixel median
 //!    of the registered frames. A pixel's *difference* is the sum of its absolute RGB differences
 //!    from the background, divided by a per-frame threshold (a multiple of that frame's median
 //!    difference, so that noise and exposure drift scale it, never below [`TrackerConfig::diff_min`]).
-//! 2. **Colour** ([`colour`]): the largest region of clearly different pixels in every frame trains
+//! 2. **Colour** (`colour`): the largest region of clearly different pixels in every frame trains
 //!    a per-clip hand histogram, the rest a background histogram (YCrCb); their log ratio is each
 //!    colour's evidence for "hand".
-//! 3. **Hand** ([`blob`]): a pixel is hand when `ln(difference) + colour_weight * log ratio > 0`
+//! 3. **Hand** (`blob`): a pixel is hand when `ln(difference) + colour_weight * log ratio > 0`
 //!    (and its difference is not negligible); after a 3x3 majority filter, the hand is the largest
 //!    8-connected region, regions touching the left, right or bottom edge (where an arm enters)
 //!    counting double.
-//! 4. **Fingertip** ([`fingertip`]): the mean of the region's topmost pixels. The number of
+//! 4. **Fingertip** (`fingertip`): the mean of the region's topmost pixels. The number of
 //!    prominent peaks of its upper profile (fingertip candidates) and its width just below the
 //!    tip describe the hand's shape.
-//! 5. **Path** ([`path`]): detections are grouped into runs that move at most
+//! 5. **Path** (`path`): detections are grouped into runs that move at most
 //!    [`TrackerConfig::max_step`] per frame; the longest run is kept, its gaps interpolated and the
 //!    path smoothed. The hand's shape over the path ([`ShapeCue`]) lets the decision stage reject
-//!    clips that are no pointing gesture ([`crate::decision::hand`]).
+//!    clips that are no pointing gesture (`crate::decision::hand`).
 //!
 //! Coordinates are ORIGINAL-frame pixels (pixel centres at integers, y growing downward, as in
 //! EgoGestAR's trajectory files, whose values span 0..640 x 0..480). The median background needs

@@ -8,8 +8,8 @@
 //! finger).
 //!
 //! Frames are quantised to a fixed 6x6x6 colour cube (fast, no palette learning; the overlay
-//! colours are exact palette entries, drawn hard-edged by [`raster::stamp`], so they stay crisp)
-//! and written by the one GIF writer ([`GifWriter`]).
+//! colours are exact palette entries, drawn hard-edged by `raster::stamp`, so they stay crisp)
+//! and written by the one GIF writer (`GifWriter`).
 
 use std::path::Path;
 

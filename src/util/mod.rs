@@ -1,18 +1,18 @@
 //! Helpers shared by more than one stage, one file per idea, below every stage so that any of
 //! them may use one without importing another stage (or `bench`) for it:
 //!
-//! - [`raster`]: the one rasteriser (tiny-skia): anti-aliased shapes on a canvas, hard-edged
+//! - `raster`: the one rasteriser (tiny-skia): anti-aliased shapes on a canvas, hard-edged
 //!   ones stamped into any byte image;
-//! - [`animation`]: the one animated-GIF writer (palette frames, changed rectangles only);
+//! - `animation`: the one animated-GIF writer (palette frames, changed rectangles only);
 //! - [`atomic`]: the one atomic file write (temporary file, fsync, rename, fsync of the folder);
-//! - [`median`]: the per-pixel median of byte frames (backgrounds), its even-count rule stated;
+//! - `median`: the per-pixel median of byte frames (backgrounds), its even-count rule stated;
 //! - [`stats`]: median, quantile, median and 95th percentile of timings and measurements;
-//! - [`fft2d`]: the plan set of a 2-D FFT made of real row and complex column transforms;
-//! - [`geometry`]: the convex hull of a point set;
-//! - [`cpu`]: the run-time CPU-feature checks that guard the SIMD kernels;
-//! - [`text`]: the bundled DejaVu Sans (embedded once) and its glyph layout, for the report's
+//! - `fft2d`: the plan set of a 2-D FFT made of real row and complex column transforms;
+//! - `geometry`: the convex hull of a point set;
+//! - `cpu`: the run-time CPU-feature checks that guard the SIMD kernels;
+//! - `text`: the bundled DejaVu Sans (embedded once) and its glyph layout, for the report's
 //!   figures and the robot's playback frames;
-//! - [`vec3`]: 3-vectors as arrays, their sums, products, lengths and angles;
+//! - `vec3`: 3-vectors as arrays, their sums, products, lengths and angles;
 //! - natural ordering of file names ([`natural_cmp`]), here.
 
 pub(crate) mod animation;

@@ -2,7 +2,7 @@
 //! gesture, the most likely gesture wins.
 //!
 //! Fitting ([`HmmConfig::fit`]):
-//! 1. Symbols. [`Quantiser::Lbg`] fits an LBG codebook ([`crate::classify::vq`]) on every frame of every
+//! 1. Symbols. [`Quantiser::Lbg`] fits an LBG codebook (`crate::classify::vq`) on every frame of every
 //!    training sequence and replaces each frame by its codeword index. [`Quantiser::Symbols`] takes
 //!    sequences that are symbols already (one value a step, a non-negative integer below `count`:
 //!    chain codes of fingertip paths, for instance).
@@ -55,7 +55,7 @@ use crate::{Error, Result};
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Quantiser {
     /// An LBG codebook of `size` codewords fitted on all training frames (System A: 16); the other
-    /// LBG parameters are [`LbgConfig::default`]'s.
+    /// LBG parameters are `LbgConfig::default`'s.
     Lbg {
         /// Number of codewords = alphabet size.
         size: usize,

@@ -160,7 +160,7 @@ fn frames_for(sim: &[SimFrame], every: usize) -> Vec<usize> {
 }
 
 /// Plays `traj` (emulated controller, see [`simulate`]) and encodes it as a looping GIF titled
-/// `title` (by [`GifWriter`]: frames after the first store only the rectangle that changed).
+/// `title` (by `GifWriter`: frames after the first store only the rectangle that changed).
 pub fn render_gif(traj: &Trajectory, title: &str, opts: &PlaybackOptions) -> Result<(Vec<u8>, GifSummary)> {
     opts.check()?;
     let sim = simulate(traj, opts.control_step_s)?;

@@ -10,13 +10,13 @@
 //!
 //! Per frame, as MediaPipe's hand-tracking graph does for one hand ([`LearnedTracker`]):
 //!
-//! 1. **Palm detection** ([`palm`]), only while no hand is tracked: the frame letterboxed to
-//!    192x192, SSD boxes and 7 palm keypoints decoded against fixed anchors ([`anchors`]),
+//! 1. **Palm detection** (`palm`), only while no hand is tracked: the frame letterboxed to
+//!    192x192, SSD boxes and 7 palm keypoints decoded against fixed anchors (`anchors`),
 //!    weighted non-maximum suppression.
-//! 2. **Hand rectangle** ([`rect`]): the palm box rotated so that the wrist lies below the
+//! 2. **Hand rectangle** (`rect`): the palm box rotated so that the wrist lies below the
 //!    middle finger's base, grown 2.6 times and shifted towards the fingers; or, while a hand is
 //!    tracked, the rectangle around the last frame's landmarks, grown 2 times.
-//! 3. **Landmarks** ([`landmarks`]): that rotated rectangle resampled to 224x224 ([`crop`]), the
+//! 3. **Landmarks** (`landmarks`): that rotated rectangle resampled to 224x224 (`crop`), the
 //!    21 landmarks and the hand-presence score, mapped back to image pixels. A presence below
 //!    [`LearnedOptions::min_presence`] loses the hand: the next frame runs the detector again.
 //!
