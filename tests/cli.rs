@@ -283,7 +283,7 @@ fn unusable_series_are_left_out_by_name_or_refused_with_strict() {
     let o = mudra(&["train", dir, "-o", model, "--features", "path", "-q"]);
     let e = stderr(&o);
     assert!(o.status.success(), "{e}");
-    assert!(e.contains("warning: 2 of 6 training samples could not be used and were left out"), "{e}");
+    assert!(e.contains("warning: 2 of 10 training samples could not be used and were left out"), "{e}");
     assert!(e.contains("left out UP/0-corrupt.txt: ") && e.contains("left out DOWN/empty.txt: "), "{e}");
     // No --classifier: the choice is printed with the candidates' figures and kept in the model,
     // and it is one that tells an upward stroke from a downward one.
@@ -302,7 +302,7 @@ fn unusable_series_are_left_out_by_name_or_refused_with_strict() {
     assert_eq!(v["best"], "DOWN", "{v}");
     // --strict refuses, naming both.
     let o = mudra(&["train", dir, "-o", model, "--features", "path", "--classifier", "dtw", "--strict"]);
-    fails_with(&o, "2 of 6 training samples could not be used (mend or remove them)");
+    fails_with(&o, "2 of 10 training samples could not be used (mend or remove them)");
     assert!(
         stderr(&o).contains("UP/0-corrupt.txt") && stderr(&o).contains("DOWN/empty.txt"),
         "{}",

@@ -1,14 +1,12 @@
 //! Options shared by several subcommands: the feature pipeline and its parameters.
 
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
 
 use clap::{Args, ValueEnum};
 use mudra::features::{FeatureConfig, FilterConfig, FilterShape};
 use mudra::pipeline::PipelineConfig;
 use mudra::preprocess::{BackgroundMode, PreprocessConfig};
 use mudra::presets;
-use mudra::track::learned::Models;
 use mudra::track::{TrackMethod, TrackerConfig};
 
 /// Background subtraction choices.
@@ -51,25 +49,19 @@ pub enum TrackerKind {
 }
 
 impl TrackerKind {
-    /// The tracker of the fingertip features when no `--tracker` or tracker config is given:
-    /// the hybrid where the hand models are installed (it kept 100% of EgoGestAR videos 1-5 and
-    /// 6-10, where the classical tracker lost the hand before windows and same-coloured doors),
-    /// else the classical one, with a note (once) saying how to get the models.
+    /// The tracker of the fingertip features when no `--tracker` or tracker config is given: the
+    /// library's [`mudra::track::default_method`], with its note (once) when the models are missing.
     pub fn default_here() -> TrackerKind {
-        static CHOICE: OnceLock<TrackerKind> = OnceLock::new();
-        *CHOICE.get_or_init(|| {
-            let sizes = TrackerConfig::default().hand_models();
-            if Models::locate(sizes).is_ok() {
-                TrackerKind::Hybrid
-            } else {
-                eprintln!(
-                    "note: videos are tracked with the classical tracker: the hand models are not installed; \
-                     run scripts/fetch-models.sh once for the hybrid tracker, which holds up in more \
-                     rooms (--tracker classical silences this)"
-                );
-                TrackerKind::Classical
-            }
-        })
+        static NOTED: std::sync::Once = std::sync::Once::new();
+        let (method, note) = mudra::track::default_method();
+        if let Some(note) = note {
+            NOTED.call_once(|| eprintln!("note: {note} (--tracker classical silences this)"));
+        }
+        match method {
+            TrackMethod::Classical => TrackerKind::Classical,
+            TrackMethod::Learned => TrackerKind::Learned,
+            TrackMethod::Hybrid => TrackerKind::Hybrid,
+        }
     }
 
     /// The library's name for it.

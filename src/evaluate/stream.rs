@@ -103,7 +103,9 @@ pub fn evaluate_stream_with(
 }
 
 /// The frames of a video or stream (any ffmpeg input, or an image folder) in RGB at its own
-/// size, frame `k` at time `k / fps`, decoded one at a time. A decoding failure is the last item.
+/// size, decoded one at a time, frame `k` at time `k / r` where `r` is the stream's own frame
+/// rate, as `mudra live` stamps them (`fps` when the stream does not say its rate), so that a
+/// scored replay sees the times live sees. A decoding failure is the last item.
 pub fn video_frames(
     input: &Input,
     fps: f64,
@@ -112,6 +114,7 @@ pub fn video_frames(
         return Err(Error::config(format!("fps = {fps} must be a positive number")));
     }
     let mut src = source::open(input, &SourceOptions { size: None, format: PixelFormat::Rgb })?;
+    let fps = src.info().fps.filter(|r| r.is_finite() && *r > 0.0).unwrap_or(fps);
     let (mut k, mut done) = (0usize, false);
     Ok(std::iter::from_fn(move || {
         if done {

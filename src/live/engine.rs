@@ -24,7 +24,6 @@ use crate::frame::{GrayFrame, RgbFrame};
 use crate::model::Model;
 use crate::pipeline::{FrameFeatures, PipelineConfig, Planned};
 use crate::recognize::Recognition;
-use crate::track::{TrackMethod, TrackerConfig};
 use crate::{Error, Result};
 
 /// Counts of what the engine has seen, for a summary.
@@ -196,15 +195,9 @@ impl Engine {
             (PipelineConfig::Video { preprocess, .. }, _) => {
                 Form::Gray((preprocess.width, preprocess.height))
             }
-            (_, Some(tracker)) => match tracker.method {
-                TrackMethod::Classical => Form::Rgb(tracker.work_size(input.0, input.1)),
-                // The hand models resample a crop to 192 or 224 pixels: 320 wide is enough,
-                // and keeps a gesture's frames in a few tens of megabytes.
-                TrackMethod::Learned | TrackMethod::Hybrid => Form::Rgb(
-                    TrackerConfig { work_width: LEARNED_LIVE_WIDTH, ..TrackerConfig::default() }
-                        .work_size(input.0, input.1),
-                ),
-            },
+            // The hand models resample a crop to 192 or 224 pixels: 640 wide is enough, and keeps
+            // a gesture's frames in a few tens of megabytes.
+            (_, Some(tracker)) => Form::Rgb(tracker.frame_size(input, Some(LEARNED_LIVE_WIDTH))),
             (_, None) => unreachable!("series models are refused by with_config"),
         }
     }

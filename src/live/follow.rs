@@ -36,7 +36,7 @@ impl Follow {
     /// A follower for `cfg`'s learned or hybrid tracker (its models planned now), or `None` for
     /// the classical tracker, which takes the whole movement at its end.
     pub fn for_tracker(cfg: &TrackerConfig) -> Result<Option<Follow>> {
-        if cfg.method == TrackMethod::Classical {
+        if !cfg.uses_hand_models() {
             return Ok(None);
         }
         let tracker = LearnedTracker::new(&Models::locate(cfg.hand_models())?, LearnedOptions::default())?;

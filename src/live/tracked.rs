@@ -2,15 +2,13 @@
 //! followed as they arrived, or the clip tracker (classical, learned or hybrid) on them now, then the
 //! model's features and decision stage.
 
-use std::time::Instant;
-
 use super::event::SeenPath;
 use crate::frame::RgbFrame;
 use crate::model::Model;
 use crate::pipeline::FrameFeatures;
-use crate::pipeline::tracked::{self, TrackedClip};
+use crate::pipeline::tracked;
 use crate::recognize::Recognition;
-use crate::track::{Track, TrackMethod, TrackStatus, track_work_frames};
+use crate::track::{Track, track_clip};
 use crate::{Error, Result};
 
 /// The frame rate of `n` frames spanning `span`.
@@ -47,33 +45,11 @@ pub(super) fn recognise_tracked(
     if frames.len() < 2 {
         return Ok(Err("a single frame: too little to track".into()));
     }
-    let clip = match (tracker.method, followed) {
-        (method @ (TrackMethod::Learned | TrackMethod::Hybrid), Some(track)) => {
-            TrackedClip { source: "live".into(), frames, track, method, decode_ms: 0.0, track_ms: 0.0 }
-        }
-        (TrackMethod::Classical, _) => {
-            let t = Instant::now();
-            let track = track_work_frames(&frames, original, fps, tracker)?;
-            let track_ms = t.elapsed().as_secs_f64() * 1e3;
-            let method = TrackMethod::Classical;
-            TrackedClip { source: "live".into(), frames, track, method, decode_ms: 0.0, track_ms }
-        }
-        (TrackMethod::Learned | TrackMethod::Hybrid, _) => {
-            tracked::track_frames("live".into(), &frames, fps, 0.0, tracker)?
-        }
-    };
-    let track = &clip.track;
-    let why = match track.status {
-        TrackStatus::Tracked => None,
-        TrackStatus::NoHand => Some("no moving hand was found".to_string()),
-        TrackStatus::SingleFrame => Some("a single frame: too little to track".to_string()),
-        TrackStatus::TooShort => {
-            Some(format!("the hand was followed for only {} frames", track.path_points.len()))
-        }
-    };
-    if let Some(why) = why {
+    let clip = track_clip("live".into(), frames, original, fps, 0.0, tracker, followed)?;
+    if let Some(why) = clip.why_not_tracked() {
         return Ok(Err(why));
     }
+    let track = &clip.track;
     *path = SeenPath::of(track);
     let extracted = tracked::extract(&model.pipeline, &clip, hand_features.as_mut())?;
     Recognition::of(model, extracted).map(Ok)

@@ -22,7 +22,7 @@ use crate::frame::GrayFrame;
 use crate::preprocess::{PreprocessConfig, load_clip};
 use crate::sequence::Sequence;
 use crate::source::Input;
-use crate::track::{ShapeCue, Track, TrackMethod, TrackerConfig};
+use crate::track::{ShapeCue, Track, TrackerConfig};
 
 use crate::{Error, Result};
 pub use planned::Planned;
@@ -94,7 +94,7 @@ impl PipelineConfig {
             }
             PipelineConfig::HandShape { tracker, features } => {
                 tracker.validate()?;
-                if tracker.method == TrackMethod::Classical {
+                if !tracker.uses_hand_models() {
                     return Err(Error::config(format!(
                         "{} reads the hand's 21 landmarks, which only the hand models give: use \
                          --tracker learned or hybrid (scripts/fetch-models.sh fetches the models)",

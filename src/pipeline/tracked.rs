@@ -12,51 +12,22 @@ use serde::{Deserialize, Serialize};
 use super::{Extracted, FrameFeatures, PipelineConfig, ms};
 use crate::frame::{GrayFrame, RgbFrame};
 use crate::source::{self, Input, SourceOptions};
-use crate::track::learned;
-use crate::track::{Track, TrackMethod, TrackStatus, TrackerConfig, to_work_size, track_work_frames};
+use crate::track::{TrackerConfig, track_clip};
 use crate::{Error, Result};
 
-/// A clip decoded and tracked.
-pub struct TrackedClip {
-    /// What was tracked (for messages).
-    pub source: std::path::PathBuf,
-    /// The frames the tracker saw, RGB: the classical tracker's working size, or the full size for
-    /// the learned one ([`Track::work_size`] says which).
-    pub frames: Vec<RgbFrame>,
-    pub track: Track,
-    /// The tracker that made `track`: the learned one, or the classical one (asked for, or
-    /// taking over from the learned one on a clip where it found no hand).
-    pub method: TrackMethod,
-    /// Probing and decoding, ms.
-    pub decode_ms: f64,
-    /// Tracking alone, ms.
-    pub track_ms: f64,
-}
+pub use crate::track::TrackedClip;
 
-/// Decodes `input` and tracks it with the tracker `tracker` names: the classical one at its
-/// working size (ffmpeg scales while decoding), the learned one at full size.
+/// Decodes `input` and tracks it with the tracker `tracker` names, decoded at the size that
+/// tracker keeps ([`TrackerConfig::frame_size`]: ffmpeg scales while decoding).
 pub fn track_input(input: &Input, tracker: &TrackerConfig) -> Result<TrackedClip> {
     tracker.validate()?;
     let t = Instant::now();
     let info = source::probe(input)?;
     let fps = info.fps.unwrap_or(30.0);
-    let size = match tracker.method {
-        TrackMethod::Classical => Some(tracker.work_size(info.width, info.height)),
-        TrackMethod::Learned | TrackMethod::Hybrid => None,
-    };
+    let original = (info.width, info.height);
+    let size = Some(tracker.frame_size(original, None)).filter(|&s| s != original);
     let frames: Vec<RgbFrame> = source::decode_all(input, &SourceOptions { size, ..Default::default() })?;
-    let decode_ms = ms(t);
-    match tracker.method {
-        TrackMethod::Classical => {
-            let t = Instant::now();
-            let track = track_work_frames(&frames, (info.width, info.height), fps, tracker)?;
-            let method = TrackMethod::Classical;
-            Ok(TrackedClip { source: input.path(), frames, track, method, decode_ms, track_ms: ms(t) })
-        }
-        TrackMethod::Learned | TrackMethod::Hybrid => {
-            track_learned(input.path(), frames, fps, decode_ms, tracker)
-        }
-    }
+    track_clip(input.path(), frames, original, fps, ms(t), tracker, None)
 }
 
 /// Tracks one gesture's full-size frames in memory with the tracker `tracker` names.
@@ -67,102 +38,9 @@ pub fn track_frames(
     decode_ms: f64,
     tracker: &TrackerConfig,
 ) -> Result<TrackedClip> {
-    tracker.validate()?;
     let first = frames.first().ok_or_else(|| Error::data("no frames: a gesture needs at least one"))?;
-    match tracker.method {
-        TrackMethod::Classical => {
-            let size = (first.width, first.height);
-            let t = Instant::now();
-            let small = to_work_size(frames, tracker);
-            let decode_ms = decode_ms + ms(t);
-            let t = Instant::now();
-            let track = track_work_frames(&small, size, fps, tracker)?;
-            let method = TrackMethod::Classical;
-            Ok(TrackedClip { source, frames: small, track, method, decode_ms, track_ms: ms(t) })
-        }
-        TrackMethod::Learned | TrackMethod::Hybrid => {
-            track_learned(source, frames.to_vec(), fps, decode_ms, tracker)
-        }
-    }
-}
-
-/// The learned or hybrid tracker on full-size frames; where it follows no hand for long enough (a
-/// hand the palm detector never finds: only a finger in view, a glove, motion blur), the classical
-/// tracker on the same frames at its working size.
-fn track_learned(
-    source: std::path::PathBuf,
-    frames: Vec<RgbFrame>,
-    fps: f64,
-    decode_ms: f64,
-    tracker: &TrackerConfig,
-) -> Result<TrackedClip> {
-    let t = Instant::now();
-    let first = frames.first().ok_or_else(|| Error::data("no frames: a gesture needs at least one"))?;
-    let size = (first.width, first.height);
-    let (track, watched) = match tracker.method {
-        TrackMethod::Hybrid if tracker.hybrid_watch => {
-            let small = to_work_size(&frames, tracker);
-            let watch = track_work_frames(&small, size, fps, tracker)?;
-            let track = learned::with_pooled(tracker.hand_models(), |lt| {
-                learned::track_frames_hybrid(lt, &frames, fps, tracker, Some(&watch))
-            })?;
-            (track, Some((small, watch)))
-        }
-        TrackMethod::Hybrid => (
-            learned::with_pooled(tracker.hand_models(), |lt| {
-                learned::track_frames_hybrid(lt, &frames, fps, tracker, None)
-            })?,
-            None,
-        ),
-        _ => (
-            learned::with_pooled(tracker.hand_models(), |lt| {
-                learned::track_frames(lt, &frames, fps, tracker)
-            })?,
-            None,
-        ),
-    };
-    if track.status == TrackStatus::Tracked {
-        let method = tracker.method;
-        return Ok(TrackedClip { source, frames, track, method, decode_ms, track_ms: ms(t) });
-    }
-    // The classical tracker takes over (in the hybrid, it has already watched the clip).
-    let (small, track) = match watched {
-        Some(watched) => watched,
-        None => {
-            let small = to_work_size(&frames, tracker);
-            let track = track_work_frames(&small, size, fps, tracker)?;
-            (small, track)
-        }
-    };
-    let method = TrackMethod::Classical;
-    Ok(TrackedClip { source, frames: small, track, method, decode_ms, track_ms: ms(t) })
-}
-
-impl TrackedClip {
-    /// An error that names the clip and says what the tracker saw, unless a hand was followed
-    /// long enough for a gesture.
-    pub fn require_tracked(&self) -> Result<()> {
-        self.why_not_tracked().map_or(Ok(()), |why| Err(Error::input(&self.source, why)))
-    }
-
-    /// What the tracker saw when it followed no hand long enough for a gesture; `None` when it did.
-    pub fn why_not_tracked(&self) -> Option<String> {
-        let track = &self.track;
-        match track.status {
-            TrackStatus::Tracked => None,
-            TrackStatus::NoHand => {
-                Some("no moving hand was found in any frame (a still or black video?)".to_string())
-            }
-            TrackStatus::SingleFrame => {
-                Some("has a single frame: tracking needs the hand to move against a background".to_string())
-            }
-            TrackStatus::TooShort => Some(format!(
-                "the hand was followed for only {} frames, too few for a gesture: is one pointing hand \
-                 moving in view?",
-                track.path_points.len()
-            )),
-        }
-    }
+    let original = (first.width, first.height);
+    track_clip(source, frames.to_vec(), original, fps, decode_ms, tracker, None)
 }
 
 /// Runs a tracking pipeline's feature stage on a tracked clip, through `planned` (a hand

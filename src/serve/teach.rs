@@ -18,12 +18,12 @@ use crate::classify::Labelled;
 use crate::decision::DEFAULT_REJECTION_K;
 use crate::frame::{GrayFrame, RgbFrame};
 use crate::model::{Model, TrainedOn};
-use crate::pipeline::tracked::{self, TrackedClip};
+use crate::pipeline::tracked;
 use crate::pipeline::{PipelineConfig, Planned};
 use crate::sequence::Sequence;
 use crate::source::resize::Resizer;
 use crate::source::rgb_to_gray;
-use crate::track::{TrackMethod, TrackerConfig, track_work_frames};
+use crate::track::{TrackerConfig, track_clip};
 use crate::{Error, Result};
 
 /// Longest take, frames (8 s at 30 frames a second).
@@ -303,13 +303,8 @@ impl TeachKind {
 
 /// The size a take's frames are kept at for `tracker`: its working size (classical), or
 /// [`LEARNED_TAKE_WIDTH`] wide for the hand models (never larger than the camera's).
-fn take_size(tracker: &TrackerConfig, (w, h): (usize, usize)) -> (usize, usize) {
-    match tracker.method {
-        TrackMethod::Classical => tracker.work_size(w, h),
-        TrackMethod::Learned | TrackMethod::Hybrid => {
-            TrackerConfig { work_width: LEARNED_TAKE_WIDTH, ..TrackerConfig::default() }.work_size(w, h)
-        }
-    }
+fn take_size(tracker: &TrackerConfig, size: (usize, usize)) -> (usize, usize) {
+    tracker.frame_size(size, Some(LEARNED_TAKE_WIDTH))
 }
 
 /// A pointing take's fingertip features: its frames (at [`take_size`]) tracked by `pipe`'s
@@ -328,20 +323,9 @@ fn pointing_sequence(
     let tracker =
         pipe.tracker().ok_or_else(|| Error::config("internal: a pointing pipeline without a tracker"))?;
     let source = std::path::PathBuf::from(format!("take of {gesture}"));
-    let clip = match tracker.method {
-        TrackMethod::Classical => {
-            let t = std::time::Instant::now();
-            let track = track_work_frames(&frames, original, fps, tracker)?;
-            let track_ms = t.elapsed().as_secs_f64() * 1e3;
-            let method = TrackMethod::Classical;
-            TrackedClip { source, frames, track, method, decode_ms: 0.0, track_ms }
-        }
-        // As a video is tracked: the hand models, with the classical tracker watching the frames
-        // between their runs, and taking over where they find no hand.
-        TrackMethod::Learned | TrackMethod::Hybrid => {
-            tracked::track_frames(source, &frames, fps, 0.0, tracker)?
-        }
-    };
+    // As a video is tracked: the hand models (the hybrid with the classical tracker watching
+    // the frames between their runs), the classical tracker taking over where they find no hand.
+    let clip = track_clip(source, frames, original, fps, 0.0, tracker, None)?;
     if let Some(why) = clip.why_not_tracked() {
         return Err(Error::data(format!(
             "the hand was not followed in this take: {why}; the take of {gesture} is not kept, record it again"
@@ -360,6 +344,7 @@ mod tests {
     use crate::live::{Engine, Spotter};
     use crate::require::{self, Need};
     use crate::source::{Input, SourceOptions, decode_all};
+    use crate::track::TrackMethod;
 
     /// `<shared>/data/egogestar/videos` with ffmpeg to decode it, else `None` (a skip, or a
     /// failure under CI: [`crate::require`]).

@@ -31,6 +31,7 @@
 pub(crate) mod background;
 pub(crate) mod blob;
 pub(crate) mod candidates;
+mod clip;
 pub(crate) mod colour;
 mod config;
 pub(crate) mod fingertip;
@@ -47,6 +48,7 @@ use crate::sequence::Sequence;
 use crate::source::{self, Input, Resizer, SourceOptions};
 use crate::{Error, Result};
 
+pub use clip::{TrackedClip, default_method, track_clip, why_not_tracked};
 pub use config::{HandModels, ModelSize, TrackMethod, TrackerConfig};
 
 use tracker::Tracker;
