@@ -4,12 +4,10 @@
 //! rest and draws someone else's hand crossing the frame.
 
 use rand::Rng;
-use tiny_skia::{PathBuilder, Rect};
 
 use super::Clip;
 use crate::RgbFrame;
 use crate::lexicon::{ArmPose, Gesture, HandShape, Keyframe};
-use crate::util::raster;
 
 /// A kind of non-sign movement.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -132,13 +130,20 @@ impl PassingHand {
         let cx = if self.left_to_right { travel } else { w - travel };
         let cy = self.y * h;
         let back = if self.left_to_right { -1.0 } else { 1.0 };
-        let rect = |l: f64, t: f64, r: f64, b: f64| Rect::from_ltrb(l as f32, t as f32, r as f32, b as f32);
-        let hand = rect(cx - 1.2 * r, cy - r, cx + 1.2 * r, cy + r).and_then(PathBuilder::from_oval);
-        // The forearm: a band of 0.7 r either side of the hand's row, behind the hand.
-        let (x0, x1) = if back < 0.0 { (cx - arm_len, cx) } else { (cx, cx + arm_len) };
-        let arm = rect(x0, cy - 0.7 * r, x1, cy + 0.7 * r).map(PathBuilder::from_rect);
+        // Drawn by the exact test at each pixel's centre (not a path rasteriser's curve
+        // approximation), which keeps the recorded streams, and the figures measured on them,
+        // the same pixel for pixel.
         let w = frame.width;
-        raster::stamp(&mut frame.data, w, hand.iter().chain(arm.iter()), &self.skin);
+        for (i, px) in frame.data.chunks_exact_mut(3).enumerate() {
+            let (x, y) = ((i % w) as f64 + 0.5, (i / w) as f64 + 0.5);
+            let (dx, dy) = (x - cx, y - cy);
+            let hand = (dx / (1.2 * r)).powi(2) + (dy / r).powi(2) <= 1.0;
+            // The forearm: a band of 0.7 r either side of the hand's row, behind the hand.
+            let arm = dy.abs() <= 0.7 * r && (0.0..=arm_len).contains(&(dx * back));
+            if hand || arm {
+                px.copy_from_slice(&self.skin);
+            }
+        }
     }
 }
 

@@ -1,7 +1,7 @@
 //! The one rasteriser: every picture mudra draws goes through tiny-skia. [`Canvas`] draws
 //! anti-aliased shapes on an RGBA pixmap (the synthetic performer, the robot's playback);
 //! [`stamp`] paints a shape hard-edged into a byte image of any layout, the pixels whose centres
-//! it covers (the tracker's overlay on palette indices, a synthetic stream's passing hand on RGB).
+//! it covers (the tracker's overlay on palette indices).
 
 use ab_glyph::FontRef;
 use tiny_skia::{

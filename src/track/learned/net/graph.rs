@@ -163,3 +163,15 @@ pub fn fuse_activations(g: &mut Graph) {
         i += 1;
     }
 }
+
+/// A 1x1 convolution's weights, stored output channel by output channel (`[cout][cin]`, as both
+/// ONNX and TFLite keep them), in the kernels' order: output channel fastest (`[cin][cout]`).
+pub(super) fn pointwise_weights(w: &[f32], cin: usize, cout: usize) -> Vec<f32> {
+    let mut t = vec![0.0; cin * cout];
+    for o in 0..cout {
+        for i in 0..cin {
+            t[i * cout + o] = w[o * cin + i];
+        }
+    }
+    t
+}

@@ -357,13 +357,7 @@ impl Builder {
         // The kernels read weights output-channel-fastest.
         let (kind, weights) = if group == 1 && per_group == cin {
             if kh == 1 && kw == 1 && sy == 1 && sx == 1 && pad == [0; 4] {
-                let mut t = vec![0.0; cin * cout];
-                for o in 0..cout {
-                    for i in 0..cin {
-                        t[i * cout + o] = wv[o * cin + i];
-                    }
-                }
-                (ConvKind::Pointwise, t)
+                (ConvKind::Pointwise, super::graph::pointwise_weights(wv, cin, cout))
             } else {
                 let mut t = vec![0.0; kh * kw * cin * cout];
                 for o in 0..cout {

@@ -425,13 +425,7 @@ impl Builder<'_> {
                 let (kind, weights) = if depthwise {
                     (ConvKind::Depthwise, wv)
                 } else if kh == 1 && kw == 1 && sy == 1 && sx == 1 && pad == [0; 4] {
-                    let mut t = vec![0.0; cin * cout];
-                    for oc in 0..cout {
-                        for i in 0..cin {
-                            t[i * cout + oc] = wv[oc * cin + i];
-                        }
-                    }
-                    (ConvKind::Pointwise, t)
+                    (ConvKind::Pointwise, super::graph::pointwise_weights(&wv, cin, cout))
                 } else {
                     let mut t = vec![0.0; kh * kw * cin * cout];
                     for oc in 0..cout {
