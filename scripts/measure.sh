@@ -59,17 +59,24 @@ half() {
   echo "$dir"
 }
 
-# stamp TABLE FILE: wraps the results in FILE with the commit, the date, the machine and the
-# binary's version, and writes OUT/TABLE.json atomically.
+# stamp TABLE FILE: wraps the results in FILE with the commit (of this checkout, and of the
+# checkout the binary was built in, which differ when MUDRA points elsewhere), the date, the
+# machine and the binary's version, and writes OUT/TABLE.json atomically.
 stamp() {
-  local commit dirty
+  local commit dirty bdir bcommit bdirty
   commit=$(git rev-parse HEAD 2>/dev/null || echo unknown)
   dirty=$([[ -z $(git status --porcelain --untracked-files=no 2>/dev/null) ]] && echo false || echo true)
+  # The binary's own checkout (MUDRA may come from another worktree than this one).
+  bdir=$(dirname "$(readlink -f "$MUDRA")")
+  bcommit=$(git -C "$bdir" rev-parse HEAD 2>/dev/null || echo unknown)
+  bdirty=$([[ $bcommit != unknown && -z $(git -C "$bdir" status --porcelain --untracked-files=no 2>/dev/null) ]] && echo false || echo true)
   jq --arg table "$1" --arg commit "$commit" --argjson dirty "$dirty" \
+    --arg bpath "$(readlink -f "$MUDRA")" --arg bcommit "$bcommit" --argjson bdirty "$bdirty" \
     --arg date "$(date -u +%Y-%m-%dT%H:%M:%SZ)" --arg cpu "$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ //')" \
     --argjson cores "$(nproc)" --arg kernel "$(uname -sr)" --arg load "$(cut -d' ' -f1-3 /proc/loadavg)" \
     --arg version "$("$MUDRA" --version)" \
     '{table: $table, commit: $commit, dirty: $dirty, date: $date,
+      binary: {path: $bpath, commit: $bcommit, dirty: $bdirty},
       machine: {cpu: $cpu, cores: $cores, kernel: $kernel, load_at_end: $load}, mudra: $version,
       rayon_threads: 1, runs: .}' "$2" >"$OUT/$1.json.tmp"
   mv "$OUT/$1.json.tmp" "$OUT/$1.json"
@@ -84,12 +91,17 @@ evaluate_row() {
   t0=$(date +%s.%N)
   mudra evaluate "$@" --json --quiet >"$work/eval.json"
   t1=$(date +%s.%N)
-  jq --arg label "$label" --arg cmd "mudra evaluate $(show "$@") --json" --argjson wall "$(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.1f", b - a }')" \
+  jq --arg label "$label" --argjson neg "$(jq -c '.negative_classes // []' "$work/eval.json")" \
+    --arg cmd "mudra evaluate $(show "$@") --json" --argjson wall "$(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.1f", b - a }')" \
     '{label: $label, command: $cmd, wall_s: $wall, results: [.results[] | {features, classifier, accuracy,
       accuracy_with_rejection, negatives, negatives_rejected, false_rejection_rate, timing, error,
-      wrong: [.samples[] | select(.label != .truth) | {sample, truth, best, label, rejected_because}]}],
-      failed_samples: (.failed_samples // .skipped_samples // [])}' "$work/eval.json"
-  jq -r --arg label "$label" '.results[] | "| \($label) | \(.features) | \(.classifier) | \(.accuracy * 100 | round)% | \(.accuracy_with_rejection * 100 | round)% | \(.negatives_rejected // "-") of \(.negatives) |"' "$work/eval.json" >&2
+      wrong: [.samples[] | select(if (.truth | IN($neg[])) then .label != null else .label != .truth end)
+        | {sample, truth, best, label, rejected_because}]}],
+      failed_samples: (.failed_samples // .skipped_samples // []), left_out: (.left_out // [])}' "$work/eval.json"
+  # negatives_rejected is a share of the negatives: printed as a count.
+  jq -r --arg label "$label" 'def pct: if . == null then "-" else "\(. * 1000 | round / 10)%" end;
+    def ms: if . == null then "-" else "\(. * 100 | round / 100) ms" end;
+    .results[] | "| \($label) | \(.features) | \(.classifier) | \(.accuracy | pct) | \(.accuracy_with_rejection | pct) | \(if .negatives_rejected == null then "-" else "\(.negatives_rejected * .negatives | round) of \(.negatives)" end) | \(.timing.recognition_ms_median | ms) |\(if .error then " error: \(.error)" else "" end)"' "$work/eval.json" >&2
 }
 
 table_bench() {
