@@ -93,10 +93,10 @@ evaluate_row() {
   t1=$(date +%s.%N)
   jq --arg label "$label" --argjson neg "$(jq -c '.negative_classes // []' "$work/eval.json")" \
     --arg cmd "mudra evaluate $(show "$@") --json" --argjson wall "$(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.1f", b - a }')" \
-    '{label: $label, command: $cmd, wall_s: $wall, results: [.results[] | {features, classifier, accuracy,
+    '{"label": $label, command: $cmd, wall_s: $wall, results: [.results[] | {features, classifier, accuracy,
       accuracy_with_rejection, negatives, negatives_rejected, false_rejection_rate, timing, error,
       wrong: [.samples[] | select(if (.truth | IN($neg[])) then .label != null else .label != .truth end)
-        | {sample, truth, best, label, rejected_because}]}],
+        | {sample, truth, best, "label": .label, rejected_because}]}],
       failed_samples: (.failed_samples // .skipped_samples // []), left_out: (.left_out // [])}' "$work/eval.json"
   # negatives_rejected is a share of the negatives: printed as a count.
   jq -r --arg label "$label" 'def pct: if . == null then "-" else "\(. * 1000 | round / 10)%" end;
@@ -106,7 +106,7 @@ evaluate_row() {
 
 table_bench() {
   mudra bench --json >"$work/bench.json"
-  jq '[{label: "mudra bench --json", command: "RAYON_NUM_THREADS=1 mudra bench --json", figures: .}]' \
+  jq '[{"label": "mudra bench --json", command: "RAYON_NUM_THREADS=1 mudra bench --json", figures: .}]' \
     "$work/bench.json" >"$work/rows.json"
   stamp bench "$work/rows.json"
 }
@@ -151,7 +151,7 @@ stream_row() {
   shift 2
   mudra evaluate --model "$model" "$@" --json --quiet >"$work/stream.json"
   jq --arg label "$label" --arg cmd "mudra evaluate --model $(basename "$model") $(show "$@") --json" \
-    '{label: $label, command: $cmd, report: (del(.missed, .wrong) + {missed: (.missed | length), wrong: .wrong})}' \
+    '{"label": $label, command: $cmd, report: (del(.missed, .wrong) + {missed: (.missed | length), wrong: .wrong})}' \
     "$work/stream.json"
   jq -r --arg label "$label" '"| \($label) | \(.f1 * 1000 | round / 1000) | \(.precision * 1000 | round / 1000) / \(.recall * 1000 | round / 1000) | \(.mean_jaccard * 1000 | round / 1000) | \(.levenshtein_accuracy * 1000 | round / 1000) | \(.latency_ms_median // "-" | tostring) ms | \(.movement_false_alarms) |"' "$work/stream.json" >&2
 }
