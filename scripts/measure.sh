@@ -91,17 +91,17 @@ evaluate_row() {
   t0=$(date +%s.%N)
   mudra evaluate "$@" --json --quiet >"$work/eval.json"
   t1=$(date +%s.%N)
-  jq --arg label "$label" --argjson neg "$(jq -c '.negative_classes // []' "$work/eval.json")" \
+  jq --arg name "$label" --argjson neg "$(jq -c '.negative_classes // []' "$work/eval.json")" \
     --arg cmd "mudra evaluate $(show "$@") --json" --argjson wall "$(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.1f", b - a }')" \
-    '{"label": $label, command: $cmd, wall_s: $wall, results: [.results[] | {features, classifier, accuracy,
+    '{"label": $name, command: $cmd, wall_s: $wall, results: [.results[] | {features, classifier, accuracy,
       accuracy_with_rejection, negatives, negatives_rejected, false_rejection_rate, timing, error,
       wrong: [.samples[] | select(if (.truth | IN($neg[])) then .label != null else .label != .truth end)
         | {sample, truth, best, "label": .label, rejected_because}]}],
       failed_samples: (.failed_samples // .skipped_samples // []), left_out: (.left_out // [])}' "$work/eval.json"
   # negatives_rejected is a share of the negatives: printed as a count.
-  jq -r --arg label "$label" 'def pct: if . == null then "-" else "\(. * 1000 | round / 10)%" end;
+  jq -r --arg name "$label" 'def pct: if . == null then "-" else "\(. * 1000 | round / 10)%" end;
     def ms: if . == null then "-" else "\(. * 100 | round / 100) ms" end;
-    .results[] | "| \($label) | \(.features) | \(.classifier) | \(.accuracy | pct) | \(.accuracy_with_rejection | pct) | \(if .negatives_rejected == null then "-" else "\(.negatives_rejected * .negatives | round) of \(.negatives)" end) | \(.timing.recognition_ms_median | ms) |\(if .error then " error: \(.error)" else "" end)"' "$work/eval.json" >&2
+    .results[] | "| \($name) | \(.features) | \(.classifier) | \(.accuracy | pct) | \(.accuracy_with_rejection | pct) | \(if .negatives_rejected == null then "-" else "\(.negatives_rejected * .negatives | round) of \(.negatives)" end) | \(.timing.recognition_ms_median | ms) |\(if .error then " error: \(.error)" else "" end)"' "$work/eval.json" >&2
 }
 
 table_bench() {
@@ -150,10 +150,10 @@ stream_row() {
   local label=$1 model=$2
   shift 2
   mudra evaluate --model "$model" "$@" --json --quiet >"$work/stream.json"
-  jq --arg label "$label" --arg cmd "mudra evaluate --model $(basename "$model") $(show "$@") --json" \
-    '{"label": $label, command: $cmd, report: (del(.missed, .wrong) + {missed: (.missed | length), wrong: .wrong})}' \
+  jq --arg name "$label" --arg cmd "mudra evaluate --model $(basename "$model") $(show "$@") --json" \
+    '{"label": $name, command: $cmd, report: (del(.missed, .wrong) + {missed: (.missed | length), wrong: .wrong})}' \
     "$work/stream.json"
-  jq -r --arg label "$label" '"| \($label) | \(.f1 * 1000 | round / 1000) | \(.precision * 1000 | round / 1000) / \(.recall * 1000 | round / 1000) | \(.mean_jaccard * 1000 | round / 1000) | \(.levenshtein_accuracy * 1000 | round / 1000) | \(.latency_ms_median // "-" | tostring) ms | \(.movement_false_alarms) |"' "$work/stream.json" >&2
+  jq -r --arg name "$label" '"| \($name) | \(.f1 * 1000 | round / 1000) | \(.precision * 1000 | round / 1000) / \(.recall * 1000 | round / 1000) | \(.mean_jaccard * 1000 | round / 1000) | \(.levenshtein_accuracy * 1000 | round / 1000) | \(.latency_ms_median // "-" | tostring) ms | \(.movement_false_alarms) |"' "$work/stream.json" >&2
 }
 
 # The EgoGestAR halves joined into streams (pauses of 1-3 s holding each clip's first frame):
