@@ -59,9 +59,10 @@ half() {
   echo "$dir"
 }
 
-# stamp TABLE FILE: wraps the results in FILE with the commit (of this checkout, and of the
-# checkout the binary was built in, which differ when MUDRA points elsewhere), the date, the
-# machine and the binary's version, and writes OUT/TABLE.json atomically.
+# stamp TABLE FILE: wraps the results in FILE with the commit of this checkout, the binary's path,
+# its modification time and the HEAD of the checkout it lies in (when MUDRA points into another
+# worktree, that HEAD is the one at measuring time, which a later commit there may have moved past
+# the build), the date, the machine and the binary's version, and writes OUT/TABLE.json atomically.
 stamp() {
   local commit dirty bdir bcommit bdirty
   commit=$(git rev-parse HEAD 2>/dev/null || echo unknown)
@@ -72,11 +73,12 @@ stamp() {
   bdirty=$([[ $bcommit != unknown && -z $(git -C "$bdir" status --porcelain --untracked-files=no 2>/dev/null) ]] && echo false || echo true)
   jq --arg table "$1" --arg commit "$commit" --argjson dirty "$dirty" \
     --arg bpath "$(readlink -f "$MUDRA")" --arg bcommit "$bcommit" --argjson bdirty "$bdirty" \
+    --arg bbuilt "$(date -u -r "$MUDRA" +%Y-%m-%dT%H:%M:%SZ)" \
     --arg date "$(date -u +%Y-%m-%dT%H:%M:%SZ)" --arg cpu "$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ //')" \
     --argjson cores "$(nproc)" --arg kernel "$(uname -sr)" --arg load "$(cut -d' ' -f1-3 /proc/loadavg)" \
     --arg version "$("$MUDRA" --version)" \
     '{table: $table, commit: $commit, dirty: $dirty, date: $date,
-      binary: {path: $bpath, commit: $bcommit, dirty: $bdirty},
+      binary: {path: $bpath, built: $bbuilt, checkout_head: $bcommit, checkout_dirty: $bdirty},
       machine: {cpu: $cpu, cores: $cores, kernel: $kernel, load_at_end: $load}, mudra: $version,
       rayon_threads: 1, runs: .}' "$2" >"$OUT/$1.json.tmp"
   mv "$OUT/$1.json.tmp" "$OUT/$1.json"
