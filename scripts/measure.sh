@@ -48,6 +48,8 @@ need() { [[ -e $1 ]] || { echo "measure: $1 is absent (the shared data beside th
 # half NAME FIRST LAST: a class-per-folder tree of links to videos FIRST..LAST of every class.
 half() {
   local dir=$work/$1 class n
+  # Made once a run: `all` and several tables in one run share the halves.
+  [[ -d $dir ]] && { echo "$dir"; return; }
   need "$videos"
   for class in "$videos"/*/; do
     class=$(basename "$class")
