@@ -157,7 +157,7 @@ stream_row() {
   jq --arg name "$label" --arg cmd "mudra evaluate --model $(basename "$model") $(show "$@") --json" \
     '{"label": $name, command: $cmd, report: (del(.missed, .wrong) + {missed: (.missed | length), wrong: .wrong})}' \
     "$work/stream.json"
-  jq -r --arg name "$label" '"| \($name) | \(.f1 * 1000 | round / 1000) | \(.precision * 1000 | round / 1000) / \(.recall * 1000 | round / 1000) | \(.mean_jaccard * 1000 | round / 1000) | \(.levenshtein_accuracy * 1000 | round / 1000) | \(.latency_ms_median // "-" | tostring) ms | \(.movement_false_alarms) |"' "$work/stream.json" >&2
+  jq -r --arg name "$label" '"| \($name) | \(.f1 * 1000 | round / 1000) | \(.precision * 1000 | round / 1000) / \(.recall * 1000 | round / 1000) | \(.mean_jaccard * 1000 | round / 1000) | \(.levenshtein_accuracy * 1000 | round / 1000) | \(if .latency_ms_median == null then "-" else "\(.latency_ms_median | round) ms" end) | \(.movement_false_alarms) |"' "$work/stream.json" >&2
 }
 
 # The EgoGestAR halves joined into streams (pauses of 1-3 s holding each clip's first frame):
