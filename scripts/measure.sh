@@ -35,13 +35,20 @@ if [[ -z ${MUDRA:-} ]]; then
   MUDRA=${CARGO_TARGET_DIR:-$root/target}/release/mudra
 fi
 [[ -x $MUDRA ]] || { echo "measure: $MUDRA is not an executable mudra" >&2; exit 1; }
-mudra() { nice -n 10 "$MUDRA" "$@"; }
 # show ARGS...: a command line as the docs print it (the shared folder and the scratch folder by name).
 show() { local s="$*"; s=${s//$work\//}; echo "${s//$SHARED/../shared}"; }
 
 work=$(mktemp -d "${TMPDIR:-/tmp}/mudra-measure.XXXXXX")
 trap 'rm -rf "$work"' EXIT
 mkdir -p "$OUT"
+
+# One binary for the whole run: a copy, so that a rebuild of MUDRA meanwhile (another worktree's
+# cargo build) cannot mix two builds in one table. The stamp names the original and its build time.
+binary_path=$(readlink -f "$MUDRA")
+binary_built=$(date -u -r "$binary_path" +%Y-%m-%dT%H:%M:%SZ)
+cp "$binary_path" "$work/mudra"
+MUDRA=$work/mudra
+mudra() { nice -n 10 "$MUDRA" "$@"; }
 
 need() { [[ -e $1 ]] || { echo "measure: $1 is absent (the shared data beside the repository; set SHARED)" >&2; exit 1; }; }
 
@@ -70,12 +77,12 @@ stamp() {
   commit=$(git rev-parse HEAD 2>/dev/null || echo unknown)
   dirty=$([[ -z $(git status --porcelain --untracked-files=no 2>/dev/null) ]] && echo false || echo true)
   # The binary's own checkout (MUDRA may come from another worktree than this one).
-  bdir=$(dirname "$(readlink -f "$MUDRA")")
+  bdir=$(dirname "$binary_path")
   bcommit=$(git -C "$bdir" rev-parse HEAD 2>/dev/null || echo unknown)
   bdirty=$([[ $bcommit != unknown && -z $(git -C "$bdir" status --porcelain --untracked-files=no 2>/dev/null) ]] && echo false || echo true)
   jq --arg table "$1" --arg commit "$commit" --argjson dirty "$dirty" \
-    --arg bpath "$(readlink -f "$MUDRA")" --arg bcommit "$bcommit" --argjson bdirty "$bdirty" \
-    --arg bbuilt "$(date -u -r "$MUDRA" +%Y-%m-%dT%H:%M:%SZ)" \
+    --arg bpath "$binary_path" --arg bcommit "$bcommit" --argjson bdirty "$bdirty" \
+    --arg bbuilt "$binary_built" \
     --arg date "$(date -u +%Y-%m-%dT%H:%M:%SZ)" --arg cpu "$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ //')" \
     --argjson cores "$(nproc)" --arg kernel "$(uname -sr)" --arg load "$(cut -d' ' -f1-3 /proc/loadavg)" \
     --arg version "$("$MUDRA" --version)" \
