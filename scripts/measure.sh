@@ -35,7 +35,6 @@ if [[ -z ${MUDRA:-} ]]; then
   MUDRA=${CARGO_TARGET_DIR:-$root/target}/release/mudra
 fi
 [[ -x $MUDRA ]] || { echo "measure: $MUDRA is not an executable mudra" >&2; exit 1; }
-mudra() { nice -n 10 "$MUDRA" "$@"; }
 # show ARGS...: a command line as the docs print it (the shared folder and the scratch folder by name).
 show() { local s="$*"; s=${s//$work\//}; echo "${s//$SHARED/../shared}"; }
 
@@ -43,11 +42,21 @@ work=$(mktemp -d "${TMPDIR:-/tmp}/mudra-measure.XXXXXX")
 trap 'rm -rf "$work"' EXIT
 mkdir -p "$OUT"
 
+# One binary for the whole run: a copy, so that a rebuild of MUDRA meanwhile (another worktree's
+# cargo build) cannot mix two builds in one table. The stamp names the original and its build time.
+binary_path=$(readlink -f "$MUDRA")
+binary_built=$(date -u -r "$binary_path" +%Y-%m-%dT%H:%M:%SZ)
+cp "$binary_path" "$work/mudra"
+MUDRA=$work/mudra
+mudra() { nice -n 10 "$MUDRA" "$@"; }
+
 need() { [[ -e $1 ]] || { echo "measure: $1 is absent (the shared data beside the repository; set SHARED)" >&2; exit 1; }; }
 
 # half NAME FIRST LAST: a class-per-folder tree of links to videos FIRST..LAST of every class.
 half() {
   local dir=$work/$1 class n
+  # Made once a run: `all` and several tables in one run share the halves.
+  [[ -d $dir ]] && { echo "$dir"; return; }
   need "$videos"
   for class in "$videos"/*/; do
     class=$(basename "$class")
@@ -59,17 +68,26 @@ half() {
   echo "$dir"
 }
 
-# stamp TABLE FILE: wraps the results in FILE with the commit, the date, the machine and the
-# binary's version, and writes OUT/TABLE.json atomically.
+# stamp TABLE FILE: wraps the results in FILE with the commit of this checkout, the binary's path,
+# its modification time and the HEAD of the checkout it lies in (when MUDRA points into another
+# worktree, that HEAD is the one at measuring time, which a later commit there may have moved past
+# the build), the date, the machine and the binary's version, and writes OUT/TABLE.json atomically.
 stamp() {
-  local commit dirty
+  local commit dirty bdir bcommit bdirty
   commit=$(git rev-parse HEAD 2>/dev/null || echo unknown)
   dirty=$([[ -z $(git status --porcelain --untracked-files=no 2>/dev/null) ]] && echo false || echo true)
+  # The binary's own checkout (MUDRA may come from another worktree than this one).
+  bdir=$(dirname "$binary_path")
+  bcommit=$(git -C "$bdir" rev-parse HEAD 2>/dev/null || echo unknown)
+  bdirty=$([[ $bcommit != unknown && -z $(git -C "$bdir" status --porcelain --untracked-files=no 2>/dev/null) ]] && echo false || echo true)
   jq --arg table "$1" --arg commit "$commit" --argjson dirty "$dirty" \
+    --arg bpath "$binary_path" --arg bcommit "$bcommit" --argjson bdirty "$bdirty" \
+    --arg bbuilt "$binary_built" \
     --arg date "$(date -u +%Y-%m-%dT%H:%M:%SZ)" --arg cpu "$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ //')" \
     --argjson cores "$(nproc)" --arg kernel "$(uname -sr)" --arg load "$(cut -d' ' -f1-3 /proc/loadavg)" \
     --arg version "$("$MUDRA" --version)" \
     '{table: $table, commit: $commit, dirty: $dirty, date: $date,
+      binary: {path: $bpath, built: $bbuilt, checkout_head: $bcommit, checkout_dirty: $bdirty},
       machine: {cpu: $cpu, cores: $cores, kernel: $kernel, load_at_end: $load}, mudra: $version,
       rayon_threads: 1, runs: .}' "$2" >"$OUT/$1.json.tmp"
   mv "$OUT/$1.json.tmp" "$OUT/$1.json"
@@ -84,17 +102,22 @@ evaluate_row() {
   t0=$(date +%s.%N)
   mudra evaluate "$@" --json --quiet >"$work/eval.json"
   t1=$(date +%s.%N)
-  jq --arg label "$label" --arg cmd "mudra evaluate $(show "$@") --json" --argjson wall "$(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.1f", b - a }')" \
-    '{label: $label, command: $cmd, wall_s: $wall, results: [.results[] | {features, classifier, accuracy,
+  jq --arg name "$label" --argjson neg "$(jq -c '.negative_classes // []' "$work/eval.json")" \
+    --arg cmd "mudra evaluate $(show "$@") --json" --argjson wall "$(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.1f", b - a }')" \
+    '{"label": $name, command: $cmd, wall_s: $wall, results: [.results[] | {features, classifier, accuracy,
       accuracy_with_rejection, negatives, negatives_rejected, false_rejection_rate, timing, error,
-      wrong: [.samples[] | select(.label != .truth) | {sample, truth, best, label, rejected_because}]}],
-      failed_samples: (.failed_samples // .skipped_samples // [])}' "$work/eval.json"
-  jq -r --arg label "$label" '.results[] | "| \($label) | \(.features) | \(.classifier) | \(.accuracy * 100 | round)% | \(.accuracy_with_rejection * 100 | round)% | \(.negatives_rejected // "-") of \(.negatives) |"' "$work/eval.json" >&2
+      wrong: [.samples[] | select(if (.truth | IN($neg[])) then .label != null else .label != .truth end)
+        | {sample, truth, best, "label": .label, rejected_because}]}],
+      failed_samples: (.failed_samples // .skipped_samples // []), left_out: (.left_out // [])}' "$work/eval.json"
+  # negatives_rejected is a share of the negatives: printed as a count.
+  jq -r --arg name "$label" 'def pct: if . == null then "-" else "\(. * 1000 | round / 10)%" end;
+    def ms: if . == null then "-" else "\(. * 100 | round / 100) ms" end;
+    .results[] | "| \($name) | \(.features) | \(.classifier) | \(.accuracy | pct) | \(.accuracy_with_rejection | pct) | \(if .negatives_rejected == null then "-" else "\(.negatives_rejected * .negatives | round) of \(.negatives)" end) | \(.timing.recognition_ms_median | ms) |\(if .error then " error: \(.error)" else "" end)"' "$work/eval.json" >&2
 }
 
 table_bench() {
   mudra bench --json >"$work/bench.json"
-  jq '[{label: "mudra bench --json", command: "RAYON_NUM_THREADS=1 mudra bench --json", figures: .}]' \
+  jq '[{"label": "mudra bench --json", command: "RAYON_NUM_THREADS=1 mudra bench --json", figures: .}]' \
     "$work/bench.json" >"$work/rows.json"
   stamp bench "$work/rows.json"
 }
@@ -138,10 +161,10 @@ stream_row() {
   local label=$1 model=$2
   shift 2
   mudra evaluate --model "$model" "$@" --json --quiet >"$work/stream.json"
-  jq --arg label "$label" --arg cmd "mudra evaluate --model $(basename "$model") $(show "$@") --json" \
-    '{label: $label, command: $cmd, report: (del(.missed, .wrong) + {missed: (.missed | length), wrong: .wrong})}' \
+  jq --arg name "$label" --arg cmd "mudra evaluate --model $(basename "$model") $(show "$@") --json" \
+    '{"label": $name, command: $cmd, report: (del(.missed, .wrong) + {missed: (.missed | length), wrong: .wrong})}' \
     "$work/stream.json"
-  jq -r --arg label "$label" '"| \($label) | \(.f1 * 1000 | round / 1000) | \(.precision * 1000 | round / 1000) / \(.recall * 1000 | round / 1000) | \(.mean_jaccard * 1000 | round / 1000) | \(.levenshtein_accuracy * 1000 | round / 1000) | \(.latency_ms_median // "-" | tostring) ms | \(.movement_false_alarms) |"' "$work/stream.json" >&2
+  jq -r --arg name "$label" '"| \($name) | \(.f1 * 1000 | round / 1000) | \(.precision * 1000 | round / 1000) / \(.recall * 1000 | round / 1000) | \(.mean_jaccard * 1000 | round / 1000) | \(.levenshtein_accuracy * 1000 | round / 1000) | \(if .latency_ms_median == null then "-" else "\(.latency_ms_median | round) ms" end) | \(.movement_false_alarms) |"' "$work/stream.json" >&2
 }
 
 # The EgoGestAR halves joined into streams (pauses of 1-3 s holding each clip's first frame):
