@@ -51,7 +51,7 @@ impl Need {
         match self {
             Need::Ffmpeg => "ffmpeg",
             Need::Shared => "the shared data",
-            Need::Models => "the hand models",
+            Need::Models => "the hand-model cache",
             Need::Chromium => "chromium",
         }
     }
