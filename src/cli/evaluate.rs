@@ -6,7 +6,7 @@ use std::process::ExitCode;
 
 use anyhow::bail;
 use clap::Args;
-use mudra::dataset::{Dataset, SplitSpec};
+use mudra::dataset::{Dataset, GroupRule, SplitSpec};
 use mudra::evaluate::{EvalReport, EvaluateConfig, evaluate_with};
 use mudra::presets;
 
@@ -43,6 +43,16 @@ pub struct EvaluateArgs {
     /// Seed of the split.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Leave one group out (a signer, a session): a fold per group, tested on a model trained on
+    /// all the others. `prefix`: the group is the file name up to its first `_` (`user01` of
+    /// `user01_R03.mp4`); `INDEX.tsv:COLUMN`: the COLUMN of a tab-separated index whose `file`
+    /// column holds each sample's path below the dataset folder.
+    #[arg(long, value_name = "RULE", conflicts_with_all = ["folds", "train_count"])]
+    pub group_by: Option<String>,
+    /// With --group-by: only these groups take part (comma-separated), e.g. the signers settings
+    /// are chosen on, so that the others stay unseen.
+    #[arg(long, value_name = "NAMES", requires = "group_by")]
+    pub groups: Option<String>,
     /// Classes of negatives (never trained, should be rejected), comma-separated. A class named
     /// `unclassified` always is.
     #[arg(long, default_value = mudra::dataset::UNCLASSIFIED)]
@@ -73,18 +83,25 @@ pub fn run(a: &EvaluateArgs) -> anyhow::Result<ExitCode> {
     if a.stream.wanted() {
         return super::spotting::run(&a.stream, a.seed, a.json, a.quiet);
     }
-    let ds = match (&a.dataset, &a.train, &a.test) {
+    let mut ds = match (&a.dataset, &a.train, &a.test) {
         (Some(d), None, None) => Dataset::open(d)?,
         (None, Some(tr), Some(te)) => Dataset::open_pair(tr, te)?,
         _ => bail!(
             "give a DATASET folder, or --train DIR and --test DIR, or --model MODEL with --stream VIDEO or --stream-folder DIR"
         ),
     };
-    let split = match (a.train_count, a.folds) {
-        (Some(train), _) => SplitSpec::Count { train, test: a.test_count, seed: a.seed },
-        (None, Some(k)) => SplitSpec::KFold { k, seed: a.seed },
-        (None, None) if ds.given_test.is_some() => SplitSpec::Given,
-        (None, None) => {
+    let rule = a.group_by.as_deref().map(GroupRule::parse).transpose()?;
+    if let (Some(rule), Some(only)) = (&rule, &a.groups) {
+        let only: Vec<String> =
+            only.split(',').map(|g| g.trim().to_string()).filter(|g| !g.is_empty()).collect();
+        rule.retain(&mut ds, &only)?;
+    }
+    let split = match (rule.clone(), a.train_count, a.folds) {
+        (Some(rule), _, _) => SplitSpec::ByGroup { rule },
+        (None, Some(train), _) => SplitSpec::Count { train, test: a.test_count, seed: a.seed },
+        (None, None, Some(k)) => SplitSpec::KFold { k, seed: a.seed },
+        (None, None, None) if ds.given_test.is_some() => SplitSpec::Given,
+        (None, None, None) => {
             let smallest = ds.counts().into_iter().min().unwrap_or(0);
             SplitSpec::KFold { k: smallest.clamp(2, 5), seed: a.seed }
         }
@@ -120,8 +137,32 @@ pub fn run(a: &EvaluateArgs) -> anyhow::Result<ExitCode> {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         print_text(&report);
+        if let Some(rule) = &rule {
+            print_by_group(&report, &ds, rule)?;
+        }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The best result's accuracy on each held-out group (a signer the model never saw).
+fn print_by_group(r: &EvalReport, ds: &Dataset, rule: &GroupRule) -> anyhow::Result<()> {
+    let Some(best) = r.best() else { return Ok(()) };
+    let group_of: std::collections::HashMap<&str, String> =
+        ds.samples.iter().map(|s| s.name.as_str()).zip(rule.groups(ds)?).collect();
+    let mut by: std::collections::BTreeMap<&str, (usize, usize, usize)> = Default::default();
+    for o in best.samples.iter().filter(|o| o.truth != mudra::dataset::UNCLASSIFIED) {
+        let Some(g) = group_of.get(o.sample.as_str()) else { continue };
+        let e = by.entry(g.as_str()).or_default();
+        e.0 += 1;
+        e.1 += usize::from(o.best.as_deref() == Some(o.truth.as_str()));
+        e.2 += usize::from(o.label.as_deref() == Some(o.truth.as_str()));
+    }
+    let pct = |k: usize, n: usize| 100.0 * k as f64 / n.max(1) as f64;
+    println!("\nby held-out group ({} + {}): accuracy / with rejection", best.features, best.classifier);
+    for (g, (n, top, rej)) in by {
+        println!("  {g:<14} {:>5.1}% / {:>5.1}%  ({n} samples)", pct(top, n), pct(rej, n));
+    }
+    Ok(())
 }
 
 /// The accuracy table, then the best result's per-class metrics and confusion matrix.

@@ -14,7 +14,7 @@ use crate::sequence::Sequence;
 use crate::util::natural_cmp;
 use crate::{Error, Result};
 
-pub use split::{Fold, SplitSpec};
+pub use split::{Fold, GroupRule, SplitSpec};
 
 /// File extensions read as videos (through ffmpeg).
 /// The class of movements that are no gesture: a negative (never a label) wherever a dataset has

@@ -20,6 +20,116 @@ pub enum SplitSpec {
     KFold { k: usize, seed: u64 },
     /// The dataset's own split (`train/` + `test/` folders, `.ts` TRAIN/TEST files).
     Given,
+    /// Leave one group out: a fold per group (a signer, a session, a room) whose samples are
+    /// tested on a model trained on every other group's, so that the figures say how the method
+    /// carries to a group it never saw. [`GroupRule`] reads each sample's group.
+    ByGroup { rule: GroupRule },
+}
+
+/// How a sample's group is read.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GroupRule {
+    /// The file name up to its first `_`: `user01` of `G01_hi/user01_R03.mp4`.
+    Prefix,
+    /// A tab-separated index file with a header row: the group is the `column` of the row whose
+    /// `file` column is the sample's name (its path below the dataset folder).
+    Index { file: std::path::PathBuf, column: String },
+}
+
+impl GroupRule {
+    /// Keeps only the samples of `ds` whose group is one of `only` (a half of the signers, to
+    /// choose settings on while the other half stays unseen); an error names a group no sample has.
+    pub fn retain(&self, ds: &mut Dataset, only: &[String]) -> Result<()> {
+        let groups = self.groups(ds)?;
+        if let Some(g) = only.iter().find(|g| !groups.contains(g)) {
+            let mut have: Vec<&String> = groups.iter().collect();
+            have.sort();
+            have.dedup();
+            let have: Vec<&str> = have.into_iter().map(String::as_str).collect();
+            return Err(Error::data(format!(
+                "no sample is of group `{g}` (the groups: {})",
+                have.join(", ")
+            )));
+        }
+        let keep: Vec<bool> = groups.iter().map(|g| only.contains(g)).collect();
+        let mut k = keep.iter();
+        ds.samples.retain(|_| *k.next().unwrap_or(&false));
+        if let Some(given) = &mut ds.given_test {
+            let mut k = keep.iter();
+            given.retain(|_| *k.next().unwrap_or(&false));
+        }
+        Ok(())
+    }
+
+    /// `prefix`, or `FILE.tsv:COLUMN`.
+    pub fn parse(s: &str) -> Result<GroupRule> {
+        if s == "prefix" {
+            return Ok(GroupRule::Prefix);
+        }
+        match s.rsplit_once(':') {
+            Some((file, column)) if !file.is_empty() && !column.is_empty() => {
+                Ok(GroupRule::Index { file: file.into(), column: column.to_string() })
+            }
+            _ => Err(Error::config(format!(
+                "--group-by {s}: give `prefix` (the file name up to its first `_`) or \
+                 `INDEX.tsv:COLUMN` (a tab-separated index with `file` and COLUMN columns)"
+            ))),
+        }
+    }
+
+    /// The group of every sample of `ds`, in order; an error names a sample whose group cannot
+    /// be read.
+    pub fn groups(&self, ds: &Dataset) -> Result<Vec<String>> {
+        match self {
+            GroupRule::Prefix => ds
+                .samples
+                .iter()
+                .map(|s| {
+                    let file = s.name.rsplit(['/', '\\']).next().unwrap_or(&s.name);
+                    match file.split_once('_') {
+                        Some((g, _)) if !g.is_empty() => Ok(g.to_string()),
+                        _ => Err(Error::data(format!(
+                            "cannot tell the group of {}: its file name has no `GROUP_` prefix (name the \
+                             files GROUP_REST, or give --group-by INDEX.tsv:COLUMN)",
+                            s.name
+                        ))),
+                    }
+                })
+                .collect(),
+            GroupRule::Index { file, column } => {
+                let text = std::fs::read_to_string(file)
+                    .map_err(|e| Error::data(format!("--group-by: cannot read {}: {e}", file.display())))?;
+                let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+                let header: Vec<&str> = lines.next().unwrap_or_default().split('\t').collect();
+                let col = |name: &str| {
+                    header.iter().position(|h| h.trim() == name).ok_or_else(|| {
+                        Error::data(format!(
+                            "{}: no `{name}` column in its header ({})",
+                            file.display(),
+                            header.join(", ")
+                        ))
+                    })
+                };
+                let (fc, gc) = (col("file")?, col(column)?);
+                let mut by_file = std::collections::HashMap::new();
+                for l in lines {
+                    let f: Vec<&str> = l.split('\t').collect();
+                    if let (Some(k), Some(g)) = (f.get(fc), f.get(gc)) {
+                        by_file.insert(k.trim().to_string(), g.trim().to_string());
+                    }
+                }
+                ds.samples
+                    .iter()
+                    .map(|s| {
+                        by_file.get(&s.name).cloned().ok_or_else(|| {
+                            Error::data(format!("{} has no row for {}", file.display(), s.name))
+                        })
+                    })
+                    .collect()
+            }
+        }
+    }
 }
 
 /// One round of evaluation: indices into the dataset's samples.
@@ -41,6 +151,12 @@ impl SplitSpec {
             }
             SplitSpec::KFold { k, seed } => format!("stratified {k}-fold cross-validation (seed {seed})"),
             SplitSpec::Given => "the dataset's own train/test split".to_string(),
+            SplitSpec::ByGroup { rule: GroupRule::Prefix } => {
+                "leave one group out (the group: the file name up to its first `_`)".to_string()
+            }
+            SplitSpec::ByGroup { rule: GroupRule::Index { file, column } } => {
+                format!("leave one group out (the group: column `{column}` of {})", file.display())
+            }
         }
     }
 
@@ -100,6 +216,32 @@ impl SplitSpec {
                 }
                 vec![fold]
             }
+            SplitSpec::ByGroup { rule } => {
+                let groups = rule.groups(ds)?;
+                let mut names: Vec<&String> = groups.iter().collect();
+                names.sort();
+                names.dedup();
+                if names.len() < 2 {
+                    return Err(Error::data(format!(
+                        "leave one group out needs two groups or more; the samples are all of `{}`",
+                        names.first().map_or("", |g| g.as_str())
+                    )));
+                }
+                names
+                    .iter()
+                    .map(|&g| {
+                        let mut fold = Fold { train: Vec::new(), test: Vec::new() };
+                        for (i, (s, sg)) in ds.samples.iter().zip(&groups).enumerate() {
+                            if sg == g {
+                                fold.test.push(i);
+                            } else if !negatives.contains(&s.class) {
+                                fold.train.push(i);
+                            }
+                        }
+                        fold
+                    })
+                    .collect()
+            }
             SplitSpec::KFold { k, seed } => {
                 if *k < 2 {
                     return Err(Error::config("k-fold cross-validation needs k >= 2"));
@@ -141,5 +283,79 @@ impl SplitSpec {
             }
         }
         Ok(folds)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dataset::{Sample, SampleData};
+
+    /// Two classes (the second the negatives), signers a, b, c, two takes each of each class.
+    fn signed() -> Dataset {
+        let mut samples = Vec::new();
+        for (class, name) in [(0, "HI"), (1, "unclassified")] {
+            for signer in ["a", "b", "c"] {
+                for rep in 1..=2 {
+                    samples.push(Sample {
+                        name: format!("{name}/{signer}_R{rep}.mp4"),
+                        class,
+                        data: SampleData::Provided,
+                    });
+                }
+            }
+        }
+        Dataset {
+            root: "d".into(),
+            classes: vec!["HI".into(), "unclassified".into()],
+            samples,
+            given_test: None,
+        }
+    }
+
+    #[test]
+    fn leave_one_group_out_tests_each_group_once_and_never_trains_on_it() {
+        let ds = signed();
+        let folds = SplitSpec::ByGroup { rule: GroupRule::Prefix }.folds(&ds, &[1]).unwrap();
+        assert_eq!(folds.len(), 3);
+        let groups = GroupRule::Prefix.groups(&ds).unwrap();
+        let mut tested = vec![0; ds.samples.len()];
+        for f in &folds {
+            let g = &groups[f.test[0]];
+            assert!(f.test.iter().all(|&i| &groups[i] == g), "one group a fold");
+            assert!(f.train.iter().all(|&i| &groups[i] != g && ds.samples[i].class == 0));
+            assert_eq!(f.train.len(), 4);
+            f.test.iter().for_each(|&i| tested[i] += 1);
+        }
+        assert!(tested.iter().all(|&n| n == 1), "every sample tested once: {tested:?}");
+    }
+
+    #[test]
+    fn groups_from_an_index_and_a_half_of_them_kept() {
+        let dir = tempfile::tempdir().unwrap();
+        let index = dir.path().join("index.tsv");
+        let mut text = String::from("class\tfile\tsigner\n");
+        for s in signed().samples {
+            let signer = if s.name.contains("/a_") { "left" } else { "right" };
+            text += &format!("x\t{}\t{signer}\n", s.name);
+        }
+        std::fs::write(&index, text).unwrap();
+        let rule = GroupRule::parse(&format!("{}:signer", index.display())).unwrap();
+        let ds = signed();
+        let g = rule.groups(&ds).unwrap();
+        assert_eq!(g.iter().filter(|g| *g == "left").count(), 4);
+        let mut half = signed();
+        GroupRule::Prefix.retain(&mut half, &["a".into(), "c".into()]).unwrap();
+        assert_eq!(half.samples.len(), 8);
+        assert!(half.samples.iter().all(|s| !s.name.contains("/b_")));
+        let e = GroupRule::Prefix.retain(&mut half, &["z".into()]).unwrap_err().to_string();
+        assert!(e.contains("no sample is of group `z`") && e.contains("a, c"), "{e}");
+        let e = GroupRule::parse(&format!("{}:nope", index.display())).unwrap().groups(&ds).unwrap_err();
+        assert!(e.to_string().contains("no `nope` column"), "{e}");
+        assert!(GroupRule::parse("signer").is_err());
+        let mut one = signed();
+        GroupRule::Prefix.retain(&mut one, &["a".into()]).unwrap();
+        let e = SplitSpec::ByGroup { rule: GroupRule::Prefix }.folds(&one, &[1]).unwrap_err();
+        assert!(e.to_string().contains("two groups or more"), "{e}");
     }
 }

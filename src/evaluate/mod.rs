@@ -277,7 +277,7 @@ fn check_left_classes(
     let min = match split {
         SplitSpec::KFold { .. } => 2,
         SplitSpec::Count { train, test, .. } => train + test.unwrap_or(1),
-        SplitSpec::Given => 1,
+        SplitSpec::Given | SplitSpec::ByGroup { .. } => 1,
     };
     let mut counts = vec![0usize; kept.classes.len()];
     for (i, s) in kept.samples.iter().enumerate() {
