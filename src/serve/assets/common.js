@@ -142,16 +142,20 @@ Mudra.Robot = class {
     this.canvas = canvas; this.ctx = canvas.getContext("2d");
     this.rest = rest; this.motion = null; this.t0 = 0; this.title = "HOAP-2";
     this.frame = 0; this.playing = false;
+    // For the browser tests: motions played, frames of them drawn.
+    this.plays = 0; this.drawn = 0;
     this.draw(rest, this.title, 0);
   }
   play(motion) {
     this.motion = motion; this.t0 = performance.now(); this.title = motion.gesture; this.playing = true;
+    this.plays += 1;
     const step = () => {
       const k = Math.floor((performance.now() - this.t0) / 1000 / motion.dt);
       if (this.motion !== motion) return;
       const i = Math.min(k, motion.frames.length - 1);
       this.frame = i;
       this.draw(motion.frames[i], motion.gesture, i * motion.dt);
+      this.drawn += 1;
       if (k < motion.frames.length - 1) requestAnimationFrame(step); else this.playing = false;
     };
     requestAnimationFrame(step);

@@ -9,6 +9,11 @@
   // What the page has seen, for people and for the browser tests.
   const state = window.mudra = { frames: 0, dropped: 0, limited: 0, events: [], errors: [], lastLabel: null, ms: [] };
   let robot = null, ws = null, phase = "idle", lastFps = { t: performance.now(), n: 0, fps: 0 };
+  // The HOAP-2's animation, for the browser tests: the motion last played, the frame shown, the
+  // motions played and the frames of them drawn.
+  Object.defineProperty(state, "robot", { enumerable: true, get: () => robot && {
+    gesture: robot.motion ? robot.motion.gesture : null, frame: robot.frame,
+    frames: robot.motion ? robot.motion.frames.length : 0, plays: robot.plays, drawn: robot.drawn, playing: robot.playing } });
   const camera = new Mudra.Camera($("video"), $("camera"), W, H);
   const sight = new Mudra.Sight();
   camera.overlay = (g) => {
@@ -40,7 +45,7 @@
       $("rates").textContent = `${lastFps.fps.toFixed(0)} frames/s processed, ${msg.dropped} dropped by the server, ` +
         `${msg.ms.toFixed(1)} ms a frame` + (state.rtt ? `, ${state.rtt.toFixed(0)} ms round trip` : "");
     } else if (msg.type === "event") {
-      state.events.push({ label: msg.label, reason: msg.reason, start: msg.start, end: msg.end });
+      state.events.push({ label: msg.label, reason: msg.reason, start: msg.start, end: msg.end, robot: msg.robot ? msg.robot.kind : null });
       state.lastLabel = msg.label;
       sight.event(msg);
       const unknown = msg.label === null;
