@@ -22,8 +22,6 @@
     g.strokeStyle = "#c23b3b"; g.lineWidth = 8; g.strokeRect(4, 4, 312, 232);
   };
   const send = (o) => ws.send(JSON.stringify(o));
-  // For scripted takes (the browser tests): the same socket.
-  window.mudraSend = send;
 
   // What is taught: chosen before the first take, fixed while the server keeps takes.
   function drawKind() {
