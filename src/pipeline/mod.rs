@@ -283,6 +283,4 @@ pub fn extract_all(pipes: &[PipelineConfig], data: &SampleData) -> Result<Vec<Ex
     Ok(out.into_iter().map(|e| e.expect("every pipeline ran")).collect())
 }
 
-pub(crate) fn ms(t: Instant) -> f64 {
-    t.elapsed().as_secs_f64() * 1e3
-}
+pub(crate) use crate::util::ms;

@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use super::{Extracted, FrameFeatures, PipelineConfig, ms};
 use crate::frame::{GrayFrame, RgbFrame};
 use crate::source::{self, Input, SourceOptions};
-use crate::track::{TrackerConfig, track_clip};
+use crate::track::{TrackerConfig, to_work_size, track_clip};
 use crate::{Error, Result};
 
 pub use crate::track::TrackedClip;
@@ -40,7 +40,15 @@ pub fn track_frames(
 ) -> Result<TrackedClip> {
     let first = frames.first().ok_or_else(|| Error::data("no frames: a gesture needs at least one"))?;
     let original = (first.width, first.height);
-    track_clip(source, frames.to_vec(), original, fps, decode_ms, tracker, None)
+    // Shrunk straight from the borrowed frames when the tracker keeps them smaller (the
+    // classical one), rather than copied whole first.
+    let t = Instant::now();
+    let kept = if tracker.frame_size(original, None) == original {
+        frames.to_vec()
+    } else {
+        to_work_size(frames, tracker)
+    };
+    track_clip(source, kept, original, fps, decode_ms + ms(t), tracker, None)
 }
 
 /// Runs a tracking pipeline's feature stage on a tracked clip, through `planned` (a hand

@@ -13,6 +13,7 @@ use std::time::Instant;
 use super::learned::{self, Models};
 use super::{Track, TrackMethod, TrackStatus, TrackerConfig, to_work_size, track_work_frames};
 use crate::frame::RgbFrame;
+use crate::util::ms;
 use crate::{Error, Result};
 
 /// A clip tracked: its frames as the tracker kept them and the track.
@@ -191,8 +192,4 @@ pub fn why_not_tracked(track: &Track) -> Option<String> {
             track.path_points.len()
         )),
     }
-}
-
-fn ms(t: Instant) -> f64 {
-    t.elapsed().as_secs_f64() * 1e3
 }

@@ -30,6 +30,11 @@ use std::cmp::Ordering;
 
 pub use atomic::atomic_write;
 
+/// Milliseconds since `t`: how every stage reports its cost.
+pub(crate) fn ms(t: std::time::Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}
+
 /// Compares names the way a person counts: runs of digits compare by value, so `2` comes before
 /// `10` and `frame9.png` before `frame10.png`; other characters compare as text.
 pub fn natural_cmp(a: &str, b: &str) -> Ordering {
