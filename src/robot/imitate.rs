@@ -60,6 +60,12 @@ pub fn imitate_traced(name: &str, points: &[[f64; 2]], fps: f64, opts: &ImitateO
     imitate_retargeted(name, traced.retargeted, opts)
 }
 
+/// A copied movement ([`super::copy::copy_bodies`]) sampled, validated and encoded as
+/// [`imitate`] does for a lexicon gesture.
+pub fn imitate_copied(name: &str, rt: Retargeted, opts: &ImitateOptions) -> Result<Imitation> {
+    imitate_retargeted(name, rt, opts)
+}
+
 fn imitate_retargeted(name: &str, rt: Retargeted, opts: &ImitateOptions) -> Result<Imitation> {
     let mut rows = rt.clip.sample_rows(ROW_PERIOD_S)?;
     let clamped_rows = if opts.clamp { rows.clamp() } else { ClampReport::default() };

@@ -7,6 +7,8 @@
 //! - [`retarget`]: lexicon gestures (degrees, human conventions) to HOAP-2 joint angles.
 //! - `ik`: a seen fingertip path traced by the right hand (inverse kinematics), for gestures
 //!   with no lexicon motion.
+//! - [`copy`]: a person's arms copied frame by frame from the body tracker's 3-D landmarks
+//!   (closed form, One Euro filter, limits), live or over a whole video.
 //! - [`webots`]: the 27-field motion files the Webots HOAP-2 sample controller plays.
 //! - [`playback`]: the controller emulated on the kinematic model, rendered as GIF and PNG.
 //! - [`driver`]: a robot driven live, step by step, motion after motion (the same rows).
@@ -14,6 +16,7 @@
 //! - [`imitate`](mod@imitate): all of it for one gesture, and the step from a recognised label through the
 //!   lexicon to the robot ([`mimic_recognised`]), as `mudra mimic` and `recognize --mimic` use it.
 
+pub mod copy;
 pub mod driver;
 pub(crate) mod ik;
 pub mod imitate;

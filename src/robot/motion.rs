@@ -37,6 +37,9 @@ pub struct JointKeyframe {
 pub struct Clip {
     name: String,
     keyframes: Vec<JointKeyframe>,
+    // Straight lines between keyframes instead of minimum-jerk blends: for keyframes as dense
+    // as a video's frames, where a blend would stop the arm at every frame.
+    linear: bool,
 }
 
 impl Clip {
@@ -68,7 +71,14 @@ impl Clip {
                 )));
             }
         }
-        Ok(Clip { name, keyframes })
+        Ok(Clip { name, keyframes, linear: false })
+    }
+
+    /// A clip that moves in straight lines (constant speed) between its keyframes, validated as
+    /// [`Clip::new`]: for keyframes as dense as a video's frames (a copied movement), whose
+    /// speed between two keyframes is then exactly their difference over their interval.
+    pub fn linear(name: impl Into<String>, keyframes: Vec<JointKeyframe>) -> Result<Clip> {
+        Ok(Clip { linear: true, ..Clip::new(name, keyframes)? })
     }
 
     /// The clip's name (the gesture's gloss for retargeted clips).
@@ -98,17 +108,20 @@ impl Clip {
             return kf[kf.len() - 1].angles;
         }
         let (a, b) = (&kf[next - 1], &kf[next]);
-        let w = minimum_jerk((t_s - a.time_s) / (b.time_s - a.time_s));
+        let s = (t_s - a.time_s) / (b.time_s - a.time_s);
+        let w = if self.linear { s } else { minimum_jerk(s) };
         std::array::from_fn(|i| a.angles[i] + (b.angles[i] - a.angles[i]) * w)
     }
 
-    /// The clip's highest joint speed (rad/s), from the minimum-jerk closed form, with the joint.
+    /// The clip's highest joint speed (rad/s), from the minimum-jerk closed form (or the
+    /// straight line's), with the joint.
     pub fn peak_velocity(&self) -> (f64, usize) {
+        let peak = if self.linear { 1.0 } else { MINIMUM_JERK_PEAK };
         let mut best = (0.0, 0);
         for w in self.keyframes.windows(2) {
             let dt = w[1].time_s - w[0].time_s;
             for i in 0..JOINT_COUNT {
-                let v = MINIMUM_JERK_PEAK * (w[1].angles[i] - w[0].angles[i]).abs() / dt;
+                let v = peak * (w[1].angles[i] - w[0].angles[i]).abs() / dt;
                 if v > best.0 {
                     best = (v, i);
                 }
