@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 
 use clap::Args;
 use mudra::lexicon::Lexicon;
+use mudra::live::copy::{LiveCopy, session_motion};
 use mudra::live::mimic::{MimicFiles, MimicTargets, MimicWorker};
 use mudra::live::{Engine, LiveInput, Next, ReaderConfig, SpottedEvent, Spotter};
 use mudra::model::Model;
@@ -50,6 +51,12 @@ pub struct LiveArgs {
     /// With --mimic, also write DIR/<GESTURE>.gif (the robot's playback).
     #[arg(long, requires = "mimic")]
     pub gif: bool,
+    /// With --mimic: the robot also copies the person's arms frame by frame (the holistic
+    /// tracker's pose on a thread of its own, beside recognition; needs the body models), written
+    /// at the end as DIR/copy.csv (and DIR/copy.gif with --gif). A recognised sign is still
+    /// answered with its own motion file.
+    #[arg(long, requires = "mimic")]
+    pub copy: bool,
     /// Make a running Webots HOAP-2 answer each recognised gesture: its controller field set to
     /// `<extern>`, and WEBOTS_CONTROLLER_URL (`tcp://HOST:PORT/ROBOT_NAME`) saying where it is.
     /// Motions play one after the other at the sample controller's 50 ms step. Needs a mudra
@@ -114,6 +121,8 @@ pub fn run(a: &LiveArgs) -> anyhow::Result<ExitCode> {
             Some(MimicWorker::to(MimicTargets { dir: dir.clone(), gif: a.gif, robot }, Lexicon::builtin())?)
         }
     };
+    let copy_opts = mudra::robot::copy::CopyOptions::default();
+    let mut copy = if a.copy { Some(LiveCopy::spawn(copy_opts)?) } else { None };
     let mut live = LiveInput::open(&input, &cfg)?;
     install_interrupt_handler();
     let status = (std::io::stderr().is_terminal() && !a.no_status)
@@ -126,6 +135,10 @@ pub fn run(a: &LiveArgs) -> anyhow::Result<ExitCode> {
         }
         match live.next(Duration::from_millis(100)) {
             Next::Frame(f) => {
+                if let Some(c) = copy.as_mut() {
+                    c.offer(&f.frame, f.t);
+                    c.poll();
+                }
                 let pushed = engine.push(&f.frame, f.t);
                 live.recycle(f.frame);
                 match pushed {
@@ -169,6 +182,9 @@ pub fn run(a: &LiveArgs) -> anyhow::Result<ExitCode> {
         events.len() - unknown,
         stats.too_short,
     );
+    if let (Some(c), Some(dir)) = (copy, &a.mimic) {
+        finish_copy(c, dir, a.gif, &copy_opts)?;
+    }
     if let Some(m) = mimic {
         let r = m.finish();
         for e in &r.errors {
@@ -193,6 +209,42 @@ pub fn run(a: &LiveArgs) -> anyhow::Result<ExitCode> {
         End::Ended | End::Interrupted => ExitCode::SUCCESS,
         End::Failed(_) => ExitCode::from(INPUT_FAILED),
     })
+}
+
+/// Writes the session's copy (DIR/copy.csv, and its playback with `gif`) and says how it went.
+fn finish_copy(
+    c: LiveCopy,
+    dir: &std::path::Path,
+    gif: bool,
+    opts: &mudra::robot::copy::CopyOptions,
+) -> anyhow::Result<()> {
+    let r = c.finish();
+    if let Some(e) = &r.error {
+        eprintln!("HOAP-2 copy stopped: {e}");
+    }
+    let mut delays: Vec<f64> = r.poses.iter().map(|p| p.delay_ms).collect();
+    let seen = r.poses.iter().filter(|p| p.seen).count();
+    let Some(rt) = session_motion("copy", &r.poses, opts)? else {
+        eprintln!("HOAP-2 copy: no frame was copied");
+        return Ok(());
+    };
+    let imitate = mudra::robot::ImitateOptions::default();
+    let im = mudra::robot::imitate::imitate_copied("copy", rt, &imitate)?;
+    let csv = dir.join("copy.csv");
+    im.file.write(&csv)?;
+    if gif {
+        mudra::robot::playback::write_gif(&dir.join("copy.gif"), &im.trajectory, "copy", &imitate.playback)?;
+    }
+    let p95 = mudra::util::stats::quantile(&delays, 0.95);
+    eprintln!(
+        "HOAP-2 copy: {} frames copied (a body in {seen}), {} dropped while the copy was busy; \
+         from a frame to the robot's pose median {:.0} ms, 95th percentile {p95:.0} ms; wrote {}",
+        r.poses.len(),
+        r.dropped,
+        mudra::util::stats::median(&mut delays),
+        csv.display()
+    );
+    Ok(())
 }
 
 /// Prints each event (and queues its imitation) as one line, flushed.

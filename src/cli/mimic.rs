@@ -1,5 +1,6 @@
 //! `mudra mimic GESTURE`: the HOAP-2 imitates a lexicon gesture; writes the Webots motion file,
-//! the playback GIF and a contact sheet.
+//! the playback GIF and a contact sheet. `mudra mimic --copy VIDEO` copies a person's arms
+//! instead ([`super::copy`]).
 
 use mudra::lexicon::Lexicon;
 use mudra::robot::imitate::{ImitateOptions, imitate, write_sheet};
@@ -19,12 +20,16 @@ pub enum StanceArg {
 /// Arguments of `mudra mimic`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct MimicArgs {
-    /// Gesture name from the lexicon (case-insensitive), e.g. ABOVE.
+    /// Gesture name from the lexicon (case-insensitive), e.g. ABOVE; with --copy, the video
+    /// whose person the robot copies; with --copy --rendered, lexicon gestures (comma-separated,
+    /// or `all`) that synthetic performers perform.
     pub gesture: String,
+    #[command(flatten)]
+    pub copy: super::copy::CopyArgs,
     /// Write the Webots HOAP-2 motion file (27 fields, 1 ms rows) here.
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
-    /// Write the playback animation (front and side views) here.
+    /// Write the playback animation (front and side views; with --copy, the person beside them) here.
     #[arg(long, value_name = "FILE")]
     pub gif: Option<PathBuf>,
     /// Write a contact sheet (a grid of frames over time) here.
@@ -52,6 +57,9 @@ pub struct MimicArgs {
 
 /// Runs `mudra mimic`.
 pub fn run(args: &MimicArgs, lexicon: &Lexicon) -> anyhow::Result<()> {
+    if args.copy.copy {
+        return super::copy::run(args, lexicon);
+    }
     let Some(gesture) = lexicon.get(&args.gesture) else {
         let names: Vec<&str> = lexicon.gestures.iter().map(|g| g.name.as_str()).collect();
         anyhow::bail!(

@@ -1,6 +1,7 @@
 //! The subcommands: each file parses its arguments, calls the library and prints.
 
 pub mod bench;
+pub mod copy;
 pub mod demo;
 pub mod evaluate;
 pub mod features;

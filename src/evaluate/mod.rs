@@ -7,6 +7,7 @@
 //! feature x classifier).
 
 pub mod choose;
+pub mod copy;
 pub(crate) mod metrics;
 pub mod spans;
 pub mod spotting;

@@ -19,6 +19,7 @@
 //! - `follow`: the learned or hybrid tracker following a movement's frames as they arrive;
 //! - `engine`: all of it, and the model's pipeline and decision stage on each movement
 //!   (`tracked`: a tracked-hand model's path and decision);
+//! - [`copy`]: the HOAP-2 copying the person's arms frame by frame, on a thread of its own;
 //! - [`mimic`]: the HOAP-2 motion file (and playback) of each recognised gesture, on a worker;
 //! - `reader`: frames from a file, camera or stream on a thread, paced or as fast as they
 //!   decode, dropped and counted when the consumer falls behind;
@@ -26,6 +27,7 @@
 
 pub(crate) mod buffer;
 pub(crate) mod config;
+pub mod copy;
 pub(crate) mod engine;
 pub mod event;
 pub(crate) mod follow;

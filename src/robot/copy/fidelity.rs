@@ -2,7 +2,7 @@
 //! the robot's upper arm and the person's (mapped to the robot's side) and the difference of
 //! their elbow flexions, in degrees, from the robot's forward kinematics.
 
-use super::arms::{SeenArms, robot_arm};
+use super::arms::{ArmDirections, SeenArms, robot_arm};
 use super::{CopyStep, Mapping};
 use crate::robot::retarget::Side;
 use crate::util::vec3::angle;
@@ -21,6 +21,10 @@ pub struct FrameFidelity {
     pub flexion_deg: f64,
     /// True when a joint limit stopped the arm in this frame.
     pub clipped: bool,
+    /// How far the robot's upper and fore arms turned since the previous frame (deg, summed).
+    pub robot_step_deg: f64,
+    /// How far the person's turned (deg, summed).
+    pub seen_step_deg: f64,
 }
 
 /// Median and 95th percentile (deg) over some frames.
@@ -35,7 +39,8 @@ pub struct Spread {
 }
 
 impl Spread {
-    fn of(mut v: Vec<f64>) -> Spread {
+    /// The median and 95th percentile of `v`.
+    pub fn of(mut v: Vec<f64>) -> Spread {
         if v.is_empty() {
             return Spread::default();
         }
@@ -62,6 +67,10 @@ pub struct Fidelity {
     pub clipped_share: f64,
     /// Which joints stopped how many arm-frames: shoulder pitch, roll, yaw, elbow.
     pub clipped_joints: [usize; 4],
+    /// How far the robot's arms turned over the video against how far the person's did: above 1
+    /// the robot moves more than the person (jitter passed on), below 1 less (smoothed away, or
+    /// stopped by a limit).
+    pub path_ratio: f64,
     /// Every arm-frame compared.
     #[serde(skip)]
     pub frames: Vec<FrameFidelity>,
@@ -73,14 +82,24 @@ pub struct Fidelity {
 pub fn compare(steps: &[CopyStep], seen: &[SeenArms], mapping: Mapping, settle: usize) -> Fidelity {
     let mut frames = Vec::new();
     let mut joints = [0usize; 4];
+    // Per robot arm, the previous frame's (robot, person) directions.
+    let mut prev: [Option<(ArmDirections, ArmDirections)>; 2] = [None, None];
+    let turn =
+        |a: &ArmDirections, b: &ArmDirections| (angle(a.upper, b.upper) + angle(a.fore, b.fore)).to_degrees();
     for (k, (step, arms)) in steps.iter().zip(seen).enumerate().skip(settle) {
         let person = match mapping {
             Mapping::Anatomical => [arms.left, arms.right],
             Mapping::Mirror => [arms.right.map(|d| d.mirrored()), arms.left.map(|d| d.mirrored())],
         };
         for (r, side) in [Side::Left, Side::Right].into_iter().enumerate() {
-            let Some(want) = person[r] else { continue };
+            let Some(want) = person[r] else {
+                prev[r] = None;
+                continue;
+            };
             let got = robot_arm(&step.angles, side);
+            let (robot_step_deg, seen_step_deg) =
+                prev[r].map_or((0.0, 0.0), |(pg, pw)| (turn(&got, &pg), turn(&want, &pw)));
+            prev[r] = Some((got, want));
             let c = step.clipped[r];
             for (j, &hit) in c.joints.iter().enumerate() {
                 joints[j] += usize::from(hit);
@@ -91,6 +110,8 @@ pub fn compare(steps: &[CopyStep], seen: &[SeenArms], mapping: Mapping, settle: 
                 upper_deg: angle(got.upper, want.upper).to_degrees(),
                 flexion_deg: (got.flexion() - want.flexion()).to_degrees(),
                 clipped: c.any(),
+                robot_step_deg,
+                seen_step_deg,
             });
         }
     }
@@ -104,6 +125,13 @@ pub fn compare(steps: &[CopyStep], seen: &[SeenArms], mapping: Mapping, settle: 
         upper_clipped_deg: pick(&|f| f.clipped.then_some(f.upper_deg)),
         clipped_share: if frames.is_empty() { 0.0 } else { clipped as f64 / frames.len() as f64 },
         clipped_joints: joints,
+        path_ratio: path_ratio(&frames),
         frames,
     }
+}
+
+/// The robot's summed turning over the person's, 1 when nothing turned.
+pub fn path_ratio(frames: &[FrameFidelity]) -> f64 {
+    let (r, s) = frames.iter().fold((0.0, 0.0), |(r, s), f| (r + f.robot_step_deg, s + f.seen_step_deg));
+    if s > 0.0 { r / s } else { 1.0 }
 }

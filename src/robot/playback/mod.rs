@@ -14,10 +14,12 @@ use crate::util::animation::{GifWriter, TRANSPARENT};
 use crate::util::atomic_write;
 use crate::{Error, Result};
 
+mod beside;
 mod draw;
 #[cfg(test)]
 mod tests;
 
+pub use beside::{BesideVideo, render_beside_gif, write_beside_gif};
 pub use draw::{Renderer, standing_fk};
 
 /// The motor state after each control step.
@@ -167,13 +169,30 @@ pub fn render_gif(traj: &Trajectory, title: &str, opts: &PlaybackOptions) -> Res
     let idx = frames_for(&sim, opts.steps_per_frame);
     let mut r = Renderer::new(opts.width, opts.height)?;
     let (w, h) = (opts.width as usize, opts.height as usize);
+    encode_frames(idx.len(), (w, h), opts, |k, out| {
+        let f = &sim[idx[k]];
+        out.copy_from_slice(r.render(&f.angles, title, f.time_s));
+    })
+}
 
-    // Learn the palette from up to 8 frames spread over the motion.
+/// Encodes `count` RGBA frames of `w x h`, each drawn into the buffer by `draw(k, buf)`, as a
+/// looping GIF at the control rate of `opts`: a palette learned from up to 8 frames spread over
+/// them, then `GifWriter`'s changed-rectangle frames.
+pub(crate) fn encode_frames(
+    count: usize,
+    (w, h): (usize, usize),
+    opts: &PlaybackOptions,
+    mut draw: impl FnMut(usize, &mut [u8]),
+) -> Result<(Vec<u8>, GifSummary)> {
+    if count == 0 {
+        return Err(Error::data("cannot draw an animation of no frames"));
+    }
+    let mut rgba = vec![0u8; w * h * 4];
     let mut samples = Vec::with_capacity(8 * w * h * 4);
-    let m = 8.min(idx.len());
+    let m = 8.min(count);
     for k in 0..m {
-        let f = &sim[idx[k * (idx.len() - 1) / (m - 1).max(1)]];
-        samples.extend_from_slice(r.render(&f.angles, title, f.time_s));
+        draw(k * (count - 1) / (m - 1).max(1), &mut rgba);
+        samples.extend_from_slice(&rgba);
     }
     let mut pal = Palette::learn(&samples);
     drop(samples);
@@ -181,16 +200,15 @@ pub fn render_gif(traj: &Trajectory, title: &str, opts: &PlaybackOptions) -> Res
     let delay = (opts.control_step_s * opts.steps_per_frame as f64 * 100.0).round().max(1.0) as u16;
     let mut gif = GifWriter::new("playback", w, h, &pal.rgb, delay)?;
     let mut cur = vec![0u8; w * h];
-    for &fi in &idx {
-        let f = &sim[fi];
-        let rgba = r.render(&f.angles, title, f.time_s);
+    for k in 0..count {
+        draw(k, &mut rgba);
         for (c, px) in cur.iter_mut().zip(rgba.chunks_exact(4)) {
             *c = pal.index(px);
         }
         gif.frame(&cur)?;
     }
     let out = gif.finish()?;
-    let summary = GifSummary { frames: idx.len(), bytes: out.len(), width: opts.width, height: opts.height };
+    let summary = GifSummary { frames: count, bytes: out.len(), width: w as u32, height: h as u32 };
     Ok((out, summary))
 }
 

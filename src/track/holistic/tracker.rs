@@ -144,6 +144,21 @@ impl HolisticTracker {
         found
     }
 
+    /// The body alone (no hands) in the next frame of a video, tracked from the previous call's:
+    /// what copying the arms needs, at the pose model's cost alone.
+    pub fn process_pose(&mut self, frame: &RgbFrame) -> Result<BodyFrame> {
+        let Some(pose) = self.pose_in(frame)? else {
+            return Ok(BodyFrame::default());
+        };
+        Ok(BodyFrame {
+            pose: pose.pose_points().to_vec(),
+            visibility: pose.visibility[..pose.pose_points().len()].to_vec(),
+            pose_world: pose.world.clone(),
+            left: None,
+            right: None,
+        })
+    }
+
     /// Forgets the tracked body and hands (a new video starts).
     pub fn reset(&mut self) {
         self.next_pose = None;
