@@ -5,6 +5,7 @@
 //! fixed seed, the way the peer does.
 
 pub mod classify;
+pub mod copy;
 pub mod dtw;
 pub mod features;
 pub mod hmm;

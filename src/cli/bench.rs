@@ -74,6 +74,7 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<ExitCode> {
         }
     }
     holistic_timings(a, &mut put)?;
+    copy_timings(&mut put)?;
     let live = bench::live::live_bench(a.live_seconds, TrackMethod::Classical)?;
     put("live_frame_us", live.frame_us);
     put("live_core_share_30fps", live.core_share_30fps);
@@ -146,6 +147,23 @@ fn holistic_timings(a: &BenchArgs, put: &mut impl FnMut(&str, f64)) -> anyhow::R
         }
         Err(e) => eprintln!("mediapipe_holistic_frame_ms: skipped, {e} (--no-peer leaves it out)"),
     }
+    Ok(())
+}
+
+/// The robot copying the person live beside recognition (`copy_delay_ms_*`, at 30 fps on the
+/// three sign clips); left out, saying why, without the clips or the models.
+fn copy_timings(put: &mut impl FnMut(&str, f64)) -> anyhow::Result<()> {
+    if let Err(e) = bench::holistic::sign_clips() {
+        eprintln!("copy_*: left out, {e}");
+        return Ok(());
+    }
+    let Some(c) = bench::copy::copy_bench()? else {
+        eprintln!("copy_delay_ms_*: skipped, no model files (run scripts/fetch-models.sh)");
+        return Ok(());
+    };
+    put("copy_delay_ms_median", c.delay_ms_median);
+    put("copy_delay_ms_p95", c.delay_ms_p95);
+    put("copy_dropped_share", c.dropped as f64 / c.frames as f64);
     Ok(())
 }
 

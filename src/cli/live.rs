@@ -122,8 +122,14 @@ pub fn run(a: &LiveArgs) -> anyhow::Result<ExitCode> {
         }
     };
     let copy_opts = mudra::robot::copy::CopyOptions::default();
-    let mut copy = if a.copy { Some(LiveCopy::spawn(copy_opts)?) } else { None };
-    let mut live = LiveInput::open(&input, &cfg)?;
+    let (mut copy, tap) = match a.copy {
+        true => {
+            let (copy, feed) = LiveCopy::spawn(copy_opts)?;
+            (Some(copy), Some(feed.into_tap()))
+        }
+        false => (None, None),
+    };
+    let mut live = LiveInput::open_tapped(&input, &cfg, tap)?;
     install_interrupt_handler();
     let status = (std::io::stderr().is_terminal() && !a.no_status)
         .then(|| Status::spawn(engine.watch(), live.dropped_counter()));
@@ -136,7 +142,6 @@ pub fn run(a: &LiveArgs) -> anyhow::Result<ExitCode> {
         match live.next(Duration::from_millis(100)) {
             Next::Frame(f) => {
                 if let Some(c) = copy.as_mut() {
-                    c.offer(&f.frame, f.t);
                     c.poll();
                 }
                 let pushed = engine.push(&f.frame, f.t);

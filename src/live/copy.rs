@@ -1,9 +1,12 @@
-//! The HOAP-2 copying the person live, beside recognition: each frame offered goes to a thread
-//! of its own that finds the body (the holistic tracker's pose alone, followed from frame to
-//! frame) and turns its arms into the robot's pose ([`crate::robot::copy::Copier`]). A frame
-//! offered while the thread is still busy with the previous one is dropped (counted), so the
-//! robot's pose is never more than one frame behind and recognition never waits for it.
+//! The HOAP-2 copying the person live, beside recognition: each frame offered (through a
+//! [`CopyFeed`], which the reader thread holds so that recognition never holds a frame up) goes
+//! to a thread of its own that finds the body (the holistic tracker's pose alone, followed from
+//! frame to frame) and turns its arms into the robot's pose ([`crate::robot::copy::Copier`]). A
+//! frame offered while the thread is still busy with the previous one is dropped (counted), so
+//! the robot's pose is never more than a frame behind.
 
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::thread::JoinHandle;
 use std::time::Instant;
@@ -37,18 +40,43 @@ pub struct CopyReport {
     pub error: Option<String>,
 }
 
-/// The copying thread.
+/// The copying thread's results.
 pub struct LiveCopy {
-    tx: Option<SyncSender<(RgbFrame, f64, Instant)>>,
     rx: Receiver<CopiedPose>,
     thread: Option<JoinHandle<Option<String>>>,
     poses: Vec<CopiedPose>,
-    dropped: usize,
+    dropped: Arc<AtomicUsize>,
+}
+
+/// Where frames are offered to the copying thread; dropping it ends the thread's input.
+pub struct CopyFeed {
+    tx: Option<SyncSender<(RgbFrame, f64, Instant)>>,
+    dropped: Arc<AtomicUsize>,
+}
+
+impl CopyFeed {
+    /// Offers the frame taken at `t` (s), arrived now; dropped when the thread is busy.
+    pub fn offer(&mut self, frame: &RgbFrame, t: f64) {
+        let Some(tx) = &self.tx else { return };
+        match tx.try_send((frame.clone(), t, Instant::now())) {
+            Ok(()) => {}
+            Err(TrySendError::Full(_)) => {
+                self.dropped.fetch_add(1, Ordering::Relaxed);
+            }
+            Err(TrySendError::Disconnected(_)) => self.tx = None,
+        }
+    }
+
+    /// As a reader tap ([`super::reader::LiveInput::open_tapped`]).
+    pub fn into_tap(mut self) -> super::reader::FrameTap {
+        Box::new(move |frame, t| self.offer(frame, t))
+    }
 }
 
 impl LiveCopy {
-    /// Starts the thread with the body models installed by `scripts/fetch-models.sh`.
-    pub fn spawn(opts: CopyOptions) -> Result<LiveCopy> {
+    /// Starts the thread with the body models installed by `scripts/fetch-models.sh`; frames
+    /// go in through the feed.
+    pub fn spawn(opts: CopyOptions) -> Result<(LiveCopy, CopyFeed)> {
         let models = HolisticModels::locate()?;
         let mut copier = Copier::new(opts)?;
         let mut tracker = HolisticTracker::new(&models, HolisticOptions::default())?;
@@ -76,17 +104,9 @@ impl LiveCopy {
                 None
             })
             .map_err(|e| Error::data(format!("cannot start the copying thread: {e}")))?;
-        Ok(LiveCopy { tx: Some(tx), rx, thread: Some(thread), poses: Vec::new(), dropped: 0 })
-    }
-
-    /// Offers the frame taken at `t` (s); dropped when the thread is busy.
-    pub fn offer(&mut self, frame: &RgbFrame, t: f64) {
-        let Some(tx) = &self.tx else { return };
-        match tx.try_send((frame.clone(), t, Instant::now())) {
-            Ok(()) => {}
-            Err(TrySendError::Full(_)) => self.dropped += 1,
-            Err(TrySendError::Disconnected(_)) => self.tx = None,
-        }
+        let dropped = Arc::new(AtomicUsize::new(0));
+        let feed = CopyFeed { tx: Some(tx), dropped: dropped.clone() };
+        Ok((LiveCopy { rx, thread: Some(thread), poses: Vec::new(), dropped }, feed))
     }
 
     /// The poses made since the last call, in order (kept for [`LiveCopy::finish`] too).
@@ -96,16 +116,19 @@ impl LiveCopy {
         new
     }
 
-    /// Waits for the frames offered and reports every pose.
+    /// Waits for the frames offered (the feed must be gone) and reports every pose.
     pub fn finish(mut self) -> CopyReport {
-        self.tx = None;
         let error = match self.thread.take().map(JoinHandle::join) {
             Some(Ok(e)) => e,
             Some(Err(_)) => Some("the copying thread panicked".into()),
             None => None,
         };
         self.poll();
-        CopyReport { poses: std::mem::take(&mut self.poses), dropped: self.dropped, error }
+        CopyReport {
+            poses: std::mem::take(&mut self.poses),
+            dropped: self.dropped.load(Ordering::Relaxed),
+            error,
+        }
     }
 }
 

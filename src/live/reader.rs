@@ -39,6 +39,9 @@ impl Default for ReaderConfig {
     }
 }
 
+/// Shown every frame on the reader thread ([`LiveInput::open_tapped`]), with its stream time.
+pub type FrameTap = Box<dyn FnMut(&RgbFrame, f64) + Send>;
+
 /// One frame with its place in the stream.
 #[derive(Debug)]
 pub struct StampedFrame {
@@ -83,14 +86,29 @@ impl LiveInput {
     /// Opens `input` and starts reading it. Errors that stop it before the first frame (no such
     /// file, no camera, no ffmpeg) come back here.
     pub fn open(input: &Input, cfg: &ReaderConfig) -> Result<LiveInput> {
+        LiveInput::open_tapped(input, cfg, None)
+    }
+
+    /// [`LiveInput::open`], with `tap` shown every frame on the reader thread as soon as it is
+    /// read (before the channel, so that a consumer busy recognising holds it up not at all):
+    /// the robot copying the person ([`super::copy::CopyFeed`]) takes its frames there.
+    pub fn open_tapped(input: &Input, cfg: &ReaderConfig, tap: Option<FrameTap>) -> Result<LiveInput> {
         check_camera(input)?;
         let (input, size) = (input.clone(), cfg.size);
         // Colour: the tracked models' hand model needs it.
-        LiveInput::start(cfg, move || source::open(&input, &SourceOptions { size, format: PixelFormat::Rgb }))
+        let open = move || source::open(&input, &SourceOptions { size, format: PixelFormat::Rgb });
+        LiveInput::start_tapped(cfg, open, tap)
     }
 
     /// Starts reading the source `open` makes, on the reader thread (sources need not be `Send`).
     pub fn start<F>(cfg: &ReaderConfig, open: F) -> Result<LiveInput>
+    where
+        F: FnOnce() -> Result<Box<dyn FrameSource>> + Send + 'static,
+    {
+        LiveInput::start_tapped(cfg, open, None)
+    }
+
+    fn start_tapped<F>(cfg: &ReaderConfig, open: F, mut tap: Option<FrameTap>) -> Result<LiveInput>
     where
         F: FnOnce() -> Result<Box<dyn FrameSource>> + Send + 'static,
     {
@@ -112,7 +130,7 @@ impl LiveInput {
                     }
                 };
                 let _ = opened_tx.send(Ok(src.info()));
-                let end = read_loop(src.as_mut(), &cfg, &tx, &recycled, &d, &s);
+                let end = read_loop(src.as_mut(), &cfg, &tx, &recycled, &d, &s, &mut tap);
                 let _ = tx.send(Msg::End(end.err()));
             })
             .map_err(|e| Error::data(format!("cannot start the reader thread: {e}")))?;
@@ -217,6 +235,7 @@ fn read_loop(
     recycled: &Receiver<RgbFrame>,
     dropped: &AtomicU64,
     stop: &AtomicBool,
+    tap: &mut Option<FrameTap>,
 ) -> Result<()> {
     let info = src.info();
     let fps = stream_fps(&info, cfg.default_fps);
@@ -240,6 +259,9 @@ fn read_loop(
             if due > now {
                 std::thread::sleep(due - now);
             }
+        }
+        if let Some(tap) = tap.as_mut() {
+            tap(&frame, t);
         }
         let msg = Msg::Frame(StampedFrame { frame, t, index });
         if cfg.drop_when_full {
