@@ -79,6 +79,10 @@ pub struct Model {
     /// Training samples that could not be used and were left out, with the reason.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub left_out: Vec<LeftOut>,
+    /// Each sign's motion made from the takes that taught it, by class name (sign models whose
+    /// tracker saw the body): what the HOAP-2 signs back when the class is recognised.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub motions: std::collections::BTreeMap<String, crate::robot::taught::TaughtMotion>,
 }
 
 /// Why the classifier is the one it is, when training chose it: the candidates ranked by
@@ -125,6 +129,7 @@ impl Model {
             trained_on,
             chosen: None,
             left_out: Vec::new(),
+            motions: Default::default(),
         }
     }
 
@@ -248,6 +253,9 @@ impl Model {
             .decision
             .validate(model.classes.len())
             .map_err(|e| bad(format!("holds an invalid decision stage: {e}")))?;
+        for (name, m) in &model.motions {
+            m.check(name).map_err(|e| bad(format!("is corrupt: {e}")))?;
+        }
         Ok(model)
     }
 

@@ -25,6 +25,7 @@
 //! # Ok::<(), mudra::Error>(())
 //! ```
 
+use std::collections::BTreeMap;
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -34,6 +35,7 @@ use crate::dataset::{Dataset, check_left_classes, leave_out};
 use crate::evaluate::choose::{ChooseConfig, choose};
 use crate::model::{Model, TrainedOn};
 use crate::pipeline::PipelineConfig;
+use crate::robot::taught::{TakeArms, TaughtMotion, take_arms};
 use crate::sequence::Sequence;
 use crate::{Error, Result};
 
@@ -102,22 +104,31 @@ pub fn train(ds: &Dataset, cfg: &TrainConfig, on_sample: &(dyn Fn() + Sync)) -> 
             "has no training sample once the negative classes are left out: add gesture folders",
         ));
     }
-    let results: Vec<Result<Sequence>> = keep
+    // A sign model also keeps each take's arms, for the sign's own robot motion.
+    let signs = matches!(cfg.pipeline, PipelineConfig::Sign { .. });
+    let results: Vec<Result<(Sequence, Option<TakeArms>)>> = keep
         .par_iter()
         .map(|&i| {
-            let r = cfg.pipeline.extract(&ds.samples[i].data).map(|e| e.sequence);
+            let r = cfg.pipeline.extract(&ds.samples[i].data).map(|e| {
+                let arms = e.track.as_ref().filter(|_| signs).and_then(|t| take_arms(&t.body, t.fps));
+                (e.sequence, arms)
+            });
             on_sample();
             r
         })
         .collect();
     let mut sequences = Vec::with_capacity(results.len());
     let mut used = Vec::with_capacity(results.len());
+    let mut arms: BTreeMap<usize, Vec<TakeArms>> = BTreeMap::new();
     let mut failed = Vec::new();
     for (&i, r) in keep.iter().zip(results) {
         match r {
-            Ok(s) => {
+            Ok((s, a)) => {
                 sequences.push(s);
                 used.push(i);
+                if let Some(a) = a {
+                    arms.entry(ds.samples[i].class).or_default().push(a);
+                }
             }
             Err(e) => failed.push((ds.samples[i].name.clone(), e)),
         }
@@ -172,6 +183,11 @@ pub fn train(ds: &Dataset, cfg: &TrainConfig, on_sample: &(dyn Fn() + Sync)) -> 
     model.decision.null_classes = null_classes;
     model.chosen = chosen;
     model.left_out = left_out;
+    model.motions = arms
+        .into_iter()
+        .filter_map(|(c, takes)| Some((ds.classes[c].clone(), TaughtMotion::from_takes(&takes)?)))
+        .filter(|(name, _)| model.classes.contains(name))
+        .collect();
     let fit_ms = t.elapsed().as_secs_f64() * 1e3;
     let notes = unthresholded_classes(&model, &labels);
     Ok(Trained { model, fit_ms, notes, choose_ms })

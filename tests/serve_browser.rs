@@ -231,6 +231,17 @@ fn the_live_page_shows_the_sign_the_camera_plays() {
             == Some("HOAP-2 imitating ABOVE"),
         "{summary}"
     );
+    // Between the signs the robot copies the drawn signer's arms, frame by frame, wherever the
+    // body models are installed.
+    let copies = mudra::track::holistic::HolisticModels::locate().is_ok();
+    let copying =
+        b.eval("JSON.stringify([window.mudra.copying, window.mudra.robot.copied, window.mudra.copyMs])");
+    let copying: serde_json::Value = serde_json::from_str(copying.as_str().unwrap()).unwrap();
+    assert_eq!(copying[0], copies, "the page copies where the body models are: {copying}");
+    if copies {
+        assert!(copying[1].as_u64().is_some_and(|n| n > 20), "poses copied: {copying}");
+        assert!(copying[2].as_f64().is_some_and(|ms| ms > 0.0 && ms < 500.0), "copy delay: {copying}");
+    }
 }
 
 #[test]

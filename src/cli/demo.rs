@@ -115,11 +115,16 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<ExitCode> {
 
         if p == Protocol::A && !a.no_robot {
             let robot = a.out.join("robot");
+            let repertoire = mudra::robot::Repertoire::new(lexicon.clone(), Default::default());
             println!("HOAP-2 imitating the recognised System A gestures:");
             for h in &held {
-                match mimic_recognised(h.recognised.as_deref(), &lexicon, &robot, &ImitateOptions::default())?
-                {
-                    Mimicked::Moved(out) => {
+                match mimic_recognised(
+                    h.recognised.as_deref(),
+                    &repertoire,
+                    &robot,
+                    &ImitateOptions::default(),
+                )? {
+                    Mimicked::Moved(out, _) => {
                         let name = h.recognised.as_deref().unwrap_or_default();
                         println!(
                             "  {name:<10} {} ({} rows), {}",

@@ -9,7 +9,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use clap::Args;
-use mudra::lexicon::Lexicon;
 use mudra::live::copy::{LiveCopy, session_motion};
 use mudra::live::mimic::{MimicFiles, MimicTargets, MimicWorker};
 use mudra::live::{Engine, LiveInput, Next, ReaderConfig, SpottedEvent, Spotter};
@@ -118,7 +117,8 @@ pub fn run(a: &LiveArgs) -> anyhow::Result<ExitCode> {
     let mut mimic = match (&a.mimic, robot) {
         (None, None) => None,
         (dir, robot) => {
-            Some(MimicWorker::to(MimicTargets { dir: dir.clone(), gif: a.gif, robot }, Lexicon::builtin())?)
+            let repertoire = mudra::robot::Repertoire::for_model(engine.model());
+            Some(MimicWorker::to(MimicTargets { dir: dir.clone(), gif: a.gif, robot }, repertoire)?)
         }
     };
     let copy_opts = mudra::robot::copy::CopyOptions::default();
@@ -135,6 +135,7 @@ pub fn run(a: &LiveArgs) -> anyhow::Result<ExitCode> {
         .then(|| Status::spawn(engine.watch(), live.dropped_counter()));
     let began = Instant::now();
     let mut events: Vec<SpottedEvent> = Vec::new();
+    let mut copied = Vec::new();
     let end = loop {
         if INTERRUPTED.load(Ordering::Relaxed) {
             break End::Interrupted;
@@ -142,7 +143,7 @@ pub fn run(a: &LiveArgs) -> anyhow::Result<ExitCode> {
         match live.next(Duration::from_millis(100)) {
             Next::Frame(f) => {
                 if let Some(c) = copy.as_mut() {
-                    c.poll();
+                    copied.extend(c.poll());
                 }
                 let pushed = engine.push(&f.frame, f.t);
                 live.recycle(f.frame);
@@ -188,7 +189,7 @@ pub fn run(a: &LiveArgs) -> anyhow::Result<ExitCode> {
         stats.too_short,
     );
     if let (Some(c), Some(dir)) = (copy, &a.mimic) {
-        finish_copy(c, dir, a.gif, &copy_opts)?;
+        finish_copy(c, copied, dir, a.gif, &copy_opts)?;
     }
     if let Some(m) = mimic {
         let r = m.finish();
@@ -219,11 +220,14 @@ pub fn run(a: &LiveArgs) -> anyhow::Result<ExitCode> {
 /// Writes the session's copy (DIR/copy.csv, and its playback with `gif`) and says how it went.
 fn finish_copy(
     c: LiveCopy,
+    mut poses: Vec<mudra::live::copy::CopiedPose>,
     dir: &std::path::Path,
     gif: bool,
     opts: &mudra::robot::copy::CopyOptions,
 ) -> anyhow::Result<()> {
-    let r = c.finish();
+    let mut r = c.finish();
+    poses.append(&mut r.poses);
+    r.poses = poses;
     if let Some(e) = &r.error {
         eprintln!("HOAP-2 copy stopped: {e}");
     }

@@ -4,10 +4,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
-use mudra::lexicon::Lexicon;
 use mudra::model::Model;
 use mudra::recognize::Recognizer;
-use mudra::robot::{Mimicked, mimic_recognised};
+use mudra::robot::{Mimicked, Repertoire, mimic_recognised};
 use mudra::track::hand_shape::ShapeSummary;
 
 #[derive(Args, Debug)]
@@ -38,18 +37,22 @@ pub fn run(a: &RecognizeArgs) -> anyhow::Result<ExitCode> {
     let r = recognizer.recognize(&a.input)?;
     let model = recognizer.model();
     let mimicked = match &a.mimic {
-        Some(dir) => mimic_recognised(r.label.as_deref(), &Lexicon::builtin(), dir, &Default::default())?,
+        Some(dir) => {
+            mimic_recognised(r.label.as_deref(), &Repertoire::for_model(model), dir, &Default::default())?
+        }
         None => Mimicked::Unknown,
     };
     match (&mimicked, &a.mimic) {
         (Mimicked::NotInLexicon(l), _) => {
-            eprintln!("'{l}' is not a gesture of the built-in lexicon: the robot has no motion for it")
+            eprintln!(
+                "'{l}' is not a gesture of the built-in lexicon and the model keeps no taught motion for it: the robot has no motion for it"
+            )
         }
         (Mimicked::Unknown, Some(_)) => eprintln!("unknown gesture: the robot does not move"),
         _ => {}
     }
     let moved = match &mimicked {
-        Mimicked::Moved(m) => Some(m),
+        Mimicked::Moved(m, _) => Some(m),
         _ => None,
     };
     if a.json {

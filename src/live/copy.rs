@@ -32,7 +32,7 @@ pub struct CopiedPose {
 /// What the copying thread did.
 #[derive(Clone, Debug, Default)]
 pub struct CopyReport {
-    /// Every frame's pose, in order.
+    /// The poses not polled before, in order.
     pub poses: Vec<CopiedPose>,
     /// Frames dropped because the thread was busy.
     pub dropped: usize,
@@ -44,7 +44,6 @@ pub struct CopyReport {
 pub struct LiveCopy {
     rx: Receiver<CopiedPose>,
     thread: Option<JoinHandle<Option<String>>>,
-    poses: Vec<CopiedPose>,
     dropped: Arc<AtomicUsize>,
 }
 
@@ -106,29 +105,23 @@ impl LiveCopy {
             .map_err(|e| Error::data(format!("cannot start the copying thread: {e}")))?;
         let dropped = Arc::new(AtomicUsize::new(0));
         let feed = CopyFeed { tx: Some(tx), dropped: dropped.clone() };
-        Ok((LiveCopy { rx, thread: Some(thread), poses: Vec::new(), dropped }, feed))
+        Ok((LiveCopy { rx, thread: Some(thread), dropped }, feed))
     }
 
-    /// The poses made since the last call, in order (kept for [`LiveCopy::finish`] too).
+    /// The poses made since the last call, in order (a long session keeps what it needs of
+    /// them; [`LiveCopy::finish`] gives those not polled).
     pub fn poll(&mut self) -> Vec<CopiedPose> {
-        let new: Vec<CopiedPose> = self.rx.try_iter().collect();
-        self.poses.extend_from_slice(&new);
-        new
+        self.rx.try_iter().collect()
     }
 
-    /// Waits for the frames offered (the feed must be gone) and reports every pose.
+    /// Waits for the frames offered (the feed must be gone) and reports the poses not polled.
     pub fn finish(mut self) -> CopyReport {
         let error = match self.thread.take().map(JoinHandle::join) {
             Some(Ok(e)) => e,
             Some(Err(_)) => Some("the copying thread panicked".into()),
             None => None,
         };
-        self.poll();
-        CopyReport {
-            poses: std::mem::take(&mut self.poses),
-            dropped: self.dropped.load(Ordering::Relaxed),
-            error,
-        }
+        CopyReport { poses: self.poll(), dropped: self.dropped.load(Ordering::Relaxed), error }
     }
 }
 

@@ -1,8 +1,8 @@
 //! The HOAP-2 answering each recognised gesture as it happens: `DIR/<GESTURE>.csv` (the Webots
 //! motion file) and, if asked, `DIR/<GESTURE>.gif` (its playback), written atomically, and the
 //! motion played on a live robot ([`Driver`]) if one is given, all on a worker thread so that
-//! rendering never holds up the stream. A lexicon sign is imitated with its
-//! lexicon motion; a gesture the lexicon lacks (a pointing model's `circlecc`, `up`) is traced
+//! rendering never holds up the stream. A sign is imitated with the motion its model was taught
+//! or else the lexicon's ([`Repertoire`]); a gesture with neither (a pointing model's `circlecc`, `up`) is traced
 //! with the right hand along its seen fingertip path (`crate::robot::ik`). A gesture
 //! recognised again overwrites its files: with the same motion for a sign, with the new take's
 //! path for a traced one.
@@ -12,10 +12,9 @@ use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::thread::JoinHandle;
 
 use super::event::SeenPath;
-use crate::lexicon::Lexicon;
 use crate::robot::driver::{DriveReport, Driver};
 use crate::robot::playback::write_gif;
-use crate::robot::{ImitateOptions, imitate, imitate_traced};
+use crate::robot::{ImitateOptions, Repertoire, imitate_traced};
 use crate::{Error, Result};
 
 /// Gestures waiting to be written; beyond this the newest is skipped (and counted).
@@ -49,7 +48,7 @@ pub struct MimicReport {
 
 /// One imitation to write.
 enum Job {
-    /// A lexicon sign, by its lexicon name.
+    /// A sign the robot has a motion for (taught, or the lexicon's), by its name.
     Sign(String),
     /// A gesture traced along its seen path.
     Trace(String, SeenPath),
@@ -73,7 +72,7 @@ pub struct MimicWorker {
     dir: Option<PathBuf>,
     gif: bool,
     robot: bool,
-    lexicon: Lexicon,
+    repertoire: Repertoire,
     tx: Option<SyncSender<Job>>,
     thread: Option<JoinHandle<Done>>,
     skipped: usize,
@@ -81,12 +80,13 @@ pub struct MimicWorker {
 
 impl MimicWorker {
     /// Writes each imitation to `dir` (created if needed), with its playback if `gif`.
-    pub fn spawn(dir: &Path, gif: bool, lexicon: Lexicon) -> Result<MimicWorker> {
-        MimicWorker::to(MimicTargets { dir: Some(dir.to_path_buf()), gif, robot: None }, lexicon)
+    pub fn spawn(dir: &Path, gif: bool, repertoire: Repertoire) -> Result<MimicWorker> {
+        MimicWorker::to(MimicTargets { dir: Some(dir.to_path_buf()), gif, robot: None }, repertoire)
     }
 
-    /// Starts the worker for `targets` (its folder created if needed).
-    pub fn to(targets: MimicTargets, lexicon: Lexicon) -> Result<MimicWorker> {
+    /// Starts the worker for `targets` (its folder created if needed), signing back what
+    /// `repertoire` knows.
+    pub fn to(targets: MimicTargets, repertoire: Repertoire) -> Result<MimicWorker> {
         let MimicTargets { dir, gif, robot } = targets;
         if let Some(d) = &dir {
             std::fs::create_dir_all(d).map_err(|e| Error::io(d, e))?;
@@ -94,28 +94,29 @@ impl MimicWorker {
         let gif = gif && dir.is_some();
         let has_robot = robot.is_some();
         let (tx, rx) = sync_channel::<Job>(QUEUE);
-        let (d, lex) = (dir.clone(), lexicon.clone());
+        let (d, rep) = (dir.clone(), repertoire.clone());
         let thread = std::thread::Builder::new()
             .name("mudra-mimic".into())
-            .spawn(move || work(&rx, d.as_deref(), gif, robot, &lex))
+            .spawn(move || work(&rx, d.as_deref(), gif, robot, &rep))
             .map_err(|e| Error::data(format!("cannot start the imitation thread: {e}")))?;
         Ok(MimicWorker {
             dir,
             gif,
             robot: has_robot,
-            lexicon,
+            repertoire,
             tx: Some(tx),
             thread: Some(thread),
             skipped: 0,
         })
     }
 
-    /// Queues the imitation of `label` and says where it will be written: its lexicon motion,
-    /// or, for a label the lexicon lacks, the right hand tracing `path`. `None` when the label
-    /// is no sign and no path was seen, or is not a usable file name.
+    /// Queues the imitation of `label` and says where it will be written: its taught or
+    /// lexicon motion, or, for a label the robot has no motion for, the right hand tracing
+    /// `path`. `None` when the label is no sign and no path was seen, or is not a usable file
+    /// name.
     pub fn imitate(&mut self, label: &str, path: Option<&SeenPath>) -> Option<MimicFiles> {
-        let job = match self.lexicon.get(label) {
-            Some(g) => Job::Sign(g.name.clone()),
+        let job = match self.repertoire.source(label) {
+            Some((_, name)) => Job::Sign(name),
             None => Job::Trace(label.to_string(), path?.clone()),
         };
         let (Job::Sign(name) | Job::Trace(name, _)) = &job;
@@ -155,14 +156,14 @@ fn work(
     dir: Option<&Path>,
     gif: bool,
     mut robot: Option<Driver>,
-    lexicon: &Lexicon,
+    repertoire: &Repertoire,
 ) -> Done {
     let (mut written, mut errors) = (0, Vec::new());
     let opts = ImitateOptions::default();
     for job in rx {
         let (name, im) = match &job {
-            Job::Sign(name) => match lexicon.get(name) {
-                Some(g) => (name, imitate(g, &opts)),
+            Job::Sign(name) => match repertoire.imitate(name, &opts) {
+                Some(im) => (name, im),
                 None => continue,
             },
             Job::Trace(name, path) => (name, imitate_traced(name, &path.points, path.fps, &opts)),
@@ -191,12 +192,14 @@ fn work(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::lexicon::Lexicon;
+    use crate::robot::imitate;
 
     #[test]
     fn writes_lexicon_gestures_traces_seen_paths_and_skips_others() {
         let tmp = tempfile::tempdir().unwrap();
         let dir = tmp.path().join("robot");
-        let mut w = MimicWorker::spawn(&dir, false, Lexicon::builtin()).unwrap();
+        let mut w = MimicWorker::spawn(&dir, false, Repertoire::builtin()).unwrap();
         let path = SeenPath { fps: 30.0, points: (0..20).map(|k| [0.5, 0.8 - 0.03 * k as f64]).collect() };
         let files = w.imitate("ABOVE", Some(&path)).unwrap();
         assert_eq!(
@@ -239,7 +242,7 @@ mod tests {
         let s = sent.clone();
         let robot = Driver::spawn(move || Ok(Recorder(s)), 50).unwrap();
         let targets = MimicTargets { dir: None, gif: true, robot: Some(robot) };
-        let mut w = MimicWorker::to(targets, Lexicon::builtin()).unwrap();
+        let mut w = MimicWorker::to(targets, Repertoire::builtin()).unwrap();
         let files = w.imitate("ABOVE", None).unwrap();
         assert_eq!(files, MimicFiles { csv: None, gif: None, robot: true, traced: false });
         let r = w.finish();

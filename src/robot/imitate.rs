@@ -5,10 +5,11 @@
 use super::ik::{TraceOptions, trace};
 use super::motion::{ClampReport, Trajectory, Violation};
 use super::playback::{GifSummary, PlaybackOptions, write_contact_sheet, write_gif};
+use super::repertoire::{MotionSource, Repertoire};
 use super::retarget::{ClampNote, RetargetOptions, Retargeted, retarget};
 use super::webots::{MotionFile, ROW_PERIOD_S};
 use super::{model::driven_joints, motion::Tolerance};
-use crate::lexicon::{Gesture, Lexicon};
+use crate::lexicon::Gesture;
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 
@@ -117,11 +118,20 @@ pub struct MimicOutput {
 /// `gesture`, creating `dir` if needed. The gesture name becomes the file name, so names with a
 /// path separator are refused.
 pub fn mimic_to_dir(gesture: &Gesture, dir: &Path, opts: &ImitateOptions) -> Result<MimicOutput> {
-    let name = &gesture.name;
+    check_file_name(&gesture.name)?;
+    write_to_dir(&imitate(gesture, opts)?, dir, opts)
+}
+
+fn check_file_name(name: &str) -> Result<()> {
     if name.is_empty() || name.contains(['/', '\\']) || name == "." || name == ".." {
         return Err(Error::data(format!("gesture name {name:?} cannot be used as a file name")));
     }
-    let im = imitate(gesture, opts)?;
+    Ok(())
+}
+
+/// Writes `im` as `DIR/<NAME>.csv` and `DIR/<NAME>.gif`, creating `dir` if needed.
+fn write_to_dir(im: &Imitation, dir: &Path, opts: &ImitateOptions) -> Result<MimicOutput> {
+    let name = &im.name;
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let csv = dir.join(format!("{name}.csv"));
     let gif = dir.join(format!("{name}.gif"));
@@ -133,27 +143,32 @@ pub fn mimic_to_dir(gesture: &Gesture, dir: &Path, opts: &ImitateOptions) -> Res
 /// What the robot did with a recognised gesture.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Mimicked {
-    /// It imitated the gesture: the files written.
-    Moved(MimicOutput),
-    /// The label names no gesture of the lexicon (a taught gesture): no motion.
+    /// It imitated the gesture (its taught motion, or the lexicon's): the files written.
+    Moved(MimicOutput, MotionSource),
+    /// The robot has no motion for the label (neither taught nor in the lexicon).
     NotInLexicon(String),
     /// The gesture was unknown: the robot does not move.
     Unknown,
 }
 
-/// The step from a recognised label (`None`: unknown gesture) through `lexicon` to the HOAP-2:
-/// writes `DIR/<GESTURE>.csv` and `.gif` ([`mimic_to_dir`]) when the label is a lexicon gesture.
+/// The step from a recognised label (`None`: unknown gesture) through `repertoire` to the
+/// HOAP-2: writes `DIR/<GESTURE>.csv` and `.gif` when the robot has a motion for the label (the
+/// sign's taught motion, else the lexicon's).
 pub fn mimic_recognised(
     label: Option<&str>,
-    lexicon: &Lexicon,
+    repertoire: &Repertoire,
     dir: &Path,
     opts: &ImitateOptions,
 ) -> Result<Mimicked> {
     let Some(label) = label else { return Ok(Mimicked::Unknown) };
-    match lexicon.get(label) {
-        Some(g) => Ok(Mimicked::Moved(mimic_to_dir(g, dir, opts)?)),
-        None => Ok(Mimicked::NotInLexicon(label.to_string())),
-    }
+    let Some((source, name)) = repertoire.source(label) else {
+        return Ok(Mimicked::NotInLexicon(label.to_string()));
+    };
+    check_file_name(&name)?;
+    let Some(im) = repertoire.imitate(label, opts) else {
+        return Ok(Mimicked::NotInLexicon(label.to_string()));
+    };
+    Ok(Mimicked::Moved(write_to_dir(&im?, dir, opts)?, source))
 }
 
 /// Writes the contact sheet of an imitation to `path` (PNG).

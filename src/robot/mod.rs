@@ -9,6 +9,9 @@
 //!   with no lexicon motion.
 //! - [`copy`]: a person's arms copied frame by frame from the body tracker's 3-D landmarks
 //!   (closed form, One Euro filter, limits), live or over a whole video.
+//! - [`taught`]: a taught sign's own motion, the mean of its takes' copies in joint space.
+//! - [`repertoire`]: what the robot signs back for a label: the model's taught motion, else the
+//!   lexicon's.
 //! - [`webots`]: the 27-field motion files the Webots HOAP-2 sample controller plays.
 //! - [`playback`]: the controller emulated on the kinematic model, rendered as GIF and PNG.
 //! - [`driver`]: a robot driven live, step by step, motion after motion (the same rows).
@@ -26,7 +29,9 @@ pub mod live;
 pub mod model;
 pub mod motion;
 pub mod playback;
+pub mod repertoire;
 pub mod retarget;
+pub mod taught;
 pub mod webots;
 
 pub use imitate::{
@@ -34,4 +39,5 @@ pub use imitate::{
 };
 pub use model::{Angles, JOINT_COUNT, JOINTS, Joint};
 pub use motion::{Clip, Trajectory, Violation};
+pub use repertoire::{MotionSource, Repertoire};
 pub use webots::MotionFile;

@@ -135,6 +135,6 @@ pub fn recognise_upload(upload: &Upload, model: &Model, motions: &Motions) -> Re
         }
         Err(e) => answer.track_error = Some(e.to_string()),
     }
-    answer.robot = motions.answer(answer.label.as_deref(), seen.as_ref());
+    answer.robot = motions.answer(answer.label.as_deref(), seen.as_ref(), &model.motions);
     Ok(answer)
 }

@@ -17,6 +17,7 @@
 //! - `assets`: the pages (HTML, CSS, plain JavaScript) built into the binary.
 
 pub(crate) mod assets;
+pub(crate) mod copying;
 pub(crate) mod files;
 pub(crate) mod limits;
 pub(crate) mod protocol;

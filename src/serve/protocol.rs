@@ -55,10 +55,16 @@ pub enum FromPage {
         /// The model's name (letters, digits, `-`, `_`).
         name: String,
     },
+    /// The robot copies the person's arms frame by frame (`on`), or stops.
+    Copy {
+        /// Copy from now on.
+        on: bool,
+    },
 }
 
 /// The `"cmd"` of every [`FromPage`] variant, for the error that names them.
-const COMMANDS: [&str; 7] = ["model", "teach", "take_start", "take_end", "take_delete", "train", "save"];
+const COMMANDS: [&str; 8] =
+    ["model", "teach", "take_start", "take_end", "take_delete", "train", "save", "copy"];
 
 impl FromPage {
     /// Reads one text message, or says what is wrong with it in words the page can show.
@@ -144,6 +150,10 @@ pub struct Hello {
     pub tracks_hand: bool,
     /// The HOAP-2 standing, [`super::robot::LANDMARKS`]' positions, metres.
     pub rest_pose: Vec<[f32; 3]>,
+    /// True when the robot can copy the person's arms (the body models are installed).
+    pub copies: bool,
+    /// True while it does.
+    pub copying: bool,
 }
 
 /// What one frame did.
@@ -177,6 +187,22 @@ pub struct FrameReport {
     pub limited: u64,
     /// True while a take is recorded.
     pub recording: bool,
+    /// The robot copying the person: its newest pose, when it copies.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot_pose: Option<RobotPose>,
+}
+
+/// The copying robot's pose for one frame.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RobotPose {
+    /// Stream time of the frame it copies, s.
+    pub t: f64,
+    /// True when a body was seen in that frame (else the robot holds, then goes back to standing).
+    pub seen: bool,
+    /// [`super::robot::LANDMARKS`]' positions, metres.
+    pub points: Vec<[f32; 3]>,
+    /// From the frame's arrival to this pose, ms.
+    pub delay_ms: f64,
 }
 
 /// A spotted gesture with the robot's answer.

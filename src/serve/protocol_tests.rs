@@ -54,6 +54,7 @@ fn to_page() -> Vec<ToPage> {
         dropped: 2,
         limited: 1,
         recording: false,
+        robot_pose: Some(RobotPose { t: 0.2, seen: true, points: vec![[0.0, 0.1, 0.2]; 16], delay_ms: 21.5 }),
     };
     let event = EventReport {
         start: 1.5,
@@ -89,6 +90,8 @@ fn to_page() -> Vec<ToPage> {
             classes: vec!["ABOVE".into(), "BELOW".into()],
             tracks_hand: false,
             rest_pose: vec![[0.0, 0.05, 0.5]; 16],
+            copies: true,
+            copying: true,
         }),
         ToPage::Frame(frame.clone()),
         ToPage::Frame(FrameReport {
@@ -96,6 +99,7 @@ fn to_page() -> Vec<ToPage> {
             region: None,
             tip: None,
             tip_followed: false,
+            robot_pose: None,
             ..frame
         }),
         ToPage::Event(event),
@@ -123,6 +127,7 @@ fn from_page() -> Vec<FromPage> {
         FromPage::TakeDelete { gesture: "up".into(), index: 1 },
         FromPage::Train,
         FromPage::Save { name: "mine".into() },
+        FromPage::Copy { on: false },
     ]
 }
 

@@ -4,19 +4,24 @@
 //! pointing gesture) whose fingertip path was tracked is answered by the right hand tracing that
 //! path ([`crate::robot::ik`]).
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::sync::{Arc, Mutex};
 
 use serde::{Deserialize, Serialize};
 
 use crate::lexicon::Lexicon;
 use crate::live::event::SeenPath;
+use crate::robot::imitate::imitate_copied;
 use crate::robot::kinematics::Landmark;
 use crate::robot::playback::{PlaybackOptions, simulate, standing_fk};
-use crate::robot::{Imitation, imitate, imitate_traced};
+use crate::robot::taught::TaughtMotion;
+use crate::robot::{ImitateOptions, Imitation, imitate, imitate_traced};
 
 /// Landmarks sent per step, in this order.
 pub const LANDMARKS: [Landmark; 16] = Landmark::ALL;
+
+/// What the page says when the robot signs a sign as its takes taught it.
+pub const TAUGHT_NOTE: &str = "signs it as the takes taught it";
 
 /// What the page says when the robot traces a path.
 pub const TRACES_NOTE: &str = "traces the seen fingertip path";
@@ -72,21 +77,38 @@ impl Default for Motions {
 fn played(im: crate::Result<Imitation>, label: &str, note: Option<&str>) -> crate::Result<RobotMotion> {
     let step = PlaybackOptions::default().control_step_s;
     let sim = im.and_then(|im| simulate(&im.trajectory, step))?;
-    let frames = sim
-        .iter()
-        .map(|f| {
-            let fk = standing_fk(&f.angles);
-            LANDMARKS.iter().map(|&l| fk.point(l).map(|v| ((v * 1e4).round() / 1e4) as f32)).collect()
-        })
-        .collect();
+    let frames = sim.iter().map(|f| pose_points(&f.angles)).collect();
     Ok(RobotMotion { gesture: label.to_string(), dt: step, frames, note: note.map(str::to_string) })
 }
 
+/// The robot in pose `q` as [`LANDMARKS`]' positions (metres, the lower sole on the floor),
+/// rounded to 0.1 mm: what a page draws.
+pub fn pose_points(q: &crate::robot::Angles) -> Vec<[f32; 3]> {
+    let fk = standing_fk(q);
+    LANDMARKS.iter().map(|&l| fk.point(l).map(|v| ((v * 1e4).round() / 1e4) as f32)).collect()
+}
+
 impl Motions {
-    /// The robot's answer to `label` (`None`: unknown gesture): the lexicon's motion for a sign,
-    /// else the right hand tracing `path` when one was seen, else no motion.
-    pub fn answer(&self, label: Option<&str>, path: Option<&SeenPath>) -> RobotAnswer {
+    /// The robot's answer to `label` (`None`: unknown gesture): the motion `taught` holds for
+    /// it (the model's own, made from the takes that taught the sign), else the lexicon's motion
+    /// for a sign, else the right hand tracing `path` when one was seen, else no motion.
+    pub fn answer(
+        &self,
+        label: Option<&str>,
+        path: Option<&SeenPath>,
+        taught: &BTreeMap<String, TaughtMotion>,
+    ) -> RobotAnswer {
         let Some(label) = label else { return RobotAnswer::Still };
+        if let Some(m) = taught.get(label) {
+            let opts = ImitateOptions::default();
+            let im = m.retarget(label, &opts.retarget).and_then(|rt| imitate_copied(label, rt, &opts));
+            return match played(im, label, Some(TAUGHT_NOTE)) {
+                Ok(m) => RobotAnswer::Moves(Arc::new(m)),
+                Err(e) => RobotAnswer::NotInLexicon {
+                    note: format!("the HOAP-2 cannot play {label}'s taught motion: {e}"),
+                },
+            };
+        }
         if let Some(m) = self.cache.lock().unwrap_or_else(|e| e.into_inner()).get(label) {
             return RobotAnswer::Moves(m.clone());
         }
@@ -128,8 +150,9 @@ mod tests {
     #[test]
     fn a_lexicon_sign_moves_a_seen_path_is_traced_and_else_still() {
         let m = Motions::default();
+        let none = BTreeMap::new();
         let name = m.lexicon.gestures.first().map(|g| g.name.clone()).unwrap();
-        match m.answer(Some(&name), None) {
+        match m.answer(Some(&name), None, &none) {
             RobotAnswer::Moves(r) => {
                 assert!(r.frames.len() > 5);
                 assert_eq!(r.frames[0].len(), LANDMARKS.len());
@@ -137,8 +160,8 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
-        assert!(matches!(m.answer(Some("NOT-A-SIGN"), None), RobotAnswer::NotInLexicon { .. }));
-        assert!(matches!(m.answer(None, None), RobotAnswer::Still));
+        assert!(matches!(m.answer(Some("NOT-A-SIGN"), None, &none), RobotAnswer::NotInLexicon { .. }));
+        assert!(matches!(m.answer(None, None, &none), RobotAnswer::Still));
 
         // A circle drawn with the fingertip: the right hand goes round, then back down.
         let points = (0..=40)
@@ -148,7 +171,9 @@ mod tests {
             })
             .collect();
         let path = SeenPath { fps: 30.0, points };
-        let RobotAnswer::Traces(r) = m.answer(Some("circlecc"), Some(&path)) else { panic!("no trace") };
+        let RobotAnswer::Traces(r) = m.answer(Some("circlecc"), Some(&path), &none) else {
+            panic!("no trace")
+        };
         assert_eq!(r.note.as_deref(), Some(TRACES_NOTE));
         let hand = LANDMARKS.iter().position(|&l| l == Landmark::RightHand).unwrap();
         let zs: Vec<f32> = r.frames.iter().map(|f| f[hand][2]).collect();
@@ -160,9 +185,29 @@ mod tests {
         assert!(m.cache.lock().unwrap().get("circlecc").is_none());
         // A path too short to trace says so.
         let one = SeenPath { fps: 30.0, points: vec![[0.5, 0.5]] };
-        let RobotAnswer::NotInLexicon { note } = m.answer(Some("circlecc"), Some(&one)) else { panic!() };
+        let RobotAnswer::NotInLexicon { note } = m.answer(Some("circlecc"), Some(&one), &none) else {
+            panic!()
+        };
         assert!(note.contains("cannot trace"), "{note}");
         // A lexicon sign keeps its own motion even when a path was seen.
-        assert!(matches!(m.answer(Some(&name), Some(&path)), RobotAnswer::Moves(_)));
+        assert!(matches!(m.answer(Some(&name), Some(&path), &none), RobotAnswer::Moves(_)));
+    }
+
+    #[test]
+    fn a_taught_motion_comes_before_the_lexicon_s() {
+        let m = Motions::default();
+        let name = m.lexicon.gestures.first().map(|g| g.name.clone()).unwrap();
+        let pose = |e: f64| [1.5, 0.1, 0.0, -e, 1.5, -0.1, 0.0, -e];
+        let take = crate::robot::taught::TakeArms {
+            fps: 30.0,
+            frames: (0..30).map(|k| pose(k as f64 / 20.0)).collect(),
+        };
+        let taught: BTreeMap<String, TaughtMotion> =
+            [(name.clone(), TaughtMotion::from_takes(&[take]).unwrap())].into_iter().collect();
+        let RobotAnswer::Moves(r) = m.answer(Some(&name), None, &taught) else { panic!("no motion") };
+        assert_eq!(r.note.as_deref(), Some(TAUGHT_NOTE));
+        // Not kept over the lexicon's: another model's answer is the lexicon's again.
+        let RobotAnswer::Moves(r) = m.answer(Some(&name), None, &BTreeMap::new()) else { panic!() };
+        assert!(r.note.is_none());
     }
 }

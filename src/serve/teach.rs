@@ -22,6 +22,7 @@ use crate::frame::{GrayFrame, RgbFrame};
 use crate::model::{Model, TrainedOn};
 use crate::pipeline::tracked;
 use crate::pipeline::{PipelineConfig, Planned};
+use crate::robot::taught::{TakeArms, TaughtMotion, take_arms};
 use crate::sequence::Sequence;
 use crate::source::resize::Resizer;
 use crate::source::rgb_to_gray;
@@ -80,6 +81,14 @@ impl TakeFrames {
     }
 }
 
+/// One take kept: its features and, for a sign the body tracker followed, the arms the robot
+/// copied from it (for the sign's own motion).
+#[derive(Clone, Debug)]
+struct Take {
+    sequence: Sequence,
+    arms: Option<TakeArms>,
+}
+
 /// The takes recorded so far and the model trained on them.
 #[derive(Default)]
 pub struct Teacher {
@@ -89,7 +98,7 @@ pub struct Teacher {
     /// The tracker of sign takes: the holistic one where its models are installed; `None`
     /// teaches signs as whole frames.
     signing: Option<TrackerConfig>,
-    takes: BTreeMap<String, Vec<Sequence>>,
+    takes: BTreeMap<String, Vec<Take>>,
     current: Option<(String, Option<TakeFrames>)>,
     trained: Option<Model>,
     planned: Option<Planned>,
@@ -243,10 +252,10 @@ impl Teacher {
                     Some(p) => p,
                     None => self.planned.insert(Planned::new(self.pipeline()?)?),
                 };
-                planned.gray_frames(&frames, 0.0)?.sequence
+                Take { sequence: planned.gray_frames(&frames, 0.0)?.sequence, arms: None }
             }
             Some(TakeFrames::Tracked { frames, original, span, .. }) => {
-                tracked_sequence(&gesture, frames, original, span, &self.pipeline()?)?
+                tracked_take(&gesture, frames, original, span, &self.pipeline()?)?
             }
             None => return Err(Error::data("internal: a take without frames")),
         };
@@ -279,7 +288,7 @@ impl Teacher {
         let mut sequences = Vec::new();
         let mut labels = Vec::new();
         for (c, takes) in self.takes.values().enumerate() {
-            sequences.extend(takes.iter().cloned());
+            sequences.extend(takes.iter().map(|t| t.sequence.clone()));
             labels.extend(std::iter::repeat_n(c, takes.len()));
         }
         let data = Labelled { classes: &classes, sequences: &sequences, labels: &labels };
@@ -287,7 +296,15 @@ impl Teacher {
         let trained_on = TrainedOn { dataset: "taught in the browser".into(), samples: sequences.len() };
         let enough = self.takes.values().all(|t| t.len() >= 3);
         let k = enough.then_some(DEFAULT_REJECTION_K);
-        let model = Model::fit(self.pipeline()?, &spec, k, &data, trained_on)?;
+        let mut model = Model::fit(self.pipeline()?, &spec, k, &data, trained_on)?;
+        model.motions = self
+            .takes
+            .iter()
+            .filter_map(|(g, takes)| {
+                let arms: Vec<TakeArms> = takes.iter().filter_map(|t| t.arms.clone()).collect();
+                Some((g.clone(), TaughtMotion::from_takes(&arms)?))
+            })
+            .collect();
         self.trained = Some(model.clone());
         Ok((model, Trained { takes: self.summary(None).takes, rejects: enough }))
     }
@@ -328,14 +345,15 @@ fn take_size(tracker: &TrackerConfig, size: (usize, usize)) -> (usize, usize) {
 }
 
 /// A tracked take's features: its frames (at [`take_size`]) tracked by `pipe`'s tracker, then
-/// `pipe`'s feature (the fingertip's path, or the sign features of the body and hands).
-fn tracked_sequence(
+/// `pipe`'s feature (the fingertip's path, or the sign features of the body and hands); with
+/// the arms the robot copies from a sign's body.
+fn tracked_take(
     gesture: &str,
     frames: Vec<RgbFrame>,
     original: (usize, usize),
     span: (f64, f64),
     pipe: &PipelineConfig,
-) -> Result<Sequence> {
+) -> Result<Take> {
     let n = frames.len();
     let secs = span.1 - span.0;
     // The page's frame rate as the take saw it, within what a camera can give.
@@ -352,7 +370,8 @@ fn tracked_sequence(
             "the hand was not followed in this take: {why}; the take of {gesture} is not kept, record it again"
         )));
     }
-    Ok(tracked::extract(pipe, &clip, None)?.sequence)
+    let arms = take_arms(&clip.track.body, fps);
+    Ok(Take { sequence: tracked::extract(pipe, &clip, None)?.sequence, arms })
 }
 
 #[cfg(test)]

@@ -12,6 +12,7 @@ use std::time::Instant;
 
 use tokio::sync::mpsc::Sender;
 
+use super::copying::Copying;
 use super::limits::Limits;
 use super::protocol::{EventReport, FrameReport, FromPage, Hello, ToPage};
 use super::robot::Motions;
@@ -86,6 +87,7 @@ pub struct Worker {
     started: Instant,
     last_t: f64,
     teacher: Teacher,
+    copying: Copying,
 }
 
 impl Worker {
@@ -113,6 +115,7 @@ impl Worker {
             started: Instant::now(),
             last_t: -1.0,
             teacher: Teacher::new(pointing_tracker),
+            copying: Copying::new(),
         }
     }
 
@@ -151,6 +154,8 @@ impl Worker {
             classes: model.map(|m| m.classes.clone()).unwrap_or_default(),
             tracks_hand: model.is_some_and(|m| m.pipeline.tracker().is_some()),
             rest_pose: self.motions.rest_pose(),
+            copies: self.copying.available(),
+            copying: self.copying.on(),
         }))
     }
 
@@ -165,12 +170,20 @@ impl Worker {
         }
         self.last_t = t;
         let size = (frame.width, frame.height);
+        // The copy first, so that it works while the engine does.
+        if let Err(e) = self.copying.offer(&frame, t) {
+            let _ = self.copying.set(false);
+            if !self.error(&e.to_string()) {
+                return false;
+            }
+        }
         if self.teacher.recording() {
             if let Err(e) = self.teacher.push(frame, t) {
                 return self.error(&e.to_string());
             }
             let sight = Sight { phase: Phase::Moving, cue: (0.0, 0.0), seen: Seen::default(), size };
-            return self.send(self.report(seq, t, sight, arrived));
+            let report = self.report(seq, t, sight, arrived);
+            return self.send(report);
         }
         if self.size != Some(size) {
             // One engine stream has one frame size: a new size starts a new stream.
@@ -196,11 +209,12 @@ impl Worker {
         let stats = engine.stats();
         let seen = engine.last_seen();
         let sight = Sight { phase, cue: (cue.motion, cue.away), seen, size };
-        if !self.send(self.report(seq, t, sight, arrived)) {
+        let report = self.report(seq, t, sight, arrived);
+        if !self.send(report) {
             return false;
         }
         for e in &events {
-            let robot = self.motions.answer(e.label.as_deref(), e.path.as_ref());
+            let robot = self.motions.answer(e.label.as_deref(), e.path.as_ref(), &model.motions);
             let lower = model.classifier.kind().lower_is_better();
             if !self.send(ToPage::Event(EventReport::new(e, lower, robot, stats))) {
                 return false;
@@ -209,7 +223,7 @@ impl Worker {
         true
     }
 
-    fn report(&self, seq: u64, t: f64, sight: Sight, arrived: Instant) -> ToPage {
+    fn report(&mut self, seq: u64, t: f64, sight: Sight, arrived: Instant) -> ToPage {
         let Sight { phase, cue, seen, size } = sight;
         ToPage::Frame(FrameReport {
             seq,
@@ -226,6 +240,7 @@ impl Worker {
             dropped: self.counters.dropped.load(Ordering::Relaxed),
             limited: self.counters.limited.load(Ordering::Relaxed),
             recording: self.teacher.recording(),
+            robot_pose: self.copying.latest(),
         })
     }
 
@@ -264,6 +279,10 @@ impl Worker {
                     self.engine = None;
                     self.send(ToPage::Trained(v))
                 }
+                Err(e) => self.error(&e.to_string()),
+            },
+            FromPage::Copy { on } => match self.copying.set(on) {
+                Ok(()) => self.hello(),
                 Err(e) => self.error(&e.to_string()),
             },
             FromPage::Save { name } => {

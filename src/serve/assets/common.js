@@ -168,9 +168,17 @@ Mudra.Robot = class {
     this.canvas = canvas; this.ctx = canvas.getContext("2d");
     this.rest = rest; this.motion = null; this.t0 = 0; this.title = "HOAP-2";
     this.frame = 0; this.playing = false;
-    // For the browser tests: motions played, frames of them drawn.
-    this.plays = 0; this.drawn = 0;
+    // For the browser tests: motions played, frames of them drawn, copied poses drawn.
+    this.plays = 0; this.drawn = 0; this.copied = 0;
     this.draw(rest, this.title, 0);
+  }
+  // A pose copied from the person, drawn unless a motion is playing (a recognised sign's
+  // motion plays to its end first).
+  pose(points, time) {
+    if (this.playing) return false;
+    this.copied += 1;
+    this.draw(points, "copying you", time);
+    return true;
   }
   play(motion) {
     this.motion = motion; this.t0 = performance.now(); this.title = motion.gesture; this.playing = true;

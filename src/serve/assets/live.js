@@ -13,7 +13,8 @@
   // motions played and the frames of them drawn.
   Object.defineProperty(state, "robot", { enumerable: true, get: () => robot && {
     gesture: robot.motion ? robot.motion.gesture : null, frame: robot.frame,
-    frames: robot.motion ? robot.motion.frames.length : 0, plays: robot.plays, drawn: robot.drawn, playing: robot.playing } });
+    frames: robot.motion ? robot.motion.frames.length : 0, plays: robot.plays, drawn: robot.drawn, playing: robot.playing,
+    copied: robot.copied } });
   const camera = new Mudra.Camera($("video"), $("camera"), W, H);
   const sight = new Mudra.Sight();
   camera.overlay = (g) => {
@@ -30,12 +31,19 @@
       $("classes").textContent = "classes of " + msg.model + ": " + msg.classes.join(", ");
       if (!robot) robot = new Mudra.Robot($("robot"), msg.rest_pose);
       state.model = msg.model;
+      state.copying = msg.copying;
+      $("copy").checked = msg.copying; $("copy").disabled = !msg.copies;
+      $("copy-note").textContent = msg.copies ? "off for the lexicon's motions alone" : "needs the body models: run scripts/fetch-models.sh";
     } else if (msg.type === "frame") {
       state.frames += 1; state.dropped = msg.dropped; state.limited = msg.limited;
       state.ms.push(msg.ms); if (state.ms.length > 100) state.ms.shift();
       state.bodyDrawn = sight.bodyDrawn;
       phase = msg.phase;
       sight.frame(msg, state);
+      if (robot && msg.robot_pose) {
+        robot.pose(msg.robot_pose.points, msg.robot_pose.t);
+        state.copyMs = msg.robot_pose.delay_ms;
+      }
       const sent = camera.sentAt.get(msg.seq);
       if (sent !== undefined) { state.rtt = performance.now() - sent; camera.sentAt.delete(msg.seq); }
       $("phase").textContent = msg.phase; $("phase").className = "phase " + msg.phase;
@@ -73,6 +81,7 @@
   }
 
   $("model").onchange = () => ws.send(JSON.stringify({ cmd: "model", name: $("model").value }));
+  $("copy").onchange = () => ws.send(JSON.stringify({ cmd: "copy", on: $("copy").checked }));
   camera.start().then(() => open(params.get("model")), (e) => {
     $("error").textContent = "no camera: " + e.message + " (allow the camera for this page, or use Files)";
     state.errors.push("camera: " + e.message);
