@@ -6,10 +6,9 @@
 //! cargo run --release --example recognize -- gestures.json take.mp4 robot/
 //! ```
 
-use mudra::lexicon::Lexicon;
 use mudra::model::Model;
 use mudra::recognize::Recognizer;
-use mudra::robot::{Mimicked, mimic_recognised};
+use mudra::robot::{Mimicked, Repertoire, mimic_recognised};
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -24,11 +23,13 @@ fn main() -> anyhow::Result<()> {
     for (class, score) in r.ranked(recognizer.model()).iter().take(3) {
         println!("  {class:<16} {score:.4}");
     }
-    match mimic_recognised(r.label.as_deref(), &Lexicon::builtin(), robot.as_ref(), &Default::default())? {
-        Mimicked::Moved(out) => {
+    // The robot signs back a sign as the model was taught it, else as the lexicon has it.
+    let repertoire = Repertoire::for_model(recognizer.model());
+    match mimic_recognised(r.label.as_deref(), &repertoire, robot.as_ref(), &Default::default())? {
+        Mimicked::Moved(out, _) => {
             println!("the HOAP-2 imitates it: {} and {}", out.csv.display(), out.gif.display())
         }
-        Mimicked::NotInLexicon(label) => println!("{label} is no lexicon sign: the robot stays still"),
+        Mimicked::NotInLexicon(label) => println!("the robot has no motion for {label}: it stays still"),
         Mimicked::Unknown => println!("unknown gesture: the robot stays still"),
     }
     Ok(())

@@ -14,7 +14,8 @@
 //!   "decision": { "thresholds": {"k": 3.0, "thresholds": [...]}, "hand": null },
 //!   "trained_on": { "dataset": "...", "samples": 35 },
 //!   "chosen": { "classifier": "dtw", "by": "...", "candidates": [...] },
-//!   "left_out": [{ "sample": "up/7.txt", "reason": "..." }]
+//!   "left_out": [{ "sample": "up/7.txt", "reason": "..." }],
+//!   "motions": { "hi": { "duration_s": 2.1, "takes": 5, "poses": [[1.57, 0.14, 0.0, -0.17, ...], ...] } }
 //! }
 //! ```
 //!
@@ -28,7 +29,11 @@
 //! that are no gesture, `mudra train --null-class`: a gesture nearest to one is unknown).
 //! `chosen` (optional) says how training chose the classifier when none was named: every
 //! candidate's cross-validated accuracies ([`Chosen`]); `left_out` (optional) names the training
-//! samples that could not be used. Files without them read as before.
+//! samples that could not be used; `motions` (optional, sign models whose tracker saw the body)
+//! holds each sign's motion made from its takes ([`crate::robot::taught::TaughtMotion`]: the
+//! eight arm angles in radians, left shoulder pitch, roll, yaw, elbow then the right's, at
+//! evenly spaced times over `duration_s`), which the robot signs back. Files without them read
+//! as before.
 //!
 //! Version 1 files (which kept the thresholds inside `classifier.rejection` and the hand rule in
 //! `pipeline.rejection`) are read and moved into `decision`. A file that is not JSON, lacks the

@@ -11,6 +11,7 @@ mod streams;
 
 mod classifiers;
 mod cli;
+mod copy;
 mod egogestar;
 mod features_oracle;
 mod hmm_oracle;

@@ -40,7 +40,7 @@ pub struct CopyArgs {
     #[arg(long)]
     pub anatomical: bool,
     /// The One Euro filter on the arms' directions: MIN_CUTOFF_HZ,BETA, or `off`
-    /// (default: the measured choice, 1.5,0.5).
+    /// (default: the measured choice, 1.5,2).
     #[arg(long, value_name = "MIN_CUTOFF_HZ,BETA")]
     pub filter: Option<String>,
     /// Run the pose model on every N-th frame, interpolating between (1..=4; default 1: a

@@ -52,15 +52,16 @@ pub fn run(a: &RecognizeArgs) -> anyhow::Result<ExitCode> {
         _ => {}
     }
     let moved = match &mimicked {
-        Mimicked::Moved(m, _) => Some(m),
+        Mimicked::Moved(m, source) => Some((m, source)),
         _ => None,
     };
     if a.json {
         let mut out = r.to_json(model);
         out["input"] = serde_json::json!(a.input);
         out["hand_shape"] = serde_json::json!(r.track.as_ref().and_then(ShapeSummary::of));
-        out["mimic"] =
-            serde_json::json!(moved.map(|m| serde_json::json!({"csv": m.csv, "gif": m.gif, "rows": m.rows})));
+        out["mimic"] = serde_json::json!(moved.map(
+            |(m, source)| serde_json::json!({"csv": m.csv, "gif": m.gif, "rows": m.rows, "source": source})
+        ));
         println!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(ExitCode::SUCCESS);
     }
@@ -86,8 +87,12 @@ pub fn run(a: &RecognizeArgs) -> anyhow::Result<ExitCode> {
     if let Some(shape) = r.track.as_ref().and_then(ShapeSummary::of) {
         println!("hand shape (21 landmarks): {shape}");
     }
-    if let Some(m) = moved {
-        println!("HOAP-2 imitation: {} ({} rows), {}", m.csv.display(), m.rows, m.gif.display());
+    if let Some((m, source)) = moved {
+        let how = match source {
+            mudra::robot::MotionSource::Taught => "as its takes taught it",
+            mudra::robot::MotionSource::Lexicon => "the lexicon's motion",
+        };
+        println!("HOAP-2 imitation ({how}): {} ({} rows), {}", m.csv.display(), m.rows, m.gif.display());
     }
     Ok(ExitCode::SUCCESS)
 }

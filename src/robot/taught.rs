@@ -35,7 +35,7 @@ pub struct TakeArms {
 /// The take's arms from the body the tracker found in each of its frames (at `fps`), copied
 /// side for side with the default filter; `None` when no frame has a body.
 pub fn take_arms(bodies: &[BodyFrame], fps: f64) -> Option<TakeArms> {
-    if !(fps.is_finite() && fps > 0.0) || !bodies.iter().any(BodyFrame::has_pose) {
+    if !(fps.is_finite() && fps > 0.0 && bodies.iter().any(BodyFrame::has_pose)) {
         return None;
     }
     let opts = CopyOptions { mapping: Mapping::Anatomical, ..CopyOptions::default() };

@@ -65,7 +65,7 @@ impl<const N: usize> OneEuro<N> {
             return x;
         };
         let dt = t - t0;
-        if !(dt > 0.0) {
+        if dt.is_nan() || dt <= 0.0 {
             return prev;
         }
         let p = &self.params;

@@ -81,7 +81,7 @@ impl Default for CopyOptions {
 
 /// The filter mudra copies with (see the measurements: chosen on the synthetic performers
 /// 0 and 1, reported on the others).
-pub const DEFAULT_FILTER: OneEuroParams = OneEuroParams { min_cutoff_hz: 1.5, beta: 0.5, d_cutoff_hz: 1.0 };
+pub const DEFAULT_FILTER: OneEuroParams = OneEuroParams { min_cutoff_hz: 1.5, beta: 2.0, d_cutoff_hz: 1.0 };
 
 impl CopyOptions {
     fn check(&self) -> Result<()> {
@@ -200,7 +200,7 @@ impl Copier {
     /// [`Copier::push`] with the arms already read (the synthetic performer's known skeleton).
     pub fn push_arms(&mut self, t: f64, seen: SeenArms) -> Result<CopyStep> {
         let dt = match self.last_t {
-            Some(last) if !(t > last) => {
+            Some(last) if t.is_nan() || t <= last => {
                 return Err(Error::data(format!("copy: frame time {t} s does not follow {last} s")));
             }
             Some(last) => t - last,

@@ -89,8 +89,8 @@ fn with_no_body_the_pose_is_held_then_goes_back_to_neutral_without_a_jump() {
         if t - lost_at < opts.hold_s - 0.04 {
             assert_eq!(s.angles, held, "held at {t}");
         }
-        for i in 0..last.len() {
-            assert!((s.angles[i] - last[i]).abs() <= opts.return_speed / 30.0 + 1e-12, "no jump");
+        for (a, b) in s.angles.iter().zip(&last) {
+            assert!((a - b).abs() <= opts.return_speed / 30.0 + 1e-12, "no jump");
         }
         last = s.angles;
         if back.is_none() && s.angles == *c.neutral() {
