@@ -459,10 +459,15 @@ fn the_teach_page_learns_two_gestures_and_recognises_them() {
     br.wait_for("window.mudra.trained", Duration::from_secs(30), "JSON.stringify(window.mudra)");
     // Each clip, played again, is answered with its own label, never an unknown gesture.
     let marked = taught_events(&mut br, &[(1, "HELLO"), (2, "THANKS")], Duration::from_secs(90));
-    assert!(
-        marked.iter().all(|e| e["robot"] == "not_in_lexicon"),
-        "a taught sign: the robot stays still: {marked:?}"
-    );
+    // Taught with the body tracker, a sign keeps its own motion and the robot signs it back; taught
+    // from whole frames it has none, and the robot stays still.
+    let body = mudra::track::holistic::HolisticModels::locate().is_ok();
+    let kind = if body { "moves" } else { "not_in_lexicon" };
+    assert!(marked.iter().all(|e| e["robot"] == kind), "a taught sign: the robot answers {kind}: {marked:?}");
+    if body {
+        let note = br.eval("document.getElementById('robot-note').textContent");
+        assert!(note.as_str().is_some_and(|n| n.contains("as the takes taught it")), "{note}");
+    }
     br.eval("document.getElementById('save').click()");
     br.wait_for("window.mudra.saved", Duration::from_secs(30), "JSON.stringify(window.mudra)");
     std::thread::sleep(Duration::from_millis(500));

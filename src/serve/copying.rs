@@ -1,5 +1,5 @@
-//! One connection's robot copying the person's arms ([`crate::live::copy`]): on by default where
-//! the body models are installed, off at the page's word. Every frame is offered before the
+//! One connection's robot copying the person's arms ([`crate::live::copy`]): on at the page's
+//! word (the Live page asks for it where the body models are installed; the Teach page does not). Every frame is offered before the
 //! engine sees it, and each frame's report carries the newest pose the copy has made.
 
 use super::protocol::RobotPose;
@@ -20,10 +20,10 @@ pub struct Copying {
 }
 
 impl Copying {
-    /// On where the body models are installed.
+    /// Off until asked for.
     pub fn new() -> Copying {
         let available = HolisticModels::locate().is_ok();
-        Copying { available, on: available, live: None, last: None }
+        Copying { available, on: false, live: None, last: None }
     }
 
     /// True when the body models are installed.

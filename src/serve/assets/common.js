@@ -251,7 +251,10 @@ Mudra.Robot = class {
 // tracing the seen fingertip path of a gesture that is no sign), or says why it stays still.
 Mudra.answer = function (robot, noteEl, answer) {
   if (!answer) return;
-  if (answer.kind === "moves") { robot.play(answer); noteEl.textContent = "HOAP-2 imitating " + answer.gesture; }
+  if (answer.kind === "moves") {
+    robot.play(answer);
+    noteEl.textContent = "HOAP-2 imitating " + answer.gesture + (answer.note ? ": it " + answer.note : "");
+  }
   else if (answer.kind === "traces") {
     robot.play(answer);
     noteEl.textContent = answer.gesture + " is no lexicon sign: the HOAP-2 " + answer.note + " with its right hand";

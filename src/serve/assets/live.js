@@ -8,7 +8,7 @@
   const W = +params.get("width") || 320, H = +params.get("height") || 240, FPS = Math.min(30, +params.get("fps") || 30);
   // What the page has seen, for people and for the browser tests.
   const state = window.mudra = { frames: 0, dropped: 0, limited: 0, events: [], errors: [], lastLabel: null, ms: [] };
-  let robot = null, ws = null, phase = "idle", lastFps = { t: performance.now(), n: 0, fps: 0 };
+  let robot = null, ws = null, copyAsked = false, phase = "idle", lastFps = { t: performance.now(), n: 0, fps: 0 };
   // The HOAP-2's animation, for the browser tests: the motion last played, the frame shown, the
   // motions played and the frames of them drawn.
   Object.defineProperty(state, "robot", { enumerable: true, get: () => robot && {
@@ -31,6 +31,8 @@
       $("classes").textContent = "classes of " + msg.model + ": " + msg.classes.join(", ");
       if (!robot) robot = new Mudra.Robot($("robot"), msg.rest_pose);
       state.model = msg.model;
+      // Copying is asked for once, where the server can: the checkbox says no afterwards.
+      if (msg.copies && !copyAsked) { copyAsked = true; ws.send(JSON.stringify({ cmd: "copy", on: true })); }
       state.copying = msg.copying;
       $("copy").checked = msg.copying; $("copy").disabled = !msg.copies;
       $("copy-note").textContent = msg.copies ? "off for the lexicon's motions alone" : "needs the body models: run scripts/fetch-models.sh";
@@ -75,6 +77,7 @@
 
   function open(model) {
     if (ws) { ws.onclose = null; ws.close(); }
+    copyAsked = false;
     ws = Mudra.connect(model, onMessage, (s) => { $("status").textContent = s; });
     camera.stop();
     camera.send(ws, FPS);

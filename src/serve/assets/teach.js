@@ -8,8 +8,8 @@
   const thumbs = {};  // gesture -> [data URL], in the server's order
   let pendingThumb = null;  // the last take's picture, kept once the server keeps the take
   const ROBOT_NOTE = {
-    sign: "A taught sign is not in the HOAP-2's lexicon, and a whole-frame model sees no fingertip path: " +
-      "the robot does not move for it.",
+    sign: "A sign taught with the body tracker is signed back by the HOAP-2 as its takes taught it (their arms, " +
+      "averaged); taught from whole frames, it has no motion and the robot does not move for it.",
     pointing: "A taught pointing gesture is not in the HOAP-2's lexicon: the robot traces the seen fingertip " +
       "path with its right hand.",
   };
