@@ -6,7 +6,7 @@
 use anyhow::Context;
 use mudra::evaluate::copy::{RenderedCopy, copy_rendered, summarise};
 use mudra::lexicon::Lexicon;
-use mudra::pipeline::copy::{SETTLE_S, copy_video};
+use mudra::robot::copy::video::{SETTLE_S, copy_video};
 use mudra::robot::copy::{CopyOptions, DEFAULT_FILTER, Fidelity, Mapping, OneEuroParams, Spread};
 use mudra::robot::imitate::ImitateOptions;
 use mudra::robot::playback::{BesideVideo, write_beside_gif};

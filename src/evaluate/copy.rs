@@ -5,9 +5,9 @@
 //! delay of the copy (the shift of the truth that fits the robot best).
 
 use crate::lexicon::Gesture;
-use crate::pipeline::copy::SETTLE_S;
 use crate::pipeline::tracked::track_frames;
 use crate::robot::copy::arms::ArmPoints;
+use crate::robot::copy::video::SETTLE_S;
 use crate::robot::copy::{
     ArmDirections, BodyPoints, CopyOptions, Fidelity, SeenArms, Spread, body_points, compare, copy_bodies,
 };

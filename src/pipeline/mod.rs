@@ -5,7 +5,6 @@
 //! [`tracked`] holds the pipelines that track the hand in a video first (fingertip paths, and
 //! histograms of the hand cut out of the frame).
 
-pub mod copy;
 mod planned;
 mod track_cache;
 pub mod tracked;

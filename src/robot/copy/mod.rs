@@ -17,11 +17,13 @@
 //! not drive them.
 //!
 //! [`Copier`] takes frames as they come (live); [`copy_bodies`] makes a whole video's motion
-//! clip, which [`crate::robot::imitate::imitate_copied`] samples, checks and encodes.
+//! clip, which [`crate::robot::imitate::imitate_copied`] samples, checks and encodes;
+//! [`video::copy_video`] does all of it for a video file, tracking included.
 
 pub mod arms;
 pub mod fidelity;
 pub mod filter;
+pub mod video;
 
 pub use arms::{ArmDirections, BodyPoints, SeenArms, arm_angles, robot_arm};
 pub use fidelity::{Fidelity, FrameFidelity, Spread, compare};

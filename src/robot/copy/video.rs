@@ -2,8 +2,8 @@
 //! holistic tracker, each frame's arms read from its 3-D world landmarks, the copy made,
 //! sampled, checked and encoded, and compared with what was seen.
 
-use super::tracked::track_input;
-use crate::robot::copy::{Copied, CopyOptions, Fidelity, SeenArms, body_points, compare, copy_bodies};
+use super::{Copied, CopyOptions, Fidelity, SeenArms, body_points, compare, copy_bodies};
+use crate::pipeline::tracked::track_input;
 use crate::robot::imitate::{ImitateOptions, Imitation, imitate_copied};
 use crate::source::Input;
 use crate::track::{TrackMethod, TrackedClip, TrackerConfig};
