@@ -14,7 +14,8 @@ use mudra::robot::retarget::Stance;
 use mudra::source::Input;
 use mudra::track::{TrackMethod, TrackerConfig};
 
-use super::mimic::{MimicArgs, StanceArg};
+use mudra::robot::playback::PlaybackOptions;
+use std::path::PathBuf;
 
 /// The copy options of `mudra mimic`.
 #[derive(clap::Args, Debug, Clone)]
@@ -50,7 +51,7 @@ pub struct CopyArgs {
 }
 
 impl CopyArgs {
-    fn options(&self, stance: StanceArg) -> anyhow::Result<CopyOptions> {
+    fn options(&self, stance: Stance) -> anyhow::Result<CopyOptions> {
         let filter = match self.filter.as_deref() {
             None => DEFAULT_FILTER,
             Some("off") => OneEuroParams::OFF,
@@ -66,10 +67,7 @@ impl CopyArgs {
         Ok(CopyOptions {
             mapping: if self.anatomical { Mapping::Anatomical } else { Mapping::Mirror },
             filter,
-            stance: match stance {
-                StanceArg::Walk => Stance::Walk,
-                StanceArg::Straight => Stance::Straight,
-            },
+            stance,
             ..CopyOptions::default()
         })
     }
@@ -107,20 +105,33 @@ fn spread(s: &Spread) -> String {
     format!("median {:.1}, 95th percentile {:.1} deg", s.median, s.p95)
 }
 
+/// What `mudra mimic` hands the copy: what to copy and where its results go.
+pub struct CopyJob {
+    /// The video, or with --rendered the gestures.
+    pub target: String,
+    /// The motion file to write.
+    pub csv: Option<PathBuf>,
+    /// The GIF to write.
+    pub gif: Option<PathBuf>,
+    /// Its size and the controller step.
+    pub playback: PlaybackOptions,
+    /// Leg pose.
+    pub stance: Stance,
+    /// Print JSON.
+    pub json: bool,
+}
+
 /// Runs `mudra mimic --copy`.
-pub fn run(args: &MimicArgs, lexicon: &Lexicon) -> anyhow::Result<()> {
-    let c = &args.copy;
+pub fn run(c: &CopyArgs, args: &CopyJob, lexicon: &Lexicon) -> anyhow::Result<()> {
     let opts = c.options(args.stance)?;
     let tracker = c.tracker()?;
     if c.rendered {
-        return run_rendered(args, lexicon, &opts, &tracker);
+        return run_rendered(c, args, lexicon, &opts, &tracker);
     }
     let mut imitate = ImitateOptions::default();
     imitate.retarget.stance = opts.stance;
-    imitate.playback.width = args.width;
-    imitate.playback.height = args.height;
-    imitate.playback.control_step_s = args.control_step_ms as f64 / 1000.0;
-    let input = Input::parse(&args.gesture);
+    imitate.playback = args.playback;
+    let input = Input::parse(&args.target);
     let v = copy_video(&input, &tracker, &opts, &imitate)?;
     if let Some(p) = &args.csv {
         v.imitation.file.write(p)?;
@@ -140,7 +151,7 @@ pub fn run(args: &MimicArgs, lexicon: &Lexicon) -> anyhow::Result<()> {
     let f = &v.fidelity;
     if args.json {
         let out = serde_json::json!({
-            "video": args.gesture,
+            "video": args.target,
             "frames": v.seen.len(),
             "frames_with_body": v.frames_with_body(),
             "fps": v.clip.track.fps,
@@ -211,16 +222,16 @@ fn print_fidelity(what: &str, f: &Fidelity) {
 }
 
 fn run_rendered(
-    args: &MimicArgs,
+    c: &CopyArgs,
+    args: &CopyJob,
     lexicon: &Lexicon,
     opts: &CopyOptions,
     tracker: &TrackerConfig,
 ) -> anyhow::Result<()> {
-    let c = &args.copy;
-    let gestures: Vec<&mudra::lexicon::Gesture> = if args.gesture == "all" {
+    let gestures: Vec<&mudra::lexicon::Gesture> = if args.target == "all" {
         lexicon.gestures.iter().collect()
     } else {
-        args.gesture
+        args.target
             .split(',')
             .map(|g| lexicon.get(g.trim()).with_context(|| format!("gesture {g:?} is not in the lexicon")))
             .collect::<anyhow::Result<_>>()?

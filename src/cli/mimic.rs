@@ -57,8 +57,26 @@ pub struct MimicArgs {
 
 /// Runs `mudra mimic`.
 pub fn run(args: &MimicArgs, lexicon: &Lexicon) -> anyhow::Result<()> {
+    let stance = match args.stance {
+        StanceArg::Walk => Stance::Walk,
+        StanceArg::Straight => Stance::Straight,
+    };
+    let playback = mudra::robot::playback::PlaybackOptions {
+        width: args.width,
+        height: args.height,
+        control_step_s: args.control_step_ms as f64 / 1000.0,
+        ..Default::default()
+    };
     if args.copy.copy {
-        return super::copy::run(args, lexicon);
+        let job = super::copy::CopyJob {
+            target: args.gesture.clone(),
+            csv: args.csv.clone(),
+            gif: args.gif.clone(),
+            playback,
+            stance,
+            json: args.json,
+        };
+        return super::copy::run(&args.copy, &job, lexicon);
     }
     let Some(gesture) = lexicon.get(&args.gesture) else {
         let names: Vec<&str> = lexicon.gestures.iter().map(|g| g.name.as_str()).collect();
@@ -68,14 +86,8 @@ pub fn run(args: &MimicArgs, lexicon: &Lexicon) -> anyhow::Result<()> {
             names.join(", ")
         );
     };
-    let mut opts = ImitateOptions { clamp: args.clamp, ..ImitateOptions::default() };
-    opts.retarget.stance = match args.stance {
-        StanceArg::Walk => Stance::Walk,
-        StanceArg::Straight => Stance::Straight,
-    };
-    opts.playback.width = args.width;
-    opts.playback.height = args.height;
-    opts.playback.control_step_s = args.control_step_ms as f64 / 1000.0;
+    let mut opts = ImitateOptions { clamp: args.clamp, playback, ..ImitateOptions::default() };
+    opts.retarget.stance = stance;
     let im = imitate(gesture, &opts)?;
     if let Some(p) = &args.csv {
         im.file.write(p)?;

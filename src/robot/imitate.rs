@@ -5,7 +5,6 @@
 use super::ik::{TraceOptions, trace};
 use super::motion::{ClampReport, Trajectory, Violation};
 use super::playback::{GifSummary, PlaybackOptions, write_contact_sheet, write_gif};
-use super::repertoire::{MotionSource, Repertoire};
 use super::retarget::{ClampNote, RetargetOptions, Retargeted, retarget};
 use super::webots::{MotionFile, ROW_PERIOD_S};
 use super::{model::driven_joints, motion::Tolerance};
@@ -122,7 +121,7 @@ pub fn mimic_to_dir(gesture: &Gesture, dir: &Path, opts: &ImitateOptions) -> Res
     write_to_dir(&imitate(gesture, opts)?, dir, opts)
 }
 
-fn check_file_name(name: &str) -> Result<()> {
+pub(crate) fn check_file_name(name: &str) -> Result<()> {
     if name.is_empty() || name.contains(['/', '\\']) || name == "." || name == ".." {
         return Err(Error::data(format!("gesture name {name:?} cannot be used as a file name")));
     }
@@ -130,7 +129,7 @@ fn check_file_name(name: &str) -> Result<()> {
 }
 
 /// Writes `im` as `DIR/<NAME>.csv` and `DIR/<NAME>.gif`, creating `dir` if needed.
-fn write_to_dir(im: &Imitation, dir: &Path, opts: &ImitateOptions) -> Result<MimicOutput> {
+pub(crate) fn write_to_dir(im: &Imitation, dir: &Path, opts: &ImitateOptions) -> Result<MimicOutput> {
     let name = &im.name;
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let csv = dir.join(format!("{name}.csv"));
@@ -138,37 +137,6 @@ fn write_to_dir(im: &Imitation, dir: &Path, opts: &ImitateOptions) -> Result<Mim
     im.file.write(&csv)?;
     let gif_summary = write_gif(&gif, &im.trajectory, name, &opts.playback)?;
     Ok(MimicOutput { csv, gif, gif_summary, rows: im.file.rows.len() })
-}
-
-/// What the robot did with a recognised gesture.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Mimicked {
-    /// It imitated the gesture (its taught motion, or the lexicon's): the files written.
-    Moved(MimicOutput, MotionSource),
-    /// The robot has no motion for the label (neither taught nor in the lexicon).
-    NotInLexicon(String),
-    /// The gesture was unknown: the robot does not move.
-    Unknown,
-}
-
-/// The step from a recognised label (`None`: unknown gesture) through `repertoire` to the
-/// HOAP-2: writes `DIR/<GESTURE>.csv` and `.gif` when the robot has a motion for the label (the
-/// sign's taught motion, else the lexicon's).
-pub fn mimic_recognised(
-    label: Option<&str>,
-    repertoire: &Repertoire,
-    dir: &Path,
-    opts: &ImitateOptions,
-) -> Result<Mimicked> {
-    let Some(label) = label else { return Ok(Mimicked::Unknown) };
-    let Some((source, name)) = repertoire.source(label) else {
-        return Ok(Mimicked::NotInLexicon(label.to_string()));
-    };
-    check_file_name(&name)?;
-    let Some(im) = repertoire.imitate(label, opts) else {
-        return Ok(Mimicked::NotInLexicon(label.to_string()));
-    };
-    Ok(Mimicked::Moved(write_to_dir(&im?, dir, opts)?, source))
 }
 
 /// Writes the contact sheet of an imitation to `path` (PNG).

@@ -11,13 +11,13 @@
 //!   (closed form, One Euro filter, limits), live or over a whole video.
 //! - [`taught`]: a taught sign's own motion, the mean of its takes' copies in joint space.
 //! - [`repertoire`]: what the robot signs back for a label: the model's taught motion, else the
-//!   lexicon's.
+//!   lexicon's; and the step from a recognised label to the robot's files
+//!   ([`mimic_recognised`]), as `recognize --mimic` uses it.
 //! - [`webots`]: the 27-field motion files the Webots HOAP-2 sample controller plays.
 //! - [`playback`]: the controller emulated on the kinematic model, rendered as GIF and PNG.
 //! - [`driver`]: a robot driven live, step by step, motion after motion (the same rows).
 //! - `live` (feature `webots`): a running Webots HOAP-2 for the driver.
-//! - [`imitate`](mod@imitate): all of it for one gesture, and the step from a recognised label through the
-//!   lexicon to the robot ([`mimic_recognised`]), as `mudra mimic` and `recognize --mimic` use it.
+//! - [`imitate`](mod@imitate): all of it for one gesture, as `mudra mimic` uses it.
 
 pub mod copy;
 pub mod driver;
@@ -34,10 +34,8 @@ pub mod retarget;
 pub mod taught;
 pub mod webots;
 
-pub use imitate::{
-    ImitateOptions, Imitation, MimicOutput, Mimicked, imitate, imitate_traced, mimic_recognised, mimic_to_dir,
-};
+pub use imitate::{ImitateOptions, Imitation, MimicOutput, imitate, imitate_traced, mimic_to_dir};
 pub use model::{Angles, JOINT_COUNT, JOINTS, Joint};
 pub use motion::{Clip, Trajectory, Violation};
-pub use repertoire::{MotionSource, Repertoire};
+pub use repertoire::{Mimicked, MotionSource, Repertoire, mimic_recognised};
 pub use webots::MotionFile;

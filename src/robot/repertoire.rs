@@ -3,8 +3,11 @@
 //! --mimic`, `live --mimic`, the browser) asks this one.
 
 use std::collections::BTreeMap;
+use std::path::Path;
 
-use super::imitate::{ImitateOptions, Imitation, imitate, imitate_copied};
+use super::imitate::{
+    ImitateOptions, Imitation, MimicOutput, check_file_name, imitate, imitate_copied, write_to_dir,
+};
 use super::taught::TaughtMotion;
 use crate::Result;
 use crate::lexicon::Lexicon;
@@ -64,4 +67,35 @@ impl Repertoire {
         }
         self.lexicon.get(label).map(|g| imitate(g, opts))
     }
+}
+
+/// What the robot did with a recognised gesture.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Mimicked {
+    /// It imitated the gesture (its taught motion, or the lexicon's): the files written.
+    Moved(MimicOutput, MotionSource),
+    /// The robot has no motion for the label (neither taught nor in the lexicon).
+    NotInLexicon(String),
+    /// The gesture was unknown: the robot does not move.
+    Unknown,
+}
+
+/// The step from a recognised label (`None`: unknown gesture) through `repertoire` to the
+/// HOAP-2: writes `DIR/<GESTURE>.csv` and `.gif` when the robot has a motion for the label (the
+/// sign's taught motion, else the lexicon's).
+pub fn mimic_recognised(
+    label: Option<&str>,
+    repertoire: &Repertoire,
+    dir: &Path,
+    opts: &ImitateOptions,
+) -> Result<Mimicked> {
+    let Some(label) = label else { return Ok(Mimicked::Unknown) };
+    let Some((source, name)) = repertoire.source(label) else {
+        return Ok(Mimicked::NotInLexicon(label.to_string()));
+    };
+    check_file_name(&name)?;
+    let Some(im) = repertoire.imitate(label, opts) else {
+        return Ok(Mimicked::NotInLexicon(label.to_string()));
+    };
+    Ok(Mimicked::Moved(write_to_dir(&im?, dir, opts)?, source))
 }

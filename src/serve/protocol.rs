@@ -16,9 +16,20 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use super::robot::RobotAnswer;
-use super::teach::TeachKind;
 use crate::live::{LiveStats, Phase, SpottedEvent};
 use crate::track::{TrackMethod, TrackStatus};
+
+/// What the page teaches: fixed while takes exist, since one model has one pipeline.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TeachKind {
+    /// Signs: the body and both hands (the holistic tracker, where its models are installed),
+    /// else System A's whole-frame pipeline.
+    #[default]
+    Sign,
+    /// Pointing gestures: the fingertip's tracked path, which the robot traces.
+    Pointing,
+}
 
 /// A text message from the page: a command, tagged by `"cmd"`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

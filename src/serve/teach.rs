@@ -12,9 +12,7 @@
 
 use std::collections::BTreeMap;
 
-use serde::{Deserialize, Serialize};
-
-use super::protocol::{TakeKept, Takes, Trained};
+use super::protocol::{TakeKept, Takes, TeachKind, Trained};
 
 use crate::classify::Labelled;
 use crate::decision::DEFAULT_REJECTION_K;
@@ -43,18 +41,6 @@ pub const LEARNED_TAKE_WIDTH: usize = 320;
 /// The width a sign take's frames are kept at for the holistic tracker: it finds the hands in
 /// the body's crop, where 320 pixels leave a hand a few tens of pixels wide.
 pub const HOLISTIC_TAKE_WIDTH: usize = 640;
-
-/// What the page teaches: fixed while takes exist, since one model has one pipeline.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum TeachKind {
-    /// Signs: the body and both hands (the holistic tracker, where its models are installed),
-    /// else System A's whole-frame pipeline.
-    #[default]
-    Sign,
-    /// Pointing gestures: the fingertip's tracked path, which the robot traces.
-    Pointing,
-}
 
 /// The frames of the take under way.
 enum TakeFrames {
