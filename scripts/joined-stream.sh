@@ -3,7 +3,7 @@
 # `mudra live`, with its truth file:
 #
 #   scripts/joined-stream.sh OUT.mp4 [CLASS/N ...]
-#   scripts/joined-stream.sh --arsl OUT.mp4 [CLASS/SIGNER_RNN ...]
+#   scripts/joined-stream.sh --arsl [--signer USER] [--rep RNN] OUT.mp4 [CLASS/SIGNER_RNN ...]
 #
 # Each clip is converted to 30 fps and 640x480 and preceded by a pause of 2 s holding its first
 # frame (the scene changes at the pause, the hand is still when the gesture begins); a last pause
@@ -13,18 +13,31 @@
 # `mudra evaluate --model MODEL --stream OUT.mp4` scores the stream with the shipped scorer, and
 # OUT.labels lists the gestures in order (one a line, `unclassified` for the non-gestures).
 # With --arsl the clips keep their 960x540 at 15 fps, each preceded by 2 s of its first frame
-# (the signer at rest), and without clips the ten signs of signer user06, repetition 1, are
-# joined in a fixed order.
+# (the signer at rest), and without clips the ten signs of one signer (--signer, user06 unless
+# given) in one repetition (--rep, R01 unless given) are joined in a fixed order.
 # Reads only ../shared/data/egogestar/videos or ../shared/data/arsl (MUDRA_SHARED_DIR overrides
 # ../shared); needs ffmpeg.
 set -euo pipefail
 
 set_=egogestar
+signer=user06
+rep=R01
+usage="usage: scripts/joined-stream.sh [--arsl [--signer USER] [--rep RNN]] OUT.mp4 [CLIP ...]"
 if [ "${1:-}" = --arsl ]; then
   set_=arsl
   shift
+  while [ $# -gt 0 ]; do
+    case $1 in
+      --signer) signer=${2:?$usage}; shift 2 ;;
+      --rep) rep=${2:?$usage}; shift 2 ;;
+      *) break ;;
+    esac
+  done
 fi
-out=${1:?usage: scripts/joined-stream.sh [--arsl] OUT.mp4 [CLIP ...]}
+case $signer$rep in
+  */* | *' '*) echo "joined-stream: --signer and --rep name a file's parts ($signer, $rep)" >&2; exit 1 ;;
+esac
+out=${1:?$usage}
 shift
 here=$(cd "$(dirname "$0")/.." && pwd)
 shared=${MUDRA_SHARED_DIR:-$here/../shared}
@@ -42,9 +55,10 @@ command -v ffmpeg >/dev/null && command -v ffprobe >/dev/null ||
   { echo "joined-stream: ffmpeg and ffprobe are needed" >&2; exit 1; }
 clips=("$@")
 if [ ${#clips[@]} -eq 0 ] && [ "$set_" = arsl ]; then
-  clips=(G03_what/user06_R01 G01_hi/user06_R01 G07_eat/user06_R01 G05_university/user06_R01
-    G10_uae/user06_R01 G02_please/user06_R01 G08_sleep/user06_R01 G04_arabic/user06_R01
-    G09_go/user06_R01 G06_you/user06_R01)
+  for c in G03_what G01_hi G07_eat G05_university G10_uae G02_please G08_sleep G04_arabic G09_go \
+    G06_you; do
+    clips+=("$c/${signer}_$rep")
+  done
 fi
 [ ${#clips[@]} -gt 0 ] || clips=(up/1 left/1 unclassified/1 right/1 down/1 circlecc/1 square/1
   unclassified/2 star/1 tick/1 carret/1 del/1)
