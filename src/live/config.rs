@@ -40,6 +40,10 @@ pub struct LiveConfig {
     /// ... or the scene has been still this long whatever it shows (a gesture that ends elsewhere,
     /// a light switched on); the rest background is then learned anew.
     pub hold_max_s: f64,
+    /// Sign models: a movement still for `quiet_s` but not back at the rest background also ends
+    /// when the body tracker's pose has both wrists at or below this line, shoulder widths below
+    /// the shoulders (the signer's hands rest: [`super::body_rest`]); `None` waits `hold_max_s`.
+    pub body_rest_line: Option<f64>,
     /// The rest background follows the idle scene with this time constant (seconds).
     pub background_s: f64,
     /// A frame where at least this share changed since the previous frame is a cut (another
@@ -81,6 +85,7 @@ impl Default for LiveConfig {
             rest_check: true,
             rest_share: 0.3,
             hold_max_s: 1.2,
+            body_rest_line: None,
             background_s: 0.3,
             // Chosen on EgoGestAR videos 1-5 joined (seed 1): where one clip gave way to another
             // 0.47 or more of the pixels changed in 52 of 54 cuts, a moving head-worn camera or
@@ -105,7 +110,7 @@ impl LiveConfig {
         if pipeline.tracker().is_none() {
             return LiveConfig::default();
         }
-        LiveConfig {
+        let tracked = LiveConfig {
             rest_check: false,
             // The levels the EgoGestAR figures were measured with (not re-tuned).
             start_motion: 0.006,
@@ -123,7 +128,22 @@ impl LiveConfig {
             min_s: 0.5,
             max_s: 10.0,
             ..LiveConfig::default()
+        };
+        match pipeline {
+            PipelineConfig::Sign { features, .. } => LiveConfig::for_signs(tracked, features.rest),
+            _ => tracked,
         }
+    }
+
+    /// Sign models' settings from the tracked-hand ones: a sign holds still in its middle with
+    /// the hands raised (ArSL's `university`: 0.8 s) and ends with them brought down, so a
+    /// movement ends back at rest (the whole frame's, or the pose's below the sign feature's
+    /// rest line `rest`), a hold away from it only after `hold_max_s`. Chosen on the ArSL streams
+    /// of signers user01, user03, user05 (docs/MEASUREMENTS.md), reported on the others': the
+    /// pose's line anywhere in 0.6..=1.0 and `quiet_s` in 0.15..=0.45 scored the same; without
+    /// the pose a hold of 1.2 s was needed and each sign's event came 1.9 s after its end.
+    fn for_signs(tracked: LiveConfig, rest: f64) -> LiveConfig {
+        LiveConfig { rest_check: true, body_rest_line: Some(rest), hold_max_s: 2.0, ..tracked }
     }
 
     /// Checks every setting; the message names the bad one and its range.
@@ -165,6 +185,9 @@ impl LiveConfig {
                 &format!("at most start_motion ({}): the hysteresis needs stop <= start", self.start_motion),
                 self.stop_motion.to_string(),
             );
+        }
+        if let Some(line) = self.body_rest_line.filter(|l| !(l.is_finite() && *l > 0.0 && *l <= 5.0)) {
+            return bad("body_rest_line", "a number in (0, 5] shoulder widths, or null", line.to_string());
         }
         if self.min_s >= self.max_s {
             return bad("min_s", &format!("below max_s ({})", self.max_s), self.min_s.to_string());
@@ -218,6 +241,30 @@ mod tests {
             assert!(e.contains(name), "{e}");
         }
         assert!(LiveConfig::default().max_frames(30.0) >= 240);
+    }
+
+    #[test]
+    fn sign_models_end_at_rest_and_the_other_pipelines_keep_theirs() {
+        let fingertip = LiveConfig::for_pipeline(&crate::presets::pipeline("fingertip", true).unwrap());
+        let sign = LiveConfig::for_pipeline(&crate::presets::pipeline("sign", true).unwrap());
+        sign.validate().unwrap();
+        assert_eq!(
+            sign,
+            LiveConfig { rest_check: true, body_rest_line: Some(0.85), hold_max_s: 2.0, ..fingertip.clone() }
+        );
+        // The sign feature's own rest line is the pose's.
+        let mut lower = crate::presets::pipeline("sign", true).unwrap();
+        if let PipelineConfig::Sign { features, .. } = &mut lower {
+            features.rest = 1.1;
+        }
+        assert_eq!(LiveConfig::for_pipeline(&lower).body_rest_line, Some(1.1));
+        for name in ["fingertip", "handshape", "hand-orientation", "orientation"] {
+            let cfg = LiveConfig::for_pipeline(&crate::presets::pipeline(name, true).unwrap());
+            assert_eq!(cfg.body_rest_line, None, "{name}");
+        }
+        assert!(!fingertip.rest_check && fingertip.hold_max_s == LiveConfig::default().hold_max_s);
+        let bad = LiveConfig { body_rest_line: Some(0.0), ..sign };
+        assert!(bad.validate().unwrap_err().to_string().contains("body_rest_line"));
     }
 
     #[test]

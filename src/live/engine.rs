@@ -10,6 +10,7 @@
 
 use std::time::Instant;
 
+use super::body_rest::BodyRest;
 use super::buffer::FrameBuffer;
 use super::config::LiveConfig;
 use super::event::{SpottedEvent, Spotter};
@@ -102,6 +103,8 @@ pub struct Engine {
     planned: Planned,
     hand_features: Option<FrameFeatures>,
     follow: Option<Follow>,
+    // Sign models: the pose asked whether the hands rest when a movement waits for its rest.
+    body_rest: Option<BodyRest>,
     segmenter: Segmenter,
     stream: Option<Stream>,
     watch: PhaseWatch,
@@ -141,8 +144,13 @@ impl Engine {
             }
             _ => None,
         };
+        let body_rest = match cfg.body_rest_line {
+            Some(line) if model.pipeline.tracker().is_some() => Some(BodyRest::new(line)?),
+            _ => None,
+        };
         Ok(Engine {
             follow,
+            body_rest,
             segmenter: Segmenter::new(cfg.clone()),
             model,
             cfg,
@@ -369,7 +377,15 @@ impl Spotter for Engine {
         self.last_cue = cue;
         let tracked = self.model.pipeline.tracker().is_some();
         self.last_seen = stream.glimpse.see(stream.intake.glimpse(), tracked);
-        let outcome = self.segmenter.step(t, cue);
+        let body_rests = match &mut self.body_rest {
+            // A frame the pose model fails on is no rest seen: the hold waits `hold_max_s`.
+            Some(b) if self.segmenter.awaits_rest(t, &cue) => b.check(frame).unwrap_or(false),
+            _ => false,
+        };
+        let outcome = self.segmenter.step(t, cue, body_rests);
+        if let (Step::Started { .. }, Some(b)) = (outcome.step, &mut self.body_rest) {
+            b.reset();
+        }
         if outcome.cut {
             stream.cue.cut();
         }

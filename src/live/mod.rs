@@ -25,6 +25,7 @@
 //!   decode, dropped and counted when the consumer falls behind;
 //! - `watch`: the engine's phase for a status line on another thread.
 
+pub(crate) mod body_rest;
 pub(crate) mod buffer;
 pub(crate) mod config;
 pub mod copy;

@@ -109,8 +109,29 @@ impl Segmenter {
         }
     }
 
-    /// Feeds the cue of the frame at time `t` (seconds, increasing).
-    pub fn step(&mut self, t: f64, cue: Cue) -> Outcome {
+    /// True when the frame at `t` with `cue` leaves the movement under way waiting for its rest:
+    /// still for `quiet_s`, not back at the rest background, not yet held `hold_max_s`. Only
+    /// then is the pose worth asking ([`Segmenter::step`]).
+    pub fn awaits_rest(&self, t: f64, cue: &Cue) -> bool {
+        let c = &self.cfg;
+        match self.state {
+            State::Moving { last_active, peak_away, .. } => {
+                let quiet = t - last_active;
+                c.rest_check
+                    && cue.motion < c.stop_motion
+                    && cue.jump < c.cut_motion
+                    && quiet >= c.quiet_s
+                    && quiet < c.hold_max_s.max(c.quiet_s)
+                    && cue.away > c.rest_share * peak_away.max(cue.away)
+            }
+            _ => false,
+        }
+    }
+
+    /// Feeds the cue of the frame at time `t` (seconds, increasing), and whether the body is
+    /// seen at rest in it (the signer's hands down; false when not asked): a movement waiting
+    /// for its rest then ends as if the frame were back at it.
+    pub fn step(&mut self, t: f64, cue: Cue, body_rests: bool) -> Outcome {
         let c = &self.cfg;
         let dt = self.last_t.map_or(0.0, |l| t - l);
         self.last_t = Some(t);
@@ -163,9 +184,11 @@ impl Segmenter {
                     return out;
                 }
                 let quiet = t - last;
-                let at_rest = !c.rest_check || cue.away <= c.rest_share * *peak_away;
+                let scene_rests = !c.rest_check || cue.away <= c.rest_share * *peak_away;
+                let at_rest = scene_rests || body_rests;
                 if (quiet >= c.quiet_s && at_rest) || quiet >= c.hold_max_s.max(c.quiet_s) {
-                    out.rest = if at_rest { Rest::Learn } else { Rest::Reset };
+                    // A rest the scene does not show (the body's) is the new rest background.
+                    out.rest = if scene_rests { Rest::Learn } else { Rest::Reset };
                     // Change over a lag of several frames goes on for that long after the hand
                     // stops: the movement ended that much (less one frame) before its last
                     // active frame.
@@ -226,7 +249,7 @@ mod tests {
         let mut s = Segmenter::new(cfg);
         let mut out = Vec::new();
         for (i, &(motion, away)) in cues.iter().enumerate() {
-            let o = s.step(i as f64 / 30.0, Cue { motion, away, jump: motion });
+            let o = s.step(i as f64 / 30.0, Cue { motion, away, jump: motion }, false);
             if o.step != Step::Nothing {
                 out.push((i, o.step));
             }
@@ -295,6 +318,58 @@ mod tests {
     }
 
     #[test]
+    fn a_hold_ends_when_the_body_rests_and_not_before() {
+        // Moving, then still with the scene away from its rest background (the signer sat back
+        // a little differently): the whole-frame check alone waits hold_max_s.
+        let cfg = LiveConfig { motion_lag_s: 1.0 / 30.0, ..LiveConfig::default() };
+        let mut cues = vec![(0.0, 0.0); 10];
+        cues.extend(vec![(0.05, 0.1); 30]);
+        cues.extend(vec![(0.0, 0.1); 50]);
+        let quiet_frames = (cfg.quiet_s * 30.0).round() as usize;
+        // The pose says the hands rest from frame `down` on.
+        let ends = |down: usize| -> (Vec<usize>, Vec<usize>) {
+            let mut s = Segmenter::new(cfg.clone());
+            let (mut asked, mut ended) = (Vec::new(), Vec::new());
+            for (i, &(motion, away)) in cues.iter().enumerate() {
+                let (t, cue) = (i as f64 / 30.0, Cue { motion, away, jump: motion });
+                let waits = s.awaits_rest(t, &cue);
+                if waits {
+                    asked.push(i);
+                }
+                let o = s.step(t, cue, waits && i >= down);
+                if let Step::Ended { end, .. } = o.step {
+                    assert!((end - 39.0 / 30.0).abs() < 1e-9, "{o:?}");
+                    assert_eq!(o.rest, Rest::Reset, "the body's rest is the new background");
+                    ended.push(i);
+                }
+            }
+            (asked, ended)
+        };
+        // Asked from quiet_s after the last moving frame; the first yes ends the movement.
+        let (asked, ended) = ends(0);
+        assert_eq!(asked, vec![39 + quiet_frames], "{asked:?}");
+        assert_eq!(ended, vec![39 + quiet_frames]);
+        // Hands still raised for a while (a hold in the sign): asked each frame, ended when down.
+        let (asked, ended) = ends(55);
+        assert_eq!(asked, (39 + quiet_frames..=55).collect::<Vec<_>>());
+        assert_eq!(ended, vec![55]);
+        // Never down: hold_max_s ends it, and the pose is not asked past it.
+        let (asked, ended) = ends(usize::MAX);
+        let hold_frames = (cfg.hold_max_s * 30.0).round() as usize;
+        assert!((39 + hold_frames..=40 + hold_frames).contains(&ended[0]), "{ended:?}");
+        assert!(asked.iter().all(|&i| i < ended[0]), "{asked:?}");
+        // Back at the rest background by itself: nothing to ask.
+        let mut s = Segmenter::new(cfg.clone());
+        let mut asked = 0;
+        for (i, &(motion, _)) in cues.iter().enumerate() {
+            let cue = Cue { motion, away: if i < 40 { 0.1 } else { 0.0 }, jump: motion };
+            asked += usize::from(s.awaits_rest(i as f64 / 30.0, &cue));
+            s.step(i as f64 / 30.0, cue, false);
+        }
+        assert_eq!(asked, 0);
+    }
+
+    #[test]
     fn refractory_and_overlong() {
         // A second burst right after the first is its tail; after the refractory time it counts.
         let mut cues = burst(10, 30, 0.0);
@@ -334,10 +409,10 @@ mod tests {
         );
         // A cut while idle is no movement either.
         let mut s = Segmenter::new(LiveConfig::default());
-        s.step(0.0, Cue::default());
-        let o = s.step(1.0 / 30.0, Cue { motion: 0.8, away: 0.8, jump: 0.8 });
+        s.step(0.0, Cue::default(), false);
+        let o = s.step(1.0 / 30.0, Cue { motion: 0.8, away: 0.8, jump: 0.8 }, false);
         assert!(o.cut && o.rest == Rest::Reset && o.step == Step::Nothing, "{o:?}");
-        let o = s.step(2.0 / 30.0, Cue { motion: 0.8, away: 0.0, jump: 0.0 });
+        let o = s.step(2.0 / 30.0, Cue { motion: 0.8, away: 0.0, jump: 0.0 }, false);
         assert!(!o.cut && s.phase() == Phase::Idle, "one frame over the lag is no start: {o:?}");
     }
 
