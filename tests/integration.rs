@@ -18,6 +18,7 @@ mod holistic;
 mod learned;
 mod live;
 mod live_cli;
+mod live_signs;
 mod parsers;
 mod recognize;
 mod report;
