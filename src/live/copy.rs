@@ -14,7 +14,7 @@ use std::time::Instant;
 use crate::frame::RgbFrame;
 use crate::robot::copy::{COPY_HOLD_S, Copier, CopyOptions, CopyStep};
 use crate::robot::motion::{Clip, JointKeyframe};
-use crate::robot::retarget::{Retargeted, ceil_ms};
+use crate::robot::retarget::{Retargeted, ceil_ms, max_delta, neutral_pose};
 use crate::track::holistic::{HolisticModels, HolisticOptions, HolisticTracker};
 use crate::{Error, Result};
 
@@ -130,8 +130,8 @@ impl LiveCopy {
 /// without poses.
 pub fn session_motion(name: &str, poses: &[CopiedPose], opts: &CopyOptions) -> Result<Option<Retargeted>> {
     let Some(first) = poses.first() else { return Ok(None) };
-    let copier = Copier::new(*opts)?;
-    let neutral = *copier.neutral();
+    opts.check()?;
+    let neutral = neutral_pose(opts.stance);
     let t0 = first.step.t;
     let mut keyframes = vec![JointKeyframe { time_s: 0.0, angles: neutral }];
     for p in poses {
@@ -142,7 +142,7 @@ pub fn session_motion(name: &str, poses: &[CopiedPose], opts: &CopyOptions) -> R
     }
     // Back to neutral in straight lines at the return speed.
     let last = keyframes[keyframes.len() - 1];
-    let far = last.angles.iter().zip(&neutral).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let far = max_delta(&last.angles, &neutral);
     if far > 0.0 {
         keyframes
             .push(JointKeyframe { time_s: last.time_s + ceil_ms(far / opts.return_speed), angles: neutral });

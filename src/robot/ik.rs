@@ -19,7 +19,7 @@
 //! unchanged.
 
 use super::kinematics::{Landmark, Pose, Vec3, forward_kinematics};
-use super::model::{Angles, JOINTS, MAX_VELOCITY, joint};
+use super::model::{Angles, JOINTS, LIMIT_MARGIN, MAX_VELOCITY, joint};
 use super::motion::{JointKeyframe, MINIMUM_JERK_PEAK};
 use super::retarget::{RetargetOptions, Retargeted, ceil_ms, finish_clip, neutral_pose};
 use crate::util::vec3::{cross, dot, norm, sub};
@@ -38,10 +38,6 @@ pub const KEY_PERIOD_S: f64 = 0.05;
 
 /// Longest path accepted (s of the path's own timing), a bound on work and file size.
 pub const MAX_PATH_S: f64 = 60.0;
-
-/// How far inside its limits the solver keeps every angle (rad): a little more than the half
-/// pulse the motion file's rounding may add.
-const LIMIT_MARGIN: f64 = 1e-3;
 
 /// The vertical rectangle the path is fitted into, in the robot frame (x forward, y left, z up,
 /// origin at the torso; see [`super::model`]).
@@ -123,8 +119,7 @@ pub struct Solved {
 
 /// `a` with every angle inside its limits, by [`LIMIT_MARGIN`].
 fn inside(i: usize, a: f64) -> f64 {
-    let jt = &JOINTS[i];
-    jt.clamp(a).clamp(jt.min + LIMIT_MARGIN, jt.max - LIMIT_MARGIN)
+    JOINTS[i].clamp_inside(a)
 }
 
 /// `m^-1 v` for a symmetric positive definite 3x3 `m` (Cramer's rule; the damping keeps the

@@ -64,10 +64,19 @@ pub struct Joint {
     pub csv: Option<(usize, PulseSign)>,
 }
 
+/// How far inside its limits a solved angle is kept (rad): a little more than the half pulse the
+/// motion file's rounding may add.
+pub(crate) const LIMIT_MARGIN: f64 = 1e-3;
+
 impl Joint {
     /// `angle` clamped into the joint's position limits.
     pub fn clamp(&self, angle: f64) -> f64 {
         angle.clamp(self.min, self.max)
+    }
+
+    /// `angle` clamped [`LIMIT_MARGIN`] inside the joint's limits (what the solvers move to).
+    pub(crate) fn clamp_inside(&self, angle: f64) -> f64 {
+        self.clamp(angle).clamp(self.min + LIMIT_MARGIN, self.max - LIMIT_MARGIN)
     }
 }
 

@@ -5,9 +5,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use super::imitate::{
-    ImitateOptions, Imitation, MimicOutput, check_file_name, imitate, imitate_copied, write_to_dir,
-};
+use super::imitate::{ImitateOptions, Imitation, MimicOutput, check_file_name, imitate, write_to_dir};
 use super::taught::TaughtMotion;
 use crate::Result;
 use crate::lexicon::Lexicon;
@@ -63,7 +61,7 @@ impl Repertoire {
     /// `label`'s motion, sampled, checked and encoded; `None` when the robot has none.
     pub fn imitate(&self, label: &str, opts: &ImitateOptions) -> Option<Result<Imitation>> {
         if let Some(m) = self.taught.get(label) {
-            return Some(m.retarget(label, &opts.retarget).and_then(|rt| imitate_copied(label, rt, opts)));
+            return Some(m.imitate(label, opts));
         }
         self.lexicon.get(label).map(|g| imitate(g, opts))
     }

@@ -184,7 +184,8 @@ fn check_gesture(g: &Gesture) -> Result<()> {
     Ok(())
 }
 
-fn max_delta(a: &Angles, b: &Angles) -> f64 {
+/// The largest change of any joint from `a` to `b` (rad).
+pub(crate) fn max_delta(a: &Angles, b: &Angles) -> f64 {
     a.iter().zip(b.iter()).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
 }
 

@@ -8,9 +8,10 @@
 use serde::{Deserialize, Serialize};
 
 use super::copy::{Copier, CopyOptions, Mapping};
+use super::imitate::{ImitateOptions, Imitation, imitate_copied};
 use super::model::{Angles, JOINTS, MAX_VELOCITY};
 use super::motion::{Clip, JointKeyframe};
-use super::retarget::{RetargetOptions, Retargeted, Side, ceil_ms, neutral_pose};
+use super::retarget::{RetargetOptions, Retargeted, Side, ceil_ms, max_delta, neutral_pose};
 use crate::track::body::BodyFrame;
 use crate::{Error, Result};
 
@@ -101,6 +102,11 @@ impl TaughtMotion {
         }
     }
 
+    /// The motion sampled, checked and encoded as the robot plays it, named `name`.
+    pub fn imitate(&self, name: &str, opts: &ImitateOptions) -> Result<Imitation> {
+        self.retarget(name, &opts.retarget).and_then(|rt| imitate_copied(name, rt, opts))
+    }
+
     /// The motion as a clip: neutral, then the poses at their times (a segment slowed where it
     /// would pass `opts.velocity_fraction` of the speed limit, straight lines between), back
     /// to neutral, and a hold; every angle within its limits.
@@ -126,7 +132,7 @@ impl TaughtMotion {
         let targets = self.poses.iter().map(pose_of).chain(std::iter::once(neutral));
         for (k, q) in targets.enumerate() {
             let last = keyframes[keyframes.len() - 1];
-            let far = last.angles.iter().zip(&q).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            let far = max_delta(&last.angles, &q);
             // The first pose and the return are reached at the planned speed, the rest at the takes'.
             let want = if k == 0 || k == self.poses.len() { far / v } else { step };
             let need = far / v;
@@ -149,7 +155,6 @@ impl TaughtMotion {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::robot::imitate::{ImitateOptions, imitate_copied};
 
     fn take(n: usize, fps: f64, elbow: f64) -> TakeArms {
         let frames = (0..n)

@@ -11,7 +11,6 @@ use serde::{Deserialize, Serialize};
 
 use crate::lexicon::Lexicon;
 use crate::live::event::SeenPath;
-use crate::robot::imitate::imitate_copied;
 use crate::robot::kinematics::Landmark;
 use crate::robot::playback::{PlaybackOptions, simulate, standing_fk};
 use crate::robot::taught::TaughtMotion;
@@ -100,9 +99,7 @@ impl Motions {
     ) -> RobotAnswer {
         let Some(label) = label else { return RobotAnswer::Still };
         if let Some(m) = taught.get(label) {
-            let opts = ImitateOptions::default();
-            let im = m.retarget(label, &opts.retarget).and_then(|rt| imitate_copied(label, rt, &opts));
-            return match played(im, label, Some(TAUGHT_NOTE)) {
+            return match played(m.imitate(label, &ImitateOptions::default()), label, Some(TAUGHT_NOTE)) {
                 Ok(m) => RobotAnswer::Moves(Arc::new(m)),
                 Err(e) => RobotAnswer::NotInLexicon {
                     note: format!("the HOAP-2 cannot play {label}'s taught motion: {e}"),

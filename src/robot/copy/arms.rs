@@ -114,13 +114,8 @@ impl Clipped {
 /// Below this sine an angle is undefined and the previous one is kept.
 const SINGULAR: f64 = 1e-3;
 
-/// How far inside its limits every angle is kept (rad), a little more than the half pulse the
-/// motion file's rounding may add.
-const LIMIT_MARGIN: f64 = 1e-3;
-
 fn clamp_joint(i: usize, a: f64) -> (f64, bool) {
-    let j = &JOINTS[i];
-    let c = a.clamp(j.min + LIMIT_MARGIN, j.max - LIMIT_MARGIN);
+    let c = JOINTS[i].clamp_inside(a);
     (c, (c - a).abs() > 1e-9)
 }
 
@@ -149,17 +144,24 @@ pub fn arm_angles(side: Side, dirs: &ArmDirections, prev: [f64; 4]) -> ([f64; 4]
     ([q1, q2, q3, q4], clipped)
 }
 
-/// The robot's arm `side` as directions in its torso frame (the body frame), by forward
-/// kinematics of `q`.
-pub fn robot_arm(q: &Angles, side: Side) -> ArmDirections {
+/// The robot's arms, left then right, as directions in its torso frame (the body frame), by
+/// one forward kinematics of `q`.
+pub fn robot_arms(q: &Angles) -> [ArmDirections; 2] {
     let fk = forward_kinematics(q, &Pose::IDENTITY);
-    let (s, e, h) = match side {
-        Side::Left => (Landmark::LeftShoulder, Landmark::LeftElbow, Landmark::LeftHand),
-        Side::Right => (Landmark::RightShoulder, Landmark::RightElbow, Landmark::RightHand),
-    };
-    let (s, e, h) = (fk.point(s), fk.point(e), fk.point(h));
     let dir = |a: Vec3, b: Vec3| unit(sub(b, a)).unwrap_or([1.0, 0.0, 0.0]);
-    ArmDirections { upper: dir(s, e), fore: dir(e, h) }
+    [
+        (Landmark::LeftShoulder, Landmark::LeftElbow, Landmark::LeftHand),
+        (Landmark::RightShoulder, Landmark::RightElbow, Landmark::RightHand),
+    ]
+    .map(|(s, e, h)| {
+        let (s, e, h) = (fk.point(s), fk.point(e), fk.point(h));
+        ArmDirections { upper: dir(s, e), fore: dir(e, h) }
+    })
+}
+
+/// The robot's arm `side` ([`robot_arms`]).
+pub fn robot_arm(q: &Angles, side: Side) -> ArmDirections {
+    robot_arms(q)[usize::from(side == Side::Right)]
 }
 
 #[cfg(test)]

@@ -25,7 +25,7 @@ pub mod fidelity;
 pub mod filter;
 pub mod video;
 
-pub use arms::{ArmDirections, BodyPoints, SeenArms, arm_angles, robot_arm};
+pub use arms::{ArmDirections, BodyPoints, SeenArms, arm_angles, robot_arm, robot_arms};
 pub use fidelity::{Fidelity, FrameFidelity, Spread, compare};
 pub use filter::{OneEuro, OneEuroParams};
 
@@ -34,7 +34,8 @@ use super::motion::{Clip, JointKeyframe};
 use super::retarget::{Retargeted, Side, Stance, ceil_ms, neutral_pose};
 use crate::track::body::{BodyFrame, pose};
 use crate::{Error, Result};
-use arms::{ArmPoints, Clipped};
+use arms::ArmPoints;
+pub use arms::Clipped;
 
 /// Which of the person's arms moves which of the robot's.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
@@ -86,7 +87,8 @@ impl Default for CopyOptions {
 pub const DEFAULT_FILTER: OneEuroParams = OneEuroParams { min_cutoff_hz: 1.5, beta: 2.0, d_cutoff_hz: 1.0 };
 
 impl CopyOptions {
-    fn check(&self) -> Result<()> {
+    /// Refuses settings out of range, saying which are allowed.
+    pub(crate) fn check(&self) -> Result<()> {
         let ok = self.hold_s.is_finite()
             && self.hold_s >= 0.0
             && self.return_speed > 0.0
@@ -217,8 +219,8 @@ impl Copier {
                     if self.seen_at[k].is_none_or(|s| t - s > self.opts.hold_s) {
                         self.filters[k].reset();
                     }
-                    let v = [d.upper, d.fore].concat();
-                    let f = self.filters[k].filter(t, v.try_into().unwrap_or([0.0; 6]));
+                    let (u, f) = (d.upper, d.fore);
+                    let f = self.filters[k].filter(t, [u[0], u[1], u[2], f[0], f[1], f[2]]);
                     let unit = |a: &[f64]| crate::util::vec3::unit([a[0], a[1], a[2]]);
                     person[k] = match (unit(&f[..3]), unit(&f[3..])) {
                         (Some(upper), Some(fore)) => Some(ArmDirections { upper, fore }),
@@ -258,9 +260,9 @@ impl Copier {
                     }
                 }
             };
-            let step = if self.last_t.is_some() && dt > 0.0 { speed * dt } else { 0.0 };
+            // The first frame (dt 0) starts from the neutral pose: nothing moves yet.
+            let step = speed * dt;
             for (&i, q) in idx.iter().zip(target) {
-                // The first frame starts from the neutral pose: nothing moves yet.
                 let d = (q - self.pose[i]).clamp(-step, step);
                 next[i] = JOINTS[i].clamp(self.pose[i] + d);
             }
