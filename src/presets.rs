@@ -132,10 +132,12 @@ pub fn sign_options(options: &str) -> Result<SignFeature> {
             "shape" => w.shape = number()?,
             "motion" => w.motion = number()?,
             "fingers" => w.fingers = number()?,
+            "heading" => w.heading = number()?,
+            "reach" => w.reach = number()?,
             _ => {
                 return Err(Error::config(format!(
                     "unknown sign option '{key}': choose frames, mirror, presence, position, face, elbow, \
-                     orientation, shape, motion or fingers"
+                     orientation, shape, motion, fingers, heading or reach"
                 )));
             }
         }

@@ -97,7 +97,7 @@ pub struct FeatureArgs {
     /// cut out of the frame: hand-orientation, hand-fourier. Video, the hand's shape from its 21
     /// landmarks (the learned tracker unless --tracker hybrid; not in `all`): handshape,
     /// handshape-pose (with the palm's orientation and path, for signs). Signs, the body and
-    /// both hands (the holistic tracker; not in `all`): sign, or sign:KEY=VALUE,... to weigh
+    /// both hands (the holistic tracker; not in `all`): sign, or sign:KEY=VALUE:... to weigh
     /// its parts (e.g. sign:fingers=3); sign-keypoints reads MediaPipe Holistic's keypoint files
     /// (`holistic_series.py`). Default: orientation,fourier for video, path,path-trim for 2-D
     /// series, raw,derivative otherwise.

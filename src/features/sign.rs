@@ -29,9 +29,13 @@
 //! - `shape` (40): the 20 landmarks beyond the wrist relative to the wrist, in the hand's own
 //!   axes (the direction above and its perpendicular), over the hand size (the clip's median
 //!   wrist-to-middle-base length of that hand);
-//! - `motion` (2): the wrist's velocity on the resampled rows, shoulder widths per clip.
+//! - `motion` (2): the wrist's velocity on the resampled rows, shoulder widths per clip;
+//! - `fingers` (24): the finger measures from the hand's 3-D world landmarks;
+//! - `heading` (6): the hand's direction and the palm's normal in 3-D;
+//! - `reach` (2): the fingertips' mean relative to the nose.
 //!
-//! An absent hand is said as absent: presence 0, orientation and shape 0; never guessed.
+//! An absent hand is said as absent: presence 0, orientation, shape, fingers, heading and reach
+//! 0; never guessed.
 
 use serde::{Deserialize, Serialize};
 
@@ -55,8 +59,8 @@ fn three() -> f64 {
     3.0
 }
 
-fn ten() -> f64 {
-    10.0
+fn fifteen() -> f64 {
+    15.0
 }
 
 fn yes() -> bool {
@@ -68,7 +72,8 @@ fn default_rest() -> f64 {
 }
 
 /// The weight of each part of a hand's values (>= 0; 0 leaves the part out). A missing field
-/// reads as the default's value.
+/// reads as the default's value, but `heading` and `reach` read as 0: model files written
+/// before them had neither, and keep their meaning.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SignWeights {
@@ -89,8 +94,17 @@ pub struct SignWeights {
     /// The finger measures of [`HandShape`] (each finger's extension, its joints' bends, the
     /// spreads: 24 values) from the hand's 3-D world landmarks, which a holistic tracker gives
     /// and a keypoint file does not (zeros there); unchanged by mirroring.
-    #[serde(default = "ten")]
+    #[serde(default = "fifteen")]
     pub fingers: f64,
+    /// The hand's heading in 3-D from its world landmarks (zeros without them): the unit
+    /// direction from the wrist to the middle finger's base and the palm's unit normal, in the
+    /// body's axes (6 values). It tells a finger pointed at the camera from one pointed up.
+    #[serde(default)]
+    pub heading: f64,
+    /// Where the fingertips are (their mean) relative to the nose, shoulder widths (2 values):
+    /// the place a sign touches (the mouth, the temple), which the wrist misses.
+    #[serde(default)]
+    pub reach: f64,
 }
 
 impl Default for SignWeights {
@@ -98,8 +112,10 @@ impl Default for SignWeights {
         // Chosen by leave-one-signer-out on signers 01/03/05 of the ArSL clips (dtw-path 1-NN):
         // the place three times the shape's weight, the palm's orientation left out (on
         // MediaPipe's keypoints); then, on the holistic tracker's tracks of the same folds
-        // (trained on the other five signers), the 3-D finger measures at 10 (78.0% at 0, 84.3%
-        // at 3, 91.0% at 10, 90.3% at 15). Keypoint files have no finger measures.
+        // (trained on the other five signers), the 3-D finger measures and the fingertips'
+        // reach on a grid (fingers 3-15 x reach 0-12): 91.0% at fingers 10 without the reach,
+        // 92.7% at fingers 15 and reach 12 (docs/MEASUREMENTS.md). Keypoint files have no finger
+        // measures or heading.
         SignWeights {
             presence: 1.0,
             position: 3.0,
@@ -108,14 +124,16 @@ impl Default for SignWeights {
             orientation: 0.0,
             shape: 1.0,
             motion: 1.0,
-            fingers: 10.0,
+            fingers: 15.0,
+            heading: 0.0,
+            reach: 12.0,
         }
     }
 }
 
 impl SignWeights {
     /// Each part's weight with the number of values it gives, in row order.
-    fn parts(&self) -> [(f64, usize); 8] {
+    fn parts(&self) -> [(f64, usize); 10] {
         [
             (self.presence, 1),
             (self.position, 2),
@@ -125,6 +143,8 @@ impl SignWeights {
             (self.shape, 40),
             (self.motion, 2),
             (self.fingers, 24),
+            (self.heading, 6),
+            (self.reach, 2),
         ]
     }
 }
@@ -177,6 +197,9 @@ struct BodyPoints {
     hand: [Option<Vec<[f64; 2]>>; 2],
     /// Each hand's finger measures from its world landmarks, where it has them.
     fingers: [Option<Vec<f64>>; 2],
+    /// Each hand's world landmarks turned into the body's axes (x along the shoulders, y down,
+    /// z away from the camera), where it has them.
+    world: [Option<Vec<[f64; 3]>>; 2],
 }
 
 impl SignFeature {
@@ -253,6 +276,7 @@ impl SignFeature {
             }
             if k.hand[s].is_none() {
                 k.fingers[s] = None;
+                k.world[s] = None;
             }
             // A pose wrist too faint to be a measurement is the neutral place on the line.
             let w = k.wrist[s].get_or_insert([if s == 0 { 0.5 } else { -0.5 }, self.rest]);
@@ -276,7 +300,8 @@ impl SignFeature {
                 for s in [1, 0] {
                     let hand = k.hand[s].as_deref().zip(size[s]);
                     let wrist = position(k, s);
-                    let values: [Vec<f64>; 8] = [
+                    let world = k.world[s].as_deref().filter(|_| hand.is_some());
+                    let values: [Vec<f64>; 10] = [
                         vec![if hand.is_some() { 1.0 } else { 0.0 }],
                         wrist.to_vec(),
                         vec![wrist[0] - k.nose[0], wrist[1] - k.nose[1]],
@@ -285,6 +310,8 @@ impl SignFeature {
                         hand.map_or(vec![0.0; 40], |(h, sz)| shape(h, sz)),
                         vec![0.0; 2],
                         k.fingers[s].clone().unwrap_or_else(|| vec![0.0; 24]),
+                        world.map_or(vec![0.0; 6], heading),
+                        hand.map_or(vec![0.0; 2], |(h, _)| reach(h, k.nose)),
                     ];
                     for ((w, _), v) in self.weights.parts().iter().zip(values) {
                         if *w > 0.0 {
@@ -368,6 +395,17 @@ fn to_body_points(body: &[BodyFrame]) -> Result<Vec<BodyPoints>> {
             }),
             fingers: sides
                 .map(|s| f.hand(s).and_then(|h| HandShape::of(&h.world)).map(|h| h.values().collect())),
+            world: sides.map(|s| {
+                f.hand(s).filter(|h| h.world.len() == 21).map(|h| {
+                    h.world
+                        .iter()
+                        .map(|p| {
+                            let (x, y) = (p[0] as f64, p[1] as f64);
+                            [x * ux[0] + y * ux[1], -x * ux[1] + y * ux[0], p[2] as f64]
+                        })
+                        .collect()
+                })
+            }),
         });
     }
     if kept.is_empty() {
@@ -406,10 +444,12 @@ fn mirror(k: &mut BodyPoints) {
     k.wrist.iter_mut().flatten().for_each(flip);
     k.elbow.iter_mut().for_each(flip);
     k.hand.iter_mut().flatten().flat_map(|h| h.iter_mut()).for_each(flip);
+    k.world.iter_mut().flatten().flat_map(|h| h.iter_mut()).for_each(|p| p[0] = -p[0]);
     k.wrist.swap(0, 1);
     k.elbow.swap(0, 1);
     k.hand.swap(0, 1);
     k.fingers.swap(0, 1);
+    k.world.swap(0, 1);
 }
 
 fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
@@ -441,6 +481,26 @@ fn shape(h: &[[f64; 2]], size: f64) -> Vec<f64> {
             [(d[0] * v[0] + d[1] * v[1]) / size, (d[0] * u[0] + d[1] * u[1]) / size]
         })
         .collect()
+}
+
+/// The unit direction from the wrist to the middle finger's base and the palm's unit normal
+/// (wrist-to-index-base cross wrist-to-pinky-base), from world landmarks in the body's axes.
+fn heading(w: &[[f64; 3]]) -> Vec<f64> {
+    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let unit = |v: [f64; 3]| {
+        let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        if n > 1e-9 { v.map(|x| x / n) } else { [0.0; 3] }
+    };
+    let (a, b) = (sub(w[5], w[0]), sub(w[17], w[0]));
+    let normal = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+    [unit(sub(w[9], w[0])), unit(normal)].concat()
+}
+
+/// The mean of the five fingertips relative to the nose.
+fn reach(h: &[[f64; 2]], nose: [f64; 2]) -> Vec<f64> {
+    let tips = [4, 8, 12, 16, 20];
+    let n = tips.len() as f64;
+    (0..2).map(|c| tips.iter().map(|&t| h[t][c]).sum::<f64>() / n - nose[c]).collect()
 }
 
 /// `count` rows linearly interpolated over `rows` (at least one), the first and last kept.

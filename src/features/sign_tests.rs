@@ -3,7 +3,8 @@ use crate::track::body::{BodyHand, POSE_LANDMARKS};
 
 /// Every part but the face and elbow at weight 1, so that columns read as measured.
 fn plain(frames: usize) -> SignFeature {
-    let weights = SignWeights { position: 1.0, orientation: 1.0, fingers: 0.0, ..SignWeights::default() };
+    let weights =
+        SignWeights { position: 1.0, orientation: 1.0, fingers: 0.0, reach: 0.0, ..SignWeights::default() };
     SignFeature { frames, weights, ..SignFeature::default() }
 }
 
@@ -57,8 +58,11 @@ fn mirrored(frames: &[BodyFrame]) -> Vec<BodyFrame> {
                 pose.swap(a, b);
             }
             let hand = |h: &Option<BodyHand>| {
-                h.as_ref()
-                    .map(|h| BodyHand { landmarks: h.landmarks.iter().map(flip).collect(), ..h.clone() })
+                h.as_ref().map(|h| BodyHand {
+                    landmarks: h.landmarks.iter().map(flip).collect(),
+                    world: h.world.iter().map(|p| [-p[0], p[1], p[2]]).collect(),
+                    ..h.clone()
+                })
             };
             BodyFrame { pose, left: hand(&f.right), right: hand(&f.left), ..f.clone() }
         })
@@ -156,6 +160,7 @@ fn weights_scale_and_drop_parts_and_are_checked() {
         shape: 0.0,
         motion: 0.0,
         fingers: 0.0,
+        reach: 0.0,
         ..SignWeights::default()
     };
     let f = SignFeature { frames: 3, weights: only, ..SignFeature::default() };
@@ -165,9 +170,20 @@ fn weights_scale_and_drop_parts_and_are_checked() {
     let bad = SignWeights { shape: f64::NAN, ..SignWeights::default() };
     assert!(SignFeature { weights: bad, ..SignFeature::default() }.validate().is_err());
     assert!(SignFeature { frames: 0, ..SignFeature::default() }.validate().is_err());
-    assert_eq!(SignFeature::default().dim(), 2 * (1 + 2 + 40 + 2 + 24), "the default leaves orientation out");
+    assert_eq!(
+        SignFeature::default().dim(),
+        2 * (1 + 2 + 40 + 2 + 24 + 2),
+        "the default leaves orientation and heading out"
+    );
     let d: SignFeature = serde_json::from_str(r#"{"frames": 16}"#).unwrap();
     assert_eq!(d, SignFeature { frames: 16, ..SignFeature::default() });
+    // A model file written before the heading and the reach has a full weights object without
+    // them: they read as 0, so its templates keep their width.
+    let old = r#"{"weights": {"presence": 1, "position": 3, "face": 0, "elbow": 0, "orientation": 0,
+        "shape": 1, "motion": 1, "fingers": 10}}"#;
+    let old: SignFeature = serde_json::from_str(old).unwrap();
+    assert_eq!((old.weights.heading, old.weights.reach), (0.0, 0.0));
+    assert_eq!(old.dim(), 2 * (1 + 2 + 40 + 2 + 24));
 }
 
 #[test]
@@ -179,6 +195,7 @@ fn the_finger_measures_come_from_world_landmarks_and_are_zero_without_them() {
         shape: 0.0,
         motion: 0.0,
         fingers: 1.0,
+        reach: 0.0,
         ..SignWeights::default()
     };
     let f = SignFeature { frames: 3, weights: only, ..SignFeature::default() };
@@ -188,13 +205,49 @@ fn the_finger_measures_come_from_world_landmarks_and_are_zero_without_them() {
     assert!(f.apply(&flat).unwrap().as_slice().iter().all(|&v| v == 0.0));
     // The same hands with world landmarks (a flat open hand in metres): the signing hand's
     // 24 measures are read, finite and not all zero.
-    let mut with_world = flat.clone();
-    for b in &mut with_world {
+    let s = f.apply(&with_world(&flat)).unwrap();
+    assert!(s.as_slice().iter().all(|v| v.is_finite()));
+    assert!(s.row(0)[..24].iter().any(|&v| v != 0.0), "{:?}", &s.row(0)[..24]);
+}
+
+/// The same clip with world landmarks: each hand flat in the image plane, in metres.
+fn with_world(frames: &[BodyFrame]) -> Vec<BodyFrame> {
+    let mut out = frames.to_vec();
+    for b in &mut out {
         for h in [b.left.as_mut(), b.right.as_mut()].into_iter().flatten() {
             h.world = h.landmarks.iter().map(|p| [p[0] / 1000.0, p[1] / 1000.0, 0.0]).collect();
         }
     }
-    let s = f.apply(&with_world).unwrap();
-    assert!(s.as_slice().iter().all(|v| v.is_finite()));
-    assert!(s.row(0)[..24].iter().any(|&v| v != 0.0), "{:?}", &s.row(0)[..24]);
+    out
+}
+
+#[test]
+fn heading_and_reach_read_the_hand_in_3d_and_the_fingertips_to_the_nose() {
+    let only = SignWeights {
+        presence: 0.0,
+        position: 0.0,
+        shape: 0.0,
+        motion: 0.0,
+        fingers: 0.0,
+        heading: 1.0,
+        reach: 1.0,
+        ..SignWeights::default()
+    };
+    let f = SignFeature { frames: 3, weights: only, ..SignFeature::default() };
+    assert_eq!(f.dim(), 2 * (6 + 2));
+    let flat = clip([480.0, 300.0], 200.0, true);
+    let s = f.apply(&with_world(&flat)).unwrap();
+    let r = s.row(0);
+    // Fingers up in the image plane: the heading is straight up (y down) and the palm's normal
+    // is along z.
+    assert!(r[0].abs() < 1e-9 && (r[1] + 1.0).abs() < 1e-9 && r[2].abs() < 1e-9, "{r:?}");
+    assert!(r[3].abs() < 1e-9 && r[4].abs() < 1e-9 && (r[5].abs() - 1.0).abs() < 1e-9, "{r:?}");
+    // The fingertips' mean lies 1.8 hand sizes (0.4 shoulder widths) above the wrist, which is
+    // at (-0.3, 0.7) in the first frame above the rest line; the nose is at (0, -0.8).
+    assert!((r[6] + 0.3).abs() < 1e-4 && (r[7] - (0.7 - 0.72 + 0.8)).abs() < 1e-4, "{r:?}");
+    // Without world landmarks the heading is zeros, the reach is still read.
+    let k = f.apply(&flat).unwrap();
+    assert!(k.row(0)[..6].iter().all(|&v| v == 0.0) && (k.row(0)[6] - r[6]).abs() < 1e-12);
+    // A left-handed signer reads as the right-handed one, the palm's normal included.
+    close(&s, &f.apply(&mirrored(&with_world(&flat))).unwrap());
 }
