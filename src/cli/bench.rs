@@ -12,8 +12,10 @@ use mudra::track::{HandModels, TrackMethod, TrackerConfig};
 
 #[derive(Args, Debug)]
 #[command(after_help = "\
-Every stage is timed on one thread (the calling one); \"threads\" in the JSON is rayon's pool in \
-the run (RAYON_NUM_THREADS=1 for the documented figures). The trackers' keys (track_*, \
+Every stage is timed on one thread (the calling one), but for the holistic tracker, which tracks \
+a clip's poses on a second thread ahead of its hands on the first (holistic_frame_ms; MediaPipe's \
+Holistic graph also runs its stages on threads of its own); \"threads\" in the JSON is rayon's pool \
+in the run (RAYON_NUM_THREADS=1 for the documented figures). The trackers' keys (track_*, \
 mediapipe_frame_us, hand_landmark_us, learned_detect_us and their shares) are timed on the \
 shared clip ../shared/data/egogestar/videos/circlecc/2.mp4; without it (or without ffmpeg) they \
 are left out with a note on stderr, and track_frame_us_synthetic / track_gesture_ms_synthetic \

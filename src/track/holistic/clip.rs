@@ -4,7 +4,7 @@
 //! dominant hand.
 
 use super::pose_landmarks::Pose;
-use super::tracker::{HolisticFrame, HolisticTracker};
+use super::tracker::{HolisticFrame, HolisticTracker, PoseStage};
 use crate::frame::RgbFrame;
 use crate::track::body::Side;
 use crate::track::learned::clip::{assemble, frame_track, same_size};
@@ -14,6 +14,10 @@ use crate::{Error, Result};
 /// Tracks `frames` (full resolution, RGB) from a fresh start. `cfg` gives
 /// `holistic_pose_stride` and, as for the learned tracker, `min_path_frames`,
 /// `tip_width_depth` and `despike_landmark_path`.
+///
+/// The poses are tracked on a thread of their own, a stride or so ahead of the hands, which
+/// follow on the calling thread: the hands of a frame need its pose, never the other way round,
+/// so the two stages overlap and the track is the one a single thread gives.
 pub fn track_frames(
     tracker: &mut HolisticTracker,
     frames: &[RgbFrame],
@@ -29,40 +33,67 @@ pub fn track_frames(
         same_size(&mut size, f, i, "holistic")?;
     }
     let size = size.unwrap_or((frames[0].width, frames[0].height));
-    let poses = poses(tracker, frames, cfg.holistic_pose_stride.max(1))?;
-    tracker.reset();
-    let mut found = Vec::with_capacity(frames.len());
-    for (f, pose) in frames.iter().zip(&poses) {
-        found.push(tracker.hands_with(f, pose.as_ref(), true)?);
+    let stride = cfg.holistic_pose_stride.max(1);
+    let (body, hands) = tracker.stages();
+    let found = std::thread::scope(|s| -> Result<Vec<HolisticFrame>> {
+        // Bounded: the pose stage runs at most a few strides ahead.
+        let (send, receive) = std::sync::mpsc::sync_channel::<Option<Pose>>(4 * stride);
+        let posing = s.spawn(move || poses(body, frames, stride, |pose| send.send(pose).is_ok()));
+        let mut found = Vec::with_capacity(frames.len());
+        for (f, pose) in frames.iter().zip(receive.iter()) {
+            match hands.hands_with(f, pose.as_ref(), true) {
+                Ok(h) => found.push(h),
+                // Dropping the receiver stops the pose stage at its next frame.
+                Err(e) => return Err(e),
+            }
+        }
+        drop(receive);
+        posing.join().map_err(|_| Error::data("holistic tracker: the pose stage panicked"))??;
+        Ok(found)
+    })?;
+    if found.len() != frames.len() {
+        return Err(Error::data("holistic tracker: the pose stage stopped before the clip's end"));
     }
+    tracker.reset();
     Ok(assemble_track(found, size, fps, cfg))
 }
 
-/// The pose in every frame: tracked by the pose model on every `stride`-th frame (and the
-/// last), the frames between on the straight line between their neighbours' poses, or, next to
-/// a frame without a body, by the pose model in the crop its neighbour's pose places.
-fn poses(tracker: &mut HolisticTracker, frames: &[RgbFrame], stride: usize) -> Result<Vec<Option<Pose>>> {
+/// The pose in every frame, in order, to `emit` (which answers false to stop): tracked by the
+/// pose model on every `stride`-th frame (and the last), the frames between on the straight
+/// line between their neighbours' poses, or, next to a frame without a body, by the pose model
+/// in the crop its neighbour's pose places.
+fn poses(
+    stage: &mut PoseStage,
+    frames: &[RgbFrame],
+    stride: usize,
+    mut emit: impl FnMut(Option<Pose>) -> bool,
+) -> Result<()> {
     let n = frames.len();
-    let mut poses: Vec<Option<Pose>> = vec![None; n];
     let last = (!(n - 1).is_multiple_of(stride)).then_some(n - 1);
     let keys: Vec<usize> = (0..n).step_by(stride).chain(last).collect();
-    for &k in &keys {
-        poses[k] = tracker.pose_in(&frames[k])?;
+    let mut before = stage.pose_in(&frames[keys[0]])?;
+    if !emit(before.clone()) {
+        return Ok(());
     }
     for pair in keys.windows(2) {
         let (a, b) = (pair[0], pair[1]);
+        let after = stage.pose_in(&frames[b])?;
         for i in a + 1..b {
-            poses[i] = match (&poses[a], &poses[b]) {
+            let pose = match (&before, &after) {
                 (Some(pa), Some(pb)) => Some(pa.lerp(pb, (i - a) as f32 / (b - a) as f32)),
-                (Some(near), None) | (None, Some(near)) => {
-                    let near = near.clone();
-                    tracker.pose_near(&frames[i], &near)?
-                }
+                (Some(near), None) | (None, Some(near)) => stage.pose_near(&frames[i], near)?,
                 (None, None) => None,
             };
+            if !emit(pose) {
+                return Ok(());
+            }
         }
+        if !emit(after.clone()) {
+            return Ok(());
+        }
+        before = after;
     }
-    Ok(poses)
+    Ok(())
 }
 
 /// The track of a clip from what the tracker found in each frame.

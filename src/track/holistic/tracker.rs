@@ -88,17 +88,35 @@ pub struct HolisticRuns {
     pub hand_landmarks: usize,
 }
 
-/// The holistic tracker: the four models planned once, and what is carried between frames.
+/// The holistic tracker: the four models planned once, and what is carried between frames. Its
+/// two stages (the body, then the hands from the body) keep their own state, so that a clip's
+/// poses can be tracked on one thread while its hands follow on another ([`super::clip`]).
 #[derive(Debug)]
 pub struct HolisticTracker {
+    body: PoseStage,
+    hands: HandStage,
+}
+
+/// The pose detector and landmark model, and the crop carried to the next frame.
+#[derive(Debug)]
+pub(crate) struct PoseStage {
     detector: PoseDetector,
     pose: PoseLandmarkModel,
+    min_presence: f32,
+    next_pose: Option<Rect>,
+    detector_runs: usize,
+    landmark_runs: usize,
+}
+
+/// The re-crop and hand landmark models, and each hand followed from the last frame.
+#[derive(Debug)]
+pub(crate) struct HandStage {
     recrop: RecropModel,
     hand: LandmarkModel,
     opts: HolisticOptions,
-    next_pose: Option<Rect>,
     followed: [Option<Followed>; 2],
-    runs: HolisticRuns,
+    recrop_runs: usize,
+    landmark_runs: usize,
 }
 
 impl HolisticTracker {
@@ -119,14 +137,22 @@ impl HolisticTracker {
             )));
         }
         Ok(HolisticTracker {
-            detector: PoseDetector::load(&models.pose_detection)?,
-            pose: PoseLandmarkModel::load(&models.pose_landmark)?,
-            recrop: RecropModel::load(&models.hand_recrop)?,
-            hand: LandmarkModel::load(&models.hand_landmark)?,
-            opts,
-            next_pose: None,
-            followed: [None, None],
-            runs: HolisticRuns::default(),
+            body: PoseStage {
+                detector: PoseDetector::load(&models.pose_detection)?,
+                pose: PoseLandmarkModel::load(&models.pose_landmark)?,
+                min_presence: opts.min_pose_presence,
+                next_pose: None,
+                detector_runs: 0,
+                landmark_runs: 0,
+            },
+            hands: HandStage {
+                recrop: RecropModel::load(&models.hand_recrop)?,
+                hand: LandmarkModel::load(&models.hand_landmark)?,
+                opts,
+                followed: [None, None],
+                recrop_runs: 0,
+                landmark_runs: 0,
+            },
         })
     }
 
@@ -147,7 +173,7 @@ impl HolisticTracker {
     /// The body alone (no hands) in the next frame of a video, tracked from the previous call's:
     /// what copying the arms needs, at the pose model's cost alone.
     pub fn process_pose(&mut self, frame: &RgbFrame) -> Result<BodyFrame> {
-        let Some(pose) = self.pose_in(frame)? else {
+        let Some(pose) = self.body.pose_in(frame)? else {
             return Ok(BodyFrame::default());
         };
         Ok(BodyFrame {
@@ -161,23 +187,35 @@ impl HolisticTracker {
 
     /// Forgets the tracked body and hands (a new video starts).
     pub fn reset(&mut self) {
-        self.next_pose = None;
-        self.followed = [None, None];
+        self.body.next_pose = None;
+        self.hands.followed = [None, None];
     }
 
     /// How many times each model has run.
     pub fn runs(&self) -> HolisticRuns {
-        self.runs
+        HolisticRuns {
+            pose_detector: self.body.detector_runs,
+            pose_landmarks: self.body.landmark_runs,
+            recrop: self.hands.recrop_runs,
+            hand_landmarks: self.hands.landmark_runs,
+        }
+    }
+
+    /// The two stages, to be run apart (a clip's poses ahead of its hands).
+    pub(crate) fn stages(&mut self) -> (&mut PoseStage, &mut HandStage) {
+        (&mut self.body, &mut self.hands)
     }
 
     fn run(&mut self, frame: &RgbFrame, track: bool) -> Result<HolisticFrame> {
         check_frame(frame)?;
-        let pose = self.find_pose(frame, track)?;
-        self.hands_with(frame, pose.as_ref(), track)
+        let pose = self.body.find_pose(frame, track)?;
+        self.hands.hands_with(frame, pose.as_ref(), track)
     }
+}
 
+impl PoseStage {
     /// The pose in the next frame of a video, tracked from the last one this found (the
-    /// hands' pass, [`HolisticTracker::hands_with`], comes after).
+    /// hands' pass, [`HandStage::hands_with`], comes after).
     pub(crate) fn pose_in(&mut self, frame: &RgbFrame) -> Result<Option<Pose>> {
         check_frame(frame)?;
         self.find_pose(frame, true)
@@ -191,11 +229,37 @@ impl HolisticTracker {
         if !rect.is_valid() {
             return Ok(None);
         }
-        self.runs.pose_landmarks += 1;
+        self.landmark_runs += 1;
         let pose = self.pose.run(frame, &rect)?;
-        Ok((pose.presence >= self.opts.min_pose_presence).then_some(pose))
+        Ok((pose.presence >= self.min_presence).then_some(pose))
     }
 
+    /// The pose: in the crop carried from the last frame, else in the detector's.
+    fn find_pose(&mut self, frame: &RgbFrame, track: bool) -> Result<Option<Pose>> {
+        let rect = match self.next_pose.take().filter(|_| track) {
+            Some(rect) => rect,
+            None => {
+                self.detector_runs += 1;
+                let found = self.detector.detect(frame)?;
+                match found.first().map(|d| pose_rect(d.keypoints[0], d.keypoints[1])) {
+                    Some(rect) if rect.is_valid() => rect,
+                    _ => return Ok(None),
+                }
+            }
+        };
+        self.landmark_runs += 1;
+        let pose = self.pose.run(frame, &rect)?;
+        if pose.presence < self.min_presence {
+            self.next_pose = None;
+            return Ok(None);
+        }
+        let next = pose_rect(pose.points[AUX_CENTRE], pose.points[AUX_SCALE]);
+        self.next_pose = next.is_valid().then_some(next);
+        Ok(Some(pose))
+    }
+}
+
+impl HandStage {
     /// Both hands in `frame` from its `pose` (none without one), followed from the last frame's.
     pub(crate) fn hands_with(
         &mut self,
@@ -237,30 +301,6 @@ impl HolisticTracker {
             out.hands[k] = hand;
         }
         Ok(out)
-    }
-
-    /// The pose: in the crop carried from the last frame, else in the detector's.
-    fn find_pose(&mut self, frame: &RgbFrame, track: bool) -> Result<Option<Pose>> {
-        let rect = match self.next_pose.take().filter(|_| track) {
-            Some(rect) => rect,
-            None => {
-                self.runs.pose_detector += 1;
-                let found = self.detector.detect(frame)?;
-                match found.first().map(|d| pose_rect(d.keypoints[0], d.keypoints[1])) {
-                    Some(rect) if rect.is_valid() => rect,
-                    _ => return Ok(None),
-                }
-            }
-        };
-        self.runs.pose_landmarks += 1;
-        let pose = self.pose.run(frame, &rect)?;
-        if pose.presence < self.opts.min_pose_presence {
-            self.next_pose = None;
-            return Ok(None);
-        }
-        let next = pose_rect(pose.points[AUX_CENTRE], pose.points[AUX_SCALE]);
-        self.next_pose = next.is_valid().then_some(next);
-        Ok(Some(pose))
     }
 
     /// The hand of `side`: followed from its last landmarks while they agree with the pose,
@@ -316,12 +356,12 @@ impl HolisticTracker {
         if !search.is_valid() {
             return Ok(None);
         }
-        self.runs.recrop += 1;
+        self.recrop_runs += 1;
         self.recrop.hand_rect(frame, search)
     }
 
     fn hand_in(&mut self, frame: &RgbFrame, rect: &Rect) -> Result<Option<Hand>> {
-        self.runs.hand_landmarks += 1;
+        self.landmark_runs += 1;
         let hand = self.hand.run(frame, rect)?;
         Ok((hand.presence >= self.opts.min_hand_presence).then_some(hand))
     }
