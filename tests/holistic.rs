@@ -207,6 +207,36 @@ fn a_left_handed_signers_clip_is_tracked_by_the_left_hand() {
     }
 }
 
+#[test]
+fn a_clip_tracked_with_its_poses_on_a_second_thread_is_the_clip_tracked_frame_by_frame() {
+    let Some((dir, _)) = cache() else { return };
+    let Some(clip) = common::shared("data/arsl/G05_university/user06_R01.mp4") else { return };
+    if !common::have_ffmpeg() {
+        return;
+    }
+    let input = Input::parse(clip.to_str().expect("path"));
+    let frames = mudra::source::decode_all(&input, &Default::default()).expect("decodes");
+    let models = HolisticModels::in_dir(&dir, ModelSize::Lite).expect("models");
+    let mut tracker = HolisticTracker::new(&models, HolisticOptions::default()).expect("plans");
+    // At a pose stride of 1 the pipelined clip path runs exactly what `process` runs, frame by
+    // frame: the same track, or the two stages' hand-over lost or reordered something.
+    let cfg = TrackerConfig {
+        method: TrackMethod::Holistic,
+        landmark_model: ModelSize::Lite,
+        holistic_pose_stride: 1,
+        ..TrackerConfig::default()
+    };
+    let piped = mudra::track::holistic::track_frames(&mut tracker, &frames, 30.0, &cfg).expect("tracks");
+    tracker.reset();
+    let one_by_one: Vec<BodyFrame> =
+        frames.iter().map(|f| tracker.process(f).expect("tracks a frame").body).collect();
+    assert_eq!(piped.body.len(), frames.len());
+    assert!(piped.body.iter().filter(|b| b.left.is_some() || b.right.is_some()).count() >= 10);
+    for (i, (a, b)) in piped.body.iter().zip(&one_by_one).enumerate() {
+        assert_eq!(a, b, "frame {i}");
+    }
+}
+
 /// The tracker's time a frame on a few ArSL clips for each pose stride and hand model size,
 /// with the hands it found (a measurement: `cargo test --release --test integration
 /// holistic_timing -- --ignored --nocapture`).
