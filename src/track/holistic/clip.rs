@@ -78,10 +78,10 @@ fn poses(
     for pair in keys.windows(2) {
         let (a, b) = (pair[0], pair[1]);
         let after = stage.pose_in(&frames[b])?;
-        for i in a + 1..b {
+        for (i, frame) in frames.iter().enumerate().take(b).skip(a + 1) {
             let pose = match (&before, &after) {
                 (Some(pa), Some(pb)) => Some(pa.lerp(pb, (i - a) as f32 / (b - a) as f32)),
-                (Some(near), None) | (None, Some(near)) => stage.pose_near(&frames[i], near)?,
+                (Some(near), None) | (None, Some(near)) => stage.pose_near(frame, near)?,
                 (None, None) => None,
             };
             if !emit(pose) {
