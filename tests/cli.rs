@@ -347,3 +347,30 @@ fn unusable_videos_are_left_out_by_name_or_refused_with_strict() {
     fails_with(&o, "2 of 6 training samples could not be used (mend or remove them)");
     assert!(stderr(&o).contains("corrupt.mp4") && stderr(&o).contains("empty.mp4"), "{}", stderr(&o));
 }
+
+#[test]
+fn features_of_a_tracked_video_keep_its_track_in_the_track_cache() {
+    if !have_ffmpeg() {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    synth_of(&data, "mp4", "ABOVE", "1", &[]);
+    let video = std::fs::read_dir(data.join("ABOVE")).unwrap().next().unwrap().unwrap().path();
+    let cache = tmp.path().join("cache");
+    let args = ["features", video.to_str().unwrap(), "--features", "fingertip", "--tracker", "classical"];
+    let run = |cache: Option<&Path>| {
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_mudra"));
+        c.args(args).env_remove(mudra::pipeline::TRACK_CACHE_ENV);
+        if let Some(dir) = cache {
+            c.env(mudra::pipeline::TRACK_CACHE_ENV, dir);
+        }
+        let o = c.output().expect("mudra runs");
+        assert!(o.status.success(), "{}", stderr(&o));
+        stdout(&o)
+    };
+    let plain = run(None);
+    assert_eq!(run(Some(&cache)), plain, "the features are the same through the cache");
+    assert_eq!(std::fs::read_dir(&cache).unwrap().count(), 1, "one track kept");
+    assert_eq!(run(Some(&cache)), plain, "and the same when read back");
+}

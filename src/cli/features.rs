@@ -6,7 +6,7 @@ use std::process::ExitCode;
 
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
-use mudra::dataset::is_series_file;
+use mudra::dataset::{SampleData, is_series_file};
 
 use super::options::FeatureArgs;
 
@@ -45,8 +45,15 @@ pub fn run(a: &FeaturesArgs) -> anyhow::Result<ExitCode> {
     for p in &pipes {
         p.validate()?;
     }
-    let e =
-        pipes.first().ok_or_else(|| anyhow::anyhow!("no feature stage given"))?.extract_input(&a.input)?;
+    let pipe = pipes.first().ok_or_else(|| anyhow::anyhow!("no feature stage given"))?;
+    let file = std::path::Path::new(&a.input);
+    // A video file read by a tracked feature goes the dataset's way, where MUDRA_TRACK_CACHE
+    // keeps its track between runs (dumping many clips' features tracks each once).
+    let e = if video && file.is_file() && pipe.tracker().is_some() {
+        pipe.extract(&SampleData::Video(file.to_path_buf()))?
+    } else {
+        pipe.extract_input(&a.input)?
+    };
     let seq = e.sequence;
     let bytes = match a.format {
         Format::Csv => {
