@@ -375,9 +375,11 @@ fn to_body_points(body: &[BodyFrame]) -> Result<Vec<BodyPoints>> {
         // x from the right shoulder to the left (image right for a signer facing the camera).
         let ux = [(l[0] - r[0]) / width, (l[1] - r[1]) / width];
         let mid = [(l[0] + r[0]) / 2.0, (l[1] + r[1]) / 2.0];
+        // Turned into the body's axes (the shoulder line as x).
+        let turn = |x: f64, y: f64| [x * ux[0] + y * ux[1], -x * ux[1] + y * ux[0]];
         let to_body = |p: [f32; 2]| {
-            let d = [p[0] as f64 - mid[0], p[1] as f64 - mid[1]];
-            [(d[0] * ux[0] + d[1] * ux[1]) / width, (-d[0] * ux[1] + d[1] * ux[0]) / width]
+            let t = turn(p[0] as f64 - mid[0], p[1] as f64 - mid[1]);
+            [t[0] / width, t[1] / width]
         };
         let visible = |i: usize| f.visibility.get(i).is_none_or(|&v| v >= 0.5);
         let sides = [Side::Left, Side::Right];
@@ -400,8 +402,8 @@ fn to_body_points(body: &[BodyFrame]) -> Result<Vec<BodyPoints>> {
                     h.world
                         .iter()
                         .map(|p| {
-                            let (x, y) = (p[0] as f64, p[1] as f64);
-                            [x * ux[0] + y * ux[1], -x * ux[1] + y * ux[0], p[2] as f64]
+                            let t = turn(p[0] as f64, p[1] as f64);
+                            [t[0], t[1], p[2] as f64]
                         })
                         .collect()
                 })

@@ -7,8 +7,8 @@
 
 use crate::Result;
 use crate::frame::RgbFrame;
-use crate::track::body::{BodyFrame, pose};
-use crate::track::holistic::{HolisticModels, HolisticOptions, HolisticTracker};
+use crate::track::body::{BodyFrame, below_shoulders, pose};
+use crate::track::holistic::{HolisticModels, HolisticOptions, PoseStage};
 
 /// Below this visibility a pose wrist is no measurement (the sign feature's own rule): the hand
 /// is out of view, which is resting.
@@ -21,21 +21,17 @@ pub fn hands_rest(body: &BodyFrame, line: f64) -> bool {
     if !body.has_pose() {
         return false;
     }
-    let (l, r) = (body.pose[pose::LEFT_SHOULDER], body.pose[pose::RIGHT_SHOULDER]);
-    let width = f64::from((l[0] - r[0]).hypot(l[1] - r[1]));
-    if !(width.is_finite() && width > 0.0) {
-        return false;
-    }
-    let rest_y = f64::from(l[1] + r[1]) / 2.0 + line * width;
     [pose::LEFT_WRIST, pose::RIGHT_WRIST].into_iter().all(|w| {
+        // Shoulders that coincide are no pose: no answer.
+        let Some(below) = below_shoulders(&body.pose, body.pose[w]) else { return false };
         let seen = body.visibility.get(w).is_none_or(|&v| v >= MIN_WRIST_VISIBILITY);
-        !seen || f64::from(body.pose[w][1]) >= rest_y
+        !seen || below >= line
     })
 }
 
-/// The body tracker the engine asks, planned once (the pose models alone run on each question).
+/// The body tracker the engine asks, its pose models planned once.
 pub struct BodyRest {
-    tracker: HolisticTracker,
+    tracker: PoseStage,
     line: f64,
 }
 
@@ -43,7 +39,7 @@ impl BodyRest {
     /// A check against the rest line `line` (shoulder widths below the shoulders), with the body
     /// models `scripts/fetch-models.sh` installs (an error names the missing one).
     pub fn new(line: f64) -> Result<BodyRest> {
-        let tracker = HolisticTracker::new(&HolisticModels::locate()?, HolisticOptions::default())?;
+        let tracker = PoseStage::new(&HolisticModels::locate()?, &HolisticOptions::default())?;
         Ok(BodyRest { tracker, line })
     }
 

@@ -15,7 +15,7 @@ use crate::frame::RgbFrame;
 use crate::robot::copy::{COPY_HOLD_S, Copier, CopyOptions, CopyStep};
 use crate::robot::motion::{Clip, JointKeyframe};
 use crate::robot::retarget::{Retargeted, ceil_ms, max_delta, neutral_pose};
-use crate::track::holistic::{HolisticModels, HolisticOptions, HolisticTracker};
+use crate::track::holistic::{HolisticModels, HolisticOptions, PoseStage};
 use crate::{Error, Result};
 
 /// The robot's pose for one frame.
@@ -78,7 +78,7 @@ impl LiveCopy {
     pub fn spawn(opts: CopyOptions) -> Result<(LiveCopy, CopyFeed)> {
         let models = HolisticModels::locate()?;
         let mut copier = Copier::new(opts)?;
-        let mut tracker = HolisticTracker::new(&models, HolisticOptions::default())?;
+        let mut tracker = PoseStage::new(&models, &HolisticOptions::default())?;
         // One frame waits while one is worked on: a second arriving meanwhile is dropped.
         let (tx, frames) = sync_channel::<(RgbFrame, f64, Instant)>(1);
         let (out, rx) = sync_channel::<CopiedPose>(1024);

@@ -83,6 +83,15 @@ pub struct BodyFrame {
     pub right: Option<BodyHand>,
 }
 
+/// How far `point` lies below the middle of the shoulders in `pose` (a pose's image points in
+/// MediaPipe's order), in shoulder widths, image y down; `None` when the shoulders coincide. A
+/// hand whose wrist lies a rest line's distance or more below them rests.
+pub fn below_shoulders(pose: &[[f32; 2]], point: [f32; 2]) -> Option<f64> {
+    let (l, r) = (pose[pose::LEFT_SHOULDER], pose[pose::RIGHT_SHOULDER]);
+    let width = f64::from((l[0] - r[0]).hypot(l[1] - r[1]));
+    (width.is_finite() && width > 0.0).then(|| (f64::from(point[1]) - f64::from(l[1] + r[1]) / 2.0) / width)
+}
+
 impl BodyFrame {
     /// True when the pose was found.
     pub fn has_pose(&self) -> bool {

@@ -35,6 +35,7 @@ use crate::{Error, Result};
 
 pub use clip::{dominant_side, track_frames};
 pub use pool::with_pooled;
+pub(crate) use tracker::PoseStage;
 pub use tracker::{HolisticFrame, HolisticOptions, HolisticRuns, HolisticTracker};
 
 /// File names of the holistic tracker's models in the cache.

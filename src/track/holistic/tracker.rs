@@ -9,7 +9,7 @@ use super::pose_landmarks::{AUX_CENTRE, AUX_SCALE, Pose, PoseLandmarkModel};
 use super::recrop::RecropModel;
 use super::roi::{follows_pose, hand_search_rect, keeps_tracking, pose_rect};
 use crate::frame::RgbFrame;
-use crate::track::body::{BodyFrame, BodyHand, Side, pose};
+use crate::track::body::{BodyFrame, BodyHand, Side, below_shoulders, pose};
 use crate::track::learned::rect::{Rect, Transform};
 use crate::track::learned::{Hand, LandmarkModel};
 use crate::{Error, Result};
@@ -119,32 +119,33 @@ pub(crate) struct HandStage {
     landmark_runs: usize,
 }
 
-impl HolisticTracker {
-    /// Loads and plans the four models.
-    pub fn new(models: &HolisticModels, opts: HolisticOptions) -> Result<HolisticTracker> {
+impl HolisticOptions {
+    /// Checks every setting; the message names the bad one.
+    fn check(&self) -> Result<()> {
         for (name, v) in [
-            ("min_pose_presence", opts.min_pose_presence),
-            ("min_wrist_visibility", opts.min_wrist_visibility),
-            ("min_hand_presence", opts.min_hand_presence),
+            ("min_pose_presence", self.min_pose_presence),
+            ("min_wrist_visibility", self.min_wrist_visibility),
+            ("min_hand_presence", self.min_hand_presence),
         ] {
             if !(0.0..=1.0).contains(&v) {
                 return Err(Error::config(format!("holistic tracker: {name} = {v} is not in 0..=1")));
             }
         }
-        if let Some(line) = opts.rest_line.filter(|l| !(l.is_finite() && *l > 0.0)) {
+        if let Some(line) = self.rest_line.filter(|l| !(l.is_finite() && *l > 0.0)) {
             return Err(Error::config(format!(
                 "holistic tracker: rest_line = {line} shoulder widths: give a number above 0 (1.0 is usual)"
             )));
         }
+        Ok(())
+    }
+}
+
+impl HolisticTracker {
+    /// Loads and plans the four models.
+    pub fn new(models: &HolisticModels, opts: HolisticOptions) -> Result<HolisticTracker> {
         Ok(HolisticTracker {
-            body: PoseStage {
-                detector: PoseDetector::load(&models.pose_detection)?,
-                pose: PoseLandmarkModel::load(&models.pose_landmark)?,
-                min_presence: opts.min_pose_presence,
-                next_pose: None,
-                detector_runs: 0,
-                landmark_runs: 0,
-            },
+            // Checks `opts` first.
+            body: PoseStage::new(models, &opts)?,
             hands: HandStage {
                 recrop: RecropModel::load(&models.hand_recrop)?,
                 hand: LandmarkModel::load(&models.hand_landmark)?,
@@ -173,21 +174,12 @@ impl HolisticTracker {
     /// The body alone (no hands) in the next frame of a video, tracked from the previous call's:
     /// what copying the arms needs, at the pose model's cost alone.
     pub fn process_pose(&mut self, frame: &RgbFrame) -> Result<BodyFrame> {
-        let Some(pose) = self.body.pose_in(frame)? else {
-            return Ok(BodyFrame::default());
-        };
-        Ok(BodyFrame {
-            pose: pose.pose_points().to_vec(),
-            visibility: pose.visibility[..pose.pose_points().len()].to_vec(),
-            pose_world: pose.world.clone(),
-            left: None,
-            right: None,
-        })
+        self.body.process_pose(frame)
     }
 
     /// Forgets the tracked body and hands (a new video starts).
     pub fn reset(&mut self) {
-        self.body.next_pose = None;
+        self.body.reset();
         self.hands.followed = [None, None];
     }
 
@@ -214,6 +206,33 @@ impl HolisticTracker {
 }
 
 impl PoseStage {
+    /// The pose models of `models` alone, planned (the body without the hands: what copying the
+    /// arms and the live end-of-sign check need); `opts` is checked whole.
+    pub(crate) fn new(models: &HolisticModels, opts: &HolisticOptions) -> Result<PoseStage> {
+        opts.check()?;
+        Ok(PoseStage {
+            detector: PoseDetector::load(&models.pose_detection)?,
+            pose: PoseLandmarkModel::load(&models.pose_landmark)?,
+            min_presence: opts.min_pose_presence,
+            next_pose: None,
+            detector_runs: 0,
+            landmark_runs: 0,
+        })
+    }
+
+    /// The body alone in the next frame of a video, tracked from the previous call's.
+    pub(crate) fn process_pose(&mut self, frame: &RgbFrame) -> Result<BodyFrame> {
+        let Some(pose) = self.pose_in(frame)? else {
+            return Ok(BodyFrame::default());
+        };
+        Ok(body_of(&pose))
+    }
+
+    /// Forgets the tracked body.
+    pub(crate) fn reset(&mut self) {
+        self.next_pose = None;
+    }
+
     /// The pose in the next frame of a video, tracked from the last one this found (the
     /// hands' pass, [`HandStage::hands_with`], comes after).
     pub(crate) fn pose_in(&mut self, frame: &RgbFrame) -> Result<Option<Pose>> {
@@ -272,16 +291,7 @@ impl HandStage {
             self.followed = [None, None];
             return Ok(HolisticFrame::default());
         };
-        let mut out = HolisticFrame {
-            body: BodyFrame {
-                pose: pose.pose_points().to_vec(),
-                visibility: pose.visibility[..pose.pose_points().len()].to_vec(),
-                pose_world: pose.world.clone(),
-                left: None,
-                right: None,
-            },
-            hands: [None, None],
-        };
+        let mut out = HolisticFrame { body: body_of(pose), hands: [None, None] };
         for side in [Side::Left, Side::Right] {
             let hand = self.find_hand(frame, pose, side, track)?;
             let k = side_index(side);
@@ -314,12 +324,10 @@ impl HandStage {
             return Ok(None);
         }
         let (wrist, pinky, index) = (pose.points[w], pose.points[p], pose.points[i]);
-        if let Some(line) = self.opts.rest_line.filter(|_| track) {
-            let (l, r) = (pose.points[pose::LEFT_SHOULDER], pose.points[pose::RIGHT_SHOULDER]);
-            let width = (l[0] - r[0]).hypot(l[1] - r[1]);
-            if width > 0.0 && wrist[1] >= (l[1] + r[1]) / 2.0 + line * width {
-                return Ok(None);
-            }
+        if let Some(line) = self.opts.rest_line.filter(|_| track)
+            && below_shoulders(&pose.points, wrist).is_some_and(|d| d >= f64::from(line))
+        {
+            return Ok(None);
         }
         let search = hand_search_rect(wrist, pinky, index);
         let followed = self.followed[side_index(side)].filter(|_| track);
@@ -364,6 +372,17 @@ impl HandStage {
         self.landmark_runs += 1;
         let hand = self.hand.run(frame, rect)?;
         Ok((hand.presence >= self.opts.min_hand_presence).then_some(hand))
+    }
+}
+
+/// The body of a pose, no hands yet.
+fn body_of(pose: &Pose) -> BodyFrame {
+    BodyFrame {
+        pose: pose.pose_points().to_vec(),
+        visibility: pose.visibility[..pose.pose_points().len()].to_vec(),
+        pose_world: pose.world.clone(),
+        left: None,
+        right: None,
     }
 }
 
