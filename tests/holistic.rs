@@ -237,6 +237,50 @@ fn a_clip_tracked_with_its_poses_on_a_second_thread_is_the_clip_tracked_frame_by
     }
 }
 
+/// user07's `eat`: the hand rises to the mouth faster than the pose's wrist point follows it,
+/// and for a few frames the pose's crop holds no hand. The palm detector, when asked for, finds
+/// it there, on its own side; where the pose's crop finds a hand the fallback changes nothing.
+#[test]
+fn a_hand_the_pose_does_not_lead_to_is_found_by_the_palm_detector() {
+    let Some((dir, _)) = cache() else { return };
+    let Some(clip) = common::shared("data/arsl/G07_eat/user07_R01.mp4") else { return };
+    if !common::have_ffmpeg() {
+        return;
+    }
+    let input = Input::parse(clip.to_str().expect("path"));
+    let frames = mudra::source::decode_all(&input, &Default::default()).expect("decodes");
+    let models = HolisticModels::in_dir(&dir, ModelSize::Lite).expect("models");
+    let cfg = TrackerConfig { method: TrackMethod::Holistic, ..TrackerConfig::default() };
+    let mut tracked = Vec::new();
+    for palm_fallback in [false, true] {
+        let opts = HolisticOptions { palm_fallback, ..HolisticOptions::default() };
+        let mut tracker = HolisticTracker::new(&models, opts).expect("plans");
+        let track = mudra::track::holistic::track_frames(&mut tracker, &frames, 15.0, &cfg).expect("tracks");
+        let palm_runs = tracker.runs().palm_detector;
+        assert_eq!(palm_runs > 0, palm_fallback, "the palm detector ran {palm_runs} times");
+        tracked.push(track.body);
+    }
+    let (without, with) = (&tracked[0], &tracked[1]);
+    let count = |body: &[BodyFrame]| body.iter().filter(|b| b.right.is_some()).count();
+    eprintln!(
+        "the right hand in {} frames without the palm detector, {} with it",
+        count(without),
+        count(with)
+    );
+    assert!(count(with) >= count(without) + 3, "{} against {}", count(with), count(without));
+    for (i, (a, b)) in without.iter().zip(with).enumerate() {
+        if a.right.is_some() {
+            // The same up to the followed crop: a hand found earlier is followed from there.
+            assert!(b.right.is_some(), "frame {i}: the fallback lost a hand the pose found");
+        }
+        if let Some(h) = &b.right {
+            let d = dist(h.landmarks[0], b.pose[16]);
+            assert!(d < dist(b.pose[11], b.pose[12]), "frame {i}: the right hand {d:.0} px from its wrist");
+        }
+        assert_eq!(a.left.is_some(), b.left.is_some(), "frame {i}: the resting left hand");
+    }
+}
+
 /// The tracker's time a frame on a few ArSL clips for each pose stride and hand model size,
 /// with the hands it found (a measurement: `cargo test --release --test integration
 /// holistic_timing -- --ignored --nocapture`).
@@ -260,19 +304,27 @@ fn holistic_timing_on_arsl_clips() {
             TrackerConfig { method: TrackMethod::Holistic, landmark_model: hand, ..TrackerConfig::default() };
         track_input(&inputs[0], &cfg).expect("tracks");
     }
-    for (stride, hand) in [
-        (1, ModelSize::Full),
-        (1, ModelSize::Lite),
-        (2, ModelSize::Full),
-        (2, ModelSize::Lite),
-        (3, ModelSize::Lite),
+    for (stride, hand, palm) in [
+        (1, ModelSize::Full, false),
+        (1, ModelSize::Lite, false),
+        (2, ModelSize::Full, false),
+        (2, ModelSize::Lite, false),
+        (3, ModelSize::Full, false),
+        (3, ModelSize::Lite, false),
+        (3, ModelSize::Full, true),
+        (3, ModelSize::Lite, true),
     ] {
         let cfg = TrackerConfig {
             method: TrackMethod::Holistic,
             landmark_model: hand,
             holistic_pose_stride: stride,
+            holistic_palm_fallback: palm,
             ..TrackerConfig::default()
         };
+        // Plan the palm detector before the timed runs too.
+        if palm {
+            track_input(&inputs[0], &cfg).expect("tracks");
+        }
         let (mut ms, mut frames, mut hands) = (0.0, 0, Vec::new());
         for input in &inputs {
             let clip = track_input(input, &cfg).expect("tracks");
@@ -282,7 +334,7 @@ fn holistic_timing_on_arsl_clips() {
             hands.push(format!("{}/{}", count(Side::Left), count(Side::Right)));
         }
         eprintln!(
-            "pose stride {stride}, {hand:?} hands: {:.1} ms a frame; hands L/R {}",
+            "pose stride {stride}, {hand:?} hands, palm fallback {palm}: {:.1} ms a frame; hands L/R {}",
             ms / frames as f64,
             hands.join(" ")
         );

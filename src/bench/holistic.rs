@@ -7,20 +7,22 @@ use std::path::{Path, PathBuf};
 use super::peer::{mediapipe_python, run_tool};
 use crate::source::{self, Input, SourceOptions};
 use crate::track::holistic::HolisticModels;
-use crate::track::{TrackMethod, TrackerConfig, track_clip};
+use crate::track::{ModelSize, TrackMethod, TrackerConfig, track_clip};
 use crate::{Error, Result};
 
 /// Passes over the clips for mudra's figure (median reported).
 const RUNS: usize = 3;
 
-/// mudra's holistic tracker on `clips`: median milliseconds a frame of tracking (decoding left
-/// out, as the peer's figure leaves it out) over [`RUNS`] passes, and the frames. `Ok(None)`
-/// without the model files.
-pub fn mudra_timing(clips: &[PathBuf]) -> Result<Option<(usize, f64)>> {
-    if HolisticModels::locate().is_err() {
+/// mudra's holistic tracker on `clips`, its hand landmark model of size `hand` (the default is
+/// the lite one; MediaPipe's Holistic runs the full one): median milliseconds a frame of
+/// tracking (decoding left out, as the peer's figure leaves it out) over [`RUNS`] passes, and
+/// the frames. `Ok(None)` without the model files.
+pub fn mudra_timing(clips: &[PathBuf], hand: ModelSize) -> Result<Option<(usize, f64)>> {
+    if HolisticModels::locate_sized(hand).is_err() {
         return Ok(None);
     }
-    let cfg = TrackerConfig { method: TrackMethod::Holistic, ..TrackerConfig::default() };
+    let cfg =
+        TrackerConfig { method: TrackMethod::Holistic, landmark_model: hand, ..TrackerConfig::default() };
     let mut decoded = Vec::with_capacity(clips.len());
     for clip in clips {
         let input = Input::File(clip.clone());

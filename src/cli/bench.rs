@@ -8,13 +8,14 @@ use mudra::bench;
 use mudra::pipeline::PipelineConfig;
 use mudra::presets;
 use mudra::track::learned::Models;
-use mudra::track::{HandModels, TrackMethod, TrackerConfig};
+use mudra::track::{HandModels, ModelSize, TrackMethod, TrackerConfig};
 
 #[derive(Args, Debug)]
 #[command(after_help = "\
 Every stage is timed on one thread (the calling one), but for the holistic tracker, which tracks \
-a clip's poses on a second thread ahead of its hands on the first (holistic_frame_ms; MediaPipe's \
-Holistic graph also runs its stages on threads of its own); \"threads\" in the JSON is rayon's pool \
+a clip's poses on a second thread ahead of its hands on the first (holistic_frame_ms with the \
+lite hand model, the default, holistic_full_frame_ms with MediaPipe Holistic's own full one; \
+MediaPipe's Holistic graph also runs its stages on threads of its own); \"threads\" in the JSON is rayon's pool \
 in the run (RAYON_NUM_THREADS=1 for the documented figures). The trackers' keys (track_*, \
 mediapipe_frame_us, hand_landmark_us, learned_detect_us and their shares) are timed on the \
 shared clip ../shared/data/egogestar/videos/circlecc/2.mp4; without it (or without ffmpeg) they \
@@ -123,9 +124,10 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The holistic tracker and MediaPipe Holistic (unless `--no-peer`) on the same three shared
-/// sign clips, one after the other: `holistic_frame_ms`, `mediapipe_holistic_frame_ms` and the
-/// share. Left out, saying why, without the clips or the models.
+/// The holistic tracker (its default lite hand model, then MediaPipe Holistic's full one) and
+/// MediaPipe Holistic (unless `--no-peer`) on the same three shared sign clips, one after the
+/// other: `holistic_frame_ms`, `holistic_full_frame_ms`, `mediapipe_holistic_frame_ms` and the
+/// shares. Left out, saying why, without the clips or the models.
 fn holistic_timings(a: &BenchArgs, put: &mut impl FnMut(&str, f64)) -> anyhow::Result<()> {
     let clips = match bench::holistic::sign_clips() {
         Ok(c) => c,
@@ -134,11 +136,16 @@ fn holistic_timings(a: &BenchArgs, put: &mut impl FnMut(&str, f64)) -> anyhow::R
             return Ok(());
         }
     };
-    let Some((_, mudra_ms)) = bench::holistic::mudra_timing(&clips)? else {
+    let Some((_, mudra_ms)) = bench::holistic::mudra_timing(&clips, ModelSize::Lite)? else {
         eprintln!("holistic_frame_ms: skipped, no model files (run scripts/fetch-models.sh)");
         return Ok(());
     };
     put("holistic_frame_ms", mudra_ms);
+    // With MediaPipe Holistic's own hand model, the full one: the same models as the peer's.
+    let full_ms = bench::holistic::mudra_timing(&clips, ModelSize::Full)?.map(|(_, ms)| ms);
+    if let Some(ms) = full_ms {
+        put("holistic_full_frame_ms", ms);
+    }
     if a.no_peer {
         return Ok(());
     }
@@ -146,6 +153,9 @@ fn holistic_timings(a: &BenchArgs, put: &mut impl FnMut(&str, f64)) -> anyhow::R
         Ok((_, peer_ms)) => {
             put("mediapipe_holistic_frame_ms", peer_ms);
             put("holistic_frame_share_mediapipe", mudra_ms / peer_ms);
+            if let Some(ms) = full_ms {
+                put("holistic_full_frame_share_mediapipe", ms / peer_ms);
+            }
         }
         Err(e) => eprintln!("mediapipe_holistic_frame_ms: skipped, {e} (--no-peer leaves it out)"),
     }

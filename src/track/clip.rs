@@ -125,8 +125,13 @@ pub fn track_clip(
         ),
         TrackMethod::Holistic => {
             // The body is what this tracker is for: no classical fallback, whatever it found.
-            let hand = tracker.landmark_model;
-            let track = holistic::with_pooled(hand, |ht| holistic::track_frames(ht, &frames, fps, tracker))?;
+            let opts = holistic::HolisticOptions {
+                palm_fallback: tracker.holistic_palm_fallback,
+                ..holistic::HolisticOptions::default()
+            };
+            let track = holistic::with_pooled(tracker.landmark_model, opts, |ht| {
+                holistic::track_frames(ht, &frames, fps, tracker)
+            })?;
             let method = tracker.method;
             return Ok(TrackedClip { source, frames, track, method, decode_ms, track_ms: ms(t) });
         }

@@ -208,6 +208,11 @@ pub struct TrackerConfig {
     /// Holistic's time; it cost the 2-D sign features 1.2 points of leave-one-signer-out
     /// accuracy against 2 (79.3% against 80.5%, with the rest line; docs/MEASUREMENTS.md).
     pub holistic_pose_stride: usize,
+    /// Holistic tracker: where the pose's crop finds no hand, look for it with the full palm
+    /// detector over the frame and keep the palm nearest that side's pose wrist (a hand moving
+    /// fast, or pressed to the other, that the pose does not lead to). MediaPipe's Holistic
+    /// has no such fallback.
+    pub holistic_palm_fallback: bool,
 }
 
 impl Default for TrackerConfig {
@@ -256,6 +261,7 @@ impl Default for TrackerConfig {
             palm_model: ModelSize::Full,
             landmark_model: ModelSize::Lite,
             holistic_pose_stride: 3,
+            holistic_palm_fallback: false,
         }
     }
 }

@@ -30,7 +30,7 @@ mod tracker;
 use std::path::{Path, PathBuf};
 
 use super::ModelSize;
-use super::learned::{FETCH_SCRIPT, landmark_model, models_dir};
+use super::learned::{FETCH_SCRIPT, landmark_model, models_dir, palm_model};
 use crate::{Error, Result};
 
 pub use clip::{dominant_side, track_frames};
@@ -43,13 +43,15 @@ pub const POSE_DETECTION_MODEL: &str = "pose_detection.tflite";
 pub const POSE_LANDMARK_MODEL: &str = "pose_landmark_full.tflite";
 pub const HAND_RECROP_MODEL: &str = "hand_recrop.tflite";
 
-/// Where the holistic tracker's four models are.
+/// Where the holistic tracker's models are: MediaPipe Holistic's four, and the full palm
+/// detector that looks for a hand the pose does not lead to.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct HolisticModels {
     pub pose_detection: PathBuf,
     pub pose_landmark: PathBuf,
     pub hand_recrop: PathBuf,
     pub hand_landmark: PathBuf,
+    pub palm_detection: PathBuf,
 }
 
 impl HolisticModels {
@@ -61,10 +63,15 @@ impl HolisticModels {
             pose_landmark: dir.join(POSE_LANDMARK_MODEL),
             hand_recrop: dir.join(HAND_RECROP_MODEL),
             hand_landmark: dir.join(landmark_model(hand)),
+            palm_detection: dir.join(palm_model(ModelSize::Full)),
         };
-        for path in
-            [&models.pose_detection, &models.pose_landmark, &models.hand_recrop, &models.hand_landmark]
-        {
+        for path in [
+            &models.pose_detection,
+            &models.pose_landmark,
+            &models.hand_recrop,
+            &models.hand_landmark,
+            &models.palm_detection,
+        ] {
             if !path.is_file() {
                 return Err(Error::input(
                     path,

@@ -11,7 +11,7 @@ use super::roi::{follows_pose, hand_search_rect, keeps_tracking, pose_rect};
 use crate::frame::RgbFrame;
 use crate::track::body::{BodyFrame, BodyHand, Side, below_shoulders, pose};
 use crate::track::learned::rect::{Rect, Transform};
-use crate::track::learned::{Hand, LandmarkModel};
+use crate::track::learned::{Hand, LandmarkModel, Palm, PalmDetector, PalmOptions};
 use crate::{Error, Result};
 
 /// Settings of the holistic tracker (MediaPipe Holistic's).
@@ -33,6 +33,11 @@ pub struct HolisticOptions {
     /// followed hand is checked against its pose landmarks alone and the re-crop model runs only
     /// when the hand is lost.
     pub recrop_every_frame: bool,
+    /// Where the pose's crop finds no hand, look for it with the palm detector over the whole
+    /// frame (once a frame at most) and keep the palm nearest that side's pose wrist: a hand
+    /// moving fast, or pressed to the other, that the pose's wrist point does not lead to.
+    /// MediaPipe's Holistic has no such fallback.
+    pub palm_fallback: bool,
 }
 
 impl Default for HolisticOptions {
@@ -43,6 +48,7 @@ impl Default for HolisticOptions {
             min_hand_presence: 0.5,
             rest_line: Some(1.0),
             recrop_every_frame: false,
+            palm_fallback: false,
         }
     }
 }
@@ -86,6 +92,7 @@ pub struct HolisticRuns {
     pub pose_landmarks: usize,
     pub recrop: usize,
     pub hand_landmarks: usize,
+    pub palm_detector: usize,
 }
 
 /// The holistic tracker: the four models planned once, and what is carried between frames. Its
@@ -108,15 +115,20 @@ pub(crate) struct PoseStage {
     landmark_runs: usize,
 }
 
-/// The re-crop and hand landmark models, and each hand followed from the last frame.
+/// The re-crop, hand landmark and (when asked for) palm models, and each hand followed from the
+/// last frame.
 #[derive(Debug)]
 pub(crate) struct HandStage {
     recrop: RecropModel,
     hand: LandmarkModel,
+    palm: Option<PalmDetector>,
     opts: HolisticOptions,
     followed: [Option<Followed>; 2],
+    /// The palm detector's palms in this frame, once it has run on it.
+    palms: Option<Vec<Palm>>,
     recrop_runs: usize,
     landmark_runs: usize,
+    palm_runs: usize,
 }
 
 impl HolisticOptions {
@@ -149,10 +161,16 @@ impl HolisticTracker {
             hands: HandStage {
                 recrop: RecropModel::load(&models.hand_recrop)?,
                 hand: LandmarkModel::load(&models.hand_landmark)?,
+                palm: match opts.palm_fallback {
+                    true => Some(PalmDetector::load(&models.palm_detection, PalmOptions::default())?),
+                    false => None,
+                },
                 opts,
                 followed: [None, None],
+                palms: None,
                 recrop_runs: 0,
                 landmark_runs: 0,
+                palm_runs: 0,
             },
         })
     }
@@ -190,6 +208,7 @@ impl HolisticTracker {
             pose_landmarks: self.body.landmark_runs,
             recrop: self.hands.recrop_runs,
             hand_landmarks: self.hands.landmark_runs,
+            palm_detector: self.hands.palm_runs,
         }
     }
 
@@ -292,8 +311,21 @@ impl HandStage {
             return Ok(HolisticFrame::default());
         };
         let mut out = HolisticFrame { body: body_of(pose), hands: [None, None] };
-        for side in [Side::Left, Side::Right] {
-            let hand = self.find_hand(frame, pose, side, track)?;
+        let mut found = [
+            self.find_hand(frame, pose, Side::Left, track)?,
+            self.find_hand(frame, pose, Side::Right, track)?,
+        ];
+        if self.palm.is_some() {
+            self.palms = None;
+            for (side, other) in [(Side::Left, Side::Right), (Side::Right, Side::Left)] {
+                let k = side_index(side);
+                if found[k].is_none() {
+                    found[k] =
+                        self.hand_by_palm(frame, pose, side, found[side_index(other)].as_ref(), track)?;
+                }
+            }
+        }
+        for (side, hand) in [Side::Left, Side::Right].into_iter().zip(found) {
             let k = side_index(side);
             self.followed[k] = hand.as_ref().and_then(|h| {
                 let rect = Rect::around_landmarks(&h.points).transformed(&Transform::LANDMARKS_TO_HAND);
@@ -360,6 +392,55 @@ impl HandStage {
         Ok(None)
     }
 
+    /// The hand of `side` where the pose's crop found none: of the palm detector's palms, the
+    /// one nearest the side's pose wrist, within a shoulder width of it and nearer it than the
+    /// other wrist, unless its hand is the `other` side's again.
+    fn hand_by_palm(
+        &mut self,
+        frame: &RgbFrame,
+        pose: &Pose,
+        side: Side,
+        other: Option<&Hand>,
+        track: bool,
+    ) -> Result<Option<Hand>> {
+        let (own, theirs) = match side {
+            Side::Left => (pose::LEFT_WRIST, pose::RIGHT_WRIST),
+            Side::Right => (pose::RIGHT_WRIST, pose::LEFT_WRIST),
+        };
+        let wrist = pose.points[own];
+        if let Some(line) = self.opts.rest_line.filter(|_| track)
+            && below_shoulders(&pose.points, wrist).is_some_and(|d| d >= f64::from(line))
+        {
+            return Ok(None);
+        }
+        let shoulders = distance(pose.points[pose::LEFT_SHOULDER], pose.points[pose::RIGHT_SHOULDER]);
+        if !(shoulders.is_finite() && shoulders > 0.0) {
+            return Ok(None);
+        }
+        let palms = match (&self.palms, self.palm.as_mut()) {
+            (Some(palms), _) => palms,
+            (None, Some(detector)) => {
+                self.palm_runs += 1;
+                self.palms.insert(detector.detect(frame)?)
+            }
+            (None, None) => return Ok(None),
+        };
+        let nearest = palms
+            .iter()
+            .map(|p| (distance(p.keypoints[0], wrist), p))
+            .filter(|&(d, p)| d <= shoulders && d < distance(p.keypoints[0], pose.points[theirs]))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, p)| p.hand_rect());
+        let Some(rect) = nearest.filter(Rect::is_valid) else { return Ok(None) };
+        let Some(hand) = self.hand_in(frame, &rect)? else { return Ok(None) };
+        // The palm of a hand the other side already has: the same hand twice.
+        let size = distance(hand.points[0], hand.points[9]);
+        if other.is_some_and(|o| distance(centroid(&o.points), centroid(&hand.points)) < 0.5 * size) {
+            return Ok(None);
+        }
+        Ok(Some(hand))
+    }
+
     fn recrop_rect(&mut self, frame: &RgbFrame, search: &Rect) -> Result<Option<Rect>> {
         if !search.is_valid() {
             return Ok(None);
@@ -373,6 +454,16 @@ impl HandStage {
         let hand = self.hand.run(frame, rect)?;
         Ok((hand.presence >= self.opts.min_hand_presence).then_some(hand))
     }
+}
+
+fn distance(a: [f32; 2], b: [f32; 2]) -> f32 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+fn centroid(points: &[[f32; 2]]) -> [f32; 2] {
+    let n = points.len().max(1) as f32;
+    let (x, y) = points.iter().fold((0.0, 0.0), |(x, y), p| (x + p[0], y + p[1]));
+    [x / n, y / n]
 }
 
 /// The body of a pose, no hands yet.
