@@ -46,6 +46,19 @@ fn cache() -> Option<(PathBuf, HolisticModels)> {
     }
 }
 
+/// The holistic models with the lite hand model, and the frames of the shared ArSL clip `clip`
+/// (below `data/arsl`), or `None` (a skip, or a failure under CI).
+fn lite_models_and_frames(clip: &str) -> Option<(HolisticModels, Vec<RgbFrame>)> {
+    let (dir, _) = cache()?;
+    let clip = common::shared(&format!("data/arsl/{clip}"))?;
+    if !common::have_ffmpeg() {
+        return None;
+    }
+    let input = Input::parse(clip.to_str().expect("path"));
+    let frames = mudra::source::decode_all(&input, &Default::default()).expect("decodes");
+    Some((HolisticModels::in_dir(&dir, ModelSize::Lite).expect("models"), frames))
+}
+
 fn load_png(path: &Path) -> RgbFrame {
     let img = image::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())).to_rgb8();
     RgbFrame { width: img.width() as usize, height: img.height() as usize, data: img.into_raw() }
@@ -209,14 +222,7 @@ fn a_left_handed_signers_clip_is_tracked_by_the_left_hand() {
 
 #[test]
 fn a_clip_tracked_with_its_poses_on_a_second_thread_is_the_clip_tracked_frame_by_frame() {
-    let Some((dir, _)) = cache() else { return };
-    let Some(clip) = common::shared("data/arsl/G05_university/user06_R01.mp4") else { return };
-    if !common::have_ffmpeg() {
-        return;
-    }
-    let input = Input::parse(clip.to_str().expect("path"));
-    let frames = mudra::source::decode_all(&input, &Default::default()).expect("decodes");
-    let models = HolisticModels::in_dir(&dir, ModelSize::Lite).expect("models");
+    let Some((models, frames)) = lite_models_and_frames("G05_university/user06_R01.mp4") else { return };
     let mut tracker = HolisticTracker::new(&models, HolisticOptions::default()).expect("plans");
     // At a pose stride of 1 the pipelined clip path runs exactly what `process` runs, frame by
     // frame: the same track, or the two stages' hand-over lost or reordered something.
@@ -242,14 +248,7 @@ fn a_clip_tracked_with_its_poses_on_a_second_thread_is_the_clip_tracked_frame_by
 /// it there, on its own side; where the pose's crop finds a hand the fallback changes nothing.
 #[test]
 fn a_hand_the_pose_does_not_lead_to_is_found_by_the_palm_detector() {
-    let Some((dir, _)) = cache() else { return };
-    let Some(clip) = common::shared("data/arsl/G07_eat/user07_R01.mp4") else { return };
-    if !common::have_ffmpeg() {
-        return;
-    }
-    let input = Input::parse(clip.to_str().expect("path"));
-    let frames = mudra::source::decode_all(&input, &Default::default()).expect("decodes");
-    let models = HolisticModels::in_dir(&dir, ModelSize::Lite).expect("models");
+    let Some((models, frames)) = lite_models_and_frames("G07_eat/user07_R01.mp4") else { return };
     let cfg = TrackerConfig { method: TrackMethod::Holistic, ..TrackerConfig::default() };
     let mut tracked = Vec::new();
     for palm_fallback in [false, true] {
