@@ -15,7 +15,7 @@ const RUNS: usize = 3;
 
 /// mudra's holistic tracker on `clips`, its hand landmark model of size `hand` (the default is
 /// the lite one; MediaPipe's Holistic runs the full one): median milliseconds a frame of
-/// tracking (decoding left out, as the peer's figure leaves it out) over [`RUNS`] passes, and
+/// tracking (decoding left out, as the peer's figure leaves it out) over `RUNS` (3) passes, and
 /// the frames. `Ok(None)` without the model files.
 pub fn mudra_timing(clips: &[PathBuf], hand: ModelSize) -> Result<Option<(usize, f64)>> {
     if HolisticModels::locate_sized(hand).is_err() {

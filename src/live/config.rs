@@ -42,7 +42,7 @@ pub struct LiveConfig {
     pub hold_max_s: f64,
     /// Sign models: a movement still for `quiet_s` but not back at the rest background also ends
     /// when the body tracker's pose has both wrists at or below this line, shoulder widths below
-    /// the shoulders (the signer's hands rest: [`super::body_rest`]); `None` waits `hold_max_s`.
+    /// the shoulders (the signer's hands rest: `live::body_rest`); `None` waits `hold_max_s`.
     pub body_rest_line: Option<f64>,
     /// The rest background follows the idle scene with this time constant (seconds).
     pub background_s: f64,

@@ -4,7 +4,7 @@
 //! dominant hand.
 
 use super::pose_landmarks::Pose;
-use super::tracker::{HolisticFrame, HolisticTracker, PoseStage};
+use super::{HolisticFrame, HolisticTracker, PoseStage};
 use crate::frame::RgbFrame;
 use crate::track::body::Side;
 use crate::track::learned::clip::{assemble, frame_track, same_size};

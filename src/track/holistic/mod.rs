@@ -20,9 +20,12 @@
 //! Coordinates are image pixels, pixel centres at integers, y growing downward.
 
 mod clip;
+mod hand_stage;
+mod options;
 mod pool;
 pub(crate) mod pose_detect;
 pub(crate) mod pose_landmarks;
+mod pose_stage;
 pub(crate) mod recrop;
 pub(crate) mod roi;
 mod tracker;
@@ -34,9 +37,11 @@ use super::learned::{FETCH_SCRIPT, landmark_model, models_dir, palm_model};
 use crate::{Error, Result};
 
 pub use clip::{dominant_side, track_frames};
+pub use hand_stage::HolisticFrame;
+pub use options::HolisticOptions;
 pub use pool::with_pooled;
-pub(crate) use tracker::PoseStage;
-pub use tracker::{HolisticFrame, HolisticOptions, HolisticRuns, HolisticTracker};
+pub(crate) use pose_stage::PoseStage;
+pub use tracker::{HolisticRuns, HolisticTracker};
 
 /// File names of the holistic tracker's models in the cache.
 pub const POSE_DETECTION_MODEL: &str = "pose_detection.tflite";
