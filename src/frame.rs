@@ -40,6 +40,20 @@ impl RgbFrame {
     pub fn new(width: usize, height: usize) -> Self {
         RgbFrame { width, height, data: vec![0; 3 * width * height] }
     }
+
+    /// An error naming `who` (the stage that was given the frame) unless the frame has a size
+    /// and its bytes are its pixels, three each.
+    pub fn check(&self, who: &str) -> crate::Result<()> {
+        if self.width == 0 || self.height == 0 || self.data.len() != 3 * self.width * self.height {
+            return Err(crate::Error::data(format!(
+                "{who}: a {}x{} frame of {} bytes is not an RGB image",
+                self.width,
+                self.height,
+                self.data.len()
+            )));
+        }
+        Ok(())
+    }
 }
 
 /// Pixel layout of the frames a source delivers.

@@ -6,7 +6,7 @@
 use super::HolisticModels;
 use super::options::HolisticOptions;
 use super::pose_landmarks::Pose;
-use super::pose_stage::{body_of, check_frame};
+use super::pose_stage::body_of;
 use super::recrop::RecropModel;
 use super::roi::{follows_pose, hand_search_rect, keeps_tracking};
 use crate::Result;
@@ -94,7 +94,7 @@ impl HandStage {
         pose: Option<&Pose>,
         track: bool,
     ) -> Result<HolisticFrame> {
-        check_frame(frame)?;
+        frame.check("holistic tracker")?;
         let Some(pose) = pose else {
             self.followed = [None, None];
             return Ok(HolisticFrame::default());

@@ -6,10 +6,10 @@ use super::options::HolisticOptions;
 use super::pose_detect::PoseDetector;
 use super::pose_landmarks::{AUX_CENTRE, AUX_SCALE, Pose, PoseLandmarkModel};
 use super::roi::pose_rect;
+use crate::Result;
 use crate::frame::RgbFrame;
 use crate::track::body::BodyFrame;
 use crate::track::learned::rect::Rect;
-use crate::{Error, Result};
 
 /// The pose detector and landmark model, and the crop carried to the next frame.
 #[derive(Debug)]
@@ -53,14 +53,14 @@ impl PoseStage {
     /// The pose in the next frame of a video, tracked from the last one this found (the
     /// hands' pass, [`HandStage::hands_with`], comes after).
     pub(crate) fn pose_in(&mut self, frame: &RgbFrame) -> Result<Option<Pose>> {
-        check_frame(frame)?;
+        frame.check("holistic tracker")?;
         self.find_pose(frame, true)
     }
 
     /// The pose in `frame` in the crop `prev`'s auxiliary landmarks place, leaving the tracked
     /// state alone (a frame between two the pose was tracked in).
     pub(crate) fn pose_near(&mut self, frame: &RgbFrame, prev: &Pose) -> Result<Option<Pose>> {
-        check_frame(frame)?;
+        frame.check("holistic tracker")?;
         let rect = pose_rect(prev.points[AUX_CENTRE], prev.points[AUX_SCALE]);
         if !rect.is_valid() {
             return Ok(None);
@@ -104,16 +104,4 @@ pub(super) fn body_of(pose: &Pose) -> BodyFrame {
         left: None,
         right: None,
     }
-}
-
-pub(super) fn check_frame(frame: &RgbFrame) -> Result<()> {
-    if frame.width == 0 || frame.height == 0 || frame.data.len() != 3 * frame.width * frame.height {
-        return Err(Error::data(format!(
-            "holistic tracker: a {}x{} frame of {} bytes is not an RGB image",
-            frame.width,
-            frame.height,
-            frame.data.len()
-        )));
-    }
-    Ok(())
 }

@@ -4,7 +4,7 @@
 use super::HolisticModels;
 use super::hand_stage::{HandStage, HolisticFrame};
 use super::options::HolisticOptions;
-use super::pose_stage::{PoseStage, check_frame};
+use super::pose_stage::PoseStage;
 use crate::Result;
 use crate::frame::RgbFrame;
 use crate::track::body::BodyFrame;
@@ -81,7 +81,7 @@ impl HolisticTracker {
     }
 
     fn run(&mut self, frame: &RgbFrame, track: bool) -> Result<HolisticFrame> {
-        check_frame(frame)?;
+        frame.check("holistic tracker")?;
         let pose = self.body.find_pose(frame, track)?;
         self.hands.hands_with(frame, pose.as_ref(), track)
     }

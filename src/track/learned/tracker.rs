@@ -116,28 +116,16 @@ impl LearnedTracker {
     }
 
     fn detect_rect(&mut self, frame: &RgbFrame) -> Result<Option<Rect>> {
-        check_frame(frame)?;
+        frame.check("learned tracker")?;
         self.detector_runs += 1;
         let palms = self.palm.detect(frame)?;
         Ok(palms.first().map(|p| p.hand_rect()).filter(Rect::is_valid))
     }
 
     fn landmarks_in(&mut self, frame: &RgbFrame, rect: &Rect) -> Result<Option<Hand>> {
-        check_frame(frame)?;
+        frame.check("learned tracker")?;
         self.landmark_runs += 1;
         let hand = self.landmarks.run(frame, rect)?;
         Ok((hand.presence >= self.opts.min_presence).then_some(hand))
     }
-}
-
-fn check_frame(frame: &RgbFrame) -> Result<()> {
-    if frame.width == 0 || frame.height == 0 || frame.data.len() != 3 * frame.width * frame.height {
-        return Err(Error::data(format!(
-            "learned tracker: a {}x{} frame of {} bytes is not an RGB image",
-            frame.width,
-            frame.height,
-            frame.data.len()
-        )));
-    }
-    Ok(())
 }
