@@ -43,9 +43,9 @@ impl RgbFrame {
 
     /// An error naming `who` (the stage that was given the frame) unless the frame has a size
     /// and its bytes are its pixels, three each.
-    pub fn check(&self, who: &str) -> crate::Result<()> {
+    pub fn check(&self, who: &str) -> crate::error::Result<()> {
         if self.width == 0 || self.height == 0 || self.data.len() != 3 * self.width * self.height {
-            return Err(crate::Error::data(format!(
+            return Err(crate::error::Error::data(format!(
                 "{who}: a {}x{} frame of {} bytes is not an RGB image",
                 self.width,
                 self.height,
