@@ -56,8 +56,6 @@ pub(crate) struct HandStage {
     palm: Option<PalmDetector>,
     opts: HolisticOptions,
     followed: [Option<Followed>; 2],
-    /// The palm detector's palms in this frame, once it has run on it.
-    palms: Option<Vec<Palm>>,
     pub(super) recrop_runs: usize,
     pub(super) landmark_runs: usize,
     pub(super) palm_runs: usize,
@@ -75,7 +73,6 @@ impl HandStage {
             },
             opts,
             followed: [None, None],
-            palms: None,
             recrop_runs: 0,
             landmark_runs: 0,
             palm_runs: 0,
@@ -104,14 +101,13 @@ impl HandStage {
             self.find_hand(frame, pose, Side::Left, track)?,
             self.find_hand(frame, pose, Side::Right, track)?,
         ];
-        if self.palm.is_some() {
-            self.palms = None;
-            for (side, other) in [(Side::Left, Side::Right), (Side::Right, Side::Left)] {
-                let k = side_index(side);
-                if found[k].is_none() {
-                    found[k] =
-                        self.hand_by_palm(frame, pose, side, found[side_index(other)].as_ref(), track)?;
-                }
+        // The palm detector's palms in this frame, once it has run on it.
+        let mut palms = None;
+        for (side, other) in [(Side::Left, Side::Right), (Side::Right, Side::Left)] {
+            let k = side_index(side);
+            if found[k].is_none() {
+                let other = found[side_index(other)].as_ref();
+                found[k] = self.hand_by_palm(frame, pose, side, other, &mut palms, track)?;
             }
         }
         for (side, hand) in [Side::Left, Side::Right].into_iter().zip(found) {
@@ -145,9 +141,7 @@ impl HandStage {
             return Ok(None);
         }
         let (wrist, pinky, index) = (pose.points[w], pose.points[p], pose.points[i]);
-        if let Some(line) = self.opts.rest_line.filter(|_| track)
-            && below_shoulders(&pose.points, wrist).is_some_and(|d| d >= f64::from(line))
-        {
+        if self.rests(pose, wrist, track) {
             return Ok(None);
         }
         let search = hand_search_rect(wrist, pinky, index);
@@ -181,38 +175,50 @@ impl HandStage {
         Ok(None)
     }
 
-    /// The hand of `side` where the pose's crop found none: of the palm detector's palms, the
-    /// one nearest the side's pose wrist, within a shoulder width of it and nearer it than the
-    /// other wrist, unless its hand is the `other` side's again.
+    /// In a video, a hand whose pose wrist lies on or below the rest line rests and is not
+    /// looked for.
+    fn rests(&self, pose: &Pose, wrist: [f32; 2], track: bool) -> bool {
+        self.opts
+            .rest_line
+            .filter(|_| track)
+            .is_some_and(|line| below_shoulders(&pose.points, wrist).is_some_and(|d| d >= f64::from(line)))
+    }
+
+    /// With the palm fallback, the hand of `side` where the pose's crop found none: of the palm
+    /// detector's palms in this frame (`palms`, filled by the first call), the one nearest the
+    /// side's pose wrist, within a shoulder width of it and nearer it than the other wrist,
+    /// unless its hand is the `other` side's again.
     fn hand_by_palm(
         &mut self,
         frame: &RgbFrame,
         pose: &Pose,
         side: Side,
         other: Option<&Hand>,
+        palms: &mut Option<Vec<Palm>>,
         track: bool,
     ) -> Result<Option<Hand>> {
+        if self.palm.is_none() {
+            return Ok(None);
+        }
         let (own, theirs) = match side {
             Side::Left => (pose::LEFT_WRIST, pose::RIGHT_WRIST),
             Side::Right => (pose::RIGHT_WRIST, pose::LEFT_WRIST),
         };
         let wrist = pose.points[own];
-        if let Some(line) = self.opts.rest_line.filter(|_| track)
-            && below_shoulders(&pose.points, wrist).is_some_and(|d| d >= f64::from(line))
-        {
+        if self.rests(pose, wrist, track) {
             return Ok(None);
         }
         let shoulders = distance(pose.points[pose::LEFT_SHOULDER], pose.points[pose::RIGHT_SHOULDER]);
         if !(shoulders.is_finite() && shoulders > 0.0) {
             return Ok(None);
         }
-        let palms = match (&self.palms, self.palm.as_mut()) {
-            (Some(palms), _) => palms,
-            (None, Some(detector)) => {
+        let palms = match palms {
+            Some(palms) => palms,
+            None => {
+                let Some(detector) = self.palm.as_mut() else { return Ok(None) };
                 self.palm_runs += 1;
-                self.palms.insert(detector.detect(frame)?)
+                palms.insert(detector.detect(frame)?)
             }
-            (None, None) => return Ok(None),
         };
         let nearest = palms
             .iter()
