@@ -4,7 +4,6 @@
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
@@ -15,16 +14,13 @@ use mudra::live::{Engine, LiveInput, Next, ReaderConfig, SpottedEvent, Spotter};
 use mudra::model::Model;
 use mudra::source::Input;
 
-use super::live_status::Status;
+use super::live_status::{Status, TERMINAL};
 
 /// Exit status when the input failed part-way (ffmpeg died, the stream broke).
 const INPUT_FAILED: u8 = 3;
 
 /// Set by the SIGINT handler, polled by the main loop.
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
-
-/// Serialises the status line (stderr) and the event lines (stdout) on one terminal.
-pub(super) static TERMINAL: Mutex<()> = Mutex::new(());
 
 #[derive(Args, Debug)]
 #[command(after_help = "Exit status: 0 when the input ended or Ctrl-C stopped it, 1 when it could not \

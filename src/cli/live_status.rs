@@ -3,14 +3,15 @@
 //! clear it first so that the two never mix.
 
 use std::io::Write;
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use mudra::live::{Phase, PhaseWatch};
 
-use super::live::TERMINAL;
+/// Serialises the status line (stderr) and the event lines (stdout) on one terminal.
+pub(super) static TERMINAL: Mutex<()> = Mutex::new(());
 
 /// True while a status line may be on screen.
 static SHOWN: AtomicBool = AtomicBool::new(false);

@@ -10,6 +10,7 @@ pub(crate) mod bins;
 pub(crate) mod fourier;
 pub mod handshape;
 pub(crate) mod orientation;
+pub(crate) mod polyline;
 pub mod series;
 pub mod sign;
 pub mod sign_keypoints;

@@ -15,7 +15,7 @@
 //! once, the closest retrace is 0.19 of the path's size, against 0 for the 45 exact repeats.
 //! [`DEFAULT_RETRACE`] is half of that.
 
-use super::series::{bbox, resample};
+use super::polyline::{bbox, resample};
 
 /// Default transit threshold, in median steps (chosen on EgoGestAR's training paths only).
 pub const DEFAULT_JUMP: f64 = 12.0;

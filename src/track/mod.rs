@@ -1,7 +1,17 @@
-//! Classical hand and fingertip tracking in egocentric pointing-gesture videos: a video in, a
-//! fingertip path out, ready for the series classifiers trained on EgoGestAR's trajectory files.
+//! The tracking stage: a video in, what the hands (and, for signs, the body) do in each frame out.
+//! Four methods sit behind one seam ([`TrackMethod`], [`track_clip`]; the track of a clip is a
+//! [`Track`] whatever made it):
 //!
-//! The tracker works on a whole clip at a reduced resolution ([`TrackerConfig::work_width`]):
+//! - **classical** (no model files; the default where the hand models are not installed): the
+//!   fingertip path of an egocentric pointing-gesture video, ready for the series classifiers
+//!   trained on EgoGestAR's trajectory files; described below;
+//! - **learned** ([`learned`]): MediaPipe's palm detector and 21 hand landmarks;
+//! - **hybrid** (the default for hands where the models are installed, [`default_method`]): the
+//!   learned landmarks only as often as the hand's motion needs, the classical tracker in between;
+//! - **holistic** ([`holistic`], the default for signs): the body's pose and both hands from it,
+//!   as MediaPipe's Holistic graph follows them.
+//!
+//! The classical tracker works on a whole clip at a reduced resolution ([`TrackerConfig::work_width`]):
 //!
 //! 1. **Background** (`background`): each frame is registered to the clip's background by a
 //!    translation (phase correlation, for a moving camera); the background is the per-pixel median
