@@ -100,6 +100,21 @@ fn hand_sheet_is_a_png_of_the_path_frames() {
 }
 
 #[test]
+fn track_reads_its_settings_under_the_name_the_other_commands_give_them() {
+    let Some(dir) = egogestar_with_ffmpeg() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tmp.path().join("tracker.json");
+    std::fs::write(&cfg, r#"{"method": "classical", "work_width": 120}"#).unwrap();
+    let v = dir.join("videos/circlecc/2.mp4");
+    for flag in ["--config", "--tracker-config"] {
+        let o = mudra(&["track", v.to_str().unwrap(), flag, cfg.to_str().unwrap(), "--json"]);
+        assert!(o.status.success(), "track {flag}: {}", text(&o.stderr));
+        let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(json["work_size"], serde_json::json!([120, 90]), "track {flag}");
+    }
+}
+
+#[test]
 fn a_missing_ffprobe_stops_the_evaluation() {
     let Some(dir) = shared("data/egogestar") else { return };
     let o = Command::new(env!("CARGO_BIN_EXE_mudra"))

@@ -23,8 +23,9 @@ pub struct TrackArgs {
     /// Width of the overlay GIF in pixels.
     #[arg(long, default_value_t = 320)]
     pub overlay_width: usize,
-    /// Tracker settings as a JSON file (missing fields take their defaults).
-    #[arg(long, value_name = "FILE.json")]
+    /// Tracker settings as a JSON file (missing fields take their defaults); also spelt
+    /// `--tracker-config`, as `features`, `train` and `evaluate` spell it.
+    #[arg(long, visible_alias = "tracker-config", value_name = "FILE.json")]
     pub config: Option<PathBuf>,
     /// Working width of the tracker in pixels (overrides the config file).
     #[arg(long)]
